@@ -1,0 +1,33 @@
+# The dual-UR3 work cell of the paper's Figure 2. Metres, degrees.
+robot:
+  urdf: ../urdf/dual_ur3.urdf          # written by scripts/gen_urdf.py
+  srdf: ../urdf/dual_ur3.srdf          # written by scripts/gen_srdf.py
+  mounts:                              # world frame: z up, x towards the table
+    left:  {xyz: [0.0, 0.2585, 1.6105], rpy_deg: [-135, 0, 0]}
+    right: {xyz: [0.0, -0.2585, 1.6105], rpy_deg: [-135, 0, 180]}   # Rx(135) Rz(180)
+  joint_limits_deg:
+    # Shoulder pans span one turn around home, so an arm never winds around its own base.
+    left:  {lower: [-335, -270, -170, -360, -360, -360], upper: [25, 90, 170, 360, 360, 360]}
+    right: {lower: [-25, -270, -170, -360, -360, -360], upper: [335, 90, 170, 360, 360, 360]}
+  home_deg:                            # gripper pointing down, 35 cm above the table
+    left:  [-155, -146, -140, -7, -130, -123]
+    right: [155, -34, 140, -173, 130, -57]
+gripper:
+  stroke_m: 0.085                      # Robotiq 85: jaw opening 0-85 mm
+table:
+  top_z_m: 1.03
+  x_m: [0.05, 0.85]
+  y_m: [-0.53, 0.53]
+  thickness_m: 0.05
+tool:
+  mesh: package://tetherplan/data/tool.stl
+  collision_parts: [package://tetherplan/data/tool_body.stl, package://tetherplan/data/tool_handle.stl]
+  mass_kg: 0.8
+balancer:
+  anchor_m: [0.45, 0.0, 1.93]          # 0.9 m above the table centre
+  min_extension_m: 0.3                 # cable fully retracted
+  max_extension_m: 1.3
+  tension_n: 10.0
+cable:
+  radius_m: 0.004
+  exempt_m: 0.03                       # first few cm from the connection point touch the tool

@@ -1,0 +1,254 @@
+"""Coal collision checking of the work cell: both arms, grippers, frame, table, tool and cable.
+
+One geometry model holds everything.  Arm links are the convex hulls of example-robot-data's
+collision meshes (conservative, and GJK on hulls is what makes batches fast); the table is a
+box; the tool is its convex parts; the cable is a few overlapping capsules, each
+carried by a free-flyer joint appended to the 12-dof model, so a cable whose length and
+direction change with every state still goes through the same batched C++ call as the arms.
+
+A :class:`CollisionQuery` fixes what does not change during one motion (who holds the tool,
+with which grasp, the gripper openings, which arms move); :meth:`CollisionChecker.prepare`
+turns it into a :class:`PreparedChecker` whose :meth:`~PreparedChecker.check` takes a batch of
+12-dof configurations and returns one boolean per configuration in one call into C++.
+"""
+
+from __future__ import annotations
+
+import itertools
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import pinocchio as pin
+import trimesh
+
+from .geometry import se3
+from .robot import ARMS, RobotModel
+
+GRIPPER_LINKS = ("gripper_palm", "finger_a", "finger_b")
+FINGERS = ("finger_a", "finger_b")
+TOOL_PREFIX = "tool_"
+CABLE_PREFIX = "cable_"
+
+
+@dataclass(frozen=True)
+class CollisionQuery:
+    """What stays fixed while checking a batch.
+
+    ``holding``: the arm holding the tool, or None when it rests at ``world_T_tool``
+    (None there too: no tool in the cell).  ``tcp_T_tool``: the grasp.  ``openings``: jaw
+    opening per arm in metres.  ``touching``: arms whose fingers may touch the tool (the
+    holder, and an arm closing on it in a handover).  ``moving``: arms whose links can move;
+    pairs of bodies that are both static are not checked.
+    """
+
+    holding: str | None = None
+    tcp_T_tool: np.ndarray | None = None
+    world_T_tool: np.ndarray | None = None
+    openings: dict = field(default_factory=dict)
+    touching: frozenset = frozenset()
+    moving: frozenset = frozenset(ARMS)
+    cable: bool = True
+
+    @property
+    def has_tool(self) -> bool:
+        return self.holding is not None or self.world_T_tool is not None
+
+
+def read_disabled_pairs(srdf_path) -> set[frozenset]:
+    root = ET.parse(srdf_path).getroot()
+    return {frozenset((d.get("link1"), d.get("link2"))) for d in root.iter("disable_collisions")}
+
+
+def _hull(geometry) -> coal.ConvexBase:
+    geometry.buildConvexHull(True, "Qt")
+    return geometry.convex
+
+
+def _hull_of(mesh: trimesh.Trimesh) -> coal.ConvexBase:
+    points = coal.StdVec_Vec3s()
+    points.extend(list(np.asarray(mesh.convex_hull.vertices, dtype=float)))
+    return coal.Convex.convexHull(points, False, "Qt")
+
+
+class CollisionChecker:
+    """The work cell's geometry; :meth:`prepare` specialises it for one query."""
+
+    def __init__(self, robot: RobotModel):
+        self.robot = robot
+        scene = robot.scene
+        self.model = pin.Model(robot.model)
+        # Overlapping pieces of one length cover any cable from the shortest to the longest.
+        self.piece_length = scene.min_extension - scene.cable_exempt
+        self.n_pieces = int(np.ceil((scene.max_extension - scene.cable_exempt) / self.piece_length))
+        self.cable_joints = [
+            self.model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), f"{CABLE_PREFIX}{k}")
+            for k in range(self.n_pieces)
+        ]
+        self.geom = pin.GeometryModel()
+        self.body = {}  # geometry index -> the link (or scene body) it belongs to
+        self._add_robot_links()
+        self._add_table(scene)
+        self._add_tool(scene)
+        self._add_cable(scene)
+        self.disabled = read_disabled_pairs(scene.srdf)
+        self.finger_geoms = {
+            arm: {f: self.geom.getGeometryId(f"{arm}_{f}") for f in FINGERS} for arm in ARMS
+        }
+        self._finger_open = {
+            arm: {f: self.geom.geometryObjects[g].placement.copy() for f, g in ids.items()}
+            for arm, ids in self.finger_geoms.items()
+        }
+
+    # -- building the geometry model ---------------------------------------------------
+    def _add(self, name: str, body: str, joint: int, frame: int, geometry, placement: pin.SE3) -> int:
+        obj = pin.GeometryObject(name, joint, frame, placement, geometry)
+        gid = self.geom.addGeometryObject(obj)
+        self.body[gid] = body
+        return gid
+
+    def _add_robot_links(self) -> None:
+        urdf_geom = self.robot.build_geometry()  # keep alive: geometryObjects are references into it
+        for obj in urdf_geom.geometryObjects:
+            link = self.robot.model.frames[obj.parentFrame].name
+            if link.endswith("ee_link"):
+                continue  # a 1 cm placeholder box inside wrist_3
+            geometry = obj.geometry
+            if isinstance(geometry, coal.BVHModelBase):
+                geometry = _hull(geometry)
+            self._add(link, link, obj.parentJoint, obj.parentFrame, geometry, obj.placement)
+
+    def _add_table(self, scene) -> None:
+        (x0, x1), (y0, y1), t = scene.table_x, scene.table_y, scene.table_thickness
+        centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2, scene.table_top_z - t / 2])
+        self._add("table", "table", 0, 0, coal.Box(x1 - x0, y1 - y0, t), pin.SE3(np.eye(3), centre))
+
+    def _add_tool(self, scene) -> None:
+        self.tool_geoms = []
+        for path in scene.tool_parts:
+            name = TOOL_PREFIX + path.stem.removeprefix("tool_")
+            mesh = trimesh.load(path, force="mesh")
+            self.tool_geoms.append(self._add(name, "tool", 0, 0, _hull_of(mesh), pin.SE3.Identity()))
+
+    def _add_cable(self, scene) -> None:
+        self.cable_geoms = []
+        for k, joint in enumerate(self.cable_joints):
+            capsule = coal.Capsule(scene.cable_radius, self.piece_length)
+            self.cable_geoms.append(
+                self._add(f"{CABLE_PREFIX}{k}", "cable", joint, 0, capsule, pin.SE3.Identity())
+            )
+
+    # -- specialising to a query -------------------------------------------------------
+    def _owner(self, body: str) -> str | None:
+        for arm in ARMS:
+            if body.startswith(arm + "_"):
+                return arm
+        return None
+
+    def _is_moving(self, body: str, query: CollisionQuery) -> bool:
+        if body in ("tool", "cable"):
+            return query.holding is not None and query.holding in query.moving
+        owner = self._owner(body)
+        return owner is not None and owner in query.moving and not body.endswith("base_link")
+
+    def _pair_allowed(self, a: int, b: int, query: CollisionQuery) -> bool:
+        ba, bb = self.body[a], self.body[b]
+        kinds = {ba, bb}
+        if frozenset(kinds) in self.disabled or ba == bb:
+            return False
+        if not (self._is_moving(ba, query) or self._is_moving(bb, query)):
+            return False
+        if kinds & {"tool", "cable"}:
+            if not query.has_tool or (not query.cable and "cable" in kinds) or kinds == {"tool", "cable"}:
+                return False
+            other = (kinds - {"tool", "cable"} or {None}).pop()
+            if "tool" in kinds and other is not None and any(other == f"{arm}_{f}" for arm in query.touching for f in FINGERS):
+                return False
+        return True
+
+    def pairs_for(self, query: CollisionQuery) -> list[tuple[int, int]]:
+        n = len(self.geom.geometryObjects)
+        return [(a, b) for a, b in itertools.combinations(range(n), 2) if self._pair_allowed(a, b, query)]
+
+    def _place_tool_and_fingers(self, geom: pin.GeometryModel, query: CollisionQuery) -> None:
+        if query.holding is not None:
+            idx = self.robot.arms[query.holding]
+            joint, placement = idx.wrist_joint, se3(self.robot.wrist_T_tcp[query.holding] @ query.tcp_T_tool)
+        else:
+            joint, placement = 0, se3(query.world_T_tool if query.world_T_tool is not None else np.eye(4))
+        for gid in self.tool_geoms:
+            geom.geometryObjects[gid].parentJoint = joint
+            geom.geometryObjects[gid].placement = placement
+        stroke = self.robot.scene.gripper_stroke
+        for arm, ids in self.finger_geoms.items():
+            opening = float(np.clip(query.openings.get(arm, stroke), 0.0, stroke))
+            for finger, gid in ids.items():
+                open_placement = self._finger_open[arm][finger].copy()
+                # Fingers sit at +-(stroke/2 + t/2) in y of their joint's tool0-aligned axes.
+                tool0 = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement
+                local = tool0.inverse() * open_placement
+                sign = np.sign(local.translation[1])
+                local.translation = local.translation + np.array([0.0, sign * (opening - stroke) / 2, 0.0])
+                geom.geometryObjects[gid].placement = tool0 * local
+
+    def prepare(self, query: CollisionQuery) -> "PreparedChecker":
+        geom = self.geom.copy()
+        self._place_tool_and_fingers(geom, query)
+        for a, b in self.pairs_for(query):
+            geom.addCollisionPair(pin.CollisionPair(a, b))
+        return PreparedChecker(self, query, geom)
+
+
+class PreparedChecker:
+    """Batch collision check for one query: ``check(Q)`` with Q of shape (N,12)."""
+
+    def __init__(self, parent: CollisionChecker, query: CollisionQuery, geom: pin.GeometryModel):
+        self.parent = parent
+        self.robot = parent.robot
+        self.query = query
+        self.geom = geom
+        # A broad phase culls the pairs whose AABBs are apart before Coal's GJK sees them.
+        self.pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(parent.model, geom, 1)
+        scene = self.robot.scene
+        self.anchor = scene.anchor
+        self.min_len, self.max_len = scene.min_extension, scene.max_extension
+        self.exempt = scene.cable_exempt
+
+    def tool_poses(self, Q: np.ndarray) -> np.ndarray:
+        """world_T_tool (N,4,4) for a batch of 12-dof configurations."""
+        q = self.query
+        if q.holding is None:
+            return np.broadcast_to(q.world_T_tool if q.world_T_tool is not None else np.eye(4), (len(Q), 4, 4))
+        return self.robot.tcp_poses_batch(q.holding, self.robot.arm_q(Q, q.holding)) @ q.tcp_T_tool
+
+    def cable_q(self, p_c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Free-flyer coordinates (N, 7 * pieces) of the pieces, and the cable lengths."""
+        beta = self.anchor - p_c
+        length = np.linalg.norm(beta, axis=1)
+        b = beta / np.maximum(length, 1e-12)[:, None]
+        # Quaternion (x, y, z, w) turning z onto b; a cable hanging straight down is turned about x.
+        quat = np.stack([-b[:, 1], b[:, 0], np.zeros_like(length), 1.0 + b[:, 2]], axis=1)
+        down = quat[:, 3] < 1e-9
+        quat[down] = (1.0, 0.0, 0.0, 0.0)
+        quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+        usable = np.maximum(length - self.exempt, self.parent.piece_length)
+        span = usable - self.parent.piece_length
+        out = np.empty((len(p_c), 7 * self.parent.n_pieces))
+        for k in range(self.parent.n_pieces):
+            s = self.exempt + span * k / max(self.parent.n_pieces - 1, 1) + self.parent.piece_length / 2
+            out[:, 7 * k : 7 * k + 3] = p_c + b * s[:, None]
+            out[:, 7 * k + 3 : 7 * k + 7] = quat
+        return out, length
+
+    def check(self, Q: np.ndarray) -> np.ndarray:
+        """True where a configuration is free of collision (cable and its length included)."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        p_c = self.tool_poses(Q)[:, :3, 3]
+        cable, length = self.cable_q(p_c)
+        Qx = np.ascontiguousarray(np.hstack([Q, cable]).T)
+        collide = pin.computeCollisionsInParallel(1, self.pool, Qx, True, False)
+        ok = ~np.asarray(collide, dtype=bool)
+        if self.query.has_tool:
+            ok &= (length >= self.min_len) & (length <= self.max_len)
+        return ok

@@ -1,0 +1,57 @@
+"""Pose helpers shared by every module: 4x4 homogeneous transforms, degrees at the surface."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+
+def rpy_deg_to_matrix(rpy_deg) -> np.ndarray:
+    """URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return pin.rpy.rpyToMatrix(*np.deg2rad(np.asarray(rpy_deg, dtype=float)))
+
+
+def quat_wxyz_to_matrix(quat_wxyz) -> np.ndarray:
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    quat = pin.Quaternion(w, x, y, z)
+    quat.normalize()
+    return quat.toRotationMatrix()
+
+
+def make_transform(rotation=None, translation=None) -> np.ndarray:
+    T = np.eye(4)
+    if rotation is not None:
+        T[:3, :3] = rotation
+    if translation is not None:
+        T[:3, 3] = translation
+    return T
+
+
+def pose_from_dict(pose: dict) -> np.ndarray:
+    """A config pose ``{xyz, rpy_deg}`` or ``{xyz, quat_wxyz}`` as a 4x4 matrix."""
+    if "quat_wxyz" in pose:
+        rotation = quat_wxyz_to_matrix(pose["quat_wxyz"])
+    else:
+        rotation = rpy_deg_to_matrix(pose.get("rpy_deg", (0.0, 0.0, 0.0)))
+    return make_transform(rotation, pose["xyz"])
+
+
+def se3(T: np.ndarray) -> pin.SE3:
+    return pin.SE3(np.asarray(T[:3, :3]), np.asarray(T[:3, 3]))
+
+
+def invert(T: np.ndarray) -> np.ndarray:
+    inv = np.eye(4)
+    inv[:3, :3] = T[:3, :3].T
+    inv[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return inv
+
+
+def rotation_aligning_z(directions: np.ndarray) -> np.ndarray:
+    """Rotations (N,3,3) whose z column is each unit direction (N,3); x is chosen stably."""
+    z = directions
+    helper = np.where(np.abs(z[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=2)

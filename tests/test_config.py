@@ -1,0 +1,74 @@
+"""Bad scene files end in a one-line error naming the file or key, exit code 2, no traceback."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tetherplan.config import DEFAULT_CONFIG_DIR, load_scene
+from tetherplan.errors import ConfigError
+
+SCENE = DEFAULT_CONFIG_DIR / "scene.yaml"
+
+
+def scene_with(tmp_path: Path, mutate) -> Path:
+    data = yaml.safe_load(SCENE.read_text())
+    for section in ("robot",):
+        for key in ("urdf", "srdf"):
+            data[section][key] = str((SCENE.parent / data[section][key]).resolve())
+    mutate(data)
+    path = tmp_path / "scene.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "tetherplan.cli", *args], capture_output=True, text=True)
+
+
+def test_default_scene_loads():
+    scene = load_scene()
+    assert scene.anchor[2] > scene.table_top_z
+    assert scene.tool_mesh.is_file()
+
+
+CASES = {
+    "unknown key": (lambda d: d["table"].update(colour="red"), "table: unknown key ('colour' was unexpected)"),
+    "wrong type": (lambda d: d["table"].update(top_z_m="high"), "table.top_z_m: 'high' is not of type 'number'"),
+    "non-finite": (lambda d: d["balancer"].update(tension_n=float("inf")), "balancer.tension_n: inf is not a finite number"),
+    "missing key": (lambda d: d.pop("cable"), "'cable' is a required property"),
+    "missing file": (lambda d: d["tool"].update(mesh="nowhere.stl"), "tool.mesh: file not found"),
+    "bad range": (lambda d: d["balancer"].update(min_extension_m=2.0), "balancer.min_extension_m: must be below"),
+    "home outside limits": (lambda d: d["robot"]["home_deg"].update(left=[400, 0, 0, 0, 0, 0]), "robot.home_deg.left: outside"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_scene_is_named(tmp_path, case):
+    mutate, message = CASES[case]
+    path = scene_with(tmp_path, mutate)
+    with pytest.raises(ConfigError) as err:
+        load_scene(path)
+    assert message in str(err.value)
+    assert str(path) in str(err.value)
+
+
+def test_malformed_yaml(tmp_path):
+    path = tmp_path / "scene.yaml"
+    path.write_text("robot: [unclosed\n")
+    with pytest.raises(ConfigError, match="malformed YAML"):
+        load_scene(path)
+
+
+@pytest.mark.parametrize("content", [None, "robot: [unclosed\n", "table: {colour: red}\n"])
+def test_cli_reports_bad_scene_in_one_line(tmp_path, content):
+    path = tmp_path / "scene.yaml"
+    if content is not None:
+        path.write_text(content)
+    result = cli("scene", "--scene", str(path))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tetherplan: error: ") and str(path) in lines[0]
+    assert "Traceback" not in result.stderr
