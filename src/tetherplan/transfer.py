@@ -1,0 +1,161 @@
+"""Transfer motions: one arm carries the tool from one configuration to another with OMPL's RRT."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from .held_tool import CableConstraints, HeldToolEvaluator
+from .ompl_plugins import CableMotionValidator, CableValidityChecker, joints_of, make_space, set_state
+from .workcell import WorkCell
+
+ou.setLogLevel(ou.LOG_WARN)
+RRT_RANGE = 0.6  # rad: joint-space step of one RRT extension
+GOAL_BIAS = 0.2
+
+
+@dataclass
+class TransferPath:
+    """A dense joint path of the moving arm with the cable state at every waypoint."""
+
+    q: np.ndarray  # (M,6), consecutive joint steps <= 0.05 rad
+    theta_deg: np.ndarray
+    gamma_deg: np.ndarray
+    a_theta: np.ndarray
+    a_phi: np.ndarray
+    planning_time_s: float
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def end_accumulators(self) -> tuple[float, float]:
+        return float(self.a_theta[-1]), float(self.a_phi[-1])
+
+
+@dataclass
+class TransferFailure:
+    """Why no path was returned: ``timeout``, ``invalid_start`` or ``invalid_goal``."""
+
+    reason: str
+    planning_time_s: float
+    detail: str = ""
+
+
+def evaluate_path(evaluator: HeldToolEvaluator, waypoints: np.ndarray, start=(0.0, 0.0)) -> TransferPath:
+    """Densify a coarse path (>= 2 waypoints) and recompute theta and the accumulators along it."""
+    parts, a = [], start
+    for q1, q2 in zip(waypoints[:-1], waypoints[1:]):
+        e = evaluator.edge(q1, q2, a, check_collision=False)
+        a = (e.a_theta[-1], e.a_phi[-1])
+        parts.append(e if not parts else _drop_first(e))
+    cat = lambda attr: np.concatenate([getattr(p, attr) for p in parts])  # noqa: E731
+    a_theta, a_phi = cat("a_theta"), cat("a_phi")
+    return TransferPath(cat("q"), cat("theta_deg"), np.abs(a_theta) + np.abs(a_phi), a_theta, a_phi, 0.0)
+
+
+def _drop_first(e):
+    e.q, e.theta_deg, e.a_theta, e.a_phi = e.q[1:], e.theta_deg[1:], e.a_theta[1:], e.a_phi[1:]
+    return e
+
+
+def plan_transfer(
+    cell: WorkCell,
+    arm: str,
+    tcp_T_tool: np.ndarray,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    q_other: np.ndarray,
+    constraints: CableConstraints = CableConstraints(),
+    seed: int = 0,
+    time_limit: float = 10.0,
+    start_accumulators=(0.0, 0.0),
+    opening: float = 0.0,
+) -> TransferPath | TransferFailure:
+    """Plan the held-tool motion of ``arm`` from ``q_start`` to ``q_goal`` with RRT.
+
+    The other arm stays at ``q_other``.  ``start_accumulators`` carries (A_theta, A_phi) in
+    from an earlier transfer with the same grasp.
+    """
+    t0 = time.perf_counter()
+    evaluator = HeldToolEvaluator(cell, arm, tcp_T_tool, q_other, constraints, opening)
+    q_start, q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
+    for name, q in (("invalid_start", q_start), ("invalid_goal", q_goal)):
+        if not evaluator.states_valid(q[None])[0]:
+            return TransferFailure(name, time.perf_counter() - t0, "in collision or over the bending threshold")
+    direct = evaluator.edge(q_start, q_goal, start_accumulators)
+    if direct.valid:
+        path = evaluate_path(evaluator, np.array([q_start, q_goal]), start_accumulators)
+        path.planning_time_s = time.perf_counter() - t0
+        path.stats = {"edges": 1, "states": len(direct.q) - 1, "tree_vertices": 0}
+        return path
+    return _rrt(evaluator, q_start, q_goal, start_accumulators, seed, time_limit, t0)
+
+
+def _seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's global seed generator so the same seed gives the same tree in-process.
+
+    OMPL logs an error when re-seeding after its first sampler exists, yet re-seeding does
+    restart the seed sequence (every RNG made afterwards repeats), so the log is muted.
+    """
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(int(seed) + 1)  # OMPL reserves seed 0
+    ou.setLogLevel(ou.LOG_WARN)
+
+
+@dataclass
+class RRTProblem:
+    """OMPL objects of one transfer query; kept together so nanobind keeps them alive."""
+
+    space: ob.CompoundStateSpace
+    si: ob.SpaceInformation
+    checker: CableValidityChecker
+    validator: CableMotionValidator
+    pdef: ob.ProblemDefinition
+    planner: og.RRT
+
+    def tree(self) -> ob.PlannerData:
+        data = ob.PlannerData(self.si)
+        self.planner.getPlannerData(data)
+        return data
+
+
+def setup_rrt(evaluator: HeldToolEvaluator, q_start, q_goal, start_acc=(0.0, 0.0), seed: int = 0) -> RRTProblem:
+    """Unidirectional RRT over the arm's joints with the cable plugins installed."""
+    _seed_ompl(seed)
+    space = make_space(*evaluator.robot.limits(evaluator.arm))
+    si = ob.SpaceInformation(space)
+    checker = CableValidityChecker(si, evaluator)
+    validator = CableMotionValidator(si, evaluator)
+    si.setStateValidityChecker(checker)
+    si.setMotionValidator(validator)
+    si.setup()
+    start, goal = si.allocState(), si.allocState()
+    set_state(start, q_start, start_acc)
+    set_state(goal, q_goal)
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(start, goal, 1e-6)
+    planner = og.RRT(si)
+    planner.setRange(RRT_RANGE)
+    planner.setGoalBias(GOAL_BIAS)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    return RRTProblem(space, si, checker, validator, pdef, planner)
+
+
+def _rrt(evaluator, q_start, q_goal, start_acc, seed, time_limit, t0):
+    problem = setup_rrt(evaluator, q_start, q_goal, start_acc, seed)
+    remaining = max(time_limit - (time.perf_counter() - t0), 1e-3)
+    problem.planner.solve(remaining)
+    if not problem.pdef.hasExactSolution():
+        return TransferFailure("timeout", time.perf_counter() - t0, f"no path within {time_limit:.1f} s")
+    solution = problem.pdef.getSolutionPath()
+    waypoints = np.array([joints_of(solution.getState(k)) for k in range(solution.getStateCount())])
+    path = evaluate_path(evaluator, waypoints, start_acc)
+    path.planning_time_s = time.perf_counter() - t0
+    v = problem.validator
+    path.stats = {"edges": v.edges, "states": v.states, "tree_vertices": problem.tree().numVertices()}
+    return path

@@ -1,0 +1,110 @@
+"""The OMPL plugins: metadata carried along RRT edges, and cable-aware transfer motions."""
+
+import numpy as np
+import pytest
+from conftest import down_pose
+
+from tetherplan import accumulation
+from tetherplan.cable import MAX_STEP_DEG, max_step_deg
+from tetherplan import CableConstraints, HeldToolEvaluator, TransferFailure, TransferPath, plan_transfer
+from tetherplan.geometry import invert, make_transform
+from tetherplan.ompl_plugins import joints_of, meta_of
+from tetherplan.transfer import evaluate_path, setup_rrt
+
+# Grasp across the handle from above: TCP at the handle's centre, approach along -z_t.
+TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
+OPENING = 0.032
+# A left-arm configuration where the cable lies 110 deg off z_t, beside the accumulation
+# region; turning wrist 3 by 2*pi sweeps the cable once across the (widened) region.
+Q_START = np.array([-2.0352, -0.1288, 0.2589, 5.4673, 3.9691, -0.4723])
+Q_GOAL = Q_START + [0, 0, 0, 0, 0, 2 * np.pi]
+# Cable collision is off here so the case isolates the accumulation constraint.
+PROPOSED = CableConstraints(w_theta_deg=60.0, cable_collision=False)
+UNCONSTRAINED = CableConstraints(bending=False, accumulation=False, w_theta_deg=60.0, cable_collision=False)
+
+
+@pytest.fixture(scope="module")
+def q_other(cell):
+    return cell.robot.arm_q(cell.robot.q_home, "right")
+
+
+@pytest.fixture(scope="module")
+def evaluator(cell, q_other):
+    return HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_other, PROPOSED, OPENING)
+
+
+def test_straight_wrist_turn_violates_accumulation(evaluator):
+    edge = evaluator.edge(Q_START, Q_GOAL)
+    assert edge.gamma_deg.max() > 90.0
+    assert not edge.valid
+    assert np.all(evaluator.states_valid(edge.q))  # collision-free and within bending
+
+
+def test_unconstrained_takes_the_straight_violating_motion(cell, q_other):
+    path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, UNCONSTRAINED, seed=0, opening=OPENING)
+    assert isinstance(path, TransferPath)
+    assert path.stats["tree_vertices"] == 0
+    recomputed = evaluate_path(HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_other, PROPOSED, OPENING), path.q)
+    assert recomputed.gamma_deg.max() > 90.0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_constrained_path_keeps_gamma_under_threshold(cell, q_other, evaluator, seed):
+    path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=seed, time_limit=30, opening=OPENING)
+    assert isinstance(path, TransferPath), path
+    np.testing.assert_allclose(path.q[0], Q_START)
+    np.testing.assert_allclose(path.q[-1], Q_GOAL, atol=1e-9)
+    assert np.abs(np.diff(path.q, axis=0)).max() <= 0.05 + 1e-12
+    b, theta = evaluator.cable(path.q)
+    assert max_step_deg(b) <= MAX_STEP_DEG + 1e-9
+    gamma = accumulation(b, evaluator.region)
+    np.testing.assert_allclose(gamma, path.gamma_deg, atol=1e-6)
+    np.testing.assert_allclose(theta, path.theta_deg, atol=1e-9)
+    assert gamma.max() <= 90.0 and theta.max() <= 120.0
+    assert np.all(evaluator.states_valid(path.q))
+
+
+def test_same_seed_same_path(cell, q_other):
+    a = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
+    b = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
+    np.testing.assert_array_equal(a.q, b.q)
+
+
+def _tree_path(data, v):
+    chain = [v]
+    while True:
+        parents = data.getIncomingEdges(chain[-1])
+        if not parents:
+            return chain[::-1]
+        chain.append(parents[0])
+
+
+def test_tree_metadata_matches_dense_recomputation(evaluator):
+    problem = setup_rrt(evaluator, Q_START, Q_GOAL, (0.0, 0.0), seed=5)
+    problem.planner.solve(3.0)
+    data = problem.tree()
+    assert data.numVertices() > 20
+    for v in range(data.numVertices()):
+        chain = _tree_path(data, v)
+        states = [data.getVertex(k).getState() for k in chain]
+        stored = meta_of(states[-1])
+        if len(chain) == 1:
+            assert stored == (0.0, 0.0)
+            continue
+        dense = evaluate_path(evaluator, np.array([joints_of(s) for s in states]))
+        assert stored == pytest.approx((dense.a_theta[-1], dense.a_phi[-1]), abs=1e-6)
+
+
+def test_typed_failures(cell, q_other):
+    blocked = cell.ik("left", down_pose([0.35, 0.25, cell.scene.table_top_z - 0.02]))[0]  # gripper in the table
+    result = plan_transfer(cell, "left", TCP_T_TOOL, blocked, Q_GOAL, q_other, PROPOSED, opening=OPENING)
+    assert isinstance(result, TransferFailure) and result.reason == "invalid_start"
+    result = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, blocked, q_other, PROPOSED, opening=OPENING)
+    assert isinstance(result, TransferFailure) and result.reason == "invalid_goal"
+    tight = CableConstraints(accumulation_max_deg=1.0, w_theta_deg=60.0, cable_collision=False)
+    result = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, tight, time_limit=0.5, opening=OPENING)
+    assert isinstance(result, (TransferFailure, TransferPath))
+    if isinstance(result, TransferFailure):
+        assert result.reason == "timeout"
+    else:
+        assert result.gamma_deg.max() <= 1.0
