@@ -1,0 +1,118 @@
+"""State-validity throughput: the naive per-state mesh loop against tetherplan's batched checks.
+
+All rows use the same random left-arm configurations with the tool held (the right arm at
+home), and check the same bodies: both arms, grippers, frame, table, tool and cable.
+
+  naive       pin.computeCollisions on the full collision meshes, one configuration at a time
+  collision   tetherplan's batch: convex hulls, SRDF-pruned pairs, broad phase, one C++ call
+  full state  collision + cable length + bending (what the StateValidityChecker answers)
+  edges       the MotionValidator on random RRT-sized edges (dense states, accumulation)
+
+    python scripts/bench_validity.py [--states 10000] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import coal
+import numpy as np
+import pinocchio as pin
+import trimesh
+
+from tetherplan.geometry import invert, make_transform
+from tetherplan.held_tool import CableConstraints, HeldToolEvaluator
+from tetherplan.transfer import RRT_RANGE
+from tetherplan.workcell import WorkCell
+
+TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
+
+
+def _bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
+    bvh = coal.BVHModelOBBRSS()
+    verts = coal.StdVec_Vec3s()
+    verts.extend(list(np.asarray(mesh.vertices, dtype=float)))
+    tris = coal.StdVec_Triangle()
+    tris.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in mesh.faces])
+    bvh.beginModel(len(mesh.faces), len(mesh.vertices))
+    bvh.addSubModel(verts, tris)
+    bvh.endModel()
+    return bvh
+
+
+def naive_geometry(cell: WorkCell, prepared) -> pin.GeometryModel:
+    """The prepared query's geometry with every hull replaced by the full mesh."""
+    geom = prepared.geom.copy()
+    urdf = cell.robot.build_geometry()
+    meshes = {cell.robot.model.frames[o.parentFrame].name: o.geometry for o in urdf.geometryObjects}
+    tool = _bvh(trimesh.load(cell.scene.tool_mesh, force="mesh"))
+    for gid, body in cell.collision.body.items():
+        if body in meshes:
+            geom.geometryObjects[gid].geometry = meshes[body]
+        elif body == "tool":
+            geom.geometryObjects[gid].geometry = tool
+    return geom, urdf
+
+
+def median_rate(fn, count: int, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return count / float(np.median(times))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--states", type=int, default=10000)
+    parser.add_argument("--edges", type=int, default=500)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+
+    cell = WorkCell.from_file()
+    q_right = cell.robot.arm_q(cell.robot.q_home, "right")
+    ev = HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_right, CableConstraints(), opening=0.032)
+    rng = np.random.default_rng(0)
+    lower, upper = cell.robot.limits("left")
+    q_arm = rng.uniform(lower, upper, (args.states, 6))
+    Q = ev.full(q_arm)
+    cable_q, _ = ev.checker.cable_q(ev.checker.tool_poses(Q)[:, :3, 3])
+    Qx = np.hstack([Q, cable_q])
+
+    naive, urdf = naive_geometry(cell, ev.checker)
+    model = cell.collision.model
+    data, gdata = model.createData(), pin.GeometryData(naive)
+
+    def run_naive():
+        return [pin.computeCollisions(model, data, naive, gdata, q, True) for q in Qx]
+
+    naive_free = ~np.array(run_naive())
+    batch_free = ev.checker.check(Q)
+    rows = [("naive mesh loop", median_rate(run_naive, len(Q), 1))]
+    rows.append(("collision batch", median_rate(lambda: ev.checker.check(Q), len(Q), args.repeats)))
+    rows.append(("full state", median_rate(lambda: ev.states_valid(q_arm), len(Q), args.repeats)))
+
+    starts = rng.uniform(lower, upper, (args.edges, 6))
+    steps = rng.normal(size=(args.edges, 6))
+    ends = np.clip(starts + RRT_RANGE * steps / np.linalg.norm(steps, axis=1, keepdims=True), lower, upper)
+    states = sum(len(ev.densify(a, b)[0]) - 1 for a, b in zip(starts, ends))
+
+    def run_edges():
+        for a, b in zip(starts, ends):
+            ev.edge(a, b)
+
+    edge_rate = median_rate(run_edges, args.edges, args.repeats)
+    base = rows[0][1]
+    print(f"{args.states} random held-tool states (left arm moving), median of {args.repeats} runs, one core")
+    print(f"{'check':<22}{'states/s':>12}{'us/state':>10}{'vs naive':>10}")
+    for name, rate in rows:
+        print(f"{name:<22}{rate:>12,.0f}{1e6 / rate:>10.1f}{rate / base:>9.1f}x")
+    print(f"{'motion validation':<22}{edge_rate * states / args.edges:>12,.0f}{'':>10}{'':>10}  ({edge_rate:,.0f} edges/s, {states / args.edges:.1f} states/edge)")
+    agree = np.mean(naive_free == batch_free)
+    print(f"free: naive {naive_free.mean():.3f}, hulls {batch_free.mean():.3f}; verdicts agree on {agree:.3f} (hulls are conservative)")
+
+
+if __name__ == "__main__":
+    main()
