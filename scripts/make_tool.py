@@ -29,22 +29,23 @@ def _cylinder(radius: float, z0: float, z1: float) -> trimesh.Trimesh:
     return mesh
 
 
-def parts() -> dict[str, trimesh.Trimesh]:
+def primitives() -> tuple[trimesh.Trimesh, trimesh.Trimesh, trimesh.Trimesh]:
     body = _cylinder(BODY_RADIUS, -BODY_LENGTH, 0.0)
     nose = _cylinder(NOSE_RADIUS, -BODY_LENGTH - NOSE_LENGTH, -BODY_LENGTH + 0.001)
     handle = trimesh.creation.box(extents=HANDLE_SIZE)
     handle.apply_translation(HANDLE_CENTER)
-    return {"body": trimesh.util.concatenate([body, nose]).convex_hull, "handle": handle, "_nose": nose, "_body": body}
+    return body, nose, handle
 
 
 def main() -> None:
-    p = parts()
-    tool = trimesh.boolean.union([p["_body"], p["_nose"], p["handle"]], engine="manifold")
+    body, nose, handle = primitives()
+    tool = trimesh.boolean.union([body, nose, handle], engine="manifold")
     assert tool.is_watertight and tool.is_volume, "tool union is not watertight"
     OUT.mkdir(parents=True, exist_ok=True)
     tool.export(OUT / "tool.stl")
-    for name in ("body", "handle"):
-        p[name].export(OUT / f"tool_{name}.stl")
+    # Collision parts are convex: the body with its nose as one hull, and the handle box.
+    trimesh.util.concatenate([body, nose]).convex_hull.export(OUT / "tool_body.stl")
+    handle.export(OUT / "tool_handle.stl")
     extent = np.ptp(tool.vertices, axis=0)
     print(f"wrote {OUT}/tool*.stl; extents {np.round(extent, 3)} m, volume {tool.volume * 1e6:.0f} cm^3")
 

@@ -99,3 +99,14 @@ def test_start_accumulators_carry_in():
     assert carried[0] == pytest.approx(35.0)
     assert carried[-1] == pytest.approx(30.0 + 20.0 + 5.0)
     assert base[-1] == pytest.approx(20.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"bending_max_deg": 0.0}, {"bending_max_deg": 200.0}, {"accumulation_max_deg": -5.0}, {"w_theta_deg": float("nan")}]
+)
+def test_thresholds_out_of_range_are_named(kwargs):
+    from tetherplan import CableConstraints, ConfigError
+
+    name = next(iter(kwargs))
+    with pytest.raises(ConfigError, match=name):
+        CableConstraints(**kwargs)

@@ -26,7 +26,6 @@ import trimesh
 from .geometry import se3
 from .robot import ARMS, RobotModel
 
-GRIPPER_LINKS = ("gripper_palm", "finger_a", "finger_b")
 FINGERS = ("finger_a", "finger_b")
 TOOL_PREFIX = "tool_"
 CABLE_PREFIX = "cable_"
@@ -159,13 +158,15 @@ class CollisionChecker:
             return False
         if not (self._is_moving(ba, query) or self._is_moving(bb, query)):
             return False
-        if kinds & {"tool", "cable"}:
-            if not query.has_tool or (not query.cable and "cable" in kinds) or kinds == {"tool", "cable"}:
-                return False
-            other = (kinds - {"tool", "cable"} or {None}).pop()
-            if "tool" in kinds and other is not None and any(other == f"{arm}_{f}" for arm in query.touching for f in FINGERS):
-                return False
-        return True
+        return self._tool_pair_allowed(kinds, query) if kinds & {"tool", "cable"} else True
+
+    @staticmethod
+    def _tool_pair_allowed(kinds: set, query: CollisionQuery) -> bool:
+        """The tool touches its cable and the fingers that hold it; nothing else is exempt."""
+        if not query.has_tool or kinds == {"tool", "cable"} or ("cable" in kinds and not query.cable):
+            return False
+        touching = {f"{arm}_{finger}" for arm in query.touching for finger in FINGERS}
+        return not ("tool" in kinds and kinds & touching)
 
     def pairs_for(self, query: CollisionQuery) -> list[tuple[int, int]]:
         n = len(self.geom.geometryObjects)

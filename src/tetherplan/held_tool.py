@@ -14,6 +14,7 @@ import numpy as np
 
 from .cable import MAX_STEP_DEG, AccumulationRegion, accumulate, bending_angle, gamma, max_step_deg
 from .collision import CollisionQuery
+from .errors import ConfigError
 from .geometry import invert
 from .workcell import WorkCell
 
@@ -31,6 +32,17 @@ class CableConstraints:
     w_theta_deg: float = 45.0
     w_phi_deg: float = 45.0
     cable_collision: bool = True
+
+    def __post_init__(self):
+        for name, low, high in (
+            ("bending_max_deg", 0.0, 180.0),
+            ("accumulation_max_deg", 0.0, np.inf),
+            ("w_theta_deg", 0.0, 180.0),
+            ("w_phi_deg", 0.0, 180.0),
+        ):
+            value = getattr(self, name)
+            if not low < value <= high:  # NaN fails every comparison
+                raise ConfigError(f"{name}: {value} is out of range ({low:g}, {high:g}]")
 
     @classmethod
     def off(cls) -> "CableConstraints":
