@@ -242,10 +242,14 @@ class PreparedChecker:
             out[:, 7 * k + 3 : 7 * k + 7] = quat
         return out, length
 
-    def check(self, Q: np.ndarray) -> np.ndarray:
-        """True where a configuration is free of collision (cable and its length included)."""
+    def check(self, Q: np.ndarray, p_c: np.ndarray | None = None) -> np.ndarray:
+        """True where a configuration is free of collision (cable and its length included).
+
+        ``p_c``: the connection points (N,3) when the caller has already computed the tool poses.
+        """
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        p_c = self.tool_poses(Q)[:, :3, 3]
+        if p_c is None:
+            p_c = self.tool_poses(Q)[:, :3, 3]
         cable, length = self.cable_q(p_c)
         Qx = np.ascontiguousarray(np.hstack([Q, cable]).T)
         collide = pin.computeCollisionsInParallel(1, self.pool, Qx, True, False)

@@ -102,9 +102,13 @@ class HeldToolEvaluator:
         Q[:, self.robot.arms[self.arm].q_slice] = q_arm
         return Q
 
-    def cable(self, q_arm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def tool_poses(self, q_arm: np.ndarray) -> np.ndarray:
+        return self.robot.tcp_poses_batch(self.arm, np.atleast_2d(q_arm)) @ self.tcp_T_tool
+
+    def cable(self, q_arm: np.ndarray, world_T_tool: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Cable directions b in the tool frame (N,3) and bending angles theta (N,) in degrees."""
-        world_T_tool = self.robot.tcp_poses_batch(self.arm, np.atleast_2d(q_arm)) @ self.tcp_T_tool
+        if world_T_tool is None:
+            world_T_tool = self.tool_poses(q_arm)
         beta = self.anchor - world_T_tool[:, :3, 3]
         R = world_T_tool[:, :3, :3]
         b = np.einsum("nji,nj->ni", R, beta)
@@ -114,27 +118,31 @@ class HeldToolEvaluator:
     def states_valid(self, q_arm: np.ndarray) -> np.ndarray:
         """Collision-free (tool, cable, its length) and, if enabled, within the bending threshold."""
         q_arm = np.atleast_2d(q_arm)
-        ok = self.checker.check(self.full(q_arm))
+        world_T_tool = self.tool_poses(q_arm)
+        ok = self.checker.check(self.full(q_arm), world_T_tool[:, :3, 3])
         if self.constraints.bending:
-            ok &= self.cable(q_arm)[1] <= self.constraints.bending_max_deg
+            ok &= self.cable(q_arm, world_T_tool)[1] <= self.constraints.bending_max_deg
         return ok
 
-    def densify(self, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """States from q1 to q2 with joint steps <= JOINT_STEP and cable turns <= MAX_STEP_DEG."""
+    def densify(self, q1: np.ndarray, q2: np.ndarray):
+        """States from q1 to q2 with joint steps <= JOINT_STEP and cable turns <= MAX_STEP_DEG.
+
+        Returns the states (M,6), their tool poses, cable directions and bending angles.
+        """
         n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / JOINT_STEP)))
         for _ in range(6):
-            s = np.linspace(0.0, 1.0, n + 1)[:, None]
-            Q = q1 + s * (q2 - q1)
-            b, theta = self.cable(Q)
+            Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
+            world_T_tool = self.tool_poses(Q)
+            b, theta = self.cable(Q, world_T_tool)
             step = max_step_deg(b)
             if step <= MAX_STEP_DEG:
                 break
             n = int(np.ceil(n * step / MAX_STEP_DEG * 1.1))
-        return Q, b, theta
+        return Q, world_T_tool, b, theta
 
     def edge(self, q1: np.ndarray, q2: np.ndarray, start=(0.0, 0.0), check_collision: bool = True) -> EdgeResult:
         """Evaluate the straight joint motion q1 -> q2 with accumulators carried in from q1."""
-        Q, b, theta = self.densify(np.asarray(q1, float), np.asarray(q2, float))
+        Q, world_T_tool, b, theta = self.densify(np.asarray(q1, float), np.asarray(q2, float))
         a_theta, a_phi = accumulate(b, self.region, start)
         c = self.constraints
         valid = True
@@ -143,5 +151,7 @@ class HeldToolEvaluator:
         if c.accumulation:
             valid &= bool(np.all(gamma(a_theta, a_phi) <= c.accumulation_max_deg))
         # The cable test is cheap numpy; the collision batch runs only for edges that pass it.
-        free = bool(np.all(self.checker.check(self.full(Q[1:])))) if check_collision and valid else None
+        free = None
+        if check_collision and valid:
+            free = bool(np.all(self.checker.check(self.full(Q[1:]), world_T_tool[1:, :3, 3])))
         return EdgeResult(Q, theta, a_theta, a_phi, free, valid and free is not False)
