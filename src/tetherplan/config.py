@@ -52,7 +52,11 @@ POSE_SCHEMA = {
     "additionalProperties": False,
     "not": {"required": ["rpy_deg", "quat_wxyz"]},
 }
-_PER_ARM = lambda schema: _obj({"left": schema, "right": schema})  # noqa: E731
+
+
+def _PER_ARM(schema: dict) -> dict:
+    return _obj({"left": schema, "right": schema})
+
 
 SCENE_SCHEMA = _obj(
     {

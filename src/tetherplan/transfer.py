@@ -10,6 +10,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from .cable import gamma
 from .held_tool import CableConstraints, HeldToolEvaluator
 from .ompl_plugins import CableMotionValidator, CableValidityChecker, joints_of, make_space, set_state
 from .workcell import WorkCell
@@ -47,19 +48,17 @@ class TransferFailure:
 
 def evaluate_path(evaluator: HeldToolEvaluator, waypoints: np.ndarray, start=(0.0, 0.0)) -> TransferPath:
     """Densify a coarse path (>= 2 waypoints) and recompute theta and the accumulators along it."""
-    parts, a = [], start
+    edges, a = [], start
     for q1, q2 in zip(waypoints[:-1], waypoints[1:]):
-        e = evaluator.edge(q1, q2, a, check_collision=False)
-        a = (e.a_theta[-1], e.a_phi[-1])
-        parts.append(e if not parts else _drop_first(e))
-    cat = lambda attr: np.concatenate([getattr(p, attr) for p in parts])  # noqa: E731
-    a_theta, a_phi = cat("a_theta"), cat("a_phi")
-    return TransferPath(cat("q"), cat("theta_deg"), np.abs(a_theta) + np.abs(a_phi), a_theta, a_phi, 0.0)
+        edges.append(evaluator.edge(q1, q2, a, check_collision=False))
+        a = (edges[-1].a_theta[-1], edges[-1].a_phi[-1])
 
+    def joined(attr: str) -> np.ndarray:
+        # Each edge starts where the previous one ended: keep that shared state once.
+        return np.concatenate([getattr(e, attr)[k > 0 :] for k, e in enumerate(edges)])
 
-def _drop_first(e):
-    e.q, e.theta_deg, e.a_theta, e.a_phi = e.q[1:], e.theta_deg[1:], e.a_theta[1:], e.a_phi[1:]
-    return e
+    a_theta, a_phi = joined("a_theta"), joined("a_phi")
+    return TransferPath(joined("q"), joined("theta_deg"), gamma(a_theta, a_phi), a_theta, a_phi, 0.0)
 
 
 def plan_transfer(
