@@ -8,6 +8,8 @@ accumulators along an edge.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,6 +98,22 @@ class HeldToolEvaluator:
         hand = invert(self.tcp_T_tool)[:3, 3]  # the TCP in the tool frame: p_c -> TCP
         self.region = AccumulationRegion.from_hand(hand, constraints.w_theta_deg, constraints.w_phi_deg)
         self.anchor = cell.anchor
+
+    @property
+    def carries_accumulation(self) -> bool:
+        return self.constraints.accumulation
+
+    def relaxed(self) -> "HeldToolEvaluator":
+        """The same evaluator without the accumulation constraint (for bidirectional search)."""
+        out = copy.copy(self)
+        out.constraints = dataclasses.replace(self.constraints, accumulation=False)
+        return out
+
+    def path_within_limits(self, path) -> bool:
+        c = self.constraints
+        return (not c.bending or path.theta_deg.max() <= c.bending_max_deg) and (
+            not c.accumulation or path.gamma_deg.max() <= c.accumulation_max_deg
+        )
 
     def full(self, q_arm: np.ndarray) -> np.ndarray:
         Q = np.tile(self.q_full, (len(q_arm), 1))

@@ -15,17 +15,19 @@ from .robot import RobotModel
 TWO_PI = 2.0 * np.pi
 
 
-_SHIFTS = TWO_PI * np.arange(-2, 3)[:, None]
+_SHIFTS = TWO_PI * np.arange(-2, 3)[None, :, None]
 
 
-def _nearest_in_limits(q: np.ndarray, seed: np.ndarray, lower: np.ndarray, upper: np.ndarray):
-    """Per joint, the 2*pi-equivalent of q nearest the seed within [lower, upper], or None."""
-    candidates = q + _SHIFTS
+def _nearest_in_limits(q: np.ndarray, seed: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Per branch (K,6) and joint, the 2*pi-equivalent nearest the seed within the limits.
+
+    Branches with a joint that has no equivalent inside its limits are dropped.
+    """
+    candidates = q[:, None, :] + _SHIFTS  # (K,5,6)
     inside = (candidates >= lower) & (candidates <= upper)
-    if not np.all(inside.any(axis=0)):
-        return None
     cost = np.where(inside, np.abs(candidates - seed), np.inf)
-    return candidates[np.argmin(cost, axis=0), np.arange(q.size)]
+    best = np.take_along_axis(candidates, np.argmin(cost, axis=1)[:, None, :], axis=1)[:, 0, :]
+    return best[inside.any(axis=1).all(axis=1)]
 
 
 def solve_ik(robot: RobotModel, arm: str, world_T_tcp: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray:
@@ -33,14 +35,9 @@ def solve_ik(robot: RobotModel, arm: str, world_T_tcp: np.ndarray, seed: np.ndar
     lower, upper = robot.limits(arm)
     seed = robot.arm_q(robot.q_home, arm) if seed is None else np.asarray(seed, dtype=float)
     base_T_tool0 = np.ascontiguousarray(robot.base_T_tool0(arm, np.asarray(world_T_tcp, dtype=float)))
-    solutions = []
-    for q in ur_analytic_ik.ur3.inverse_kinematics(base_T_tool0):
-        if not np.all(np.isfinite(q)):
-            continue
-        q = _nearest_in_limits(np.asarray(q), seed, lower, upper)
-        if q is not None and not any(np.allclose(q, s, atol=1e-9) for s in solutions):
-            solutions.append(q)
-    if not solutions:
-        return np.zeros((0, 6))
-    solutions = np.array(solutions)
+    raw = np.array(ur_analytic_ik.ur3.inverse_kinematics(base_T_tool0)).reshape(-1, 6)
+    solutions = _nearest_in_limits(raw[np.all(np.isfinite(raw), axis=1)], seed, lower, upper)
+    # Branches that coincide (at singularities) are one solution.
+    same = np.abs(solutions[:, None, :] - solutions[None, :, :]).max(axis=2) < 1e-9
+    solutions = solutions[~np.triu(same, 1).any(axis=0)]
     return solutions[np.argsort(np.linalg.norm(solutions - seed, axis=1), kind="stable")]

@@ -18,6 +18,7 @@ from .workcell import WorkCell
 ou.setLogLevel(ou.LOG_WARN)
 RRT_RANGE = 0.6  # rad: joint-space step of one RRT extension
 GOAL_BIAS = 0.2
+CONNECT_SHARE = 0.4  # of a held-tool motion's budget given to the bidirectional attempt
 
 
 @dataclass
@@ -81,6 +82,12 @@ def plan_transfer(
     """
     t0 = time.perf_counter()
     evaluator = HeldToolEvaluator(cell, arm, tcp_T_tool, q_other, constraints, opening)
+    return plan_motion(evaluator, q_start, q_goal, start_accumulators, seed, time_limit, t0)
+
+
+def plan_motion(evaluator, q_start, q_goal, start_accumulators=(0.0, 0.0), seed=0, time_limit=10.0, t0=None):
+    """Plan one arm's motion for any evaluator (held tool or transit): straight if valid, else RRT."""
+    t0 = time.perf_counter() if t0 is None else t0
     q_start, q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
     for name, q in (("invalid_start", q_start), ("invalid_goal", q_goal)):
         if not evaluator.states_valid(q[None])[0]:
@@ -89,9 +96,22 @@ def plan_transfer(
     if direct.valid:
         path = evaluate_path(evaluator, np.array([q_start, q_goal]), start_accumulators)
         path.planning_time_s = time.perf_counter() - t0
-        path.stats = {"edges": 1, "states": len(direct.q) - 1, "tree_vertices": 0}
+        path.stats = {"planner": "straight", "edges": 1, "states": len(direct.q) - 1, "tree_vertices": 0}
         return path
-    return _rrt(evaluator, q_start, q_goal, start_accumulators, seed, time_limit, t0)
+    deadline = t0 + time_limit
+    carries = getattr(evaluator, "carries_accumulation", False)
+    # Bidirectional search cannot carry Gamma from the start, so with the accumulation
+    # constraint on it searches without it and its whole path is then re-validated; only
+    # when that fails does the unidirectional RRT, which carries Gamma, take over.
+    share = CONNECT_SHARE if carries else 1.0
+    relaxed = evaluator.relaxed() if carries else evaluator
+    path = _search(relaxed, evaluator, q_start, q_goal, start_accumulators, seed, t0 + share * time_limit, "RRTConnect")
+    if path is None and carries:
+        path = _search(evaluator, evaluator, q_start, q_goal, start_accumulators, seed, deadline, "RRT")
+    if path is None:
+        return TransferFailure("timeout", time.perf_counter() - t0, f"no path within {time_limit:.1f} s")
+    path.planning_time_s = time.perf_counter() - t0
+    return path
 
 
 def _seed_ompl(seed: int) -> None:
@@ -114,7 +134,7 @@ class RRTProblem:
     checker: CableValidityChecker
     validator: CableMotionValidator
     pdef: ob.ProblemDefinition
-    planner: og.RRT
+    planner: og.RRT | og.RRTConnect
 
     def tree(self) -> ob.PlannerData:
         data = ob.PlannerData(self.si)
@@ -122,8 +142,12 @@ class RRTProblem:
         return data
 
 
-def setup_rrt(evaluator: HeldToolEvaluator, q_start, q_goal, start_acc=(0.0, 0.0), seed: int = 0) -> RRTProblem:
-    """Unidirectional RRT over the arm's joints with the cable plugins installed."""
+def setup_rrt(evaluator, q_start, q_goal, start_acc=(0.0, 0.0), seed: int = 0, planner_name: str = "RRT") -> RRTProblem:
+    """An OMPL planner over the arm's joints with the cable plugins installed.
+
+    ``RRT`` (unidirectional) carries the accumulators from the start along every edge;
+    ``RRTConnect`` grows a tree from the goal too, so its metadata means nothing there.
+    """
     _seed_ompl(seed)
     space = make_space(*evaluator.robot.limits(evaluator.arm))
     si = ob.SpaceInformation(space)
@@ -137,24 +161,33 @@ def setup_rrt(evaluator: HeldToolEvaluator, q_start, q_goal, start_acc=(0.0, 0.0
     set_state(goal, q_goal)
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(start, goal, 1e-6)
-    planner = og.RRT(si)
+    planner = og.RRT(si) if planner_name == "RRT" else og.RRTConnect(si)
     planner.setRange(RRT_RANGE)
-    planner.setGoalBias(GOAL_BIAS)
+    if planner_name == "RRT":
+        planner.setGoalBias(GOAL_BIAS)
     planner.setProblemDefinition(pdef)
     planner.setup()
     return RRTProblem(space, si, checker, validator, pdef, planner)
 
 
-def _rrt(evaluator, q_start, q_goal, start_acc, seed, time_limit, t0):
-    problem = setup_rrt(evaluator, q_start, q_goal, start_acc, seed)
-    remaining = max(time_limit - (time.perf_counter() - t0), 1e-3)
-    problem.planner.solve(remaining)
+def _search(search_evaluator, evaluator, q_start, q_goal, start_acc, seed, deadline, planner_name):
+    """One OMPL search, shortcut, then dense re-validation with the full constraints."""
+    problem = setup_rrt(search_evaluator, q_start, q_goal, start_acc, seed, planner_name)
+    problem.planner.solve(max(deadline - time.perf_counter(), 1e-3))
     if not problem.pdef.hasExactSolution():
-        return TransferFailure("timeout", time.perf_counter() - t0, f"no path within {time_limit:.1f} s")
+        return None
     solution = problem.pdef.getSolutionPath()
-    waypoints = np.array([joints_of(solution.getState(k)) for k in range(solution.getStateCount())])
-    path = evaluate_path(evaluator, waypoints, start_acc)
-    path.planning_time_s = time.perf_counter() - t0
+    raw = _waypoints(solution)
+    og.PathSimplifier(problem.si).reduceVertices(solution)
     v = problem.validator
-    path.stats = {"edges": v.edges, "states": v.states, "tree_vertices": problem.tree().numVertices()}
-    return path
+    stats = {"planner": planner_name, "edges": v.edges, "states": v.states, "tree_vertices": problem.tree().numVertices()}
+    for waypoints in (_waypoints(solution), raw):
+        path = evaluate_path(evaluator, waypoints, start_acc)
+        if evaluator.path_within_limits(path):
+            path.stats = stats
+            return path
+    return None
+
+
+def _waypoints(path: og.PathGeometric) -> np.ndarray:
+    return np.array([joints_of(path.getState(k)) for k in range(path.getStateCount())])

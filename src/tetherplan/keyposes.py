@@ -1,0 +1,81 @@
+"""Key poses of the tool and the arm configurations that realise them with each grasp.
+
+A node is (arm, grasp, key pose) with a collision-free IK configuration at the pose and a
+collision-free pre-pose ``APPROACH`` metres back along the gripper axis (where approach and
+depart motions start or end).  In constrained mode a key pose whose cable bends past the
+threshold has no nodes at all: bending depends only on the tool's pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cable import bending_angle
+from .collision import CollisionQuery
+from .grasps import Grasp
+from .ik import solve_ik
+from .workcell import WorkCell
+
+APPROACH = 0.06  # m along the gripper axis: approach and depart lengths (>= 5 cm)
+MAX_PRE_JUMP = 0.8  # rad: a pre-pose further than this in joint space is another IK branch
+
+
+@dataclass(frozen=True)
+class KeyPose:
+    name: str
+    kind: str  # start | handover | goal
+    world_T_tool: np.ndarray
+
+
+@dataclass(frozen=True)
+class Node:
+    arm: str
+    grasp: int
+    pose: int
+    q: np.ndarray  # the arm at the key pose
+    q_pre: np.ndarray  # the arm APPROACH back along its gripper axis
+
+
+def pose_bending_deg(cell: WorkCell, world_T_tool: np.ndarray) -> float:
+    """theta of the cable at a tool pose (Eq. 2)."""
+    return bending_angle(world_T_tool[:3, 2], cell.anchor - world_T_tool[:3, 3])
+
+
+def pre_pose(world_T_tcp: np.ndarray, distance: float = APPROACH) -> np.ndarray:
+    out = world_T_tcp.copy()
+    out[:3, 3] -= distance * world_T_tcp[:3, 2]
+    return out
+
+
+def arm_nodes(cell: WorkCell, grasps: list[Grasp], pose_index: int, pose: KeyPose, arm: str, cable: bool = True) -> dict[int, Node]:
+    """Every grasp of ``arm`` that realises ``pose``, the other arm at home, the tool at the pose."""
+    robot = cell.robot
+    seed = robot.arm_q(robot.q_home, arm)
+    candidates = []  # (grasp, q, q_pre)
+    for gid, grasp in enumerate(grasps):
+        world_T_tcp = pose.world_T_tool @ np.linalg.inv(grasp.tcp_T_tool)
+        for q in solve_ik(robot, arm, world_T_tcp, seed)[:4]:
+            pre = solve_ik(robot, arm, pre_pose(world_T_tcp), q)
+            if len(pre) and np.max(np.abs(pre[0] - q)) <= MAX_PRE_JUMP:
+                candidates.append((gid, q, pre[0]))
+    if not candidates:
+        return {}
+    nodes: dict[int, Node] = {}
+    by_opening: dict[float, list[int]] = {}
+    for k, (gid, _, _) in enumerate(candidates):
+        by_opening.setdefault(round(grasps[gid].opening, 4), []).append(k)
+    for opening, ks in by_opening.items():
+        query = CollisionQuery(world_T_tool=pose.world_T_tool, openings={arm: opening}, touching=frozenset({arm}), moving=frozenset({arm}), cable=cable)
+        checker = cell.prepare(query)
+        full = np.tile(robot.q_home, (2 * len(ks), 1))
+        sl = robot.arms[arm].q_slice
+        full[: len(ks), sl] = [candidates[k][1] for k in ks]
+        full[len(ks) :, sl] = [candidates[k][2] for k in ks]
+        ok = checker.check(full)
+        for i, k in enumerate(ks):
+            gid, q, q_pre = candidates[k]
+            if ok[i] and ok[len(ks) + i] and gid not in nodes:
+                nodes[gid] = Node(arm, gid, pose_index, q, q_pre)
+    return nodes

@@ -1,0 +1,170 @@
+"""The regrasp manipulation planner: task -> key poses -> regrasp graph -> motions -> plan.
+
+For each goal in turn: compute the nodes (IK-feasible, collision-free grasps) at the current
+pose, the handover poses and the goal; search the regrasp graph for the fewest key poses;
+plan the motion sequence; when a motion fails, remove the graph element it names and search
+again, until the task's time limit.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .collision import CollisionQuery
+from .errors import ConfigError, UnreachableError
+from .evaluation import fill_cable_state, label
+from .grasps import load_grasps
+from .held_tool import CableConstraints
+from .keyposes import KeyPose, arm_nodes, pose_bending_deg
+from .plan import Plan
+from .regrasp import NoSequence, RegraspGraph
+from .robot import ARMS
+from .sequence import MotionFailure, SequenceBuilder
+from .tasks import Task
+from .workcell import WorkCell
+
+MODES = ("proposed", "unconstrained")
+
+
+@dataclass
+class LegReport:
+    key_poses: list[str]
+    attempts: int
+
+
+class Planner:
+    def __init__(self, cell: WorkCell, task: Task, mode: str = "proposed"):
+        if mode not in MODES:
+            raise ConfigError(f"unknown mode {mode!r}: use one of {', '.join(MODES)}")
+        self.cell, self.task, self.mode = cell, task, mode
+        self.constraints: CableConstraints = task.constraints if mode == "proposed" else task.unconstrained()
+        self.grasps = load_grasps(cell)
+        self._nodes: dict = {}
+
+    # -- key poses ---------------------------------------------------------------------
+    def _pose_ok(self, pose: KeyPose) -> bool:
+        c = self.constraints
+        return not c.bending or pose_bending_deg(self.cell, pose.world_T_tool) <= c.bending_max_deg
+
+    def nodes_at(self, pose: KeyPose, arm: str) -> dict:
+        key = (pose.name, arm)
+        if key not in self._nodes:
+            self._nodes[key] = arm_nodes(self.cell, self.grasps, 0, pose, arm, self.constraints.cable_collision) if self._pose_ok(pose) else {}
+        return self._nodes[key]
+
+    def check_goals(self) -> None:
+        """Reject goals that no plan can reach: over the bending threshold, or no grasp of the place arm."""
+        for name, T in zip(self.task.goal_names, self.task.goals):
+            pose = KeyPose(name, "goal", T)
+            theta = pose_bending_deg(self.cell, T)
+            if self.constraints.bending and theta > self.constraints.bending_max_deg:
+                raise ConfigError(
+                    f"{name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
+                )
+            if not self.nodes_at(pose, self.task.place_arm):
+                raise UnreachableError(f"{name}: the {self.task.place_arm} arm has no collision-free grasp there")
+
+    # -- one leg -------------------------------------------------------------------------
+    def _leg_graph(self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> tuple[RegraspGraph, list[KeyPose]]:
+        handovers = [KeyPose(f"handover{k}", "handover", T) for k, T in enumerate(self.task.handovers, 1)]
+        poses = [start, *handovers, goal]
+        nodes = {}
+        for p, pose in enumerate(poses):
+            for arm in ARMS:
+                found = self.nodes_at(pose, arm)
+                nodes[(arm, p)] = {g: n.__class__(n.arm, n.grasp, p, n.q, n.q_pre) for g, n in found.items()}
+        picks = [pick_arm] if pick_arm else list(ARMS)
+        graph = RegraspGraph(poses, nodes, self.grasps, picks, self.task.place_arm, seed)
+        return graph, poses
+
+    def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm, seed) -> LegReport:
+        graph, poses = self._leg_graph(start, goal, pick_arm, seed)
+        attempts = 0
+        while True:
+            keys = graph.search()
+            attempts += 1
+            clash = self._clashing_handover(graph, keys)
+            if clash:
+                graph.remove(*clash)
+                continue
+            saved = (builder.q.copy(), builder.resting.copy(), builder.holding, builder.grasp, builder.acc, dict(builder.openings), len(builder.segments))
+            try:
+                builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1)
+                names = [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
+                return LegReport(names, attempts)
+            except MotionFailure as failure:
+                builder.q, builder.resting, builder.holding, builder.grasp, builder.acc, builder.openings, n = saved
+                del builder.segments[n:]
+                graph.remove(*failure.element)
+
+    def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:
+        """The first handover of the chain whose two arms collide at the pose or the taker's pre-pose."""
+        robot, stroke = self.cell.robot, self.cell.scene.gripper_stroke
+        for ka, kb in zip(keys, keys[1:]):
+            if ka[0] == kb[0]:
+                continue
+            na, nb = graph.node(ka), graph.node(kb)
+            grasp_a, grasp_b = self.grasps[na.grasp], self.grasps[nb.grasp]
+            query = CollisionQuery(
+                holding=na.arm,
+                tcp_T_tool=grasp_a.tcp_T_tool,
+                openings={na.arm: grasp_a.width, nb.arm: min(grasp_b.opening, stroke)},
+                touching=frozenset({na.arm, nb.arm}),
+                cable=self.constraints.cable_collision,
+            )
+            Q = np.array([robot.full_q(**{f"q_{na.arm}": na.q, f"q_{nb.arm}": q_b}) for q_b in (nb.q, nb.q_pre)])
+            if not self.cell.prepare(query).check(Q).all():
+                return (ka, kb)
+        return None
+
+    # -- the task ------------------------------------------------------------------------
+    def plan(self, seed: int | None = None, time_limit: float | None = None) -> Plan:
+        seed = self.task.seed if seed is None else seed
+        time_limit = self.task.time_limit_s if time_limit is None else time_limit
+        t0 = time.perf_counter()
+        self.check_goals()
+        builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, seed, t0 + time_limit, self.task.motion_time_limit_s)
+        chain: list[str] = []
+        current, pick_arm = KeyPose("start", "start", self.task.start), self.task.pick_arm
+        try:
+            for i, (name, T) in enumerate(zip(self.task.goal_names, self.task.goals), 1):
+                goal = KeyPose(name, "goal", T)
+                report = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i)
+                chain += report.key_poses if not chain else report.key_poses[1:]
+                current, pick_arm = goal, None
+            chain.append("home")
+        except (NoSequence, TimeoutError):
+            return self._plan_file([], "no_solution", time.perf_counter() - t0, seed, chain)
+        fill_cable_state(self.cell, builder.segments, self.task.start, (self.constraints.w_theta_deg, self.constraints.w_phi_deg))
+        thresholds = self.thresholds()
+        max_theta = max(float(s.theta_deg.max()) for s in builder.segments)
+        max_gamma = max(float(s.gamma_deg.max()) for s in builder.segments)
+        status = label(max_theta, max_gamma, thresholds)
+        return self._plan_file(builder.segments, status, time.perf_counter() - t0, seed, chain)
+
+    def thresholds(self) -> dict:
+        c = self.task.constraints
+        return {"bending_deg": c.bending_max_deg, "accumulation_deg": c.accumulation_max_deg, "region_half_width_deg": c.w_theta_deg, "region_polar_margin_deg": c.w_phi_deg}
+
+    def _plan_file(self, segments, status, elapsed, seed, chain) -> Plan:
+        return Plan(
+            task=self.task.source,
+            mode=self.mode,
+            seed=int(seed),
+            status=status,
+            planning_time_s=elapsed,
+            anchor=np.asarray(self.cell.anchor),
+            thresholds=self.thresholds(),
+            segments=segments,
+            key_poses=chain,
+        )
+
+
+def plan_task(task: Task, mode: str = "proposed", seed: int | None = None, time_limit: float | None = None, cell: WorkCell | None = None) -> Plan:
+    """Plan a task end to end and return the plan (its status says whether it succeeded)."""
+    if cell is None:
+        cell = WorkCell.from_file(task.scene) if task.scene else WorkCell.from_file()
+    return Planner(cell, task, mode).plan(seed, time_limit)
