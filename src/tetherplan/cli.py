@@ -1,25 +1,91 @@
-"""The ``tetherplan`` command line.  Bad input ends in one line on stderr and exit code 2."""
+"""The ``tetherplan`` command line.
+
+Exit codes: 0 a plan was written (whatever its label) or a check passed, 1 no plan was found
+or a check disagrees, 2 bad input (one line on stderr, no traceback, no output file).
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
-from .errors import TetherplanError
+from .errors import ConfigError, TetherplanError
+
+
+def _goal_ids(text: str) -> list[int]:
+    try:
+        ids = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise ConfigError(f"--goal: {text!r} is not a goal number or a comma-separated list of them") from None
+    return ids
+
+
+def _load_task(args):
+    from .tasks import load_task, task_for_goals
+
+    if args.task:
+        return load_task(args.task)
+    return task_for_goals(_goal_ids(args.goal))
+
+
+def _positive(name: str, value, integer: bool = False):
+    if value is not None and (value < 0 if integer else not value > 0):
+        raise ConfigError(f"{name}: {value} is out of range (must be {'>= 0' if integer else '> 0'})")
+    return value
+
+
+def _print_summary(plan, out: Path | None) -> None:
+    chain = " → ".join(plan.key_poses) if plan.key_poses else "(none)"
+    th = plan.thresholds
+    print(f"task {plan.task.get('name', '?')}  mode {plan.mode}  seed {plan.seed}")
+    print(f"key poses   {chain}")
+    print(
+        f"result      {plan.symbol} {plan.status}   max θ {plan.max_theta():.1f}° (θ_t {th['bending_deg']:g}°)"
+        f"   max Γ {plan.max_gamma():.1f}° (Γ_t {th['accumulation_deg']:g}°)   planning {plan.planning_time_s:.2f} s"
+    )
+    if out is not None:
+        print(f"plan        {len(plan.segments)} segments, {plan.waypoints()} waypoints → {out}")
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from .plan import write_plan
+    from .planner import plan_task
     from .workcell import WorkCell
 
+    _positive("--time-limit", args.time_limit)
+    _positive("--seed", args.seed, integer=True)
+    task = _load_task(args)
+    scene = args.scene or task.scene
+    cell = WorkCell.from_file(scene)
+    plan = plan_task(task, "unconstrained" if args.unconstrained else "proposed", args.seed, args.time_limit, cell)
+    out = Path(args.out)
+    write_plan(plan, out)
+    _print_summary(plan, out)
+    return 1 if plan.status == "no_solution" else 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .evaluation import verify
+    from .plan import read_plan
+    from .workcell import WorkCell
+
+    plan = read_plan(args.plan)
     cell = WorkCell.from_file(args.scene)
-    if not cell.is_free(cell.robot.q_home):
-        raise TetherplanError(f"{cell.scene.source}: the home configuration is in collision")
-    print(f"work cell loaded from {cell.scene.source}: 12 joints, {len(cell.collision.geom.geometryObjects)} collision bodies")
-    print(f"goal {args.goal}: regrasp planning is not available yet (see the planner issue)")
-    return 1
+    widths = (plan.thresholds.get("region_half_width_deg", 45.0), plan.thresholds.get("region_polar_margin_deg", 45.0))
+    v = verify(cell, plan, widths)
+    agrees = v.status == plan.status
+    print(f"{args.plan}: {v.waypoints} waypoints re-verified from the joints")
+    print(f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})")
+    print(f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm")
+    print(f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only")
+    ok = agrees and v.collisions == 0 and v.pose_error_m < 1e-6
+    if plan.mode == "proposed":
+        ok &= v.cable_collisions == 0
+    return 0 if ok else 1
 
 
-def _cmd_check_scene(args: argparse.Namespace) -> int:
+def _cmd_scene(args: argparse.Namespace) -> int:
     from .workcell import WorkCell
 
     cell = WorkCell.from_file(args.scene)
@@ -29,15 +95,25 @@ def _cmd_check_scene(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="tetherplan", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="tetherplan", description="Tethered-tool manipulation planning on a dual-arm UR3.")
     sub = parser.add_subparsers(dest="command", required=True)
-    plan = sub.add_parser("plan", help="plan a tool re-posing task")
-    plan.add_argument("--goal", default="3", help="goal pose number(s), e.g. 3 or 5,2")
-    plan.add_argument("--scene", default=None, help="scene YAML (default: config/scene.yaml)")
+    plan = sub.add_parser("plan", help="plan a tool re-posing task and write the plan file")
+    source = plan.add_mutually_exclusive_group()
+    source.add_argument("--goal", default="3", help="default goal pose number(s) in order, e.g. 3 or 5,2 (default 3)")
+    source.add_argument("--task", help="a task YAML file instead of --goal")
+    plan.add_argument("--scene", default=None, help="scene YAML (default: the task's, else config/scene.yaml)")
+    plan.add_argument("--unconstrained", action="store_true", help="the paper's original planner: no cable constraints")
+    plan.add_argument("--seed", type=int, default=None, help="random seed (default: the task's, 0)")
+    plan.add_argument("--time-limit", type=float, default=None, help="planning time limit in seconds (default: the task's, 60)")
+    plan.add_argument("--out", default="plan.json", help="plan file to write (default plan.json)")
     plan.set_defaults(func=_cmd_plan)
+    check = sub.add_parser("check", help="re-verify a plan file independently of the planner")
+    check.add_argument("plan")
+    check.add_argument("--scene", default=None)
+    check.set_defaults(func=_cmd_check)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--scene", default=None)
-    scene.set_defaults(func=_cmd_check_scene)
+    scene.set_defaults(func=_cmd_scene)
     return parser
 
 
@@ -49,6 +125,9 @@ def main(argv: list[str] | None = None) -> int:
     except TetherplanError as exc:
         print(f"tetherplan: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except KeyboardInterrupt:
+        print("tetherplan: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

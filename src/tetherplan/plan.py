@@ -189,6 +189,9 @@ def write_plan(plan: Plan, path: Path | str) -> None:
     try:
         with os.fdopen(fd, "w") as f:
             json.dump(plan.to_json(), f, ensure_ascii=False)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a plan file is an ordinary file
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)

@@ -1,0 +1,162 @@
+"""End to end: plan a benchmark task, write it, read it back, re-verify it; every bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from tetherplan.evaluation import label, verify
+from tetherplan.plan import PLAN_SCHEMA, read_plan, write_plan
+from tetherplan.planner import plan_task
+from tetherplan.tasks import task_for_goals
+
+
+@pytest.fixture(scope="module")
+def plan3(cell):
+    return plan_task(task_for_goals([3]), "proposed", seed=0, cell=cell)
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tetherplan.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_goal3_picks_left_hands_over_places_right(plan3):
+    assert plan3.status == "success"
+    assert plan3.key_poses[0] == "start" and plan3.key_poses[-2] == "goal3" and plan3.key_poses[-1] == "home"
+    assert any(k.startswith("handover") for k in plan3.key_poses)
+    kinds = [(s.kind, s.arm) for s in plan3.segments]
+    assert kinds[:4] == [("transit", "left"), ("approach", "left"), ("grasp", "left"), ("depart", "left")]
+    assert ("release", "left") in kinds and kinds[-1] == ("home", "right")
+    last_transfer = [s for s in plan3.segments if s.kind == "transfer"][-1]
+    assert last_transfer.arm == "right" and last_transfer.holding == "right"
+
+
+def test_plan_is_dense_continuous_and_within_limits(cell, plan3):
+    q = np.vstack([s.q for s in plan3.segments])
+    assert np.abs(np.diff(q, axis=0)).max() <= 0.05 + 1e-9
+    np.testing.assert_allclose(q[0], cell.robot.q_home)
+    np.testing.assert_allclose(q[-1], cell.robot.q_home, atol=1e-9)
+    assert plan3.max_theta() <= 120.0 and plan3.max_gamma() <= 90.0
+
+
+def test_check_agrees_with_planner(cell, plan3):
+    v = verify(cell, plan3)
+    assert v.status == plan3.status
+    assert v.collisions == 0 and v.cable_collisions == 0
+    assert v.pose_error_m < 1e-9
+
+
+def test_plan_file_round_trip(tmp_path, plan3):
+    import jsonschema
+
+    path = tmp_path / "plan.json"
+    write_plan(plan3, path)
+    assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]  # no temporary left behind
+    jsonschema.validate(json.loads(path.read_text()), PLAN_SCHEMA)
+    back = read_plan(path)
+    assert back.status == plan3.status and back.key_poses == plan3.key_poses
+    assert len(back.segments) == len(plan3.segments)
+    for a, b in zip(back.segments, plan3.segments):
+        assert (a.kind, a.arm, a.holding) == (b.kind, b.arm, b.holding)
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.gamma_deg, b.gamma_deg)
+
+
+def test_same_seed_same_plan(cell, plan3):
+    again = plan_task(task_for_goals([3]), "proposed", seed=0, cell=cell)
+    a, b = again.to_json(), plan3.to_json()
+    a.pop("planning_time_s"), b.pop("planning_time_s")
+    assert a == b
+
+
+@pytest.mark.parametrize(
+    "theta,gamma,expected",
+    [(100, 50, "success"), (121, 50, "bending"), (100, 91, "entanglement"), (130, 100, "bending+entanglement"), (120, 90, "success")],
+)
+def test_labels(theta, gamma, expected):
+    assert label(theta, gamma, {"bending_deg": 120, "accumulation_deg": 90}) == expected
+
+
+def test_cli_plan_and_check(tmp_path):
+    out = tmp_path / "p.json"
+    result = cli("plan", "--goal", "3", "--seed", "1", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "key poses   start →" in result.stdout and "○ success" in result.stdout
+    result = cli("check", str(out))
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "agrees" in result.stdout
+
+
+TASK = {
+    "name": "t",
+    "start": {"xyz": [0.30, 0.15, 1.25], "rpy_deg": [0, 0, -90]},
+    "goals": [{"xyz": [0.30, -0.15, 1.25], "rpy_deg": [0, 0, 0]}],
+    "pick_arm": "left",
+    "constraints": {"bending": {"enabled": True, "max_deg": 120}, "accumulation": {"enabled": True, "max_deg": 90}},
+    "planner": {"name": "RRT", "time_limit_s": 60, "seed": 0},
+}
+
+
+def write_task(tmp_path, mutate=None, text=None):
+    path = tmp_path / "task.yaml"
+    if text is not None:
+        path.write_text(text)
+    else:
+        data = json.loads(json.dumps(TASK))
+        if mutate:
+            mutate(data)
+        path.write_text(yaml.safe_dump(data))
+    return path
+
+
+BAD = {
+    "missing file": (None, None, "file not found"),
+    "bad yaml": (None, "name: [unclosed\n", "malformed YAML"),
+    "unknown key": (lambda d: d.update(colour="red"), None, "unknown key"),
+    "threshold out of range": (lambda d: d["constraints"]["bending"].update(max_deg=200), None, "bending_max_deg: 200.0 is out of range"),
+    "unreachable goal": (lambda d: d["goals"][0].update(xyz=[0.8, -0.45, 1.1]), None, "no collision-free grasp"),
+    "goal violating bending": (lambda d: d["goals"][0].update(rpy_deg=[180, 0, 0]), None, "over the 120 deg threshold"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_task_inputs(tmp_path, case):
+    mutate, text, message = BAD[case]
+    path = tmp_path / "missing.yaml" if case == "missing file" else write_task(tmp_path, mutate, text)
+    out = tmp_path / "out.json"
+    result = cli("plan", "--task", str(path), "--out", str(out))
+    assert result.returncode == 2, result.stdout + result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tetherplan: error: ") and message in lines[0], lines
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "args,message", [(["--goal", "9"], "unknown goal 9"), (["--goal", "x"], "is not a goal number"), (["--time-limit", "0"], "--time-limit")]
+)
+def test_bad_cli_arguments(tmp_path, args, message):
+    result = cli("plan", *args, "--out", str(tmp_path / "o.json"))
+    assert result.returncode == 2 and message in result.stderr
+    assert not (tmp_path / "o.json").exists()
+
+
+def test_check_rejects_bad_plan_files(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    for path, message in ((tmp_path / "none.json", "file not found"), (bad, "not a JSON plan file")):
+        result = cli("check", str(path))
+        assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr
+
+
+def test_every_shipped_task_file_loads():
+    from tetherplan.config import DEFAULT_CONFIG_DIR
+    from tetherplan.tasks import load_task
+
+    files = sorted((DEFAULT_CONFIG_DIR / "tasks").glob("*.yaml"))
+    assert files
+    for path in files:
+        task = load_task(path)
+        assert task.goals and task.scene is not None and task.scene.is_file()
