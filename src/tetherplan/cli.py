@@ -94,6 +94,33 @@ def _cmd_scene(args: argparse.Namespace) -> int:
     return 0 if free else 1
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    benchmarks = bench.parse_benchmarks(args.benchmarks)
+    seeds = bench.QUICK_SEEDS if args.quick else args.seeds
+    modes = [m.strip() for m in args.modes.split(",")]
+    unknown = [m for m in modes if m not in bench.MODES]
+    if unknown:
+        raise ConfigError(f"--modes: unknown mode {unknown[0]!r}; known: {', '.join(bench.MODES)}")
+    _positive("--time-limit", args.time_limit)
+    jobs = args.jobs or None
+    meta = bench.bench_meta(seeds, args.time_limit, jobs or 0)
+    rows = bench.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, progress=not args.no_progress)
+    print(f"Table 1 analogue: {seeds} seeds per benchmark and mode (○ success, × bending, * entanglement, ⊗ none in time)")
+    print(bench.table1(rows))
+    print()
+    print("Table 2 analogue: cable torque at the wrist flange while holding the tool")
+    print(bench.table2(rows))
+    print()
+    print(bench.ratio_summary(rows))
+    disagree = [r for r in rows if not r["check_agrees"]]
+    print(f"check agrees with the planner's label on {len(rows) - len(disagree)} of {len(rows)} plans")
+    for path in bench.write_results(rows, Path(args.out), meta):
+        print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tetherplan", description="Tethered-tool manipulation planning on a dual-arm UR3.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -111,6 +138,16 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("plan")
     check.add_argument("--scene", default=None)
     check.set_defaults(func=_cmd_check)
+    bench = sub.add_parser("bench", help="run the benchmarks (Table 1, Table 2, Figure 9) over seeds and modes")
+    bench.add_argument("--benchmarks", default=None, help="e.g. 1,3,5+2 (default: 1 2 3 4 5 5+2 1+3 4+3)")
+    bench.add_argument("--seeds", type=int, default=20)
+    bench.add_argument("--quick", action="store_true", help="3 seeds (for CI)")
+    bench.add_argument("--modes", default="proposed,unconstrained")
+    bench.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    bench.add_argument("--time-limit", type=float, default=60.0, help="per run, seconds")
+    bench.add_argument("--out", default="results", help="directory for results.json, results.csv and ompl/*.log")
+    bench.add_argument("--no-progress", action="store_true")
+    bench.set_defaults(func=_cmd_bench)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--scene", default=None)
     scene.set_defaults(func=_cmd_scene)
