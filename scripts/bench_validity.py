@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 import trimesh
 
-from tetherplan.geometry import invert, make_transform
+from tetherplan.geometry import invert, make_transform, quat_xyzw
 from tetherplan.held_tool import CableConstraints, HeldToolEvaluator
 from tetherplan.transfer import RRT_RANGE
 from tetherplan.workcell import WorkCell
@@ -78,8 +78,9 @@ def main() -> None:
     lower, upper = cell.robot.limits("left")
     q_arm = rng.uniform(lower, upper, (args.states, 6))
     Q = ev.full(q_arm)
-    cable_q, _ = ev.checker.cable_q(ev.checker.tool_poses(Q)[:, :3, 3])
-    Qx = np.hstack([Q, cable_q])
+    poses = ev.checker.tool_poses(Q)
+    cable_q, _ = ev.checker.cable_q(poses[:, :3, 3])
+    Qx = np.hstack([Q, poses[:, :3, 3], quat_xyzw(poses[:, :3, :3]), cable_q])
 
     naive, urdf = naive_geometry(cell, ev.checker)
     model = cell.collision.model

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 import trimesh
 
-from .geometry import se3
+from .geometry import quat_xyzw
 from .robot import ARMS, RobotModel
 
 FINGERS = ("finger_a", "finger_b")
@@ -49,10 +49,22 @@ class CollisionQuery:
     touching: frozenset = frozenset()
     moving: frozenset = frozenset(ARMS)
     cable: bool = True
+    tool_moves: bool | None = None  # None: it moves when its holder does; True: poses come per state
 
     @property
     def has_tool(self) -> bool:
-        return self.holding is not None or self.world_T_tool is not None
+        return self.holding is not None or self.world_T_tool is not None or bool(self.tool_moves)
+
+    @property
+    def tool_moving(self) -> bool:
+        if self.tool_moves is not None:
+            return self.tool_moves
+        return self.holding is not None and self.holding in self.moving
+
+    def pool_key(self) -> tuple:
+        """What the pair list and the finger placement depend on (not where the tool is)."""
+        openings = tuple(sorted((k, round(float(v), 6)) for k, v in self.openings.items()))
+        return (self.has_tool, self.tool_moving, openings, self.touching, self.moving, self.cable)
 
 
 def read_disabled_pairs(srdf_path) -> set[frozenset]:
@@ -81,6 +93,7 @@ class CollisionChecker:
         # Overlapping pieces of one length cover any cable from the shortest to the longest.
         self.piece_length = scene.min_extension - scene.cable_exempt
         self.n_pieces = int(np.ceil((scene.max_extension - scene.cable_exempt) / self.piece_length))
+        self.tool_joint = self.model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "tool")
         self.cable_joints = [
             self.model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), f"{CABLE_PREFIX}{k}")
             for k in range(self.n_pieces)
@@ -92,6 +105,7 @@ class CollisionChecker:
         self._add_tool(scene)
         self._add_cable(scene)
         self.disabled = read_disabled_pairs(scene.srdf)
+        self._pools = {}
         self.finger_geoms = {
             arm: {f: self.geom.getGeometryId(f"{arm}_{f}") for f in FINGERS} for arm in ARMS
         }
@@ -128,7 +142,7 @@ class CollisionChecker:
         for path in scene.tool_parts:
             name = TOOL_PREFIX + path.stem.removeprefix("tool_")
             mesh = trimesh.load(path, force="mesh")
-            self.tool_geoms.append(self._add(name, "tool", 0, 0, _hull_of(mesh), pin.SE3.Identity()))
+            self.tool_geoms.append(self._add(name, "tool", self.tool_joint, 0, _hull_of(mesh), pin.SE3.Identity()))
 
     def _add_cable(self, scene) -> None:
         self.cable_geoms = []
@@ -147,7 +161,7 @@ class CollisionChecker:
 
     def _is_moving(self, body: str, query: CollisionQuery) -> bool:
         if body in ("tool", "cable"):
-            return query.holding is not None and query.holding in query.moving
+            return query.tool_moving
         owner = self._owner(body)
         return owner is not None and owner in query.moving and not body.endswith("base_link")
 
@@ -172,45 +186,43 @@ class CollisionChecker:
         n = len(self.geom.geometryObjects)
         return [(a, b) for a, b in itertools.combinations(range(n), 2) if self._pair_allowed(a, b, query)]
 
-    def _place_tool_and_fingers(self, geom: pin.GeometryModel, query: CollisionQuery) -> None:
-        if query.holding is not None:
-            idx = self.robot.arms[query.holding]
-            joint, placement = idx.wrist_joint, se3(self.robot.wrist_T_tcp[query.holding] @ query.tcp_T_tool)
-        else:
-            joint, placement = 0, se3(query.world_T_tool if query.world_T_tool is not None else np.eye(4))
-        for gid in self.tool_geoms:
-            geom.geometryObjects[gid].parentJoint = joint
-            geom.geometryObjects[gid].placement = placement
+    def _place_fingers(self, geom: pin.GeometryModel, query: CollisionQuery) -> None:
         stroke = self.robot.scene.gripper_stroke
         for arm, ids in self.finger_geoms.items():
             opening = float(np.clip(query.openings.get(arm, stroke), 0.0, stroke))
+            tool0 = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement
             for finger, gid in ids.items():
-                open_placement = self._finger_open[arm][finger].copy()
-                # Fingers sit at +-(stroke/2 + t/2) in y of their joint's tool0-aligned axes.
-                tool0 = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement
-                local = tool0.inverse() * open_placement
+                # Fingers sit at +-(stroke/2 + t/2) along y of the flange frame when open.
+                local = tool0.inverse() * self._finger_open[arm][finger]
                 sign = np.sign(local.translation[1])
                 local.translation = local.translation + np.array([0.0, sign * (opening - stroke) / 2, 0.0])
                 geom.geometryObjects[gid].placement = tool0 * local
 
+    def _pool(self, query: CollisionQuery):
+        """A broad-phase pool per pair list and finger opening, built once and reused."""
+        key = query.pool_key()
+        if key not in self._pools:
+            geom = self.geom.copy()
+            self._place_fingers(geom, query)
+            for a, b in self.pairs_for(query):
+                geom.addCollisionPair(pin.CollisionPair(a, b))
+            # A broad phase culls the pairs whose AABBs are apart before Coal's GJK sees them.
+            self._pools[key] = (geom, pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.model, geom, 1))
+        return self._pools[key]
+
     def prepare(self, query: CollisionQuery) -> "PreparedChecker":
-        geom = self.geom.copy()
-        self._place_tool_and_fingers(geom, query)
-        for a, b in self.pairs_for(query):
-            geom.addCollisionPair(pin.CollisionPair(a, b))
-        return PreparedChecker(self, query, geom)
+        geom, pool = self._pool(query)
+        return PreparedChecker(self, query, geom, pool)
 
 
 class PreparedChecker:
     """Batch collision check for one query: ``check(Q)`` with Q of shape (N,12)."""
 
-    def __init__(self, parent: CollisionChecker, query: CollisionQuery, geom: pin.GeometryModel):
+    def __init__(self, parent: CollisionChecker, query: CollisionQuery, geom: pin.GeometryModel, pool):
         self.parent = parent
         self.robot = parent.robot
         self.query = query
-        self.geom = geom
-        # A broad phase culls the pairs whose AABBs are apart before Coal's GJK sees them.
-        self.pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(parent.model, geom, 1)
+        self.geom, self.pool = geom, pool
         scene = self.robot.scene
         self.anchor = scene.anchor
         self.min_len, self.max_len = scene.min_extension, scene.max_extension
@@ -242,16 +254,17 @@ class PreparedChecker:
             out[:, 7 * k + 3 : 7 * k + 7] = quat
         return out, length
 
-    def check(self, Q: np.ndarray, p_c: np.ndarray | None = None) -> np.ndarray:
-        """True where a configuration is free of collision (cable and its length included).
+    def check(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> np.ndarray:
+        """True where a configuration is free of collision (tool, cable and its length included).
 
-        ``p_c``: the connection points (N,3) when the caller has already computed the tool poses.
+        ``world_T_tool`` (N,4,4): the tool poses, when the caller has them (or the query says
+        they come per state); otherwise they follow from the query and Q.
         """
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        if p_c is None:
-            p_c = self.tool_poses(Q)[:, :3, 3]
-        cable, length = self.cable_q(p_c)
-        Qx = np.ascontiguousarray(np.hstack([Q, cable]).T)
+        poses = self.tool_poses(Q) if world_T_tool is None else np.asarray(world_T_tool)
+        tool = np.hstack([poses[:, :3, 3], quat_xyzw(poses[:, :3, :3])])
+        cable, length = self.cable_q(poses[:, :3, 3])
+        Qx = np.ascontiguousarray(np.hstack([Q, tool, cable]).T)
         collide = pin.computeCollisionsInParallel(1, self.pool, Qx, True, False)
         ok = ~np.asarray(collide, dtype=bool)
         if self.query.has_tool:

@@ -137,7 +137,7 @@ class HeldToolEvaluator:
         """Collision-free (tool, cable, its length) and, if enabled, within the bending threshold."""
         q_arm = np.atleast_2d(q_arm)
         world_T_tool = self.tool_poses(q_arm)
-        ok = self.checker.check(self.full(q_arm), world_T_tool[:, :3, 3])
+        ok = self.checker.check(self.full(q_arm), world_T_tool)
         if self.constraints.bending:
             ok &= self.cable(q_arm, world_T_tool)[1] <= self.constraints.bending_max_deg
         return ok
@@ -171,5 +171,5 @@ class HeldToolEvaluator:
         # The cable test is cheap numpy; the collision batch runs only for edges that pass it.
         free = None
         if check_collision and valid:
-            free = bool(np.all(self.checker.check(self.full(Q[1:]), world_T_tool[1:, :3, 3])))
+            free = bool(np.all(self.checker.check(self.full(Q[1:]), world_T_tool[1:])))
         return EdgeResult(Q, theta, a_theta, a_phi, free, valid and free is not False)

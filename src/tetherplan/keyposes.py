@@ -62,18 +62,26 @@ def arm_nodes(cell: WorkCell, grasps: list[Grasp], pose_index: int, pose: KeyPos
                 candidates.append((gid, q, pre[0]))
     if not candidates:
         return {}
+    # At the start and the goal the tool travels with the gripper to and from the pre-pose
+    # (lifted out of its holder, lowered into its fixture); at a handover it stays put.
+    carried = pose.kind in ("start", "goal")
     nodes: dict[int, Node] = {}
     by_opening: dict[float, list[int]] = {}
     for k, (gid, _, _) in enumerate(candidates):
         by_opening.setdefault(round(grasps[gid].opening, 4), []).append(k)
+    sl = robot.arms[arm].q_slice
     for opening, ks in by_opening.items():
-        query = CollisionQuery(world_T_tool=pose.world_T_tool, openings={arm: opening}, touching=frozenset({arm}), moving=frozenset({arm}), cable=cable)
-        checker = cell.prepare(query)
+        query = CollisionQuery(
+            openings={arm: opening}, touching=frozenset({arm}), moving=frozenset({arm}), cable=cable, tool_moves=True
+        )
         full = np.tile(robot.q_home, (2 * len(ks), 1))
-        sl = robot.arms[arm].q_slice
         full[: len(ks), sl] = [candidates[k][1] for k in ks]
         full[len(ks) :, sl] = [candidates[k][2] for k in ks]
-        ok = checker.check(full)
+        poses = np.repeat(pose.world_T_tool[None], 2 * len(ks), axis=0)
+        if carried:
+            pre_tcp = robot.tcp_poses_batch(arm, full[len(ks) :, sl])
+            poses[len(ks) :] = pre_tcp @ np.array([grasps[candidates[k][0]].tcp_T_tool for k in ks])
+        ok = cell.prepare(query).check(full, poses)
         for i, k in enumerate(ks):
             gid, q, q_pre = candidates[k]
             if ok[i] and ok[len(ks) + i] and gid not in nodes:

@@ -70,7 +70,7 @@ class Task:
     place_arm: str = "right"
     constraints: CableConstraints = field(default_factory=CableConstraints)
     time_limit_s: float = 60.0
-    motion_time_limit_s: float = 1.0
+    motion_time_limit_s: float = 1.5
     seed: int = 0
     source: dict = field(default_factory=dict)  # the task as written, echoed into plan files
     goal_names: list[str] = field(default_factory=list)
@@ -123,7 +123,7 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -
         place_arm=data.get("place_arm", "right"),
         constraints=_constraints(data.get("constraints", {}), path),
         time_limit_s=float(planner.get("time_limit_s", 60.0)),
-        motion_time_limit_s=float(planner.get("motion_time_limit_s", 1.0)),
+        motion_time_limit_s=float(planner.get("motion_time_limit_s", 1.5)),
         seed=int(planner.get("seed", 0)),
         source=data,
     )

@@ -16,9 +16,9 @@ from .ompl_plugins import CableMotionValidator, CableValidityChecker, joints_of,
 from .workcell import WorkCell
 
 ou.setLogLevel(ou.LOG_WARN)
-RRT_RANGE = 0.6  # rad: joint-space step of one RRT extension
+RRT_RANGE = 1.0  # rad: joint-space step of one RRT extension
 GOAL_BIAS = 0.2
-CONNECT_SHARE = 0.4  # of a held-tool motion's budget given to the bidirectional attempt
+CONNECT_SHARE = 0.7  # of a held-tool motion's budget given to the bidirectional attempt
 
 
 @dataclass
