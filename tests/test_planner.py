@@ -160,3 +160,22 @@ def test_every_shipped_task_file_loads():
     for path in files:
         task = load_task(path)
         assert task.goals and task.scene is not None and task.scene.is_file()
+
+
+def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
+    from tetherplan.grasps import load_grasps
+    from tetherplan.keyposes import KeyPose, arm_nodes, cached_arm_nodes
+
+    grasps = load_grasps(cell)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    pose = KeyPose("goal3", "goal", task_for_goals([3]).goals[0])
+    fresh = arm_nodes(cell, grasps, 0, pose, "right")
+    built = cached_arm_nodes(cell, grasps, pose, "right")
+    (entry,) = (tmp_path / "tetherplan" / "nodes").glob("*.npz")
+    loaded = cached_arm_nodes(cell, grasps, pose, "right")
+    entry.write_bytes(b"garbage")
+    rebuilt = cached_arm_nodes(cell, grasps, pose, "right")
+    assert fresh and sorted(fresh) == sorted(built) == sorted(loaded) == sorted(rebuilt)
+    for g in fresh:
+        np.testing.assert_array_equal(fresh[g].q, loaded[g].q)
+        np.testing.assert_array_equal(fresh[g].q_pre, rebuilt[g].q_pre)

@@ -87,6 +87,20 @@ def _split_benchmarks(text: str) -> list[str]:
     return [b.replace("+", ",") for b in text.replace(",", " ").split()]
 
 
+def build_databases(benchmarks, modes=MODES) -> float:
+    """Grasp and node databases for every key pose, built before any run is timed."""
+    from .planner import Planner
+    from .tasks import task_for_goals
+    from .workcell import WorkCell
+
+    t0 = time.perf_counter()
+    cell = WorkCell.from_file()
+    for bench in benchmarks:
+        for mode in modes:
+            Planner(cell, task_for_goals([int(g) for g in bench.split(",")]), mode).build_database()
+    return time.perf_counter() - t0
+
+
 def run_bench(benchmarks, seeds: int, modes=MODES, jobs: int | None = None, time_limit: float = 60.0, progress: bool = True) -> list[dict]:
     if seeds < 1:
         raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")

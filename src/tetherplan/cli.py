@@ -106,6 +106,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     _positive("--time-limit", args.time_limit)
     jobs = args.jobs or None
     meta = bench.bench_meta(seeds, args.time_limit, jobs or 0)
+    if seeds < 1:
+        raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
+    meta["database_build_s"] = bench.build_databases(benchmarks, modes)
+    print(f"grasp and key-pose databases ready in {meta['database_build_s']:.1f} s (not counted in planning times)")
     rows = bench.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, progress=not args.no_progress)
     print(f"Table 1 analogue: {seeds} seeds per benchmark and mode (○ success, × bending, * entanglement, ⊗ none in time)")
     print(bench.table1(rows))

@@ -8,13 +8,15 @@ threshold has no nodes at all: bending depends only on the tool's pose.
 
 from __future__ import annotations
 
+import hashlib
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from .cable import bending_angle
 from .collision import CollisionQuery
-from .grasps import Grasp
+from .grasps import Grasp, cache_dir
 from .ik import solve_ik
 from .workcell import WorkCell
 
@@ -47,6 +49,40 @@ def pre_pose(world_T_tcp: np.ndarray, distance: float = APPROACH) -> np.ndarray:
     out = world_T_tcp.copy()
     out[:3, 3] -= distance * world_T_tcp[:3, 2]
     return out
+
+
+NODE_CACHE_VERSION = 1
+
+
+def cached_arm_nodes(cell: WorkCell, grasps: list[Grasp], pose: KeyPose, arm: str, cable: bool = True) -> dict[int, Node]:
+    """:func:`arm_nodes`, read from the on-disk node database when it holds this pose.
+
+    The key covers the cell's files, the grasps, the pose (and whether the tool travels with
+    the gripper there), the arm and whether the cable is an obstacle, so a stale entry is
+    never read.
+    """
+    h = hashlib.sha256(cell.digest.encode())
+    h.update(np.array([g.tcp_T_tool for g in grasps]).tobytes())
+    h.update(np.round(pose.world_T_tool, 12).tobytes())
+    h.update(repr((pose.kind in ("start", "goal"), arm, cable, APPROACH, MAX_PRE_JUMP, NODE_CACHE_VERSION)).encode())
+    path = cache_dir() / "nodes" / f"{h.hexdigest()[:24]}.npz"
+    try:
+        with np.load(path) as data:
+            return {int(g): Node(arm, int(g), 0, q, pre) for g, q, pre in zip(data["grasp"], data["q"], data["q_pre"])}
+    except (OSError, KeyError, ValueError):
+        pass
+    nodes = arm_nodes(cell, grasps, 0, pose, arm, cable)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+    ids = sorted(nodes)
+    np.savez(
+        tmp,
+        grasp=np.array(ids, dtype=int),
+        q=np.array([nodes[g].q for g in ids]).reshape(-1, 6),
+        q_pre=np.array([nodes[g].q_pre for g in ids]).reshape(-1, 6),
+    )
+    os.replace(tmp, path)
+    return nodes
 
 
 def arm_nodes(cell: WorkCell, grasps: list[Grasp], pose_index: int, pose: KeyPose, arm: str, cable: bool = True) -> dict[int, Node]:

@@ -18,7 +18,7 @@ from .errors import ConfigError, UnreachableError
 from .evaluation import fill_cable_state, label
 from .grasps import load_grasps
 from .held_tool import CableConstraints
-from .keyposes import KeyPose, arm_nodes, pose_bending_deg
+from .keyposes import KeyPose, cached_arm_nodes, pose_bending_deg
 from .plan import Plan
 from .regrasp import NoSequence, RegraspGraph
 from .robot import ARMS
@@ -52,8 +52,20 @@ class Planner:
     def nodes_at(self, pose: KeyPose, arm: str) -> dict:
         key = (pose.name, arm)
         if key not in self._nodes:
-            self._nodes[key] = arm_nodes(self.cell, self.grasps, 0, pose, arm, self.constraints.cable_collision) if self._pose_ok(pose) else {}
+            ok = self._pose_ok(pose)
+            self._nodes[key] = cached_arm_nodes(self.cell, self.grasps, pose, arm, self.constraints.cable_collision) if ok else {}
         return self._nodes[key]
+
+    def key_poses(self) -> list[KeyPose]:
+        return [
+            KeyPose("start", "start", self.task.start),
+            *(KeyPose(n, "goal", T) for n, T in zip(self.task.goal_names, self.task.goals)),
+            *(KeyPose(f"handover{k}", "handover", T) for k, T in enumerate(self.task.handovers, 1)),
+        ]
+
+    def build_database(self) -> int:
+        """Compute (or load) the nodes of every key pose for both arms; returns their count."""
+        return sum(len(self.nodes_at(pose, arm)) for pose in self.key_poses() for arm in ARMS)
 
     def check_goals(self) -> None:
         """Reject goals that no plan can reach: over the bending threshold, or no grasp of the place arm."""
@@ -69,7 +81,7 @@ class Planner:
 
     # -- one leg -------------------------------------------------------------------------
     def _leg_graph(self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> tuple[RegraspGraph, list[KeyPose]]:
-        handovers = [KeyPose(f"handover{k}", "handover", T) for k, T in enumerate(self.task.handovers, 1)]
+        handovers = [p for p in self.key_poses() if p.kind == "handover"]
         poses = [start, *handovers, goal]
         nodes = {}
         for p, pose in enumerate(poses):

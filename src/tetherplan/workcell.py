@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
+import hashlib
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,14 @@ class WorkCell:
         self.robot = RobotModel(scene)
         self.collision = CollisionChecker(self.robot)
         self.anchor = scene.anchor
+
+    @cached_property
+    def digest(self) -> str:
+        """A hash of everything the cell's geometry comes from (for on-disk caches)."""
+        h = hashlib.sha256()
+        for path in (self.scene.source, self.scene.urdf, self.scene.srdf, self.scene.tool_mesh, *self.scene.tool_parts):
+            h.update(Path(path).read_bytes())
+        return h.hexdigest()[:16]
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> "WorkCell":
