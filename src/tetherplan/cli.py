@@ -122,6 +122,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(f"check agrees with the planner's label on {len(rows) - len(disagree)} of {len(rows)} plans")
     for path in bench.write_results(rows, Path(args.out), meta):
         print(f"wrote {path}")
+    if args.report:
+        command = "tetherplan bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "tetherplan bench"
+        bench.update_marked(Path(args.report), bench.markdown_report(rows, meta, command), "bench")
+        print(f"updated {args.report}")
     return 0
 
 
@@ -151,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--time-limit", type=float, default=60.0, help="per run, seconds")
     bench.add_argument("--out", default="results", help="directory for results.json, results.csv and ompl/*.log")
     bench.add_argument("--no-progress", action="store_true")
+    bench.add_argument("--report", default=None, help="markdown file whose bench section is rewritten (e.g. docs/results.md)")
     bench.set_defaults(func=_cmd_bench)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--scene", default=None)
