@@ -62,7 +62,51 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     out = Path(args.out)
     write_plan(plan, out)
     _print_summary(plan, out)
-    return 1 if plan.status == "no_solution" else 0
+    if plan.status == "no_solution":
+        return 1
+    _render(cell, [(plan.mode, plan)], args.html, args.plots)
+    return 0
+
+
+def _render(cell, plans, html: str | None, plots: str | None) -> None:
+    """The animation of the first plan and the plots of all of them, each written atomically."""
+    if html:
+        from .viz import animate
+
+        animation = animate(cell, plans[0][1])
+        _write_text_atomic(Path(html), animation.html)
+        print(f"animation   {animation.frames} frames of {animation.waypoints} waypoints → {html}")
+    if plots:
+        from .plots import plot_plans
+
+        for name in plot_plans(cell, plans, Path(plots)):
+            print(f"plot        {Path(plots) / name}")
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    import os
+    import tempfile
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.chmod(tmp, 0o644)
+    os.replace(tmp, path)
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from .plan import read_plan
+    from .workcell import WorkCell
+
+    if not args.html and not args.plots:
+        raise ConfigError("show: nothing to do; give --html FILE and/or --plots DIR")
+    plans = [read_plan(p) for p in args.plans]
+    if any(not p.segments for p in plans):
+        raise ConfigError("show: a plan without segments (no_solution) has nothing to show")
+    labels = [f"{p.mode} ({Path(name).name})" for p, name in zip(plans, args.plans)]
+    _render(WorkCell.from_file(args.scene), list(zip(labels, plans)), args.html, args.plots)
+    return 0
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
@@ -122,6 +166,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(f"check agrees with the planner's label on {len(rows) - len(disagree)} of {len(rows)} plans")
     for path in bench.write_results(rows, Path(args.out), meta):
         print(f"wrote {path}")
+    if args.plots:
+        from .plots import plot_table1, plot_table2
+
+        for name, plot in (("table1.png", plot_table1), ("table2.png", plot_table2)):
+            plot(rows, Path(args.plots) / name)
+            print(f"wrote {Path(args.plots) / name}")
     if args.report:
         command = "tetherplan bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "tetherplan bench"
         bench.update_marked(Path(args.report), bench.markdown_report(rows, meta, command), "bench")
@@ -141,7 +191,15 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--seed", type=int, default=None, help="random seed (default: the task's, 0)")
     plan.add_argument("--time-limit", type=float, default=None, help="planning time limit in seconds (default: the task's, 60)")
     plan.add_argument("--out", default="plan.json", help="plan file to write (default plan.json)")
+    plan.add_argument("--html", default=None, help="also write a self-contained HTML animation")
+    plan.add_argument("--plots", default=None, help="also write PNG plots (θ, Γ, torque) into this directory")
     plan.set_defaults(func=_cmd_plan)
+    show = sub.add_parser("show", help="animate a plan as HTML and plot θ, Γ and torque (two plans: same axes)")
+    show.add_argument("plans", nargs="+", help="one or more plan files")
+    show.add_argument("--html", default=None, help="animation of the first plan")
+    show.add_argument("--plots", default=None, help="directory for cable.png and torque.png")
+    show.add_argument("--scene", default=None)
+    show.set_defaults(func=_cmd_show)
     check = sub.add_parser("check", help="re-verify a plan file independently of the planner")
     check.add_argument("plan")
     check.add_argument("--scene", default=None)
@@ -155,6 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--time-limit", type=float, default=60.0, help="per run, seconds")
     bench.add_argument("--out", default="results", help="directory for results.json, results.csv and ompl/*.log")
     bench.add_argument("--no-progress", action="store_true")
+    bench.add_argument("--plots", default=None, help="directory for table1.png and table2.png")
     bench.add_argument("--report", default=None, help="markdown file whose bench section is rewritten (e.g. docs/results.md)")
     bench.set_defaults(func=_cmd_bench)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")

@@ -1,0 +1,117 @@
+"""The HTML animation and the plots: produced headless, self-contained, and they render."""
+
+import re
+import shutil
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from tetherplan.planner import plan_task
+from tetherplan.plots import plot_plans, plot_table1, plot_table2
+from tetherplan.tasks import task_for_goals
+from tetherplan.viz import BLUE, RED, YELLOW, animate, cable_colour, frame_indices
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def plans(cell):
+    task = task_for_goals([1])
+    return [("proposed", plan_task(task, "proposed", seed=0, cell=cell)), ("unconstrained", plan_task(task, "unconstrained", seed=0, cell=cell))]
+
+
+@pytest.fixture(scope="module")
+def animation(cell, plans):
+    return animate(cell, plans[0][1], max_frames=150)
+
+
+def test_frames_cover_every_waypoint_or_a_documented_subsample(plans):
+    plan = plans[0][1]
+    every = frame_indices(plan, max_frames=10**6)
+    assert len(every) == plan.waypoints()
+    sub = frame_indices(plan, max_frames=100)
+    k = int(np.ceil(plan.waypoints() / 100))
+    last_of_segments = {(s, len(seg.q) - 1) for s, seg in enumerate(plan.segments)}
+    assert last_of_segments <= set(sub)
+    assert len(sub) <= plan.waypoints() // k + len(plan.segments) + 1
+
+
+def test_html_is_self_contained(animation, plans):
+    assert animation.frames == len(frame_indices(plans[0][1], 150))
+    html = animation.html
+    assert html.lstrip().lower().startswith("<!doctype html")
+    urls = set(re.findall(r"""(?:src|href)\s*=\s*["']((?:https?:)?//[^"']+)""", html))
+    assert not urls, urls
+    assert "__VISER_EMBED_DATA__" in html
+
+
+def test_cable_colours_follow_the_thresholds():
+    th = {"bending_deg": 120.0, "accumulation_deg": 90.0}
+    assert cable_colour(30, 0, th) == BLUE
+    assert cable_colour(100, 0, th) == YELLOW
+    assert cable_colour(125, 0, th) == RED and cable_colour(30, 95, th) == RED
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
+def test_renders_in_headless_chromium(tmp_path, animation):
+    playwright = pytest.importorskip("playwright.sync_api")
+    path = tmp_path / "plan.html"
+    path.write_text(animation.html)
+    args = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=args)
+        page = browser.new_page(viewport={"width": 960, "height": 640})
+        errors, remote = [], []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.on("request", lambda r: remote.append(r.url) if r.url.startswith(("http:", "https:", "ws:", "wss:")) else None)
+        page.goto(path.as_uri())
+        page.wait_for_selector("canvas", timeout=30000)
+        page.wait_for_timeout(3000)
+        shot = tmp_path / "shot.png"
+        page.screenshot(path=str(shot))
+        browser.close()
+    assert not errors, errors
+    assert not remote, remote
+    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
+    assert pixels.std() > 10, "the screenshot is blank"
+
+
+def test_plan_plots_have_both_plans(cell, plans, tmp_path):
+    series = plot_plans(cell, plans, tmp_path)
+    assert (tmp_path / "cable.png").is_file() and (tmp_path / "torque.png").is_file()
+    assert set(series["cable.png"]) == {"theta proposed", "gamma proposed", "theta unconstrained", "gamma unconstrained"}
+    assert set(series["torque.png"]) == {"right proposed", "left proposed", "right unconstrained", "left unconstrained"}
+    x, y = series["torque.png"]["left proposed"]
+    assert len(x) == len(plans[0][1].segments) and max(y) > 0
+
+
+def test_bench_plots(tmp_path):
+    rows = [
+        {"benchmark": b, "mode": m, "status": s, "planning_time_s": t, "mean_torque_left_nm": 1.0, "mean_torque_right_nm": 2.0}
+        for b in ("1", "5,2")
+        for m, s, t in (("proposed", "success", 0.5), ("unconstrained", "bending", 0.2))
+    ]
+    s1 = plot_table1(rows, tmp_path / "t1.png")
+    s2 = plot_table2(rows, tmp_path / "t2.png")
+    assert s1["success proposed"][1] == [100.0, 100.0] and s1["success unconstrained"][1] == [0.0, 0.0]
+    assert s2["right proposed"][1] == [2.0, 2.0]
+    assert (tmp_path / "t1.png").stat().st_size > 1000 and (tmp_path / "t2.png").stat().st_size > 1000
+
+
+def test_cli_show(tmp_path, plans):
+    import subprocess
+    import sys
+
+    from tetherplan.plan import write_plan
+
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    write_plan(plans[0][1], a)
+    write_plan(plans[1][1], b)
+    result = subprocess.run([sys.executable, "-m", "tetherplan.cli", "show", str(a), str(b), "--plots", str(tmp_path / "plots")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "plots" / "cable.png").is_file()
+    result = subprocess.run([sys.executable, "-m", "tetherplan.cli", "show", str(a)], capture_output=True, text=True)
+    assert result.returncode == 2 and "nothing to do" in result.stderr
