@@ -246,13 +246,22 @@ class PreparedChecker:
         quat[down] = (1.0, 0.0, 0.0, 0.0)
         quat /= np.linalg.norm(quat, axis=1, keepdims=True)
         usable = np.maximum(length - self.exempt, self.parent.piece_length)
-        span = usable - self.parent.piece_length
-        out = np.empty((len(p_c), 7 * self.parent.n_pieces))
-        for k in range(self.parent.n_pieces):
-            s = self.exempt + span * k / max(self.parent.n_pieces - 1, 1) + self.parent.piece_length / 2
-            out[:, 7 * k : 7 * k + 3] = p_c + b * s[:, None]
-            out[:, 7 * k + 3 : 7 * k + 7] = quat
+        pieces, piece = self.parent.n_pieces, self.parent.piece_length
+        # Piece k starts at an even share of the slack, so the pieces overlap and cover it all.
+        along = self.exempt + np.outer(usable - piece, np.arange(pieces) / max(pieces - 1, 1)) + piece / 2
+        out = np.empty((len(p_c), pieces, 7))
+        out[:, :, :3] = p_c[:, None, :] + b[:, None, :] * along[:, :, None]
+        out[:, :, 3:] = quat[:, None, :]
+        out = out.reshape(len(p_c), 7 * pieces)
         return out, length
+
+    def _batch(self, Q: np.ndarray, world_T_tool):
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        poses = self.tool_poses(Q) if world_T_tool is None else np.asarray(world_T_tool)
+        tool = np.hstack([poses[:, :3, 3], quat_xyzw(poses[:, :3, :3])])
+        cable, length = self.cable_q(poses[:, :3, 3])
+        length_ok = (length >= self.min_len) & (length <= self.max_len) if self.query.has_tool else np.ones(len(Q), bool)
+        return np.ascontiguousarray(np.hstack([Q, tool, cable]).T), length_ok
 
     def check(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> np.ndarray:
         """True where a configuration is free of collision (tool, cable and its length included).
@@ -260,13 +269,13 @@ class PreparedChecker:
         ``world_T_tool`` (N,4,4): the tool poses, when the caller has them (or the query says
         they come per state); otherwise they follow from the query and Q.
         """
-        Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        poses = self.tool_poses(Q) if world_T_tool is None else np.asarray(world_T_tool)
-        tool = np.hstack([poses[:, :3, 3], quat_xyzw(poses[:, :3, :3])])
-        cable, length = self.cable_q(poses[:, :3, 3])
-        Qx = np.ascontiguousarray(np.hstack([Q, tool, cable]).T)
+        Qx, length_ok = self._batch(Q, world_T_tool)
         collide = pin.computeCollisionsInParallel(1, self.pool, Qx, True, False)
-        ok = ~np.asarray(collide, dtype=bool)
-        if self.query.has_tool:
-            ok &= (length >= self.min_len) & (length <= self.max_len)
-        return ok
+        return ~np.asarray(collide, dtype=bool) & length_ok
+
+    def all_free(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> bool:
+        """Whether every configuration is free; stops at the first collision (motion checks)."""
+        Qx, length_ok = self._batch(Q, world_T_tool)
+        if not length_ok.all():
+            return False
+        return not np.any(pin.computeCollisionsInParallel(1, self.pool, Qx, True, True))

@@ -58,20 +58,23 @@ def rotation_aligning_z(directions: np.ndarray) -> np.ndarray:
 
 
 def quat_xyzw(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N,4) as (x, y, z, w) of rotation matrices (N,3,3), branch-free of w=0."""
+    """Unit quaternions (N,4) as (x, y, z, w) of rotation matrices (N,3,3).
+
+    All four classic formulas are evaluated and, per matrix, the one dividing by its largest
+    component is kept, which is exact and stable for every rotation.
+    """
     R = np.asarray(R, dtype=float)
     m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
-    # Pick, per matrix, the largest of the four squared components for a stable division.
-    t = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22], axis=1)
-    k = np.argmax(t, axis=1)
-    q = np.empty((len(R), 4))
-    s = 0.5 / np.sqrt(np.maximum(t[np.arange(len(R)), k], 1e-300))
-    w_case = k == 0
-    q[w_case] = np.stack([(R[w_case, 2, 1] - R[w_case, 1, 2]), (R[w_case, 0, 2] - R[w_case, 2, 0]), (R[w_case, 1, 0] - R[w_case, 0, 1]), t[w_case, 0]], axis=1)
-    x_case = k == 1
-    q[x_case] = np.stack([t[x_case, 1], (R[x_case, 0, 1] + R[x_case, 1, 0]), (R[x_case, 0, 2] + R[x_case, 2, 0]), (R[x_case, 2, 1] - R[x_case, 1, 2])], axis=1)
-    y_case = k == 2
-    q[y_case] = np.stack([(R[y_case, 0, 1] + R[y_case, 1, 0]), t[y_case, 2], (R[y_case, 1, 2] + R[y_case, 2, 1]), (R[y_case, 0, 2] - R[y_case, 2, 0])], axis=1)
-    z_case = k == 3
-    q[z_case] = np.stack([(R[z_case, 0, 2] + R[z_case, 2, 0]), (R[z_case, 1, 2] + R[z_case, 2, 1]), t[z_case, 3], (R[z_case, 1, 0] - R[z_case, 0, 1])], axis=1)
-    return q * s[:, None]
+    a21, a12, a02, a20, a10, a01 = R[:, 2, 1], R[:, 1, 2], R[:, 0, 2], R[:, 2, 0], R[:, 1, 0], R[:, 0, 1]
+    t = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22])
+    cand = np.array(
+        [
+            [a21 - a12, a02 - a20, a10 - a01, t[0]],
+            [t[1], a01 + a10, a02 + a20, a21 - a12],
+            [a01 + a10, t[2], a12 + a21, a02 - a20],
+            [a02 + a20, a12 + a21, t[3], a10 - a01],
+        ]
+    )  # (4 cases, 4 components, N)
+    k = np.argmax(t, axis=0)
+    n = np.arange(len(R))
+    return (cand[k, :, n] * (0.5 / np.sqrt(t[k, n]))[:, None])

@@ -171,5 +171,5 @@ class HeldToolEvaluator:
         # The cable test is cheap numpy; the collision batch runs only for edges that pass it.
         free = None
         if check_collision and valid:
-            free = bool(np.all(self.checker.check(self.full(Q[1:]), world_T_tool[1:])))
+            free = self.checker.all_free(self.full(Q[1:]), world_T_tool[1:])
         return EdgeResult(Q, theta, a_theta, a_phi, free, valid and free is not False)

@@ -154,15 +154,14 @@ class RobotModel:
 def ur3_fk_batch(q: np.ndarray) -> np.ndarray:
     """base_T_tool0 (N,4,4) of the UR3 for joint vectors (N,6), by the DH product."""
     q = np.atleast_2d(q)
-    n = q.shape[0]
-    T = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+    ct, st = np.cos(q), np.sin(q)  # (N,6)
+    A = np.zeros(q.shape + (4, 4))
     ca, sa = np.cos(UR3_ALPHA), np.sin(UR3_ALPHA)
-    for i in range(6):
-        ct, st = np.cos(q[:, i]), np.sin(q[:, i])
-        A = np.zeros((n, 4, 4))
-        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca[i], st * sa[i], UR3_A[i] * ct
-        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca[i], -ct * sa[i], UR3_A[i] * st
-        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = sa[i], ca[i], UR3_D[i]
-        A[:, 3, 3] = 1.0
-        T = T @ A
+    A[..., 0, 0], A[..., 0, 1], A[..., 0, 2], A[..., 0, 3] = ct, -st * ca, st * sa, UR3_A * ct
+    A[..., 1, 0], A[..., 1, 1], A[..., 1, 2], A[..., 1, 3] = st, ct * ca, -ct * sa, UR3_A * st
+    A[..., 2, 1], A[..., 2, 2], A[..., 2, 3] = sa, ca, UR3_D
+    A[..., 3, 3] = 1.0
+    T = A[:, 0]
+    for i in range(1, 6):
+        T = T @ A[:, i]
     return T

@@ -40,6 +40,6 @@ class TransitEvaluator:
         q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
         n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / JOINT_STEP)))
         Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
-        free = bool(np.all(self.states_valid(Q[1:]))) if check_collision else None
+        free = self.checker.all_free(self.full(Q[1:])) if check_collision else None
         m = len(Q)
         return EdgeResult(Q, np.full(m, self.theta_deg), np.full(m, start[0]), np.full(m, start[1]), free, free is not False)
