@@ -138,7 +138,7 @@ class Planner:
         time_limit = self.task.time_limit_s if time_limit is None else time_limit
         t0 = time.perf_counter()
         self.check_goals()
-        builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, seed, t0 + time_limit, self.task.motion_time_limit_s)
+        builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
         chain: list[str] = []
         current, pick_arm = KeyPose("start", "start", self.task.start), self.task.pick_arm
         try:

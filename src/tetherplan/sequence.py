@@ -40,7 +40,7 @@ def other(arm: str) -> str:
 class SequenceBuilder:
     """Holds the cell's state (joints, grippers, where the tool is) while segments are added."""
 
-    def __init__(self, cell: WorkCell, grasps: list[Grasp], constraints: CableConstraints, world_T_tool, seed: int, deadline: float, motion_time_limit: float):
+    def __init__(self, cell: WorkCell, grasps: list[Grasp], constraints: CableConstraints, world_T_tool, seed: int, deadline: float, motion_time_limit: float, edge_budget: int):
         self.cell, self.grasps, self.constraints = cell, grasps, constraints
         self.q = cell.robot.q_home.copy()
         self.resting = np.asarray(world_T_tool, dtype=float)
@@ -50,7 +50,7 @@ class SequenceBuilder:
         stroke = cell.scene.gripper_stroke
         self.openings = {"left": stroke, "right": stroke}
         self.segments: list[Segment] = []
-        self.seed, self.deadline, self.motion_time_limit = seed, deadline, motion_time_limit
+        self.seed, self.deadline, self.motion_time_limit, self.edge_budget = seed, deadline, motion_time_limit, edge_budget
         self.motions = 0
 
     # -- evaluators ------------------------------------------------------------------
@@ -91,6 +91,7 @@ class SequenceBuilder:
             self.acc,
             seed=self.seed * 1000 + self.motions,
             time_limit=min(self.motion_time_limit, remaining),
+            edge_budget=self.edge_budget,
         )
         if isinstance(result, TransferFailure):
             raise MotionFailure(element, f"{kind} of the {arm} arm: {result.reason}")

@@ -42,6 +42,7 @@ TASK_SCHEMA = {
                 "name": {"enum": ["RRT"]},
                 "time_limit_s": {"type": "number", "exclusiveMinimum": 0},
                 "motion_time_limit_s": {"type": "number", "exclusiveMinimum": 0},
+                "motion_edge_budget": {"type": "integer", "minimum": 1},
                 "seed": {"type": "integer", "minimum": 0},
             },
             "additionalProperties": False,
@@ -70,7 +71,8 @@ class Task:
     place_arm: str = "right"
     constraints: CableConstraints = field(default_factory=CableConstraints)
     time_limit_s: float = 60.0
-    motion_time_limit_s: float = 1.5
+    motion_time_limit_s: float = 5.0  # hard cap per motion; the edge budget normally ends it first
+    motion_edge_budget: int = 2500
     seed: int = 0
     source: dict = field(default_factory=dict)  # the task as written, echoed into plan files
     goal_names: list[str] = field(default_factory=list)
@@ -123,7 +125,8 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -
         place_arm=data.get("place_arm", "right"),
         constraints=_constraints(data.get("constraints", {}), path),
         time_limit_s=float(planner.get("time_limit_s", 60.0)),
-        motion_time_limit_s=float(planner.get("motion_time_limit_s", 1.5)),
+        motion_time_limit_s=float(planner.get("motion_time_limit_s", 5.0)),
+        motion_edge_budget=int(planner.get("motion_edge_budget", 2500)),
         seed=int(planner.get("seed", 0)),
         source=data,
     )

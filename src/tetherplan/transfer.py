@@ -19,6 +19,7 @@ ou.setLogLevel(ou.LOG_WARN)
 RRT_RANGE = 1.0  # rad: joint-space step of one RRT extension
 GOAL_BIAS = 0.2
 CONNECT_SHARE = 0.7  # of a held-tool motion's budget given to the bidirectional attempt
+EDGE_BUDGET = 2500  # motion-validator calls per motion: the budget that keeps planning deterministic
 
 
 @dataclass
@@ -74,19 +75,25 @@ def plan_transfer(
     time_limit: float = 10.0,
     start_accumulators=(0.0, 0.0),
     opening: float = 0.0,
+    edge_budget: int | None = None,
 ) -> TransferPath | TransferFailure:
     """Plan the held-tool motion of ``arm`` from ``q_start`` to ``q_goal`` with RRT.
 
     The other arm stays at ``q_other``.  ``start_accumulators`` carries (A_theta, A_phi) in
-    from an earlier transfer with the same grasp.
+    from an earlier transfer with the same grasp.  With ``edge_budget`` the search ends after
+    that many motion checks (deterministic); without, only ``time_limit`` ends it.
     """
     t0 = time.perf_counter()
     evaluator = HeldToolEvaluator(cell, arm, tcp_T_tool, q_other, constraints, opening)
-    return plan_motion(evaluator, q_start, q_goal, start_accumulators, seed, time_limit, t0)
+    return plan_motion(evaluator, q_start, q_goal, start_accumulators, seed, time_limit, t0, edge_budget)
 
 
-def plan_motion(evaluator, q_start, q_goal, start_accumulators=(0.0, 0.0), seed=0, time_limit=10.0, t0=None):
-    """Plan one arm's motion for any evaluator (held tool or transit): straight if valid, else RRT."""
+def plan_motion(evaluator, q_start, q_goal, start_accumulators=(0.0, 0.0), seed=0, time_limit=10.0, t0=None, edge_budget: int | None = EDGE_BUDGET):
+    """Plan one arm's motion for any evaluator (held tool or transit): straight if valid, else search.
+
+    The search stops after ``edge_budget`` motion checks, so that the same seed gives the same
+    path whatever the machine's speed; ``time_limit`` is a hard cap on top.
+    """
     t0 = time.perf_counter() if t0 is None else t0
     q_start, q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
     for name, q in (("invalid_start", q_start), ("invalid_goal", q_goal)):
@@ -105,11 +112,13 @@ def plan_motion(evaluator, q_start, q_goal, start_accumulators=(0.0, 0.0), seed=
     # when that fails does the unidirectional RRT, which carries Gamma, take over.
     share = CONNECT_SHARE if carries else 1.0
     relaxed = evaluator.relaxed() if carries else evaluator
-    path = _search(relaxed, evaluator, q_start, q_goal, start_accumulators, seed, t0 + share * time_limit, "RRTConnect")
+    budget = float("inf") if edge_budget is None else edge_budget
+    connect_deadline = deadline if edge_budget is not None else t0 + share * time_limit
+    path = _search(relaxed, evaluator, q_start, q_goal, start_accumulators, seed, connect_deadline, "RRTConnect", share * budget)
     if path is None and carries:
-        path = _search(evaluator, evaluator, q_start, q_goal, start_accumulators, seed, deadline, "RRT")
+        path = _search(evaluator, evaluator, q_start, q_goal, start_accumulators, seed, deadline, "RRT", (1 - share) * budget)
     if path is None:
-        return TransferFailure("timeout", time.perf_counter() - t0, f"no path within {time_limit:.1f} s")
+        return TransferFailure("timeout", time.perf_counter() - t0, f"no path within {budget:g} motion checks or {time_limit:.1f} s")
     path.planning_time_s = time.perf_counter() - t0
     return path
 
@@ -170,16 +179,17 @@ def setup_rrt(evaluator, q_start, q_goal, start_acc=(0.0, 0.0), seed: int = 0, p
     return RRTProblem(space, si, checker, validator, pdef, planner)
 
 
-def _search(search_evaluator, evaluator, q_start, q_goal, start_acc, seed, deadline, planner_name):
-    """One OMPL search, shortcut, then dense re-validation with the full constraints."""
+def _search(search_evaluator, evaluator, q_start, q_goal, start_acc, seed, deadline, planner_name, edges):
+    """One OMPL search of at most ``edges`` motion checks, shortcut, then dense re-validation."""
     problem = setup_rrt(search_evaluator, q_start, q_goal, start_acc, seed, planner_name)
-    problem.planner.solve(max(deadline - time.perf_counter(), 1e-3))
+    v = problem.validator
+    stop = ob.PlannerTerminationCondition(lambda: v.edges >= edges or time.perf_counter() > deadline)
+    problem.planner.solve(stop)
     if not problem.pdef.hasExactSolution():
         return None
     solution = problem.pdef.getSolutionPath()
     raw = _waypoints(solution)
     og.PathSimplifier(problem.si).reduceVertices(solution)
-    v = problem.validator
     stats = {"planner": planner_name, "edges": v.edges, "states": v.states, "tree_vertices": problem.tree().numVertices()}
     for waypoints in (_waypoints(solution), raw):
         path = evaluate_path(evaluator, waypoints, start_acc)
