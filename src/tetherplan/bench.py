@@ -51,7 +51,7 @@ def run_one(job: tuple) -> dict:
     from .tasks import task_for_goals
     from .torque import wrist_torques
 
-    benchmark, mode, seed, time_limit = job
+    benchmark, mode, seed, time_limit, joint_speed = job
     task = task_for_goals([int(g) for g in benchmark.split(",")])
     plan = plan_task(task, mode, seed, time_limit, _cell)
     row = {"benchmark": benchmark, "mode": mode, "seed": seed, "status": plan.status, "planning_time_s": plan.planning_time_s}
@@ -59,7 +59,7 @@ def run_one(job: tuple) -> dict:
     row.update(segments=len(plan.segments), waypoints=plan.waypoints())
     if plan.segments:
         v = verify(_cell, plan, (task.constraints.w_theta_deg, task.constraints.w_phi_deg))
-        torque = wrist_torques(_cell, plan)
+        torque = wrist_torques(_cell, plan, joint_speed)
         row.update(check_agrees=v.status == plan.status, collisions=v.collisions, cable_collisions=v.cable_collisions)
         for arm in ("left", "right"):
             row[f"mean_torque_{arm}_nm"] = torque.mean_nm[arm]
@@ -101,13 +101,13 @@ def build_databases(benchmarks, modes=MODES) -> float:
     return time.perf_counter() - t0
 
 
-def run_bench(benchmarks, seeds: int, modes=MODES, jobs: int | None = None, time_limit: float = 60.0, progress: bool = True) -> list[dict]:
+def run_bench(benchmarks, seeds: int, modes=MODES, jobs: int | None = None, time_limit: float = 60.0, progress: bool = True, joint_speed: float = 0.5) -> list[dict]:
     if seeds < 1:
         raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
     jobs = jobs or mp.cpu_count()
     if jobs < 1:
         raise ConfigError(f"--jobs: {jobs} is out of range (must be >= 1)")
-    work = [(b, m, s, time_limit) for b in benchmarks for m in modes for s in range(seeds)]
+    work = [(b, m, s, time_limit, joint_speed) for b in benchmarks for m in modes for s in range(seeds)]
     ctx = mp.get_context("spawn")
     with ctx.Pool(jobs, initializer=_init_worker) as pool:
         rows = list(tqdm(pool.imap_unordered(run_one, work), total=len(work), desc="bench", disable=not progress))

@@ -64,16 +64,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     _print_summary(plan, out)
     if plan.status == "no_solution":
         return 1
-    _render(cell, [(plan.mode, plan)], args.html, args.plots)
+    _render(cell, [(plan.mode, plan)], args.html, args.plots, args.bent_fraction)
     return 0
 
 
-def _render(cell, plans, html: str | None, plots: str | None) -> None:
+def _render(cell, plans, html: str | None, plots: str | None, bent_fraction: float = 0.75) -> None:
     """The animation of the first plan and the plots of all of them, each written atomically."""
+    if not 0.0 < bent_fraction <= 1.0:
+        raise ConfigError(f"--bent-fraction: {bent_fraction} is out of range (0, 1]")
     if html:
         from .viz import animate
 
-        animation = animate(cell, plans[0][1])
+        animation = animate(cell, plans[0][1], bent_fraction=bent_fraction)
         _write_text_atomic(Path(html), animation.html)
         print(f"animation   {animation.frames} frames of {animation.waypoints} waypoints → {html}")
     if plots:
@@ -105,7 +107,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if any(not p.segments for p in plans):
         raise ConfigError("show: a plan without segments (no_solution) has nothing to show")
     labels = [f"{p.mode} ({Path(name).name})" for p, name in zip(plans, args.plans)]
-    _render(WorkCell.from_file(args.scene), list(zip(labels, plans)), args.html, args.plots)
+    _render(WorkCell.from_file(args.scene), list(zip(labels, plans)), args.html, args.plots, args.bent_fraction)
     return 0
 
 
@@ -154,7 +156,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
     meta["database_build_s"] = bench.build_databases(benchmarks, modes)
     print(f"grasp and key-pose databases ready in {meta['database_build_s']:.1f} s (not counted in planning times)")
-    rows = bench.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, progress=not args.no_progress)
+    _positive("--joint-speed", args.joint_speed)
+    meta["joint_speed_rad_s"] = args.joint_speed
+    rows = bench.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, progress=not args.no_progress, joint_speed=args.joint_speed)
     print(f"Table 1 analogue: {seeds} seeds per benchmark and mode (○ success, × bending, * entanglement, ⊗ none in time)")
     print(bench.table1(rows))
     print()
@@ -193,11 +197,13 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--out", default="plan.json", help="plan file to write (default plan.json)")
     plan.add_argument("--html", default=None, help="also write a self-contained HTML animation")
     plan.add_argument("--plots", default=None, help="also write PNG plots (θ, Γ, torque) into this directory")
+    plan.add_argument("--bent-fraction", type=float, default=0.75, help="cable drawn yellow above this fraction of θ_t (default 0.75)")
     plan.set_defaults(func=_cmd_plan)
     show = sub.add_parser("show", help="animate a plan as HTML and plot θ, Γ and torque (two plans: same axes)")
     show.add_argument("plans", nargs="+", help="one or more plan files")
     show.add_argument("--html", default=None, help="animation of the first plan")
     show.add_argument("--plots", default=None, help="directory for cable.png and torque.png")
+    show.add_argument("--bent-fraction", type=float, default=0.75, help="cable drawn yellow above this fraction of θ_t")
     show.add_argument("--scene", default=None)
     show.set_defaults(func=_cmd_show)
     check = sub.add_parser("check", help="re-verify a plan file independently of the planner")
@@ -211,6 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--modes", default="proposed,unconstrained")
     bench.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
     bench.add_argument("--time-limit", type=float, default=60.0, help="per run, seconds")
+    bench.add_argument("--joint-speed", type=float, default=0.5, help="rad/s of the fastest joint, for timing the torque (default 0.5)")
     bench.add_argument("--out", default="results", help="directory for results.json, results.csv and ompl/*.log")
     bench.add_argument("--no-progress", action="store_true")
     bench.add_argument("--plots", default=None, help="directory for table1.png and table2.png")
