@@ -8,6 +8,7 @@ again, until the task's time limit.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -87,7 +88,7 @@ class Planner:
         for p, pose in enumerate(poses):
             for arm in ARMS:
                 found = self.nodes_at(pose, arm)
-                nodes[(arm, p)] = {g: n.__class__(n.arm, n.grasp, p, n.q, n.q_pre) for g, n in found.items()}
+                nodes[(arm, p)] = {g: dataclasses.replace(n, pose=p) for g, n in found.items()}
         picks = [pick_arm] if pick_arm else list(ARMS)
         graph = RegraspGraph(poses, nodes, self.grasps, picks, self.task.place_arm, seed)
         return graph, poses
@@ -102,14 +103,13 @@ class Planner:
             if clash:
                 graph.remove(*clash)
                 continue
-            saved = (builder.q.copy(), builder.resting.copy(), builder.holding, builder.grasp, builder.acc, dict(builder.openings), len(builder.segments))
+            saved = builder.snapshot()
             try:
                 builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1)
                 names = [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
                 return LegReport(names, attempts)
             except MotionFailure as failure:
-                builder.q, builder.resting, builder.holding, builder.grasp, builder.acc, builder.openings, n = saved
-                del builder.segments[n:]
+                builder.restore(saved)
                 graph.remove(*failure.element)
 
     def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:

@@ -53,6 +53,14 @@ class SequenceBuilder:
         self.seed, self.deadline, self.motion_time_limit, self.edge_budget = seed, deadline, motion_time_limit, edge_budget
         self.motions = 0
 
+    def snapshot(self) -> tuple:
+        """The cell's state, to return to when a leg fails half-way."""
+        return (self.q.copy(), self.resting.copy(), self.holding, self.grasp, self.acc, dict(self.openings), len(self.segments))
+
+    def restore(self, state: tuple) -> None:
+        self.q, self.resting, self.holding, self.grasp, self.acc, self.openings, n = state
+        del self.segments[n:]
+
     # -- evaluators ------------------------------------------------------------------
     def _evaluator(self, arm: str, touching: set):
         if self.holding == arm:

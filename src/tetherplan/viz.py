@@ -70,6 +70,12 @@ def _mesh_of(obj):
     return box.vertices, box.faces
 
 
+def _link_colour(name: str):
+    if name.startswith("frame"):
+        return (90, 90, 100)
+    return (60, 60, 60) if "finger" in name or "palm" in name else (170, 175, 185)
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -100,7 +106,7 @@ class _Scene:
             if name.endswith("ee_link"):
                 continue
             verts, faces = _mesh_of(obj)
-            colour = (90, 90, 100) if name.startswith("frame") else (170, 175, 185) if "finger" not in name and "palm" not in name else (60, 60, 60)
+            colour = _link_colour(name)
             self.links.append((k, scene.add_mesh_simple(f"/robot/{name}", verts, faces, color=colour)))
         s = cell.scene
         (x0, x1), (y0, y1) = s.table_x, s.table_y
