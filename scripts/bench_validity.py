@@ -19,13 +19,13 @@ import platform
 import time
 from pathlib import Path
 
-import coal
 import numpy as np
 import pinocchio as pin
 import trimesh
 
 from tetherplan.bench import update_marked
 from tetherplan.geometry import invert, make_transform, quat_xyzw
+from tetherplan.grasps import mesh_bvh
 from tetherplan.held_tool import CableConstraints, HeldToolEvaluator
 from tetherplan.transfer import RRT_RANGE
 from tetherplan.workcell import WorkCell
@@ -33,24 +33,12 @@ from tetherplan.workcell import WorkCell
 TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
 
 
-def _bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
-    bvh = coal.BVHModelOBBRSS()
-    verts = coal.StdVec_Vec3s()
-    verts.extend(list(np.asarray(mesh.vertices, dtype=float)))
-    tris = coal.StdVec_Triangle()
-    tris.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in mesh.faces])
-    bvh.beginModel(len(mesh.faces), len(mesh.vertices))
-    bvh.addSubModel(verts, tris)
-    bvh.endModel()
-    return bvh
-
-
 def naive_geometry(cell: WorkCell, prepared) -> pin.GeometryModel:
     """The prepared query's geometry with every hull replaced by the full mesh."""
     geom = prepared.geom.copy()
     urdf = cell.robot.build_geometry()
     meshes = {cell.robot.model.frames[o.parentFrame].name: o.geometry for o in urdf.geometryObjects}
-    tool = _bvh(trimesh.load(cell.scene.tool_mesh, force="mesh"))
+    tool = mesh_bvh(trimesh.load(cell.scene.tool_mesh, force="mesh"))
     for gid, body in cell.collision.body.items():
         if body in meshes:
             geom.geometryObjects[gid].geometry = meshes[body]

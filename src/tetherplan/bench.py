@@ -125,15 +125,11 @@ def _groups(rows):
 def table1(rows) -> str:
     head = f"{'benchmark':<10}{'mode':<15}{'':>4}{'success':>9}{'median s':>10}{'p90 s':>8}   {'×':>5}{'*':>5}{'×/*':>5}{'⊗':>5}"
     lines = [head, "-" * len(head)]
-    for (bench, mode), rs in _groups(rows).items():
-        counts = Counter(r["status"] for r in rs)
-        majority = max(STATUSES, key=lambda s: (counts[s], -STATUSES.index(s)))
-        times = np.array([r["planning_time_s"] for r in rs if r["status"] != "no_solution"] or [np.nan])
-        rate = lambda s: f"{counts[s] / len(rs):>5.0%}"  # noqa: E731
+    for (bench, mode), s in _stats(rows).items():
+        r = s["rates"]
         lines.append(
-            f"{bench.replace(',', '+'):<10}{mode:<15}{SYMBOLS[majority]:>4}{counts['success'] / len(rs):>9.0%}"
-            f"{np.median(times):>10.2f}{np.percentile(times, 90):>8.2f}   "
-            f"{rate('bending')}{rate('entanglement')}{rate('bending+entanglement')}{rate('no_solution')}"
+            f"{bench.replace(',', '+'):<10}{mode:<15}{s['symbol']:>4}{s['success']:>9.0%}{s['median']:>10.2f}{s['p90']:>8.2f}   "
+            f"{r['bending']:>5.0%}{r['entanglement']:>5.0%}{r['bending+entanglement']:>5.0%}{r['no_solution']:>5.0%}"
         )
     return "\n".join(lines)
 

@@ -117,7 +117,7 @@ def _antipodal_pairs(mesh: trimesh.Trimesh, samples: int, stroke: float, seed: i
 
 
 def sample_grasps(mesh: trimesh.Trimesh, shape: GripperShape, samples: int = 400, seed: int = 0) -> list[Grasp]:
-    tool_bvh = _mesh_bvh(mesh)
+    tool_bvh = mesh_bvh(mesh)
     identity = coal.Transform3s()
     grasps, seen = [], set()
     for p1, p2, width in tqdm(_antipodal_pairs(mesh, samples, shape.stroke, seed), desc="grasps", leave=False):
@@ -131,7 +131,7 @@ def sample_grasps(mesh: trimesh.Trimesh, shape: GripperShape, samples: int = 400
     return grasps
 
 
-def _mesh_bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
+def mesh_bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
     bvh = coal.BVHModelOBBRSS()
     verts = coal.StdVec_Vec3s()
     verts.extend(list(np.asarray(mesh.vertices, dtype=float)))

@@ -8,9 +8,9 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import jsonschema
 import numpy as np
 
+from .config import validate
 from .errors import ConfigError
 
 FORMAT_VERSION = 1
@@ -206,8 +206,7 @@ def read_plan(path: Path | str) -> Plan:
         data = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}: not a JSON plan file: {exc.msg} (line {exc.lineno})") from None
-    errors = sorted(jsonschema.Draft202012Validator(PLAN_SCHEMA).iter_errors(data), key=lambda e: list(e.path))
-    if errors:
-        key = ".".join(map(str, errors[0].path)) or "<top level>"
-        raise ConfigError(f"{path}: {key}: {errors[0].message[:200]}")
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: not a JSON plan file: expected an object")
+    validate(data, PLAN_SCHEMA, path)
     return Plan.from_json(data)
