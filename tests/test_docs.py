@@ -22,3 +22,13 @@ def test_transfer_example_runs(capsys):
     exec(compile(examples()[1], "docs/api.md", "exec"), {})
     out = capsys.readouterr().out
     assert out.startswith("TransferPath") and "max Γ" in out
+
+
+def test_plan_format_doc_holds_the_schema_the_code_checks():
+    import json
+
+    from tetherplan.plan import PLAN_SCHEMA
+
+    text = (DOCS / "plan-format.md").read_text()
+    documented = json.loads(re.search(r"```json\n(.*?)```", text, re.S).group(1))
+    assert documented == PLAN_SCHEMA
