@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from tetherplan.collision import CollisionChecker
-from tetherplan.config import load_scene
-from tetherplan.robot import ARMS, RobotModel
+from tetherplan.scene.collision import CollisionChecker
+from tetherplan.scene.config import load_scene
+from tetherplan.scene.robot import ARMS, RobotModel
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -14,7 +14,7 @@ import argparse
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from tetherplan.robot import ARMS, ur3_urdf_path
+from tetherplan.scene.robot import ARMS, ur3_urdf_path
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tetherplan.workcell import default_workcell
+from tetherplan.scene.workcell import default_workcell
 
 
 @pytest.fixture(scope="session")

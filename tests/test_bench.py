@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tetherplan import bench
+from tetherplan.analysis import runner as bench
 from tetherplan.errors import ConfigError
 
 
@@ -24,16 +24,41 @@ def test_zero_seeds_is_an_error():
         bench.run_bench(["3"], 0)
 
 
-@pytest.mark.parametrize("args,message", [(["--benchmarks", "9"], "unknown benchmark"), (["--seeds", "0"], "--seeds"), (["--modes", "fast"], "unknown mode")])
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--benchmarks", "9"], "unknown benchmark"),
+        (["--seeds", "0"], "--seeds"),
+        (["--modes", "fast"], "unknown mode"),
+        (["--planners", "RRT,Fast"], "--planners: unknown planner 'Fast'"),
+        (["--planners", "PRMstar"], "--planners: planner PRMstar: grows its roadmap"),
+    ],
+)
 def test_cli_bad_arguments(tmp_path, args, message):
-    result = subprocess.run([sys.executable, "-m", "tetherplan.cli", "bench", *args, "--out", str(tmp_path)], capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "tetherplan.cli", "bench", *args, "--out", str(tmp_path)], capture_output=True, text=True
+    )
     assert result.returncode == 2 and message in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
 def test_bench_run_writes_results_and_a_planner_arena_database(tmp_path):
     out = tmp_path / "results"
     result = subprocess.run(
-        [sys.executable, "-m", "tetherplan.cli", "bench", "--benchmarks", "1", "--seeds", "1", "--jobs", "1", "--out", str(out), "--no-progress"],
+        [
+            sys.executable,
+            "-m",
+            "tetherplan.cli",
+            "bench",
+            "--benchmarks",
+            "1",
+            "--seeds",
+            "1",
+            "--jobs",
+            "1",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
         capture_output=True,
         text=True,
     )
@@ -45,7 +70,7 @@ def test_bench_run_writes_results_and_a_planner_arena_database(tmp_path):
     assert proposed["status"] == "success" and proposed["check_agrees"]
     assert proposed["mean_torque_left_nm"] > 0 and len(proposed["figure9"]["left"]) == proposed["segments"]
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
-    assert header[:4] == ["benchmark", "mode", "seed", "status"]
+    assert header[:5] == ["benchmark", "planner", "mode", "seed", "status"]
     log = out / "ompl" / "benchmark_1.log"
     db = tmp_path / "arena.db"
     stats = Path(sys.executable).parent / "ompl_benchmark_statistics"
@@ -53,5 +78,9 @@ def test_bench_run_writes_results_and_a_planner_arena_database(tmp_path):
     subprocess.run([*command, str(log), "-d", str(db)], check=True, capture_output=True)
     with sqlite3.connect(db) as conn:
         assert conn.execute("SELECT runcount FROM experiments").fetchone()[0] == 1
-        solved = dict(conn.execute("SELECT plannerConfigs.name, runs.success FROM runs JOIN plannerConfigs ON runs.plannerid = plannerConfigs.id").fetchall())
+        solved = dict(
+            conn.execute(
+                "SELECT plannerConfigs.name, runs.success FROM runs JOIN plannerConfigs ON runs.plannerid = plannerConfigs.id"
+            ).fetchall()
+        )
     assert solved["tetherplan_proposed"] == 1

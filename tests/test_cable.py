@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tetherplan import AccumulationRegion, accumulation, bending_angle
-from tetherplan.geometry import rpy_deg_to_matrix
+from tetherplan.scene.geometry import rpy_deg_to_matrix
 
 
 def direction(theta_deg, phi_deg):
@@ -102,11 +102,16 @@ def test_start_accumulators_carry_in():
 
 
 @pytest.mark.parametrize(
-    "kwargs", [{"bending_max_deg": 0.0}, {"bending_max_deg": 200.0}, {"accumulation_max_deg": -5.0}, {"w_theta_deg": float("nan")}]
+    "kwargs,key",
+    [
+        ({"bending_max_deg": 0.0}, "bending.max_deg"),
+        ({"bending_max_deg": 200.0}, "bending.max_deg"),
+        ({"accumulation_max_deg": -5.0}, "accumulation.max_deg"),
+        ({"w_theta_deg": float("nan")}, "accumulation.region_half_width_deg"),
+    ],
 )
-def test_thresholds_out_of_range_are_named(kwargs):
+def test_thresholds_out_of_range_are_named_by_their_task_file_key(kwargs, key):
     from tetherplan import CableConstraints, ConfigError
 
-    name = next(iter(kwargs))
-    with pytest.raises(ConfigError, match=name):
+    with pytest.raises(ConfigError, match=key):
         CableConstraints(**kwargs)

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tetherplan.config import DEFAULT_CONFIG_DIR, load_scene
 from tetherplan.errors import ConfigError
+from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
 
 SCENE = DEFAULT_CONFIG_DIR / "scene.yaml"
 

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from tetherplan import grasps as G
-from tetherplan.geometry import invert
+from tetherplan.regrasp import grasps as G
+from tetherplan.scene.collision import mesh_bvh
+from tetherplan.scene.geometry import invert
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,7 @@ def test_grasps_are_antipodal_and_fit_the_stroke(cell, database, mesh):
 
 def test_gripper_clear_of_tool_and_closing_geometry(cell, database, mesh):
     shape = G.gripper_shape(cell)
-    bvh = G.mesh_bvh(mesh)
+    bvh = mesh_bvh(mesh)
     for grasp in database[:: max(1, len(database) // 40)]:
         assert not G._collides(bvh, coal.Transform3s(), invert(grasp.tcp_T_tool), shape, grasp.opening)
         # Closed to the contact width minus a centimetre, the fingers would be inside the tool.
@@ -54,10 +55,11 @@ def test_gripper_clear_of_tool_and_closing_geometry(cell, database, mesh):
 def test_cache_is_used_and_rebuilt_when_unreadable(cell, tmp_path, monkeypatch, database):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     first = G.load_grasps(cell)
-    files = list((tmp_path / "tetherplan").glob("grasps-*.npz"))
+    files = list((tmp_path / "tetherplan" / "grasps").glob("*.npz"))
     assert len(files) == 1 and len(first) == len(database)
     files[0].write_bytes(b"not a numpy archive")
-    rebuilt = G.load_grasps(cell)
+    with pytest.warns(UserWarning, match="corrupt cache entry"):
+        rebuilt = G.load_grasps(cell)
     assert len(rebuilt) == len(first)
     assert np.allclose(rebuilt[0].tcp_T_tool, first[0].tcp_T_tool)
     assert np.load(files[0])["width"].shape == (len(first),)

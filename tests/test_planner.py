@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from tetherplan.evaluation import label, verify
-from tetherplan.plan import PLAN_SCHEMA, read_plan, write_plan
-from tetherplan.planner import plan_task
-from tetherplan.tasks import task_for_goals
+from tetherplan.analysis.verify import verify
+from tetherplan.io.plan_file import PLAN_SCHEMA, label, read_plan, write_plan
+from tetherplan.io.task_file import task_for_goals
+from tetherplan.regrasp.planner import plan_task
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +96,7 @@ TASK = {
     "goals": [{"xyz": [0.30, -0.15, 1.25], "rpy_deg": [0, 0, 0]}],
     "pick_arm": "left",
     "constraints": {"bending": {"enabled": True, "max_deg": 120}, "accumulation": {"enabled": True, "max_deg": 90}},
-    "planner": {"name": "RRT", "time_limit_s": 60, "seed": 0},
+    "planner": {"name": "RRTConnect", "time_limit_s": 60, "seed": 0},
 }
 
 
@@ -116,7 +116,13 @@ BAD = {
     "missing file": (None, None, "file not found"),
     "bad yaml": (None, "name: [unclosed\n", "malformed YAML"),
     "unknown key": (lambda d: d.update(colour="red"), None, "unknown key"),
-    "threshold out of range": (lambda d: d["constraints"]["bending"].update(max_deg=200), None, "bending_max_deg: 200.0 is out of range"),
+    "threshold out of range": (
+        lambda d: d["constraints"]["bending"].update(max_deg=200),
+        None,
+        "constraints.bending.max_deg: 200.0 is out of range",
+    ),
+    "unknown planner": (lambda d: d["planner"].update(name="FastPlanner"), None, "planner.name: unknown planner 'FastPlanner'"),
+    "refused planner": (lambda d: d["planner"].update(name="PRM"), None, "planner.name: planner PRM: grows its roadmap"),
     "unreachable goal": (lambda d: d["goals"][0].update(xyz=[0.8, -0.45, 1.1]), None, "no collision-free grasp"),
     "goal violating bending": (lambda d: d["goals"][0].update(rpy_deg=[180, 0, 0]), None, "over the 120 deg threshold"),
 }
@@ -135,7 +141,8 @@ def test_bad_task_inputs(tmp_path, case):
 
 
 @pytest.mark.parametrize(
-    "args,message", [(["--goal", "9"], "unknown goal 9"), (["--goal", "x"], "is not a goal number"), (["--time-limit", "0"], "--time-limit")]
+    "args,message",
+    [(["--goal", "9"], "unknown goal 9"), (["--goal", "x"], "is not a goal number"), (["--time-limit", "0"], "--time-limit")],
 )
 def test_bad_cli_arguments(tmp_path, args, message):
     result = cli("plan", *args, "--out", str(tmp_path / "o.json"))
@@ -152,8 +159,8 @@ def test_check_rejects_bad_plan_files(tmp_path):
 
 
 def test_every_shipped_task_file_loads():
-    from tetherplan.config import DEFAULT_CONFIG_DIR
-    from tetherplan.tasks import load_task
+    from tetherplan.io.task_file import load_task
+    from tetherplan.scene.config import DEFAULT_CONFIG_DIR
 
     files = sorted((DEFAULT_CONFIG_DIR / "tasks").glob("*.yaml"))
     assert files
@@ -163,8 +170,8 @@ def test_every_shipped_task_file_loads():
 
 
 def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
-    from tetherplan.grasps import load_grasps
-    from tetherplan.keyposes import KeyPose, arm_nodes, cached_arm_nodes
+    from tetherplan.regrasp.grasps import load_grasps
+    from tetherplan.regrasp.keyposes import KeyPose, arm_nodes, cached_arm_nodes
 
     grasps = load_grasps(cell)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
@@ -174,7 +181,8 @@ def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
     (entry,) = (tmp_path / "tetherplan" / "nodes").glob("*.npz")
     loaded = cached_arm_nodes(cell, grasps, pose, "right")
     entry.write_bytes(b"garbage")
-    rebuilt = cached_arm_nodes(cell, grasps, pose, "right")
+    with pytest.warns(UserWarning, match="corrupt cache entry"):
+        rebuilt = cached_arm_nodes(cell, grasps, pose, "right")
     assert fresh and sorted(fresh) == sorted(built) == sorted(loaded) == sorted(rebuilt)
     for g in fresh:
         np.testing.assert_array_equal(fresh[g].q, loaded[g].q)

@@ -3,14 +3,20 @@
 import numpy as np
 import pytest
 
-from tetherplan.geometry import make_transform
-from tetherplan.grasps import Grasp
-from tetherplan.keyposes import KeyPose, Node
-from tetherplan.regrasp import NoSequence, RegraspGraph
+from tetherplan.errors import NoSequence
+from tetherplan.regrasp.graph import RegraspGraph
+from tetherplan.regrasp.grasps import Grasp
+from tetherplan.regrasp.keyposes import KeyPose, Node
+from tetherplan.scene.geometry import make_transform
 
 # Grasps whose TCPs sit far apart on the tool, so every left/right pair may hand over.
 GRASPS = [Grasp(make_transform(None, [0.2 * k, 0.0, 0.0]), 0.03) for k in range(4)]
-POSES = [KeyPose("start", "start", np.eye(4)), KeyPose("h1", "handover", np.eye(4)), KeyPose("h2", "handover", np.eye(4)), KeyPose("goal", "goal", np.eye(4))]
+POSES = [
+    KeyPose("start", "start", np.eye(4)),
+    KeyPose("h1", "handover", np.eye(4)),
+    KeyPose("h2", "handover", np.eye(4)),
+    KeyPose("goal", "goal", np.eye(4)),
+]
 
 
 def nodes(spec):
@@ -20,7 +26,9 @@ def nodes(spec):
 
 
 def test_single_handover_has_three_key_poses():
-    graph = RegraspGraph(POSES, nodes({("left", 0): [0, 1], ("left", 1): [0, 1], ("right", 1): [2, 3], ("right", 3): [2, 3]}), GRASPS, ["left"], "right", 0)
+    graph = RegraspGraph(
+        POSES, nodes({("left", 0): [0, 1], ("left", 1): [0, 1], ("right", 1): [2, 3], ("right", 3): [2, 3]}), GRASPS, ["left"], "right", 0
+    )
     path = graph.search()
     assert path[0][0] == "left" and path[0][2] == 0 and path[-1] == (path[-1][0], path[-1][1], 3)
     assert graph.key_pose_count(path) == 3

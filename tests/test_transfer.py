@@ -2,14 +2,13 @@
 
 import numpy as np
 import pytest
-from conftest import down_pose
 
-from tetherplan import accumulation
-from tetherplan.cable import MAX_STEP_DEG, max_step_deg
-from tetherplan import CableConstraints, HeldToolEvaluator, TransferFailure, TransferPath, plan_transfer
-from tetherplan.geometry import invert, make_transform
-from tetherplan.ompl_plugins import joints_of, meta_of
-from tetherplan.transfer import evaluate_path, setup_rrt
+from conftest import down_pose
+from tetherplan import CableConstraints, DensePath, HeldToolEvaluator, MotionFailure, accumulation, plan_transfer
+from tetherplan.cable.angles import MAX_STEP_DEG, max_step_deg
+from tetherplan.motion.planners import PLANNERS
+from tetherplan.motion.search import setup_problem
+from tetherplan.scene.geometry import invert, make_transform
 
 # Grasp across the handle from above: TCP at the handle's centre, approach along -z_t.
 TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
@@ -35,23 +34,23 @@ def evaluator(cell, q_other):
 
 def test_straight_wrist_turn_violates_accumulation(evaluator):
     edge = evaluator.edge(Q_START, Q_GOAL)
-    assert edge.gamma_deg.max() > 90.0
+    assert edge.path.gamma_deg.max() > 90.0
     assert not edge.valid
-    assert np.all(evaluator.states_valid(edge.q))  # collision-free and within bending
+    assert np.all(evaluator.states_valid(edge.path.q))  # collision-free and within bending
 
 
 def test_unconstrained_takes_the_straight_violating_motion(cell, q_other):
     path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, UNCONSTRAINED, seed=0, opening=OPENING)
-    assert isinstance(path, TransferPath)
-    assert path.stats["tree_vertices"] == 0
-    recomputed = evaluate_path(HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_other, PROPOSED, OPENING), path.q)
+    assert isinstance(path, DensePath)
+    assert path.stats["search"] == "straight" and path.stats["tree_vertices"] == 0
+    recomputed, _ = HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_other, PROPOSED, OPENING).path(path.q)
     assert recomputed.gamma_deg.max() > 90.0
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_constrained_path_keeps_gamma_under_threshold(cell, q_other, evaluator, seed):
     path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=seed, time_limit=30, opening=OPENING)
-    assert isinstance(path, TransferPath), path
+    assert path.stats["search"] in ("carried", "relaxed+revalidated")
     np.testing.assert_allclose(path.q[0], Q_START)
     np.testing.assert_allclose(path.q[-1], Q_GOAL, atol=1e-9)
     assert np.abs(np.diff(path.q, axis=0)).max() <= 0.05 + 1e-12
@@ -79,32 +78,37 @@ def _tree_path(data, v):
         chain.append(parents[0])
 
 
-def test_tree_metadata_matches_dense_recomputation(evaluator):
-    problem = setup_rrt(evaluator, Q_START, Q_GOAL, (0.0, 0.0), seed=5)
-    problem.planner.solve(3.0)
+@pytest.mark.parametrize("name", ["RRT", "KPIECE1"])
+def test_tree_metadata_matches_dense_recomputation(evaluator, name):
+    problem = setup_problem(evaluator, Q_START, Q_GOAL, (0.0, 0.0), 5, PLANNERS[name])
+    assert problem.arm_space.metadata
+    problem.planner.solve(2.0)
     data = problem.tree()
     assert data.numVertices() > 20
+    space = problem.arm_space
     for v in range(data.numVertices()):
         chain = _tree_path(data, v)
         states = [data.getVertex(k).getState() for k in chain]
-        stored = meta_of(states[-1])
+        stored = space.meta(states[-1])
         if len(chain) == 1:
             assert stored == (0.0, 0.0)
             continue
-        dense = evaluate_path(evaluator, np.array([joints_of(s) for s in states]))
-        assert stored == pytest.approx((dense.a_theta[-1], dense.a_phi[-1]), abs=1e-6)
+        dense, _ = evaluator.path(np.array([space.joints(s) for s in states]))
+        assert stored == pytest.approx(dense.end_accumulators, abs=1e-6)
 
 
 def test_typed_failures(cell, q_other):
     blocked = cell.ik("left", down_pose([0.35, 0.25, cell.scene.table_top_z - 0.02]))[0]  # gripper in the table
-    result = plan_transfer(cell, "left", TCP_T_TOOL, blocked, Q_GOAL, q_other, PROPOSED, opening=OPENING)
-    assert isinstance(result, TransferFailure) and result.reason == "invalid_start"
-    result = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, blocked, q_other, PROPOSED, opening=OPENING)
-    assert isinstance(result, TransferFailure) and result.reason == "invalid_goal"
+    with pytest.raises(MotionFailure) as failure:
+        plan_transfer(cell, "left", TCP_T_TOOL, blocked, Q_GOAL, q_other, PROPOSED, opening=OPENING)
+    assert failure.value.reason == "invalid_start" and failure.value.exit_code == 1
+    with pytest.raises(MotionFailure) as failure:
+        plan_transfer(cell, "left", TCP_T_TOOL, Q_START, blocked, q_other, PROPOSED, opening=OPENING)
+    assert failure.value.reason == "invalid_goal"
     tight = CableConstraints(accumulation_max_deg=1.0, w_theta_deg=60.0, cable_collision=False)
-    result = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, tight, time_limit=0.5, opening=OPENING)
-    assert isinstance(result, (TransferFailure, TransferPath))
-    if isinstance(result, TransferFailure):
-        assert result.reason == "timeout"
+    try:
+        path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, tight, time_limit=0.5, opening=OPENING)
+    except MotionFailure as exc:
+        assert exc.reason == "no_path"
     else:
-        assert result.gamma_deg.max() <= 1.0
+        assert path.gamma_deg.max() <= 1.0

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tetherplan.planner import plan_task
-from tetherplan.plots import plot_plans, plot_table1, plot_table2
-from tetherplan.tasks import task_for_goals
-from tetherplan.viz import BLUE, RED, YELLOW, animate, cable_colour, frame_indices
+from tetherplan.io.task_file import task_for_goals
+from tetherplan.regrasp.planner import plan_task
+from tetherplan.viz.animation import BLUE, RED, YELLOW, animate, cable_colour, frame_indices
+from tetherplan.viz.plots import plot_plans, plot_table1, plot_table2
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -18,7 +18,10 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 @pytest.fixture(scope="module")
 def plans(cell):
     task = task_for_goals([1])
-    return [("proposed", plan_task(task, "proposed", seed=0, cell=cell)), ("unconstrained", plan_task(task, "unconstrained", seed=0, cell=cell))]
+    return [
+        ("proposed", plan_task(task, "proposed", seed=0, cell=cell)),
+        ("unconstrained", plan_task(task, "unconstrained", seed=0, cell=cell)),
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -105,12 +108,14 @@ def test_cli_show(tmp_path, plans):
     import subprocess
     import sys
 
-    from tetherplan.plan import write_plan
+    from tetherplan.io.plan_file import write_plan
 
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     write_plan(plans[0][1], a)
     write_plan(plans[1][1], b)
-    result = subprocess.run([sys.executable, "-m", "tetherplan.cli", "show", str(a), str(b), "--plots", str(tmp_path / "plots")], capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "tetherplan.cli", "show", str(a), str(b), "--plots", str(tmp_path / "plots")], capture_output=True, text=True
+    )
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "plots" / "cable.png").is_file()
     result = subprocess.run([sys.executable, "-m", "tetherplan.cli", "show", str(a)], capture_output=True, text=True)

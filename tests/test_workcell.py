@@ -3,11 +3,11 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import down_pose
 
-from tetherplan.collision import CollisionQuery, read_disabled_pairs
-from tetherplan.geometry import make_transform
-from tetherplan.robot import ur3_fk_batch
+from conftest import down_pose
+from tetherplan.scene.collision import CollisionQuery, read_disabled_pairs
+from tetherplan.scene.geometry import make_transform
+from tetherplan.scene.robot import ur3_fk_batch
 
 # Tool hanging 5 cm below the TCP, z_t (the cable side) pointing up the approach axis.
 TCP_T_TOOL = make_transform(np.diag([1.0, -1.0, -1.0]), [0.0, 0.0, 0.05])

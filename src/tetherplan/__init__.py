@@ -1,26 +1,96 @@
-"""tetherplan: manipulation planning of balancer-suspended tethered tools on a dual-arm UR3."""
+"""tetherplan: manipulation planning of balancer-suspended tethered tools on a dual-arm UR3.
 
-from .cable import AccumulationRegion, accumulation, bending_angle
-from .collision import CollisionQuery
-from .config import load_scene
-from .errors import ConfigError, TetherplanError
-from .held_tool import CableConstraints, HeldToolEvaluator
-from .transfer import TransferFailure, TransferPath, plan_transfer
-from .workcell import WorkCell
+The public API.  Names load on first use, so ``import tetherplan`` stays cheap::
 
-__all__ = [
-    "AccumulationRegion",
-    "CableConstraints",
-    "CollisionQuery",
-    "ConfigError",
-    "HeldToolEvaluator",
-    "TetherplanError",
-    "TransferFailure",
-    "TransferPath",
-    "WorkCell",
-    "accumulation",
-    "bending_angle",
-    "load_scene",
-    "plan_transfer",
-]
-__version__ = "0.1.0"
+    import tetherplan as tp
+
+    plan = tp.plan_task(tp.task_for_goals([3]), mode="proposed", seed=0)
+    tp.write_plan(plan, "plan.json")
+    print(tp.verify(tp.WorkCell.from_file(), plan).status)
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+__version__ = "0.2.0"
+
+_EXPORTS = {
+    # planning a task
+    "Task": "io.task_file",
+    "load_task": "io.task_file",
+    "task_for_goals": "io.task_file",
+    "Planner": "regrasp.planner",
+    "plan_task": "regrasp.planner",
+    # the plan file and its audit
+    "Plan": "io.plan_file",
+    "Segment": "io.plan_file",
+    "read_plan": "io.plan_file",
+    "write_plan": "io.plan_file",
+    "verify": "analysis.verify",
+    "Verification": "analysis.verify",
+    "wrist_torques": "analysis.wrist_torque",
+    # the cell
+    "WorkCell": "scene.workcell",
+    "load_scene": "scene.config",
+    "CollisionQuery": "scene.collision",
+    # the cable
+    "CableConstraints": "cable.constraints",
+    "AccumulationRegion": "cable.angles",
+    "accumulation": "cable.angles",
+    "bending_angle": "cable.angles",
+    # one arm's motion and the OMPL plugins
+    "DensePath": "motion.path",
+    "MotionEvaluator": "motion.evaluators",
+    "HeldToolEvaluator": "motion.evaluators",
+    "TransitEvaluator": "motion.evaluators",
+    "plan_transfer": "motion.search",
+    "plan_motion": "motion.search",
+    "setup_problem": "motion.search",
+    "ArmSpace": "motion.ompl_plugins",
+    "CableValidityChecker": "motion.ompl_plugins",
+    "CableMotionValidator": "motion.ompl_plugins",
+    "PLANNERS": "motion.planners",
+    "PlannerSpec": "motion.planners",
+    "planner_spec": "motion.planners",
+    # errors
+    "TetherplanError": "errors",
+    "ConfigError": "errors",
+    "UnreachableError": "errors",
+    "PlanningFailure": "errors",
+    "MotionFailure": "errors",
+}
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tetherplan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__
+
+
+if TYPE_CHECKING:
+    from .analysis.verify import Verification, verify
+    from .analysis.wrist_torque import wrist_torques
+    from .cable.angles import AccumulationRegion, accumulation, bending_angle
+    from .cable.constraints import CableConstraints
+    from .errors import ConfigError, MotionFailure, PlanningFailure, TetherplanError, UnreachableError
+    from .io.plan_file import Plan, Segment, read_plan, write_plan
+    from .io.task_file import Task, load_task, task_for_goals
+    from .motion.evaluators import HeldToolEvaluator, MotionEvaluator, TransitEvaluator
+    from .motion.ompl_plugins import ArmSpace, CableMotionValidator, CableValidityChecker
+    from .motion.path import DensePath
+    from .motion.planners import PLANNERS, PlannerSpec, planner_spec
+    from .motion.search import plan_motion, plan_transfer, setup_problem
+    from .regrasp.planner import Planner, plan_task
+    from .scene.collision import CollisionQuery
+    from .scene.config import load_scene
+    from .scene.workcell import WorkCell

@@ -1,7 +1,8 @@
 """The ``tetherplan`` command line.
 
 Exit codes: 0 a plan was written (whatever its label) or a check passed, 1 no plan was found
-or a check disagrees, 2 bad input (one line on stderr, no traceback, no output file).
+or a check disagrees, 2 bad input (one line on stderr, no traceback, no output file); the
+error classes and their codes are listed in :mod:`tetherplan.errors`.
 """
 
 from __future__ import annotations
@@ -9,8 +10,14 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import ConfigError, TetherplanError
+
+if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
+    from .io.plan_file import Plan
+    from .io.task_file import Task
+    from .scene.workcell import WorkCell
 
 
 def _goal_ids(text: str) -> list[int]:
@@ -21,24 +28,24 @@ def _goal_ids(text: str) -> list[int]:
     return ids
 
 
-def _load_task(args):
-    from .tasks import load_task, task_for_goals
+def _load_task(args: argparse.Namespace) -> Task:
+    from .io.task_file import load_task, task_for_goals
 
     if args.task:
         return load_task(args.task)
     return task_for_goals(_goal_ids(args.goal))
 
 
-def _positive(name: str, value, integer: bool = False):
+def _positive(name: str, value: float | None, integer: bool = False) -> float | None:
     if value is not None and (value < 0 if integer else not value > 0):
         raise ConfigError(f"{name}: {value} is out of range (must be {'>= 0' if integer else '> 0'})")
     return value
 
 
-def _print_summary(plan, out: Path | None) -> None:
+def _print_summary(plan: Plan, out: Path | None) -> None:
     chain = " → ".join(plan.key_poses) if plan.key_poses else "(none)"
     th = plan.thresholds
-    print(f"task {plan.task.get('name', '?')}  mode {plan.mode}  seed {plan.seed}")
+    print(f"task {plan.task.get('name', '?')}  mode {plan.mode}  planner {plan.planner}  seed {plan.seed}")
     print(f"key poses   {chain}")
     print(
         f"result      {plan.symbol} {plan.status}   max θ {plan.max_theta():.1f}° (θ_t {th['bending_deg']:g}°)"
@@ -49,16 +56,17 @@ def _print_summary(plan, out: Path | None) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from .plan import write_plan
-    from .planner import plan_task
-    from .workcell import WorkCell
+    from .io.plan_file import write_plan
+    from .regrasp.planner import plan_task
+    from .scene.workcell import WorkCell
 
     _positive("--time-limit", args.time_limit)
     _positive("--seed", args.seed, integer=True)
     task = _load_task(args)
     scene = args.scene or task.scene
     cell = WorkCell.from_file(scene)
-    plan = plan_task(task, "unconstrained" if args.unconstrained else "proposed", args.seed, args.time_limit, cell)
+    mode = "unconstrained" if args.unconstrained else "proposed"
+    plan = plan_task(task, mode, args.seed, args.time_limit, cell, args.planner)
     out = Path(args.out)
     write_plan(plan, out)
     _print_summary(plan, out)
@@ -68,38 +76,27 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _render(cell, plans, html: str | None, plots: str | None, bent_fraction: float = 0.75) -> None:
+def _render(cell: WorkCell, plans: list, html: str | None, plots: str | None, bent_fraction: float = 0.75) -> None:
     """The animation of the first plan and the plots of all of them, each written atomically."""
     if not 0.0 < bent_fraction <= 1.0:
         raise ConfigError(f"--bent-fraction: {bent_fraction} is out of range (0, 1]")
     if html:
-        from .viz import animate
+        from .io.files import write_atomic
+        from .viz.animation import animate
 
         animation = animate(cell, plans[0][1], bent_fraction=bent_fraction)
-        _write_text_atomic(Path(html), animation.html)
+        write_atomic(Path(html), animation.html)
         print(f"animation   {animation.frames} frames of {animation.waypoints} waypoints → {html}")
     if plots:
-        from .plots import plot_plans
+        from .viz.plots import plot_plans
 
         for name in plot_plans(cell, plans, Path(plots)):
             print(f"plot        {Path(plots) / name}")
 
 
-def _write_text_atomic(path: Path, text: str) -> None:
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-
-
 def _cmd_show(args: argparse.Namespace) -> int:
-    from .plan import read_plan
-    from .workcell import WorkCell
+    from .io.plan_file import read_plan
+    from .scene.workcell import WorkCell
 
     if not args.html and not args.plots:
         raise ConfigError("show: nothing to do; give --html FILE and/or --plots DIR")
@@ -112,14 +109,13 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from .evaluation import verify
-    from .plan import read_plan
-    from .workcell import WorkCell
+    from .analysis.verify import verify
+    from .io.plan_file import read_plan
+    from .scene.workcell import WorkCell
 
     plan = read_plan(args.plan)
     cell = WorkCell.from_file(args.scene)
-    widths = (plan.thresholds.get("region_half_width_deg", 45.0), plan.thresholds.get("region_polar_margin_deg", 45.0))
-    v = verify(cell, plan, widths)
+    v = verify(cell, plan)
     agrees = v.status == plan.status
     print(f"{args.plan}: {v.waypoints} waypoints re-verified from the joints")
     print(f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})")
@@ -132,7 +128,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_scene(args: argparse.Namespace) -> int:
-    from .workcell import WorkCell
+    from .scene.workcell import WorkCell
 
     cell = WorkCell.from_file(args.scene)
     free = cell.is_free(cell.robot.q_home)
@@ -141,44 +137,51 @@ def _cmd_scene(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from . import bench
+    from .analysis import report, runner
+    from .defaults import MODES
 
-    benchmarks = bench.parse_benchmarks(args.benchmarks)
-    seeds = bench.QUICK_SEEDS if args.quick else args.seeds
+    benchmarks = runner.parse_benchmarks(args.benchmarks)
+    planners = runner.parse_planners(args.planners)
+    seeds = runner.QUICK_SEEDS if args.quick else args.seeds
     modes = [m.strip() for m in args.modes.split(",")]
-    unknown = [m for m in modes if m not in bench.MODES]
+    unknown = [m for m in modes if m not in MODES]
     if unknown:
-        raise ConfigError(f"--modes: unknown mode {unknown[0]!r}; known: {', '.join(bench.MODES)}")
+        raise ConfigError(f"--modes: unknown mode {unknown[0]!r}; known: {', '.join(MODES)}")
     _positive("--time-limit", args.time_limit)
     jobs = args.jobs or None
-    meta = bench.bench_meta(seeds, args.time_limit, jobs or 0)
+    meta = runner.bench_meta(seeds, args.time_limit, jobs or 0)
+    meta["planners"] = planners
     if seeds < 1:
         raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
-    meta["database_build_s"] = bench.build_databases(benchmarks, modes)
+    meta["database_build_s"] = runner.build_databases(benchmarks, modes)
     print(f"grasp and key-pose databases ready in {meta['database_build_s']:.1f} s (not counted in planning times)")
     _positive("--joint-speed", args.joint_speed)
     meta["joint_speed_rad_s"] = args.joint_speed
-    rows = bench.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, progress=not args.no_progress, joint_speed=args.joint_speed)
-    print(f"Table 1 analogue: {seeds} seeds per benchmark and mode (○ success, × bending, * entanglement, ⊗ none in time)")
-    print(bench.table1(rows))
+    rows = runner.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, not args.no_progress, args.joint_speed, planners)
+    print(f"Table 1 analogue ({planners[0]}): {seeds} seeds per benchmark and mode (○ success, × bending, * entanglement, ⊗ none in time)")
+    print(report.table1(rows))
     print()
     print("Table 2 analogue: cable torque at the wrist flange while holding the tool")
-    print(bench.table2(rows))
+    print(report.table2(rows))
     print()
-    print(bench.ratio_summary(rows))
+    print(report.ratio_summary(rows))
+    if len(planners) > 1:
+        print()
+        print("Planner comparison (proposed mode): share of held-tool transfers by how they were found")
+        print(report.planner_table(rows))
     disagree = [r for r in rows if not r["check_agrees"]]
     print(f"check agrees with the planner's label on {len(rows) - len(disagree)} of {len(rows)} plans")
-    for path in bench.write_results(rows, Path(args.out), meta):
+    for path in runner.write_results(rows, Path(args.out), meta):
         print(f"wrote {path}")
     if args.plots:
-        from .plots import plot_table1, plot_table2
+        from .viz.plots import plot_table1, plot_table2
 
         for name, plot in (("table1.png", plot_table1), ("table2.png", plot_table2)):
             plot(rows, Path(args.plots) / name)
             print(f"wrote {Path(args.plots) / name}")
     if args.report:
         command = "tetherplan bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "tetherplan bench"
-        bench.update_marked(Path(args.report), bench.markdown_report(rows, meta, command), "bench")
+        report.update_marked(Path(args.report), report.markdown_report(rows, meta, command), "bench")
         print(f"updated {args.report}")
     return 0
 
@@ -192,6 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     source.add_argument("--task", help="a task YAML file instead of --goal")
     plan.add_argument("--scene", default=None, help="scene YAML (default: the task's, else config/scene.yaml)")
     plan.add_argument("--unconstrained", action="store_true", help="the paper's original planner: no cable constraints")
+    plan.add_argument("--planner", default=None, help="OMPL planner for every motion search (default: the task's, RRTConnect)")
     plan.add_argument("--seed", type=int, default=None, help="random seed (default: the task's, 0)")
     plan.add_argument("--time-limit", type=float, default=None, help="planning time limit in seconds (default: the task's, 60)")
     plan.add_argument("--out", default="plan.json", help="plan file to write (default plan.json)")
@@ -215,6 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seeds", type=int, default=20)
     bench.add_argument("--quick", action="store_true", help="3 seeds (for CI)")
     bench.add_argument("--modes", default="proposed,unconstrained")
+    bench.add_argument("--planners", default=None, help="comma-separated OMPL planners, e.g. RRT,RRTConnect,KPIECE1 (default RRTConnect)")
     bench.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
     bench.add_argument("--time-limit", type=float, default=60.0, help="per run, seconds")
     bench.add_argument("--joint-speed", type=float, default=0.5, help="rad/s of the fastest joint, for timing the torque (default 0.5)")
@@ -230,6 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -1,15 +1,63 @@
-"""Exceptions that the CLI turns into one-line messages and exit codes."""
+"""The error hierarchy: every error a user can cause, with the exit code the CLI returns.
+
+``tetherplan`` prints one line (``tetherplan: error: <message>``) and exits with the error's
+``exit_code``; nothing derived from :class:`TetherplanError` ever reaches the user as a
+traceback.
+
+=====================  =========  ====================================================
+class                  exit code  raised for
+=====================  =========  ====================================================
+``ConfigError``        2          a file, key, value or argument that cannot be used
+``UnreachableError``   2          a requested pose no arm can take (a kind of bad input)
+``PlanningFailure``    1          a well-posed query without a solution
+``MotionFailure``      1          one arm's motion that could not be planned
+``NoSequence``         1          no chain of key poses is left in the regrasp graph
+``PlanningTimeout``    1          the task's time limit ran out
+=====================  =========  ====================================================
+"""
+
+from __future__ import annotations
 
 
 class TetherplanError(Exception):
-    """Base class: every error the user can cause by input, reported without a traceback."""
+    """Base class of every error tetherplan reports without a traceback."""
 
     exit_code = 2
 
 
 class ConfigError(TetherplanError):
-    """A scene or task file is missing, malformed, or holds an invalid value."""
+    """A scene, task or plan file, a key, a value or a CLI argument that cannot be used."""
 
 
-class UnreachableError(TetherplanError):
+class UnreachableError(ConfigError):
     """A requested pose has no collision-free IK solution."""
+
+
+class PlanningFailure(TetherplanError):
+    """The query is well posed but no solution was found."""
+
+    exit_code = 1
+
+
+class MotionFailure(PlanningFailure):
+    """One arm's motion could not be planned.
+
+    ``reason`` is one of ``invalid_start``, ``invalid_goal``, ``no_path`` (the search used
+    its budget), ``ik_branch`` (a straight move leaves its IK branch) or ``blocked`` (a
+    straight move collides or breaks a cable limit).  ``element`` names the regrasp-graph
+    node or edge the motion belongs to, when the regrasp planner knows it.
+    """
+
+    def __init__(self, reason: str, detail: str = "", planning_time_s: float = 0.0, element: tuple = ()):
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason, self.detail = reason, detail
+        self.planning_time_s = planning_time_s
+        self.element = element
+
+
+class NoSequence(PlanningFailure):
+    """No chain of key poses links the start to the goal any more."""
+
+
+class PlanningTimeout(PlanningFailure):
+    """The task's time limit ran out before a plan was complete."""

@@ -1,0 +1,1 @@
+"""After planning: independent verification, the benchmark runner, reports, OMPL logs."""

@@ -1,0 +1,192 @@
+"""``tetherplan bench``: the paper's Table 1 and Table 2 (and Figure 9's series) in simulation.
+
+Every benchmark x planner x mode x seed runs in a worker process (one work cell per process); each run
+plans, re-verifies the plan from its joints, and evaluates the wrist torques.  Results go to
+``results.json`` (rows and Figure 9 series), ``results.csv`` and one OMPL benchmark log per
+benchmark (``ompl/benchmark_<name>.log``) that ``ompl_benchmark_statistics`` turns into a
+Planner Arena database.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import multiprocessing as mp
+import platform
+import socket
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+from tqdm import tqdm
+
+from ..defaults import MODES, PLANNER
+from ..errors import ConfigError
+from ..io.files import write_atomic
+from ..io.plan_file import Plan
+from .ompl_log import ompl_logs
+
+BENCHMARKS = ("1", "2", "3", "4", "5", "5,2", "1,3", "4,3")
+QUICK_SEEDS = 3
+FIELDS = (
+    "benchmark", "planner", "mode", "seed", "status", "planning_time_s", "max_theta_deg", "max_gamma_deg",
+    "mean_torque_left_nm", "mean_torque_right_nm", "max_torque_left_nm", "max_torque_right_nm",
+    "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
+    "held_straight", "held_carried", "held_revalidated",
+)  # fmt: skip
+
+_cell = None
+
+
+def _init_worker() -> None:
+    global _cell
+    from ..scene.workcell import WorkCell
+
+    _cell = WorkCell.from_file()
+
+
+def run_one(job: tuple) -> dict:
+    """Plan one benchmark run in this process's work cell; verify it; measure torques."""
+    from ..io.task_file import task_for_goals
+    from ..regrasp.planner import plan_task
+    from .verify import verify
+    from .wrist_torque import wrist_torques
+
+    benchmark, planner, mode, seed, time_limit, joint_speed = job
+    task = task_for_goals([int(g) for g in benchmark.split(",")])
+    plan = plan_task(task, mode, seed, time_limit, _cell, planner)
+    row = {
+        "benchmark": benchmark,
+        "planner": planner,
+        "mode": mode,
+        "seed": seed,
+        "status": plan.status,
+        "planning_time_s": plan.planning_time_s,
+    }
+    row.update(max_theta_deg=plan.max_theta(), max_gamma_deg=plan.max_gamma(), key_poses=max(len(plan.key_poses) - 1, 0))
+    row.update(segments=len(plan.segments), waypoints=plan.waypoints(), **held_searches(plan))
+    if plan.segments:
+        v = verify(_cell, plan, task.constraints.region_widths)
+        torque = wrist_torques(_cell, plan, joint_speed)
+        row.update(check_agrees=v.status == plan.status, collisions=v.collisions, cable_collisions=v.cable_collisions)
+        for arm in ("left", "right"):
+            row[f"mean_torque_{arm}_nm"] = torque.mean_nm[arm]
+            row[f"max_torque_{arm}_nm"] = torque.max_nm[arm]
+        row["figure9"] = {arm: torque.per_segment[arm] for arm in ("left", "right")}
+    else:
+        row.update(check_agrees=True, collisions=0, cable_collisions=0)
+        row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max") for a in ("left", "right")})
+    return row
+
+
+def held_searches(plan: Plan) -> dict[str, int]:
+    """How the plan's held-tool transfers were found: straight, carrying Γ, or relaxed + re-validated."""
+    from ..motion.search import CARRIED, REVALIDATED, STRAIGHT
+
+    searches = [s.path.stats.get("search") for s in plan.segments if s.kind == "transfer"]
+    return {
+        f"held_{name}": searches.count(kind) for name, kind in (("straight", STRAIGHT), ("carried", CARRIED), ("revalidated", REVALIDATED))
+    }
+
+
+def parse_planners(text: str | None) -> list[str]:
+    """'RRTConnect,KPIECE1' -> the registry names, each checked (refused ones with their reason)."""
+    from ..motion.planners import planner_spec
+
+    names = [p.strip() for p in (text or PLANNER).split(",") if p.strip()]
+    if not names:
+        raise ConfigError("--planners: no planner named")
+    try:
+        return [planner_spec(name).name for name in dict.fromkeys(names)]
+    except ConfigError as exc:
+        raise ConfigError(f"--planners: {exc}") from None
+
+
+def parse_benchmarks(text: str | None) -> list[str]:
+    if not text:
+        return list(BENCHMARKS)
+    names = _split_benchmarks(text)
+    unknown = [b for b in names if b not in BENCHMARKS]
+    if unknown:
+        known = " ".join(b.replace(",", "+") for b in BENCHMARKS)
+        raise ConfigError(f"--benchmarks: unknown benchmark {unknown[0].replace(',', '+')!r}; known: {known}")
+    return names
+
+
+def _split_benchmarks(text: str) -> list[str]:
+    """'1 2 5+2' or '1,2,5+2' -> ['1', '2', '5,2'] (a pair is written with '+')."""
+    return [b.replace("+", ",") for b in text.replace(",", " ").split()]
+
+
+def build_databases(benchmarks: list[str], modes: tuple[str, ...] = MODES) -> float:
+    """Grasp and node databases for every key pose, built before any run is timed."""
+    from ..io.task_file import task_for_goals
+    from ..regrasp.planner import Planner
+    from ..scene.workcell import WorkCell
+
+    t0 = time.perf_counter()
+    cell = WorkCell.from_file()
+    for bench in benchmarks:
+        for mode in modes:
+            Planner(cell, task_for_goals([int(g) for g in bench.split(",")]), mode).build_database()
+    return time.perf_counter() - t0
+
+
+def run_bench(
+    benchmarks: list[str],
+    seeds: int,
+    modes: tuple[str, ...] = MODES,
+    jobs: int | None = None,
+    time_limit: float = 60.0,
+    progress: bool = True,
+    joint_speed: float = 0.5,
+    planners: list[str] | None = None,
+) -> list[dict]:
+    if seeds < 1:
+        raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
+    jobs = jobs or mp.cpu_count()
+    if jobs < 1:
+        raise ConfigError(f"--jobs: {jobs} is out of range (must be >= 1)")
+    planners = planners or [PLANNER]
+    work = [(b, p, m, s, time_limit, joint_speed) for b in benchmarks for p in planners for m in modes for s in range(seeds)]
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(jobs, initializer=_init_worker) as pool:
+        rows = list(tqdm(pool.imap_unordered(run_one, work), total=len(work), desc="bench", disable=not progress))
+    order = {b: i for i, b in enumerate(benchmarks)}
+    return sorted(rows, key=lambda r: (order[r["benchmark"]], planners.index(r["planner"]), MODES.index(r["mode"]), r["seed"]))
+
+
+def write_results(rows: list[dict], out_dir: Path, meta: dict) -> list[Path]:
+    """results.json (rows and Figure 9 series), results.csv, one OMPL log per benchmark."""
+    csv_text = io.StringIO(newline="")
+    writer = csv.DictWriter(csv_text, fieldnames=FIELDS, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    paths = [
+        write_atomic(out_dir / "results.json", json.dumps({"meta": meta, "runs": rows}, indent=1, default=float)),
+        write_atomic(out_dir / "results.csv", csv_text.getvalue()),
+    ]
+    for bench, text in ompl_logs(rows, meta).items():
+        paths.append(write_atomic(out_dir / "ompl" / f"benchmark_{bench.replace(',', '+')}.log", text))
+    return paths
+
+
+def bench_meta(seeds: int, time_limit: float, jobs: int) -> dict:
+    """What the sweep ran on and with (written into results.json, the OMPL logs and the report)."""
+    try:
+        from importlib.metadata import version
+
+        ompl_version = version("ompl")
+    except ImportError:
+        ompl_version = "unknown"
+    return {
+        "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
+        "host": socket.gethostname(),
+        "cpu": f"{platform.processor() or platform.machine()}, {mp.cpu_count()} cores",
+        "ompl": ompl_version,
+        "seeds": seeds,
+        "time_limit_s": time_limit,
+        "jobs": jobs,
+        "started": time.time(),
+    }

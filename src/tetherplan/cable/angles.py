@@ -1,0 +1,110 @@
+"""The two cable constraints of the paper's Section 3, as vectorised numpy.
+
+Bending (Eq. 1-2): the angle between the connection point's normal z_t and the cable.
+Angle accumulation (Eq. 3): how far the cable direction, seen in the tool frame, has turned
+while inside the accumulation region around the hand (Figure 5).  The exact reading of
+Eq. 3 implemented here is written out in ``docs/method.md``.
+
+Directions are unit 3-vectors; angles are degrees at this module's surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
+
+# Between two evaluated states the cable may turn at most this much, so azimuth unwraps.
+MAX_STEP_DEG = 5.0
+
+
+def bending_angle(alpha: ArrayLike, beta: ArrayLike) -> float | np.ndarray:
+    """theta = arccos(alpha.beta / |alpha||beta|) in degrees (Eq. 2); batches along the last axis."""
+    alpha, beta = np.asarray(alpha, dtype=float), np.asarray(beta, dtype=float)
+    cos = np.sum(alpha * beta, axis=-1) / (np.linalg.norm(alpha, axis=-1) * np.linalg.norm(beta, axis=-1))
+    theta = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return float(theta) if np.ndim(theta) == 0 else theta
+
+
+def polar_deg(b: ArrayLike) -> np.ndarray:
+    """phi(b) = arccos(b_z) in [0, 180]."""
+    return np.degrees(np.arccos(np.clip(np.asarray(b)[..., 2], -1.0, 1.0)))
+
+
+def azimuth_deg(b: ArrayLike) -> np.ndarray:
+    """Theta(b) = atan2(b_y, b_x) in (-180, 180]."""
+    b = np.asarray(b)
+    return np.degrees(np.arctan2(b[..., 1], b[..., 0]))
+
+
+def wrap_deg(angle: ArrayLike) -> np.ndarray:
+    """Wrap to [-180, 180)."""
+    return (np.asarray(angle) + 180.0) % 360.0 - 180.0
+
+
+@dataclass(frozen=True)
+class AccumulationRegion:
+    """The region of cable directions around the hand where turning counts (Figure 5).
+
+    A direction b is inside when |wrap(Theta(b) - Theta_H)| <= w_theta and
+    phi(b) >= phi_H - w_phi.
+    """
+
+    theta_h_deg: float
+    phi_h_deg: float
+    w_theta_deg: float = REGION_HALF_WIDTH_DEG
+    w_phi_deg: float = REGION_POLAR_MARGIN_DEG
+
+    @classmethod
+    def from_hand(
+        cls, hand_dir_tool_frame: ArrayLike, w_theta_deg: float = REGION_HALF_WIDTH_DEG, w_phi_deg: float = REGION_POLAR_MARGIN_DEG
+    ) -> "AccumulationRegion":
+        """The region for a grasp, from the direction p_c -> TCP in the tool frame."""
+        h = np.asarray(hand_dir_tool_frame, dtype=float)
+        h = h / np.linalg.norm(h)
+        return cls(float(azimuth_deg(h)), float(polar_deg(h)), w_theta_deg, w_phi_deg)
+
+    def contains(self, b: ArrayLike) -> bool | np.ndarray:
+        b = np.asarray(b, dtype=float)
+        inside = (np.abs(wrap_deg(azimuth_deg(b) - self.theta_h_deg)) <= self.w_theta_deg) & (
+            polar_deg(b) >= self.phi_h_deg - self.w_phi_deg
+        )
+        return bool(inside) if inside.ndim == 0 else inside
+
+
+def accumulate(cable_dirs: ArrayLike, region: AccumulationRegion, start: tuple[float, float] = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Signed accumulators (A_theta, A_phi) in degrees after each direction of a sequence.
+
+    Step j counts when b_{j-1} or b_j is in the region; it adds the wrapped azimuth change to
+    A_theta and the polar change to A_phi.  Outside the region the accumulators keep their
+    values: that memory is what makes a cable that sweeps across the arm count.
+    """
+    b = np.atleast_2d(np.asarray(cable_dirs, dtype=float))
+    inside = region.contains(b)
+    counts = inside[1:] | inside[:-1]
+    d_theta = np.where(counts, wrap_deg(np.diff(azimuth_deg(b))), 0.0)
+    d_phi = np.where(counts, np.diff(polar_deg(b)), 0.0)
+    a_theta = start[0] + np.concatenate([[0.0], np.cumsum(d_theta)])
+    a_phi = start[1] + np.concatenate([[0.0], np.cumsum(d_phi)])
+    return a_theta, a_phi
+
+
+def gamma(a_theta: ArrayLike, a_phi: ArrayLike) -> np.ndarray:
+    """Gamma = |A_theta| + |A_phi| (Eq. 3 with sign-memory functions, split at zero crossings)."""
+    return np.abs(a_theta) + np.abs(a_phi)
+
+
+def accumulation(cable_dirs: ArrayLike, region: AccumulationRegion, start: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Gamma in degrees after each of the N cable directions (N,3) in the tool frame."""
+    return gamma(*accumulate(cable_dirs, region, start))
+
+
+def max_step_deg(cable_dirs: ArrayLike) -> float:
+    """The largest angle between consecutive directions of a sequence."""
+    b = np.atleast_2d(cable_dirs)
+    if len(b) < 2:
+        return 0.0
+    return float(np.max(bending_angle(b[1:], b[:-1])))

@@ -1,0 +1,24 @@
+"""Every default a user can override, in one place (configs and the CLI read them from here)."""
+
+from __future__ import annotations
+
+# Cable constraints (the paper's Section 4.1 thresholds), degrees.
+BENDING_MAX_DEG = 120.0
+ACCUMULATION_MAX_DEG = 90.0
+REGION_HALF_WIDTH_DEG = 45.0  # w_Theta: azimuthal half-width of the accumulation region
+REGION_POLAR_MARGIN_DEG = 45.0  # w_phi: polar margin of the accumulation region
+
+# Planning budgets.  The edge budget (motion-validator calls per motion search) is what ends
+# a search, so results do not depend on the machine's speed; the time limits are hard caps.
+PLANNER = "RRTConnect"
+EDGE_BUDGET = 2500
+TASK_TIME_LIMIT_S = 60.0
+MOTION_TIME_LIMIT_S = 5.0
+SEED = 0
+
+# Arms of the benchmarks: pick with the left, place with the right (the paper's Figure 7).
+PICK_ARM = "left"
+PLACE_ARM = "right"
+
+# The planner with the cable constraints (the paper's proposed planner) and without them.
+MODES = ("proposed", "unconstrained")

@@ -1,0 +1,1 @@
+"""Reading and writing: YAML schemas, task files, plan files, the on-disk cache, atomic writes."""

@@ -1,0 +1,80 @@
+"""Atomic file writes and the on-disk cache of derived databases (grasps, key-pose nodes)."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+import tempfile
+import warnings
+import zipfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+
+
+def write_atomic(path: Path | str, data: str | bytes) -> Path:
+    """Write a whole file or nothing: a temporary file beside it, then a rename.
+
+    The file gets the ordinary permissions (0666 less the umask), not mkstemp's 0600.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a directory, not a file")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot write there: {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path
+
+
+def cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/tetherplan`` (default ``~/.cache/tetherplan``)."""
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "tetherplan"
+
+
+def digest(*parts: bytes | str) -> str:
+    """A short hash of the inputs a cache entry is derived from."""
+    h = hashlib.sha256()
+    for part in parts:
+        h.update(part.encode() if isinstance(part, str) else part)
+        h.update(b"\0")
+    return h.hexdigest()[:24]
+
+
+def cached_arrays(kind: str, key: str, compute: Callable[[], dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The arrays stored under ``cache_dir()/kind/key.npz``, computed and stored when absent.
+
+    A corrupt entry is rebuilt (with a warning); an unwritable cache only costs the
+    recomputation next time (with a warning).  ``key`` must cover everything the arrays
+    depend on, so a stale entry is never read.
+    """
+    path = cache_dir() / kind / f"{key}.npz"
+    if path.is_file():
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                return {name: data[name] for name in data.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+            warnings.warn(f"{path}: corrupt cache entry, rebuilding it", stacklevel=2)
+    arrays = compute()
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    try:
+        write_atomic(path, buffer.getvalue())
+    except (ConfigError, OSError) as exc:
+        warnings.warn(f"{path}: cache not written ({exc})", stacklevel=2)
+    return arrays

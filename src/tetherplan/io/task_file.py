@@ -1,0 +1,161 @@
+"""Task files: the start pose, the goals in order, arms, constraints and planner settings.
+
+``config/tasks/*.yaml`` hold tasks; ``task_for_goals([5, 2])`` builds one from the default
+benchmark poses in ``config/goals.yaml``.  Validation errors name the file and the key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import defaults as D
+from ..cable.constraints import CableConstraints
+from ..errors import ConfigError
+from ..scene.config import DEFAULT_CONFIG_DIR
+from ..scene.geometry import pose_from_dict
+from .schema import POSE_SCHEMA, read_yaml, resolve_path, strict_object, validate
+
+_LIMIT = {"type": "object", "properties": {"enabled": {"type": "boolean"}, "max_deg": {"type": "number"}}, "additionalProperties": False}
+_REGION = {"region_half_width_deg": {"type": "number"}, "region_polar_margin_deg": {"type": "number"}}
+_ARM = {"enum": ["left", "right"]}
+TASK_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "name": {"type": "string"},
+        "scene": {"type": "string"},
+        "start": POSE_SCHEMA,
+        "goals": {"type": "array", "items": POSE_SCHEMA, "minItems": 1},
+        "handovers": {"type": "array", "items": POSE_SCHEMA},
+        "pick_arm": _ARM,
+        "place_arm": _ARM,
+        "constraints": {
+            "type": "object",
+            "properties": {"bending": _LIMIT, "accumulation": {**_LIMIT, "properties": {**_LIMIT["properties"], **_REGION}}},
+            "additionalProperties": False,
+        },
+        "planner": {
+            "type": "object",
+            "properties": {
+                "name": {"type": "string", "minLength": 1},
+                "time_limit_s": {"type": "number", "exclusiveMinimum": 0},
+                "motion_time_limit_s": {"type": "number", "exclusiveMinimum": 0},
+                "motion_edge_budget": {"type": "integer", "minimum": 1},
+                "seed": {"type": "integer", "minimum": 0},
+            },
+            "additionalProperties": False,
+        },
+    },
+    "required": ["name", "start", "goals"],
+    "additionalProperties": False,
+}
+GOALS_SCHEMA = strict_object(
+    {
+        "start": POSE_SCHEMA,
+        "goals": {"type": "array", "items": POSE_SCHEMA, "minItems": 1},
+        "handovers": {"type": "array", "items": POSE_SCHEMA, "minItems": 1},
+    }
+)
+
+
+@dataclass(eq=False)
+class Task:
+    """A validated task; poses are world_T_tool 4x4 matrices."""
+
+    name: str
+    scene: Path | None
+    start: np.ndarray
+    goals: list[np.ndarray]
+    handovers: list[np.ndarray]
+    pick_arm: str = D.PICK_ARM
+    place_arm: str = D.PLACE_ARM
+    constraints: CableConstraints = field(default_factory=CableConstraints)
+    planner: str = D.PLANNER
+    time_limit_s: float = D.TASK_TIME_LIMIT_S
+    motion_time_limit_s: float = D.MOTION_TIME_LIMIT_S  # hard cap per motion; the edge budget normally ends it first
+    motion_edge_budget: int = D.EDGE_BUDGET
+    seed: int = D.SEED
+    source: dict = field(default_factory=dict)  # the task as written, echoed into plan files
+    path: Path | None = None  # the file it came from, for error messages
+    goal_names: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.goal_names:
+            self.goal_names = [f"goal{i}" for i in range(1, len(self.goals) + 1)]
+
+
+def _default_poses() -> dict:
+    path = DEFAULT_CONFIG_DIR / "goals.yaml"
+    data = read_yaml(path)
+    validate(data, GOALS_SCHEMA, path)
+    return data
+
+
+def _constraints(data: dict, path: Path | str) -> CableConstraints:
+    bend, acc = data.get("bending", {}), data.get("accumulation", {})
+    try:
+        return CableConstraints(
+            bending=bend.get("enabled", True),
+            bending_max_deg=float(bend.get("max_deg", D.BENDING_MAX_DEG)),
+            accumulation=acc.get("enabled", True),
+            accumulation_max_deg=float(acc.get("max_deg", D.ACCUMULATION_MAX_DEG)),
+            w_theta_deg=float(acc.get("region_half_width_deg", D.REGION_HALF_WIDTH_DEG)),
+            w_phi_deg=float(acc.get("region_polar_margin_deg", D.REGION_POLAR_MARGIN_DEG)),
+        )
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: constraints.{exc}") from None
+
+
+def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -> Task:
+    """A task from its parsed YAML; ``path`` names it in errors, ``base_dir`` resolves ``scene``."""
+    validate(data, TASK_SCHEMA, path)
+    handovers = data.get("handovers") or _default_poses()["handovers"]
+    planner = data.get("planner", {})
+    scene = None
+    if "scene" in data:
+        scene = resolve_path(data["scene"], base_dir or Path.cwd(), "scene", path)
+    return Task(
+        name=data["name"],
+        scene=scene,
+        start=pose_from_dict(data["start"]),
+        goals=[pose_from_dict(g) for g in data["goals"]],
+        handovers=[pose_from_dict(h) for h in handovers],
+        pick_arm=data.get("pick_arm", D.PICK_ARM),
+        place_arm=data.get("place_arm", D.PLACE_ARM),
+        constraints=_constraints(data.get("constraints", {}), path),
+        planner=planner.get("name", D.PLANNER),
+        time_limit_s=float(planner.get("time_limit_s", D.TASK_TIME_LIMIT_S)),
+        motion_time_limit_s=float(planner.get("motion_time_limit_s", D.MOTION_TIME_LIMIT_S)),
+        motion_edge_budget=int(planner.get("motion_edge_budget", D.EDGE_BUDGET)),
+        seed=int(planner.get("seed", D.SEED)),
+        source=data,
+        path=Path(path),
+    )
+
+
+def load_task(path: Path | str) -> Task:
+    """Read and validate a task file."""
+    path = Path(path)
+    return task_from_dict(read_yaml(path), path, path.resolve().parent)
+
+
+def task_for_goals(goal_ids: list[int]) -> Task:
+    """A benchmark task: the default start, the numbered default goals in order."""
+    poses = _default_poses()
+    known = {k + 1: v for k, v in enumerate(poses["goals"])}
+    missing = [g for g in goal_ids if g not in known]
+    if missing or not goal_ids:
+        raise ConfigError(f"unknown goal {missing[0] if missing else '(none)'}: the default goals are {sorted(known)}")
+    data = {
+        "name": "goal" + "+".join(map(str, goal_ids)),
+        "start": poses["start"],
+        "goals": [known[g] for g in goal_ids],
+        "handovers": poses["handovers"],
+        "pick_arm": D.PICK_ARM,
+        "place_arm": D.PLACE_ARM,
+    }
+    task = task_from_dict(data, DEFAULT_CONFIG_DIR / "goals.yaml")
+    task.goal_names = [f"goal{g}" for g in goal_ids]
+    return task

@@ -1,0 +1,1 @@
+"""One arm's motion: validity evaluators, OMPL plugins, the planner registry, the search."""

@@ -1,0 +1,209 @@
+"""Validity of one arm's motion, behind one interface: :class:`MotionEvaluator`.
+
+:class:`HeldToolEvaluator` checks a motion of the arm that holds the tool (collision,
+bending, accumulation); :class:`TransitEvaluator` one of an arm that does not (collision
+only; the tool rests or is held by the other, still arm, so θ and Γ stay what they were).
+Both map joint configurations of the moving arm to collision verdicts in one batched C++
+call per edge, and return every edge as a :class:`~tetherplan.motion.path.DensePath`.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Protocol
+
+import numpy as np
+
+from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, accumulate, bending_angle, gamma, max_step_deg
+from ..cable.constraints import CableConstraints
+from ..scene.collision import CollisionQuery
+from ..scene.geometry import invert
+from ..scene.robot import RobotModel, other_arm
+from ..scene.workcell import WorkCell
+from .path import DensePath, EdgeCheck
+
+JOINT_STEP = 0.05  # rad: the densest joint step between evaluated (and output) states
+Accumulators = tuple[float, float]
+
+
+class MotionEvaluator(Protocol):
+    """What the OMPL plugins and the motion search need from a motion's validity model."""
+
+    arm: str
+    robot: RobotModel
+    carries_accumulation: bool  # whether edges must be evaluated from their parent's (A_Θ, A_φ)
+
+    def states_valid(self, q_arm: np.ndarray) -> np.ndarray: ...
+
+    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck: ...
+
+    def relaxed(self) -> MotionEvaluator: ...
+
+    def within_limits(self, path: DensePath) -> bool: ...
+
+
+class _ArmMotion:
+    """What both evaluators share: the other arm fixed, paths as chains of edges."""
+
+    arm: str
+    robot: RobotModel
+    q_full: np.ndarray
+
+    def full(self, q_arm: np.ndarray) -> np.ndarray:
+        Q = np.tile(self.q_full, (len(q_arm), 1))
+        Q[:, self.robot.arms[self.arm].q_slice] = q_arm
+        return Q
+
+    def path(self, waypoints: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = False) -> tuple[DensePath, bool]:
+        """Densify a coarse path (>= 2 waypoints) from ``start``: the dense path and its verdict."""
+        edges, acc, valid = [], start, True
+        for q1, q2 in zip(waypoints[:-1], waypoints[1:]):
+            edge = self.edge(q1, q2, acc, check_collision=check_collision)
+            edges.append(edge.path)
+            acc, valid = edge.path.end_accumulators, valid and edge.valid
+        return DensePath.join(edges), valid
+
+
+class HeldToolEvaluator(_ArmMotion):
+    """Everything fixed for one held-tool motion: arm, grasp, the other arm, thresholds."""
+
+    def __init__(
+        self,
+        cell: WorkCell,
+        arm: str,
+        tcp_T_tool: np.ndarray,
+        q_other: np.ndarray,
+        constraints: CableConstraints | None = None,
+        opening: float = 0.0,
+    ):
+        self.cell, self.arm, self.robot = cell, arm, cell.robot
+        self.constraints = constraints or CableConstraints()
+        self.tcp_T_tool = np.asarray(tcp_T_tool, dtype=float)
+        self.q_full = cell.robot.q_home.copy()
+        self.q_full[self.robot.arms[other_arm(arm)].q_slice] = q_other
+        self.checker = cell.prepare(
+            CollisionQuery(
+                holding=arm,
+                tcp_T_tool=self.tcp_T_tool,
+                openings={arm: opening},
+                touching=frozenset({arm}),
+                moving=frozenset({arm}),
+                cable=self.constraints.cable_collision,
+            )
+        )
+        hand = invert(self.tcp_T_tool)[:3, 3]  # the TCP in the tool frame: p_c -> TCP
+        self.region = AccumulationRegion.from_hand(hand, *self.constraints.region_widths)
+        self.anchor = cell.anchor
+
+    @property
+    def carries_accumulation(self) -> bool:
+        return self.constraints.accumulation
+
+    def relaxed(self) -> HeldToolEvaluator:
+        """The same evaluator without the accumulation constraint (for trees that grow from the goal)."""
+        clone = copy.copy(self)  # shares the prepared collision checker
+        clone.constraints = self.constraints.without_accumulation()
+        return clone
+
+    def within_limits(self, path: DensePath) -> bool:
+        c = self.constraints
+        return (not c.bending or path.theta_deg.max() <= c.bending_max_deg) and (
+            not c.accumulation or path.gamma_deg.max() <= c.accumulation_max_deg
+        )
+
+    def tool_poses(self, q_arm: np.ndarray) -> np.ndarray:
+        return self.robot.tcp_poses_batch(self.arm, np.atleast_2d(q_arm)) @ self.tcp_T_tool
+
+    def cable(self, q_arm: np.ndarray, world_T_tool: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Cable directions b in the tool frame (N,3) and bending angles θ (N,) in degrees."""
+        if world_T_tool is None:
+            world_T_tool = self.tool_poses(q_arm)
+        beta = self.anchor - world_T_tool[:, :3, 3]
+        R = world_T_tool[:, :3, :3]
+        b = np.einsum("nji,nj->ni", R, beta)
+        b /= np.linalg.norm(b, axis=1, keepdims=True)
+        return b, bending_angle(R[:, :, 2], beta)
+
+    def states_valid(self, q_arm: np.ndarray) -> np.ndarray:
+        """Collision-free (tool, cable, its length) and, if enabled, within the bending threshold."""
+        q_arm = np.atleast_2d(q_arm)
+        world_T_tool = self.tool_poses(q_arm)
+        ok = self.checker.check(self.full(q_arm), world_T_tool)
+        if self.constraints.bending:
+            ok &= self.cable(q_arm, world_T_tool)[1] <= self.constraints.bending_max_deg
+        return ok
+
+    def densify(self, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """States from q1 to q2 with joint steps <= JOINT_STEP and cable turns <= MAX_STEP_DEG.
+
+        Returns the states (M,6), their tool poses, cable directions and bending angles.
+        """
+        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / JOINT_STEP)))
+        for _ in range(6):
+            Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
+            world_T_tool = self.tool_poses(Q)
+            b, theta = self.cable(Q, world_T_tool)
+            step = max_step_deg(b)
+            if step <= MAX_STEP_DEG:
+                break
+            n = int(np.ceil(n * step / MAX_STEP_DEG * 1.1))
+        return Q, world_T_tool, b, theta
+
+    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
+        """Evaluate the straight joint motion q1 -> q2 with accumulators carried in from q1."""
+        Q, world_T_tool, b, theta = self.densify(np.asarray(q1, float), np.asarray(q2, float))
+        a_theta, a_phi = accumulate(b, self.region, start)
+        c = self.constraints
+        valid = True
+        if c.bending:
+            valid &= bool(np.all(theta <= c.bending_max_deg))
+        if c.accumulation:
+            valid &= bool(np.all(gamma(a_theta, a_phi) <= c.accumulation_max_deg))
+        # The cable test is cheap numpy; the collision batch runs only for edges that pass it.
+        free = None
+        if check_collision and valid:
+            free = self.checker.all_free(self.full(Q[1:]), world_T_tool[1:])
+        return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi), valid and free is not False, free)
+
+
+class TransitEvaluator(_ArmMotion):
+    """A motion of an arm that does not hold the tool; the tool and its cable are obstacles.
+
+    ``tool_pose``, ``theta_deg`` and ``accumulators`` are the tool's still state, carried
+    unchanged into every waypoint.
+    """
+
+    carries_accumulation = False
+
+    def __init__(
+        self,
+        cell: WorkCell,
+        arm: str,
+        q_full: np.ndarray,
+        query: CollisionQuery,
+        tool_pose: np.ndarray,
+        accumulators: Accumulators = (0.0, 0.0),
+    ):
+        self.cell, self.arm, self.robot = cell, arm, cell.robot
+        self.q_full = np.asarray(q_full, dtype=float).copy()
+        self.checker = cell.prepare(query)
+        self.tool_pose = np.asarray(tool_pose, dtype=float)
+        self.theta_deg = float(bending_angle(self.tool_pose[:3, 2], cell.anchor - self.tool_pose[:3, 3]))
+        self.accumulators = accumulators
+
+    def relaxed(self) -> TransitEvaluator:
+        return self
+
+    @staticmethod
+    def within_limits(path: DensePath) -> bool:
+        return True
+
+    def states_valid(self, q_arm: np.ndarray) -> np.ndarray:
+        return self.checker.check(self.full(np.atleast_2d(q_arm)))
+
+    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
+        q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
+        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / JOINT_STEP)))
+        Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
+        free = self.checker.all_free(self.full(Q[1:])) if check_collision else None
+        return EdgeCheck(DensePath.still(Q, self.tool_pose, self.theta_deg, self.accumulators), free is not False, free)

@@ -1,0 +1,230 @@
+"""One arm's motion: the straight joint move if it is valid, else an OMPL search.
+
+Every path this module returns has been evaluated densely from the start's accumulators and
+is within every enforced limit, whatever the planner: a forward tree carries Γ on its edges,
+anything else searches with Γ relaxed and its path is re-validated, falling back to a forward
+RRT that carries Γ (``tetherplan.motion.planners`` says which planner is which).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from ..cable.constraints import CableConstraints
+from ..defaults import EDGE_BUDGET, MOTION_TIME_LIMIT_S, PLANNER
+from ..errors import MotionFailure
+from ..scene.workcell import WorkCell
+from .evaluators import Accumulators, HeldToolEvaluator, MotionEvaluator
+from .ompl_plugins import ArmSpace, CableMotionValidator, CableValidityChecker
+from .path import DensePath
+from .planners import FALLBACK, PlannerSpec, planner_spec
+
+RELAXED_SHARE = 0.7  # at most this share of a held-tool motion's edge budget goes to a relaxed search
+
+# How a motion was found (``DensePath.stats["search"]``).
+STRAIGHT = "straight"  # the direct joint move was valid
+SEARCH = "search"  # a search with nothing to carry (no tool in hand, or Γ off)
+CARRIED = "carried"  # a forward tree carrying Γ along its edges
+REVALIDATED = "relaxed+revalidated"  # a search with Γ relaxed, its path re-validated from the start
+
+
+def plan_transfer(
+    cell: WorkCell,
+    arm: str,
+    tcp_T_tool: np.ndarray,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    q_other: np.ndarray,
+    constraints: CableConstraints | None = None,
+    seed: int = 0,
+    time_limit: float = MOTION_TIME_LIMIT_S,
+    start_accumulators: Accumulators = (0.0, 0.0),
+    opening: float = 0.0,
+    edge_budget: int | None = EDGE_BUDGET,
+    planner: str = PLANNER,
+) -> DensePath:
+    """Plan the held-tool motion of ``arm`` from ``q_start`` to ``q_goal``; the other arm at ``q_other``.
+
+    ``start_accumulators`` carries (A_Θ, A_φ) in from an earlier motion with the same grasp.
+    The search ends after ``edge_budget`` motion checks (deterministic) or ``time_limit``
+    seconds, whichever comes first.  Raises :class:`~tetherplan.errors.MotionFailure`.
+    """
+    t0 = time.perf_counter()
+    evaluator = HeldToolEvaluator(cell, arm, tcp_T_tool, q_other, constraints, opening)
+    return plan_motion(evaluator, q_start, q_goal, start_accumulators, seed, time_limit, edge_budget, planner, t0)
+
+
+def plan_motion(
+    evaluator: MotionEvaluator,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    start_accumulators: Accumulators = (0.0, 0.0),
+    seed: int = 0,
+    time_limit: float = MOTION_TIME_LIMIT_S,
+    edge_budget: int | None = EDGE_BUDGET,
+    planner: str = PLANNER,
+    t0: float | None = None,
+) -> DensePath:
+    """Plan one arm's motion for any evaluator (held tool or transit)."""
+    t0 = time.perf_counter() if t0 is None else t0
+    spec = planner_spec(planner)
+    q_start, q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
+    for reason, q in (("invalid_start", q_start), ("invalid_goal", q_goal)):
+        if not evaluator.states_valid(q[None])[0]:
+            raise MotionFailure(reason, "in collision or over the bending threshold", time.perf_counter() - t0)
+    direct = evaluator.edge(q_start, q_goal, start_accumulators)
+    if direct.valid:
+        return _done(direct.path, t0, planner=STRAIGHT, search=STRAIGHT, edges=1, states=len(direct.path) - 1, tree_vertices=0)
+    budget = float("inf") if edge_budget is None else float(edge_budget)
+    query = _Query(evaluator, q_start, q_goal, start_accumulators, seed, t0 + time_limit)
+    if not evaluator.carries_accumulation or spec.carries_metadata:
+        path, _ = query.run(spec, evaluator, budget, CARRIED if evaluator.carries_accumulation else SEARCH)
+    else:
+        # Without an edge budget the relaxed search gets the same share of the time instead.
+        share_deadline = None if edge_budget is not None else t0 + RELAXED_SHARE * time_limit
+        path, used = query.run(spec, evaluator.relaxed(), RELAXED_SHARE * budget, REVALIDATED, share_deadline)
+        if path is None:
+            # A relaxed path that broke Γ_t often comes fast: the forward tree gets all that is left.
+            path, _ = query.run(FALLBACK, evaluator, budget - used, CARRIED)
+    if path is None:
+        raise MotionFailure("no_path", f"no valid path within {budget:g} motion checks or {time_limit:.1f} s", time.perf_counter() - t0)
+    return _done(path, t0, **path.stats)
+
+
+def _done(path: DensePath, t0: float, **stats: object) -> DensePath:
+    path.stats = {**stats, "planning_time_s": time.perf_counter() - t0}
+    return path
+
+
+# OMPL's level while tetherplan's searches run (its INFO lines would flood the console);
+# set this to ``ou.LOG_INFO`` or ``ou.LOG_DEBUG`` to see them.  The caller's level is restored.
+OMPL_LOG_LEVEL = ou.LOG_WARN
+
+
+@contextmanager
+def ompl_log_level(level: ou.LogLevel) -> Iterator[None]:
+    previous = ou.getLogLevel()
+    ou.setLogLevel(level)
+    try:
+        yield
+    finally:
+        ou.setLogLevel(previous)
+
+
+def seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's global seed generator so the same seed gives the same tree in-process.
+
+    OMPL logs an error when re-seeding after its first sampler exists, yet re-seeding does
+    restart the seed sequence (every RNG made afterwards repeats), so that one message is
+    muted and the caller's log level restored.
+    """
+    with ompl_log_level(ou.LOG_NONE):
+        ou.RNG.setSeed(int(seed) + 1)  # OMPL reserves seed 0
+
+
+@dataclass(eq=False)
+class Problem:
+    """OMPL objects of one query, kept together so that nanobind keeps them alive."""
+
+    arm_space: ArmSpace
+    si: ob.SpaceInformation
+    checker: CableValidityChecker
+    validator: CableMotionValidator
+    pdef: ob.ProblemDefinition
+    planner: ob.Planner
+
+    def tree(self) -> ob.PlannerData:
+        data = ob.PlannerData(self.si)
+        self.planner.getPlannerData(data)
+        return data
+
+    def waypoints(self, path: og.PathGeometric) -> np.ndarray:
+        return np.array([self.arm_space.joints(path.getState(k)) for k in range(path.getStateCount())])
+
+
+def setup_problem(
+    evaluator: MotionEvaluator, q_start: np.ndarray, q_goal: np.ndarray, start_acc: Accumulators, seed: int, spec: PlannerSpec
+) -> Problem:
+    """An OMPL planner over the arm's joints with the cable plugins installed, ready to solve."""
+    seed_ompl(seed)
+    arm_space = ArmSpace(*evaluator.robot.limits(evaluator.arm), metadata=spec.carries_metadata)
+    si = ob.SpaceInformation(arm_space.space)
+    checker = CableValidityChecker(si, arm_space, evaluator)
+    validator = CableMotionValidator(si, arm_space, evaluator)
+    si.setStateValidityChecker(checker)
+    si.setMotionValidator(validator)
+    si.setup()
+    start, goal = si.allocState(), si.allocState()
+    arm_space.set(start, q_start, start_acc)
+    arm_space.set(goal, q_goal)
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(start, goal, 1e-6)
+    objective = spec.objective(si)
+    if objective is not None:
+        pdef.setOptimizationObjective(objective)
+    planner = spec.build(si)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    return Problem(arm_space, si, checker, validator, pdef, planner)
+
+
+@dataclass(eq=False)
+class _Query:
+    evaluator: MotionEvaluator  # the full constraints: what every returned path must satisfy
+    q_start: np.ndarray
+    q_goal: np.ndarray
+    start_acc: Accumulators
+    seed: int
+    deadline: float
+
+    def run(
+        self, spec: PlannerSpec, search_evaluator: MotionEvaluator, edges: float, search: str, deadline: float | None = None
+    ) -> tuple[DensePath | None, int]:
+        """One search of at most ``edges`` motion checks, shortcut, then dense re-validation.
+
+        Returns the path (None when there is none within the limits) and the edges used.
+        """
+        deadline = self.deadline if deadline is None else deadline
+        with ompl_log_level(OMPL_LOG_LEVEL):
+            problem = setup_problem(search_evaluator, self.q_start, self.q_goal, self.start_acc, self.seed, spec)
+            v = problem.validator
+            stop = ob.PlannerTerminationCondition(lambda: v.edges >= edges or time.perf_counter() > deadline)
+            problem.planner.solve(stop)
+        if not problem.pdef.hasExactSolution():
+            return None, v.edges
+        solution = problem.pdef.getSolutionPath()
+        raw = problem.waypoints(solution)
+        og.PathSimplifier(problem.si).reduceVertices(solution)
+        stats = {
+            "planner": spec.name,
+            "search": search,
+            "edges": v.edges,
+            "states": v.states,
+            "tree_vertices": problem.tree().numVertices(),
+        }
+        problem.planner.clear()  # BIT* keeps its graph otherwise, and with it the Python checkers past exit
+        # Every edge of either path went through the motion validator (collision, bending);
+        # Γ is recomputed from the start because only a forward tree's metadata means it.
+        for waypoints in (problem.waypoints(solution), raw):
+            if not self._joins_start_and_goal(waypoints):
+                continue  # e.g. AORRTC's "zero-length path" from the goal to itself
+            path, _ = self.evaluator.path(waypoints, self.start_acc)
+            if self.evaluator.within_limits(path):
+                path.stats = stats
+                return path, v.edges
+        return None, v.edges
+
+    def _joins_start_and_goal(self, waypoints: np.ndarray) -> bool:
+        return (
+            len(waypoints) >= 2
+            and np.allclose(waypoints[0], self.q_start, rtol=0.0, atol=1e-6)
+            and np.allclose(waypoints[-1], self.q_goal, rtol=0.0, atol=1e-6)
+        )

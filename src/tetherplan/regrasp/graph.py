@@ -1,0 +1,150 @@
+"""The regrasp graph: grasps at key poses, searched for the sequence with the fewest key poses.
+
+Vertices are nodes (arm, grasp, key pose).  A *transfer* edge joins two nodes of the same
+arm and grasp at different key poses (one more key pose); a *handover* edge joins a left and
+a right node at the same handover pose whose jaw centres are apart (no new key pose).  The
+pick arm's nodes at the start are the sources, the place arm's nodes at the goal the sinks.
+
+The search enumerates the shortest chains directly: first pick-and-place by one arm (two key
+poses), then one handover (three); a uniformly random one of the shortest chains is returned,
+drawn with the task's seed.  Longer chains (several handovers) come from a shortest-path
+search over the whole graph, built only when no short chain is left (transfers weigh 1,
+handovers 0.1 so that needless extra handovers lose; a small random perturbation breaks
+ties).  Whatever the motion planner finds infeasible is removed with :meth:`remove`.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import networkx as nx
+import numpy as np
+
+from ..errors import NoSequence
+from ..scene.geometry import invert
+from ..scene.robot import other_arm
+from .grasps import Grasp
+from .keyposes import KeyPose, Node
+
+SOURCE, SINK = "source", "sink"
+MIN_JAW_DISTANCE = 0.07  # m between the two TCPs of a handover pair
+HANDOVER_WEIGHT = 0.1  # < 1, so key poses dominate, yet a needless extra handover costs
+
+
+class RegraspGraph:
+    def __init__(self, poses: list[KeyPose], nodes: dict, grasps: list[Grasp], pick_arms: list[str], place_arm: str, seed: int):
+        """``nodes[(arm, pose_index)]`` maps grasp id -> Node; pose 0 is the start, the last the goal."""
+        self.poses, self.nodes = poses, nodes
+        self.pick_arms, self.place_arm = tuple(pick_arms), place_arm
+        self.rng = np.random.default_rng(seed)
+        self.start, self.goal = 0, len(poses) - 1
+        self.handover_poses = [p for p, pose in enumerate(poses) if pose.kind == "handover"]
+        self.tcp_in_tool = np.array([invert(g.tcp_T_tool)[:3, 3] for g in grasps])
+        self.removed_nodes: set = set()
+        self.removed_edges: set = set()
+        self._graph: nx.DiGraph | None = None
+
+    @staticmethod
+    def key(node: Node) -> tuple:
+        return (node.arm, node.grasp, node.pose)
+
+    def node(self, key: tuple) -> Node:
+        arm, gid, p = key
+        return self.nodes[(arm, p)][gid]
+
+    # -- removal -----------------------------------------------------------------------
+    def remove(self, a: tuple, b: tuple | None = None) -> None:
+        """Drop an edge (a, b) (both directions of a handover), or the node a with its edges."""
+        if b is None:
+            self.removed_nodes.add(a)
+            if self._graph is not None and a in self._graph:
+                self._graph.remove_node(a)
+            return
+        gone = {(a, b), (b, a)} if a[0] != b[0] else {(a, b)}
+        self.removed_edges |= gone
+        if self._graph is not None:
+            self._graph.remove_edges_from([e for e in gone if self._graph.has_edge(*e)])
+
+    def _alive(self, arm: str, p: int) -> set[int]:
+        return {g for g in self.nodes.get((arm, p), {}) if (arm, g, p) not in self.removed_nodes}
+
+    def _edge_ok(self, a: tuple, b: tuple) -> bool:
+        return (a, b) not in self.removed_edges
+
+    # -- search --------------------------------------------------------------------------
+    def search(self) -> list[tuple]:
+        """Node keys of a shortest chain (fewest key poses; ties at random)."""
+        for chains in (self._direct(), self._one_handover()):
+            if chains:
+                return chains[int(self.rng.integers(len(chains)))]
+        return self._general()
+
+    def _direct(self) -> list[list[tuple]]:
+        arm, s, g = self.place_arm, self.start, self.goal
+        if arm not in self.pick_arms:
+            return []
+        both = self._alive(arm, s) & self._alive(arm, g)
+        return [[(arm, k, s), (arm, k, g)] for k in sorted(both) if self._edge_ok((arm, k, s), (arm, k, g))]
+
+    def _one_handover(self) -> list[list[tuple]]:
+        chains = []
+        taker = self.place_arm
+        giver = other_arm(taker)
+        if giver not in self.pick_arms:
+            return chains
+        for h in self.handover_poses:
+            gives = sorted(self._alive(giver, self.start) & self._alive(giver, h))
+            takes = sorted(self._alive(taker, h) & self._alive(taker, self.goal))
+            if not gives or not takes:
+                continue
+            gap = np.linalg.norm(self.tcp_in_tool[gives][:, None] - self.tcp_in_tool[takes][None], axis=2)
+            for i, j in zip(*np.nonzero(gap >= MIN_JAW_DISTANCE)):
+                a, b = gives[i], takes[j]
+                chain = [(giver, a, self.start), (giver, a, h), (taker, b, h), (taker, b, self.goal)]
+                if all(self._edge_ok(x, y) for x, y in zip(chain, chain[1:])):
+                    chains.append(chain)
+        return chains
+
+    def _general(self) -> list[tuple]:
+        if self._graph is None:
+            self._graph = self._build()
+        try:
+            path = nx.dijkstra_path(self._graph, SOURCE, SINK, weight="weight")
+        except (nx.NetworkXNoPath, nx.NodeNotFound):
+            raise NoSequence("no chain of key poses links the start to the goal") from None
+        return path[1:-1]
+
+    def _build(self) -> nx.DiGraph:
+        graph = nx.DiGraph()
+
+        def edge(a: object, b: object, weight: float, kind: str) -> None:
+            if (a, b) not in self.removed_edges:
+                graph.add_edge(a, b, weight=weight + 1e-3 * self.rng.random(), kind=kind)
+
+        for (arm, p), _by_grasp in self.nodes.items():
+            for gid in self._alive(arm, p):
+                if p == self.start and arm in self.pick_arms:
+                    edge(SOURCE, (arm, gid, p), 0.0, "pick")
+                if p == self.goal and arm == self.place_arm:
+                    edge((arm, gid, p), SINK, 0.0, "place")
+        for arm in sorted({a for a, _ in self.nodes}):
+            at: dict[int, list[int]] = {}
+            for p in range(len(self.poses)):
+                for gid in self._alive(arm, p):
+                    at.setdefault(gid, []).append(p)
+            for gid, ps in at.items():
+                for p1, p2 in itertools.permutations(ps, 2):
+                    if p1 != self.goal and p2 != self.start:
+                        edge((arm, gid, p1), (arm, gid, p2), 1.0, "transfer")
+        for h in self.handover_poses:
+            left, right = sorted(self._alive("left", h)), sorted(self._alive("right", h))
+            for gl, gr in itertools.product(left, right):
+                if np.linalg.norm(self.tcp_in_tool[gl] - self.tcp_in_tool[gr]) >= MIN_JAW_DISTANCE:
+                    edge(("left", gl, h), ("right", gr, h), HANDOVER_WEIGHT, "handover")
+                    edge(("right", gr, h), ("left", gl, h), HANDOVER_WEIGHT, "handover")
+        return graph
+
+    @staticmethod
+    def key_pose_count(path: list[tuple]) -> int:
+        """Key poses visited: the start plus one per transfer (a handover stays at its pose)."""
+        return 1 + sum(1 for a, b in zip(path, path[1:]) if a[2] != b[2])

@@ -1,0 +1,156 @@
+"""Antipodal parallel-jaw grasps on the tool mesh, cached on disk.
+
+Contacts are sampled on the surface; a ray cast into the mesh along the inward normal finds
+the opposite contact.  A pair is kept when both normals lie inside the friction cone about
+the jaw axis and the width fits the stroke.  Each pair gives grasps rotated about the jaw
+axis every ``ROLL_STEP_DEG`` and with both finger orders; grasps whose palm or fingers would
+intersect the tool are dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+import trimesh
+from tqdm import tqdm
+
+from ..io.files import cached_arrays, digest
+from ..scene.collision import mesh_bvh
+from ..scene.geometry import invert, make_transform
+from ..scene.workcell import WorkCell
+
+FRICTION = 0.5
+ROLL_STEP_DEG = 30.0
+MIN_WIDTH = 0.01
+JAW_CLEARANCE = 0.005  # m each side: the fingers open this much wider than the width
+PAIR_SPACING = 0.03  # m between the jaw centres of kept contact pairs
+CACHE_VERSION = 2
+
+
+@dataclass(frozen=True)
+class GripperShape:
+    """The gripper's collision boxes in the TCP frame, read from the robot's geometry."""
+
+    stroke: float
+    palm: tuple  # (size (3,), centre (3,)) in the TCP frame
+    finger: tuple  # (size (3,), z of centre) in the TCP frame
+
+    def key(self) -> bytes:
+        return repr((round(self.stroke, 6), self.palm, self.finger)).encode()
+
+
+@dataclass(frozen=True, eq=False)
+class Grasp:
+    tcp_T_tool: np.ndarray
+    width: float  # jaw opening at contact, m
+
+    @property
+    def opening(self) -> float:
+        return self.width + 2 * JAW_CLEARANCE
+
+
+def gripper_shape(cell: WorkCell) -> GripperShape:
+    """Palm and finger boxes of the left gripper expressed in its TCP frame."""
+    robot, geom = cell.robot, cell.collision.geom
+    wrist_T_tcp = pin.SE3(robot.wrist_T_tcp["left"])
+
+    def box(name: str) -> tuple[tuple, tuple]:
+        obj = geom.geometryObjects[geom.getGeometryId(name)]
+        tcp_T_box = wrist_T_tcp.inverse() * obj.placement
+        size = tuple(round(float(v), 6) for v in 2 * obj.geometry.halfSide)
+        return size, tuple(round(float(v), 6) for v in tcp_T_box.translation)
+
+    palm = box("left_gripper_palm")
+    finger_size, finger_centre = box("left_finger_a")
+    return GripperShape(cell.scene.gripper_stroke, palm, (finger_size, finger_centre[2]))
+
+
+def _gripper_boxes(shape: GripperShape, opening: float) -> list[tuple[coal.Box, np.ndarray]]:
+    """(box, tcp_T_box) pairs for the palm and both fingers at an opening."""
+    (palm_size, palm_c), (finger_size, finger_z) = shape.palm, shape.finger
+    out = [(coal.Box(*palm_size), make_transform(None, palm_c))]
+    for sign in (1.0, -1.0):
+        y = sign * (opening / 2 + finger_size[1] / 2)
+        out.append((coal.Box(*finger_size), make_transform(None, (0.0, y, finger_z))))
+    return out
+
+
+def _tcp_frames(p1: np.ndarray, p2: np.ndarray) -> list[np.ndarray]:
+    """tool_T_tcp for every roll about the jaw axis p1->p2, both finger orders."""
+    centre, y = (p1 + p2) / 2, (p2 - p1) / np.linalg.norm(p2 - p1)
+    frames = []
+    for axis in (y, -y):
+        helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        z0 = np.cross(axis, helper)
+        z0 /= np.linalg.norm(z0)
+        for roll in np.radians(np.arange(0.0, 360.0, ROLL_STEP_DEG)):
+            z = np.cos(roll) * z0 + np.sin(roll) * np.cross(axis, z0)
+            frames.append(make_transform(np.column_stack([np.cross(axis, z), axis, z]), centre))
+    return frames
+
+
+def _antipodal_pairs(mesh: trimesh.Trimesh, samples: int, stroke: float, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    points, faces = trimesh.sample.sample_surface_even(mesh, samples, seed=seed)
+    normals = mesh.face_normals[faces]
+    hits, rays, _ = mesh.ray.intersects_location(points - 1e-5 * normals, -normals, multiple_hits=True)
+    cos_cone = np.cos(np.arctan(FRICTION))
+    pairs = {}
+    for hit, ray in zip(hits, rays):
+        width = np.linalg.norm(hit - points[ray])
+        if not MIN_WIDTH <= width <= stroke - 2 * JAW_CLEARANCE or ray in pairs and pairs[ray][1] < width:
+            continue
+        pairs[ray] = (hit, width)
+    out, cells = [], set()
+    for ray, (hit, width) in pairs.items():
+        axis = (hit - points[ray]) / width
+        _, _, tri = mesh.nearest.on_surface(hit[None])
+        n_hit = mesh.face_normals[tri[0]]
+        # One pair per PAIR_SPACING cell of jaw centre and axis keeps the database small.
+        cell = tuple(np.round((hit + points[ray]) / 2 / PAIR_SPACING).astype(int)) + tuple(np.round(np.abs(axis) * 2).astype(int))
+        if -normals[ray] @ axis >= cos_cone and n_hit @ axis >= cos_cone and cell not in cells:
+            cells.add(cell)
+            out.append((points[ray], hit, width))
+    return out
+
+
+def sample_grasps(mesh: trimesh.Trimesh, shape: GripperShape, samples: int = 400, seed: int = 0) -> list[Grasp]:
+    tool_bvh = mesh_bvh(mesh)
+    identity = coal.Transform3s()
+    grasps, seen = [], set()
+    for p1, p2, width in tqdm(_antipodal_pairs(mesh, samples, shape.stroke, seed), desc="grasps", leave=False):
+        for tool_T_tcp in _tcp_frames(p1, p2):
+            key = tuple(np.round(np.concatenate([tool_T_tcp[:3, 3] / 0.01, tool_T_tcp[:3, 1:].ravel() * 4])).astype(int))
+            if key in seen:
+                continue
+            seen.add(key)
+            if not _collides(tool_bvh, identity, tool_T_tcp, shape, width + 2 * JAW_CLEARANCE):
+                grasps.append(Grasp(invert(tool_T_tcp), float(width)))
+    return grasps
+
+
+def _collides(
+    tool_bvh: coal.BVHModelOBBRSS, identity: coal.Transform3s, tool_T_tcp: np.ndarray, shape: GripperShape, opening: float
+) -> bool:
+    for box, tcp_T_box in _gripper_boxes(shape, opening):
+        T = tool_T_tcp @ tcp_T_box
+        request, result = coal.CollisionRequest(), coal.CollisionResult()
+        if coal.collide(tool_bvh, identity, box, coal.Transform3s(T[:3, :3], T[:3, 3]), request, result):
+            return True
+    return False
+
+
+def load_grasps(cell: WorkCell, samples: int = 400, seed: int = 0) -> list[Grasp]:
+    """The tool's grasp database, from the cache when it matches the mesh and the gripper."""
+    mesh_path = cell.scene.tool_mesh
+    shape = gripper_shape(cell)
+    key = digest(mesh_path.read_bytes(), shape.key(), repr((samples, seed, FRICTION, ROLL_STEP_DEG, CACHE_VERSION)))
+
+    def compute() -> dict[str, np.ndarray]:
+        grasps = sample_grasps(trimesh.load(mesh_path, force="mesh"), shape, samples, seed)
+        return {"tcp_T_tool": np.array([g.tcp_T_tool for g in grasps]).reshape(-1, 4, 4), "width": np.array([g.width for g in grasps])}
+
+    data = cached_arrays("grasps", key, compute)
+    return [Grasp(T, float(w)) for T, w in zip(data["tcp_T_tool"], data["width"])]

@@ -1,0 +1,195 @@
+"""The regrasp manipulation planner: task -> key poses -> regrasp graph -> motions -> plan.
+
+For each goal in turn: compute the nodes (IK-feasible, collision-free grasps) at the current
+pose, the handover poses and the goal; search the regrasp graph for the fewest key poses;
+plan the motion sequence; when a motion fails, remove the graph element it names and search
+again, until the task's time limit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from ..cable.constraints import CableConstraints
+from ..defaults import MODES
+from ..errors import ConfigError, MotionFailure, NoSequence, PlanningTimeout, UnreachableError
+from ..io.plan_file import Plan, label
+from ..io.task_file import Task
+from ..motion.planners import planner_spec
+from ..scene.collision import CollisionQuery
+from ..scene.robot import ARMS
+from ..scene.workcell import WorkCell
+from .graph import RegraspGraph
+from .grasps import load_grasps
+from .keyposes import KeyPose, cached_arm_nodes, pose_bending_deg
+from .sequence import MotionSettings, SequenceBuilder
+
+
+class Planner:
+    """Plans one task in one mode (``proposed``: cable constraints on; ``unconstrained``: off)."""
+
+    def __init__(self, cell: WorkCell, task: Task, mode: str = "proposed", planner: str | None = None):
+        if mode not in MODES:
+            raise ConfigError(f"unknown mode {mode!r}: use one of {', '.join(MODES)}")
+        self.cell, self.task, self.mode = cell, task, mode
+        try:
+            self.planner = planner_spec(planner or task.planner).name
+        except ConfigError as exc:
+            where = f"{task.path}: planner.name: " if planner is None and task.path else ""
+            raise ConfigError(f"{where}{exc}") from None
+        self.constraints: CableConstraints = task.constraints if mode == "proposed" else task.constraints.without_cable()
+        self.grasps = load_grasps(cell)
+        self._nodes: dict = {}
+
+    # -- key poses ---------------------------------------------------------------------
+    def _pose_ok(self, pose: KeyPose) -> bool:
+        c = self.constraints
+        return not c.bending or pose_bending_deg(self.cell, pose.world_T_tool) <= c.bending_max_deg
+
+    def nodes_at(self, pose: KeyPose, arm: str) -> dict:
+        key = (pose.name, arm)
+        if key not in self._nodes:
+            ok = self._pose_ok(pose)
+            self._nodes[key] = cached_arm_nodes(self.cell, self.grasps, pose, arm, self.constraints.cable_collision) if ok else {}
+        return self._nodes[key]
+
+    def key_poses(self) -> list[KeyPose]:
+        return [
+            KeyPose("start", "start", self.task.start),
+            *(KeyPose(n, "goal", T) for n, T in zip(self.task.goal_names, self.task.goals)),
+            *(KeyPose(f"handover{k}", "handover", T) for k, T in enumerate(self.task.handovers, 1)),
+        ]
+
+    def build_database(self) -> int:
+        """Compute (or load) the nodes of every key pose for both arms; returns their count."""
+        return sum(len(self.nodes_at(pose, arm)) for pose in self.key_poses() for arm in ARMS)
+
+    def check_goals(self) -> None:
+        """Reject goals that no plan can reach: over the bending threshold, or no grasp of the place arm."""
+        for name, T in zip(self.task.goal_names, self.task.goals):
+            pose = KeyPose(name, "goal", T)
+            theta = pose_bending_deg(self.cell, T)
+            if self.constraints.bending and theta > self.constraints.bending_max_deg:
+                raise ConfigError(
+                    f"{name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
+                )
+            if not self.nodes_at(pose, self.task.place_arm):
+                raise UnreachableError(f"{name}: the {self.task.place_arm} arm has no collision-free grasp there")
+
+    # -- one leg -------------------------------------------------------------------------
+    def _leg_graph(self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> tuple[RegraspGraph, list[KeyPose]]:
+        handovers = [p for p in self.key_poses() if p.kind == "handover"]
+        poses = [start, *handovers, goal]
+        nodes = {}
+        for p, pose in enumerate(poses):
+            for arm in ARMS:
+                found = self.nodes_at(pose, arm)
+                nodes[(arm, p)] = {g: dataclasses.replace(n, pose=p) for g, n in found.items()}
+        picks = [pick_arm] if pick_arm else list(ARMS)
+        graph = RegraspGraph(poses, nodes, self.grasps, picks, self.task.place_arm, seed)
+        return graph, poses
+
+    def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> list[str]:
+        """The key poses of the leg's chain, its motions appended to ``builder``."""
+        graph, poses = self._leg_graph(start, goal, pick_arm, seed)
+        while True:
+            keys = graph.search()
+            clash = self._clashing_handover(graph, keys)
+            if clash:
+                graph.remove(*clash)
+                continue
+            saved = builder.snapshot()
+            try:
+                builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1)
+                return [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
+            except MotionFailure as failure:
+                builder.restore(saved)
+                graph.remove(*failure.element)
+
+    def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:
+        """The first handover of the chain whose two arms collide at the pose or the taker's pre-pose."""
+        robot, stroke = self.cell.robot, self.cell.scene.gripper_stroke
+        for ka, kb in zip(keys, keys[1:]):
+            if ka[0] == kb[0]:
+                continue
+            na, nb = graph.node(ka), graph.node(kb)
+            grasp_a, grasp_b = self.grasps[na.grasp], self.grasps[nb.grasp]
+            query = CollisionQuery(
+                holding=na.arm,
+                tcp_T_tool=grasp_a.tcp_T_tool,
+                openings={na.arm: grasp_a.width, nb.arm: min(grasp_b.opening, stroke)},
+                touching=frozenset({na.arm, nb.arm}),
+                cable=self.constraints.cable_collision,
+            )
+            Q = np.array([robot.full_q(**{f"q_{na.arm}": na.q, f"q_{nb.arm}": q_b}) for q_b in (nb.q, nb.q_pre)])
+            if not self.cell.prepare(query).check(Q).all():
+                return (ka, kb)
+        return None
+
+    # -- the task ------------------------------------------------------------------------
+    def plan(self, seed: int | None = None, time_limit: float | None = None) -> Plan:
+        seed = self.task.seed if seed is None else seed
+        time_limit = self.task.time_limit_s if time_limit is None else time_limit
+        t0 = time.perf_counter()
+        self.check_goals()
+        settings = MotionSettings(self.planner, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
+        builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, settings)
+        chain: list[str] = []
+        current, pick_arm = KeyPose("start", "start", self.task.start), self.task.pick_arm
+        try:
+            for i, (name, T) in enumerate(zip(self.task.goal_names, self.task.goals), 1):
+                goal = KeyPose(name, "goal", T)
+                names = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i)
+                chain += names if not chain else names[1:]
+                current, pick_arm = goal, None
+            chain.append("home")
+        except (NoSequence, PlanningTimeout):
+            return self._plan_file([], "no_solution", time.perf_counter() - t0, seed, chain)
+        plan = self._plan_file(builder.segments, "success", time.perf_counter() - t0, seed, chain)
+        plan.status = label(plan.max_theta(), plan.max_gamma(), plan.thresholds)
+        return plan
+
+    def thresholds(self) -> dict:
+        """The task's thresholds (a plan is labelled against these in either mode)."""
+        c = self.task.constraints
+        return {
+            "bending_deg": c.bending_max_deg,
+            "accumulation_deg": c.accumulation_max_deg,
+            "region_half_width_deg": c.w_theta_deg,
+            "region_polar_margin_deg": c.w_phi_deg,
+        }
+
+    def _plan_file(self, segments: list, status: str, elapsed: float, seed: int, chain: list[str]) -> Plan:
+        return Plan(
+            task=self.task.source,
+            mode=self.mode,
+            planner=self.planner,
+            seed=int(seed),
+            status=status,
+            planning_time_s=elapsed,
+            anchor=np.asarray(self.cell.anchor),
+            thresholds=self.thresholds(),
+            segments=segments,
+            key_poses=chain,
+        )
+
+
+def plan_task(
+    task: Task,
+    mode: str = "proposed",
+    seed: int | None = None,
+    time_limit: float | None = None,
+    cell: WorkCell | None = None,
+    planner: str | None = None,
+) -> Plan:
+    """Plan a task end to end and return the plan (its status says whether it succeeded).
+
+    ``planner`` names an OMPL planner of the registry (``tetherplan.motion.planners``);
+    default: the task's ``planner.name``.
+    """
+    if cell is None:
+        cell = WorkCell.from_file(task.scene)
+    return Planner(cell, task, mode, planner).plan(seed, time_limit)

@@ -1,0 +1,215 @@
+"""The motion sequence of one leg: pick, handovers, place, as dense plan segments.
+
+Sequential dual-arm planning as in the paper: one arm moves while the other stays still.
+Held-tool motions go through :class:`HeldToolEvaluator` (bending and accumulation), all
+others through :class:`TransitEvaluator`; both are planned by the same OMPL plugins.
+Approach and depart are straight Cartesian moves along the gripper axis, IK-tracked in
+small steps.  A failure names the graph element to remove before the next search.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cable.angles import bending_angle
+from ..cable.constraints import CableConstraints
+from ..errors import MotionFailure, PlanningTimeout
+from ..io.plan_file import Segment
+from ..motion.evaluators import HeldToolEvaluator, MotionEvaluator, TransitEvaluator
+from ..motion.path import DensePath
+from ..motion.search import STRAIGHT, plan_motion
+from ..scene.collision import CollisionQuery
+from ..scene.ik import solve_ik
+from ..scene.robot import other_arm
+from ..scene.workcell import WorkCell
+from .grasps import Grasp
+from .keyposes import Node
+
+CARTESIAN_STEP = 0.005  # m between IK-tracked points of a straight move
+MAX_IK_JUMP = 0.25  # rad between consecutive IK-tracked points: more means a branch switch
+
+
+@dataclass(eq=False)
+class MotionSettings:
+    """How every motion of a plan is searched."""
+
+    planner: str
+    seed: int
+    deadline: float  # perf_counter time at which the task's limit runs out
+    motion_time_limit: float
+    edge_budget: int
+
+
+@dataclass(eq=False)
+class CellState:
+    """Where everything is between two segments: joints, grippers, the tool and its Γ."""
+
+    q: np.ndarray
+    resting: np.ndarray  # world_T_tool while no arm holds it
+    openings: dict
+    holding: str | None = None
+    grasp: Grasp | None = None
+    acc: tuple[float, float] = (0.0, 0.0)
+    segments: int = 0
+
+    def copy(self) -> CellState:
+        return dataclasses.replace(self, q=self.q.copy(), openings=dict(self.openings))
+
+
+class SequenceBuilder:
+    """Adds segments to a plan while tracking the cell's state."""
+
+    def __init__(
+        self, cell: WorkCell, grasps: list[Grasp], constraints: CableConstraints, world_T_tool: np.ndarray, settings: MotionSettings
+    ):
+        self.cell, self.grasps, self.constraints, self.settings = cell, grasps, constraints, settings
+        stroke = cell.scene.gripper_stroke
+        self.state = CellState(cell.robot.q_home.copy(), np.asarray(world_T_tool, dtype=float), {"left": stroke, "right": stroke})
+        self.segments: list[Segment] = []
+        self.motions = 0
+
+    def snapshot(self) -> CellState:
+        """The cell's state, to return to when a leg fails half-way."""
+        return dataclasses.replace(self.state.copy(), segments=len(self.segments))
+
+    def restore(self, saved: CellState) -> None:
+        self.state = saved.copy()
+        del self.segments[saved.segments :]
+
+    # -- evaluators ------------------------------------------------------------------
+    def _tool_pose(self) -> np.ndarray:
+        s = self.state
+        if s.holding is None:
+            return s.resting
+        robot = self.cell.robot
+        return robot.tcp_poses_batch(s.holding, robot.arm_q(s.q, s.holding)[None])[0] @ s.grasp.tcp_T_tool
+
+    def _evaluator(self, arm: str, touching: frozenset) -> MotionEvaluator:
+        s = self.state
+        if s.holding == arm:
+            q_other = self.cell.robot.arm_q(s.q, other_arm(arm))
+            return HeldToolEvaluator(self.cell, arm, s.grasp.tcp_T_tool, q_other, self.constraints, s.openings[arm])
+        query = CollisionQuery(
+            holding=s.holding,
+            tcp_T_tool=None if s.grasp is None else s.grasp.tcp_T_tool,
+            world_T_tool=None if s.holding else s.resting,
+            openings=dict(s.openings),
+            touching=touching | ({s.holding} if s.holding else frozenset()),
+            moving=frozenset({arm}),
+            cable=self.constraints.cable_collision,
+        )
+        return TransitEvaluator(self.cell, arm, s.q, query, self._tool_pose(), s.acc)
+
+    def _append(self, kind: str, arm: str, path: DensePath) -> None:
+        s = self.state
+        Q = np.tile(s.q, (len(path), 1))
+        Q[:, self.cell.robot.arms[arm].q_slice] = path.q
+        tcp_T_tool = None if s.holding is None else s.grasp.tcp_T_tool
+        self.segments.append(Segment(kind, arm, s.holding, tcp_T_tool, dict(s.openings), path.with_q(Q)))
+        s.q = Q[-1].copy()
+        if s.holding == arm:
+            s.acc = path.end_accumulators
+
+    # -- primitives ------------------------------------------------------------------
+    def move(self, kind: str, arm: str, q_target: np.ndarray, element: tuple, touching: frozenset = frozenset()) -> None:
+        remaining = self.settings.deadline - time.perf_counter()
+        if remaining <= 0:
+            raise PlanningTimeout("task time limit reached")
+        self.motions += 1
+        try:
+            path = plan_motion(
+                self._evaluator(arm, touching),
+                self.cell.robot.arm_q(self.state.q, arm),
+                q_target,
+                self.state.acc,
+                seed=self.settings.seed * 1000 + self.motions,
+                time_limit=min(self.settings.motion_time_limit, remaining),
+                edge_budget=self.settings.edge_budget,
+                planner=self.settings.planner,
+            )
+        except MotionFailure as failure:
+            raise MotionFailure(failure.reason, f"{kind} of the {arm} arm: {failure.detail}", failure.planning_time_s, element) from None
+        self._append(kind, arm, path)
+
+    def straight(self, kind: str, arm: str, q_target: np.ndarray, element: tuple, touching: frozenset = frozenset()) -> None:
+        """IK-tracked straight TCP line from the current configuration to q_target's TCP."""
+        robot = self.cell.robot
+        q0 = robot.arm_q(self.state.q, arm)
+        T0 = robot.tcp_poses_batch(arm, q0[None])[0]
+        T1 = robot.tcp_poses_batch(arm, np.asarray(q_target)[None])[0]
+        n = max(1, int(np.ceil(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) / CARTESIAN_STEP)))
+        qs = [q0]
+        for s in np.linspace(0.0, 1.0, n + 1)[1:]:
+            T = T0.copy()
+            T[:3, 3] = (1 - s) * T0[:3, 3] + s * T1[:3, 3]
+            sols = solve_ik(robot, arm, T, qs[-1])
+            if not len(sols) or np.max(np.abs(sols[0] - qs[-1])) > MAX_IK_JUMP:
+                raise MotionFailure("ik_branch", f"{kind} of the {arm} arm leaves the IK branch", element=element)
+            qs.append(sols[0])
+        path, valid = self._evaluator(arm, touching).path(np.array(qs), self.state.acc, check_collision=True)
+        if not valid:
+            raise MotionFailure("blocked", f"{kind} of the {arm} arm is blocked or violates the cable limits", element=element)
+        path.stats = {"planner": STRAIGHT, "search": "cartesian"}
+        self._append(kind, arm, path)
+
+    def _still(self, kind: str, arm: str) -> None:
+        """A gripper action: one waypoint, nothing moves."""
+        s = self.state
+        pose = self._tool_pose()
+        theta = float(bending_angle(pose[:3, 2], self.cell.anchor - pose[:3, 3]))
+        self._append(kind, arm, DensePath.still(self.cell.robot.arm_q(s.q, arm)[None], pose, theta, s.acc))
+
+    def grip(self, arm: str, grasp: Grasp) -> None:
+        s = self.state
+        s.openings[arm] = grasp.width
+        if s.holding is None:
+            s.holding, s.grasp, s.acc = arm, grasp, (0.0, 0.0)
+        self._still("grasp", arm)
+
+    def release(self, arm: str, receiver: str | None = None, receiver_grasp: Grasp | None = None) -> None:
+        """Open ``arm``'s jaws; the tool passes to ``receiver`` or comes to rest where it is."""
+        s = self.state
+        pose = self._tool_pose()
+        if receiver is None:
+            s.resting, s.grasp = pose, None
+        else:
+            s.grasp = receiver_grasp
+        s.holding, s.acc = receiver, (0.0, 0.0)
+        s.openings[arm] = self.cell.scene.gripper_stroke
+        self._still("release", arm)
+
+    # -- one leg -----------------------------------------------------------------------
+    def leg(self, nodes: list[Node], keys: list[tuple], goal_pose: int) -> None:
+        """Pick at the first node, hand over along the chain, place at the last node."""
+        home = self.cell.robot.q_home
+        first = nodes[0]
+        arm = first.arm
+        self.move("transit", arm, first.q_pre, (keys[0],))
+        self.straight("approach", arm, first.q, (keys[0],), frozenset({arm}))
+        self.grip(arm, self.grasps[first.grasp])
+        self.straight("depart", arm, first.q_pre, (keys[0],), frozenset({arm}))
+        for (na, ka), (nb, kb) in zip(zip(nodes, keys), zip(nodes[1:], keys[1:])):
+            if na.arm == nb.arm:  # transfer between key poses
+                target = nb.q_pre if nb.pose == goal_pose else nb.q
+                self.move("transfer", na.arm, target, (ka, kb))
+                if nb.pose == goal_pose:
+                    self._place(nb, kb, home)
+            else:  # handover: nb's arm takes the tool from na's
+                giver, taker = na.arm, nb.arm
+                self.move("transit", taker, nb.q_pre, (ka, kb))
+                self.straight("approach", taker, nb.q, (ka, kb), frozenset({taker}))
+                self.grip(taker, self.grasps[nb.grasp])
+                self.release(giver, taker, self.grasps[nb.grasp])
+                self.straight("depart", giver, na.q_pre, (ka, kb), frozenset({giver}))
+                self.move("home", giver, self.cell.robot.arm_q(home, giver), (ka, kb))
+
+    def _place(self, node: Node, key: tuple, home: np.ndarray) -> None:
+        arm = node.arm
+        self.straight("approach", arm, node.q, (key,))
+        self.release(arm)
+        self.straight("depart", arm, node.q_pre, (key,), frozenset({arm}))
+        self.move("home", arm, self.cell.robot.arm_q(home, arm), (key,))

@@ -1,0 +1,122 @@
+"""Scene configuration: load ``config/scene.yaml``, validate it, resolve its paths.
+
+Every problem ends in a :class:`~tetherplan.errors.ConfigError` whose message names the file
+and the key.  Lengths are metres, angles are degrees in the file and radians once loaded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..io.schema import NUM, POSE_SCHEMA, POSITIVE, RANGE, STRING, VEC3, VEC6, per_arm, read_yaml, resolve_path, strict_object, validate
+from .geometry import pose_from_dict
+
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+# A wheel carries config/ and urdf/ inside the package; a source checkout has them at the top.
+_CONFIG_DIRS = (PACKAGE_ROOT / "config", PACKAGE_ROOT.parents[1] / "config")
+DEFAULT_CONFIG_DIR = next((d for d in _CONFIG_DIRS if d.is_dir()), _CONFIG_DIRS[0])
+
+SCENE_SCHEMA = strict_object(
+    {
+        "robot": strict_object(
+            {
+                "urdf": STRING,
+                "srdf": STRING,
+                "mounts": per_arm(POSE_SCHEMA),
+                "joint_limits_deg": per_arm(strict_object({"lower": VEC6, "upper": VEC6})),
+                "home_deg": per_arm(VEC6),
+            }
+        ),
+        "gripper": strict_object({"stroke_m": POSITIVE}),
+        "table": strict_object({"top_z_m": NUM, "x_m": RANGE, "y_m": RANGE, "thickness_m": POSITIVE}),
+        "tool": strict_object({"mesh": STRING, "collision_parts": {"type": "array", "items": STRING, "minItems": 1}, "mass_kg": POSITIVE}),
+        "balancer": strict_object({"anchor_m": VEC3, "min_extension_m": POSITIVE, "max_extension_m": POSITIVE, "tension_n": POSITIVE}),
+        "cable": strict_object({"radius_m": POSITIVE, "exempt_m": POSITIVE}),
+    }
+)
+
+
+@dataclass(frozen=True, eq=False)
+class ArmLimits:
+    lower: np.ndarray  # rad
+    upper: np.ndarray  # rad
+
+
+@dataclass(frozen=True, eq=False)
+class SceneConfig:
+    """The validated scene: everything the work cell is built from."""
+
+    source: Path
+    urdf: Path
+    srdf: Path
+    world_T_base: dict[str, np.ndarray]
+    limits: dict[str, ArmLimits]
+    home: dict[str, np.ndarray]
+    gripper_stroke: float
+    table_top_z: float
+    table_x: tuple[float, float]
+    table_y: tuple[float, float]
+    table_thickness: float
+    tool_mesh: Path
+    tool_parts: tuple[Path, ...]
+    tool_mass: float
+    anchor: np.ndarray
+    min_extension: float
+    max_extension: float
+    tension: float
+    cable_radius: float
+    cable_exempt: float
+
+
+def _check_ranges(data: dict, path: Path) -> None:
+    for arm, lim in data["robot"]["joint_limits_deg"].items():
+        if any(lo >= hi for lo, hi in zip(lim["lower"], lim["upper"])):
+            raise ConfigError(f"{path}: robot.joint_limits_deg.{arm}: every lower limit must be below its upper limit")
+        home = data["robot"]["home_deg"][arm]
+        if any(not lo <= h <= hi for lo, h, hi in zip(lim["lower"], home, lim["upper"])):
+            raise ConfigError(f"{path}: robot.home_deg.{arm}: outside the joint limits")
+    for key in ("x_m", "y_m"):
+        lo, hi = data["table"][key]
+        if lo >= hi:
+            raise ConfigError(f"{path}: table.{key}: the first value must be below the second")
+    bal = data["balancer"]
+    if bal["min_extension_m"] >= bal["max_extension_m"]:
+        raise ConfigError(f"{path}: balancer.min_extension_m: must be below balancer.max_extension_m")
+    if data["cable"]["exempt_m"] >= bal["min_extension_m"]:
+        raise ConfigError(f"{path}: cable.exempt_m: must be below balancer.min_extension_m")
+
+
+def load_scene(path: Path | str | None = None) -> SceneConfig:
+    """Load and validate a scene file (default: the repository's ``config/scene.yaml``)."""
+    path = Path(path) if path is not None else DEFAULT_CONFIG_DIR / "scene.yaml"
+    data = read_yaml(path)
+    validate(data, SCENE_SCHEMA, path)
+    _check_ranges(data, path)
+    base = path.resolve().parent
+    robot, tool, bal, table = data["robot"], data["tool"], data["balancer"], data["table"]
+    return SceneConfig(
+        source=path,
+        urdf=resolve_path(robot["urdf"], base, "robot.urdf", path),
+        srdf=resolve_path(robot["srdf"], base, "robot.srdf", path),
+        world_T_base={arm: pose_from_dict(p) for arm, p in robot["mounts"].items()},
+        limits={arm: ArmLimits(np.deg2rad(lim["lower"]), np.deg2rad(lim["upper"])) for arm, lim in robot["joint_limits_deg"].items()},
+        home={arm: np.deg2rad(q) for arm, q in robot["home_deg"].items()},
+        gripper_stroke=float(data["gripper"]["stroke_m"]),
+        table_top_z=float(table["top_z_m"]),
+        table_x=tuple(table["x_m"]),
+        table_y=tuple(table["y_m"]),
+        table_thickness=float(table["thickness_m"]),
+        tool_mesh=resolve_path(tool["mesh"], base, "tool.mesh", path),
+        tool_parts=tuple(resolve_path(p, base, f"tool.collision_parts.{i}", path) for i, p in enumerate(tool["collision_parts"])),
+        tool_mass=float(tool["mass_kg"]),
+        anchor=np.asarray(bal["anchor_m"], dtype=float),
+        min_extension=float(bal["min_extension_m"]),
+        max_extension=float(bal["max_extension_m"]),
+        tension=float(bal["tension_n"]),
+        cable_radius=float(data["cable"]["radius_m"]),
+        cable_exempt=float(data["cable"]["exempt_m"]),
+    )

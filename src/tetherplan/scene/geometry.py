@@ -1,0 +1,66 @@
+"""Pose helpers shared by every module: 4x4 homogeneous transforms, degrees at the surface."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+
+def rpy_deg_to_matrix(rpy_deg: "np.typing.ArrayLike") -> np.ndarray:
+    """URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return pin.rpy.rpyToMatrix(*np.deg2rad(np.asarray(rpy_deg, dtype=float)))
+
+
+def quat_wxyz_to_matrix(quat_wxyz: "np.typing.ArrayLike") -> np.ndarray:
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    quat = pin.Quaternion(w, x, y, z)
+    quat.normalize()
+    return quat.toRotationMatrix()
+
+
+def make_transform(rotation: "np.typing.ArrayLike | None" = None, translation: "np.typing.ArrayLike | None" = None) -> np.ndarray:
+    T = np.eye(4)
+    if rotation is not None:
+        T[:3, :3] = rotation
+    if translation is not None:
+        T[:3, 3] = translation
+    return T
+
+
+def pose_from_dict(pose: dict) -> np.ndarray:
+    """A config pose ``{xyz, rpy_deg}`` or ``{xyz, quat_wxyz}`` as a 4x4 matrix."""
+    if "quat_wxyz" in pose:
+        rotation = quat_wxyz_to_matrix(pose["quat_wxyz"])
+    else:
+        rotation = rpy_deg_to_matrix(pose.get("rpy_deg", (0.0, 0.0, 0.0)))
+    return make_transform(rotation, pose["xyz"])
+
+
+def invert(T: np.ndarray) -> np.ndarray:
+    inv = np.eye(4)
+    inv[:3, :3] = T[:3, :3].T
+    inv[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return inv
+
+
+def quat_xyzw(R: "np.typing.ArrayLike") -> np.ndarray:
+    """Unit quaternions (N,4) as (x, y, z, w) of rotation matrices (N,3,3).
+
+    All four classic formulas are evaluated and, per matrix, the one dividing by its largest
+    component is kept, which is exact and stable for every rotation.
+    """
+    R = np.asarray(R, dtype=float)
+    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
+    a21, a12, a02, a20, a10, a01 = R[:, 2, 1], R[:, 1, 2], R[:, 0, 2], R[:, 2, 0], R[:, 1, 0], R[:, 0, 1]
+    t = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22])
+    cand = np.array(
+        [
+            [a21 - a12, a02 - a20, a10 - a01, t[0]],
+            [t[1], a01 + a10, a02 + a20, a21 - a12],
+            [a01 + a10, t[2], a12 + a21, a02 - a20],
+            [a02 + a20, a12 + a21, t[3], a10 - a01],
+        ]
+    )  # (4 cases, 4 components, N)
+    k = np.argmax(t, axis=0)
+    n = np.arange(len(R))
+    return cand[k, :, n] * (0.5 / np.sqrt(t[k, n]))[:, None]

@@ -1,0 +1,1 @@
+"""Viewing plans: a self-contained HTML animation and PNG plots."""

@@ -1,0 +1,162 @@
+"""A self-contained HTML animation of a plan (viser's scene serializer), no display needed.
+
+The file embeds the scene (both UR3 arms with their meshes, grippers, frame, table, balancer,
+tool) and one frame per waypoint — or every k-th waypoint, k = ceil(waypoints / max_frames),
+always keeping each segment's last — with the cable drawn from the connection point to the
+anchor and coloured by its state as in the paper's Figure 1: blue free, yellow bent (θ above
+``bent_fraction`` of θ_t), red when θ_t or Γ_t is exceeded.  The start pose is a red ghost,
+the goals blue ghosts; a label shows the segment and the live θ and Γ.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import socket
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import trimesh
+
+from ..io.plan_file import Plan
+from ..scene.geometry import pose_from_dict
+from ..scene.workcell import WorkCell
+
+BLUE, YELLOW, RED = (40, 110, 230), (240, 190, 20), (220, 40, 40)
+MAX_FRAMES = 600
+FRAME_DT = 1.0 / 30.0
+CAMERA_POSITION = (1.45, -0.95, 1.85)  # in front of the robot, to its right, above the table
+CAMERA_LOOK_AT = (0.3, 0.0, 1.3)
+
+
+@dataclass
+class Animation:
+    html: str
+    frames: int
+    waypoints: int
+
+
+def cable_colour(theta: float, gamma: float, thresholds: dict, bent_fraction: float = 0.75) -> tuple[int, int, int]:
+    if theta > thresholds["bending_deg"] or gamma > thresholds["accumulation_deg"]:
+        return RED
+    return YELLOW if theta > bent_fraction * thresholds["bending_deg"] else BLUE
+
+
+def frame_indices(plan: Plan, max_frames: int = MAX_FRAMES) -> list[tuple[int, int]]:
+    """(segment, waypoint) pairs shown as frames: every k-th waypoint plus each segment's last."""
+    total = plan.waypoints()
+    k = max(1, int(np.ceil(total / max_frames)))
+    out, n = [], 0
+    for s, seg in enumerate(plan.segments):
+        for w in range(len(seg.q)):
+            if n % k == 0 or w == len(seg.q) - 1:
+                out.append((s, w))
+            n += 1
+    return out
+
+
+def _wxyz(T: np.ndarray) -> tuple[float, float, float, float]:
+    q = pin.Quaternion(np.asarray(T[:3, :3]))
+    return (q.w, q.x, q.y, q.z)
+
+
+def _mesh_of(obj: pin.GeometryObject) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces of a URDF geometry object: its mesh file, or its box."""
+    if obj.meshPath and obj.meshPath.lower().endswith((".stl", ".obj", ".ply")):
+        mesh = trimesh.load(obj.meshPath, force="mesh")
+        return mesh.vertices * np.asarray(obj.meshScale), mesh.faces
+    box = trimesh.creation.box(extents=2 * np.asarray(obj.geometry.halfSide))
+    return box.vertices, box.faces
+
+
+def _link_colour(name: str) -> tuple[int, int, int]:
+    if name.startswith("frame"):
+        return (90, 90, 100)
+    return (60, 60, 60) if "finger" in name or "palm" in name else (170, 175, 185)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class _Scene:
+    """The static cell and the handles that move, in a local, quiet viser server."""
+
+    def __init__(self, cell: WorkCell, plan: Plan):
+        import viser
+
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server = viser.ViserServer(host="127.0.0.1", port=_free_port())
+        self.cell, self.plan = cell, plan
+        self.server.initial_camera.position = CAMERA_POSITION
+        self.server.initial_camera.look_at = CAMERA_LOOK_AT
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+        self.serializer = self.server.get_scene_serializer()
+        scene = self.server.scene
+        scene.set_up_direction("+z")
+        robot = cell.robot
+        self.geom = robot.build_geometry()
+        self.gdata = pin.GeometryData(self.geom)
+        self.links = []
+        for k, obj in enumerate(self.geom.geometryObjects):
+            name = robot.model.frames[obj.parentFrame].name
+            if name.endswith("ee_link"):
+                continue
+            verts, faces = _mesh_of(obj)
+            colour = _link_colour(name)
+            self.links.append((k, scene.add_mesh_simple(f"/robot/{name}", verts, faces, color=colour)))
+        s = cell.scene
+        (x0, x1), (y0, y1) = s.table_x, s.table_y
+        scene.add_box(
+            "/table",
+            dimensions=(x1 - x0, y1 - y0, s.table_thickness),
+            color=(150, 120, 90),
+            position=((x0 + x1) / 2, (y0 + y1) / 2, s.table_top_z - s.table_thickness / 2),
+        )
+        scene.add_box("/balancer", dimensions=(0.08, 0.08, 0.12), color=(130, 60, 160), position=tuple(cell.anchor + [0, 0, 0.06]))
+        tool = trimesh.load(s.tool_mesh, force="mesh")
+        self.tool = scene.add_mesh_simple("/tool", tool.vertices, tool.faces, color=(230, 120, 30))
+        task = plan.task
+        ghosts = [("start", task.get("start"), RED)] + [(f"goal{i}", g, BLUE) for i, g in enumerate(task.get("goals", []), 1)]
+        for name, pose, colour in ghosts:
+            if pose:
+                T = pose_from_dict(pose)
+                scene.add_mesh_simple(
+                    f"/ghosts/{name}", tool.vertices, tool.faces, color=colour, opacity=0.35, position=tuple(T[:3, 3]), wxyz=_wxyz(T)
+                )
+
+    def show(self, q: np.ndarray, tool_pose: np.ndarray, colour: tuple[int, int, int], text: str) -> None:
+        scene, robot = self.server.scene, self.cell.robot
+        pin.updateGeometryPlacements(robot.model, robot.data, self.geom, self.gdata, q)
+        for k, handle in self.links:
+            M = self.gdata.oMg[k]
+            handle.position, handle.wxyz = tuple(M.translation), _wxyz(M.homogeneous)
+        self.tool.position, self.tool.wxyz = tuple(tool_pose[:3, 3]), _wxyz(tool_pose)
+        segment = np.array([[tool_pose[:3, 3], self.cell.anchor]])
+        scene.add_line_segments("/cable", segment, colors=np.array([[colour, colour]], dtype=np.uint8), thickness=0.008)
+        scene.add_label("/status", text, position=tuple(self.cell.anchor + [0.0, 0.0, 0.15]))
+
+    def close(self) -> None:
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server.stop()
+
+
+def animate(cell: WorkCell, plan: Plan, max_frames: int = MAX_FRAMES, bent_fraction: float = 0.75) -> Animation:
+    """Render a plan into one self-contained HTML page."""
+    frames = frame_indices(plan, max_frames)
+    scene = _Scene(cell, plan)
+    try:
+        for s, w in frames:
+            seg = plan.segments[s]
+            theta, gamma = float(seg.theta_deg[w]), float(seg.gamma_deg[w])
+            colour = cable_colour(theta, gamma, plan.thresholds, bent_fraction)
+            text = f"{s + 1}/{len(plan.segments)} {seg.kind} ({seg.arm})  θ {theta:5.1f}°  Γ {gamma:5.1f}°"
+            scene.show(seg.q[w], seg.tool_pose[w], colour, text)
+            scene.serializer.insert_sleep(FRAME_DT)
+        html = scene.serializer.as_html()
+    finally:
+        scene.close()
+    return Animation(html, len(frames), plan.waypoints())

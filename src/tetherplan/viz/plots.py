@@ -1,0 +1,132 @@
+"""PNG figures of plans and benchmarks.
+
+Figures are matplotlib ``Figure`` objects rendered straight to PNG, without pyplot, so
+nothing here touches matplotlib's global backend.  Each function writes one PNG and returns
+the series it drew, {label: (x, y)}, so callers and tests can see what is on the axes.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..analysis.wrist_torque import wrist_torques
+from ..io.files import write_atomic
+from ..io.plan_file import Plan
+from ..scene.workcell import WorkCell
+
+ARM_ORDER = ("right", "left")
+
+
+def _save(fig: Figure, path: Path) -> None:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    write_atomic(path, buffer.getvalue())
+
+
+def plot_cable(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dict:
+    """θ and Γ along each plan (time at constant joint speed) with their thresholds."""
+    fig = Figure(figsize=(9, 5.5))
+    ax_t, ax_g = fig.subplots(2, 1, sharex=True)
+    series = {}
+    for label, plan in plans:
+        t = wrist_torques(cell, plan).time_s
+        theta = np.concatenate([s.theta_deg for s in plan.segments])
+        gamma = np.concatenate([s.gamma_deg for s in plan.segments])
+        ax_t.plot(t, theta, label=label)
+        ax_g.plot(t, gamma, label=label)
+        series[f"theta {label}"], series[f"gamma {label}"] = (t, theta), (t, gamma)
+    th = plans[0][1].thresholds
+    ax_t.axhline(th["bending_deg"], color="red", ls="--", label="θ_t")
+    ax_g.axhline(th["accumulation_deg"], color="red", ls="--", label="Γ_t")
+    ax_t.set_ylabel("bending θ [deg]")
+    ax_g.set_ylabel("accumulation Γ [deg]")
+    ax_g.set_xlabel("time at constant joint speed [s]")
+    for ax in (ax_t, ax_g):
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    ax_t.set_title(f"cable state: {plans[0][1].task.get('name', '')}")
+    _save(fig, path)
+    return series
+
+
+def plot_torque(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dict:
+    """Figure 9: mean cable torque per action (segment) on each wrist."""
+    fig = Figure(figsize=(9, 5.5))
+    axes = fig.subplots(2, 1, sharex=True)
+    series = {}
+    for label, plan in plans:
+        report = wrist_torques(cell, plan)
+        for ax, arm in zip(axes, ARM_ORDER):
+            y = np.array(report.per_segment[arm])
+            x = np.arange(1, len(y) + 1)
+            ax.plot(x, y, marker="o", ms=3, label=f"{label}")
+            series[f"{arm} {label}"] = (x, y)
+    for ax, arm in zip(axes, ARM_ORDER):
+        ax.set_ylabel(f"{arm} wrist τ [N·m]")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("action (segment index)")
+    axes[0].set_title("cable torque per action (cf. the paper's Figure 9)")
+    _save(fig, path)
+    return series
+
+
+def plot_plans(cell: WorkCell, plans: list[tuple[str, Plan]], out_dir: Path) -> dict[str, dict]:
+    out_dir = Path(out_dir)
+    return {
+        "cable.png": plot_cable(cell, plans, out_dir / "cable.png"),
+        "torque.png": plot_torque(cell, plans, out_dir / "torque.png"),
+    }
+
+
+def _by_bench(rows: list[dict], key: "object") -> tuple[list, list, dict]:
+    benches = list(dict.fromkeys(r["benchmark"] for r in rows))
+    modes = list(dict.fromkeys(r["mode"] for r in rows))
+    return benches, modes, {(b, m): [key(r) for r in rows if r["benchmark"] == b and r["mode"] == m] for b in benches for m in modes}
+
+
+def plot_table1(rows: list[dict], path: Path) -> dict:
+    """Success rate and median planning time per benchmark and mode."""
+    benches, modes, groups = _by_bench(rows, lambda r: r)
+    fig = Figure(figsize=(11, 4))
+    ax_s, ax_t = fig.subplots(1, 2)
+    x, width, series = np.arange(len(benches)), 0.8 / max(len(modes), 1), {}
+    for k, mode in enumerate(modes):
+        rate = [np.mean([r["status"] == "success" for r in groups[(b, mode)]]) * 100 for b in benches]
+        med = [np.median([r["planning_time_s"] for r in groups[(b, mode)] if r["status"] != "no_solution"] or [np.nan]) for b in benches]
+        ax_s.bar(x + k * width, rate, width, label=mode)
+        ax_t.bar(x + k * width, med, width, label=mode)
+        series[f"success {mode}"], series[f"median time {mode}"] = (benches, rate), (benches, med)
+    for ax, label in ((ax_s, "success [% of runs]"), (ax_t, "median planning time [s]")):
+        ax.set_xticks(x + width * (len(modes) - 1) / 2, [b.replace(",", "+") for b in benches])
+        ax.set_ylabel(label)
+        ax.set_xlabel("benchmark")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    _save(fig, path)
+    return series
+
+
+def plot_table2(rows: list[dict], path: Path) -> dict:
+    """Mean cable torque on each wrist per benchmark and mode."""
+    benches, modes, groups = _by_bench(rows, lambda r: r)
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, 2, sharey=True)
+    x, width, series = np.arange(len(benches)), 0.8 / max(len(modes), 1), {}
+    for ax, arm in zip(axes, ARM_ORDER):
+        for k, mode in enumerate(modes):
+            y = [np.nanmean([r[f"mean_torque_{arm}_nm"] for r in groups[(b, mode)]]) for b in benches]
+            ax.bar(x + k * width, y, width, label=mode)
+            series[f"{arm} {mode}"] = (benches, y)
+        ax.set_xticks(x + width * (len(modes) - 1) / 2, [b.replace(",", "+") for b in benches])
+        ax.set_title(f"{arm} wrist")
+        ax.set_xlabel("benchmark")
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("mean cable torque [N·m]")
+    _save(fig, path)
+    return series
