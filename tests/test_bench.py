@@ -65,10 +65,14 @@ def test_bench_run_writes_results_and_a_planner_arena_database(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "Table 1 analogue" in result.stdout and "Table 2 analogue" in result.stdout
     rows = json.loads((out / "results.json").read_text())["runs"]
-    assert {(r["mode"], r["seed"]) for r in rows} == {("proposed", 0), ("unconstrained", 0)}
+    assert {(r["mode"], r["seed"]) for r in rows} == {("proposed", 0), ("proposed-shortest", 0), ("unconstrained", 0)}
+    objectives = {r["mode"]: r["objective"] for r in rows}
+    assert objectives == {"proposed": "low_torque", "proposed-shortest": "shortest", "unconstrained": "shortest"}
     proposed = next(r for r in rows if r["mode"] == "proposed")
     assert proposed["status"] == "success" and proposed["check_agrees"]
     assert proposed["mean_torque_left_nm"] > 0 and len(proposed["figure9"]["left"]) == proposed["segments"]
+    assert proposed["mean_cable_torque_left_nm"] > 0
+    assert proposed["held_straight"] + proposed["held_carried"] + proposed["held_revalidated"] >= 2
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     assert header[:5] == ["benchmark", "planner", "mode", "seed", "status"]
     log = out / "ompl" / "benchmark_1.log"

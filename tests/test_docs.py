@@ -27,7 +27,8 @@ def test_plan_example_audits_the_written_file(capsys, tmp_path, monkeypatch):
 def test_transfer_example_runs(capsys):
     exec(compile(examples()[1], "docs/api.md", "exec"), {})
     out = capsys.readouterr().out
-    assert out.startswith("DensePath") and "max Γ" in out
+    assert out.startswith("straight move:") and "valid False" in out
+    assert "DensePath" in out and "relaxed+revalidated" in out
 
 
 def test_plugin_example_runs(capsys):

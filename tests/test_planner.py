@@ -122,6 +122,7 @@ BAD = {
         "constraints.bending.max_deg: 200.0 is out of range",
     ),
     "unknown planner": (lambda d: d["planner"].update(name="FastPlanner"), None, "planner.name: unknown planner 'FastPlanner'"),
+    "bad objective": (lambda d: d["planner"].update(objective="fast"), None, "planner.objective: 'fast' is not one of"),
     "refused planner": (lambda d: d["planner"].update(name="PRM"), None, "planner.name: planner PRM: grows its roadmap"),
     "unreachable goal": (lambda d: d["goals"][0].update(xyz=[0.8, -0.45, 1.1]), None, "no collision-free grasp"),
     "goal violating bending": (lambda d: d["goals"][0].update(rpy_deg=[180, 0, 0]), None, "over the 120 deg threshold"),

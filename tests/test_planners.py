@@ -4,24 +4,27 @@ import numpy as np
 import pytest
 
 import tetherplan as tp
+from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL
 from tetherplan.cable.angles import AccumulationRegion, accumulation
 from tetherplan.motion.planners import PLANNERS, USABLE, available_in_bindings
 from tetherplan.scene.geometry import invert
 
-TCP_T_TOOL = invert(np.array([[-1.0, 0, 0, -0.085], [0, 1, 0, 0], [0, 0, -1, -0.085], [0, 0, 0, 1]]))
-Q_START = np.array([-2.0352, -0.1288, 0.2589, 5.4673, 3.9691, -0.4723])
-Q_GOAL = Q_START + [0, 0, 0, 0, 0, 2 * np.pi]  # the straight wrist turn accumulates ~120 deg
-GAMMA_T = 30.0
-TIGHT = tp.CableConstraints(accumulation_max_deg=GAMMA_T, w_theta_deg=60.0, cable_collision=False)
+ARM, OTHER = TRANSFER_ARM, "left"
+TCP_T_TOOL, Q_START, Q_GOAL = TRANSFER_TCP_T_TOOL, TRANSFER_START, TRANSFER_GOAL  # the straight move: Γ ≈ 150 deg
+GAMMA_T = 45.0
+TIGHT = tp.CableConstraints(accumulation_max_deg=GAMMA_T)
 
 
 def independent_gamma(cell, q_arm):
-    """Γ along a left-arm path from forward kinematics alone (not the planner's stored values)."""
-    world_T_tool = cell.robot.tcp_poses_batch("left", q_arm) @ TCP_T_TOOL
+    """Γ along the path from forward kinematics alone (not the planner's stored values)."""
+    world_T_tcp = cell.robot.tcp_poses_batch(ARM, q_arm)
+    world_T_tool = world_T_tcp @ TCP_T_TOOL
     beta = cell.anchor - world_T_tool[:, :3, 3]
     b = np.einsum("nji,nj->ni", world_T_tool[:, :3, :3], beta)
     b /= np.linalg.norm(b, axis=1, keepdims=True)
-    region = AccumulationRegion.from_hand(invert(TCP_T_TOOL)[:3, 3], 60.0, 45.0)
+    flange = world_T_tcp[0] @ invert(cell.robot.tool0_T_tcp[ARM])  # the hand point: {arm}_tool0
+    h = invert(world_T_tool[0]) @ flange
+    region = AccumulationRegion.from_hand(h[:3, 3], 45.0, 45.0)
     return accumulation(b, region)
 
 
@@ -31,10 +34,10 @@ def test_registry_knows_every_planner_the_bindings_offer():
 
 @pytest.mark.parametrize("name", USABLE)
 def test_no_planner_returns_a_path_that_breaks_gamma(cell, name):
-    q_right = cell.robot.arm_q(cell.robot.q_home, "right")
+    q_left = cell.robot.arm_q(cell.robot.q_home, OTHER)
     try:
         path = tp.plan_transfer(
-            cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_right, TIGHT, seed=1, opening=0.032, edge_budget=800, planner=name
+            cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_left, TIGHT, seed=1, opening=TRANSFER_OPENING, edge_budget=1500, planner=name
         )
     except tp.MotionFailure as failure:
         assert failure.reason == "no_path"
@@ -50,8 +53,8 @@ def test_no_planner_returns_a_path_that_breaks_gamma(cell, name):
 
 
 def test_bidirectional_trees_get_a_plain_space_and_kpiece_a_projection(cell):
-    q_right = cell.robot.arm_q(cell.robot.q_home, "right")
-    evaluator = tp.HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_right, TIGHT, 0.032)
+    q_left = cell.robot.arm_q(cell.robot.q_home, OTHER)
+    evaluator = tp.HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_left, TIGHT, TRANSFER_OPENING)
     for name in ("RRTConnect", "BITstar", "KPIECE1", "BKPIECE1"):
         problem = tp.setup_problem(evaluator, Q_START, Q_GOAL, (0.0, 0.0), 0, PLANNERS[name])
         assert problem.arm_space.metadata == (name == "KPIECE1")
@@ -60,9 +63,9 @@ def test_bidirectional_trees_get_a_plain_space_and_kpiece_a_projection(cell):
 
 @pytest.mark.parametrize("name", ["PRM", "PRMstar"])
 def test_planners_that_hang_on_python_callbacks_are_refused(cell, name):
-    q_right = cell.robot.arm_q(cell.robot.q_home, "right")
+    q_left = cell.robot.arm_q(cell.robot.q_home, OTHER)
     with pytest.raises(tp.ConfigError, match=f"planner {name}: grows its roadmap in a second thread"):
-        tp.plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_right, TIGHT, planner=name)
+        tp.plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_left, TIGHT, planner=name)
     with pytest.raises(tp.ConfigError, match="unknown planner 'Nope'; available: RRT, "):
         tp.planner_spec("Nope")
 

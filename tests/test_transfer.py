@@ -3,53 +3,48 @@
 import numpy as np
 import pytest
 
-from conftest import down_pose
+from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL, down_pose
 from tetherplan import CableConstraints, DensePath, HeldToolEvaluator, MotionFailure, accumulation, plan_transfer
 from tetherplan.cable.angles import MAX_STEP_DEG, max_step_deg
 from tetherplan.motion.planners import PLANNERS
 from tetherplan.motion.search import setup_problem
-from tetherplan.scene.geometry import invert, make_transform
 
-# Grasp across the handle from above: TCP at the handle's centre, approach along -z_t.
-TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
-OPENING = 0.032
-# A left-arm configuration where the cable lies 110 deg off z_t, beside the accumulation
-# region; turning wrist 3 by 2*pi sweeps the cable once across the (widened) region.
-Q_START = np.array([-2.0352, -0.1288, 0.2589, 5.4673, 3.9691, -0.4723])
-Q_GOAL = Q_START + [0, 0, 0, 0, 0, 2 * np.pi]
-# Cable collision is off here so the case isolates the accumulation constraint.
-PROPOSED = CableConstraints(w_theta_deg=60.0, cable_collision=False)
-UNCONSTRAINED = CableConstraints(bending=False, accumulation=False, w_theta_deg=60.0, cable_collision=False)
+ARM, OTHER = TRANSFER_ARM, "left"
+TCP_T_TOOL, OPENING = TRANSFER_TCP_T_TOOL, TRANSFER_OPENING
+Q_START, Q_GOAL = TRANSFER_START, TRANSFER_GOAL
+PROPOSED = CableConstraints()
+UNCONSTRAINED = PROPOSED.without_cable()
 
 
 @pytest.fixture(scope="module")
 def q_other(cell):
-    return cell.robot.arm_q(cell.robot.q_home, "right")
+    return cell.robot.arm_q(cell.robot.q_home, OTHER)
 
 
 @pytest.fixture(scope="module")
 def evaluator(cell, q_other):
-    return HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_other, PROPOSED, OPENING)
+    return HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_other, PROPOSED, OPENING)
 
 
-def test_straight_wrist_turn_violates_accumulation(evaluator):
+def test_straight_transfer_violates_accumulation(evaluator):
     edge = evaluator.edge(Q_START, Q_GOAL)
     assert edge.path.gamma_deg.max() > 90.0
     assert not edge.valid
-    assert np.all(evaluator.states_valid(edge.path.q))  # collision-free and within bending
+    assert evaluator.region.hand == "flange" and evaluator.region.contains(evaluator.cable(edge.path.q)[0]).any()
 
 
-def test_unconstrained_takes_the_straight_violating_motion(cell, q_other):
-    path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, UNCONSTRAINED, seed=0, opening=OPENING)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_unconstrained_planner_winds_the_cable(cell, q_other, seed):
+    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, UNCONSTRAINED, seed=seed, opening=OPENING)
     assert isinstance(path, DensePath)
-    assert path.stats["search"] == "straight" and path.stats["tree_vertices"] == 0
-    recomputed, _ = HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_other, PROPOSED, OPENING).path(path.q)
+    assert path.stats["search"] == "search"  # nothing to carry: Γ is off
+    recomputed, _ = HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_other, PROPOSED, OPENING).path(path.q)
     assert recomputed.gamma_deg.max() > 90.0
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_constrained_path_keeps_gamma_under_threshold(cell, q_other, evaluator, seed):
-    path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=seed, time_limit=30, opening=OPENING)
+    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=seed, time_limit=30, opening=OPENING)
     assert path.stats["search"] in ("carried", "relaxed+revalidated")
     np.testing.assert_allclose(path.q[0], Q_START)
     np.testing.assert_allclose(path.q[-1], Q_GOAL, atol=1e-9)
@@ -64,8 +59,8 @@ def test_constrained_path_keeps_gamma_under_threshold(cell, q_other, evaluator, 
 
 
 def test_same_seed_same_path(cell, q_other):
-    a = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
-    b = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
+    a = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
+    b = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
     np.testing.assert_array_equal(a.q, b.q)
 
 
@@ -98,16 +93,16 @@ def test_tree_metadata_matches_dense_recomputation(evaluator, name):
 
 
 def test_typed_failures(cell, q_other):
-    blocked = cell.ik("left", down_pose([0.35, 0.25, cell.scene.table_top_z - 0.02]))[0]  # gripper in the table
+    blocked = cell.ik(ARM, down_pose([0.35, -0.25, cell.scene.table_top_z - 0.02]))[0]  # gripper in the table
     with pytest.raises(MotionFailure) as failure:
-        plan_transfer(cell, "left", TCP_T_TOOL, blocked, Q_GOAL, q_other, PROPOSED, opening=OPENING)
+        plan_transfer(cell, ARM, TCP_T_TOOL, blocked, Q_GOAL, q_other, PROPOSED, opening=OPENING)
     assert failure.value.reason == "invalid_start" and failure.value.exit_code == 1
     with pytest.raises(MotionFailure) as failure:
-        plan_transfer(cell, "left", TCP_T_TOOL, Q_START, blocked, q_other, PROPOSED, opening=OPENING)
+        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, blocked, q_other, PROPOSED, opening=OPENING)
     assert failure.value.reason == "invalid_goal"
-    tight = CableConstraints(accumulation_max_deg=1.0, w_theta_deg=60.0, cable_collision=False)
+    tight = CableConstraints(accumulation_max_deg=1.0)
     try:
-        path = plan_transfer(cell, "left", TCP_T_TOOL, Q_START, Q_GOAL, q_other, tight, time_limit=0.5, opening=OPENING)
+        path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, tight, time_limit=0.5, opening=OPENING)
     except MotionFailure as exc:
         assert exc.reason == "no_path"
     else:

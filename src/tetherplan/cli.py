@@ -55,6 +55,14 @@ def _print_summary(plan: Plan, out: Path | None) -> None:
         print(f"plan        {len(plan.segments)} segments, {plan.waypoints()} waypoints → {out}")
 
 
+def _print_wrist_load(cell: WorkCell, plan: Plan) -> None:
+    from .analysis.wrist_torque import wrist_torques
+
+    load = wrist_torques(cell, plan)
+    arms = "   ".join(f"{a} {load.mean_nm[a]:.2f} N·m (cable {load.mean_cable_nm[a]:.2f})" for a in ("left", "right"))
+    print(f"wrist load  mean while holding: {arms}   objective {plan.objective}")
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .io.plan_file import write_plan
     from .regrasp.planner import plan_task
@@ -66,10 +74,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     scene = args.scene or task.scene
     cell = WorkCell.from_file(scene)
     mode = "unconstrained" if args.unconstrained else "proposed"
-    plan = plan_task(task, mode, args.seed, args.time_limit, cell, args.planner)
+    plan = plan_task(task, mode, args.seed, args.time_limit, cell, args.planner, args.objective)
     out = Path(args.out)
     write_plan(plan, out)
     _print_summary(plan, out)
+    if plan.segments:
+        _print_wrist_load(cell, plan)
     if plan.status == "no_solution":
         return 1
     _render(cell, [(plan.mode, plan)], args.html, args.plots, args.bent_fraction)
@@ -121,7 +131,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})")
     print(f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm")
     print(f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only")
-    ok = agrees and v.collisions == 0 and v.pose_error_m < 1e-6
+    print(f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's")
+    ok = agrees and v.collisions == 0 and v.pose_error_m < 1e-6 and v.region_mismatches == 0
     if plan.mode == "proposed":
         ok &= v.cable_collisions == 0
     return 0 if ok else 1
@@ -138,15 +149,14 @@ def _cmd_scene(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .analysis import report, runner
-    from .defaults import MODES
 
     benchmarks = runner.parse_benchmarks(args.benchmarks)
     planners = runner.parse_planners(args.planners)
     seeds = runner.QUICK_SEEDS if args.quick else args.seeds
     modes = [m.strip() for m in args.modes.split(",")]
-    unknown = [m for m in modes if m not in MODES]
+    unknown = [m for m in modes if m not in runner.VARIANTS]
     if unknown:
-        raise ConfigError(f"--modes: unknown mode {unknown[0]!r}; known: {', '.join(MODES)}")
+        raise ConfigError(f"--modes: unknown mode {unknown[0]!r}; known: {', '.join(runner.VARIANTS)}")
     _positive("--time-limit", args.time_limit)
     jobs = args.jobs or None
     meta = runner.bench_meta(seeds, args.time_limit, jobs or 0)
@@ -196,6 +206,12 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--scene", default=None, help="scene YAML (default: the task's, else config/scene.yaml)")
     plan.add_argument("--unconstrained", action="store_true", help="the paper's original planner: no cable constraints")
     plan.add_argument("--planner", default=None, help="OMPL planner for every motion search (default: the task's, RRTConnect)")
+    plan.add_argument(
+        "--objective",
+        choices=("shortest", "low_torque"),
+        default=None,
+        help="among the chains with the fewest key poses: random, or lowest wrist load (default: low_torque; unconstrained: shortest)",
+    )
     plan.add_argument("--seed", type=int, default=None, help="random seed (default: the task's, 0)")
     plan.add_argument("--time-limit", type=float, default=None, help="planning time limit in seconds (default: the task's, 60)")
     plan.add_argument("--out", default="plan.json", help="plan file to write (default plan.json)")
@@ -218,7 +234,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--benchmarks", default=None, help="e.g. 1,3,5+2 (default: 1 2 3 4 5 5+2 1+3 4+3)")
     bench.add_argument("--seeds", type=int, default=20)
     bench.add_argument("--quick", action="store_true", help="3 seeds (for CI)")
-    bench.add_argument("--modes", default="proposed,unconstrained")
+    bench.add_argument(
+        "--modes",
+        default="proposed,proposed-shortest,unconstrained",
+        help="proposed (low_torque), proposed-shortest (the objective ablation), unconstrained (default: all three)",
+    )
     bench.add_argument("--planners", default=None, help="comma-separated OMPL planners, e.g. RRT,RRTConnect,KPIECE1 (default RRTConnect)")
     bench.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
     bench.add_argument("--time-limit", type=float, default=60.0, help="per run, seconds")

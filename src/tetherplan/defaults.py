@@ -22,3 +22,8 @@ PLACE_ARM = "right"
 
 # The planner with the cable constraints (the paper's proposed planner) and without them.
 MODES = ("proposed", "unconstrained")
+
+# How the regrasp graph chooses among the chains with the fewest key poses: at random
+# (``shortest``, the paper's planner) or by the lowest static wrist load (``low_torque``).
+SHORTEST, LOW_TORQUE = "shortest", "low_torque"
+OBJECTIVES = (SHORTEST, LOW_TORQUE)

@@ -45,12 +45,13 @@ class MotionFailure(PlanningFailure):
     ``reason`` is one of ``invalid_start``, ``invalid_goal``, ``no_path`` (the search used
     its budget), ``ik_branch`` (a straight move leaves its IK branch) or ``blocked`` (a
     straight move collides or breaks a cable limit).  ``element`` names the regrasp-graph
-    node or edge the motion belongs to, when the regrasp planner knows it.
+    node or edge the motion belongs to, and ``kind`` the segment kind (``transfer``, …), when
+    the regrasp planner knows them.
     """
 
-    def __init__(self, reason: str, detail: str = "", planning_time_s: float = 0.0, element: tuple = ()):
+    def __init__(self, reason: str, detail: str = "", planning_time_s: float = 0.0, element: tuple = (), kind: str = ""):
         super().__init__(f"{reason}: {detail}" if detail else reason)
-        self.reason, self.detail = reason, detail
+        self.reason, self.detail, self.kind = reason, detail, kind
         self.planning_time_s = planning_time_s
         self.element = element
 

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..defaults import MODES
 from ..io.files import write_atomic
 from ..io.plan_file import STATUSES, SYMBOLS
 from .paper import PAPER_TABLE1, PAPER_TABLE2
@@ -32,12 +31,12 @@ def _groups(rows: list[dict]) -> dict:
 
 def table1(rows: list[dict]) -> str:
     rows = primary(rows)
-    head = f"{'benchmark':<10}{'mode':<15}{'':>4}{'success':>9}{'median s':>10}{'p90 s':>8}   {'×':>5}{'*':>5}{'×/*':>5}{'⊗':>5}"
+    head = f"{'benchmark':<10}{'mode':<19}{'':>4}{'success':>9}{'median s':>10}{'p90 s':>8}   {'×':>5}{'*':>5}{'×/*':>5}{'⊗':>5}"
     lines = [head, "-" * len(head)]
     for (bench, mode), s in _stats(rows).items():
         r = s["rates"]
         lines.append(
-            f"{bench.replace(',', '+'):<10}{mode:<15}{s['symbol']:>4}{s['success']:>9.0%}{s['median']:>10.2f}{s['p90']:>8.2f}   "
+            f"{bench.replace(',', '+'):<10}{mode:<19}{s['symbol']:>4}{s['success']:>9.0%}{s['median']:>10.2f}{s['p90']:>8.2f}   "
             f"{r['bending']:>5.0%}{r['entanglement']:>5.0%}{r['bending+entanglement']:>5.0%}{r['no_solution']:>5.0%}"
         )
     return "\n".join(lines)
@@ -45,19 +44,18 @@ def table1(rows: list[dict]) -> str:
 
 def table2(rows: list[dict]) -> str:
     rows = primary(rows)
-    head = f"{'benchmark':<10}{'mode':<15}{'mean τ right':>13}{'mean τ left':>12}{'max τ right':>12}{'max τ left':>11}  [N·m]"
+    head = f"{'benchmark':<10}{'mode':<19}{'total right':>12}{'total left':>11}{'cable right':>12}{'cable left':>11}{'max right':>10}{'max left':>9}  [N·m]"
     lines = [head, "-" * len(head)]
     for (bench, mode), rs in _groups(rows).items():
         ok = [r for r in rs if r["status"] != "no_solution"]
         if not ok:
             continue
-
-        def m(key: str, ok: list[dict] = ok) -> float:
-            return float(np.mean([r[key] for r in ok]))
-
+        m = _mean_of(ok, "mean_torque_{}_nm")
+        c = _mean_of(ok, "mean_cable_torque_{}_nm")
+        x = _mean_of(ok, "max_torque_{}_nm")
         lines.append(
-            f"{bench.replace(',', '+'):<10}{mode:<15}{m('mean_torque_right_nm'):>13.2f}{m('mean_torque_left_nm'):>12.2f}"
-            f"{m('max_torque_right_nm'):>12.2f}{m('max_torque_left_nm'):>11.2f}"
+            f"{bench.replace(',', '+'):<10}{mode:<19}{m['right']:>12.2f}{m['left']:>11.2f}{c['right']:>12.2f}{c['left']:>11.2f}"
+            f"{x['right']:>10.2f}{x['left']:>9.2f}"
         )
     return "\n".join(lines)
 
@@ -87,12 +85,16 @@ def _stats(rows: list[dict]) -> dict:
             "median": float(np.median(times)),
             "p90": float(np.percentile(times, 90)),
             "rates": {s: counts[s] / len(rs) for s in STATUSES},
-            "torque": {
-                a: float(np.mean([r[f"mean_torque_{a}_nm"] for r in solved])) if solved else float("nan") for a in ("right", "left")
-            },
+            "torque": _mean_of(solved, "mean_torque_{}_nm"),
+            "cable": _mean_of(solved, "mean_cable_torque_{}_nm"),
+            "held": {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in ("straight", "carried", "revalidated")},
             "n": len(rs),
         }
     return out
+
+
+def _mean_of(rows: list[dict], key: str) -> dict[str, float]:
+    return {a: float(np.mean([r[key.format(a)] for r in rows])) if rows else float("nan") for a in ("right", "left")}
 
 
 def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
@@ -124,33 +126,75 @@ def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
     lines += ["", "Failure kinds (share of runs): × bending, * entanglement, ×/* both, ⊗ no solution in time.", ""]
     lines += ["| benchmark | mode | × | * | ×/* | ⊗ |", "| --- | --- | ---: | ---: | ---: | ---: |"]
     for b in benches:
-        for mode in MODES:
+        for mode in modes_of(rows):
             s = st.get((b, mode))
             if s:
                 r = s["rates"]
                 lines.append(
                     f"| {name(b)} | {mode} | {r['bending']:.0%} | {r['entanglement']:.0%} | {r['bending+entanglement']:.0%} | {r['no_solution']:.0%} |"
                 )
-    lines += [
-        "",
-        "### Table 2: mean cable torque at the wrists [right, left] in N·m",
-        "",
-        "Simulated: τ = r × F·β̂ at the holding arm's flange, F = 10 N, time-weighted over the time the arm holds the tool. "
-        "The paper's values are force/torque-sensor measurements on the real robot.",
-        "",
-        "| benchmark | proposed | unconstrained | paper proposed | paper unconstrained |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    for b in benches:
-        p, u = st.get((b, "proposed")), st.get((b, "unconstrained"))
-        fmt = lambda s: "—" if s is None else f"[{s['torque']['right']:.2f}, {s['torque']['left']:.2f}]"
-        paper = PAPER_TABLE2.get(b)
-        pp = f"[{paper[0][0]:.2f}, {paper[0][1]:.2f}]" if paper else "—"
-        pu = f"[{paper[1][0]:.2f}, {paper[1][1]:.2f}]" if paper else "—"
-        lines.append(f"| {name(b)} | {fmt(p)} | {fmt(u)} | {pp} | {pu} |")
+    lines += table2_markdown(st, benches, modes_of(rows))
+    lines += search_markdown(st, benches, modes_of(rows))
     lines += planner_section(every)
     lines += ["", "### Targets", ""] + [f"- {line}" for line in target_checks(st, benches)]
     return "\n".join(lines) + "\n"
+
+
+def modes_of(rows: list[dict]) -> list[str]:
+    return list(dict.fromkeys(r["mode"] for r in rows))
+
+
+def table2_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]:
+    """Table 2: mean wrist load per arm, total (what a wrist sensor reads) and the cable's share."""
+    lines = [
+        "",
+        "### Table 2: mean wrist load [right, left] in N·m",
+        "",
+        "Simulated static load at the holding arm's flange (`docs/method.md`): *total* = cable tension F = 10 N along β̂ "
+        "at the connection point plus the tool's weight at its centre of mass, what the paper's wrist force/torque sensor "
+        "reads; *cable* = the tension's share alone. Time-weighted over the time the arm holds the tool, mean over the "
+        "solved seeds. `proposed` chooses grasps by the `low_torque` objective; `proposed-shortest` is the ablation with "
+        "the constraints but random shortest chains, as the paper. The paper's values (real robot) beside.",
+        "",
+        "| benchmark | " + " | ".join(f"{m} total | {m} cable" for m in modes) + " | paper proposed | paper unconstrained |",
+        "| --- | " + " | ".join("---: | ---:" for _ in modes) + " | --- | --- |",
+    ]
+    pair = lambda d: f"[{d['right']:.2f}, {d['left']:.2f}]"
+    for b in benches:
+        cells = []
+        for m in modes:
+            s = st.get((b, m))
+            cells.append("— | —" if s is None else f"{pair(s['torque'])} | {pair(s['cable'])}")
+        paper = PAPER_TABLE2.get(b)
+        pp = f"[{paper[0][0]:.2f}, {paper[0][1]:.2f}]" if paper else "—"
+        pu = f"[{paper[1][0]:.2f}, {paper[1][1]:.2f}]" if paper else "—"
+        lines.append(f"| {b.replace(',', '+')} | " + " | ".join(cells) + f" | {pp} | {pu} |")
+    return lines
+
+
+def search_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]:
+    """How the held-tool transfers were found, per benchmark and mode."""
+    lines = [
+        "",
+        "### How the held-tool transfers were found",
+        "",
+        "Share of the transfers (tool in hand, between key poses): the straight joint move; a forward RRT carrying Γ on "
+        "its edges; the bidirectional search with Γ relaxed, re-validated from the start.",
+        "",
+        "| benchmark | mode | transfers | straight | carried | relaxed+revalidated |",
+        "| --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for b in benches:
+        for m in modes:
+            s = st.get((b, m))
+            if s:
+                held = s["held"]
+                n = max(sum(held.values()), 1)
+                lines.append(
+                    f"| {b.replace(',', '+')} | {m} | {sum(held.values())} | {held['straight'] / n:.0%} | "
+                    f"{held['carried'] / n:.0%} | {held['revalidated'] / n:.0%} |"
+                )
+    return lines
 
 
 def target_checks(st: dict, benches: list[str]) -> list[str]:

@@ -21,17 +21,22 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ..defaults import MODES, PLANNER
+from ..defaults import PLANNER, SHORTEST
 from ..errors import ConfigError
 from ..io.files import write_atomic
 from ..io.plan_file import Plan
 from .ompl_log import ompl_logs
 
 BENCHMARKS = ("1", "2", "3", "4", "5", "5,2", "1,3", "4,3")
+# What a bench row's ``mode`` names: the planner's mode and objective (None: the mode's default).
+# ``proposed-shortest`` is the ablation: the cable constraints without the low-torque objective.
+VARIANTS = {"proposed": ("proposed", None), "proposed-shortest": ("proposed", SHORTEST), "unconstrained": ("unconstrained", None)}
+MODES = tuple(VARIANTS)
 QUICK_SEEDS = 3
 FIELDS = (
     "benchmark", "planner", "mode", "seed", "status", "planning_time_s", "max_theta_deg", "max_gamma_deg",
     "mean_torque_left_nm", "mean_torque_right_nm", "max_torque_left_nm", "max_torque_right_nm",
+    "mean_cable_torque_left_nm", "mean_cable_torque_right_nm", "objective",
     "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
     "held_straight", "held_carried", "held_revalidated",
 )  # fmt: skip
@@ -55,11 +60,13 @@ def run_one(job: tuple) -> dict:
 
     benchmark, planner, mode, seed, time_limit, joint_speed = job
     task = task_for_goals([int(g) for g in benchmark.split(",")])
-    plan = plan_task(task, mode, seed, time_limit, _cell, planner)
+    planner_mode, objective = VARIANTS[mode]
+    plan = plan_task(task, planner_mode, seed, time_limit, _cell, planner, objective)
     row = {
         "benchmark": benchmark,
         "planner": planner,
         "mode": mode,
+        "objective": plan.objective,
         "seed": seed,
         "status": plan.status,
         "planning_time_s": plan.planning_time_s,
@@ -73,10 +80,11 @@ def run_one(job: tuple) -> dict:
         for arm in ("left", "right"):
             row[f"mean_torque_{arm}_nm"] = torque.mean_nm[arm]
             row[f"max_torque_{arm}_nm"] = torque.max_nm[arm]
+            row[f"mean_cable_torque_{arm}_nm"] = torque.mean_cable_nm[arm]
         row["figure9"] = {arm: torque.per_segment[arm] for arm in ("left", "right")}
     else:
         row.update(check_agrees=True, collisions=0, cable_collisions=0)
-        row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max") for a in ("left", "right")})
+        row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max", "mean_cable") for a in ("left", "right")})
     return row
 
 
@@ -129,7 +137,7 @@ def build_databases(benchmarks: list[str], modes: tuple[str, ...] = MODES) -> fl
     cell = WorkCell.from_file()
     for bench in benchmarks:
         for mode in modes:
-            Planner(cell, task_for_goals([int(g) for g in bench.split(",")]), mode).build_database()
+            Planner(cell, task_for_goals([int(g) for g in bench.split(",")]), VARIANTS[mode][0]).build_database()
     return time.perf_counter() - t0
 
 

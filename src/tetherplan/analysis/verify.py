@@ -16,7 +16,6 @@ from ..cable.angles import AccumulationRegion, accumulate, bending_angle, gamma
 from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..io.plan_file import Plan, Segment, label
 from ..scene.collision import CollisionQuery
-from ..scene.geometry import invert
 from ..scene.workcell import WorkCell
 
 CONTACT_KINDS = ("approach", "grasp", "release", "depart")
@@ -40,6 +39,7 @@ class Verification:
     cable_collisions: int  # waypoints where only the cable touches something
     pose_error_m: float  # largest gap between stored and recomputed tool positions
     waypoints: int
+    region_mismatches: int = 0  # held segments whose recorded accumulation region is not the grasp's
 
 
 def _tool_poses(cell: WorkCell, seg: Segment, resting: np.ndarray) -> np.ndarray:
@@ -47,6 +47,11 @@ def _tool_poses(cell: WorkCell, seg: Segment, resting: np.ndarray) -> np.ndarray
         return np.broadcast_to(resting, (len(seg.q), 4, 4)).copy()
     q_arm = cell.robot.arm_q(seg.q, seg.holding)
     return cell.robot.tcp_poses_batch(seg.holding, q_arm) @ seg.tcp_T_tool
+
+
+def grasp_region(cell: WorkCell, seg: Segment, widths: tuple[float, float], hand: str) -> AccumulationRegion:
+    """The accumulation region of the segment's holder and grasp, as the method defines it."""
+    return AccumulationRegion.for_grasp(seg.tcp_T_tool, cell.robot.tool0_T_tcp[seg.holding], widths, hand)
 
 
 def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -> list[CableState]:
@@ -70,7 +75,7 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -> lis
             continue
         if key != grip:
             grip, acc, previous_b = key, (0.0, 0.0), None
-            region = AccumulationRegion.from_hand(invert(seg.tcp_T_tool)[:3, 3], *widths)
+            region = grasp_region(cell, seg, widths, plan_hand(plan))
         b = np.einsum("nji,nj->ni", poses[:, :3, :3], beta)
         b /= np.linalg.norm(b, axis=1, keepdims=True)
         seq = b if previous_b is None else np.vstack([previous_b, b])
@@ -97,6 +102,34 @@ def _segment_query(seg: Segment, resting: np.ndarray, cable: bool) -> CollisionQ
     )
 
 
+def plan_hand(plan: Plan) -> str:
+    """Where the plan's accumulation regions are centred: the flange (format 2), the TCP (format 1)."""
+    regions = [s.region for s in plan.segments if s.region is not None]
+    return regions[0].hand if regions else ("flange" if plan.format_version >= 2 else "tcp")
+
+
+def region_mismatches(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -> int:
+    """Held segments whose recorded region is missing or differs from the grasp's own (format 2)."""
+    if plan.format_version < 2:
+        return 0
+    bad = 0
+    for seg in plan.segments:
+        if seg.holding is None:
+            continue
+        expected = grasp_region(cell, seg, widths, "flange")
+        got = seg.region
+        bad += (
+            got is None
+            or not np.allclose(
+                [got.theta_h_deg, got.phi_h_deg, got.w_theta_deg, got.w_phi_deg],
+                [expected.theta_h_deg, expected.phi_h_deg, expected.w_theta_deg, expected.w_phi_deg],
+                atol=1e-6,
+            )
+            or got.hand != expected.hand
+        )
+    return bad
+
+
 def region_widths(plan: Plan) -> tuple[float, float]:
     th = plan.thresholds
     return (th.get("region_half_width_deg", REGION_HALF_WIDTH_DEG), th.get("region_polar_margin_deg", REGION_POLAR_MARGIN_DEG))
@@ -106,7 +139,8 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
     """Recompute everything from the joints and the grasps; compare with what the file says."""
     if not plan.segments:
         return Verification("no_solution", 0.0, 0.0, 0, 0, 0.0, 0)
-    states = cable_states(cell, plan, widths or region_widths(plan))
+    widths = widths or region_widths(plan)
+    states = cable_states(cell, plan, widths)
     pose_error = max(float(np.abs(st.tool_pose[:, :3, 3] - s.tool_pose[:, :3, 3]).max()) for st, s in zip(states, plan.segments))
     collisions = cable_collisions = 0
     resting = states[0].tool_pose[0]
@@ -126,4 +160,5 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
         cable_collisions,
         pose_error,
         plan.waypoints(),
+        region_mismatches(cell, plan, widths),
     )

@@ -1,8 +1,8 @@
-"""Wrist torques over a plan (the paper's Table 2 and Figure 9 series).
+"""Wrist load over a plan (the paper's Table 2 and Figure 9 series).
 
 The plan is timed at a constant joint speed: each step lasts max|dq| / speed; a gripper
-action lasts ``GRIPPER_TIME``.  An arm's mean torque is time-weighted over the time it holds
-the tool.
+action lasts ``GRIPPER_TIME``.  An arm's mean load is time-weighted over the time it holds
+the tool.  Tool poses come from forward kinematics and the grasp, not from the file.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cable.wrist_load import cable_torque
+from ..cable.wrist_load import wrist_load
 from ..io.plan_file import Plan
 from ..scene.robot import ARMS
 from ..scene.workcell import WorkCell
@@ -23,33 +23,51 @@ GRIPPER_TIME = 0.5  # s
 @dataclass(eq=False)
 class TorqueReport:
     time_s: np.ndarray  # (M,) at every waypoint of the plan
-    torque_nm: dict  # arm -> (M,) |τ|, zero while the arm does not hold the tool
-    per_segment: dict  # arm -> list of mean |τ| per segment (the Figure 9 series)
-    mean_nm: dict  # arm -> time-weighted mean while the arm holds the tool
+    torque_nm: dict  # arm -> (M,) |τ| of cable and weight, zero while the arm does not hold the tool
+    cable_nm: dict  # arm -> (M,) |τ| of the cable alone
+    per_segment: dict  # arm -> mean |τ| per segment (the Figure 9 series)
+    mean_nm: dict  # arm -> time-weighted mean |τ| while the arm holds the tool
+    mean_cable_nm: dict  # arm -> the same for the cable's share
     max_nm: dict
 
 
-def wrist_torques(cell: WorkCell, plan: Plan, joint_speed: float = JOINT_SPEED, tension: float | None = None) -> TorqueReport:
-    times, torques, per_segment, dts = [], {a: [] for a in ARMS}, {a: [] for a in ARMS}, []
-    t, last_q = 0.0, None
+def wrist_torques(cell: WorkCell, plan: Plan, joint_speed: float = JOINT_SPEED) -> TorqueReport:
+    times, dts, last_q, t = [], [], None, 0.0
+    total = {a: [] for a in ARMS}
+    cable = {a: [] for a in ARMS}
     for seg in plan.segments:
         steps = np.abs(np.diff(np.vstack([seg.q[:1] if last_q is None else last_q[None], seg.q]), axis=0)).max(axis=1)
         dt = steps / joint_speed if seg.kind not in ("grasp", "release") else np.full(len(seg.q), GRIPPER_TIME)
         times.append(t + np.cumsum(dt))
         dts.append(dt)
         t, last_q = times[-1][-1], seg.q[-1]
-        tau = {a: np.zeros(len(seg.q)) for a in ARMS}
-        if seg.holding is not None:
-            tau[seg.holding] = cable_torque(cell, seg.holding, cell.robot.arm_q(seg.q, seg.holding), seg.tcp_T_tool, tension)
         for a in ARMS:
-            torques[a].append(tau[a])
-            per_segment[a].append(float(tau[a].mean()))
+            if seg.holding == a:
+                world_T_tool = cell.robot.tcp_poses_batch(a, cell.robot.arm_q(seg.q, a)) @ seg.tcp_T_tool
+                load = wrist_load(cell, a, world_T_tool, seg.tcp_T_tool)
+                total[a].append(load.total_nm)
+                cable[a].append(load.cable_nm)
+            else:
+                total[a].append(np.zeros(len(seg.q)))
+                cable[a].append(np.zeros(len(seg.q)))
     dt_all = np.concatenate(dts) if dts else np.zeros(0)
-    torque = {a: np.concatenate(torques[a]) if torques[a] else np.zeros(0) for a in ARMS}
-    mean, peak = {}, {}
-    for a in ARMS:
-        holding = torque[a] > 0
-        weight = dt_all[holding]
-        mean[a] = float(np.average(torque[a][holding], weights=weight)) if weight.sum() > 0 else 0.0
-        peak[a] = float(torque[a].max()) if len(torque[a]) else 0.0
-    return TorqueReport(np.concatenate(times) if times else np.zeros(0), torque, per_segment, mean, peak)
+    per_segment = {a: [float(x.mean()) for x in total[a]] for a in ARMS}
+    total = {a: np.concatenate(v) if v else np.zeros(0) for a, v in total.items()}
+    cable = {a: np.concatenate(v) if v else np.zeros(0) for a, v in cable.items()}
+    holding = {
+        a: np.concatenate([np.full(len(s.q), s.holding == a) for s in plan.segments]) if plan.segments else np.zeros(0, bool) for a in ARMS
+    }
+
+    def mean(series: dict, a: str) -> float:
+        w = dt_all[holding[a]]
+        return float(np.average(series[a][holding[a]], weights=w)) if w.sum() > 0 else 0.0
+
+    return TorqueReport(
+        np.concatenate(times) if times else np.zeros(0),
+        total,
+        cable,
+        per_segment,
+        {a: mean(total, a) for a in ARMS},
+        {a: mean(cable, a) for a in ARMS},
+        {a: float(total[a].max()) if len(total[a]) else 0.0 for a in ARMS},
+    )

@@ -50,22 +50,61 @@ class AccumulationRegion:
     """The region of cable directions around the hand where turning counts (Figure 5).
 
     A direction b is inside when |wrap(Theta(b) - Theta_H)| <= w_theta and
-    phi(b) >= phi_H - w_phi.
+    phi(b) >= phi_H - w_phi.  ``hand`` names the point the region is centred on: ``flange``
+    (the holding arm's ``tool0`` origin, plan format 2) or ``tcp`` (format 1 files).
     """
 
     theta_h_deg: float
     phi_h_deg: float
     w_theta_deg: float = REGION_HALF_WIDTH_DEG
     w_phi_deg: float = REGION_POLAR_MARGIN_DEG
+    hand: str = "flange"
 
     @classmethod
     def from_hand(
-        cls, hand_dir_tool_frame: ArrayLike, w_theta_deg: float = REGION_HALF_WIDTH_DEG, w_phi_deg: float = REGION_POLAR_MARGIN_DEG
-    ) -> "AccumulationRegion":
-        """The region for a grasp, from the direction p_c -> TCP in the tool frame."""
+        cls,
+        hand_dir_tool_frame: ArrayLike,
+        w_theta_deg: float = REGION_HALF_WIDTH_DEG,
+        w_phi_deg: float = REGION_POLAR_MARGIN_DEG,
+        hand: str = "flange",
+    ) -> AccumulationRegion:
+        """The region around the direction p_c -> hand point, in the tool frame."""
         h = np.asarray(hand_dir_tool_frame, dtype=float)
         h = h / np.linalg.norm(h)
-        return cls(float(azimuth_deg(h)), float(polar_deg(h)), w_theta_deg, w_phi_deg)
+        return cls(float(azimuth_deg(h)), float(polar_deg(h)), w_theta_deg, w_phi_deg, hand)
+
+    @classmethod
+    def for_grasp(
+        cls,
+        tcp_T_tool: np.ndarray,
+        tool0_T_tcp: np.ndarray,
+        widths: tuple[float, float] = (REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG),
+        hand: str = "flange",
+    ) -> AccumulationRegion:
+        """The region of a grasp: h = R_tᵀ (p_hand − p_c) / |p_hand − p_c|, the hand point at the
+        flange (``tool0``, where the gripper and the wrist are) or, for format 1 files, the TCP."""
+        tool_T_tcp = np.linalg.inv(tcp_T_tool)
+        tool_T_hand = tool_T_tcp @ np.linalg.inv(tool0_T_tcp) if hand == "flange" else tool_T_tcp
+        return cls.from_hand(tool_T_hand[:3, 3], *widths, hand=hand)
+
+    def to_json(self) -> dict:
+        return {
+            "theta_h_deg": self.theta_h_deg,
+            "phi_h_deg": self.phi_h_deg,
+            "w_theta_deg": self.w_theta_deg,
+            "w_phi_deg": self.w_phi_deg,
+            "hand": self.hand,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> AccumulationRegion:
+        return cls(
+            float(data["theta_h_deg"]),
+            float(data["phi_h_deg"]),
+            float(data["w_theta_deg"]),
+            float(data["w_phi_deg"]),
+            data.get("hand", "flange"),
+        )
 
     def contains(self, b: ArrayLike) -> bool | np.ndarray:
         b = np.asarray(b, dtype=float)

@@ -1,23 +1,49 @@
-"""The load a held tool puts on the holding arm's wrist (where a force/torque sensor sits).
+"""The static load a held tool puts on the holding arm's wrist, where a force/torque sensor sits.
 
-The balancer pulls with a constant tension F along the cable at the connection point p_c, so
-the torque about the flange origin is τ = r × (F·β̂), r from the flange to p_c.
+Two forces act on the tool: the balancer's cable tension F along β̂ at the connection point
+p_c, and the tool's weight m·g at its centre of mass p_m (scene ``tool.mass_kg``; p_m from the
+tool mesh as a solid of uniform density).  About the flange origin p_f (``{arm}_tool0``):
+
+    τ = (p_c − p_f) × F·β̂ + (p_m − p_f) × m·g,      g = (0, 0, −9.81) m/s²
+
+which is what a wrist sensor reads once its own tare is removed (quasi-static: the tool's
+inertia is ignored).  ``cable_nm`` is the cable's share alone, the quantity of the paper's
+Table 2 caption; ``total_nm`` what the paper's sensor measured.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..scene.geometry import invert
 from ..scene.workcell import WorkCell
 
+GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s², world frame (z up)
 
-def cable_torque(cell: WorkCell, arm: str, q_arm: np.ndarray, tcp_T_tool: np.ndarray, tension: float | None = None) -> np.ndarray:
-    """|τ| (N,) in N·m at ``arm``'s flange for arm configurations (N,6) holding the tool with ``tcp_T_tool``."""
-    tension = cell.scene.tension if tension is None else tension
-    world_T_tcp = cell.robot.tcp_poses_batch(arm, np.atleast_2d(q_arm))
-    flange = (world_T_tcp @ invert(cell.robot.tool0_T_tcp[arm]))[:, :3, 3]
-    p_c = (world_T_tcp @ tcp_T_tool)[:, :3, 3]
+
+@dataclass(eq=False)
+class WristLoad:
+    total_nm: np.ndarray  # (N,) |τ| of cable and weight together
+    cable_nm: np.ndarray  # (N,) |τ| of the cable tension alone
+    force_n: np.ndarray  # (N,3) the force on the flange, world frame
+
+
+def wrist_load(cell: WorkCell, arm: str, world_T_tool: np.ndarray, tcp_T_tool: np.ndarray) -> WristLoad:
+    """The load at ``arm``'s flange for tool poses held with grasps ``tcp_T_tool``.
+
+    Either may be one 4x4 matrix or a stack (N,4,4); the other is broadcast.
+    """
+    world_T_tool, tcp_T_tool = np.asarray(world_T_tool, dtype=float), np.asarray(tcp_T_tool, dtype=float)
+    n = max(len(world_T_tool) if world_T_tool.ndim == 3 else 1, len(tcp_T_tool) if tcp_T_tool.ndim == 3 else 1)
+    world_T_tool = np.broadcast_to(world_T_tool, (n, 4, 4))
+    tool_T_flange = np.linalg.inv(tcp_T_tool) @ np.linalg.inv(cell.robot.tool0_T_tcp[arm])
+    p_f = (world_T_tool @ tool_T_flange)[:, :3, 3]
+    p_c = world_T_tool[:, :3, 3]
+    p_m = p_c + world_T_tool[:, :3, :3] @ cell.tool_com
     beta = cell.anchor - p_c
-    force = tension * beta / np.linalg.norm(beta, axis=1, keepdims=True)
-    return np.linalg.norm(np.cross(p_c - flange, force), axis=1)
+    tension = cell.scene.tension * beta / np.linalg.norm(beta, axis=1, keepdims=True)
+    weight = cell.scene.tool_mass * GRAVITY
+    tau_cable = np.cross(p_c - p_f, tension)
+    tau = tau_cable + np.cross(p_m - p_f, weight)
+    return WristLoad(np.linalg.norm(tau, axis=1), np.linalg.norm(tau_cable, axis=1), tension + weight)

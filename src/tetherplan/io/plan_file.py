@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cable.angles import AccumulationRegion
 from ..errors import ConfigError
 from ..motion.path import DensePath
 from .files import write_atomic
@@ -41,6 +42,7 @@ class Segment:
     tcp_T_tool: np.ndarray | None
     openings: dict
     path: DensePath
+    region: AccumulationRegion | None = None  # the accumulation region of the holder's grasp
 
     @property
     def q(self) -> np.ndarray:
@@ -66,6 +68,7 @@ class Segment:
             "holding": self.holding,
             "tcp_T_tool": None if self.tcp_T_tool is None else np.asarray(self.tcp_T_tool).tolist(),
             "openings": {k: float(v) for k, v in sorted(self.openings.items())},
+            **({"region": self.region.to_json()} if self.region is not None else {}),
             "motion": {k: v for k, v in p.stats.items() if k in ("planner", "search", "edges")},
             "waypoints": [
                 {
@@ -99,7 +102,8 @@ class Segment:
         if not np.allclose(path.gamma_deg, gamma, atol=1e-9):
             raise ConfigError(f"segment {data['kind']} ({data['arm']}): gamma_deg disagrees with a_theta_deg and a_phi_deg")
         tcp_T_tool = None if data["tcp_T_tool"] is None else np.array(data["tcp_T_tool"])
-        return cls(data["kind"], data["arm"], data["holding"], tcp_T_tool, dict(data.get("openings", {})), path)
+        region = AccumulationRegion.from_json(data["region"]) if "region" in data else None
+        return cls(data["kind"], data["arm"], data["holding"], tcp_T_tool, dict(data.get("openings", {})), path, region)
 
 
 @dataclass(eq=False)
@@ -114,6 +118,8 @@ class Plan:
     segments: list[Segment] = field(default_factory=list)
     key_poses: list[str] = field(default_factory=list)
     planner: str = ""
+    objective: str = ""
+    format_version: int = FORMAT_VERSION  # the version read; files are always written in the newest
 
     @property
     def symbol(self) -> str:
@@ -134,6 +140,7 @@ class Plan:
             "task": self.task,
             "mode": self.mode,
             "planner": self.planner,
+            "objective": self.objective,
             "seed": self.seed,
             "status": self.status,
             "planning_time_s": round(float(self.planning_time_s), 6),
@@ -156,6 +163,8 @@ class Plan:
             segments=[Segment.from_json(s) for s in data["segments"]],
             key_poses=list(data.get("key_poses", [])),
             planner=data.get("planner", ""),
+            objective=data.get("objective", ""),
+            format_version=int(data["format_version"]),
         )
 
 
@@ -173,6 +182,7 @@ PLAN_SCHEMA = {
         "task": {"type": "object"},
         "mode": {"enum": ["proposed", "unconstrained"]},
         "planner": {"type": "string"},
+        "objective": {"enum": ["", "shortest", "low_torque"]},
         "seed": {"type": "integer"},
         "status": {"enum": list(STATUSES)},
         "planning_time_s": {"type": "number", "minimum": 0},
@@ -194,6 +204,18 @@ PLAN_SCHEMA = {
                     "holding": _ARM_OR_NULL,
                     "tcp_T_tool": {"oneOf": [_MAT4, {"type": "null"}]},
                     "openings": {"type": "object", "additionalProperties": _NUMBER},
+                    "region": {
+                        "type": "object",
+                        "required": ["theta_h_deg", "phi_h_deg", "w_theta_deg", "w_phi_deg", "hand"],
+                        "properties": {
+                            "theta_h_deg": _NUMBER,
+                            "phi_h_deg": _NUMBER,
+                            "w_theta_deg": _NUMBER,
+                            "w_phi_deg": _NUMBER,
+                            "hand": {"enum": ["flange", "tcp"]},
+                        },
+                        "additionalProperties": False,
+                    },
                     "motion": {
                         "type": "object",
                         "properties": {"planner": {"type": "string"}, "search": {"type": "string"}, "edges": {"type": "integer"}},

@@ -40,6 +40,7 @@ TASK_SCHEMA = {
             "type": "object",
             "properties": {
                 "name": {"type": "string", "minLength": 1},
+                "objective": {"enum": list(D.OBJECTIVES)},
                 "time_limit_s": {"type": "number", "exclusiveMinimum": 0},
                 "motion_time_limit_s": {"type": "number", "exclusiveMinimum": 0},
                 "motion_edge_budget": {"type": "integer", "minimum": 1},
@@ -73,6 +74,7 @@ class Task:
     place_arm: str = D.PLACE_ARM
     constraints: CableConstraints = field(default_factory=CableConstraints)
     planner: str = D.PLANNER
+    objective: str | None = None  # None: low_torque in proposed mode, shortest in unconstrained
     time_limit_s: float = D.TASK_TIME_LIMIT_S
     motion_time_limit_s: float = D.MOTION_TIME_LIMIT_S  # hard cap per motion; the edge budget normally ends it first
     motion_edge_budget: int = D.EDGE_BUDGET
@@ -126,6 +128,7 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -
         place_arm=data.get("place_arm", D.PLACE_ARM),
         constraints=_constraints(data.get("constraints", {}), path),
         planner=planner.get("name", D.PLANNER),
+        objective=planner.get("objective"),
         time_limit_s=float(planner.get("time_limit_s", D.TASK_TIME_LIMIT_S)),
         motion_time_limit_s=float(planner.get("motion_time_limit_s", D.MOTION_TIME_LIMIT_S)),
         motion_edge_budget=int(planner.get("motion_edge_budget", D.EDGE_BUDGET)),

@@ -17,7 +17,6 @@ import numpy as np
 from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, accumulate, bending_angle, gamma, max_step_deg
 from ..cable.constraints import CableConstraints
 from ..scene.collision import CollisionQuery
-from ..scene.geometry import invert
 from ..scene.robot import RobotModel, other_arm
 from ..scene.workcell import WorkCell
 from .path import DensePath, EdgeCheck
@@ -91,8 +90,7 @@ class HeldToolEvaluator(_ArmMotion):
                 cable=self.constraints.cable_collision,
             )
         )
-        hand = invert(self.tcp_T_tool)[:3, 3]  # the TCP in the tool frame: p_c -> TCP
-        self.region = AccumulationRegion.from_hand(hand, *self.constraints.region_widths)
+        self.region = AccumulationRegion.for_grasp(self.tcp_T_tool, self.robot.tool0_T_tcp[arm], self.constraints.region_widths)
         self.anchor = cell.anchor
 
     @property

@@ -16,6 +16,7 @@ ties).  Whatever the motion planner finds infeasible is removed with :meth:`remo
 from __future__ import annotations
 
 import itertools
+from typing import Protocol
 
 import networkx as nx
 import numpy as np
@@ -29,11 +30,33 @@ from .keyposes import KeyPose, Node
 SOURCE, SINK = "source", "sink"
 MIN_JAW_DISTANCE = 0.07  # m between the two TCPs of a handover pair
 HANDOVER_WEIGHT = 0.1  # < 1, so key poses dominate, yet a needless extra handover costs
+LOAD_WEIGHT = 0.005  # per N·m of node cost: a few N·m stay below a handover's weight
+SHORTLIST = 24  # chains costed in full (``ChainCost.chain``) at a time, the lowest node cost first
+MAX_COSTED = 120  # chains costed in full at most, per search
+
+
+class ChainCost(Protocol):
+    def node(self, key: tuple) -> float: ...
+
+    def chain(self, keys: list[tuple]) -> tuple[float, float]: ...  # (penalty, cost), compared in that order
 
 
 class RegraspGraph:
-    def __init__(self, poses: list[KeyPose], nodes: dict, grasps: list[Grasp], pick_arms: list[str], place_arm: str, seed: int):
-        """``nodes[(arm, pose_index)]`` maps grasp id -> Node; pose 0 is the start, the last the goal."""
+    def __init__(
+        self,
+        poses: list[KeyPose],
+        nodes: dict,
+        grasps: list[Grasp],
+        pick_arms: list[str],
+        place_arm: str,
+        seed: int,
+        cost: ChainCost | None = None,
+    ):
+        """``nodes[(arm, pose_index)]`` maps grasp id -> Node; pose 0 is the start, the last the goal.
+
+        ``cost`` (optional): what nodes and chains cost, e.g. the wrist load of the low-torque objective.
+        """
+        self.cost = cost
         self.poses, self.nodes = poses, nodes
         self.pick_arms, self.place_arm = tuple(pick_arms), place_arm
         self.rng = np.random.default_rng(seed)
@@ -73,11 +96,31 @@ class RegraspGraph:
 
     # -- search --------------------------------------------------------------------------
     def search(self) -> list[tuple]:
-        """Node keys of a shortest chain (fewest key poses; ties at random)."""
+        """Node keys of a shortest chain (fewest key poses).
+
+        Without a node cost, a uniformly random one of them; with one (the ``low_torque``
+        objective), the one whose nodes' mean cost is lowest, ties at random.
+        """
         for chains in (self._direct(), self._one_handover()):
             if chains:
-                return chains[int(self.rng.integers(len(chains)))]
+                return chains[self._pick(chains)]
         return self._general()
+
+    def _pick(self, chains: list[list[tuple]]) -> int:
+        if self.cost is None:
+            return int(self.rng.integers(len(chains)))
+        static = np.array([np.mean([self.cost.node(k) for k in chain]) for chain in chains])
+        order = np.argsort(static, kind="stable")
+        # Cost the chains a shortlist at a time, the lowest node cost first, until one
+        # without a penalty turns up (or MAX_COSTED have been costed).
+        for end in range(SHORTLIST, max(len(order), SHORTLIST) + SHORTLIST, SHORTLIST):
+            shortlist = order[: min(end, MAX_COSTED)]
+            costs = [self.cost.chain(chains[i]) for i in shortlist]
+            lowest = min(costs)
+            if lowest[0] == 0.0 or end >= MAX_COSTED:
+                break
+        best = [i for i, c in zip(shortlist, costs) if c[0] == lowest[0] and c[1] <= lowest[1] + 1e-9]
+        return int(best[self.rng.integers(len(best))])
 
     def _direct(self) -> list[list[tuple]]:
         arm, s, g = self.place_arm, self.start, self.goal
@@ -124,7 +167,7 @@ class RegraspGraph:
         for (arm, p), _by_grasp in self.nodes.items():
             for gid in self._alive(arm, p):
                 if p == self.start and arm in self.pick_arms:
-                    edge(SOURCE, (arm, gid, p), 0.0, "pick")
+                    edge(SOURCE, (arm, gid, p), self._load_weight((arm, gid, p)), "pick")
                 if p == self.goal and arm == self.place_arm:
                     edge((arm, gid, p), SINK, 0.0, "place")
         for arm in sorted({a for a, _ in self.nodes}):
@@ -135,14 +178,18 @@ class RegraspGraph:
             for gid, ps in at.items():
                 for p1, p2 in itertools.permutations(ps, 2):
                     if p1 != self.goal and p2 != self.start:
-                        edge((arm, gid, p1), (arm, gid, p2), 1.0, "transfer")
+                        edge((arm, gid, p1), (arm, gid, p2), 1.0 + self._load_weight((arm, gid, p2)), "transfer")
         for h in self.handover_poses:
             left, right = sorted(self._alive("left", h)), sorted(self._alive("right", h))
             for gl, gr in itertools.product(left, right):
                 if np.linalg.norm(self.tcp_in_tool[gl] - self.tcp_in_tool[gr]) >= MIN_JAW_DISTANCE:
-                    edge(("left", gl, h), ("right", gr, h), HANDOVER_WEIGHT, "handover")
-                    edge(("right", gr, h), ("left", gl, h), HANDOVER_WEIGHT, "handover")
+                    edge(("left", gl, h), ("right", gr, h), HANDOVER_WEIGHT + self._load_weight(("right", gr, h)), "handover")
+                    edge(("right", gr, h), ("left", gl, h), HANDOVER_WEIGHT + self._load_weight(("left", gl, h)), "handover")
         return graph
+
+    def _load_weight(self, key: tuple) -> float:
+        """A node's cost as an edge weight, small enough that key poses and handovers still dominate."""
+        return 0.0 if self.cost is None else LOAD_WEIGHT * self.cost.node(key)
 
     @staticmethod
     def key_pose_count(path: list[tuple]) -> int:

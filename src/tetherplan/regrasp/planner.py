@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections import Counter
 
 import numpy as np
 
 from ..cable.constraints import CableConstraints
-from ..defaults import MODES
+from ..cable.wrist_load import wrist_load
+from ..defaults import LOW_TORQUE, MODES, OBJECTIVES, SHORTEST
 from ..errors import ConfigError, MotionFailure, NoSequence, PlanningTimeout, UnreachableError
 from ..io.plan_file import Plan, label
 from ..io.task_file import Task
@@ -25,16 +27,21 @@ from ..scene.workcell import WorkCell
 from .graph import RegraspGraph
 from .grasps import load_grasps
 from .keyposes import KeyPose, cached_arm_nodes, pose_bending_deg
+from .objective import LowTorqueObjective
 from .sequence import MotionSettings, SequenceBuilder
 
 
 class Planner:
     """Plans one task in one mode (``proposed``: cable constraints on; ``unconstrained``: off)."""
 
-    def __init__(self, cell: WorkCell, task: Task, mode: str = "proposed", planner: str | None = None):
+    def __init__(self, cell: WorkCell, task: Task, mode: str = "proposed", planner: str | None = None, objective: str | None = None):
         if mode not in MODES:
             raise ConfigError(f"unknown mode {mode!r}: use one of {', '.join(MODES)}")
         self.cell, self.task, self.mode = cell, task, mode
+        # The unconstrained planner is the paper's original, cable-blind one: shortest chains only.
+        self.objective = objective or task.objective or (LOW_TORQUE if mode == "proposed" else SHORTEST)
+        if self.objective not in OBJECTIVES:
+            raise ConfigError(f"unknown objective {self.objective!r}: use one of {', '.join(OBJECTIVES)}")
         try:
             self.planner = planner_spec(planner or task.planner).name
         except ConfigError as exc:
@@ -43,6 +50,8 @@ class Planner:
         self.constraints: CableConstraints = task.constraints if mode == "proposed" else task.constraints.without_cable()
         self.grasps = load_grasps(cell)
         self._nodes: dict = {}
+        self._loads: dict = {}
+        self.failures: Counter = Counter()  # why chains were given up, "kind: reason" -> count
 
     # -- key poses ---------------------------------------------------------------------
     def _pose_ok(self, pose: KeyPose) -> bool:
@@ -89,8 +98,23 @@ class Planner:
                 found = self.nodes_at(pose, arm)
                 nodes[(arm, p)] = {g: dataclasses.replace(n, pose=p) for g, n in found.items()}
         picks = [pick_arm] if pick_arm else list(ARMS)
-        graph = RegraspGraph(poses, nodes, self.grasps, picks, self.task.place_arm, seed)
+        cost = None
+        if self.objective == LOW_TORQUE:
+            static = {(arm, g, p): load for p, pose in enumerate(poses) for arm in ARMS for g, load in self.node_loads(pose, arm).items()}
+            cost = LowTorqueObjective(self.cell, self.grasps, self.constraints, static, nodes, len(poses) - 1)
+        graph = RegraspGraph(poses, nodes, self.grasps, picks, self.task.place_arm, seed, cost)
         return graph, poses
+
+    def node_loads(self, pose: KeyPose, arm: str) -> dict[int, float]:
+        """The static wrist load (N·m, cable and weight) of every node's grasp at ``pose``."""
+        key = (pose.name, arm)
+        if key not in self._loads:
+            gids = sorted(self.nodes_at(pose, arm))
+            grasps = np.array([self.grasps[g].tcp_T_tool for g in gids]).reshape(-1, 4, 4)
+            load = wrist_load(self.cell, arm, pose.world_T_tool, grasps)
+            loads = load.total_nm + load.cable_nm
+            self._loads[key] = {g: float(x) for g, x in zip(gids, loads)}
+        return self._loads[key]
 
     def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> list[str]:
         """The key poses of the leg's chain, its motions appended to ``builder``."""
@@ -100,6 +124,7 @@ class Planner:
             clash = self._clashing_handover(graph, keys)
             if clash:
                 graph.remove(*clash)
+                self.failures["handover: arms collide"] += 1
                 continue
             saved = builder.snapshot()
             try:
@@ -108,6 +133,7 @@ class Planner:
             except MotionFailure as failure:
                 builder.restore(saved)
                 graph.remove(*failure.element)
+                self.failures[f"{failure.kind}: {failure.reason}"] += 1
 
     def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:
         """The first handover of the chain whose two arms collide at the pose or the taker's pre-pose."""
@@ -167,6 +193,7 @@ class Planner:
             task=self.task.source,
             mode=self.mode,
             planner=self.planner,
+            objective=self.objective,
             seed=int(seed),
             status=status,
             planning_time_s=elapsed,
@@ -184,12 +211,16 @@ def plan_task(
     time_limit: float | None = None,
     cell: WorkCell | None = None,
     planner: str | None = None,
+    objective: str | None = None,
 ) -> Plan:
     """Plan a task end to end and return the plan (its status says whether it succeeded).
 
     ``planner`` names an OMPL planner of the registry (``tetherplan.motion.planners``);
-    default: the task's ``planner.name``.
+    default: the task's ``planner.name``.  ``objective``: ``shortest`` (a random chain among
+    those with the fewest key poses) or ``low_torque`` (among those, the lowest static wrist
+    load); default: the task's, else ``low_torque`` in proposed mode and ``shortest`` in
+    unconstrained mode.
     """
     if cell is None:
         cell = WorkCell.from_file(task.scene)
-    return Planner(cell, task, mode, planner).plan(seed, time_limit)
+    return Planner(cell, task, mode, planner, objective).plan(seed, time_limit)

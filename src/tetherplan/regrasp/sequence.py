@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cable.angles import bending_angle
+from ..cable.angles import AccumulationRegion, bending_angle
 from ..cable.constraints import CableConstraints
 from ..errors import MotionFailure, PlanningTimeout
 from ..io.plan_file import Segment
@@ -108,8 +108,11 @@ class SequenceBuilder:
         s = self.state
         Q = np.tile(s.q, (len(path), 1))
         Q[:, self.cell.robot.arms[arm].q_slice] = path.q
-        tcp_T_tool = None if s.holding is None else s.grasp.tcp_T_tool
-        self.segments.append(Segment(kind, arm, s.holding, tcp_T_tool, dict(s.openings), path.with_q(Q)))
+        tcp_T_tool, region = None, None
+        if s.holding is not None:
+            tcp_T_tool = s.grasp.tcp_T_tool
+            region = AccumulationRegion.for_grasp(tcp_T_tool, self.cell.robot.tool0_T_tcp[s.holding], self.constraints.region_widths)
+        self.segments.append(Segment(kind, arm, s.holding, tcp_T_tool, dict(s.openings), path.with_q(Q), region))
         s.q = Q[-1].copy()
         if s.holding == arm:
             s.acc = path.end_accumulators
@@ -132,7 +135,9 @@ class SequenceBuilder:
                 planner=self.settings.planner,
             )
         except MotionFailure as failure:
-            raise MotionFailure(failure.reason, f"{kind} of the {arm} arm: {failure.detail}", failure.planning_time_s, element) from None
+            raise MotionFailure(
+                failure.reason, f"{kind} of the {arm} arm: {failure.detail}", failure.planning_time_s, element, kind
+            ) from None
         self._append(kind, arm, path)
 
     def straight(self, kind: str, arm: str, q_target: np.ndarray, element: tuple, touching: frozenset = frozenset()) -> None:
@@ -148,11 +153,11 @@ class SequenceBuilder:
             T[:3, 3] = (1 - s) * T0[:3, 3] + s * T1[:3, 3]
             sols = solve_ik(robot, arm, T, qs[-1])
             if not len(sols) or np.max(np.abs(sols[0] - qs[-1])) > MAX_IK_JUMP:
-                raise MotionFailure("ik_branch", f"{kind} of the {arm} arm leaves the IK branch", element=element)
+                raise MotionFailure("ik_branch", f"{kind} of the {arm} arm leaves the IK branch", element=element, kind=kind)
             qs.append(sols[0])
         path, valid = self._evaluator(arm, touching).path(np.array(qs), self.state.acc, check_collision=True)
         if not valid:
-            raise MotionFailure("blocked", f"{kind} of the {arm} arm is blocked or violates the cable limits", element=element)
+            raise MotionFailure("blocked", f"{kind} of the {arm} arm is blocked or violates the cable limits", element=element, kind=kind)
         path.stats = {"planner": STRAIGHT, "search": "cartesian"}
         self._append(kind, arm, path)
 

@@ -31,6 +31,14 @@ class WorkCell:
             h.update(Path(path).read_bytes())
         return h.hexdigest()[:16]
 
+    @cached_property
+    def tool_com(self) -> np.ndarray:
+        """The tool's centre of mass in the tool frame: its mesh as a solid of uniform density."""
+        import trimesh
+
+        mesh = trimesh.load(self.scene.tool_mesh, force="mesh")
+        return np.asarray(mesh.center_mass if mesh.is_watertight else mesh.centroid, dtype=float)
+
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> "WorkCell":
         return cls(load_scene(path))

@@ -1,0 +1,78 @@
+"""The ``low_torque`` objective: which of the chains with the fewest key poses loads the wrists least.
+
+A chain's cost comes from its held-tool transfers: for each, the wrist load (cable and weight,
+``tetherplan.cable.wrist_load``, total plus cable share) averaged along the straight joint
+motion between the transfer's end configurations — the motion the planner tries first — and
+at its two key poses, where the arm holds the tool still — ranked after a penalty
+when that straight motion collides (``BLOCKED_PENALTY``) or breaks θ_t or Γ_t
+(``INFEASIBLE_PENALTY``): the search around it then costs planning time, may fail, and makes
+the tool detour.  The regrasp graph costs chains this way a shortlist at a time, the
+lowest static load at the key poses first (``tetherplan.regrasp.graph``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..cable.constraints import CableConstraints
+from ..cable.wrist_load import wrist_load
+from ..motion.evaluators import HeldToolEvaluator
+from ..scene.robot import other_arm
+from ..scene.workcell import WorkCell
+from .grasps import Grasp
+from .keyposes import Node
+
+INFEASIBLE_PENALTY = 2.0  # per transfer whose straight motion breaks a cable limit
+BLOCKED_PENALTY = 1.0  # per transfer whose straight motion collides
+
+
+class LowTorqueObjective:
+    """Node and chain costs in N·m for one leg's regrasp graph."""
+
+    def __init__(self, cell: WorkCell, grasps: list[Grasp], constraints: CableConstraints, static: dict, nodes: dict, goal: int):
+        self.cell, self.grasps, self.constraints = cell, grasps, constraints
+        self.static, self.nodes, self.goal = static, nodes, goal
+        self._transfers: dict = {}
+
+    def node(self, key: tuple) -> float:
+        """The static wrist load of a node's grasp at its key pose."""
+        return self.static[key]
+
+    def chain(self, keys: list[tuple]) -> tuple[float, float]:
+        """(penalty, load) of the chain's transfers (consecutive nodes of one arm at different poses).
+
+        The penalty is the sum of the transfers' penalties; the load the worst plus the mean of
+        their loads: the worst, so that neither arm's load is traded for the other's, the mean,
+        so that the arm that is not the worst is lowered too.  Chains compare penalty first.
+        """
+        costs = [self._transfer(a, b) for a, b in zip(keys, keys[1:]) if a[0] == b[0] and a[2] != b[2]]
+        if not costs:
+            return (0.0, 0.0)
+        loads = [load for _, load in costs]
+        return (sum(p for p, _ in costs), max(loads) + float(np.mean(loads)))
+
+    def _transfer(self, a: tuple, b: tuple) -> tuple[float, float]:
+        if (a, b) not in self._transfers:
+            self._transfers[(a, b)] = self._straight_cost(a, b)
+        return self._transfers[(a, b)]
+
+    def _straight_cost(self, a: tuple, b: tuple) -> tuple[float, float]:
+        na, nb = self._node(a), self._node(b)
+        arm, grasp = a[0], self.grasps[a[1]]
+        # The sequence departs from the start's pre-pose and ends a transfer at the goal's pre-pose.
+        q1 = na.q_pre if a[2] == 0 else na.q
+        q2 = nb.q_pre if b[2] == self.goal else nb.q
+        q_other = self.cell.robot.arm_q(self.cell.robot.q_home, other_arm(arm))
+        evaluator = HeldToolEvaluator(self.cell, arm, grasp.tcp_T_tool, q_other, self.constraints, grasp.width)
+        edge = evaluator.edge(q1, q2)
+        wrist = wrist_load(self.cell, arm, edge.path.tool_pose, grasp.tcp_T_tool)
+        # The arm also holds the tool still at both key poses (while the other arm comes and
+        # goes at a handover), so their static loads weigh as much as the motion between them.
+        load = float(np.mean(wrist.total_nm + wrist.cable_nm) + self.static[a] + self.static[b]) / 3.0
+        if edge.collision_free is None:  # the cable limits failed before collision was checked
+            return (INFEASIBLE_PENALTY, load)
+        return (0.0 if edge.collision_free else BLOCKED_PENALTY, load)
+
+    def _node(self, key: tuple) -> Node:
+        arm, gid, p = key
+        return self.nodes[(arm, p)][gid]
