@@ -124,7 +124,12 @@ BAD = {
     "unknown planner": (lambda d: d["planner"].update(name="FastPlanner"), None, "planner.name: unknown planner 'FastPlanner'"),
     "bad objective": (lambda d: d["planner"].update(objective="fast"), None, "planner.objective: 'fast' is not one of"),
     "refused planner": (lambda d: d["planner"].update(name="PRM"), None, "planner.name: planner PRM: grows its roadmap"),
-    "unreachable goal": (lambda d: d["goals"][0].update(xyz=[0.8, -0.45, 1.1]), None, "no collision-free grasp"),
+    "unreachable goal": (
+        lambda d: d["goals"][0].update(xyz=[1.2, 0.0, 1.3]),
+        None,
+        "goal1: the right arm has no collision-free grasp there",
+    ),
+    "goal inside the table": (lambda d: d["goals"][0].update(xyz=[0.8, -0.45, 1.1]), None, "goal1: the tool there collides with the cell"),
     "goal violating bending": (lambda d: d["goals"][0].update(rpy_deg=[180, 0, 0]), None, "over the 120 deg threshold"),
 }
 

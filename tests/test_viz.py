@@ -56,11 +56,11 @@ def test_cable_colours_follow_the_thresholds():
     assert cable_colour(125, 0, th) == RED and cable_colour(30, 95, th) == RED
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
-def test_renders_in_headless_chromium(tmp_path, animation):
+def screenshot(html: str, tmp_path, name: str):
+    """Render a page in headless Chromium: the screenshot, console errors and remote requests."""
     playwright = pytest.importorskip("playwright.sync_api")
-    path = tmp_path / "plan.html"
-    path.write_text(animation.html)
+    path = tmp_path / f"{name}.html"
+    path.write_text(html)
     args = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-background-networking",
             "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
     with playwright.sync_playwright() as p:
@@ -73,13 +73,54 @@ def test_renders_in_headless_chromium(tmp_path, animation):
         page.goto(path.as_uri())
         page.wait_for_selector("canvas", timeout=30000)
         page.wait_for_timeout(3000)
-        shot = tmp_path / "shot.png"
+        shot = tmp_path / f"{name}.png"
         page.screenshot(path=str(shot))
         browser.close()
+    return np.asarray(Image.open(shot).convert("RGB"), dtype=int), errors, remote
+
+
+def scene_content(pixels: np.ndarray) -> dict[str, int]:
+    """Pixels of the cell's own colours in the 3-D view (away from viser's notice and timeline)."""
+    R, G, B = (pixels[160:590, 320:, k] for k in range(3))
+    return {
+        "table": int(((R > 170) & (R - B > 30) & (R - B < 90) & (G > B) & (R > G)).sum()),
+        "tool": int(((R > 200) & (G > 80) & (G < 160) & (B < 80)).sum()),
+        "robot": int(((np.abs(R - G) < 12) & (np.abs(G - B) < 14) & (R > 120) & (R < 225)).sum()),
+    }
+
+
+def has_the_cell(content: dict[str, int]) -> bool:
+    return content["table"] > 1000 and content["robot"] > 500 and content["tool"] > 50
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
+def test_renders_in_headless_chromium(tmp_path, animation):
+    pixels, errors, remote = screenshot(animation.html, tmp_path, "plan")
     assert not errors, errors
     assert not remote, remote
-    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
-    assert pixels.std() > 10, "the screenshot is blank"
+    content = scene_content(pixels)
+    assert has_the_cell(content), content
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
+def test_content_check_fails_on_an_empty_scene(tmp_path):
+    import contextlib
+    import io
+
+    import viser
+
+    from tetherplan.viz.animation import _free_port
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host="127.0.0.1", port=_free_port())
+    serializer = server.get_scene_serializer()
+    serializer.insert_sleep(0.1)
+    html = serializer.as_html()
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
+    pixels, _, _ = screenshot(html, tmp_path, "empty")
+    assert pixels.std() > 10  # viser's own notice and timeline: what the old "not blank" check accepted
+    assert not has_the_cell(scene_content(pixels))
 
 
 def test_plan_plots_have_both_plans(cell, plans, tmp_path):

@@ -9,4 +9,4 @@ place_arm: right
 constraints:
   bending: {enabled: true, max_deg: 120}
   accumulation: {enabled: true, max_deg: 90, region_half_width_deg: 45, region_polar_margin_deg: 45}
-planner: {name: RRTConnect, time_limit_s: 60, motion_time_limit_s: 5.0, motion_edge_budget: 2500, seed: 0}
+planner: {name: RRTConnect, time_limit_s: 60, motion_time_limit_s: 30.0, motion_edge_budget: 2500, seed: 0}

@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .defaults import MAX_SEED
 from .errors import ConfigError, TetherplanError
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
@@ -33,7 +36,7 @@ def _load_task(args: argparse.Namespace) -> Task:
 
     if args.task:
         return load_task(args.task)
-    return task_for_goals(_goal_ids(args.goal))
+    return task_for_goals(_goal_ids(args.goal or "3"))
 
 
 def _positive(name: str, value: float | None, integer: bool = False) -> float | None:
@@ -53,6 +56,11 @@ def _print_summary(plan: Plan, out: Path | None) -> None:
     )
     if out is not None:
         print(f"plan        {len(plan.segments)} segments, {plan.waypoints()} waypoints → {out}")
+    if plan.failures:
+        counts = ", ".join(f"{n}× {kind}" for kind, n in plan.failures.items())
+        print(f"given up    {counts}")
+    if plan.first_failure and plan.status == "no_solution":
+        print(f"first       {plan.first_failure}")
 
 
 def _print_wrist_load(cell: WorkCell, plan: Plan) -> None:
@@ -70,12 +78,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     _positive("--time-limit", args.time_limit)
     _positive("--seed", args.seed, integer=True)
+    if args.seed is not None and args.seed > MAX_SEED:
+        raise ConfigError(f"--seed: {args.seed} is out of range (at most {MAX_SEED})")
+    _check_bent_fraction(args.bent_fraction)
+    out = _output_file("--out", args.out)
+    _output_file("--html", args.html)
+    _output_dir("--plots", args.plots)
     task = _load_task(args)
     scene = args.scene or task.scene
     cell = WorkCell.from_file(scene)
     mode = "unconstrained" if args.unconstrained else "proposed"
     plan = plan_task(task, mode, args.seed, args.time_limit, cell, args.planner, args.objective)
-    out = Path(args.out)
     write_plan(plan, out)
     _print_summary(plan, out)
     if plan.segments:
@@ -86,10 +99,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_bent_fraction(value: float) -> None:
+    if not 0.0 < value <= 1.0:
+        raise ConfigError(f"--bent-fraction: {value} is out of range (0, 1]")
+
+
 def _render(cell: WorkCell, plans: list, html: str | None, plots: str | None, bent_fraction: float = 0.75) -> None:
     """The animation of the first plan and the plots of all of them, each written atomically."""
-    if not 0.0 < bent_fraction <= 1.0:
-        raise ConfigError(f"--bent-fraction: {bent_fraction} is out of range (0, 1]")
     if html:
         from .io.files import write_atomic
         from .viz.animation import animate
@@ -110,6 +126,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
     if not args.html and not args.plots:
         raise ConfigError("show: nothing to do; give --html FILE and/or --plots DIR")
+    _check_bent_fraction(args.bent_fraction)
+    _output_file("--html", args.html)
+    _output_dir("--plots", args.plots)
     plans = [read_plan(p) for p in args.plans]
     if any(not p.segments for p in plans):
         raise ConfigError("show: a plan without segments (no_solution) has nothing to show")
@@ -121,10 +140,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 def _cmd_check(args: argparse.Namespace) -> int:
     from .analysis.verify import verify
     from .io.plan_file import read_plan
-    from .scene.workcell import WorkCell
 
     plan = read_plan(args.plan)
-    cell = WorkCell.from_file(args.scene)
+    cell = _plan_cell(plan, args.scene, args.plan)
     v = verify(cell, plan)
     agrees = v.status == plan.status
     print(f"{args.plan}: {v.waypoints} waypoints re-verified from the joints")
@@ -132,10 +150,33 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm")
     print(f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only")
     print(f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's")
-    ok = agrees and v.collisions == 0 and v.pose_error_m < 1e-6 and v.region_mismatches == 0
+    print(f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds)")
+    for line in v.findings[:20]:
+        print(f"  ! {line}")
+    if len(v.findings) > 20:
+        print(f"  ! … and {len(v.findings) - 20} more")
+    ok = agrees and v.passed and v.pose_error_m < 1e-6
     if plan.mode == "proposed":
         ok &= v.cable_collisions == 0
     return 0 if ok else 1
+
+
+def _plan_cell(plan: Plan, scene: str | None, plan_path: str) -> WorkCell:
+    """The cell the plan was made in: ``--scene``, else the plan's recorded scene, else the default;
+    a scene whose files differ from the recorded digest is refused."""
+    from .scene.workcell import WorkCell
+
+    recorded = plan.scene.get("path")
+    if scene is None and recorded and Path(recorded).is_file():
+        scene = recorded
+    cell = WorkCell.from_file(scene)
+    digest = plan.scene.get("digest")
+    if digest and digest != cell.digest:
+        raise ConfigError(
+            f"{plan_path}: made in the cell with digest {digest} ({recorded}), but {cell.scene.source} has digest {cell.digest}; "
+            "give the plan's scene with --scene"
+        )
+    return cell
 
 
 def _cmd_scene(args: argparse.Namespace) -> int:
@@ -196,12 +237,55 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the project's error format: one line, exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"tetherplan: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
+def _output_file(name: str, value: str | None) -> Path | None:
+    """An output file argument, refused before any work when it cannot be written."""
+    if value is None:
+        return None
+    path = Path(value)
+    if not value.strip():
+        raise ConfigError(f"{name}: an empty path")
+    if path.is_dir():
+        raise ConfigError(f"{name}: {path} is a directory, not a file")
+    parent = next((p for p in (path.parent, *path.parent.parents) if p.exists()), Path("."))
+    try:
+        if not parent.is_dir():
+            raise OSError(f"{parent} is not a directory")
+        with tempfile.TemporaryFile(dir=parent):  # the probe: can a file be made there at all?
+            pass
+    except OSError as exc:
+        raise ConfigError(f"{name}: cannot write in {parent} ({getattr(exc, 'strerror', None) or exc})") from None
+    return path
+
+
+def _output_dir(name: str, value: str | None) -> Path | None:
+    if value is None:
+        return None
+    path = Path(value)
+    if not value.strip():
+        raise ConfigError(f"{name}: an empty path")
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{name}: {path} is a file, not a directory")
+    return path
+
+
+def _one_line_warning(message: Warning | str, category: type[Warning], *_: object, **__: object) -> None:
+    print(f"tetherplan: warning: {message}", file=sys.stderr)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="tetherplan", description="Tethered-tool manipulation planning on a dual-arm UR3.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="tetherplan", description="Tethered-tool manipulation planning on a dual-arm UR3.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     plan = sub.add_parser("plan", help="plan a tool re-posing task and write the plan file")
     source = plan.add_mutually_exclusive_group()
-    source.add_argument("--goal", default="3", help="default goal pose number(s) in order, e.g. 3 or 5,2 (default 3)")
+    source.add_argument("--goal", default=None, help="default goal pose number(s) in order, e.g. 3 or 5,2 (default 3)")
     source.add_argument("--task", help="a task YAML file instead of --goal")
     plan.add_argument("--scene", default=None, help="scene YAML (default: the task's, else config/scene.yaml)")
     plan.add_argument("--unconstrained", action="store_true", help="the paper's original planner: no cable constraints")
@@ -258,14 +342,17 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except TetherplanError as exc:
-        print(f"tetherplan: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except KeyboardInterrupt:
-        print("tetherplan: interrupted", file=sys.stderr)
-        return 130
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warning
+        warnings.simplefilter("ignore", RuntimeWarning)  # numpy's overflow notes would precede the one error line
+        try:
+            return args.func(args)
+        except TetherplanError as exc:
+            print(f"tetherplan: error: {exc}", file=sys.stderr)
+            return exc.exit_code
+        except KeyboardInterrupt:
+            print("tetherplan: interrupted", file=sys.stderr)
+            return 130
 
 
 if __name__ == "__main__":

@@ -13,8 +13,9 @@ REGION_POLAR_MARGIN_DEG = 45.0  # w_phi: polar margin of the accumulation region
 PLANNER = "RRTConnect"
 EDGE_BUDGET = 2500
 TASK_TIME_LIMIT_S = 60.0
-MOTION_TIME_LIMIT_S = 5.0
+MOTION_TIME_LIMIT_S = 30.0  # a cap for pathological searches only: it must not bind under load
 SEED = 0
+MAX_SEED = 4_000_000  # OMPL takes 32-bit seeds; motion k of a plan is seeded with seed * 1000 + k
 
 # Arms of the benchmarks: pick with the left, place with the right (the paper's Figure 7).
 PICK_ARM = "left"

@@ -136,6 +136,8 @@ def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
     lines += table2_markdown(st, benches, modes_of(rows))
     lines += search_markdown(st, benches, modes_of(rows))
     lines += planner_section(every)
+    peak = max((r.get("peak_rss_mb", 0.0) for r in every), default=0.0)
+    lines += ["", f"Peak resident memory of a bench worker over the sweep: {peak:.0f} MB (`peak_rss_mb` in results.csv)."]
     lines += ["", "### Targets", ""] + [f"- {line}" for line in target_checks(st, benches)]
     return "\n".join(lines) + "\n"
 

@@ -14,6 +14,7 @@ import io
 import json
 import multiprocessing as mp
 import platform
+import resource
 import socket
 import time
 from datetime import UTC, datetime
@@ -38,7 +39,7 @@ FIELDS = (
     "mean_torque_left_nm", "mean_torque_right_nm", "max_torque_left_nm", "max_torque_right_nm",
     "mean_cable_torque_left_nm", "mean_cable_torque_right_nm", "objective",
     "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
-    "held_straight", "held_carried", "held_revalidated",
+    "held_straight", "held_carried", "held_revalidated", "check_findings", "peak_rss_mb",
 )  # fmt: skip
 
 _cell = None
@@ -73,18 +74,21 @@ def run_one(job: tuple) -> dict:
     }
     row.update(max_theta_deg=plan.max_theta(), max_gamma_deg=plan.max_gamma(), key_poses=max(len(plan.key_poses) - 1, 0))
     row.update(segments=len(plan.segments), waypoints=plan.waypoints(), **held_searches(plan))
+    row["failures"] = plan.failures
     if plan.segments:
         v = verify(_cell, plan, task.constraints.region_widths)
         torque = wrist_torques(_cell, plan, joint_speed)
-        row.update(check_agrees=v.status == plan.status, collisions=v.collisions, cable_collisions=v.cable_collisions)
+        row.update(check_agrees=v.status == plan.status and v.passed, collisions=v.collisions, cable_collisions=v.cable_collisions)
+        row["check_findings"] = len(v.findings)
         for arm in ("left", "right"):
             row[f"mean_torque_{arm}_nm"] = torque.mean_nm[arm]
             row[f"max_torque_{arm}_nm"] = torque.max_nm[arm]
             row[f"mean_cable_torque_{arm}_nm"] = torque.mean_cable_nm[arm]
         row["figure9"] = {arm: torque.per_segment[arm] for arm in ("left", "right")}
     else:
-        row.update(check_agrees=True, collisions=0, cable_collisions=0)
+        row.update(check_agrees=True, collisions=0, cable_collisions=0, check_findings=0)
         row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max", "mean_cable") for a in ("left", "right")})
+    row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # this worker so far
     return row
 
 

@@ -12,9 +12,10 @@ from ..cable.angles import AccumulationRegion
 from ..errors import ConfigError
 from ..motion.path import DensePath
 from .files import write_atomic
-from .schema import validate
+from .schema import read_text, validate
 
 FORMAT_VERSION = 2
+MAX_PLAN_BYTES = 500_000_000
 READABLE_VERSIONS = (1, 2)
 STATUSES = ("success", "bending", "entanglement", "bending+entanglement", "no_solution")
 SYMBOLS = {"success": "○", "bending": "×", "entanglement": "*", "bending+entanglement": "×/*", "no_solution": "⊗"}
@@ -119,6 +120,9 @@ class Plan:
     key_poses: list[str] = field(default_factory=list)
     planner: str = ""
     objective: str = ""
+    scene: dict = field(default_factory=dict)  # {"path", "digest"} of the cell the plan was made in
+    failures: dict = field(default_factory=dict)  # why chains were given up on the way, "kind: reason" -> count
+    first_failure: str = ""  # the first motion that failed, with arm and segment kind
     format_version: int = FORMAT_VERSION  # the version read; files are always written in the newest
 
     @property
@@ -141,6 +145,9 @@ class Plan:
             "mode": self.mode,
             "planner": self.planner,
             "objective": self.objective,
+            "scene": self.scene,
+            "failures": self.failures,
+            "first_failure": self.first_failure,
             "seed": self.seed,
             "status": self.status,
             "planning_time_s": round(float(self.planning_time_s), 6),
@@ -164,6 +171,9 @@ class Plan:
             key_poses=list(data.get("key_poses", [])),
             planner=data.get("planner", ""),
             objective=data.get("objective", ""),
+            scene=dict(data.get("scene", {})),
+            failures=dict(data.get("failures", {})),
+            first_failure=data.get("first_failure", ""),
             format_version=int(data["format_version"]),
         )
 
@@ -183,6 +193,13 @@ PLAN_SCHEMA = {
         "mode": {"enum": ["proposed", "unconstrained"]},
         "planner": {"type": "string"},
         "objective": {"enum": ["", "shortest", "low_torque"]},
+        "failures": {"type": "object", "additionalProperties": {"type": "integer", "minimum": 0}},
+        "first_failure": {"type": "string"},
+        "scene": {
+            "type": "object",
+            "properties": {"path": {"type": "string"}, "digest": {"type": "string"}},
+            "additionalProperties": False,
+        },
         "seed": {"type": "integer"},
         "status": {"enum": list(STATUSES)},
         "planning_time_s": {"type": "number", "minimum": 0},
@@ -198,6 +215,8 @@ PLAN_SCHEMA = {
             "items": {
                 "type": "object",
                 "required": ["kind", "arm", "holding", "tcp_T_tool", "waypoints"],
+                "if": {"properties": {"holding": {"enum": ["left", "right"]}}},
+                "then": {"properties": {"tcp_T_tool": _MAT4}},
                 "properties": {
                     "kind": {"enum": list(KINDS)},
                     "arm": {"enum": ["left", "right"]},
@@ -252,13 +271,10 @@ def write_plan(plan: Plan, path: Path | str) -> Path:
 def read_plan(path: Path | str) -> Plan:
     """Read and validate a plan file (format 1 or 2)."""
     path = Path(path)
-    if path.is_dir():
-        raise ConfigError(f"{path}: is a directory, not a plan file")
-    if not path.is_file():
-        raise ConfigError(f"{path}: file not found")
+    text = read_text(path, "plan file", MAX_PLAN_BYTES)
     try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        data = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
         raise ConfigError(f"{path}: not a JSON plan file: {getattr(exc, 'msg', exc)}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: not a JSON plan file: expected an object")

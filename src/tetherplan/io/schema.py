@@ -7,6 +7,7 @@ file and the dotted key (``scene.yaml: table.top_z_m: 'high' is not of type 'num
 from __future__ import annotations
 
 import math
+import re
 from importlib import resources
 from pathlib import Path
 
@@ -15,7 +16,12 @@ import yaml
 
 from ..errors import ConfigError
 
+MAX_FILE_BYTES = 1_000_000  # a scene, task or goals file is a few kB; refuse before parsing
+MAX_MESSAGE_CHARS = 160  # of a value quoted in an error message
+
 NUM = {"type": "number"}
+COORD = {"type": "number", "minimum": -100.0, "maximum": 100.0}  # metres: a cell, not a continent
+ANGLE = {"type": "number", "minimum": -360.0, "maximum": 360.0}  # degrees
 POSITIVE = {"type": "number", "exclusiveMinimum": 0}
 VEC3 = {"type": "array", "items": NUM, "minItems": 3, "maxItems": 3}
 VEC6 = {"type": "array", "items": NUM, "minItems": 6, "maxItems": 6}
@@ -24,8 +30,8 @@ STRING = {"type": "string", "minLength": 1}
 POSE_SCHEMA = {
     "type": "object",
     "properties": {
-        "xyz": VEC3,
-        "rpy_deg": VEC3,
+        "xyz": {"type": "array", "items": COORD, "minItems": 3, "maxItems": 3},
+        "rpy_deg": {"type": "array", "items": ANGLE, "minItems": 3, "maxItems": 3},
         "quat_wxyz": {"type": "array", "items": NUM, "minItems": 4, "maxItems": 4},
     },
     "required": ["xyz"],
@@ -48,13 +54,46 @@ def per_arm(schema: dict) -> dict:
     return strict_object({"left": schema, "right": schema})
 
 
-def read_yaml(path: Path | str) -> dict:
-    """Parse a YAML mapping, or raise ConfigError naming the file."""
+class _Loader(yaml.SafeLoader):
+    """Safe YAML with YAML 1.2 floats (``1e308`` is a number) and without aliases (no alias bombs)."""
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not supported here", event.start_mark)
+        return super().compose_node(parent, index)
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$"),
+    list("-+0123456789."),
+)
+
+
+def read_text(path: Path | str, what: str = "file", limit: int = MAX_FILE_BYTES) -> str:
+    """A UTF-8 text file of at most ``limit`` bytes, or ConfigError naming the file and what is wrong."""
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a directory, not a {what}")
     if not path.is_file():
         raise ConfigError(f"{path}: file not found")
     try:
-        data = yaml.safe_load(path.read_text())
+        if path.stat().st_size > limit:
+            raise ConfigError(f"{path}: {path.stat().st_size} bytes, larger than a {what} can be ({limit} bytes)")
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def read_yaml(path: Path | str) -> dict:
+    """Parse a YAML mapping, or raise ConfigError naming the file."""
+    path = Path(path)
+    text = read_text(path, "YAML file")
+    try:
+        data = yaml.load(text, Loader=_Loader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
@@ -73,12 +112,17 @@ def validate(data: dict, schema: dict, path: Path | str) -> None:
         message = err.message
         if err.validator == "additionalProperties":
             message = message.replace("Additional properties are not allowed", "unknown key")
+        if len(message) > MAX_MESSAGE_CHARS:
+            message = message[: MAX_MESSAGE_CHARS - 1] + "…"
         raise ConfigError(f"{path}: {key}: {message}")
     _check_finite(data, path, ())
 
 
 def _check_finite(node: object, path: Path | str, keys: tuple) -> None:
     if isinstance(node, dict):
+        quat = node.get("quat_wxyz")
+        if isinstance(quat, list) and all(isinstance(v, int | float) for v in quat) and math.fsum(v * v for v in quat) < 1e-12:
+            raise ConfigError(f"{path}: {'.'.join(map(str, (*keys, 'quat_wxyz')))}: an all-zero quaternion is no rotation")
         for key, value in node.items():
             _check_finite(value, path, (*keys, key))
     elif isinstance(node, list):

@@ -120,7 +120,7 @@ def sample_grasps(mesh: trimesh.Trimesh, shape: GripperShape, samples: int = 400
     tool_bvh = mesh_bvh(mesh)
     identity = coal.Transform3s()
     grasps, seen = [], set()
-    for p1, p2, width in tqdm(_antipodal_pairs(mesh, samples, shape.stroke, seed), desc="grasps", leave=False):
+    for p1, p2, width in tqdm(_antipodal_pairs(mesh, samples, shape.stroke, seed), desc="grasps", leave=False, disable=None):
         for tool_T_tcp in _tcp_frames(p1, p2):
             key = tuple(np.round(np.concatenate([tool_T_tcp[:3, 3] / 0.01, tool_T_tcp[:3, 1:].ravel() * 4])).astype(int))
             if key in seen:

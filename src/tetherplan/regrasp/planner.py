@@ -16,7 +16,7 @@ import numpy as np
 
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
-from ..defaults import LOW_TORQUE, MODES, OBJECTIVES, SHORTEST
+from ..defaults import LOW_TORQUE, MAX_SEED, MODES, OBJECTIVES, SHORTEST
 from ..errors import ConfigError, MotionFailure, NoSequence, PlanningTimeout, UnreachableError
 from ..io.plan_file import Plan, label
 from ..io.task_file import Task
@@ -52,6 +52,7 @@ class Planner:
         self._nodes: dict = {}
         self._loads: dict = {}
         self.failures: Counter = Counter()  # why chains were given up, "kind: reason" -> count
+        self.first_failure = ""
 
     # -- key poses ---------------------------------------------------------------------
     def _pose_ok(self, pose: KeyPose) -> bool:
@@ -77,16 +78,25 @@ class Planner:
         return sum(len(self.nodes_at(pose, arm)) for pose in self.key_poses() for arm in ARMS)
 
     def check_goals(self) -> None:
-        """Reject goals that no plan can reach: over the bending threshold, or no grasp of the place arm."""
-        for name, T in zip(self.task.goal_names, self.task.goals):
-            pose = KeyPose(name, "goal", T)
-            theta = pose_bending_deg(self.cell, T)
+        """Reject a start or goal that no plan can use: the cable over the bending threshold at the
+        pose itself, the tool in the table, or no collision-free grasp of the arm that must take it."""
+        where = f"{self.task.path}: " if self.task.path else ""
+        poses = [(KeyPose("start", "start", self.task.start), self.task.pick_arm)]
+        poses += [(KeyPose(n, "goal", T), self.task.place_arm) for n, T in zip(self.task.goal_names, self.task.goals)]
+        for pose, arm in poses:
+            theta = pose_bending_deg(self.cell, pose.world_T_tool)
             if self.constraints.bending and theta > self.constraints.bending_max_deg:
                 raise ConfigError(
-                    f"{name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
+                    f"{where}{pose.name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
                 )
-            if not self.nodes_at(pose, self.task.place_arm):
-                raise UnreachableError(f"{name}: the {self.task.place_arm} arm has no collision-free grasp there")
+            if not self.cell.is_free(
+                self.cell.robot.q_home, CollisionQuery(world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True)
+            ):
+                raise UnreachableError(
+                    f"{where}{pose.name}: the tool there collides with the cell (the table, the frame or an arm at home)"
+                )
+            if not self.nodes_at(pose, arm):
+                raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
 
     # -- one leg -------------------------------------------------------------------------
     def _leg_graph(self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> tuple[RegraspGraph, list[KeyPose]]:
@@ -120,6 +130,8 @@ class Planner:
         """The key poses of the leg's chain, its motions appended to ``builder``."""
         graph, poses = self._leg_graph(start, goal, pick_arm, seed)
         while True:
+            if time.perf_counter() > builder.settings.deadline:
+                raise PlanningTimeout("task time limit reached")
             keys = graph.search()
             clash = self._clashing_handover(graph, keys)
             if clash:
@@ -134,6 +146,7 @@ class Planner:
                 builder.restore(saved)
                 graph.remove(*failure.element)
                 self.failures[f"{failure.kind}: {failure.reason}"] += 1
+                self.first_failure = self.first_failure or str(failure)
 
     def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:
         """The first handover of the chain whose two arms collide at the pose or the taker's pre-pose."""
@@ -158,6 +171,8 @@ class Planner:
     # -- the task ------------------------------------------------------------------------
     def plan(self, seed: int | None = None, time_limit: float | None = None) -> Plan:
         seed = self.task.seed if seed is None else seed
+        if not 0 <= seed <= MAX_SEED:
+            raise ConfigError(f"seed: {seed} is out of range [0, {MAX_SEED}]")
         time_limit = self.task.time_limit_s if time_limit is None else time_limit
         t0 = time.perf_counter()
         self.check_goals()
@@ -172,7 +187,8 @@ class Planner:
                 chain += names if not chain else names[1:]
                 current, pick_arm = goal, None
             chain.append("home")
-        except (NoSequence, PlanningTimeout):
+        except (NoSequence, PlanningTimeout) as exc:
+            self.failures[f"search: {exc}"] += 1
             return self._plan_file([], "no_solution", time.perf_counter() - t0, seed, chain)
         plan = self._plan_file(builder.segments, "success", time.perf_counter() - t0, seed, chain)
         plan.status = label(plan.max_theta(), plan.max_gamma(), plan.thresholds)
@@ -194,6 +210,9 @@ class Planner:
             mode=self.mode,
             planner=self.planner,
             objective=self.objective,
+            scene={"path": str(self.cell.scene.source.resolve()), "digest": self.cell.digest},
+            failures=dict(sorted(self.failures.items())),
+            first_failure=self.first_failure,
             seed=int(seed),
             status=status,
             planning_time_s=elapsed,

@@ -6,6 +6,7 @@ and the key.  Lengths are metres, angles are degrees in the file and radians onc
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +20,9 @@ PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 # A wheel carries config/ and urdf/ inside the package; a source checkout has them at the top.
 _CONFIG_DIRS = (PACKAGE_ROOT / "config", PACKAGE_ROOT.parents[1] / "config")
 DEFAULT_CONFIG_DIR = next((d for d in _CONFIG_DIRS if d.is_dir()), _CONFIG_DIRS[0])
+
+MAX_CABLE_PIECES = 64
+MAX_ANCHOR_DISTANCE_M = 10.0
 
 SCENE_SCHEMA = strict_object(
     {
@@ -86,8 +90,20 @@ def _check_ranges(data: dict, path: Path) -> None:
     bal = data["balancer"]
     if bal["min_extension_m"] >= bal["max_extension_m"]:
         raise ConfigError(f"{path}: balancer.min_extension_m: must be below balancer.max_extension_m")
-    if data["cable"]["exempt_m"] >= bal["min_extension_m"]:
+    exempt = data["cable"]["exempt_m"]
+    if exempt >= bal["min_extension_m"]:
         raise ConfigError(f"{path}: cable.exempt_m: must be below balancer.min_extension_m")
+    # The cable is covered by capsules of length min_extension - exempt (scene.collision).
+    pieces = math.ceil((bal["max_extension_m"] - exempt) / (bal["min_extension_m"] - exempt))
+    if pieces > MAX_CABLE_PIECES:
+        raise ConfigError(
+            f"{path}: balancer.min_extension_m: {bal['min_extension_m']} m is too close to cable.exempt_m ({exempt} m): "
+            f"covering the cable would take {pieces} capsules (at most {MAX_CABLE_PIECES})"
+        )
+    if math.dist(bal["anchor_m"], (0.0, 0.0, 0.0)) > MAX_ANCHOR_DISTANCE_M:
+        raise ConfigError(
+            f"{path}: balancer.anchor_m: more than {MAX_ANCHOR_DISTANCE_M:g} m from the world origin; the cell spans a few metres"
+        )
 
 
 def load_scene(path: Path | str | None = None) -> SceneConfig:

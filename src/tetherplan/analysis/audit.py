@@ -1,0 +1,198 @@
+"""What ``tetherplan check`` audits beyond collisions: the cable state and the plan's structure.
+
+The cable state is recomputed here with an implementation of its own, not the planner's
+(``tetherplan.cable.angles`` is vectorised numpy over the DH forward kinematics): tool poses
+from Pinocchio's frame placements, θ as atan2(|α×β|, α·β), and Eq. 3 stepped one waypoint at a
+time in scalar arithmetic, so a definition bug in one implementation shows as a disagreement.
+Every finding names its segment and waypoint.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..cable.angles import MAX_STEP_DEG
+from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
+from ..io.plan_file import Plan, Segment
+from ..motion.evaluators import JOINT_STEP
+from ..scene.workcell import WorkCell
+
+ANGLE_TOL_DEG = 1e-6
+POSE_TOL_M = 1e-6
+STEP_TOL = 1e-9
+
+
+@dataclass(eq=False)
+class CableState:
+    """The recomputed state of one segment."""
+
+    tool_pose: np.ndarray
+    theta_deg: np.ndarray
+    gamma_deg: np.ndarray
+
+
+def _theta_deg(R: np.ndarray, beta: np.ndarray) -> float:
+    alpha = R[:, 2]
+    return math.degrees(math.atan2(float(np.linalg.norm(np.cross(alpha, beta))), float(alpha @ beta)))
+
+
+def _angles(b: np.ndarray) -> tuple[float, float]:
+    """(Θ, φ) of a direction in degrees."""
+    n = float(np.linalg.norm(b))
+    return math.degrees(math.atan2(b[1], b[0])), math.degrees(math.acos(max(-1.0, min(1.0, b[2] / n))))
+
+
+def _wrap(x: float) -> float:
+    return (x + 180.0) % 360.0 - 180.0
+
+
+class _Region:
+    def __init__(self, h: np.ndarray, w_theta: float, w_phi: float):
+        self.theta_h, self.phi_h = _angles(h)
+        self.w_theta, self.w_phi = w_theta, w_phi
+
+    def inside(self, angles: tuple[float, float]) -> bool:
+        theta, phi = angles
+        return abs(_wrap(theta - self.theta_h)) <= self.w_theta and phi >= self.phi_h - self.w_phi
+
+
+class _Frames:
+    """World poses of the TCP and flange frames by Pinocchio's frame kinematics."""
+
+    def __init__(self, cell: WorkCell):
+        self.robot = cell.robot
+        self.data = cell.robot.model.createData()
+
+    def poses(self, q: np.ndarray, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        pin.framesForwardKinematics(self.robot.model, self.data, q)
+        idx = self.robot.arms[arm]
+        return self.data.oMf[idx.tcp_frame].homogeneous, self.data.oMf[idx.tool0_frame].homogeneous
+
+
+def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -> list[CableState]:
+    """Tool pose, θ and Γ of every waypoint, from the joints and the grasps alone.
+
+    Γ accumulates over consecutive segments held with the same grasp and restarts at zero when
+    the tool changes hands or is released.  The tool rests at the plan's first stored pose until
+    it is first grasped.  The region is centred on the flange (format 2) or the TCP (format 1).
+    """
+    frames = _Frames(cell)
+    hand_at_flange = plan.format_version >= 2
+    resting = plan.segments[0].tool_pose[0]
+    grip, region, acc, last = None, None, [0.0, 0.0], None
+    out = []
+    for seg in plan.segments:
+        poses, thetas, gammas = [], [], []
+        key = None if seg.holding is None else (seg.holding, np.round(seg.tcp_T_tool, 9).tobytes())
+        if key != grip:
+            grip, acc, last, region = key, [0.0, 0.0], None, None
+        for q in seg.q:
+            if seg.holding is None:
+                world_T_tool = resting
+            else:
+                world_T_tcp, world_T_flange = frames.poses(q, seg.holding)
+                world_T_tool = world_T_tcp @ seg.tcp_T_tool
+                if region is None:
+                    hand = world_T_flange if hand_at_flange else world_T_tcp
+                    region = _Region(world_T_tool[:3, :3].T @ (hand[:3, 3] - world_T_tool[:3, 3]), *widths)
+            beta = cell.anchor - world_T_tool[:3, 3]
+            thetas.append(_theta_deg(world_T_tool[:3, :3], beta))
+            if region is not None:
+                now = _angles(world_T_tool[:3, :3].T @ beta)
+                if last is not None and (region.inside(last) or region.inside(now)):
+                    acc[0] += _wrap(now[0] - last[0])
+                    acc[1] += now[1] - last[1]
+                last = now
+            gammas.append(abs(acc[0]) + abs(acc[1]))
+            poses.append(world_T_tool)
+        resting = poses[-1]
+        out.append(CableState(np.array(poses), np.array(thetas), np.array(gammas)))
+    return out
+
+
+def expected_thresholds(plan: Plan) -> dict:
+    """The thresholds the plan's own task asks for (its constraints section, else the defaults)."""
+    c = plan.task.get("constraints", {}) if isinstance(plan.task, dict) else {}
+    bend, acc = c.get("bending", {}), c.get("accumulation", {})
+    return {
+        "bending_deg": float(bend.get("max_deg", BENDING_MAX_DEG)),
+        "accumulation_deg": float(acc.get("max_deg", ACCUMULATION_MAX_DEG)),
+        "region_half_width_deg": float(acc.get("region_half_width_deg", REGION_HALF_WIDTH_DEG)),
+        "region_polar_margin_deg": float(acc.get("region_polar_margin_deg", REGION_POLAR_MARGIN_DEG)),
+    }
+
+
+def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
+    """Every way the plan disagrees with its recomputation or with the rules a plan must keep."""
+    out = _threshold_findings(plan)
+    previous: Segment | None = None
+    for k, (seg, st) in enumerate(zip(plan.segments, states)):
+        where = f"segment {k} ({seg.kind}, {seg.arm})"
+        out += _cable_findings(where, seg, st)
+        out += _motion_findings(cell, where, seg, st, previous)
+        previous = seg
+    return out
+
+
+def _threshold_findings(plan: Plan) -> list[str]:
+    out = []
+    for name, value in expected_thresholds(plan).items():
+        stored = plan.thresholds.get(name, value)  # format 1 files may lack the region widths
+        if abs(float(stored) - value) > 1e-9:
+            out.append(f"thresholds: {name} is {stored:g} in the file, but the plan's task asks for {value:g}")
+    return out
+
+
+def _first(mask: np.ndarray) -> int:
+    return int(np.flatnonzero(mask)[0])
+
+
+def _cable_findings(where: str, seg: Segment, st: CableState) -> list[str]:
+    out = []
+    for name, stored, recomputed in (("theta_deg", seg.theta_deg, st.theta_deg), ("gamma_deg", seg.gamma_deg, st.gamma_deg)):
+        bad = np.abs(stored - recomputed) > ANGLE_TOL_DEG
+        if bad.any():
+            w = _first(bad)
+            out.append(f"{where} waypoint {w}: stored {name} {stored[w]:.6g}, recomputed {recomputed[w]:.6g} ({int(bad.sum())} waypoints)")
+    gap = np.abs(seg.tool_pose[:, :3, 3] - st.tool_pose[:, :3, 3]).max(axis=1)
+    if (gap > POSE_TOL_M).any():
+        w = _first(gap > POSE_TOL_M)
+        out.append(f"{where} waypoint {w}: stored tool pose is {gap[w] * 1e3:.3g} mm from the recomputed one")
+    return out
+
+
+def _motion_findings(cell: WorkCell, where: str, seg: Segment, st: CableState, previous: Segment | None) -> list[str]:
+    robot, out = cell.robot, []
+    q = seg.q if previous is None else np.vstack([previous.q[-1:], seg.q])
+    offset = 0 if previous is None else 1
+    if previous is not None and np.abs(seg.q[0] - previous.q[-1]).max() > STEP_TOL:
+        out.append(f"{where} waypoint 0: does not start where segment before it ended ({np.abs(seg.q[0] - previous.q[-1]).max():.3g} rad)")
+    steps = np.abs(np.diff(q, axis=0)).max(axis=1) if len(q) > 1 else np.zeros(0)
+    if (steps > JOINT_STEP + STEP_TOL).any():
+        w = _first(steps > JOINT_STEP + STEP_TOL)
+        out.append(f"{where} waypoint {w + 1 - offset}: joint step {steps[w]:.3g} rad > {JOINT_STEP} rad")
+    still = robot.arm_q(seg.q, "right" if seg.arm == "left" else "left")
+    if np.abs(still - still[0]).max() > STEP_TOL:
+        out.append(f"{where}: the {'right' if seg.arm == 'left' else 'left'} arm moves, but only the {seg.arm} arm may")
+    for arm in ("left", "right"):
+        lower, upper = robot.limits(arm)
+        qa = robot.arm_q(seg.q, arm)
+        outside = ((qa < lower - STEP_TOL) | (qa > upper + STEP_TOL)).any(axis=1)
+        if outside.any():
+            out.append(f"{where} waypoint {_first(outside)}: the {arm} arm is outside its joint limits")
+    if seg.holding is not None and len(seg.q) > 1:
+        R, p = st.tool_pose[:, :3, :3], st.tool_pose[:, :3, 3]
+        b = np.einsum("nji,nj->ni", R, cell.anchor - p)
+        b /= np.linalg.norm(b, axis=1, keepdims=True)
+        turn = np.degrees(np.arccos(np.clip(np.sum(b[1:] * b[:-1], axis=1), -1.0, 1.0)))
+        if (turn > MAX_STEP_DEG + 1e-6).any():
+            w = _first(turn > MAX_STEP_DEG + 1e-6)
+            out.append(f"{where} waypoint {w + 1}: the cable turns {turn[w]:.3g} deg > {MAX_STEP_DEG:g} deg in one step")
+    if previous is not None and previous.holding is not None and previous.holding == seg.holding and previous.kind != "release":
+        if not np.allclose(previous.tcp_T_tool, seg.tcp_T_tool, atol=1e-9):
+            out.append(f"{where}: the {seg.holding} arm's grasp changed while it held the tool")
+    return out

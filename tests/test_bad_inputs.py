@@ -1,0 +1,271 @@
+"""Every bad input ends in one line naming the problem and exit code 2 (or 1 for a disagreeing check),
+never a traceback, never an output file."""
+
+import json
+import os
+
+import pytest
+import yaml
+
+from tetherplan.cli import main
+from tetherplan.scene.config import DEFAULT_CONFIG_DIR
+
+TASK = {
+    "name": "t",
+    "start": {"xyz": [0.30, 0.15, 1.25], "rpy_deg": [0, 0, -90]},
+    "goals": [{"xyz": [0.30, -0.15, 1.25], "rpy_deg": [0, 0, 0]}],
+    "constraints": {"bending": {"max_deg": 120}, "accumulation": {"max_deg": 90}},
+    "planner": {"name": "RRTConnect", "seed": 0},
+}
+SCENE = yaml.safe_load((DEFAULT_CONFIG_DIR / "scene.yaml").read_text())
+
+
+def task_file(tmp, mutate=None, text=None, raw=None):
+    path = tmp / "task.yaml"
+    if raw is not None:
+        path.write_bytes(raw)
+    elif text is not None:
+        path.write_text(text)
+    else:
+        data = json.loads(json.dumps(TASK))
+        mutate(data)
+        path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def scene_file(tmp, mutate):
+    data = json.loads(json.dumps(SCENE))
+    for key in ("urdf", "srdf"):
+        data["robot"][key] = str((DEFAULT_CONFIG_DIR / data["robot"][key]).resolve())
+    mutate(data)
+    path = tmp / "scene.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def setv(*keys_and_value):
+    *keys, value = keys_and_value
+
+    def mutate(d):
+        for k in keys[:-1]:
+            d = d.setdefault(k, {}) if isinstance(k, str) else d[k]
+        d[keys[-1]] = value
+
+    return mutate
+
+
+def plan_task(mutate=None, text=None, raw=None):
+    return lambda tmp: ["plan", "--task", str(task_file(tmp, mutate, text, raw))]
+
+
+def plan_scene(mutate):
+    return lambda tmp: ["plan", "--goal", "1", "--scene", str(scene_file(tmp, mutate))]
+
+
+def plan_args(*args):
+    return lambda tmp: ["plan", *args]
+
+
+def check_plan(mutate=None, text=None, raw=None):
+    def build(tmp):
+        path = tmp / "in.json"
+        if raw is not None:
+            path.write_bytes(raw)
+        elif text is not None:
+            path.write_text(text)
+        else:
+            data = json.loads(json.dumps(PLAN))
+            mutate(data)
+            path.write_text(json.dumps(data))
+        return ["check", str(path)]
+
+    return build
+
+
+def waypoint0(d):
+    return d["segments"][0]["waypoints"][0]
+
+
+PLAN = {
+    "format_version": 2,
+    "task": {},
+    "mode": "proposed",
+    "seed": 0,
+    "status": "success",
+    "planning_time_s": 0.1,
+    "anchor": [0.45, 0.0, 1.93],
+    "thresholds": {"bending_deg": 120.0, "accumulation_deg": 90.0},
+    "segments": [
+        {
+            "kind": "grasp",
+            "arm": "left",
+            "holding": "left",
+            "tcp_T_tool": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+            "waypoints": [
+                {
+                    "q_left": [0.0] * 6,
+                    "q_right": [0.0] * 6,
+                    "tool_pose": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+                    "theta_deg": 0.0,
+                    "gamma_deg": 0.0,
+                }
+            ],
+        }
+    ],
+}
+
+CASES = {
+    # task files
+    "task: missing file": (lambda tmp: ["plan", "--task", str(tmp / "none.yaml")], "file not found"),
+    "task: a directory": (lambda tmp: ["plan", "--task", str(tmp)], "is a directory"),
+    "task: empty file": (plan_task(text=""), "expected a mapping"),
+    "task: not UTF-8": (plan_task(raw=b"name: \xff\xfe\n"), "not UTF-8 text"),
+    "task: malformed YAML": (plan_task(text="name: [unclosed\n"), "malformed YAML"),
+    "task: alias bomb": (plan_task(text="a: &a [1, 1]\nb: &b [*a, *a]\nc: [*b, *b]\n"), "YAML aliases"),
+    "task: larger than a task can be": (plan_task(text="name: t\n# " + "x" * 1_100_000 + "\n"), "larger than a YAML file can be"),
+    "task: unknown key": (plan_task(setv("colour", "red")), "unknown key"),
+    "task: unknown constraint key": (plan_task(setv("constraints", "bending", "colour", 1)), "unknown key"),
+    "task: no name": (plan_task(lambda d: d.pop("name")), "'name' is a required property"),
+    "task: empty goal list": (plan_task(setv("goals", [])), "goals: [] should be non-empty"),
+    "task: goals not a list": (plan_task(setv("goals", "east")), "goals: 'east' is not of type 'array'"),
+    "task: xyz of two numbers": (plan_task(setv("goals", 0, "xyz", [0.1, 0.2])), "goals.0.xyz"),
+    "task: xyz a string": (plan_task(setv("goals", 0, "xyz", "here")), "goals.0.xyz"),
+    "task: xyz 1000 km away": (plan_task(setv("goals", 0, "xyz", [1e6, 0, 1])), "greater than the maximum of 100"),
+    "task: xyz of 100000 numbers": (plan_task(setv("goals", 0, "xyz", [0.1] * 100_000)), "goals.0.xyz"),
+    "task: 1e308 in YAML": (plan_task(text=yaml.safe_dump(TASK).replace("0.3", "1e308", 1)), "greater than the maximum of 100"),
+    "task: rpy of 1e308 degrees": (plan_task(setv("goals", 0, "rpy_deg", [1e308, 0, 0])), "greater than the maximum of 360"),
+    "task: rpy and a quaternion": (plan_task(setv("goals", 0, "quat_wxyz", [1, 0, 0, 0])), "goals.0"),
+    "task: all-zero quaternion": (
+        plan_task(lambda d: d["goals"][0].update(quat_wxyz=[0, 0, 0, 0]) or d["goals"][0].pop("rpy_deg")),
+        "all-zero quaternion",
+    ),
+    "task: NaN": (plan_task(text=yaml.safe_dump(TASK).replace("max_deg: 120", "max_deg: .nan")), "not a finite number"),
+    "task: infinity": (plan_task(text=yaml.safe_dump(TASK).replace("max_deg: 90", "max_deg: .inf")), "not a finite number"),
+    "task: bending threshold 200": (
+        plan_task(setv("constraints", "bending", "max_deg", 200)),
+        "constraints.bending.max_deg: 200.0 is out of range",
+    ),
+    "task: bending threshold 0": (
+        plan_task(setv("constraints", "bending", "max_deg", 0)),
+        "constraints.bending.max_deg: 0.0 is out of range",
+    ),
+    "task: negative accumulation threshold": (
+        plan_task(setv("constraints", "accumulation", "max_deg", -5)),
+        "constraints.accumulation.max_deg",
+    ),
+    "task: region width 270": (
+        plan_task(setv("constraints", "accumulation", "region_half_width_deg", 270)),
+        "constraints.accumulation.region_half_width_deg",
+    ),
+    "task: pick arm middle": (plan_task(setv("pick_arm", "middle")), "pick_arm: 'middle' is not one of"),
+    "task: unknown planner": (plan_task(setv("planner", "name", "Warp")), "planner.name: unknown planner 'Warp'"),
+    "task: refused planner": (plan_task(setv("planner", "name", "PRM")), "planner.name: planner PRM: grows its roadmap"),
+    "task: unknown objective": (plan_task(setv("planner", "objective", "fast")), "planner.objective"),
+    "task: negative seed": (plan_task(setv("planner", "seed", -1)), "planner.seed"),
+    "task: seed of 2^64": (plan_task(setv("planner", "seed", 2**64)), "planner.seed"),
+    "task: zero time limit": (plan_task(setv("planner", "time_limit_s", 0)), "planner.time_limit_s"),
+    "task: zero edge budget": (plan_task(setv("planner", "motion_edge_budget", 0)), "planner.motion_edge_budget"),
+    "task: scene missing": (plan_task(setv("scene", "nowhere.yaml")), "scene: file not found"),
+    "task: 65 handovers": (plan_task(setv("handovers", [json.loads(json.dumps(TASK["start"])) for _ in range(65)])), "handovers"),
+    "task: goal inside the table": (plan_task(setv("goals", 0, "xyz", [0.3, -0.15, 1.05])), "goal1: the tool there collides with the cell"),
+    "task: goal out of reach": (plan_task(setv("goals", 0, "xyz", [1.2, 0.0, 1.3])), "goal1: the right arm has no collision-free grasp"),
+    "task: goal over-bent": (plan_task(setv("goals", 0, "rpy_deg", [180, 0, 0])), "goal1: the cable bends"),
+    "task: start over-bent": (plan_task(setv("start", "rpy_deg", [180, 0, 0])), "start: the cable bends"),
+    "task: start inside the table": (plan_task(setv("start", "xyz", [0.3, 0.15, 1.05])), "start: the tool there collides with the cell"),
+    # scene files
+    "scene: missing": (lambda tmp: ["scene", "--scene", str(tmp / "none.yaml")], "file not found"),
+    "scene: unknown key": (plan_scene(setv("table", "colour", "oak")), "table: unknown key"),
+    "scene: table x reversed": (plan_scene(setv("table", "x_m", [0.85, 0.05])), "table.x_m: the first value must be below"),
+    "scene: min extension over max": (plan_scene(setv("balancer", "min_extension_m", 2.0)), "balancer.min_extension_m: must be below"),
+    "scene: exempt over min extension": (plan_scene(setv("cable", "exempt_m", 0.5)), "cable.exempt_m: must be below"),
+    "scene: min extension just over exempt": (plan_scene(setv("balancer", "min_extension_m", 0.0300001)), "too close to cable.exempt_m"),
+    "scene: anchor 1000 km away": (plan_scene(setv("balancer", "anchor_m", [1e6, 0.0, 1.9])), "balancer.anchor_m: more than 10 m"),
+    "scene: home outside the limits": (
+        plan_scene(setv("robot", "home_deg", "left", [90, -146, -140, -7, -130, -123])),
+        "robot.home_deg.left",
+    ),
+    "scene: negative tension": (plan_scene(setv("balancer", "tension_n", -1)), "balancer.tension_n"),
+    "scene: urdf missing": (plan_scene(setv("robot", "urdf", "/nowhere/robot.urdf")), "robot.urdf: file not found"),
+    # command-line arguments
+    "cli: unknown goal": (plan_args("--goal", "9"), "unknown goal 9"),
+    "cli: goal not a number": (plan_args("--goal", "x"), "is not a goal number"),
+    "cli: --goal with --task": (
+        lambda tmp: ["plan", "--goal", "3", "--task", str(task_file(tmp, lambda d: None))],
+        "not allowed with argument",
+    ),
+    "cli: zero time limit": (plan_args("--time-limit", "0"), "--time-limit: 0.0 is out of range"),
+    "cli: negative seed": (plan_args("--seed", "-1"), "--seed: -1 is out of range"),
+    "cli: seed of 2^32": (plan_args("--seed", str(2**32)), "--seed: 4294967296 is out of range"),
+    "cli: seed not a number": (plan_args("--seed", "one"), "invalid int value: 'one'"),
+    "cli: empty --out": (plan_args("--out", ""), "--out: an empty path"),
+    "cli: --out a directory": (lambda tmp: ["plan", "--out", str(tmp)], "is a directory, not a file"),
+    "cli: --out where nothing can be written": (plan_args("--out", "/proc/tetherplan/plan.json"), "--out: cannot write in /proc"),
+    "cli: --html a directory": (lambda tmp: ["plan", "--html", str(tmp)], "--html:"),
+    "cli: --plots a file": (lambda tmp: ["plan", "--plots", str(task_file(tmp, lambda d: None))], "--plots:"),
+    "cli: --bent-fraction 5": (plan_args("--bent-fraction", "5"), "--bent-fraction: 5.0 is out of range"),
+    "cli: unknown planner": (plan_args("--planner", "Warp"), "unknown planner 'Warp'"),
+    "cli: unknown objective": (plan_args("--objective", "fast"), "invalid choice: 'fast'"),
+    "cli: unknown command": (lambda tmp: ["fly"], "invalid choice: 'fly'"),
+    "cli: bench with unknown mode": (lambda tmp: ["bench", "--modes", "fast"], "--modes: unknown mode 'fast'"),
+    "cli: bench with refused planner": (lambda tmp: ["bench", "--planners", "PRM"], "--planners: planner PRM"),
+    # plan files
+    "plan: missing": (lambda tmp: ["check", str(tmp / "none.json")], "file not found"),
+    "plan: a directory": (lambda tmp: ["check", str(tmp)], "is a directory"),
+    "plan: not JSON": (check_plan(text="{not json"), "not a JSON plan file"),
+    "plan: not UTF-8": (check_plan(raw=b'{"a": "\xff"}'), "not UTF-8 text"),
+    "plan: a JSON list": (check_plan(text="[1, 2]"), "expected an object"),
+    "plan: format 9": (check_plan(setv("format_version", 9)), "format_version: 9 is not one of [1, 2]"),
+    "plan: no segments": (check_plan(lambda d: d.pop("segments")), "'segments' is a required property"),
+    "plan: five joints": (check_plan(lambda d: waypoint0(d).update(q_left=[0.0] * 5)), "q_left"),
+    "plan: held without a grasp": (check_plan(lambda d: d["segments"][0].update(tcp_T_tool=None)), "tcp_T_tool"),
+    "plan: Γ disagrees with its accumulators": (
+        check_plan(lambda d: waypoint0(d).update(a_theta_deg=5.0)),
+        "gamma_deg disagrees with a_theta_deg",
+    ),
+    "plan: unknown status": (check_plan(setv("status", "great")), "status: 'great' is not one of"),
+    "show: nothing to do": (lambda tmp: ["show", str(tmp / "p.json")], "show: nothing to do"),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, case):
+    build, message = CASES[case]
+    argv = build(tmp_path)
+    out = tmp_path / "out.json"
+    if argv[0] == "plan" and "--out" not in argv:
+        argv += ["--out", str(out)]
+    before = set(os.listdir(tmp_path))
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2, err
+    assert len(err) == 1 and err[0].startswith("tetherplan: error: "), err
+    assert message in err[0], err[0]
+    assert len(err[0]) < 600
+    assert set(os.listdir(tmp_path)) == before, "an output file was written"
+
+
+def test_the_suite_covers_every_category():
+    kinds = {case.split(":")[0] for case in CASES}
+    assert kinds == {"task", "scene", "cli", "plan", "show"} and len(CASES) >= 60
+
+
+def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch):
+    import numpy as np
+
+    from tetherplan.io.files import cached_arrays
+
+    blocker = tmp_path / "cache-is-a-file"
+    blocker.write_text("")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocker))
+    with pytest.warns(UserWarning, match="cache not written"):
+        data = cached_arrays("grasps", "k", lambda: {"x": np.arange(3)})
+    np.testing.assert_array_equal(data["x"], np.arange(3))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "c"))
+    cached_arrays("nodes", "k", lambda: {"x": np.arange(3)})
+    (tmp_path / "c" / "tetherplan" / "nodes" / "k.npz").write_bytes(b"")
+    with pytest.warns(UserWarning, match="corrupt cache entry"):
+        again = cached_arrays("nodes", "k", lambda: {"x": np.arange(4)})
+    assert len(again["x"]) == 4
