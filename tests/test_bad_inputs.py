@@ -123,6 +123,7 @@ CASES = {
     "task: malformed YAML": (plan_task(text="name: [unclosed\n"), "malformed YAML"),
     "task: alias bomb": (plan_task(text="a: &a [1, 1]\nb: &b [*a, *a]\nc: [*b, *b]\n"), "YAML aliases"),
     "task: larger than a task can be": (plan_task(text="name: t\n# " + "x" * 1_100_000 + "\n"), "larger than a YAML file can be"),
+    "task: nested 100000 deep": (plan_task(text="name: " + "[" * 100_000 + "]" * 100_000 + "\n"), "nested too deeply"),
     "task: unknown key": (plan_task(setv("colour", "red")), "unknown key"),
     "task: unknown constraint key": (plan_task(setv("constraints", "bending", "colour", 1)), "unknown key"),
     "task: no name": (plan_task(lambda d: d.pop("name")), "'name' is a required property"),
@@ -269,3 +270,41 @@ def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch)
     with pytest.warns(UserWarning, match="corrupt cache entry"):
         again = cached_arrays("nodes", "k", lambda: {"x": np.arange(4)})
     assert len(again["x"]) == 4
+
+
+def test_a_killed_writer_leaves_nothing_behind_the_next_write(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    from tetherplan.io.files import write_atomic
+
+    target = tmp_path / "plan.json"
+    # A writer that creates its temporary file, then is killed before the rename.
+    code = (
+        "import os, tempfile, time, sys; "
+        f"fd, _ = tempfile.mkstemp(prefix='.plan.json.' + str(os.getpid()) + '.', suffix='.tmp', dir={str(tmp_path)!r}); "
+        "print('ready', flush=True); time.sleep(60)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert len(list(tmp_path.glob(".plan.json.*.tmp"))) == 1
+    write_atomic(target, "{}")
+    assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
+
+
+def test_time_limit_is_honoured_with_many_handover_poses(tmp_path, capsys):
+    rng = __import__("numpy").random.default_rng(0)
+    data = json.loads(json.dumps(TASK))
+    data["handovers"] = [
+        {"xyz": [float(0.30 + 0.1 * rng.random()), float(-0.1 + 0.2 * rng.random()), 1.35], "rpy_deg": [0, 0, float(360 * rng.random())]}
+        for _ in range(30)
+    ]
+    path = tmp_path / "many.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "p.json"
+    main(["plan", "--task", str(path), "--time-limit", "2", "--out", str(out)])
+    plan = json.loads(out.read_text())
+    assert plan["planning_time_s"] <= 2.2

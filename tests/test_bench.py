@@ -73,6 +73,8 @@ def test_bench_run_writes_results_and_a_planner_arena_database(tmp_path):
     assert proposed["mean_torque_left_nm"] > 0 and len(proposed["figure9"]["left"]) == proposed["segments"]
     assert proposed["mean_cable_torque_left_nm"] > 0
     assert proposed["held_straight"] + proposed["held_carried"] + proposed["held_revalidated"] >= 2
+    unconstrained = next(r for r in rows if r["mode"] == "unconstrained")
+    assert unconstrained["held_straight"] + unconstrained["held_searched"] >= 2 and unconstrained["held_revalidated"] == 0
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     assert header[:5] == ["benchmark", "planner", "mode", "seed", "status"]
     log = out / "ompl" / "benchmark_1.log"

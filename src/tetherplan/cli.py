@@ -232,7 +232,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             print(f"wrote {Path(args.plots) / name}")
     if args.report:
         command = "tetherplan bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "tetherplan bench"
-        report.update_marked(Path(args.report), report.markdown_report(rows, meta, command), "bench")
+        if len(planners) > 1:  # a planner comparison has a section of its own
+            report.update_marked(Path(args.report), report.planner_markdown(rows, meta, command), "planners")
+        else:
+            report.update_marked(Path(args.report), report.markdown_report(rows, meta, command), "bench")
         print(f"updated {args.report}")
     return 0
 

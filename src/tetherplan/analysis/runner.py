@@ -39,7 +39,7 @@ FIELDS = (
     "mean_torque_left_nm", "mean_torque_right_nm", "max_torque_left_nm", "max_torque_right_nm",
     "mean_cable_torque_left_nm", "mean_cable_torque_right_nm", "objective",
     "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
-    "held_straight", "held_carried", "held_revalidated", "check_findings", "peak_rss_mb",
+    "held_straight", "held_carried", "held_revalidated", "held_searched", "check_findings", "peak_rss_mb",
 )  # fmt: skip
 
 _cell = None
@@ -93,13 +93,13 @@ def run_one(job: tuple) -> dict:
 
 
 def held_searches(plan: Plan) -> dict[str, int]:
-    """How the plan's held-tool transfers were found: straight, carrying Γ, or relaxed + re-validated."""
-    from ..motion.search import CARRIED, REVALIDATED, STRAIGHT
+    """How the plan's held-tool transfers were found: straight, carrying Γ, relaxed + re-validated,
+    or searched with nothing to carry (the unconstrained planner)."""
+    from ..motion.search import CARRIED, REVALIDATED, SEARCH, STRAIGHT
 
     searches = [s.path.stats.get("search") for s in plan.segments if s.kind == "transfer"]
-    return {
-        f"held_{name}": searches.count(kind) for name, kind in (("straight", STRAIGHT), ("carried", CARRIED), ("revalidated", REVALIDATED))
-    }
+    kinds = (("straight", STRAIGHT), ("carried", CARRIED), ("revalidated", REVALIDATED), ("searched", SEARCH))
+    return {f"held_{name}": searches.count(kind) for name, kind in kinds}
 
 
 def parse_planners(text: str | None) -> list[str]:

@@ -94,6 +94,8 @@ def read_yaml(path: Path | str) -> dict:
     text = read_text(path, "YAML file")
     try:
         data = yaml.load(text, Loader=_Loader)
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply to be a YAML file of this project") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""

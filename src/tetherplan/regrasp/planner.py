@@ -9,6 +9,7 @@ again, until the task's time limit.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections import Counter
 
@@ -99,11 +100,15 @@ class Planner:
                 raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
 
     # -- one leg -------------------------------------------------------------------------
-    def _leg_graph(self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> tuple[RegraspGraph, list[KeyPose]]:
+    def _leg_graph(
+        self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, deadline: float = math.inf
+    ) -> tuple[RegraspGraph, list[KeyPose]]:
         handovers = [p for p in self.key_poses() if p.kind == "handover"]
         poses = [start, *handovers, goal]
         nodes = {}
         for p, pose in enumerate(poses):
+            if time.perf_counter() > deadline:  # many handover poses take a while to compute
+                raise PlanningTimeout("task time limit reached while computing key-pose nodes")
             for arm in ARMS:
                 found = self.nodes_at(pose, arm)
                 nodes[(arm, p)] = {g: dataclasses.replace(n, pose=p) for g, n in found.items()}
@@ -128,7 +133,7 @@ class Planner:
 
     def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> list[str]:
         """The key poses of the leg's chain, its motions appended to ``builder``."""
-        graph, poses = self._leg_graph(start, goal, pick_arm, seed)
+        graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
         while True:
             if time.perf_counter() > builder.settings.deadline:
                 raise PlanningTimeout("task time limit reached")

@@ -54,7 +54,7 @@ def plot_cable(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dic
 
 
 def plot_torque(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dict:
-    """Figure 9: mean cable torque per action (segment) on each wrist."""
+    """Figure 9: mean wrist load (cable tension and tool weight) per action (segment) on each wrist."""
     fig = Figure(figsize=(9, 5.5))
     axes = fig.subplots(2, 1, sharex=True)
     series = {}
@@ -66,11 +66,11 @@ def plot_torque(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> di
             ax.plot(x, y, marker="o", ms=3, label=f"{label}")
             series[f"{arm} {label}"] = (x, y)
     for ax, arm in zip(axes, ARM_ORDER):
-        ax.set_ylabel(f"{arm} wrist τ [N·m]")
+        ax.set_ylabel(f"{arm} wrist |τ| [N·m]")
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("action (segment index)")
-    axes[0].set_title("cable torque per action (cf. the paper's Figure 9)")
+    axes[0].set_title("wrist load per action, cable tension + tool weight (cf. the paper's Figure 9)")
     _save(fig, path)
     return series
 
@@ -112,7 +112,7 @@ def plot_table1(rows: list[dict], path: Path) -> dict:
 
 
 def plot_table2(rows: list[dict], path: Path) -> dict:
-    """Mean cable torque on each wrist per benchmark and mode."""
+    """Mean wrist load (cable tension and tool weight) on each wrist per benchmark and mode."""
     benches, modes, groups = _by_bench(rows, lambda r: r)
     fig = Figure(figsize=(11, 4))
     axes = fig.subplots(1, 2, sharey=True)
@@ -127,6 +127,6 @@ def plot_table2(rows: list[dict], path: Path) -> dict:
         ax.set_xlabel("benchmark")
         ax.grid(alpha=0.3, axis="y")
         ax.legend(fontsize=8)
-    axes[0].set_ylabel("mean cable torque [N·m]")
+    axes[0].set_ylabel("mean wrist load [N·m]")
     _save(fig, path)
     return series
