@@ -308,3 +308,19 @@ def test_time_limit_is_honoured_with_many_handover_poses(tmp_path, capsys):
     main(["plan", "--task", str(path), "--time-limit", "2", "--out", str(out)])
     plan = json.loads(out.read_text())
     assert plan["planning_time_s"] <= 2.2
+
+
+def test_a_grasp_cache_holding_a_singular_grasp_is_rebuilt(cell, tmp_path, monkeypatch):
+    import numpy as np
+
+    from tetherplan.regrasp import grasps as G
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    first = G.load_grasps(cell)
+    (entry,) = (tmp_path / "tetherplan" / "grasps").glob("*.npz")
+    T = np.array([g.tcp_T_tool for g in first])
+    T[3] = 0.0  # a valid npz whose grasp 3 is singular
+    np.savez(entry, tcp_T_tool=T, width=np.array([g.width for g in first]))
+    with pytest.warns(UserWarning, match="corrupt cache entry"):
+        again = G.load_grasps(cell)
+    np.testing.assert_allclose(again[3].tcp_T_tool, first[3].tcp_T_tool)

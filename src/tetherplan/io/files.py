@@ -78,20 +78,25 @@ def digest(*parts: bytes | str) -> str:
     return h.hexdigest()[:24]
 
 
-def cached_arrays(kind: str, key: str, compute: Callable[[], dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+def cached_arrays(
+    kind: str, key: str, compute: Callable[[], dict[str, np.ndarray]], valid: Callable[[dict[str, np.ndarray]], bool] | None = None
+) -> dict[str, np.ndarray]:
     """The arrays stored under ``cache_dir()/kind/key.npz``, computed and stored when absent.
 
-    A corrupt entry is rebuilt (with a warning); an unwritable cache only costs the
-    recomputation next time (with a warning).  ``key`` must cover everything the arrays
-    depend on, so a stale entry is never read.
+    A corrupt entry — unreadable, or refused by ``valid`` — is rebuilt (with a warning); an
+    unwritable cache only costs the recomputation next time (with a warning).  ``key`` must
+    cover everything the arrays depend on, so a stale entry is never read.
     """
     path = cache_dir() / kind / f"{key}.npz"
     if path.is_file():
         try:
             with np.load(path, allow_pickle=False) as data:
-                return {name: data[name] for name in data.files}
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
-            warnings.warn(f"{path}: corrupt cache entry, rebuilding it", stacklevel=2)
+                arrays = {name: data[name] for name in data.files}
+            if valid is None or valid(arrays):
+                return arrays
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
+            pass
+        warnings.warn(f"{path}: corrupt cache entry, rebuilding it", stacklevel=2)
     arrays = compute()
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)

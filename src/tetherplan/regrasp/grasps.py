@@ -152,5 +152,14 @@ def load_grasps(cell: WorkCell, samples: int = 400, seed: int = 0) -> list[Grasp
         grasps = sample_grasps(trimesh.load(mesh_path, force="mesh"), shape, samples, seed)
         return {"tcp_T_tool": np.array([g.tcp_T_tool for g in grasps]).reshape(-1, 4, 4), "width": np.array([g.width for g in grasps])}
 
-    data = cached_arrays("grasps", key, compute)
+    data = cached_arrays("grasps", key, compute, _valid_grasps)
     return [Grasp(T, float(w)) for T, w in zip(data["tcp_T_tool"], data["width"])]
+
+
+def _valid_grasps(data: dict[str, np.ndarray]) -> bool:
+    """Rigid transforms and positive widths, one per grasp (a damaged file can hold anything)."""
+    T, w = data.get("tcp_T_tool"), data.get("width")
+    if T is None or w is None or T.ndim != 3 or T.shape[1:] != (4, 4) or len(T) != len(w) or not np.all(np.isfinite(T)):
+        return False
+    R = T[:, :3, :3]
+    return bool(np.allclose(R @ R.transpose(0, 2, 1), np.eye(3), atol=1e-6) and np.allclose(T[:, 3], [0, 0, 0, 1]) and np.all(w > 0))

@@ -76,8 +76,13 @@ def cached_arm_nodes(cell: WorkCell, grasps: list[Grasp], pose: KeyPose, arm: st
             "q_pre": np.array([nodes[g].q_pre for g in ids]).reshape(-1, 6),
         }
 
-    data = cached_arrays("nodes", key, compute)
+    data = cached_arrays("nodes", key, compute, _valid_nodes)
     return {int(g): Node(arm, int(g), 0, q, pre) for g, q, pre in zip(data["grasp"], data["q"], data["q_pre"])}
+
+
+def _valid_nodes(data: dict[str, np.ndarray]) -> bool:
+    g, q, pre = data.get("grasp"), data.get("q"), data.get("q_pre")
+    return g is not None and q is not None and pre is not None and q.shape == pre.shape == (len(g), 6) and bool(np.all(np.isfinite(q)))
 
 
 def arm_nodes(cell: WorkCell, grasps: list[Grasp], pose_index: int, pose: KeyPose, arm: str, cable: bool = True) -> dict[int, Node]:
