@@ -51,8 +51,7 @@ class ArmSpace:
         self.space = space
 
     def joints(self, state: ob.State) -> np.ndarray:
-        j = state[0] if self.metadata else state
-        return np.array([j[k] for k in range(6)])
+        return np.array((state[0] if self.metadata else state)[:6])
 
     def meta(self, state: ob.State) -> Accumulators:
         if not self.metadata:
