@@ -62,6 +62,10 @@ def stored_gamma(data):
     w["gamma_deg"], w["a_theta_deg"] = 500.0, 500.0
 
 
+def move_anchor(data):
+    data["anchor"][2] += 0.5
+
+
 def swap_grasp(data):
     held = [s for s in data["segments"] if s["holding"] and s["kind"] == "transfer"]
     other = next(s for s in data["segments"] if s["holding"] and not np.allclose(s["tcp_T_tool"], held[0]["tcp_T_tool"]))
@@ -77,6 +81,7 @@ TAMPERED = {
     "stored θ of 500": (stored_theta, "stored theta_deg 500"),
     "stored Γ of 500": (stored_gamma, "stored gamma_deg 500"),
     "grasp swapped while held": (swap_grasp, "stored tool pose"),
+    "anchor moved": (move_anchor, "anchor: the file says"),
 }
 
 
@@ -90,7 +95,7 @@ def test_tampered_plan_fails_check_with_its_place(tmp_path, plan_file, case):
     result = check(path)
     assert result.returncode == 1, result.stdout + result.stderr
     assert message in result.stdout and "Traceback" not in result.stderr
-    assert "segment" in result.stdout or "thresholds" in result.stdout
+    assert "segment" in result.stdout or "thresholds" in result.stdout or "anchor" in result.stdout
 
 
 def test_untampered_plan_passes(plan_file):

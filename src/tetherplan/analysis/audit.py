@@ -129,6 +129,10 @@ def expected_thresholds(plan: Plan) -> dict:
 def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
     """Every way the plan disagrees with its recomputation or with the rules a plan must keep."""
     out = _threshold_findings(plan)
+    if np.abs(np.asarray(plan.anchor, dtype=float) - cell.anchor).max() > POSE_TOL_M:
+        out.append(
+            f"anchor: the file says {np.round(plan.anchor, 4).tolist()}, the scene's balancer is at {np.round(cell.anchor, 4).tolist()}"
+        )
     previous: Segment | None = None
     for k, (seg, st) in enumerate(zip(plan.segments, states)):
         where = f"segment {k} ({seg.kind}, {seg.arm})"
