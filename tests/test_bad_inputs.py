@@ -20,17 +20,21 @@ TASK = {
 SCENE = yaml.safe_load((DEFAULT_CONFIG_DIR / "scene.yaml").read_text())
 
 
-def task_file(tmp, mutate=None, text=None, raw=None):
-    path = tmp / "task.yaml"
+def input_file(path, base, dump, mutate=None, text=None, raw=None):
+    """Write raw bytes, a text, or a mutated copy of ``base`` serialised with ``dump``."""
     if raw is not None:
         path.write_bytes(raw)
     elif text is not None:
         path.write_text(text)
     else:
-        data = json.loads(json.dumps(TASK))
+        data = json.loads(json.dumps(base))
         mutate(data)
-        path.write_text(yaml.safe_dump(data))
+        path.write_text(dump(data))
     return path
+
+
+def task_file(tmp, mutate=None, text=None, raw=None):
+    return input_file(tmp / "task.yaml", TASK, yaml.safe_dump, mutate, text, raw)
 
 
 def scene_file(tmp, mutate):
@@ -68,16 +72,7 @@ def plan_args(*args):
 
 def check_plan(mutate=None, text=None, raw=None):
     def build(tmp):
-        path = tmp / "in.json"
-        if raw is not None:
-            path.write_bytes(raw)
-        elif text is not None:
-            path.write_text(text)
-        else:
-            data = json.loads(json.dumps(PLAN))
-            mutate(data)
-            path.write_text(json.dumps(data))
-        return ["check", str(path)]
+        return ["check", str(input_file(tmp / "in.json", PLAN, json.dumps, mutate, text, raw))]
 
     return build
 

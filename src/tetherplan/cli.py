@@ -248,13 +248,19 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def _output_file(name: str, value: str | None) -> Path | None:
-    """An output file argument, refused before any work when it cannot be written."""
+def _output_path(name: str, value: str | None) -> Path | None:
     if value is None:
         return None
-    path = Path(value)
     if not value.strip():
         raise ConfigError(f"{name}: an empty path")
+    return Path(value)
+
+
+def _output_file(name: str, value: str | None) -> Path | None:
+    """An output file argument, refused before any work when it cannot be written."""
+    path = _output_path(name, value)
+    if path is None:
+        return None
     if path.is_dir():
         raise ConfigError(f"{name}: {path} is a directory, not a file")
     parent = next((p for p in (path.parent, *path.parent.parents) if p.exists()), Path("."))
@@ -269,12 +275,8 @@ def _output_file(name: str, value: str | None) -> Path | None:
 
 
 def _output_dir(name: str, value: str | None) -> Path | None:
-    if value is None:
-        return None
-    path = Path(value)
-    if not value.strip():
-        raise ConfigError(f"{name}: an empty path")
-    if path.exists() and not path.is_dir():
+    path = _output_path(name, value)
+    if path is not None and path.exists() and not path.is_dir():
         raise ConfigError(f"{name}: {path} is a file, not a directory")
     return path
 
