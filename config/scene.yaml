@@ -14,6 +14,14 @@ robot:
     right: [155, -34, 140, -173, 130, -57]
 gripper:
   stroke_m: 0.085                      # Robotiq 85: jaw opening 0-85 mm
+  close_s: 0.5                         # a grasp: the arm waits this long, still
+  open_s: 0.5                          # a release
+motion:                                # what a trajectory may ask of each joint (both arms)
+  velocity_deg_s: [180, 180, 180, 360, 360, 360]    # UR3 datasheet: base, shoulder, elbow; wrists
+  acceleration_deg_s2: [80.214, 80.214, 80.214, 80.214, 80.214, 80.214]   # 1.4 rad/s², URScript movej's default
+  jerk_deg_s3: null                    # a list of six adds a jerk-limited (Ruckig) pass; not scaled
+  speed_scale: 0.5                     # applied to the velocity and acceleration limits
+  controller_period_s: 0.008           # the UR's 125 Hz: one trajectory sample per period
 table:
   top_z_m: 1.03
   x_m: [0.05, 0.85]

@@ -81,6 +81,43 @@ def waypoint0(d):
     return d["segments"][0]["waypoints"][0]
 
 
+def timed(mutate=None):
+    """A format 3 plan (its one segment timed by one sample), then ``mutate``."""
+
+    def build(d):
+        d.update(format_version=3, joint_names=[f"j{k}" for k in range(12)], duration_s=0.0, limits=LIMITS)
+        samples = {"t": [0.0], "q": [[0.0] * 12], "qd": [[0.0] * 12], "qdd": [[0.0] * 12]}
+        cable = {"theta_deg": [0.0], "a_theta_deg": [0.0], "a_phi_deg": [0.0]}
+        d["segments"][0]["trajectory"] = {"start_s": 0.0, "duration_s": 0.0, **samples, **cable}
+        if mutate:
+            mutate(d)
+
+    return build
+
+
+def export(fmt="csv", *extra, mutate=None):
+    def build(tmp):
+        plan = input_file(tmp / "in.json", PLAN, json.dumps, mutate or (lambda d: None))
+        return ["export", str(plan), "--format", fmt, "--out", str(tmp / "out.txt"), *extra]
+
+    return build
+
+
+def trajectory0(d):
+    return d["segments"][0]["trajectory"]
+
+
+LIMITS = {
+    "velocity_rad_s": [1.0] * 6,
+    "acceleration_rad_s2": [1.0] * 6,
+    "jerk_rad_s3": None,
+    "speed_scale": 0.5,
+    "controller_period_s": 0.008,
+    "gripper_close_s": 0.5,
+    "gripper_open_s": 0.5,
+}
+
+
 PLAN = {
     "format_version": 2,
     "task": {},
@@ -182,6 +219,13 @@ CASES = {
     ),
     "scene: negative tension": (plan_scene(setv("balancer", "tension_n", -1)), "balancer.tension_n"),
     "scene: urdf missing": (plan_scene(setv("robot", "urdf", "/nowhere/robot.urdf")), "robot.urdf: file not found"),
+    "scene: speed scale over 1": (plan_scene(setv("motion", "speed_scale", 1.5)), "motion.speed_scale"),
+    "scene: zero joint speed": (plan_scene(setv("motion", "velocity_deg_s", [0, 180, 180, 360, 360, 360])), "motion.velocity_deg_s.0"),
+    "scene: five accelerations": (plan_scene(setv("motion", "acceleration_deg_s2", [80.0] * 5)), "motion.acceleration_deg_s2"),
+    "scene: jerk of five joints": (plan_scene(setv("motion", "jerk_deg_s3", [600.0] * 5)), "motion.jerk_deg_s3"),
+    "scene: controller period 0": (plan_scene(setv("motion", "controller_period_s", 0)), "motion.controller_period_s"),
+    "scene: unknown motion key": (plan_scene(setv("motion", "jerk_limit", 5)), "motion: unknown key"),
+    "scene: gripper closes for 20 s": (plan_scene(setv("gripper", "close_s", 20)), "gripper.close_s"),
     # command-line arguments
     "cli: unknown goal": (plan_args("--goal", "9"), "unknown goal 9"),
     "cli: goal not a number": (plan_args("--goal", "x"), "is not a goal number"),
@@ -210,7 +254,7 @@ CASES = {
     "plan: not JSON": (check_plan(text="{not json"), "not a JSON plan file"),
     "plan: not UTF-8": (check_plan(raw=b'{"a": "\xff"}'), "not UTF-8 text"),
     "plan: a JSON list": (check_plan(text="[1, 2]"), "expected an object"),
-    "plan: format 9": (check_plan(setv("format_version", 9)), "format_version: 9 is not one of [1, 2]"),
+    "plan: format 9": (check_plan(setv("format_version", 9)), "format_version: 9 is not one of [1, 2, 3]"),
     "plan: no segments": (check_plan(lambda d: d.pop("segments")), "'segments' is a required property"),
     "plan: five joints": (check_plan(lambda d: waypoint0(d).update(q_left=[0.0] * 5)), "q_left"),
     "plan: held without a grasp": (check_plan(lambda d: d["segments"][0].update(tcp_T_tool=None)), "tcp_T_tool"),
@@ -219,7 +263,33 @@ CASES = {
         "gamma_deg disagrees with a_theta_deg",
     ),
     "plan: unknown status": (check_plan(setv("status", "great")), "status: 'great' is not one of"),
+    "plan: format 3 without a trajectory": (check_plan(setv("format_version", 3)), "segments.0: a format 3 plan holds a trajectory"),
+    "plan: format 3 without limits": (check_plan(timed(lambda d: d.pop("limits"))), "limits: a format 3 plan must have it"),
+    "plan: 11 joints in a sample": (check_plan(timed(lambda d: trajectory0(d).update(q=[[0.0] * 11]))), "trajectory.q: expected N x 12"),
+    "plan: a sample that is not a number": (
+        check_plan(timed(lambda d: trajectory0(d).update(t=["soon"]))),
+        "trajectory.t: not an array of numbers",
+    ),
+    "plan: an infinite velocity": (
+        check_plan(timed(lambda d: trajectory0(d).update(qd=[[float("inf")] * 12]))),
+        "trajectory.qd: holds a number that is not finite",
+    ),
+    "plan: sample arrays of two lengths": (
+        check_plan(timed(lambda d: trajectory0(d).update(t=[0.0, 0.008]))),
+        "the sample arrays differ in length",
+    ),
+    "plan: negative speed scale": (check_plan(timed(lambda d: d["limits"].update(speed_scale=-1))), "limits"),
     "show: nothing to do": (lambda tmp: ["show", str(tmp / "p.json")], "show: nothing to do"),
+    # exports
+    "export: an untimed plan": (export(), "the plan has no trajectory (format 2)"),
+    "export: a plan file that is missing": (
+        lambda tmp: ["export", str(tmp / "none.json"), "--format", "csv", "--out", "x.csv"],
+        "file not found",
+    ),
+    "export: unknown format": (export("excel"), "invalid choice: 'excel'"),
+    "export: --arm with a CSV": (export("csv", "--arm", "left"), "--arm: a CSV holds both arms"),
+    "export: --out a directory": (lambda tmp: ["export", str(tmp), "--format", "csv", "--out", str(tmp)], "--out:"),
+    "export: a plan without segments": (export(mutate=lambda d: d.update(segments=[], status="no_solution")), "no_solution"),
 }
 
 
@@ -245,7 +315,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, case):
 
 def test_the_suite_covers_every_category():
     kinds = {case.split(":")[0] for case in CASES}
-    assert kinds == {"task", "scene", "cli", "plan", "show"} and len(CASES) >= 60
+    assert kinds == {"task", "scene", "cli", "plan", "show", "export"} and len(CASES) >= 60
 
 
 def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch):

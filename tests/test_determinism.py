@@ -23,6 +23,6 @@ def test_same_plan_under_load_and_different_hash_seeds(tmp_path):
     texts = []
     for _, out in runs:
         data = json.loads(out.read_text())
-        data.pop("planning_time_s")
+        data.pop("planning_time_s"), data.pop("timing")  # wall-clock seconds
         texts.append(json.dumps(data, sort_keys=True))
     assert texts[0] == texts[1] == texts[2]

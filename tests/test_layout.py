@@ -1,4 +1,4 @@
-"""The package's layering: data flows config → scene → cable → motion → regrasp → plan → analysis → viz."""
+"""The package's layering: data flows config → scene → cable → motion → trajectory → regrasp → plan → analysis → viz."""
 
 import ast
 import subprocess
@@ -20,12 +20,15 @@ STAGES = {
     "cable": 2,
     "io.task_file": 2,
     "motion": 3,
+    "trajectory.timed": 3,
     "io.plan_file": 3,
-    "regrasp": 4,
-    "analysis": 5,
-    "viz": 6,
-    "cli": 7,
-    "__init__": 8,
+    "trajectory": 4,
+    "regrasp": 5,
+    "io.export": 5,
+    "analysis": 6,
+    "viz": 7,
+    "cli": 8,
+    "__init__": 9,
 }
 
 
@@ -54,7 +57,7 @@ def imported(name: str, path: Path):
 
 @pytest.mark.parametrize("name,path", list(modules()), ids=lambda x: str(x))
 def test_no_module_imports_from_a_later_stage(name, path):
-    if name.endswith("__init__") or name in ("scene", "cable", "motion", "regrasp", "io", "analysis", "viz"):
+    if name.endswith("__init__") or name in ("scene", "cable", "motion", "trajectory", "regrasp", "io", "analysis", "viz"):
         return
     for target, line in imported(name, path):
         assert stage(target) <= stage(name), f"{path.name}:{line} imports {target} (stage {stage(target)} > {stage(name)})"

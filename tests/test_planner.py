@@ -68,7 +68,8 @@ def test_plan_file_round_trip(tmp_path, plan3):
 def test_same_seed_same_plan(cell, plan3):
     again = plan_task(task_for_goals([3]), "proposed", seed=0, cell=cell)
     a, b = again.to_json(), plan3.to_json()
-    a.pop("planning_time_s"), b.pop("planning_time_s")
+    for data in (a, b):
+        data.pop("planning_time_s"), data.pop("timing")  # wall-clock seconds
     assert a == b
 
 

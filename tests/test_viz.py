@@ -9,7 +9,7 @@ from PIL import Image
 
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.regrasp.planner import plan_task
-from tetherplan.viz.animation import BLUE, RED, YELLOW, animate, cable_colour, frame_indices
+from tetherplan.viz.animation import BLUE, RED, YELLOW, animate, cable_colour, frame_indices, timed_frames
 from tetherplan.viz.plots import plot_plans, plot_table1, plot_table2
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -40,8 +40,18 @@ def test_frames_cover_every_waypoint_or_a_documented_subsample(plans):
     assert len(sub) <= plan.waypoints() // k + len(plan.segments) + 1
 
 
-def test_html_is_self_contained(animation, plans):
-    assert animation.frames == len(frame_indices(plans[0][1], 150))
+def test_a_timed_plan_plays_on_its_own_clock(cell, plans):
+    plan = plans[0][1]
+    frames, step = timed_frames(cell, plan, max_frames=150)
+    times = np.array([f.t for f in frames])
+    assert len(frames) <= 150 and np.allclose(np.diff(times), step)  # evenly spaced in plan time
+    assert times[-1] > plan.duration_s - step
+    fast = animate(cell, plan, max_frames=20, speed=4.0)
+    assert fast.duration_s == pytest.approx(fast.frames * timed_frames(cell, plan, 20)[1] / 4.0)
+
+
+def test_html_is_self_contained(animation, cell, plans):
+    assert animation.frames == len(timed_frames(cell, plans[0][1], 150)[0])
     html = animation.html
     assert html.lstrip().lower().startswith("<!doctype html")
     urls = set(re.findall(r"""(?:src|href)\s*=\s*["']((?:https?:)?//[^"']+)""", html))
@@ -129,7 +139,9 @@ def test_plan_plots_have_both_plans(cell, plans, tmp_path):
     assert set(series["cable.png"]) == {"theta proposed", "gamma proposed", "theta unconstrained", "gamma unconstrained"}
     assert set(series["torque.png"]) == {"right proposed", "left proposed", "right unconstrained", "left unconstrained"}
     x, y = series["torque.png"]["left proposed"]
-    assert len(x) == len(plans[0][1].segments) and max(y) > 0
+    plan = plans[0][1]
+    assert len(x) == sum(len(s.trajectory) for s in plan.segments) and max(y) > 0
+    assert np.all(np.diff(x) >= 0) and abs(x[-1] - plan.duration_s) < 1e-9  # the trajectory's own clock, in seconds
 
 
 def test_bench_plots(tmp_path):

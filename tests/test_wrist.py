@@ -101,7 +101,7 @@ def test_plan_file_records_regions_and_check_catches_a_tampered_one(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "wrist load  mean while holding: left" in result.stdout and "objective low_torque" in result.stdout
     data = json.loads(out.read_text())
-    assert data["format_version"] == 2
+    assert data["format_version"] == 3
     held = [s for s in data["segments"] if s["holding"]]
     assert held and all(s["region"]["hand"] == "flange" for s in held)
     assert all("region" not in s for s in data["segments"] if not s["holding"])
@@ -119,7 +119,7 @@ def test_format_1_plan_files_still_read(tmp_path, cell):
     for key in ("planner", "objective"):
         data.pop(key)
     for seg in data["segments"]:
-        seg.pop("region", None)
+        seg.pop("region", None), seg.pop("trajectory", None)
         seg.pop("motion", None)
         for w in seg["waypoints"]:
             w.pop("a_theta_deg"), w.pop("a_phi_deg")

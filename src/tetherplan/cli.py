@@ -54,6 +54,12 @@ def _print_summary(plan: Plan, out: Path | None) -> None:
         f"result      {plan.symbol} {plan.status}   max θ {plan.max_theta():.1f}° (θ_t {th['bending_deg']:g}°)"
         f"   max Γ {plan.max_gamma():.1f}° (Γ_t {th['accumulation_deg']:g}°)   planning {plan.planning_time_s:.2f} s"
     )
+    if plan.timed:
+        timing = plan.timing
+        print(
+            f"trajectory  {plan.duration_s:.2f} s to run at speed scale {plan.limits['speed_scale']:g}, every sample re-verified"
+            f"   (parameterization {timing['parameterize_s']:.2f} s, re-verification {timing['reverify_s']:.2f} s)"
+        )
     if out is not None:
         print(f"plan        {len(plan.segments)} segments, {plan.waypoints()} waypoints → {out}")
     if plan.failures:
@@ -81,6 +87,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.seed is not None and args.seed > MAX_SEED:
         raise ConfigError(f"--seed: {args.seed} is out of range (at most {MAX_SEED})")
     _check_bent_fraction(args.bent_fraction)
+    _positive("--speed", args.speed)
     out = _output_file("--out", args.out)
     _output_file("--html", args.html)
     _output_dir("--plots", args.plots)
@@ -95,7 +102,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         _print_wrist_load(cell, plan)
     if plan.status == "no_solution":
         return 1
-    _render(cell, [(plan.mode, plan)], args.html, args.plots, args.bent_fraction)
+    _render(cell, [(plan.mode, plan)], args.html, args.plots, args.bent_fraction, args.speed)
     return 0
 
 
@@ -104,15 +111,15 @@ def _check_bent_fraction(value: float) -> None:
         raise ConfigError(f"--bent-fraction: {value} is out of range (0, 1]")
 
 
-def _render(cell: WorkCell, plans: list, html: str | None, plots: str | None, bent_fraction: float = 0.75) -> None:
+def _render(cell: WorkCell, plans: list, html: str | None, plots: str | None, bent_fraction: float = 0.75, speed: float = 1.0) -> None:
     """The animation of the first plan and the plots of all of them, each written atomically."""
     if html:
         from .io.files import write_atomic
         from .viz.animation import animate
 
-        animation = animate(cell, plans[0][1], bent_fraction=bent_fraction)
+        animation = animate(cell, plans[0][1], bent_fraction=bent_fraction, speed=speed)
         write_atomic(Path(html), animation.html)
-        print(f"animation   {animation.frames} frames of {animation.waypoints} waypoints → {html}")
+        print(f"animation   {animation.frames} frames, {animation.duration_s:.1f} s of playback → {html}")
     if plots:
         from .viz.plots import plot_plans
 
@@ -127,13 +134,14 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if not args.html and not args.plots:
         raise ConfigError("show: nothing to do; give --html FILE and/or --plots DIR")
     _check_bent_fraction(args.bent_fraction)
+    _positive("--speed", args.speed)
     _output_file("--html", args.html)
     _output_dir("--plots", args.plots)
     plans = [read_plan(p) for p in args.plans]
     if any(not p.segments for p in plans):
         raise ConfigError("show: a plan without segments (no_solution) has nothing to show")
     labels = [f"{p.mode} ({Path(name).name})" for p, name in zip(plans, args.plans)]
-    _render(WorkCell.from_file(args.scene), list(zip(labels, plans)), args.html, args.plots, args.bent_fraction)
+    _render(WorkCell.from_file(args.scene), list(zip(labels, plans)), args.html, args.plots, args.bent_fraction, args.speed)
     return 0
 
 
@@ -145,12 +153,13 @@ def _cmd_check(args: argparse.Namespace) -> int:
     cell = _plan_cell(plan, args.scene, args.plan)
     v = verify(cell, plan)
     agrees = v.status == plan.status
-    print(f"{args.plan}: {v.waypoints} waypoints re-verified from the joints")
+    samples = f" and {v.samples} trajectory samples" if v.samples else " (no trajectory: an untimed plan)"
+    print(f"{args.plan}: {v.waypoints} waypoints{samples} re-verified from the joints")
     print(f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})")
     print(f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm")
     print(f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only")
     print(f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's")
-    print(f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds)")
+    print(f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds, timing)")
     for line in v.findings[:20]:
         print(f"  ! {line}")
     if len(v.findings) > 20:
@@ -177,6 +186,24 @@ def _plan_cell(plan: Plan, scene: str | None, plan_path: str) -> WorkCell:
             "give the plan's scene with --scene"
         )
     return cell
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .io.export import ARMS, PER_ARM, export
+    from .io.files import write_atomic
+    from .io.plan_file import read_plan
+
+    out = _output_file("--out", args.out)
+    if args.format == "csv" and args.arm not in (None, "both"):
+        raise ConfigError("--arm: a CSV holds both arms; leave --arm out")
+    plan = read_plan(args.plan)
+    arms = [None] if args.format not in PER_ARM else (list(ARMS) if args.arm in (None, "both") else [args.arm])
+    texts = [(arm, export(plan, args.format, arm, Path(args.plan).name)) for arm in arms]  # all made before any is written
+    for arm, text in texts:
+        path = out if arm is None or len(arms) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")
+        write_atomic(path, text)
+        print(f"wrote {path} ({args.format}{'' if arm is None else ', ' + arm + ' arm'}, {plan.duration_s:.2f} s)")
+    return 0
 
 
 def _cmd_scene(args: argparse.Namespace) -> int:
@@ -206,9 +233,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
     meta["database_build_s"] = runner.build_databases(benchmarks, modes)
     print(f"grasp and key-pose databases ready in {meta['database_build_s']:.1f} s (not counted in planning times)")
-    _positive("--joint-speed", args.joint_speed)
-    meta["joint_speed_rad_s"] = args.joint_speed
-    rows = runner.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, not args.no_progress, args.joint_speed, planners)
+    rows = runner.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, not args.no_progress, planners)
     print(f"Table 1 analogue ({planners[0]}): {seeds} seeds per benchmark and mode (○ success, × bending, * entanglement, ⊗ none in time)")
     print(report.table1(rows))
     print()
@@ -307,12 +332,14 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--html", default=None, help="also write a self-contained HTML animation")
     plan.add_argument("--plots", default=None, help="also write PNG plots (θ, Γ, torque) into this directory")
     plan.add_argument("--bent-fraction", type=float, default=0.75, help="cable drawn yellow above this fraction of θ_t (default 0.75)")
+    plan.add_argument("--speed", type=float, default=1.0, help="playback speed of the animation, 1 = real time (default 1)")
     plan.set_defaults(func=_cmd_plan)
     show = sub.add_parser("show", help="animate a plan as HTML and plot θ, Γ and torque (two plans: same axes)")
     show.add_argument("plans", nargs="+", help="one or more plan files")
     show.add_argument("--html", default=None, help="animation of the first plan")
     show.add_argument("--plots", default=None, help="directory for cable.png and torque.png")
     show.add_argument("--bent-fraction", type=float, default=0.75, help="cable drawn yellow above this fraction of θ_t")
+    show.add_argument("--speed", type=float, default=1.0, help="playback speed of the animation, 1 = real time (default 1)")
     show.add_argument("--scene", default=None)
     show.set_defaults(func=_cmd_show)
     check = sub.add_parser("check", help="re-verify a plan file independently of the planner")
@@ -331,12 +358,17 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--planners", default=None, help="comma-separated OMPL planners, e.g. RRT,RRTConnect,KPIECE1 (default RRTConnect)")
     bench.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
     bench.add_argument("--time-limit", type=float, default=60.0, help="per run, seconds")
-    bench.add_argument("--joint-speed", type=float, default=0.5, help="rad/s of the fastest joint, for timing the torque (default 0.5)")
     bench.add_argument("--out", default="results", help="directory for results.json, results.csv and ompl/*.log")
     bench.add_argument("--no-progress", action="store_true")
     bench.add_argument("--plots", default=None, help="directory for table1.png and table2.png")
     bench.add_argument("--report", default=None, help="markdown file whose bench section is rewritten (e.g. docs/results.md)")
     bench.set_defaults(func=_cmd_bench)
+    export = sub.add_parser("export", help="write a plan's trajectory as CSV, JointTrajectory JSON or URScript")
+    export.add_argument("plan")
+    export.add_argument("--format", required=True, choices=("csv", "trajectory-json", "urscript"))
+    export.add_argument("--out", required=True, help="file to write; per-arm formats for both arms add _left/_right to its name")
+    export.add_argument("--arm", choices=("left", "right", "both"), default=None, help="per-arm formats: one arm or both (default both)")
+    export.set_defaults(func=_cmd_export)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--scene", default=None)
     scene.set_defaults(func=_cmd_scene)

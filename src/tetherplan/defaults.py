@@ -28,3 +28,12 @@ MODES = ("proposed", "unconstrained")
 # (``shortest``, the paper's planner) or by the lowest static wrist load (``low_torque``).
 SHORTEST, LOW_TORQUE = "shortest", "low_torque"
 OBJECTIVES = (SHORTEST, LOW_TORQUE)
+
+# What a trajectory may ask of each arm's joints (the scene file's ``motion`` section): the
+# UR3 datasheet's joint speeds, URScript movej's default acceleration, the UR's 125 Hz.
+VELOCITY_DEG_S = (180.0, 180.0, 180.0, 360.0, 360.0, 360.0)
+ACCELERATION_RAD_S2 = 1.4
+SPEED_SCALE = 0.5  # applied to the velocity and acceleration limits (not to the jerk limit)
+CONTROLLER_PERIOD_S = 0.008
+GRIPPER_CLOSE_S = 0.5
+GRIPPER_OPEN_S = 0.5

@@ -19,11 +19,15 @@ from ..cable.angles import MAX_STEP_DEG
 from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..io.plan_file import Plan, Segment
 from ..motion.evaluators import JOINT_STEP
+from ..scene.config import MotionLimits
+from ..scene.robot import RobotModel
 from ..scene.workcell import WorkCell
 
 ANGLE_TOL_DEG = 1e-6
 POSE_TOL_M = 1e-6
 STEP_TOL = 1e-9
+TIME_TOL_S = 1e-6
+RATE_TOL = 0.01  # the limits hold to 1 % by finite differences of the samples
 
 
 @dataclass(eq=False)
@@ -73,8 +77,9 @@ class _Frames:
         return self.data.oMf[idx.tcp_frame].homogeneous, self.data.oMf[idx.tool0_frame].homogeneous
 
 
-def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -> list[CableState]:
-    """Tool pose, θ and Γ of every waypoint, from the joints and the grasps alone.
+def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], samples: bool = False) -> list[CableState]:
+    """Tool pose, θ and Γ of every waypoint (``samples``: every trajectory sample), from the
+    joints and the grasps alone.
 
     Γ accumulates over consecutive segments held with the same grasp and restarts at zero when
     the tool changes hands or is released.  The tool rests at the plan's first stored pose until
@@ -90,7 +95,7 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -> lis
         key = None if seg.holding is None else (seg.holding, np.round(seg.tcp_T_tool, 9).tobytes())
         if key != grip:
             grip, acc, last, region = key, [0.0, 0.0], None, None
-        for q in seg.q:
+        for q in seg.trajectory.q if samples else seg.q:
             if seg.holding is None:
                 world_T_tool = resting
             else:
@@ -142,6 +147,99 @@ def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
     return out
 
 
+def timing_findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
+    """Every way the trajectory breaks the rules a robot needs: a clock that runs forward one
+    controller period at a time, the limits recorded in the plan (by finite differences of the
+    positions, 1 % tolerance), stops at the segments' ends, samples as dense as the cable checks
+    need, the recomputed θ and Γ of every sample, and the path's own ends."""
+    if plan.format_version < 3 or not plan.segments:
+        return []
+    limits = MotionLimits.from_json(plan.limits)
+    out, t_end, robot = [], 0.0, cell.robot
+    for k, (seg, st) in enumerate(zip(plan.segments, states)):
+        where, traj = f"segment {k} ({seg.kind}, {seg.arm}) trajectory", seg.trajectory
+        if abs(traj.t[0] - t_end) > TIME_TOL_S:
+            out.append(f"{where}: starts at {traj.t[0]:.6g} s, the segment before it ended at {t_end:.6g} s")
+        dt = np.diff(traj.t)
+        if (dt <= 0).any():
+            out.append(f"{where} sample {_first(dt <= 0) + 1}: time does not increase")
+        elif (np.abs(dt - limits.period) > TIME_TOL_S).any():
+            out.append(
+                f"{where} sample {_first(np.abs(dt - limits.period) > TIME_TOL_S) + 1}: {dt.max():.6g} s since the last sample, not one controller period ({limits.period:g} s)"
+            )
+        t_end = float(traj.t[-1])
+        for name, index in (("first", 0), ("last", -1)):
+            if np.abs(traj.q[index] - seg.q[index]).max() > STEP_TOL * 1e3:
+                out.append(f"{where}: the {name} sample is not the segment's {name} waypoint")
+            if np.abs(traj.qd[index]).max() > 0:
+                out.append(f"{where}: the {name} sample is not at rest")
+        out += _cable_findings(f"segment {k} ({seg.kind}, {seg.arm})", _SampleView(seg), st, "sample")
+        still = robot.arm_q(traj.q, "right" if seg.arm == "left" else "left")
+        if np.abs(still - still[0]).max() > STEP_TOL:
+            out.append(f"{where}: the arm that should be still moves")
+        out += _sample_density(cell, where, seg, st)
+    q = np.vstack([plan.segments[0].trajectory.q[:1], *(s.trajectory.q[1:] for s in plan.segments)])
+    qd = np.vstack([plan.segments[0].trajectory.qd[:1], *(s.trajectory.qd[1:] for s in plan.segments)])
+    out += _rate_findings(q, qd, limits, robot)
+    return out
+
+
+class _SampleView:
+    """A segment's samples in the shape ``_cable_findings`` compares (stored θ, Γ, tool poses)."""
+
+    def __init__(self, seg: Segment):
+        self.theta_deg, self.gamma_deg = seg.trajectory.theta_deg, seg.trajectory.gamma_deg
+        self.tool_pose = None
+
+
+def _sample_density(cell: WorkCell, where: str, seg: Segment, st: CableState) -> list[str]:
+    out, q = [], seg.trajectory.q
+    steps = np.abs(np.diff(q, axis=0)).max(axis=1) if len(q) > 1 else np.zeros(0)
+    if (steps > JOINT_STEP + STEP_TOL).any():
+        out.append(f"{where} sample {_first(steps > JOINT_STEP + STEP_TOL) + 1}: joint step {steps.max():.3g} rad > {JOINT_STEP} rad")
+    lower, upper = (
+        np.concatenate([cell.robot.limits(a)[0] for a in ("left", "right")]),
+        np.concatenate([cell.robot.limits(a)[1] for a in ("left", "right")]),
+    )
+    outside = ((q < lower - STEP_TOL) | (q > upper + STEP_TOL)).any(axis=1)
+    if outside.any():
+        out.append(f"{where} sample {_first(outside)}: outside the joint limits")
+    if seg.holding is not None and len(q) > 1:
+        turn = _cable_turns(cell, st)
+        if (turn > MAX_STEP_DEG + 1e-6).any():
+            out.append(
+                f"{where} sample {_first(turn > MAX_STEP_DEG + 1e-6) + 1}: the cable turns {turn.max():.3g} deg > {MAX_STEP_DEG:g} deg"
+            )
+    return out
+
+
+def _rate_findings(q: np.ndarray, qd: np.ndarray, limits: MotionLimits, robot: RobotModel) -> list[str]:
+    """Finite-difference velocities and accelerations of the whole trajectory against the limits."""
+    out, period = [], limits.period
+    v_max = np.tile(limits.velocity, 2) * (1 + RATE_TOL)
+    a_max = np.tile(limits.acceleration, 2) * (1 + RATE_TOL)
+    rates = [("velocity", np.diff(q, axis=0) / period, v_max), ("acceleration", np.diff(q, 2, axis=0) / period**2, a_max)]
+    if limits.jerk is not None:
+        rates.append(("jerk", np.diff(q, 3, axis=0) / period**3, np.tile(limits.jerk, 2) * (1 + RATE_TOL)))
+    names = robot.joint_names
+    for label, rate, limit in rates:
+        over = np.abs(rate) > limit
+        if over.any():
+            i, j = np.argwhere(over)[0]
+            out.append(
+                f"trajectory sample {i + 1}: {names[j]} {label} {abs(rate[i, j]):.4g} over its limit {limit[j] / (1 + RATE_TOL):.4g} (+1 %)"
+            )
+    # The stored velocities must be the positions' own: within one period's worth of acceleration.
+    central = (q[2:] - q[:-2]) / (2 * period)
+    gap = np.abs(qd[1:-1] - central) - (np.tile(limits.acceleration, 2) * period * (1 + RATE_TOL) + 1e-6)
+    if (gap > 0).any():
+        i, j = np.argwhere(gap > 0)[0]
+        out.append(
+            f"trajectory sample {i + 1}: stored {names[j]} velocity {qd[i + 1, j]:.4g} disagrees with its positions ({central[i, j]:.4g})"
+        )
+    return out
+
+
 def _threshold_findings(plan: Plan) -> list[str]:
     out = []
     for name, value in expected_thresholds(plan).items():
@@ -155,18 +253,28 @@ def _first(mask: np.ndarray) -> int:
     return int(np.flatnonzero(mask)[0])
 
 
-def _cable_findings(where: str, seg: Segment, st: CableState) -> list[str]:
+def _cable_findings(where: str, seg: Segment, st: CableState, unit: str = "waypoint") -> list[str]:
     out = []
     for name, stored, recomputed in (("theta_deg", seg.theta_deg, st.theta_deg), ("gamma_deg", seg.gamma_deg, st.gamma_deg)):
         bad = np.abs(stored - recomputed) > ANGLE_TOL_DEG
         if bad.any():
             w = _first(bad)
-            out.append(f"{where} waypoint {w}: stored {name} {stored[w]:.6g}, recomputed {recomputed[w]:.6g} ({int(bad.sum())} waypoints)")
+            out.append(f"{where} {unit} {w}: stored {name} {stored[w]:.6g}, recomputed {recomputed[w]:.6g} ({int(bad.sum())} {unit}s)")
+    if seg.tool_pose is None:  # trajectory samples store no tool poses
+        return out
     gap = np.abs(seg.tool_pose[:, :3, 3] - st.tool_pose[:, :3, 3]).max(axis=1)
     if (gap > POSE_TOL_M).any():
         w = _first(gap > POSE_TOL_M)
         out.append(f"{where} waypoint {w}: stored tool pose is {gap[w] * 1e3:.3g} mm from the recomputed one")
     return out
+
+
+def _cable_turns(cell: WorkCell, st: CableState) -> np.ndarray:
+    """Degrees the cable direction (tool frame) turns between consecutive states."""
+    R, p = st.tool_pose[:, :3, :3], st.tool_pose[:, :3, 3]
+    b = np.einsum("nji,nj->ni", R, cell.anchor - p)
+    b /= np.linalg.norm(b, axis=1, keepdims=True)
+    return np.degrees(np.arccos(np.clip(np.sum(b[1:] * b[:-1], axis=1), -1.0, 1.0)))
 
 
 def _motion_findings(cell: WorkCell, where: str, seg: Segment, st: CableState, previous: Segment | None) -> list[str]:
@@ -189,10 +297,7 @@ def _motion_findings(cell: WorkCell, where: str, seg: Segment, st: CableState, p
         if outside.any():
             out.append(f"{where} waypoint {_first(outside)}: the {arm} arm is outside its joint limits")
     if seg.holding is not None and len(seg.q) > 1:
-        R, p = st.tool_pose[:, :3, :3], st.tool_pose[:, :3, 3]
-        b = np.einsum("nji,nj->ni", R, cell.anchor - p)
-        b /= np.linalg.norm(b, axis=1, keepdims=True)
-        turn = np.degrees(np.arccos(np.clip(np.sum(b[1:] * b[:-1], axis=1), -1.0, 1.0)))
+        turn = _cable_turns(cell, st)
         if (turn > MAX_STEP_DEG + 1e-6).any():
             w = _first(turn > MAX_STEP_DEG + 1e-6)
             out.append(f"{where} waypoint {w + 1}: the cable turns {turn[w]:.3g} deg > {MAX_STEP_DEG:g} deg in one step")

@@ -88,11 +88,24 @@ def _stats(rows: list[dict]) -> dict:
             "torque": _mean_of(solved, "mean_torque_{}_nm"),
             "cable": _mean_of(solved, "mean_cable_torque_{}_nm"),
             "held": {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in ("straight", "carried", "revalidated", "searched")},
+            "duration": _median(solved, "duration_s"),
+            "timing_s": float(np.median([r["parameterize_s"] + r["reverify_s"] for r in solved])) if solved else float("nan"),
+            "timing_share": _median(solved, "timing_share"),
+            "repaired": sum(r.get("repaired_segments", 0) for r in solved),
+            "stopping": sum(r.get("stopping_segments", 0) for r in solved),
+            "samples": sum(r.get("samples", 0) for r in solved),
+            "check_passed": sum(bool(r.get("check_agrees")) for r in solved),
+            "solved": len(solved),
             "contact_plans": sum(r.get("cable_collisions", 0) > 0 for r in rs) / len(rs),
             "contact_waypoints": sum(r.get("cable_collisions", 0) for r in rs) / max(sum(r.get("waypoints", 0) for r in rs), 1),
             "n": len(rs),
         }
     return out
+
+
+def _median(rows: list[dict], key: str) -> float:
+    values = [r[key] for r in rows if key in r and np.isfinite(r[key])]
+    return float(np.median(values)) if values else float("nan")
 
 
 def _mean_of(rows: list[dict], key: str) -> dict[str, float]:
@@ -137,6 +150,7 @@ def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
                 )
     lines += table2_markdown(st, benches, modes_of(rows))
     lines += search_markdown(st, benches, modes_of(rows))
+    lines += trajectory_markdown(st, benches, modes_of(rows))
     lines += planner_section(every)
     peak = max((r.get("peak_rss_mb", 0.0) for r in every), default=0.0)
     lines += ["", f"Peak resident memory of a bench worker over the sweep: {peak:.0f} MB (`peak_rss_mb` in results.csv)."]
@@ -204,6 +218,32 @@ def search_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]
     return lines
 
 
+def trajectory_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]:
+    """Executed durations and what timing them cost, per benchmark and mode (solved plans)."""
+    name = lambda b: b.replace(",", "+")
+    lines = [
+        "",
+        "### Trajectories",
+        "",
+        "Median planning time and executed duration (the time-parameterized trajectory, joint limits at the "
+        "scene's speed scale); median time spent on parameterization plus re-verification of the samples, and "
+        "its median share of each plan's planning time (which includes it); segments that needed a closer fit than the first tried, and "
+        "those run along the polyline with a stop at every corner; samples re-verified; plans `check` passes.",
+        "",
+        "| benchmark | mode | planning s | executed s | timing s | timing share | closer fit | stops | samples | check |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for b in benches:
+        for mode in modes:
+            x = st.get((b, mode))
+            if x and x["solved"]:
+                lines.append(
+                    f"| {name(b)} | {mode} | {x['median']:.2f} | {x['duration']:.1f} | {x['timing_s']:.3f} | {x['timing_share']:.0%} "
+                    f"| {x['repaired']} | {x['stopping']} | {x['samples']} | {x['check_passed']}/{x['solved']} |"
+                )
+    return lines
+
+
 def target_checks(st: dict, benches: list[str]) -> list[str]:
     mark = lambda ok: "met" if ok else "**missed**"
     out = []
@@ -237,6 +277,16 @@ def target_checks(st: dict, benches: list[str]) -> list[str]:
                 f"proposed mean {what} below unconstrained on both arms in ≥ 7 of 8 benchmarks: "
                 f"{mark(sum(both) >= min(7, len(both)))} ({sum(both)} of {len(both)})"
             )
+    solved = [x for x in st.values() if x["solved"]]
+    if solved:
+        passed, total = sum(x["check_passed"] for x in solved), sum(x["solved"] for x in solved)
+        out.append(
+            f"every timed sample within the limits and re-verified, 0 failures of `check`: {mark(passed == total)} ({passed} of {total} plans)"
+        )
+        worst = max(x["timing_share"] for x in solved)
+        out.append(
+            f"parameterization + re-verification ≤ 25 % of the planning time (median per benchmark and mode): {mark(worst <= 0.25)} (worst {worst:.0%})"
+        )
     ablation = [
         all(st[(b, "proposed")]["torque"][a] < st[(b, "proposed-shortest")]["torque"][a] for a in ("right", "left"))
         for b in benches

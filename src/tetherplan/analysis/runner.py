@@ -40,6 +40,7 @@ FIELDS = (
     "mean_cable_torque_left_nm", "mean_cable_torque_right_nm", "objective",
     "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
     "held_straight", "held_carried", "held_revalidated", "held_searched", "check_findings", "peak_rss_mb",
+    "duration_s", "parameterize_s", "reverify_s", "timing_share", "samples", "repaired_segments", "stopping_segments",
 )  # fmt: skip
 
 _cell = None
@@ -59,7 +60,7 @@ def run_one(job: tuple) -> dict:
     from .verify import verify
     from .wrist_torque import wrist_torques
 
-    benchmark, planner, mode, seed, time_limit, joint_speed = job
+    benchmark, planner, mode, seed, time_limit = job
     task = task_for_goals([int(g) for g in benchmark.split(",")])
     planner_mode, objective = VARIANTS[mode]
     plan = plan_task(task, planner_mode, seed, time_limit, _cell, planner, objective)
@@ -75,9 +76,10 @@ def run_one(job: tuple) -> dict:
     row.update(max_theta_deg=plan.max_theta(), max_gamma_deg=plan.max_gamma(), key_poses=max(len(plan.key_poses) - 1, 0))
     row.update(segments=len(plan.segments), waypoints=plan.waypoints(), **held_searches(plan))
     row["failures"] = plan.failures
+    row.update(trajectory_stats(plan))
     if plan.segments:
         v = verify(_cell, plan, task.constraints.region_widths)
-        torque = wrist_torques(_cell, plan, joint_speed)
+        torque = wrist_torques(_cell, plan)
         row.update(check_agrees=v.status == plan.status and v.passed, collisions=v.collisions, cable_collisions=v.cable_collisions)
         row["check_findings"] = len(v.findings)
         for arm in ("left", "right"):
@@ -90,6 +92,25 @@ def run_one(job: tuple) -> dict:
         row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max", "mean_cable") for a in ("left", "right")})
     row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # this worker so far
     return row
+
+
+def trajectory_stats(plan: Plan) -> dict:
+    """Executed duration and what timing the plan cost: parameterization and re-verification, and
+    their share of the plan's planning time (which includes them); segments that needed a closer
+    fit than the first tried, and those that run the polyline itself with a stop at every corner."""
+    if not plan.timed:
+        return {"duration_s": float("nan"), "parameterize_s": float("nan"), "reverify_s": float("nan"), "timing_share": float("nan")}
+    timing = plan.timing["parameterize_s"] + plan.timing["reverify_s"]
+    stats = [s.trajectory.stats for s in plan.segments if "deviation_rad" in s.trajectory.stats]  # the moving ones
+    return {
+        "duration_s": plan.duration_s,
+        "parameterize_s": plan.timing["parameterize_s"],
+        "reverify_s": plan.timing["reverify_s"],
+        "timing_share": timing / max(plan.planning_time_s, 1e-9),
+        "samples": sum(len(s.trajectory) for s in plan.segments),
+        "repaired_segments": sum(st["attempts"] > 1 for st in stats),
+        "stopping_segments": sum(st["deviation_rad"] == 0 for st in stats),
+    }
 
 
 def held_searches(plan: Plan) -> dict[str, int]:
@@ -152,7 +173,6 @@ def run_bench(
     jobs: int | None = None,
     time_limit: float = 60.0,
     progress: bool = True,
-    joint_speed: float = 0.5,
     planners: list[str] | None = None,
 ) -> list[dict]:
     if seeds < 1:
@@ -161,7 +181,7 @@ def run_bench(
     if jobs < 1:
         raise ConfigError(f"--jobs: {jobs} is out of range (must be >= 1)")
     planners = planners or [PLANNER]
-    work = [(b, p, m, s, time_limit, joint_speed) for b in benchmarks for p in planners for m in modes for s in range(seeds)]
+    work = [(b, p, m, s, time_limit) for b in benchmarks for p in planners for m in modes for s in range(seeds)]
     ctx = mp.get_context("spawn")
     with ctx.Pool(jobs, initializer=_init_worker) as pool:
         rows = list(tqdm(pool.imap_unordered(run_one, work), total=len(work), desc="bench", disable=not progress))

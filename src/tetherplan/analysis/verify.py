@@ -9,6 +9,7 @@ is collision-checked with and without the cable, and the plan's structure is aud
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,11 +17,9 @@ import numpy as np
 from ..cable.angles import AccumulationRegion
 from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..io.plan_file import Plan, Segment, label
-from ..scene.collision import CollisionQuery
 from ..scene.workcell import WorkCell
-from .audit import cable_states, findings
-
-CONTACT_KINDS = ("approach", "grasp", "release", "depart")
+from ..trajectory.reverify import segment_query
+from .audit import cable_states, findings, timing_findings
 
 
 @dataclass(eq=False)
@@ -28,31 +27,17 @@ class Verification:
     status: str
     max_theta_deg: float
     max_gamma_deg: float
-    collisions: int  # waypoints where arms, grippers, frame, table or tool collide
-    cable_collisions: int  # waypoints where only the cable touches something
+    collisions: int  # waypoints and samples where arms, grippers, frame, table or tool collide
+    cable_collisions: int  # waypoints and samples where only the cable touches something
     pose_error_m: float  # largest gap between stored and recomputed tool positions
     waypoints: int
+    samples: int = 0  # trajectory samples re-verified (0: an untimed plan)
     region_mismatches: int = 0  # held segments whose recorded accumulation region is not the grasp's
     findings: list[str] = field(default_factory=list)  # every disagreement, with segment and waypoint
 
     @property
     def passed(self) -> bool:
         return not self.findings and self.collisions == 0 and self.region_mismatches == 0
-
-
-def _segment_query(seg: Segment, resting: np.ndarray, cable: bool) -> CollisionQuery:
-    touching = {seg.holding} if seg.holding else set()
-    if seg.kind in CONTACT_KINDS:
-        touching.add(seg.arm)
-    return CollisionQuery(
-        holding=seg.holding,
-        tcp_T_tool=seg.tcp_T_tool,
-        world_T_tool=None if seg.holding else resting,
-        openings=dict(seg.openings),
-        touching=frozenset(touching),
-        moving=frozenset({seg.arm}),
-        cable=cable,
-    )
 
 
 def grasp_region(cell: WorkCell, seg: Segment, widths: tuple[float, float], hand: str) -> AccumulationRegion:
@@ -95,16 +80,18 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
     states = cable_states(cell, plan, widths)
     problems = findings(cell, plan, states)
     pose_error = max(float(np.abs(st.tool_pose[:, :3, 3] - s.tool_pose[:, :3, 3]).max()) for st, s in zip(states, plan.segments))
-    collisions = cable_collisions = 0
-    resting = states[0].tool_pose[0]
-    for seg, st in zip(plan.segments, states):
-        free_body = cell.prepare(_segment_query(seg, resting, cable=False)).check(seg.q)
-        free_all = cell.prepare(_segment_query(seg, resting, cable=True)).check(seg.q)
-        collisions += int(np.sum(~free_body))
-        cable_collisions += int(np.sum(free_body & ~free_all))
-        resting = st.tool_pose[-1]
-    max_theta = max(float(st.theta_deg.max()) for st in states)
-    max_gamma = max(float(st.gamma_deg.max()) for st in states)
+    collisions, cable_collisions = _collisions(cell, plan, states, lambda s: s.q)
+    samples, all_states = 0, list(states)
+    if plan.timed:
+        timed_states = cable_states(cell, plan, widths, samples=True)
+        problems += timing_findings(cell, plan, timed_states)
+        body, cable = _collisions(cell, plan, timed_states, lambda s: s.trajectory.q)
+        collisions, cable_collisions = collisions + body, cable_collisions + cable
+        samples, all_states = sum(len(s.trajectory) for s in plan.segments), all_states + timed_states
+    elif plan.format_version >= 3:
+        problems.append("format 3: every segment must carry its trajectory")
+    max_theta = max(float(st.theta_deg.max()) for st in all_states)
+    max_gamma = max(float(st.gamma_deg.max()) for st in all_states)
     return Verification(
         label(max_theta, max_gamma, plan.thresholds),
         max_theta,
@@ -113,6 +100,21 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
         cable_collisions,
         pose_error,
         plan.waypoints(),
+        samples,
         region_mismatches(cell, plan, widths),
         problems,
     )
+
+
+def _collisions(cell: WorkCell, plan: Plan, states: list, configurations: Callable[[Segment], np.ndarray]) -> tuple[int, int]:
+    """States in collision without the cable, and those where only the cable touches something."""
+    body = cable = 0
+    resting = states[0].tool_pose[0]
+    for seg, st in zip(plan.segments, states):
+        Q = configurations(seg)
+        free_body = cell.prepare(segment_query(seg, resting, cable=False)).check(Q)
+        free_all = cell.prepare(segment_query(seg, resting, cable=True)).check(Q)
+        body += int(np.sum(~free_body))
+        cable += int(np.sum(free_body & ~free_all))
+        resting = st.tool_pose[-1]
+    return body, cable

@@ -11,12 +11,13 @@ import numpy as np
 from ..cable.angles import AccumulationRegion
 from ..errors import ConfigError
 from ..motion.path import DensePath
+from ..trajectory.timed import Trajectory
 from .files import write_atomic
 from .schema import read_text, validate
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 MAX_PLAN_BYTES = 500_000_000
-READABLE_VERSIONS = (1, 2)
+READABLE_VERSIONS = (1, 2, 3)
 STATUSES = ("success", "bending", "entanglement", "bending+entanglement", "no_solution")
 SYMBOLS = {"success": "○", "bending": "×", "entanglement": "*", "bending+entanglement": "×/*", "no_solution": "⊗"}
 KINDS = ("transit", "approach", "grasp", "depart", "transfer", "release", "home")
@@ -44,6 +45,7 @@ class Segment:
     openings: dict
     path: DensePath
     region: AccumulationRegion | None = None  # the accumulation region of the holder's grasp
+    trajectory: Trajectory | None = None  # the timed samples the robot runs (format 3)
 
     @property
     def q(self) -> np.ndarray:
@@ -71,6 +73,7 @@ class Segment:
             "openings": {k: float(v) for k, v in sorted(self.openings.items())},
             **({"region": self.region.to_json()} if self.region is not None else {}),
             "motion": {k: v for k, v in p.stats.items() if k in ("planner", "search", "edges")},
+            **({"trajectory": self.trajectory.to_json()} if self.trajectory is not None else {}),
             "waypoints": [
                 {
                     "q_left": q[:6].tolist(),
@@ -104,7 +107,8 @@ class Segment:
             raise ConfigError(f"segment {data['kind']} ({data['arm']}): gamma_deg disagrees with a_theta_deg and a_phi_deg")
         tcp_T_tool = None if data["tcp_T_tool"] is None else np.array(data["tcp_T_tool"])
         region = AccumulationRegion.from_json(data["region"]) if "region" in data else None
-        return cls(data["kind"], data["arm"], data["holding"], tcp_T_tool, dict(data.get("openings", {})), path, region)
+        trajectory = Trajectory.from_json(data["trajectory"]) if "trajectory" in data else None
+        return cls(data["kind"], data["arm"], data["holding"], tcp_T_tool, dict(data.get("openings", {})), path, region, trajectory)
 
 
 @dataclass(eq=False)
@@ -123,6 +127,9 @@ class Plan:
     scene: dict = field(default_factory=dict)  # {"path", "digest"} of the cell the plan was made in
     failures: dict = field(default_factory=dict)  # why chains were given up on the way, "kind: reason" -> count
     first_failure: str = ""  # the first motion that failed, with arm and segment kind
+    joint_names: list[str] = field(default_factory=list)  # the 12 columns of every q, left arm first
+    limits: dict = field(default_factory=dict)  # the joint limits the trajectory keeps (MotionLimits.to_json)
+    timing: dict = field(default_factory=dict)  # seconds spent on parameterization and re-verification
     format_version: int = FORMAT_VERSION  # the version read; files are always written in the newest
 
     @property
@@ -132,11 +139,22 @@ class Plan:
     def waypoints(self) -> int:
         return sum(len(s.q) for s in self.segments)
 
+    @property
+    def timed(self) -> bool:
+        """Whether every segment has its trajectory (format 3 plans with segments)."""
+        return bool(self.segments) and all(s.trajectory is not None for s in self.segments)
+
+    @property
+    def duration_s(self) -> float:
+        """How long the robot takes to run the plan (0 for an untimed plan)."""
+        return float(self.segments[-1].trajectory.t[-1]) if self.timed else 0.0
+
     def max_theta(self) -> float:
-        return max((float(s.theta_deg.max()) for s in self.segments if len(s.q)), default=0.0)
+        """The worst bending over the waypoints and, where timed, the trajectory samples."""
+        return max((float(a.max()) for s in self.segments for a in _both(s, "theta_deg")), default=0.0)
 
     def max_gamma(self) -> float:
-        return max((float(s.gamma_deg.max()) for s in self.segments if len(s.q)), default=0.0)
+        return max((float(a.max()) for s in self.segments for a in _both(s, "gamma_deg")), default=0.0)
 
     def to_json(self) -> dict:
         return {
@@ -154,11 +172,22 @@ class Plan:
             "anchor": np.asarray(self.anchor).tolist(),
             "thresholds": self.thresholds,
             "key_poses": self.key_poses,
+            "joint_names": self.joint_names,
+            "limits": self.limits,
+            "timing": self.timing,
+            "duration_s": self.duration_s,
             "segments": [s.to_json() for s in self.segments],
         }
 
     @classmethod
     def from_json(cls, data: dict) -> Plan:
+        if int(data["format_version"]) >= 3:
+            untimed = [k for k, s in enumerate(data["segments"]) if "trajectory" not in s]
+            if untimed:
+                raise ConfigError(f"segments.{untimed[0]}: a format 3 plan holds a trajectory in every segment")
+            for key in ("joint_names", "limits", "duration_s"):
+                if key not in data:
+                    raise ConfigError(f"{key}: a format 3 plan must have it")
         return cls(
             task=data["task"],
             mode=data["mode"],
@@ -174,13 +203,69 @@ class Plan:
             scene=dict(data.get("scene", {})),
             failures=dict(data.get("failures", {})),
             first_failure=data.get("first_failure", ""),
+            joint_names=list(data.get("joint_names", [])),
+            limits=dict(data.get("limits", {})),
+            timing=dict(data.get("timing", {})),
             format_version=int(data["format_version"]),
         )
+
+
+def _both(seg: Segment, attr: str) -> list[np.ndarray]:
+    arrays = [getattr(seg.path, attr)] if len(seg.q) else []
+    if seg.trajectory is not None and len(seg.trajectory):
+        arrays.append(getattr(seg.trajectory, attr))
+    return arrays
 
 
 _NUMBER = {"type": "number"}
 _MAT4 = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems": 4, "maxItems": 4}, "minItems": 4, "maxItems": 4}
 _VEC6 = {"type": "array", "items": _NUMBER, "minItems": 6, "maxItems": 6}
+# The sample arrays (up to 10^6 numbers) are checked with numpy by shape and finiteness, not
+# item by item here; their schema says what they hold.
+_NUMBERS = {"type": "array", "items": _NUMBER, "minItems": 1}
+_ROWS12 = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems": 12, "maxItems": 12}, "minItems": 1}
+SAMPLE_ARRAYS = {"t": 1, "q": 12, "qd": 12, "qdd": 12, "theta_deg": 1, "a_theta_deg": 1, "a_phi_deg": 1}
+_NONNEG = {"type": "number", "minimum": 0}
+_POSITIVE_VEC6 = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 6, "maxItems": 6}
+TRAJECTORY_SCHEMA = {
+    "type": "object",
+    "required": ["start_s", "duration_s", "t", "q", "qd", "qdd", "theta_deg", "a_theta_deg", "a_phi_deg"],
+    "properties": {
+        "start_s": _NONNEG,
+        "duration_s": _NONNEG,
+        "stats": {"type": "object"},
+        "t": _NUMBERS,
+        "q": _ROWS12,
+        "qd": _ROWS12,
+        "qdd": _ROWS12,
+        "theta_deg": _NUMBERS,
+        "a_theta_deg": _NUMBERS,
+        "a_phi_deg": _NUMBERS,
+    },
+    "additionalProperties": False,
+}
+LIMITS_SCHEMA = {
+    "type": "object",
+    "required": [
+        "velocity_rad_s",
+        "acceleration_rad_s2",
+        "jerk_rad_s3",
+        "speed_scale",
+        "controller_period_s",
+        "gripper_close_s",
+        "gripper_open_s",
+    ],
+    "properties": {
+        "velocity_rad_s": _POSITIVE_VEC6,
+        "acceleration_rad_s2": _POSITIVE_VEC6,
+        "jerk_rad_s3": {"oneOf": [_POSITIVE_VEC6, {"type": "null"}]},
+        "speed_scale": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
+        "controller_period_s": {"type": "number", "exclusiveMinimum": 0},
+        "gripper_close_s": _NONNEG,
+        "gripper_open_s": _NONNEG,
+    },
+    "additionalProperties": False,
+}
 _ARM_OR_NULL = {"enum": ["left", "right", None]}
 PLAN_SCHEMA = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -210,6 +295,10 @@ PLAN_SCHEMA = {
             "properties": {"bending_deg": _NUMBER, "accumulation_deg": _NUMBER},
         },
         "key_poses": {"type": "array", "items": {"type": "string"}},
+        "joint_names": {"type": "array", "items": {"type": "string"}, "minItems": 12, "maxItems": 12},
+        "limits": {"anyOf": [LIMITS_SCHEMA, {"type": "object", "maxProperties": 0}]},
+        "timing": {"type": "object", "additionalProperties": _NONNEG},
+        "duration_s": _NONNEG,
         "segments": {
             "type": "array",
             "items": {
@@ -239,6 +328,7 @@ PLAN_SCHEMA = {
                         "type": "object",
                         "properties": {"planner": {"type": "string"}, "search": {"type": "string"}, "edges": {"type": "integer"}},
                     },
+                    "trajectory": TRAJECTORY_SCHEMA,
                     "waypoints": {
                         "type": "array",
                         "minItems": 1,
@@ -269,7 +359,7 @@ def write_plan(plan: Plan, path: Path | str) -> Path:
 
 
 def read_plan(path: Path | str) -> Plan:
-    """Read and validate a plan file (format 1 or 2)."""
+    """Read and validate a plan file (format 1, 2 or 3)."""
     path = Path(path)
     text = read_text(path, "plan file", MAX_PLAN_BYTES)
     try:
@@ -278,8 +368,39 @@ def read_plan(path: Path | str) -> Plan:
         raise ConfigError(f"{path}: not a JSON plan file: {getattr(exc, 'msg', exc)}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: not a JSON plan file: expected an object")
+    arrays = _take_sample_arrays(data, path)
     validate(data, PLAN_SCHEMA, path)
+    for k, taken in arrays.items():
+        data["segments"][k]["trajectory"].update(taken)
     try:
         return Plan.from_json(data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+
+
+def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:
+    """Move each trajectory's sample arrays out of ``data`` (leaving a one-item stand-in that the
+    schema accepts) and check them with numpy: numbers, finite, one row per sample."""
+    taken = {}
+    segments = data.get("segments")
+    for k, seg in enumerate(segments if isinstance(segments, list) else []):
+        traj = seg.get("trajectory") if isinstance(seg, dict) else None
+        if not isinstance(traj, dict) or not all(key in traj for key in SAMPLE_ARRAYS):
+            continue  # the schema reports what is missing
+        arrays = {}
+        for key, width in SAMPLE_ARRAYS.items():
+            where = f"{path}: segments.{k}.trajectory.{key}"
+            try:
+                a = np.asarray(traj[key], dtype=float)
+            except (TypeError, ValueError):
+                raise ConfigError(f"{where}: not an array of numbers with {width} per sample") from None
+            if a.ndim != (1 if width == 1 else 2) or (width > 1 and a.shape[1] != width) or not len(a):
+                raise ConfigError(f"{where}: expected {'N' if width == 1 else f'N x {width}'} numbers, got shape {a.shape}")
+            if not np.isfinite(a).all():
+                raise ConfigError(f"{where}: holds a number that is not finite")
+            arrays[key] = a
+        if len({len(a) for a in arrays.values()}) != 1:
+            raise ConfigError(f"{path}: segments.{k}.trajectory: the sample arrays differ in length")
+        traj.update({key: [[0.0] * w] if w > 1 else [0.0] for key, w in SAMPLE_ARRAYS.items()})
+        taken[k] = arrays
+    return taken

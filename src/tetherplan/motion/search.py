@@ -27,6 +27,8 @@ from .ompl_plugins import ArmSpace, CableMotionValidator, CableValidityChecker
 from .path import DensePath
 from .planners import FALLBACK, PlannerSpec, planner_spec
 
+ROPE_DELTA = 1.0  # rad between the rope shortcutter's anchors (OMPL's default) ...
+ROPE_ANCHORS = 8  # ... or fewer anchors than this on a long path
 RELAXED_SHARE = 0.7  # at most this share of a held-tool motion's edge budget goes to a relaxed search
 
 # How a motion was found (``DensePath.stats["search"]``).
@@ -188,7 +190,8 @@ class _Query:
     def run(
         self, spec: PlannerSpec, search_evaluator: MotionEvaluator, edges: float, search: str, deadline: float | None = None
     ) -> tuple[DensePath | None, int]:
-        """One search of at most ``edges`` motion checks, shortcut, then dense re-validation.
+        """One search of at most ``edges`` motion checks, shortcut (vertex reduction, then rope), then
+        dense re-validation of the shortest of (rope, reduced, raw) that keeps every limit.
 
         Returns the path (None when there is none within the limits) and the edges used.
         """
@@ -202,7 +205,13 @@ class _Query:
             return None, v.edges
         solution = problem.pdef.getSolutionPath()
         raw = problem.waypoints(solution)
-        og.PathSimplifier(problem.si).reduceVertices(solution)
+        simplifier = og.PathSimplifier(problem.si)
+        simplifier.reduceVertices(solution)
+        reduced = problem.waypoints(solution)
+        # Rope shortcutting (OMPL 2) straightens what vertex reduction leaves; its sweep is
+        # quadratic in the anchors, so long paths get coarser anchors.
+        length = float(np.linalg.norm(np.diff(reduced, axis=0), axis=1).sum())
+        simplifier.ropeShortcutPath(solution, max(ROPE_DELTA, length / ROPE_ANCHORS))
         stats = {
             "planner": spec.name,
             "search": search,
@@ -213,7 +222,7 @@ class _Query:
         problem.planner.clear()  # BIT* keeps its graph otherwise, and with it the Python checkers past exit
         # Every edge of either path went through the motion validator (collision, bending);
         # Γ is recomputed from the start because only a forward tree's metadata means it.
-        for waypoints in (problem.waypoints(solution), raw):
+        for waypoints in (problem.waypoints(solution), reduced, raw):
             if not self._joins_start_and_goal(waypoints):
                 continue  # e.g. AORRTC's "zero-length path" from the goal to itself
             path, _ = self.evaluator.path(waypoints, self.start_acc)

@@ -25,6 +25,7 @@ from ..motion.planners import planner_spec
 from ..scene.collision import CollisionQuery
 from ..scene.robot import ARMS
 from ..scene.workcell import WorkCell
+from ..trajectory.parameterize import Clock, SegmentTimer
 from .graph import RegraspGraph
 from .grasps import load_grasps
 from .keyposes import KeyPose, cached_arm_nodes, pose_bending_deg
@@ -54,6 +55,8 @@ class Planner:
         self._loads: dict = {}
         self.failures: Counter = Counter()  # why chains were given up, "kind: reason" -> count
         self.first_failure = ""
+        self.timer = SegmentTimer(cell, self.constraints)
+        self.clock = Clock()
 
     # -- key poses ---------------------------------------------------------------------
     def _pose_ok(self, pose: KeyPose) -> bool:
@@ -146,12 +149,21 @@ class Planner:
             saved = builder.snapshot()
             try:
                 builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1)
+                self._time_leg(builder, saved.segments)
                 return [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
             except MotionFailure as failure:
                 builder.restore(saved)
                 graph.remove(*failure.element)
                 self.failures[f"{failure.kind}: {failure.reason}"] += 1
                 self.first_failure = self.first_failure or str(failure)
+
+    def _time_leg(self, builder: SequenceBuilder, first: int) -> None:
+        """Give the leg's segments their re-verified trajectories; the plan's clock moves on."""
+        segments = builder.segments[first:]
+        trajectories, clock = self.timer.time_segments(segments, self.clock, builder.elements[first:])
+        for seg, trajectory in zip(segments, trajectories):
+            seg.trajectory = trajectory
+        self.clock = clock
 
     def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:
         """The first handover of the chain whose two arms collide at the pose or the taker's pre-pose."""
@@ -180,6 +192,8 @@ class Planner:
             raise ConfigError(f"seed: {seed} is out of range [0, {MAX_SEED}]")
         time_limit = self.task.time_limit_s if time_limit is None else time_limit
         t0 = time.perf_counter()
+        self.clock = Clock()
+        self.timer.stats = dict.fromkeys(self.timer.stats, 0.0)
         self.check_goals()
         settings = MotionSettings(self.planner, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
         builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, settings)
@@ -225,6 +239,9 @@ class Planner:
             thresholds=self.thresholds(),
             segments=segments,
             key_poses=chain,
+            joint_names=self.cell.robot.joint_names,
+            limits=self.timer.limits.to_json(),
+            timing={k: round(v, 6) for k, v in self.timer.stats.items()},
         )
 
 

@@ -70,6 +70,7 @@ class SequenceBuilder:
         stroke = cell.scene.gripper_stroke
         self.state = CellState(cell.robot.q_home.copy(), np.asarray(world_T_tool, dtype=float), {"left": stroke, "right": stroke})
         self.segments: list[Segment] = []
+        self.elements: list[tuple] = []  # the regrasp-graph element of each segment (() for gripper actions)
         self.motions = 0
 
     def snapshot(self) -> CellState:
@@ -79,6 +80,7 @@ class SequenceBuilder:
     def restore(self, saved: CellState) -> None:
         self.state = saved.copy()
         del self.segments[saved.segments :]
+        del self.elements[saved.segments :]
 
     # -- evaluators ------------------------------------------------------------------
     def _tool_pose(self) -> np.ndarray:
@@ -104,7 +106,7 @@ class SequenceBuilder:
         )
         return TransitEvaluator(self.cell, arm, s.q, query, self._tool_pose(), s.acc)
 
-    def _append(self, kind: str, arm: str, path: DensePath) -> None:
+    def _append(self, kind: str, arm: str, path: DensePath, element: tuple = ()) -> None:
         s = self.state
         Q = np.tile(s.q, (len(path), 1))
         Q[:, self.cell.robot.arms[arm].q_slice] = path.q
@@ -113,6 +115,7 @@ class SequenceBuilder:
             tcp_T_tool = s.grasp.tcp_T_tool
             region = AccumulationRegion.for_grasp(tcp_T_tool, self.cell.robot.tool0_T_tcp[s.holding], self.constraints.region_widths)
         self.segments.append(Segment(kind, arm, s.holding, tcp_T_tool, dict(s.openings), path.with_q(Q), region))
+        self.elements.append(element)
         s.q = Q[-1].copy()
         if s.holding == arm:
             s.acc = path.end_accumulators
@@ -138,7 +141,7 @@ class SequenceBuilder:
             raise MotionFailure(
                 failure.reason, f"{kind} of the {arm} arm: {failure.detail}", failure.planning_time_s, element, kind
             ) from None
-        self._append(kind, arm, path)
+        self._append(kind, arm, path, element)
 
     def straight(self, kind: str, arm: str, q_target: np.ndarray, element: tuple, touching: frozenset = frozenset()) -> None:
         """IK-tracked straight TCP line from the current configuration to q_target's TCP."""
@@ -159,7 +162,7 @@ class SequenceBuilder:
         if not valid:
             raise MotionFailure("blocked", f"{kind} of the {arm} arm is blocked or violates the cable limits", element=element, kind=kind)
         path.stats = {"planner": STRAIGHT, "search": "cartesian"}
-        self._append(kind, arm, path)
+        self._append(kind, arm, path, element)
 
     def _still(self, kind: str, arm: str) -> None:
         """A gripper action: one waypoint, nothing moves."""

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import defaults
 from ..errors import ConfigError
 from ..io.schema import NUM, POSE_SCHEMA, POSITIVE, RANGE, STRING, VEC3, VEC6, per_arm, read_yaml, resolve_path, strict_object, validate
 from .geometry import pose_from_dict
@@ -23,6 +24,22 @@ DEFAULT_CONFIG_DIR = next((d for d in _CONFIG_DIRS if d.is_dir()), _CONFIG_DIRS[
 
 MAX_CABLE_PIECES = 64
 MAX_ANCHOR_DISTANCE_M = 10.0
+MAX_JOINT_SPEED_DEG_S = 3600.0  # ten turns a second: anything above is a typo
+MAX_PERIOD_S = 0.1
+MAX_GRIPPER_S = 10.0
+
+_JOINT_RATES = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0, "maximum": 1e6}, "minItems": 6, "maxItems": 6}
+_DURATION = {"type": "number", "minimum": 0, "maximum": MAX_GRIPPER_S}
+MOTION_SCHEMA = strict_object(
+    {
+        "velocity_deg_s": {**_JOINT_RATES, "items": {"type": "number", "exclusiveMinimum": 0, "maximum": MAX_JOINT_SPEED_DEG_S}},
+        "acceleration_deg_s2": _JOINT_RATES,
+        "jerk_deg_s3": {"oneOf": [_JOINT_RATES, {"type": "null"}]},
+        "speed_scale": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
+        "controller_period_s": {"type": "number", "exclusiveMinimum": 0, "maximum": MAX_PERIOD_S},
+    },
+    required=[],
+)
 
 SCENE_SCHEMA = strict_object(
     {
@@ -35,13 +52,74 @@ SCENE_SCHEMA = strict_object(
                 "home_deg": per_arm(VEC6),
             }
         ),
-        "gripper": strict_object({"stroke_m": POSITIVE}),
+        "gripper": strict_object({"stroke_m": POSITIVE, "close_s": _DURATION, "open_s": _DURATION}, required=["stroke_m"]),
+        "motion": MOTION_SCHEMA,
         "table": strict_object({"top_z_m": NUM, "x_m": RANGE, "y_m": RANGE, "thickness_m": POSITIVE}),
         "tool": strict_object({"mesh": STRING, "collision_parts": {"type": "array", "items": STRING, "minItems": 1}, "mass_kg": POSITIVE}),
         "balancer": strict_object({"anchor_m": VEC3, "min_extension_m": POSITIVE, "max_extension_m": POSITIVE, "tension_n": POSITIVE}),
         "cable": strict_object({"radius_m": POSITIVE, "exempt_m": POSITIVE}),
-    }
+    },
+    required=["robot", "gripper", "table", "tool", "balancer", "cable"],
 )
+
+
+@dataclass(frozen=True, eq=False)
+class MotionLimits:
+    """What a trajectory may ask of each arm's six joints, ``speed_scale`` already applied.
+
+    Radians and seconds.  The same limits hold for both arms (the cell has two UR3s).
+    """
+
+    velocity: np.ndarray  # rad/s
+    acceleration: np.ndarray  # rad/s^2
+    jerk: np.ndarray | None  # rad/s^3 (None: no jerk limit, no Ruckig pass)
+    speed_scale: float
+    period: float  # s between controller set-points
+    close_s: float  # gripper close (grasp) duration
+    open_s: float  # gripper open (release) duration
+
+    def to_json(self) -> dict:
+        return {
+            "velocity_rad_s": self.velocity.tolist(),
+            "acceleration_rad_s2": self.acceleration.tolist(),
+            "jerk_rad_s3": None if self.jerk is None else self.jerk.tolist(),
+            "speed_scale": self.speed_scale,
+            "controller_period_s": self.period,
+            "gripper_close_s": self.close_s,
+            "gripper_open_s": self.open_s,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> MotionLimits:
+        jerk = data.get("jerk_rad_s3")
+        return cls(
+            np.asarray(data["velocity_rad_s"], float),
+            np.asarray(data["acceleration_rad_s2"], float),
+            None if jerk is None else np.asarray(jerk, float),
+            float(data["speed_scale"]),
+            float(data["controller_period_s"]),
+            float(data["gripper_close_s"]),
+            float(data["gripper_open_s"]),
+        )
+
+
+def motion_limits(motion: dict, gripper: dict) -> MotionLimits:
+    """The scene's ``motion`` and ``gripper`` sections (defaults for what they leave out), in SI units."""
+    scale = float(motion.get("speed_scale", defaults.SPEED_SCALE))
+    velocity = np.deg2rad(motion.get("velocity_deg_s", defaults.VELOCITY_DEG_S))
+    acceleration = (
+        np.deg2rad(motion["acceleration_deg_s2"]) if "acceleration_deg_s2" in motion else np.full(6, defaults.ACCELERATION_RAD_S2)
+    )
+    jerk = motion.get("jerk_deg_s3")
+    return MotionLimits(
+        velocity * scale,
+        acceleration * scale,
+        None if jerk is None else np.deg2rad(jerk),
+        scale,
+        float(motion.get("controller_period_s", defaults.CONTROLLER_PERIOD_S)),
+        float(gripper.get("close_s", defaults.GRIPPER_CLOSE_S)),
+        float(gripper.get("open_s", defaults.GRIPPER_OPEN_S)),
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +139,7 @@ class SceneConfig:
     limits: dict[str, ArmLimits]
     home: dict[str, np.ndarray]
     gripper_stroke: float
+    motion: MotionLimits
     table_top_z: float
     table_x: tuple[float, float]
     table_y: tuple[float, float]
@@ -122,6 +201,7 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         limits={arm: ArmLimits(np.deg2rad(lim["lower"]), np.deg2rad(lim["upper"])) for arm, lim in robot["joint_limits_deg"].items()},
         home={arm: np.deg2rad(q) for arm, q in robot["home_deg"].items()},
         gripper_stroke=float(data["gripper"]["stroke_m"]),
+        motion=motion_limits(data.get("motion", {}), data["gripper"]),
         table_top_z=float(table["top_z_m"]),
         table_x=tuple(table["x_m"]),
         table_y=tuple(table["y_m"]),

@@ -94,6 +94,11 @@ class RobotModel:
         self.arms = {arm: self._index(arm) for arm in ARMS}
         self.q_home = self.full_q(scene.home["left"], scene.home["right"])
 
+    @property
+    def joint_names(self) -> list[str]:
+        """The names of the 12 configuration entries, in order (left arm first)."""
+        return list(self.model.names)[1:]
+
     def _index(self, arm: str) -> ArmIndex:
         first = self.model.getJointId(f"{arm}_{JOINTS[0]}")
         start = self.model.idx_qs[first]

@@ -1,11 +1,14 @@
 """A self-contained HTML animation of a plan (viser's scene serializer), no display needed.
 
 The file embeds the scene (both UR3 arms with their meshes, grippers, frame, table, balancer,
-tool) and one frame per waypoint — or every k-th waypoint, k = ceil(waypoints / max_frames),
-always keeping each segment's last — with the cable drawn from the connection point to the
-anchor and coloured by its state as in the paper's Figure 1: blue free, yellow bent (θ above
+tool) and its frames, with the cable drawn from the connection point to the anchor and
+coloured by its state as in the paper's Figure 1: blue free, yellow bent (θ above
 ``bent_fraction`` of θ_t), red when θ_t or Γ_t is exceeded.  The start pose is a red ghost,
-the goals blue ghosts; a label shows the segment and the live θ and Γ.
+the goals blue ghosts; a label shows the time, the segment and the live θ and Γ.
+
+A timed plan plays on its trajectory's own clock: every k-th controller sample, k =
+ceil(samples / max_frames), each frame shown for k periods divided by ``speed``.  An untimed
+plan shows every k-th waypoint (each segment's last kept) at 30 frames a second.
 """
 
 from __future__ import annotations
@@ -35,6 +38,17 @@ class Animation:
     html: str
     frames: int
     waypoints: int
+    duration_s: float = 0.0  # how long the page plays
+
+
+@dataclass
+class Frame:
+    segment: int
+    q: np.ndarray
+    tool_pose: np.ndarray
+    theta_deg: float
+    gamma_deg: float
+    t: float | None  # on the plan's clock (None: an untimed plan)
 
 
 def cable_colour(theta: float, gamma: float, thresholds: dict, bent_fraction: float = 0.75) -> tuple[int, int, int]:
@@ -54,6 +68,36 @@ def frame_indices(plan: Plan, max_frames: int = MAX_FRAMES) -> list[tuple[int, i
                 out.append((s, w))
             n += 1
     return out
+
+
+def timed_frames(cell: WorkCell, plan: Plan, max_frames: int = MAX_FRAMES) -> tuple[list[Frame], float]:
+    """Every k-th trajectory sample of a timed plan, and the plan time each frame stands for."""
+    total = sum(len(s.trajectory) for s in plan.segments) - len(plan.segments) + 1  # boundaries shared
+    k = max(1, int(np.ceil(total / max_frames)))
+    frames, n = [], 0
+    for s, seg in enumerate(plan.segments):
+        traj = seg.trajectory
+        first = int(s > 0)  # a segment's first sample is the one before it's last
+        pick = [j for j in range(first, len(traj)) if (n + j - first) % k == 0]
+        n += len(traj) - first
+        if not pick:
+            continue
+        q = traj.q[pick]
+        if seg.holding is None:
+            poses = np.broadcast_to(seg.tool_pose[0], (len(pick), 4, 4))
+        else:
+            poses = cell.robot.tcp_poses_batch(seg.holding, cell.robot.arm_q(q, seg.holding)) @ seg.tcp_T_tool
+        gamma = traj.gamma_deg[pick]
+        frames += [Frame(s, q[i], poses[i], float(traj.theta_deg[j]), float(gamma[i]), float(traj.t[j])) for i, j in enumerate(pick)]
+    return frames, k * float(plan.limits["controller_period_s"])
+
+
+def waypoint_frames(plan: Plan, max_frames: int = MAX_FRAMES) -> list[Frame]:
+    seg = plan.segments
+    return [
+        Frame(s, seg[s].q[w], seg[s].tool_pose[w], float(seg[s].theta_deg[w]), float(seg[s].gamma_deg[w]), None)
+        for s, w in frame_indices(plan, max_frames)
+    ]
 
 
 def _wxyz(T: np.ndarray) -> tuple[float, float, float, float]:
@@ -144,19 +188,23 @@ class _Scene:
             self.server.stop()
 
 
-def animate(cell: WorkCell, plan: Plan, max_frames: int = MAX_FRAMES, bent_fraction: float = 0.75) -> Animation:
-    """Render a plan into one self-contained HTML page."""
-    frames = frame_indices(plan, max_frames)
+def animate(cell: WorkCell, plan: Plan, max_frames: int = MAX_FRAMES, bent_fraction: float = 0.75, speed: float = 1.0) -> Animation:
+    """Render a plan into one self-contained HTML page (``speed``: playback speed of a timed plan)."""
+    if plan.timed:
+        frames, step = timed_frames(cell, plan, max_frames)
+        sleep = step / speed
+    else:
+        frames, sleep = waypoint_frames(plan, max_frames), FRAME_DT
     scene = _Scene(cell, plan)
     try:
-        for s, w in frames:
-            seg = plan.segments[s]
-            theta, gamma = float(seg.theta_deg[w]), float(seg.gamma_deg[w])
-            colour = cable_colour(theta, gamma, plan.thresholds, bent_fraction)
-            text = f"{s + 1}/{len(plan.segments)} {seg.kind} ({seg.arm})  θ {theta:5.1f}°  Γ {gamma:5.1f}°"
-            scene.show(seg.q[w], seg.tool_pose[w], colour, text)
-            scene.serializer.insert_sleep(FRAME_DT)
+        for f in frames:
+            seg = plan.segments[f.segment]
+            colour = cable_colour(f.theta_deg, f.gamma_deg, plan.thresholds, bent_fraction)
+            clock = "" if f.t is None else f"t {f.t:6.2f} s  "
+            text = f"{clock}{f.segment + 1}/{len(plan.segments)} {seg.kind} ({seg.arm})  θ {f.theta_deg:5.1f}°  Γ {f.gamma_deg:5.1f}°"
+            scene.show(f.q, f.tool_pose, colour, text)
+            scene.serializer.insert_sleep(sleep)
         html = scene.serializer.as_html()
     finally:
         scene.close()
-    return Animation(html, len(frames), plan.waypoints())
+    return Animation(html, len(frames), plan.waypoints(), len(frames) * sleep)

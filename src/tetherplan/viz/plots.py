@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..analysis.wrist_torque import wrist_torques
+from ..analysis.wrist_torque import JOINT_SPEED, wrist_torques
 from ..io.files import write_atomic
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
@@ -27,50 +27,74 @@ def _save(fig: Figure, path: Path) -> None:
     write_atomic(path, buffer.getvalue())
 
 
+def _cable_series(cell: WorkCell, plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time, θ and Γ: the trajectory samples of a timed plan, else waypoints at a constant speed."""
+    t = wrist_torques(cell, plan).time_s
+    source = [s.trajectory if plan.timed else s.path for s in plan.segments]
+    return t, np.concatenate([x.theta_deg for x in source]), np.concatenate([x.gamma_deg for x in source])
+
+
+def _time_label(plan: Plan) -> str:
+    return "time [s]" if plan.timed else f"time at a constant {JOINT_SPEED:g} rad/s (an untimed plan) [s]"
+
+
+def _mark_segments(axes: tuple, plan: Plan) -> None:
+    """A line where each moving segment starts, labelled by its kind on the top axes."""
+    if not plan.timed:
+        return
+    for seg in plan.segments:
+        if seg.kind in ("grasp", "release") or not seg.trajectory.duration:
+            continue
+        for ax in axes:
+            ax.axvline(seg.trajectory.start, color="0.6", lw=0.6, zorder=0)
+        axes[0].text(
+            seg.trajectory.start, 1.01, f"{seg.kind} {seg.arm[0]}", transform=axes[0].get_xaxis_transform(), rotation=60, fontsize=6
+        )
+
+
 def plot_cable(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dict:
-    """θ and Γ along each plan (time at constant joint speed) with their thresholds."""
+    """θ and Γ along each plan on its own clock, with their thresholds and the segments marked."""
     fig = Figure(figsize=(9, 5.5))
     ax_t, ax_g = fig.subplots(2, 1, sharex=True)
     series = {}
     for label, plan in plans:
-        t = wrist_torques(cell, plan).time_s
-        theta = np.concatenate([s.theta_deg for s in plan.segments])
-        gamma = np.concatenate([s.gamma_deg for s in plan.segments])
+        t, theta, gamma = _cable_series(cell, plan)
         ax_t.plot(t, theta, label=label)
         ax_g.plot(t, gamma, label=label)
         series[f"theta {label}"], series[f"gamma {label}"] = (t, theta), (t, gamma)
-    th = plans[0][1].thresholds
+    first = plans[0][1]
+    _mark_segments((ax_t, ax_g), first)
+    th = first.thresholds
     ax_t.axhline(th["bending_deg"], color="red", ls="--", label="θ_t")
     ax_g.axhline(th["accumulation_deg"], color="red", ls="--", label="Γ_t")
     ax_t.set_ylabel("bending θ [deg]")
     ax_g.set_ylabel("accumulation Γ [deg]")
-    ax_g.set_xlabel("time at constant joint speed [s]")
+    ax_g.set_xlabel(_time_label(first))
     for ax in (ax_t, ax_g):
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
-    ax_t.set_title(f"cable state: {plans[0][1].task.get('name', '')}")
+    ax_t.set_title(f"cable state: {first.task.get('name', '')}", pad=28)
     _save(fig, path)
     return series
 
 
 def plot_torque(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dict:
-    """Figure 9: mean wrist load (cable tension and tool weight) per action (segment) on each wrist."""
+    """The Figure 9 analogue: wrist load (cable tension and tool weight) on each wrist over time."""
     fig = Figure(figsize=(9, 5.5))
     axes = fig.subplots(2, 1, sharex=True)
     series = {}
     for label, plan in plans:
         report = wrist_torques(cell, plan)
         for ax, arm in zip(axes, ARM_ORDER):
-            y = np.array(report.per_segment[arm])
-            x = np.arange(1, len(y) + 1)
-            ax.plot(x, y, marker="o", ms=3, label=f"{label}")
-            series[f"{arm} {label}"] = (x, y)
+            ax.plot(report.time_s, report.torque_nm[arm], lw=1, label=f"{label} (mean while holding {report.mean_nm[arm]:.2f})")
+            series[f"{arm} {label}"] = (report.time_s, report.torque_nm[arm])
+    _mark_segments(axes, plans[0][1])
     for ax, arm in zip(axes, ARM_ORDER):
         ax.set_ylabel(f"{arm} wrist |τ| [N·m]")
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("action (segment index)")
-    axes[0].set_title("wrist load per action, cable tension + tool weight (cf. the paper's Figure 9)")
+    axes[-1].set_xlabel(_time_label(plans[0][1]))
+    axes[0].set_title("wrist load, cable tension + tool weight (cf. the paper's Figure 9)", pad=28)
     _save(fig, path)
     return series
 

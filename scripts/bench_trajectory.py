@@ -1,0 +1,85 @@
+"""Executed duration of benchmark plans: the time-parameterized trajectory against the constant
+0.5 rad/s timing the project used before it had trajectories, on the same paths.
+
+Two baselines, both along each plan's own geometric path:
+- ``0.5 rad/s, no accel``: every waypoint step lasts max|dq| / 0.5 s (the old wrist-torque and
+  plot clock; it jumps to speed instantly, so no robot can run it);
+- ``0.5 rad/s capped``: the same TOPP-RA parameterization and corner rounding as the plan, with
+  every joint's velocity limit lowered to 0.5 rad/s and the same acceleration limits.
+Gripper actions take the scene's durations in all three.
+
+    python scripts/bench_trajectory.py --benchmark 3 --seeds 10
+
+prints one row per seed, the medians, and whether the trajectory is at least 30 % shorter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+import numpy as np
+
+from tetherplan.analysis.wrist_torque import _constant_speed
+from tetherplan.io.task_file import task_for_goals
+from tetherplan.regrasp.planner import plan_task
+from tetherplan.scene.workcell import WorkCell
+from tetherplan.trajectory.parameterize import time_polyline
+
+BASELINE_SPEED = 0.5  # rad/s
+
+
+def capped_duration(cell: WorkCell, plan, speed: float) -> float:
+    limits = cell.scene.motion
+    capped = dataclasses.replace(limits, velocity=np.minimum(limits.velocity, speed))
+    total = 0.0
+    for seg in plan.segments:
+        stats = seg.trajectory.stats
+        if "deviation_rad" not in stats:  # a gripper action
+            total += seg.trajectory.duration
+            continue
+        timed = time_polyline(seg.q[:, cell.robot.arms[seg.arm].q_slice], capped, stats["deviation_rad"])
+        total += float(timed[0][-1])
+    return total
+
+
+def constant_speed_duration(cell: WorkCell, plan, speed: float) -> float:
+    _, times, _ = _constant_speed(plan, speed)
+    gripper = sum(s.kind in ("grasp", "release") for s in plan.segments)
+    limits = cell.scene.motion
+    # The old clock gave each gripper action 0.5 s; use the scene's durations as the plan does.
+    moving = float(times[-1][-1]) - 0.5 * gripper
+    return moving + sum(limits.close_s if s.kind == "grasp" else limits.open_s for s in plan.segments if s.kind in ("grasp", "release"))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--benchmark", default="3", help="goal numbers, e.g. 3 or 5,2")
+    parser.add_argument("--seeds", type=int, default=10)
+    args = parser.parse_args()
+    cell = WorkCell.from_file()
+    task = task_for_goals([int(g) for g in args.benchmark.split(",")])
+    rows = []
+    print(f"benchmark {args.benchmark}: executed duration [s] (proposed mode, speed scale {cell.scene.motion.speed_scale:g})")
+    print(f"{'seed':>4} {'trajectory':>11} {'0.5 rad/s no accel':>19} {'0.5 rad/s capped':>17} {'vs no accel':>12} {'vs capped':>10}")
+    for seed in range(args.seeds):
+        plan = plan_task(task, "proposed", seed, cell=cell)
+        if not plan.timed:
+            print(f"{seed:>4} no plan")
+            continue
+        ours, old, capped = (
+            plan.duration_s,
+            constant_speed_duration(cell, plan, BASELINE_SPEED),
+            capped_duration(cell, plan, BASELINE_SPEED),
+        )
+        rows.append((ours, old, capped))
+        print(f"{seed:>4} {ours:11.2f} {old:19.2f} {capped:17.2f} {1 - ours / old:11.0%} {1 - ours / capped:9.0%}")
+    ours, old, capped = np.median(np.array(rows), axis=0)
+    print(f"{'med':>4} {ours:11.2f} {old:19.2f} {capped:17.2f} {1 - ours / old:11.0%} {1 - ours / capped:9.0%}")
+    shorter = 1 - ours / capped
+    verdict = "met" if shorter >= 0.30 else "MISSED"
+    print(f"target: trajectory ≥ 30 % shorter than the same paths capped at 0.5 rad/s with the same limits: {verdict} ({shorter:.0%})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,135 @@
+"""A timed plan in the formats robots and simulators read: CSV, JointTrajectory JSON, URScript.
+
+All three hold one set-point per controller period, on the plan's clock from 0; the samples a
+segment shares with the next (where one motion stops and the next starts) appear once.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from .plan_file import Plan
+
+FORMATS = ("csv", "trajectory-json", "urscript")
+PER_ARM = ("trajectory-json", "urscript")  # one file per arm: each arm has its own controller
+ARMS = ("left", "right")
+SERVOJ_LOOKAHEAD_S = 0.1  # URScript servoj's default look-ahead and gain
+SERVOJ_GAIN = 300
+MOVEJ_TO_START = (0.35, 0.35)  # rad/s^2, rad/s: the slow movej that brings an arm to the first set-point
+
+
+@dataclass(eq=False)
+class Timeline:
+    """The plan's samples as one series: time, positions, velocities, accelerations, jaw openings."""
+
+    t: np.ndarray  # (N,)
+    q: np.ndarray  # (N, 12)
+    qd: np.ndarray
+    qdd: np.ndarray
+    gripper: np.ndarray  # (N, 2) commanded jaw opening (m), left and right
+    joint_names: list[str]
+    period: float
+
+
+def timeline(plan: Plan) -> Timeline:
+    """Concatenate the segments' trajectories; raises ConfigError for a plan without one."""
+    if not plan.segments:
+        raise ConfigError("the plan has no segments (no_solution): nothing to export")
+    if not plan.timed:
+        raise ConfigError(f"the plan has no trajectory (format {plan.format_version}); plan it again with this version to time it")
+    parts = [(s.trajectory, s.openings) for s in plan.segments]
+
+    def series(attr: str) -> np.ndarray:
+        return np.concatenate([getattr(tr, attr)[k > 0 :] for k, (tr, _) in enumerate(parts)])
+
+    gripper = np.concatenate(
+        [np.tile([op.get("left", 0.0), op.get("right", 0.0)], (len(tr) - (k > 0), 1)) for k, (tr, op) in enumerate(parts)]
+    )
+    return Timeline(
+        series("t"), series("q"), series("qd"), series("qdd"), gripper, list(plan.joint_names), float(plan.limits["controller_period_s"])
+    )
+
+
+def arm_columns(line: Timeline, arm: str) -> slice:
+    return slice(0, 6) if arm == "left" else slice(6, 12)
+
+
+def to_csv(plan: Plan) -> str:
+    """``t`` then the 12 joint positions (rad) and both jaw openings (m), one row per period."""
+    line = timeline(plan)
+    out = io.StringIO(newline="")
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(["t", *line.joint_names, "gripper_left_m", "gripper_right_m"])
+    for t, q, g in zip(line.t, line.q, line.gripper):
+        writer.writerow([f"{t:.6f}", *(f"{x:.9f}" for x in q), *(f"{x:.6f}" for x in g)])
+    return out.getvalue()
+
+
+def to_joint_trajectory(plan: Plan, arm: str) -> str:
+    """One arm's trajectory shaped like ROS 2 ``trajectory_msgs/msg/JointTrajectory``."""
+    line = timeline(plan)
+    cols = arm_columns(line, arm)
+    points = []
+    for t, q, qd, qdd in zip(line.t, line.q[:, cols], line.qd[:, cols], line.qdd[:, cols]):
+        sec = int(np.floor(t + 1e-9))
+        points.append(
+            {
+                "positions": q.tolist(),
+                "velocities": qd.tolist(),
+                "accelerations": qdd.tolist(),
+                "effort": [],
+                "time_from_start": {"sec": sec, "nanosec": int(round((t - sec) * 1e9))},
+            }
+        )
+    message = {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}, "joint_names": line.joint_names[cols], "points": points}
+    return json.dumps(message)
+
+
+def to_urscript(plan: Plan, arm: str, source: str = "plan.json") -> str:
+    """One arm's program: a movej to the first set-point, then one ``servoj`` per controller period."""
+    line = timeline(plan)
+    cols = arm_columns(line, arm)
+    q, widths, period = line.q[:, cols], line.gripper[:, 0 if arm == "left" else 1], line.period
+    name = f"tetherplan_{arm}"
+    lines = [
+        f"# {name}: the {arm} arm's part of {source}, {len(q)} set-points, {line.t[-1]:.3f} s.",
+        f"# The {'right' if arm == 'left' else 'left'} arm's script holds one servoj per controller period ({period:g} s)",
+        "# over the same clock, including the periods in which this arm is still: started together",
+        "# (after both arms have reached their first set-point), the two scripts stay synchronized by time.",
+        "# Gripper steps call tetherplan_gripper(width_m) at the set-point where they start; replace its body",
+        "# with your gripper's command (it must not block: the arm keeps servoing while the jaws move).",
+        f"def {name}():",
+        "  def tetherplan_gripper(width_m):",
+        '    textmsg("tetherplan gripper width (m): ", width_m)',
+        "  end",
+        f"  movej({_ur_list(q[0])}, a={MOVEJ_TO_START[0]}, v={MOVEJ_TO_START[1]})",
+        f"  tetherplan_gripper({widths[0]:.6f})",
+    ]
+    servo = f", 0, 0, {period:g}, {SERVOJ_LOOKAHEAD_S:g}, {SERVOJ_GAIN})"
+    for k in range(len(q)):
+        if k and widths[k] != widths[k - 1]:
+            lines.append(f"  tetherplan_gripper({widths[k]:.6f})")
+        lines.append(f"  servoj({_ur_list(q[k])}{servo}")
+    lines += ["  stopj(2.0)", "end", f"{name}()", ""]
+    return "\n".join(lines)
+
+
+def _ur_list(q: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.9f}" for x in q) + "]"
+
+
+def export(plan: Plan, fmt: str, arm: str | None = None, source: str = "plan.json") -> str:
+    """The text of one export: ``csv`` (both arms), or ``trajectory-json``/``urscript`` of one arm."""
+    if fmt == "csv":
+        return to_csv(plan)
+    if fmt not in PER_ARM:
+        raise ConfigError(f"--format: unknown format {fmt!r}; known: {', '.join(FORMATS)}")
+    if arm not in ARMS:
+        raise ConfigError(f"--arm: {fmt} is written per arm; name the arm (left or right)")
+    return to_joint_trajectory(plan, arm) if fmt == "trajectory-json" else to_urscript(plan, arm, source)

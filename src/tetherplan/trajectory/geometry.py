@@ -1,0 +1,142 @@
+"""The geometric path a trajectory follows: the validated polyline with its corners rounded.
+
+A planner's path is a polyline in joint space; following it exactly means stopping at every
+corner.  As in Kunz and Stilman's time-optimal trajectory generation (RSS 2012), each corner
+is replaced by a circular arc tangent to both edges that stays within ``deviation`` (rad,
+Euclidean in the arm's joint space) of the corner and uses at most half of either edge.  A
+corner that reverses the direction, or any corner when ``deviation`` is 0, is a stop: the
+path is split there and each piece is run from rest to rest.  The pieces implement toppra's
+geometric-path interface (position and its first two derivatives in the arc length).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from toppra.interpolator import AbstractGeometricPath
+
+COLLINEAR_RAD = 1e-6  # a turn below this is no corner (it moves the path < 1e-6 of an edge)
+REVERSAL_RAD = np.pi - 1e-3  # a turn above this cannot be rounded within any deviation
+MIN_EDGE = 1e-12
+
+
+def vertices(points: np.ndarray) -> np.ndarray:
+    """The polyline's corners: the points where its direction changes (ends included)."""
+    points = np.asarray(points, dtype=float)
+    steps = np.diff(points, axis=0)
+    keep = np.linalg.norm(steps, axis=1) > MIN_EDGE
+    points = np.vstack([points[:1], points[1:][keep]])
+    if len(points) < 3:
+        return points
+    d = np.diff(points, axis=0)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    turn = np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0))
+    return np.vstack([points[:1], points[1:-1][turn > COLLINEAR_RAD], points[-1:]])
+
+
+class BlendedPath(AbstractGeometricPath):
+    """Lines and corner arcs through ``corners`` (no stop inside), parameterized by arc length."""
+
+    def __init__(self, corners: np.ndarray, deviation: float):
+        corners = np.asarray(corners, dtype=float)
+        self._dof = corners.shape[1]
+        edges = np.diff(corners, axis=0)
+        lengths = np.linalg.norm(edges, axis=1)
+        units = edges / lengths[:, None]
+        # Per piece: start arc length, kind (0 line, 1 arc), origin, first and second axis, radius.
+        self._s0, kinds, origins, axes_x, axes_y, radii = [], [], [], [], [], []
+        s, start = 0.0, corners[0]
+        for i in range(1, len(corners) - 1):
+            u_in, u_out = units[i - 1], units[i]
+            turn = float(np.arccos(np.clip(u_in @ u_out, -1.0, 1.0)))
+            half = turn / 2
+            reach = min(lengths[i - 1] / 2, lengths[i] / 2, deviation * np.sin(half) / (1 - np.cos(half)))
+            radius = reach / np.tan(half)
+            arc_start = corners[i] - reach * u_in
+            line = float(np.linalg.norm(arc_start - start))
+            self._s0.append(s)
+            kinds.append(0), origins.append(start), axes_x.append(u_in), axes_y.append(u_in), radii.append(1.0)
+            s += line
+            bisector = (u_out - u_in) / np.linalg.norm(u_out - u_in)
+            centre = corners[i] + bisector * radius / np.cos(half)
+            self._s0.append(s)
+            kinds.append(1), origins.append(centre), axes_x.append((arc_start - centre) / radius), axes_y.append(u_in)
+            radii.append(radius)
+            s += radius * turn
+            start = corners[i] + reach * u_out
+        last = float(np.linalg.norm(corners[-1] - start))
+        self._s0.append(s)
+        u_last = units[-1] if len(units) else np.zeros(self._dof)
+        kinds.append(0), origins.append(start), axes_x.append(u_last), axes_y.append(u_last), radii.append(1.0)
+        self._length = s + last
+        self._s0 = np.asarray(self._s0)
+        self._kind = np.asarray(kinds)
+        self._origin, self._x, self._y = np.asarray(origins), np.asarray(axes_x), np.asarray(axes_y)
+        self._radius = np.asarray(radii)
+        self._end = corners[-1]
+
+    @property
+    def dof(self) -> int:
+        return self._dof
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([0.0, self._length])
+
+    @property
+    def length(self) -> float:
+        return self._length
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """Arc lengths where a line meets an arc (the path's curvature jumps there)."""
+        return np.append(self._s0, self._length)
+
+    @property
+    def straight(self) -> bool:
+        """Whether the path is one straight line (no corner inside)."""
+        return not (self._kind == 1).any()
+
+    def arc_spans(self) -> list[tuple[float, float]]:
+        """(start, end) arc lengths of the corner arcs, where the speed limit changes fastest."""
+        ends = np.append(self._s0[1:], self._length)
+        return [(float(a), float(b)) for a, b, k in zip(self._s0, ends, self._kind) if k == 1 and b > a]
+
+    def __call__(self, path_positions: float | np.ndarray, order: int = 0) -> np.ndarray:
+        s = np.atleast_1d(np.asarray(path_positions, dtype=float))
+        k = np.clip(np.searchsorted(self._s0, s, side="right") - 1, 0, len(self._s0) - 1)
+        ds = (s - self._s0[k])[:, None]
+        r = self._radius[k][:, None]
+        arc = (self._kind[k] == 1)[:, None]
+        angle = ds / r
+        x, y, o = self._x[k], self._y[k], self._origin[k]
+        cos, sin = np.cos(angle), np.sin(angle)
+        if order == 0:
+            out = np.where(arc, o + r * (x * cos + y * sin), o + x * ds)
+            out[s >= self._length] = self._end
+        elif order == 1:
+            out = np.where(arc, -x * sin + y * cos, x)
+        elif order == 2:
+            out = np.where(arc, -(x * cos + y * sin) / r, 0.0)
+        else:
+            raise ValueError(f"order {order}: only positions and the first two derivatives")
+        return out[0] if np.ndim(path_positions) == 0 else out
+
+
+def pieces(points: np.ndarray, deviation: float) -> list[BlendedPath]:
+    """The polyline as paths to run from rest to rest: split at the corners that must be stops."""
+    corners = vertices(points)
+    if len(corners) < 2:
+        return []
+    d = np.diff(corners, axis=0)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    turn = np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0))
+    stops = [0, *(i + 1 for i, a in enumerate(turn) if deviation <= 0 or a >= REVERSAL_RAD), len(corners) - 1]
+    return [BlendedPath(corners[a : b + 1], deviation) for a, b in zip(stops[:-1], stops[1:])]
+
+
+def on_polyline(point: np.ndarray, points: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether ``point`` lies on the polyline through ``points`` (within ``tol``, Euclidean)."""
+    a, b = points[:-1], points[1:]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), MIN_EDGE), 0.0, 1.0)
+    return bool(np.min(np.linalg.norm(a + t[:, None] * ab - point, axis=1)) <= tol) if len(ab) else False

@@ -1,0 +1,262 @@
+"""Time parameterization: every motion of a plan as controller-period samples within the joint limits.
+
+Each moving segment is run from rest to rest (grasps and releases are stops).  Its polyline's
+corners are rounded (``tetherplan.trajectory.geometry``), TOPP-RA (``toppra``) finds the
+time-optimal speed along the result under the velocity and acceleration limits, and the
+trajectory is sampled every controller period; the segment's duration is stretched to a
+whole number of periods and, where the finite-difference velocities or accelerations of the
+samples still exceed a limit (TOPP-RA bounds them at its grid points only), slowed down
+uniformly until none does.  The samples are then re-verified
+(``tetherplan.trajectory.reverify``); a failure tries a closer fit, down to the polyline
+itself with a stop at every corner.  Nothing unverified is returned.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+
+from ..cable.constraints import CableConstraints
+from ..errors import MotionFailure
+from ..io.plan_file import Segment
+from ..scene.config import MotionLimits
+from ..scene.workcell import WorkCell
+from . import jerk
+from .geometry import BlendedPath, on_polyline, pieces
+from .reverify import cable_along, check_samples
+from .timed import Trajectory, rounded
+
+# Corner deviations tried in turn (rad, in the arm's joint space); 0 is the polyline, stopping at corners.
+DEVIATIONS = (0.3, 0.1, 0.03, 0.01, 0.0)
+# Approach and depart are straight lines of the gripper: their corners are IK steps, kept close.
+CARTESIAN_DEVIATIONS = (0.005, 0.0)
+CARTESIAN_KINDS = ("approach", "depart")
+GRID_STEP = 0.05  # rad of path between TOPP-RA grid points
+MIN_GRID, MAX_GRID = 20, 200
+ARC_GRID = 3  # grid intervals inside each corner arc
+Timed = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # t, q, qd, qdd of one arm
+LIMIT_MARGIN = 1e-3
+JERK_TOL = 1e-3  # Ruckig's samples are exact; rounding them to 1e-9 rad adds a little finite-difference jerk  # slow-down beyond the exact ratio, so the rounded samples stay inside
+
+
+@dataclass(frozen=True)
+class Clock:
+    """Where the timed plan stands between segments: its time, the tool's grasp and Γ so far."""
+
+    t: float = 0.0
+    grip: tuple | None = None  # (holder, grasp) whose accumulation the next samples continue
+    acc: tuple[float, float] = (0.0, 0.0)
+
+
+@functools.lru_cache(maxsize=8)
+def _toppra_constraints(velocity: tuple, acceleration: tuple) -> tuple:
+    """TOPP-RA's constraint objects, made once per set of limits (making them is not cheap)."""
+    v, a = np.asarray(velocity), np.asarray(acceleration)
+    return (
+        toppra.constraint.JointVelocityConstraint(np.c_[-v, v]),
+        toppra.constraint.JointAccelerationConstraint(np.c_[-a, a]),
+    )
+
+
+def _grid(path: BlendedPath) -> np.ndarray:
+    """TOPP-RA's grid: even steps, every line/arc junction, and a few points inside every arc
+    (a short arc between two grid points would pass unseen, and its curvature with it)."""
+    n = int(np.clip(np.ceil(path.length / GRID_STEP), MIN_GRID, MAX_GRID))
+    arcs = [np.linspace(a, b, ARC_GRID + 1) for a, b in path.arc_spans()]
+    grid = np.unique(np.concatenate([np.linspace(0.0, path.length, n + 1), path.breakpoints, *arcs]))
+    return grid[np.concatenate([[True], np.diff(grid) > 1e-9])]
+
+
+def _finite_difference_ratio(q: np.ndarray, period: float, limits: MotionLimits, jerk: bool = False) -> float:
+    """The time stretch that brings the samples' finite-difference rates within the limits."""
+    ratio = 1.0 if len(q) < 2 else float((np.abs(np.diff(q, axis=0)).max(axis=0) / period / limits.velocity).max())
+    if len(q) > 2:
+        a = np.abs(np.diff(q, 2, axis=0)).max(axis=0) / period**2
+        ratio = max(ratio, float(np.sqrt((a / limits.acceleration).max())))
+    if jerk and len(q) > 3:
+        j = np.abs(np.diff(q, 3, axis=0)).max(axis=0) / period**3
+        ratio = max(ratio, float(np.cbrt((j / limits.jerk).max())))
+    return ratio
+
+
+def _jerk_limited(path: BlendedPath, timed: Timed | None, limits: MotionLimits) -> Timed | None:
+    """The Ruckig pass: the straight line itself, or the TOPP-RA samples tracked; None if it fails."""
+    if path.straight:
+        timed = jerk.straight(path(0.0), path(path.length), limits)
+    elif timed is not None:
+        timed = jerk.track(*timed[1:], limits)
+    if timed is None:
+        return None
+    t, q, qd, qdd = timed
+    q = rounded(q)
+    if _finite_difference_ratio(q, limits.period, limits, jerk=True) > 1.0 + JERK_TOL:
+        return None
+    return t, q, rounded(qd), rounded(qdd)
+
+
+def time_piece(path: BlendedPath, limits: MotionLimits) -> Timed | None:
+    """One rest-to-rest piece: times from 0, positions, velocities, accelerations (None: it failed)."""
+    if path.length <= 1e-12:
+        return None
+    if limits.jerk is not None:
+        return _jerk_limited(path, None if path.straight else _topp_ra(path, limits), limits)
+    return _topp_ra(path, limits)
+
+
+def _topp_ra(path: BlendedPath, limits: MotionLimits) -> Timed | None:
+    constraints = _toppra_constraints(tuple(limits.velocity), tuple(limits.acceleration))
+    algo = toppra.algorithm.TOPPRA(list(constraints), path, gridpoints=_grid(path), solver_wrapper="seidel")
+    algo.compute_parameterization(0.0, 0.0)
+    data = algo.problem_data
+    if data.return_code != toppra.algorithm.ParameterizationReturnCode.Ok:
+        return None
+    speed = _SpeedProfile(data.gridpoints, np.maximum(data.sd_vec, 0.0))
+    duration, period = speed.duration, limits.period
+    stretch = 1.0
+    for _ in range(8):
+        n = max(1, int(np.ceil(duration * stretch / period - 1e-9)))
+        stretch = n * period / duration
+        s, sd, sdd = speed(np.minimum(np.arange(n + 1) * period / stretch, duration))
+        q = rounded(path(s))
+        ratio = _finite_difference_ratio(q, period, limits)
+        if ratio <= 1.0:
+            dq = path(s, 1)
+            qd = dq * (sd / stretch)[:, None]
+            qdd = path(s, 2) * (sd / stretch)[:, None] ** 2 + dq * (sdd / stretch**2)[:, None]
+            qd[[0, -1]] = 0.0
+            return np.arange(n + 1) * period, q, rounded(qd), rounded(qdd)
+        stretch *= ratio * (1 + LIMIT_MARGIN)
+    return None
+
+
+class _SpeedProfile:
+    """TOPP-RA's path speed ṡ at its grid points, with constant path acceleration in between."""
+
+    def __init__(self, grid: np.ndarray, sd: np.ndarray):
+        self.s, self.sd = np.asarray(grid, float), sd
+        self.u = (sd[1:] ** 2 - sd[:-1] ** 2) / (2 * np.diff(self.s))  # s̈ on each interval
+        self.t = np.concatenate([[0.0], np.cumsum(2 * np.diff(self.s) / np.maximum(sd[1:] + sd[:-1], 1e-12))])
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, ṡ, s̈ at times ``t``."""
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.u) - 1)
+        tau = t - self.t[i]
+        s = np.minimum(self.s[i] + self.sd[i] * tau + 0.5 * self.u[i] * tau**2, self.s[-1])
+        return s, np.maximum(self.sd[i] + self.u[i] * tau, 0.0), self.u[i]
+
+
+def time_polyline(points: np.ndarray, limits: MotionLimits, deviation: float) -> Timed | None:
+    """The polyline ``points`` (M, 6) with corners rounded by ``deviation``, timed from rest to rest."""
+    parts = [time_piece(p, limits) for p in pieces(points, deviation)]
+    if any(p is None for p in parts):
+        return None
+    if not parts:  # nothing moves
+        return np.zeros(1), points[:1].copy(), np.zeros((1, points.shape[1])), np.zeros((1, points.shape[1]))
+    t, q, qd, qdd = [parts[0][0]], [parts[0][1]], [parts[0][2]], [parts[0][3]]
+    for part in parts[1:]:  # each piece starts, at rest, where the one before it stopped
+        t.append(t[-1][-1] + part[0][1:])
+        q.append(part[1][1:]), qd.append(part[2][1:]), qdd.append(part[3][1:])
+    return np.concatenate(t), np.vstack(q), np.vstack(qd), np.vstack(qdd)
+
+
+def _segment_key(seg: Segment, start: tuple[float, float]) -> bytes:
+    """Everything a segment's trajectory depends on (the clock aside)."""
+    grasp = b"" if seg.tcp_T_tool is None else np.asarray(seg.tcp_T_tool).tobytes()
+    openings = repr(sorted(seg.openings.items())).encode()
+    head = repr((seg.kind, seg.arm, seg.holding, start)).encode()
+    return b"|".join((head, grasp, openings, seg.q.tobytes(), seg.tool_pose[0].tobytes()))
+
+
+class SegmentTimer:
+    """Times and re-verifies segments in plan order, carrying the plan's clock and Γ."""
+
+    def __init__(self, cell: WorkCell, constraints: CableConstraints, limits: MotionLimits | None = None):
+        self.cell, self.constraints = cell, constraints
+        self.limits = limits or cell.scene.motion
+        self.stats = {"parameterize_s": 0.0, "reverify_s": 0.0}  # all the work, failed attempts included
+        self._done: dict[bytes, Trajectory] = {}  # a leg that failed later is planned again: its segments come back
+
+    def time_segments(self, segments: list[Segment], clock: Clock, elements: list[tuple] | None = None) -> tuple[list[Trajectory], Clock]:
+        """Trajectories of ``segments`` from ``clock`` (left unchanged) and the clock after them.
+
+        Raises :class:`~tetherplan.errors.MotionFailure` (reason ``trajectory``) whose element
+        is ``elements[k]`` of the segment that failed (the regrasp-graph element it belongs to).
+        """
+        out = []
+        for k, seg in enumerate(segments):
+            key = None if seg.holding is None else (seg.holding, np.round(seg.tcp_T_tool, 9).tobytes())
+            start = clock.acc if key == clock.grip else (0.0, 0.0)
+            try:
+                traj = self._cached(seg, clock.t, start)
+            except MotionFailure as failure:
+                element = elements[k] if elements is not None else ()
+                raise MotionFailure(failure.reason, failure.detail, element=element, kind=seg.kind) from None
+            clock = Clock(float(traj.t[-1]), key, traj.end_accumulators)
+            out.append(traj)
+        return out, clock
+
+    def _cached(self, seg: Segment, t_start: float, start: tuple[float, float]) -> Trajectory:
+        """``time_segment``, reusing the samples of an identical segment timed before (shifted in time)."""
+        key = _segment_key(seg, start)
+        if key not in self._done:
+            traj = self.time_segment(seg, 0.0, start)
+            self._done[key] = traj
+        done = self._done[key]
+        return dataclasses.replace(done, t=rounded(done.t + t_start), stats=dict(done.stats))
+
+    def time_segment(self, seg: Segment, t_start: float, start: tuple[float, float]) -> Trajectory:
+        """One segment's trajectory from time ``t_start``, Γ carried in from ``start``."""
+        limits = self.limits
+        if seg.kind in ("grasp", "release"):
+            hold = limits.close_s if seg.kind == "grasp" else limits.open_s
+            n = int(np.ceil(hold / limits.period - 1e-9))
+            return self._still(seg, t_start + np.arange(n + 1) * limits.period, start)
+        arm_slice = self.cell.robot.arms[seg.arm].q_slice
+        ladder = CARTESIAN_DEVIATIONS if seg.kind in CARTESIAN_KINDS else DEVIATIONS
+        problem = "TOPP-RA found no parameterization"
+        for attempt, deviation in enumerate(ladder, 1):
+            t0 = time.perf_counter()
+            timed = time_polyline(seg.q[:, arm_slice], limits, deviation)
+            t1 = time.perf_counter()
+            self.stats["parameterize_s"] += t1 - t0
+            if timed is None:
+                continue
+            t, q6, qd6, qdd6 = timed
+            Q, Qd, Qdd = (np.tile(seg.q[0], (len(t), 1)) for _ in range(3))
+            Qd[:], Qdd[:] = 0.0, 0.0
+            Q[:, arm_slice], Qd[:, arm_slice], Qdd[:, arm_slice] = q6, qd6, qdd6
+            check = check_samples(self.cell, self.constraints, seg, Q, seg.tool_pose[0], start)
+            self.stats["reverify_s"] += time.perf_counter() - t1
+            if check.valid:
+                stats = {"method": self.method(deviation), "deviation_rad": deviation, "attempts": attempt}
+                return Trajectory(rounded(t_start + t), Q, Qd, Qdd, check.theta_deg, check.a_theta, check.a_phi, stats)
+            problem = check.problem
+            if check.colliding is not None and on_polyline(q6[check.colliding], seg.q[:, arm_slice]):
+                break  # the polyline itself collides there: no closer fit can pass
+        raise MotionFailure("trajectory", f"{seg.kind} of the {seg.arm} arm: no timed trajectory passes re-verification ({problem})")
+
+    def method(self, deviation: float) -> str:
+        """What made a moving segment's samples: TOPP-RA, tracked by Ruckig with a jerk limit
+        (the polyline with stops, Ruckig alone)."""
+        if self.limits.jerk is None:
+            return "toppra"
+        return "ruckig" if deviation == 0 else "toppra+ruckig"
+
+    def _still(self, seg: Segment, t: np.ndarray, start: tuple[float, float]) -> Trajectory:
+        n = len(t)
+        Q = np.tile(seg.q[0], (n, 1))
+        zeros = np.zeros_like(Q)
+        theta = cable_along(self.cell, seg, Q[:1], seg.tool_pose[0], start)[2]
+        a_theta, a_phi = np.full(n, start[0]), np.full(n, start[1])
+        return Trajectory(rounded(t), Q, zeros, zeros.copy(), np.full(n, float(theta[0])), a_theta, a_phi, {"method": "gripper"})

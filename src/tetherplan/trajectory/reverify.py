@@ -1,0 +1,97 @@
+"""Re-verification of a segment's timed samples: collisions, θ, Γ and density, as along any path.
+
+A trajectory strays from the densely validated polyline it was made from (corners are
+rounded), so its samples are checked themselves before a plan may hold them.  The collision
+query of a segment is defined here once; ``tetherplan check`` uses the same one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cable.angles import MAX_STEP_DEG, accumulate, bending_angle, gamma, max_step_deg
+from ..cable.constraints import CableConstraints
+from ..io.plan_file import Segment
+from ..motion.evaluators import JOINT_STEP
+from ..scene.collision import CollisionQuery
+from ..scene.workcell import WorkCell
+
+CONTACT_KINDS = ("approach", "grasp", "release", "depart")  # motions whose fingers may touch the tool
+
+
+def segment_query(seg: Segment, resting: np.ndarray, cable: bool) -> CollisionQuery:
+    """What stays fixed while a segment's states are collision-checked."""
+    touching = {seg.holding} if seg.holding else set()
+    if seg.kind in CONTACT_KINDS:
+        touching.add(seg.arm)
+    return CollisionQuery(
+        holding=seg.holding,
+        tcp_T_tool=seg.tcp_T_tool,
+        world_T_tool=None if seg.holding else resting,
+        openings=dict(seg.openings),
+        touching=frozenset(touching),
+        moving=frozenset({seg.arm}),
+        cable=cable,
+    )
+
+
+@dataclass(eq=False)
+class SampleCheck:
+    """The cable state along a segment's samples and the first rule they break (None: valid)."""
+
+    theta_deg: np.ndarray
+    a_theta: np.ndarray
+    a_phi: np.ndarray
+    problem: str | None
+    colliding: int | None = None  # the first sample in collision, when that is the problem
+
+    @property
+    def valid(self) -> bool:
+        return self.problem is None
+
+
+def cable_along(
+    cell: WorkCell, seg: Segment, Q: np.ndarray, resting: np.ndarray, start: tuple[float, float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Tool poses, cable directions (tool frame), θ (deg) and the accumulators along states ``Q``."""
+    if seg.holding is None:
+        world_T_tool = np.broadcast_to(resting, (len(Q), 4, 4))
+    else:
+        robot = cell.robot
+        world_T_tool = robot.tcp_poses_batch(seg.holding, robot.arm_q(Q, seg.holding)) @ seg.tcp_T_tool
+    beta = cell.anchor - world_T_tool[:, :3, 3]
+    R = world_T_tool[:, :3, :3]
+    theta = bending_angle(R[:, :, 2], beta)
+    b = np.einsum("nji,nj->ni", R, beta)
+    b /= np.linalg.norm(b, axis=1, keepdims=True)
+    if seg.holding is None or seg.region is None:
+        n = len(Q)
+        return world_T_tool, b, np.broadcast_to(theta, n).copy(), np.full(n, start[0]), np.full(n, start[1])
+    a_theta, a_phi = accumulate(b, seg.region, start)
+    return world_T_tool, b, theta, a_theta, a_phi
+
+
+def check_samples(
+    cell: WorkCell, constraints: CableConstraints, seg: Segment, Q: np.ndarray, resting: np.ndarray, start: tuple[float, float]
+) -> SampleCheck:
+    """Check the states ``Q`` (N,12) of one segment in order, the accumulators carried from ``start``."""
+    world_T_tool, b, theta, a_theta, a_phi = cable_along(cell, seg, Q, resting, start)
+    problem, colliding = None, None
+    steps = np.abs(np.diff(Q, axis=0)).max(axis=1) if len(Q) > 1 else np.zeros(0)
+    if (steps > JOINT_STEP).any():
+        problem = f"joint step {steps.max():.3g} rad > {JOINT_STEP} rad"
+    elif seg.holding is not None and max_step_deg(b) > MAX_STEP_DEG:
+        problem = f"cable turns {max_step_deg(b):.3g} deg > {MAX_STEP_DEG:g} deg between samples"
+    elif constraints.bending and theta.max() > constraints.bending_max_deg:
+        problem = f"bending {theta.max():.1f} deg > {constraints.bending_max_deg:g} deg"
+    elif constraints.accumulation and gamma(a_theta, a_phi).max() > constraints.accumulation_max_deg:
+        problem = f"accumulation {gamma(a_theta, a_phi).max():.1f} deg > {constraints.accumulation_max_deg:g} deg"
+    else:
+        held = world_T_tool if seg.holding is not None else None
+        free = cell.prepare(segment_query(seg, resting, constraints.cable_collision)).check(Q, held)
+        if not free.all():
+            colliding = int(np.flatnonzero(~free)[0])
+            problem = f"collision at sample {colliding}"
+    return SampleCheck(theta, a_theta, a_phi, problem, colliding)

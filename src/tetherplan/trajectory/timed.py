@@ -1,0 +1,84 @@
+"""The timed trajectory of one plan segment: controller-period samples and the cable state at each."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..cable.angles import gamma
+
+DIGITS = 9  # samples are rounded when made, so what is verified is what the file holds
+
+
+@dataclass(eq=False)
+class Trajectory:
+    """Samples of one segment on the plan's clock, both ends included, one controller period apart.
+
+    ``q``, ``qd``, ``qdd`` are (N, 12), left arm then right; ``t`` (N,) seconds from the start
+    of the plan.  ``theta_deg``, ``a_theta``, ``a_phi`` are the cable's bending and the signed
+    accumulators at each sample, carried across samples (and segments) as along any path.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    theta_deg: np.ndarray
+    a_theta: np.ndarray
+    a_phi: np.ndarray
+    stats: dict = field(default_factory=dict)  # how it was made: method, deviation_rad, attempts, time_scale
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def start(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def gamma_deg(self) -> np.ndarray:
+        return gamma(self.a_theta, self.a_phi)
+
+    @property
+    def end_accumulators(self) -> tuple[float, float]:
+        return float(self.a_theta[-1]), float(self.a_phi[-1])
+
+    def to_json(self) -> dict:
+        return {
+            "start_s": self.start,
+            "duration_s": self.duration,
+            "stats": self.stats,
+            "t": self.t.tolist(),
+            "q": self.q.tolist(),
+            "qd": self.qd.tolist(),
+            "qdd": self.qdd.tolist(),
+            "theta_deg": self.theta_deg.tolist(),
+            "a_theta_deg": self.a_theta.tolist(),
+            "a_phi_deg": self.a_phi.tolist(),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> Trajectory:
+        def rows(key: str, width: int | None = None) -> np.ndarray:
+            a = np.asarray(data[key], dtype=float)  # read_plan has checked shapes and finiteness
+            return a.reshape(-1, width) if width else a.reshape(-1)
+
+        return cls(
+            rows("t"),
+            rows("q", 12),
+            rows("qd", 12),
+            rows("qdd", 12),
+            rows("theta_deg"),
+            rows("a_theta_deg"),
+            rows("a_phi_deg"),
+            dict(data.get("stats", {})),
+        )
+
+
+def rounded(x: np.ndarray) -> np.ndarray:
+    return np.round(np.asarray(x, dtype=float), DIGITS)
