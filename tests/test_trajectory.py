@@ -169,7 +169,7 @@ def test_a_rounded_corner_that_collides_is_repaired_by_a_closer_fit(cell, transf
     wide = check_samples(cell, free, seg, _samples(cell, seg, 0.3), seg.tool_pose[0], (0.0, 0.0))
     assert wide.colliding is not None, "the widely rounded path must collide for the case to mean anything"
     assert check_samples(cell, free, seg, _samples(cell, seg, 0.0), seg.tool_pose[0], (0.0, 0.0)).valid
-    (traj,), clock = SegmentTimer(cell, free).time_segments([seg], Clock())
+    _, (traj,), clock = SegmentTimer(cell, free).time_segments([seg], Clock())
     assert traj.stats["attempts"] > 1 and traj.stats["deviation_rad"] < 0.3
     assert check_samples(cell, free, seg, traj.q, seg.tool_pose[0], (0.0, 0.0)).valid
     assert clock.t == pytest.approx(traj.t[-1]) and clock.acc == traj.end_accumulators
@@ -309,3 +309,31 @@ def test_cli_export_writes_one_file_per_arm_and_refuses_an_untimed_plan(timed_pl
     plan.write_text(json.dumps(data))
     result = run("--format", "csv", "--out", str(tmp_path / "old.csv"))
     assert result.returncode == 2 and "no trajectory (format 2)" in result.stderr and not (tmp_path / "old.csv").exists()
+
+
+# -- what the samples found about the motions ------------------------------------------------------
+def test_a_motion_whose_samples_collide_between_waypoints_is_planned_again_finer(cell):
+    """Benchmark 3, seed 3: a home motion's polyline steps over a thin collision at 0.05 rad that its
+    8 ms samples find; the motion is planned again with edges checked 5x finer, and passes."""
+    plan = tp.plan_task(tp.task_for_goals([3]), "proposed", seed=3, cell=cell)
+    again = [s for s in plan.segments if "joint_step_rad" in s.path.stats]
+    assert again and all(s.kind in ("transit", "home") for s in again)
+    assert all(s.path.stats["joint_step_rad"] == pytest.approx(0.01) for s in again)
+    assert verify(cell, plan).passed
+
+
+def test_a_shortcut_path_is_collision_checked_densely(cell):
+    """Unconstrained benchmark 1, seed 0: OMPL's rope shortcut once returned an edge through the
+    robot; every waypoint of every plan must be collision-free."""
+    plan = tp.plan_task(tp.task_for_goals([1]), "unconstrained", seed=0, cell=cell)
+    v = verify(cell, plan)
+    assert v.collisions == 0 and not v.findings
+
+
+def test_finer_evaluators_check_more_states(cell):
+    from tetherplan.motion.evaluators import HeldToolEvaluator
+
+    ev = HeldToolEvaluator(cell, TRANSFER_ARM, TRANSFER_TCP_T_TOOL, cell.robot.arm_q(cell.robot.q_home, "left"), opening=TRANSFER_OPENING)
+    coarse = ev.edge(TRANSFER_START, TRANSFER_START + 0.5, check_collision=False).path
+    fine = ev.finer(5).edge(TRANSFER_START, TRANSFER_START + 0.5, check_collision=False).path
+    assert np.abs(np.diff(fine.q, axis=0)).max() <= 0.01 + 1e-12 < np.abs(np.diff(coarse.q, axis=0)).max()

@@ -93,6 +93,7 @@ def _stats(rows: list[dict]) -> dict:
             "timing_share": _median(solved, "timing_share"),
             "repaired": sum(r.get("repaired_segments", 0) for r in solved),
             "stopping": sum(r.get("stopping_segments", 0) for r in solved),
+            "replanned": sum(r.get("replanned_segments", 0) for r in solved),
             "samples": sum(r.get("samples", 0) for r in solved),
             "check_passed": sum(bool(r.get("check_agrees")) for r in solved),
             "solved": len(solved),
@@ -228,10 +229,12 @@ def trajectory_markdown(st: dict, benches: list[str], modes: list[str]) -> list[
         "Median planning time and executed duration (the time-parameterized trajectory, joint limits at the "
         "scene's speed scale); median time spent on parameterization plus re-verification of the samples, and "
         "its median share of each plan's planning time (which includes it); segments that needed a closer fit than the first tried, and "
-        "those run along the polyline with a stop at every corner; samples re-verified; plans `check` passes.",
+        "those run along the polyline with a stop at every corner; transit and home motions planned again with "
+        "edges checked 5x finer because their samples found a collision between two waypoints; samples "
+        "re-verified; plans `check` passes.",
         "",
-        "| benchmark | mode | planning s | executed s | timing s | timing share | closer fit | stops | samples | check |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| benchmark | mode | planning s | executed s | timing s | timing share | closer fit | stops | re-planned | samples | check |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for b in benches:
         for mode in modes:
@@ -239,7 +242,7 @@ def trajectory_markdown(st: dict, benches: list[str], modes: list[str]) -> list[
             if x and x["solved"]:
                 lines.append(
                     f"| {name(b)} | {mode} | {x['median']:.2f} | {x['duration']:.1f} | {x['timing_s']:.3f} | {x['timing_share']:.0%} "
-                    f"| {x['repaired']} | {x['stopping']} | {x['samples']} | {x['check_passed']}/{x['solved']} |"
+                    f"| {x['repaired']} | {x['stopping']} | {x['replanned']} | {x['samples']} | {x['check_passed']}/{x['solved']} |"
                 )
     return lines
 

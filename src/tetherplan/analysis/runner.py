@@ -41,6 +41,7 @@ FIELDS = (
     "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
     "held_straight", "held_carried", "held_revalidated", "held_searched", "check_findings", "peak_rss_mb",
     "duration_s", "parameterize_s", "reverify_s", "timing_share", "samples", "repaired_segments", "stopping_segments",
+    "replanned_segments",
 )  # fmt: skip
 
 _cell = None
@@ -110,6 +111,7 @@ def trajectory_stats(plan: Plan) -> dict:
         "samples": sum(len(s.trajectory) for s in plan.segments),
         "repaired_segments": sum(st["attempts"] > 1 for st in stats),
         "stopping_segments": sum(st["deviation_rad"] == 0 for st in stats),
+        "replanned_segments": sum("joint_step_rad" in s.path.stats for s in plan.segments),
     }
 
 

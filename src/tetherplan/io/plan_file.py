@@ -72,7 +72,7 @@ class Segment:
             "tcp_T_tool": None if self.tcp_T_tool is None else np.asarray(self.tcp_T_tool).tolist(),
             "openings": {k: float(v) for k, v in sorted(self.openings.items())},
             **({"region": self.region.to_json()} if self.region is not None else {}),
-            "motion": {k: v for k, v in p.stats.items() if k in ("planner", "search", "edges")},
+            "motion": {k: v for k, v in p.stats.items() if k in ("planner", "search", "edges", "joint_step_rad")},
             **({"trajectory": self.trajectory.to_json()} if self.trajectory is not None else {}),
             "waypoints": [
                 {
@@ -326,7 +326,12 @@ PLAN_SCHEMA = {
                     },
                     "motion": {
                         "type": "object",
-                        "properties": {"planner": {"type": "string"}, "search": {"type": "string"}, "edges": {"type": "integer"}},
+                        "properties": {
+                            "planner": {"type": "string"},
+                            "search": {"type": "string"},
+                            "edges": {"type": "integer"},
+                            "joint_step_rad": {"type": "number", "exclusiveMinimum": 0},
+                        },
                     },
                     "trajectory": TRAJECTORY_SCHEMA,
                     "waypoints": {

@@ -47,6 +47,13 @@ class _ArmMotion:
     arm: str
     robot: RobotModel
     q_full: np.ndarray
+    joint_step: float = JOINT_STEP  # rad between evaluated states
+
+    def finer(self, factor: int) -> _ArmMotion:
+        """The same evaluator checking ``factor`` times as many states along every edge."""
+        clone = copy.copy(self)  # shares the prepared collision checker
+        clone.joint_step = self.joint_step / factor
+        return clone
 
     def full(self, q_arm: np.ndarray) -> np.ndarray:
         Q = np.tile(self.q_full, (len(q_arm), 1))
@@ -132,11 +139,11 @@ class HeldToolEvaluator(_ArmMotion):
         return ok
 
     def densify(self, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """States from q1 to q2 with joint steps <= JOINT_STEP and cable turns <= MAX_STEP_DEG.
+        """States from q1 to q2 with joint steps <= ``joint_step`` and cable turns <= MAX_STEP_DEG.
 
         Returns the states (M,6), their tool poses, cable directions and bending angles.
         """
-        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / JOINT_STEP)))
+        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / self.joint_step)))
         for _ in range(6):
             Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
             world_T_tool = self.tool_poses(Q)
@@ -201,7 +208,7 @@ class TransitEvaluator(_ArmMotion):
 
     def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
         q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
-        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / JOINT_STEP)))
+        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / self.joint_step)))
         Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
         free = self.checker.all_free(self.full(Q[1:])) if check_collision else None
         return EdgeCheck(DensePath.still(Q, self.tool_pose, self.theta_deg, self.accumulators), free is not False, free)

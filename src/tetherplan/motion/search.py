@@ -220,13 +220,15 @@ class _Query:
             "tree_vertices": problem.tree().numVertices(),
         }
         problem.planner.clear()  # BIT* keeps its graph otherwise, and with it the Python checkers past exit
-        # Every edge of either path went through the motion validator (collision, bending);
-        # Γ is recomputed from the start because only a forward tree's metadata means it.
-        for waypoints in (problem.waypoints(solution), reduced, raw):
+        # The reduced and raw paths' edges all went through the motion validator (collision,
+        # bending); the rope's need not have (a rope path was seen crossing a collision the
+        # validator catches), so its path is collision-checked densely here.  Γ is recomputed
+        # from the start because only a forward tree's metadata means it.
+        for waypoints, unchecked in ((problem.waypoints(solution), True), (reduced, False), (raw, False)):
             if not self._joins_start_and_goal(waypoints):
                 continue  # e.g. AORRTC's "zero-length path" from the goal to itself
-            path, _ = self.evaluator.path(waypoints, self.start_acc)
-            if self.evaluator.within_limits(path):
+            path, free = self.evaluator.path(waypoints, self.start_acc, check_collision=unchecked)
+            if free and self.evaluator.within_limits(path):
                 path.stats = stats
                 return path, v.edges
         return None, v.edges

@@ -159,10 +159,12 @@ class Planner:
 
     def _time_leg(self, builder: SequenceBuilder, first: int) -> None:
         """Give the leg's segments their re-verified trajectories; the plan's clock moves on."""
-        segments = builder.segments[first:]
-        trajectories, clock = self.timer.time_segments(segments, self.clock, builder.elements[first:])
+        segments, trajectories, clock = self.timer.time_segments(
+            builder.segments[first:], self.clock, builder.elements[first:], builder.replan_finer
+        )
         for seg, trajectory in zip(segments, trajectories):
             seg.trajectory = trajectory
+        builder.segments[first:] = segments
         self.clock = clock
 
     def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:

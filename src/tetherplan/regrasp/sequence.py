@@ -30,6 +30,8 @@ from .grasps import Grasp
 from .keyposes import Node
 
 CARTESIAN_STEP = 0.005  # m between IK-tracked points of a straight move
+REPLANNABLE = ("transit", "home")  # motions planned again when their timed samples collide
+FINER = 5  # how much finer their edges are checked then
 MAX_IK_JUMP = 0.25  # rad between consecutive IK-tracked points: more means a branch switch
 
 
@@ -189,6 +191,41 @@ class SequenceBuilder:
         s.holding, s.acc = receiver, (0.0, 0.0)
         s.openings[arm] = self.cell.scene.gripper_stroke
         self._still("release", arm)
+
+    def replan_finer(self, seg: Segment) -> Segment | None:
+        """A transit or home motion planned again with every edge checked at a finer resolution.
+
+        Its timed samples found a collision between two waypoints that the 0.05 rad check
+        stepped over (a thin one: a forearm brushing its own gripper).  Only motions of an arm
+        that does not carry the tool are planned again here: nothing after them depends on
+        their path.  Anything else returns None (the leg fails, as any motion).
+        """
+        if seg.kind not in REPLANNABLE or seg.holding == seg.arm:
+            return None
+        robot, arm = self.cell.robot, seg.arm
+        grasp = None if seg.holding is None else Grasp(seg.tcp_T_tool, 0.0)  # the width plays no part here
+        acc = (float(seg.path.a_theta[0]), float(seg.path.a_phi[0]))
+        saved, self.state = self.state, CellState(seg.q[0].copy(), seg.tool_pose[0], dict(seg.openings), seg.holding, grasp, acc)
+        try:
+            evaluator = self._evaluator(arm, frozenset()).finer(FINER)
+        finally:
+            self.state = saved
+        try:
+            path = plan_motion(
+                evaluator,
+                robot.arm_q(seg.q[0], arm),
+                robot.arm_q(seg.q[-1], arm),
+                seed=self.settings.seed * 1000 + 999,
+                time_limit=max(self.settings.deadline - time.perf_counter(), 1e-3),
+                edge_budget=self.settings.edge_budget,
+                planner=self.settings.planner,
+            )
+        except MotionFailure:
+            return None
+        path.stats["joint_step_rad"] = evaluator.joint_step
+        Q = np.tile(seg.q[0], (len(path), 1))
+        Q[:, robot.arms[arm].q_slice] = path.q
+        return Segment(seg.kind, arm, seg.holding, seg.tcp_T_tool, dict(seg.openings), path.with_q(Q), seg.region)
 
     # -- one leg -----------------------------------------------------------------------
     def leg(self, nodes: list[Node], keys: list[tuple], goal_pose: int) -> None:

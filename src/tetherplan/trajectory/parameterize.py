@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,24 +188,39 @@ class SegmentTimer:
         self.stats = {"parameterize_s": 0.0, "reverify_s": 0.0}  # all the work, failed attempts included
         self._done: dict[bytes, Trajectory] = {}  # a leg that failed later is planned again: its segments come back
 
-    def time_segments(self, segments: list[Segment], clock: Clock, elements: list[tuple] | None = None) -> tuple[list[Trajectory], Clock]:
-        """Trajectories of ``segments`` from ``clock`` (left unchanged) and the clock after them.
+    def time_segments(
+        self,
+        segments: list[Segment],
+        clock: Clock,
+        elements: list[tuple] | None = None,
+        replan: Callable[[Segment], Segment | None] | None = None,
+    ) -> tuple[list[Segment], list[Trajectory], Clock]:
+        """The segments (some perhaps planned again), their trajectories from ``clock`` (left
+        unchanged) and the clock after them.
 
-        Raises :class:`~tetherplan.errors.MotionFailure` (reason ``trajectory``) whose element
-        is ``elements[k]`` of the segment that failed (the regrasp-graph element it belongs to).
+        A segment without a valid trajectory is handed to ``replan`` (if given), which may
+        return the same motion planned again (e.g. at a finer validity resolution); otherwise
+        :class:`~tetherplan.errors.MotionFailure` (reason ``trajectory``) is raised, its
+        element ``elements[k]`` of the segment that failed (its regrasp-graph element).
         """
-        out = []
+        out, segments = [], list(segments)
         for k, seg in enumerate(segments):
             key = None if seg.holding is None else (seg.holding, np.round(seg.tcp_T_tool, 9).tobytes())
             start = clock.acc if key == clock.grip else (0.0, 0.0)
             try:
                 traj = self._cached(seg, clock.t, start)
             except MotionFailure as failure:
-                element = elements[k] if elements is not None else ()
-                raise MotionFailure(failure.reason, failure.detail, element=element, kind=seg.kind) from None
+                again = replan(seg) if replan is not None else None
+                try:
+                    if again is None:
+                        raise failure
+                    traj, segments[k] = self._cached(again, clock.t, start), again
+                except MotionFailure as final:
+                    element = elements[k] if elements is not None else ()
+                    raise MotionFailure(final.reason, final.detail, element=element, kind=seg.kind) from None
             clock = Clock(float(traj.t[-1]), key, traj.end_accumulators)
             out.append(traj)
-        return out, clock
+        return segments, out, clock
 
     def _cached(self, seg: Segment, t_start: float, start: tuple[float, float]) -> Trajectory:
         """``time_segment``, reusing the samples of an identical segment timed before (shifted in time)."""
