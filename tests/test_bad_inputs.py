@@ -290,6 +290,15 @@ CASES = {
     "export: --arm with a CSV": (export("csv", "--arm", "left"), "--arm: a CSV holds both arms"),
     "export: --out a directory": (lambda tmp: ["export", str(tmp), "--format", "csv", "--out", str(tmp)], "--out:"),
     "export: a plan without segments": (export(mutate=lambda d: d.update(segments=[], status="no_solution")), "no_solution"),
+    # physics replays
+    "simulate: a plan file that is missing": (lambda tmp: ["simulate", str(tmp / "none.json")], "file not found"),
+    "simulate: an untimed plan": (
+        lambda tmp: ["simulate", str(input_file(tmp / "in.json", PLAN, json.dumps, lambda d: None)), "--out", str(tmp / "m.json")],
+        "the plan has no trajectory (format 2)",
+    ),
+    "simulate: --out a directory": (lambda tmp: ["simulate", str(tmp / "none.json"), "--out", str(tmp)], "--out:"),
+    "scene: a cable without mass": (plan_scene(setv("cable", "mass_per_m_kg", 0)), "cable.mass_per_m_kg"),
+    "scene: negative bending stiffness": (plan_scene(setv("cable", "bending_stiffness_nm2", -1)), "cable.bending_stiffness_nm2"),
 }
 
 
@@ -315,7 +324,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, case):
 
 def test_the_suite_covers_every_category():
     kinds = {case.split(":")[0] for case in CASES}
-    assert kinds == {"task", "scene", "cli", "plan", "show", "export"} and len(CASES) >= 60
+    assert kinds == {"task", "scene", "cli", "plan", "show", "export", "simulate"} and len(CASES) >= 60
 
 
 def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch):

@@ -26,6 +26,7 @@ STAGES = {
     "regrasp": 5,
     "io.export": 5,
     "analysis": 6,
+    "physics": 6,
     "viz": 7,
     "cli": 8,
     "__init__": 9,
@@ -57,7 +58,7 @@ def imported(name: str, path: Path):
 
 @pytest.mark.parametrize("name,path", list(modules()), ids=lambda x: str(x))
 def test_no_module_imports_from_a_later_stage(name, path):
-    if name.endswith("__init__") or name in ("scene", "cable", "motion", "trajectory", "regrasp", "io", "analysis", "viz"):
+    if name.endswith("__init__") or name in ("scene", "cable", "motion", "trajectory", "regrasp", "io", "analysis", "physics", "viz"):
         return
     for target, line in imported(name, path):
         assert stage(target) <= stage(name), f"{path.name}:{line} imports {target} (stage {stage(target)} > {stage(name)})"

@@ -206,6 +206,59 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import json
+
+    from .io.files import write_atomic
+    from .io.plan_file import read_plan
+    from .physics.metrics import summary
+    from .physics.replay import simulate
+
+    out = _output_file("--out", args.out)
+    _output_dir("--plots", args.plots)
+    _output_file("--html", args.html)
+    plan = read_plan(args.plan)
+    cell = _plan_cell(plan, args.scene, args.plan)
+    record = simulate(cell, plan)
+    metrics = summary(cell, plan, record)
+    write_atomic(out, json.dumps(metrics, indent=1))
+    _print_physics(metrics, out)
+    if args.plots:
+        from .physics.metrics import static_on
+        from .viz.plots import plot_physics
+
+        path = Path(args.plots) / "physics.png"
+        plot_physics(record, static_on(cell, plan, record.t), path)
+        print(f"plot        {path}")
+    if args.html:
+        from .viz.animation import animate
+
+        animation = animate(cell, plan, cable=(record.t, record.nodes))
+        write_atomic(Path(args.html), animation.html)
+        print(f"animation   {animation.frames} frames, the simulated cable → {args.html}")
+    return 0
+
+
+def _print_physics(m: dict, out: Path) -> None:
+    w, c = m["wrists"], m["cable_robot_contact"]
+    print(f"replayed    {m['duration_s']:.1f} s of plan in {m['wall_s']:.1f} s ({m['real_time_factor']:.1f}× real time)")
+    for arm in ("left", "right"):
+        x = w[arm]
+        print(
+            f"{arm:<11} mean |τ| {x['mean_torque_nm']:.2f} N·m (static model {x['mean_static_torque_nm']:.2f}), "
+            f"max |F| {x['max_force_n']:.1f} N, winding {x['max_winding_turns']:.2f} turns"
+        )
+    links = ", ".join(f"{k} {v:.1f} s" for k, v in c["links_s"].items()) or "none"
+    print(
+        f"contacts    cable on the robot {c['time_s']:.1f} s in {c['events']} events ({links}); on the table {m['cable_table_contact_s']:.1f} s"
+    )
+    r = m["reel"]
+    print(
+        f"reel        {r['min_m']:.2f}–{r['max_m']:.2f} m paid out, tension mean {r['mean_tension_n']:.1f} N, max {r['max_tension_n']:.1f} N"
+    )
+    print(f"metrics     → {out}")
+
+
 def _cmd_scene(args: argparse.Namespace) -> int:
     from .scene.workcell import WorkCell
 
@@ -233,7 +286,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
     meta["database_build_s"] = runner.build_databases(benchmarks, modes)
     print(f"grasp and key-pose databases ready in {meta['database_build_s']:.1f} s (not counted in planning times)")
-    rows = runner.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, not args.no_progress, planners)
+    meta["physics"] = args.physics
+    rows = runner.run_bench(benchmarks, seeds, modes, jobs, args.time_limit, not args.no_progress, planners, args.physics)
     print(f"Table 1 analogue ({planners[0]}): {seeds} seeds per benchmark and mode (○ success, × bending, * entanglement, ⊗ none in time)")
     print(report.table1(rows))
     print()
@@ -247,6 +301,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(report.planner_table(rows))
     disagree = [r for r in rows if not r["check_agrees"]]
     print(f"check agrees with the planner's label on {len(rows) - len(disagree)} of {len(rows)} plans")
+    if args.physics:
+        print()
+        print("Physics replay (MuJoCo): wrist load, cable-robot contact, winding")
+        print(report.physics_table(rows))
     for path in runner.write_results(rows, Path(args.out), meta):
         print(f"wrote {path}")
     if args.plots:
@@ -259,6 +317,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         command = "tetherplan bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "tetherplan bench"
         if len(planners) > 1:  # a planner comparison has a section of its own
             report.update_marked(Path(args.report), report.planner_markdown(rows, meta, command), "planners")
+        elif args.physics:  # so does a physics sweep
+            report.update_marked(Path(args.report), report.physics_markdown(rows, meta, command), "physics")
         else:
             report.update_marked(Path(args.report), report.markdown_report(rows, meta, command), "bench")
         print(f"updated {args.report}")
@@ -361,6 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", default="results", help="directory for results.json, results.csv and ompl/*.log")
     bench.add_argument("--no-progress", action="store_true")
     bench.add_argument("--plots", default=None, help="directory for table1.png and table2.png")
+    bench.add_argument("--physics", action="store_true", help="also replay every plan in MuJoCo (tetherplan simulate)")
     bench.add_argument("--report", default=None, help="markdown file whose bench section is rewritten (e.g. docs/results.md)")
     bench.set_defaults(func=_cmd_bench)
     export = sub.add_parser("export", help="write a plan's trajectory as CSV, JointTrajectory JSON or URScript")
@@ -369,6 +430,13 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--out", required=True, help="file to write; per-arm formats for both arms add _left/_right to its name")
     export.add_argument("--arm", choices=("left", "right", "both"), default=None, help="per-arm formats: one arm or both (default both)")
     export.set_defaults(func=_cmd_export)
+    simulate = sub.add_parser("simulate", help="replay a timed plan in MuJoCo with a real cable on the balancer")
+    simulate.add_argument("plan")
+    simulate.add_argument("--out", default="metrics.json", help="metrics JSON to write (default metrics.json)")
+    simulate.add_argument("--plots", default=None, help="directory for physics.png (wrist load, contacts, winding over time)")
+    simulate.add_argument("--html", default=None, help="an HTML animation with the simulated cable")
+    simulate.add_argument("--scene", default=None, help="scene YAML (default: the plan's own)")
+    simulate.set_defaults(func=_cmd_simulate)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--scene", default=None)
     scene.set_defaults(func=_cmd_scene)

@@ -37,3 +37,10 @@ SPEED_SCALE = 0.5  # applied to the velocity and acceleration limits (not to the
 CONTROLLER_PERIOD_S = 0.008
 GRIPPER_CLOSE_S = 0.5
 GRIPPER_OPEN_S = 0.5
+
+# The cable's physics (the scene's ``cable`` section; used by ``tetherplan simulate``): a
+# three-core 1 mm² rubber power-tool cable (H05RR-F 3G1.0, about 8 mm across and 90 g/m in
+# manufacturers' data sheets); bending stiffness EI of the order measured for rubber-sheathed
+# cables of that size (1e-3 to 1e-2 N·m²).
+CABLE_MASS_PER_M_KG = 0.09
+CABLE_BENDING_STIFFNESS_NM2 = 0.005

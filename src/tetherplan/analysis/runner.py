@@ -41,7 +41,9 @@ FIELDS = (
     "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
     "held_straight", "held_carried", "held_revalidated", "held_searched", "check_findings", "peak_rss_mb",
     "duration_s", "parameterize_s", "reverify_s", "timing_share", "samples", "repaired_segments", "stopping_segments",
-    "replanned_segments",
+    "replanned_segments", "phys_torque_left_nm", "phys_torque_right_nm", "phys_static_torque_left_nm",
+    "phys_static_torque_right_nm", "phys_contact_s", "phys_contact_events", "phys_wound", "phys_winding_left",
+    "phys_winding_right", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n",
 )  # fmt: skip
 
 _cell = None
@@ -61,7 +63,7 @@ def run_one(job: tuple) -> dict:
     from .verify import verify
     from .wrist_torque import wrist_torques
 
-    benchmark, planner, mode, seed, time_limit = job
+    benchmark, planner, mode, seed, time_limit, physics = job
     task = task_for_goals([int(g) for g in benchmark.split(",")])
     planner_mode, objective = VARIANTS[mode]
     plan = plan_task(task, planner_mode, seed, time_limit, _cell, planner, objective)
@@ -88,10 +90,34 @@ def run_one(job: tuple) -> dict:
             row[f"max_torque_{arm}_nm"] = torque.max_nm[arm]
             row[f"mean_cable_torque_{arm}_nm"] = torque.mean_cable_nm[arm]
         row["figure9"] = {arm: torque.per_segment[arm] for arm in ("left", "right")}
+        if physics:
+            row.update(physics_row(plan))
     else:
         row.update(check_agrees=True, collisions=0, cable_collisions=0, check_findings=0)
         row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max", "mean_cable") for a in ("left", "right")})
     row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # this worker so far
+    return row
+
+
+def physics_row(plan: Plan) -> dict:
+    """The MuJoCo replay of the plan (``bench --physics``), flattened into bench-row fields."""
+    from ..physics.metrics import summary
+    from ..physics.replay import simulate
+
+    m = summary(_cell, plan, simulate(_cell, plan))
+    row = {
+        "phys_contact_s": m["cable_robot_contact"]["time_s"],
+        "phys_contact_events": m["cable_robot_contact"]["events"],
+        "phys_wound": m["wound"],
+        "phys_wall_s": m["wall_s"],
+        "phys_real_time_factor": m["real_time_factor"],
+        "phys_max_tension_n": m["reel"]["max_tension_n"],
+        "phys_contact_links": m["cable_robot_contact"]["links_s"],
+    }
+    for arm, w in m["wrists"].items():
+        row[f"phys_torque_{arm}_nm"] = w["mean_torque_nm"]
+        row[f"phys_static_torque_{arm}_nm"] = w["mean_static_torque_nm"]
+        row[f"phys_winding_{arm}"] = w["max_winding_turns"]
     return row
 
 
@@ -176,6 +202,7 @@ def run_bench(
     time_limit: float = 60.0,
     progress: bool = True,
     planners: list[str] | None = None,
+    physics: bool = False,
 ) -> list[dict]:
     if seeds < 1:
         raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
@@ -183,7 +210,7 @@ def run_bench(
     if jobs < 1:
         raise ConfigError(f"--jobs: {jobs} is out of range (must be >= 1)")
     planners = planners or [PLANNER]
-    work = [(b, p, m, s, time_limit) for b in benchmarks for p in planners for m in modes for s in range(seeds)]
+    work = [(b, p, m, s, time_limit, physics) for b in benchmarks for p in planners for m in modes for s in range(seeds)]
     ctx = mp.get_context("spawn")
     with ctx.Pool(jobs, initializer=_init_worker) as pool:
         rows = list(tqdm(pool.imap_unordered(run_one, work), total=len(work), desc="bench", disable=not progress))

@@ -57,7 +57,15 @@ SCENE_SCHEMA = strict_object(
         "table": strict_object({"top_z_m": NUM, "x_m": RANGE, "y_m": RANGE, "thickness_m": POSITIVE}),
         "tool": strict_object({"mesh": STRING, "collision_parts": {"type": "array", "items": STRING, "minItems": 1}, "mass_kg": POSITIVE}),
         "balancer": strict_object({"anchor_m": VEC3, "min_extension_m": POSITIVE, "max_extension_m": POSITIVE, "tension_n": POSITIVE}),
-        "cable": strict_object({"radius_m": POSITIVE, "exempt_m": POSITIVE}),
+        "cable": strict_object(
+            {
+                "radius_m": POSITIVE,
+                "exempt_m": POSITIVE,
+                "mass_per_m_kg": {"type": "number", "exclusiveMinimum": 0, "maximum": 10},
+                "bending_stiffness_nm2": {"type": "number", "minimum": 0, "maximum": 10},
+            },
+            required=["radius_m", "exempt_m"],
+        ),
     },
     required=["robot", "gripper", "table", "tool", "balancer", "cable"],
 )
@@ -153,6 +161,8 @@ class SceneConfig:
     tension: float
     cable_radius: float
     cable_exempt: float
+    cable_mass_per_m: float = defaults.CABLE_MASS_PER_M_KG
+    cable_bending_stiffness: float = defaults.CABLE_BENDING_STIFFNESS_NM2  # N·m² (EI)
 
 
 def _check_ranges(data: dict, path: Path) -> None:
@@ -215,4 +225,6 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         tension=float(bal["tension_n"]),
         cable_radius=float(data["cable"]["radius_m"]),
         cable_exempt=float(data["cable"]["exempt_m"]),
+        cable_mass_per_m=float(data["cable"].get("mass_per_m_kg", defaults.CABLE_MASS_PER_M_KG)),
+        cable_bending_stiffness=float(data["cable"].get("bending_stiffness_nm2", defaults.CABLE_BENDING_STIFFNESS_NM2)),
     )

@@ -172,15 +172,17 @@ class _Scene:
                     f"/ghosts/{name}", tool.vertices, tool.faces, color=colour, opacity=0.35, position=tuple(T[:3, 3]), wxyz=_wxyz(T)
                 )
 
-    def show(self, q: np.ndarray, tool_pose: np.ndarray, colour: tuple[int, int, int], text: str) -> None:
+    def show(self, q: np.ndarray, tool_pose: np.ndarray, colour: tuple[int, int, int], text: str, cable: np.ndarray | None = None) -> None:
         scene, robot = self.server.scene, self.cell.robot
         pin.updateGeometryPlacements(robot.model, robot.data, self.geom, self.gdata, q)
         for k, handle in self.links:
             M = self.gdata.oMg[k]
             handle.position, handle.wxyz = tuple(M.translation), _wxyz(M.homogeneous)
         self.tool.position, self.tool.wxyz = tuple(tool_pose[:3, 3]), _wxyz(tool_pose)
-        segment = np.array([[tool_pose[:3, 3], self.cell.anchor]])
-        scene.add_line_segments("/cable", segment, colors=np.array([[colour, colour]], dtype=np.uint8), thickness=0.008)
+        points = np.array([tool_pose[:3, 3], self.cell.anchor]) if cable is None else np.vstack([cable, self.cell.anchor])
+        segments = np.stack([points[:-1], points[1:]], axis=1)
+        colours = np.tile(np.array(colour, dtype=np.uint8), (len(segments), 2, 1))
+        scene.add_line_segments("/cable", segments, colors=colours, thickness=0.008)
         scene.add_label("/status", text, position=tuple(self.cell.anchor + [0.0, 0.0, 0.15]))
 
     def close(self) -> None:
@@ -188,8 +190,16 @@ class _Scene:
             self.server.stop()
 
 
-def animate(cell: WorkCell, plan: Plan, max_frames: int = MAX_FRAMES, bent_fraction: float = 0.75, speed: float = 1.0) -> Animation:
-    """Render a plan into one self-contained HTML page (``speed``: playback speed of a timed plan)."""
+def animate(
+    cell: WorkCell,
+    plan: Plan,
+    max_frames: int = MAX_FRAMES,
+    bent_fraction: float = 0.75,
+    speed: float = 1.0,
+    cable: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Animation:
+    """Render a plan into one self-contained HTML page (``speed``: playback speed of a timed plan;
+    ``cable``: (times, nodes) of a simulated cable, drawn instead of the straight one)."""
     if plan.timed:
         frames, step = timed_frames(cell, plan, max_frames)
         sleep = step / speed
@@ -202,7 +212,10 @@ def animate(cell: WorkCell, plan: Plan, max_frames: int = MAX_FRAMES, bent_fract
             colour = cable_colour(f.theta_deg, f.gamma_deg, plan.thresholds, bent_fraction)
             clock = "" if f.t is None else f"t {f.t:6.2f} s  "
             text = f"{clock}{f.segment + 1}/{len(plan.segments)} {seg.kind} ({seg.arm})  θ {f.theta_deg:5.1f}°  Γ {f.gamma_deg:5.1f}°"
-            scene.show(f.q, f.tool_pose, colour, text)
+            nodes = None
+            if cable is not None and f.t is not None:
+                nodes = cable[1][min(int(np.searchsorted(cable[0], f.t - 1e-9)), len(cable[0]) - 1)]
+            scene.show(f.q, f.tool_pose, colour, text, nodes)
             scene.serializer.insert_sleep(sleep)
         html = scene.serializer.as_html()
     finally:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -17,6 +18,9 @@ from ..analysis.wrist_torque import JOINT_SPEED, wrist_torques
 from ..io.files import write_atomic
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
+
+if TYPE_CHECKING:
+    from ..physics.replay import Record
 
 ARM_ORDER = ("right", "left")
 
@@ -152,5 +156,45 @@ def plot_table2(rows: list[dict], path: Path) -> dict:
         ax.grid(alpha=0.3, axis="y")
         ax.legend(fontsize=8)
     axes[0].set_ylabel("mean wrist load [N·m]")
+    _save(fig, path)
+    return series
+
+
+def plot_physics(record: "Record", static: dict, path: Path) -> dict:
+    """The physics replay over time: wrist load per arm (physics and the static model), the links
+    the cable touches, and its winding about each holding wrist."""
+    fig = Figure(figsize=(9, 8))
+    ax_r, ax_l, ax_c, ax_w = fig.subplots(4, 1, sharex=True)
+    series = {}
+    for ax, arm in ((ax_r, "right"), (ax_l, "left")):
+        held = np.array([arm in h for h in record.holding])
+        torque = np.where(held, np.linalg.norm(record.torque[arm], axis=1), np.nan)
+        ax.plot(record.t, torque, lw=1, label="MuJoCo (sensor at the flange)")
+        ax.plot(record.t, np.where(held, static[arm], np.nan), lw=1, ls="--", label="static model")
+        ax.set_ylabel(f"{arm} |τ| [N·m]")
+        ax.legend(loc="upper right", fontsize=8)
+        series[f"torque {arm}"] = (record.t, torque)
+    links = sorted({link for c in record.contacts for link in c})
+    for row, link in enumerate(links):
+        t = record.t[[link in c for c in record.contacts]]
+        ax_c.plot(t, np.full(len(t), row), "|", ms=6)
+        series[f"contact {link}"] = (t, np.full(len(t), row))
+    ax_c.set_yticks(range(len(links)), links, fontsize=7)
+    if not links:
+        ax_c.text(0.5, 0.5, "the cable touches no robot link", transform=ax_c.transAxes, ha="center", va="center")
+    ax_c.set_ylabel("cable touches")
+    for arm in ARM_ORDER:
+        held = np.array([arm in h for h in record.holding])
+        w = np.where(held, record.winding[arm], np.nan)
+        ax_w.plot(record.t, w, lw=1, label=f"{arm} wrist")
+        series[f"winding {arm}"] = (record.t, w)
+    ax_w.axhline(0.5, color="red", ls="--", lw=0.8)
+    ax_w.axhline(-0.5, color="red", ls="--", lw=0.8)
+    ax_w.set_ylabel("winding [turns]")
+    ax_w.set_xlabel("time [s]")
+    ax_w.legend(loc="upper right", fontsize=8)
+    for ax in (ax_r, ax_l, ax_c, ax_w):
+        ax.grid(alpha=0.3)
+    ax_r.set_title("physics replay (MuJoCo): wrist load, cable contacts, winding")
     _save(fig, path)
     return series
