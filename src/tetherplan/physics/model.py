@@ -14,10 +14,12 @@ What is in it, and why:
 - **Tool**: a free body with the mesh's mass (``tool.mass_kg``) and its inertia as a solid of
   uniform density, held by welds: to the world in its holder and at a goal, to a gripper's TCP
   while grasped (switched on at a grasp, off at a release; both during a handover).
-- **Cable**: its last ``balancer.min_extension_m`` — the length that never enters the reel —
-  is a 1-D MuJoCo flex (a discrete elastic rod with ``cable.bending_stiffness_nm2``, mass
-  ``cable.mass_per_m_kg``, radius ``cable.radius_m``), its first node pinned to the tool's
-  connection point.  Above it, a straight tendon runs to the anchor: the balancer.
+- **Cable**: its first ``cable.exempt_m`` is the strain relief, rigid along z_t from the
+  connection point (the length the planner lets touch the tool); the rest of the last
+  ``balancer.min_extension_m`` — the length that never enters the reel — is a 1-D MuJoCo flex
+  (a discrete elastic rod with ``cable.bending_stiffness_nm2``, mass ``cable.mass_per_m_kg``,
+  radius ``cable.radius_m``), its first node pinned to the strain relief's end.  Above it, a
+  straight tendon runs to the anchor: the balancer.
 - **Balancer**: a constant force ``balancer.tension_n`` on that tendon, its range the reel's
   extension range; the clamp where it holds the cable is a 50 g weightless body.
 """
@@ -114,7 +116,7 @@ def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> 
 def cable_nodes(cell: WorkCell) -> tuple[float, int]:
     """Length of the flex part and its node count: spaced for stability at the tension and timestep."""
     s = cell.scene
-    length = s.min_extension
+    length = s.min_extension - s.cable_exempt
     wave = math.sqrt(s.tension / s.cable_mass_per_m) * TIMESTEP_S
     spacing = max(WAVE_MARGIN * wave, 2.5 * s.cable_radius)
     nodes = min(MAX_NODES, int(length / spacing) + 1)
@@ -129,9 +131,10 @@ def cable_nodes(cell: WorkCell) -> tuple[float, int]:
 def _add_cable(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> tuple[float, int]:
     s = cell.scene
     length, n = cable_nodes(cell)
-    p_c = world_T_tool[:3, 3]
-    u = (cell.anchor - p_c) / np.linalg.norm(cell.anchor - p_c)
-    centre, q = p_c + u * length / 2, _x_onto(u)
+    # The strain relief: the cable's first cable.exempt_m leaves the tool rigidly along z_t.
+    start = world_T_tool[:3, 3] + s.cable_exempt * world_T_tool[:3, 2]
+    u = (cell.anchor - start) / np.linalg.norm(cell.anchor - start)
+    centre, q = start + u * length / 2, _x_onto(u)
     inertia = math.pi * s.cable_radius**4 / 4
     young = s.cable_bending_stiffness / inertia
     elastic = f'<elasticity young="{young:.6g}" damping="0.002"/>' if young > 0 else ""
@@ -147,13 +150,14 @@ def _add_cable(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) ->
     spec.attach(fragment, frame=spec.worldbody.add_frame(), prefix="cable/")
     if young > 0:
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the rod's elasticity needs it
+    # The first node stays where it starts in the tool's frame: the strain relief's end.
     pin = spec.add_equality(name="cable_pin", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY, data=[0.0] * 12, **HARD)
     pin.name1, pin.name2 = "cable/cable_0", "tool"
     clamp = spec.body(f"cable/cable_{n - 1}")
     clamp.mass, clamp.gravcomp = CLAMP_MASS_KG, 1.0
     clamp.add_site(name="clamp")
     spec.worldbody.add_site(name="anchor", pos=cell.anchor)
-    reel = spec.add_tendon(name="reel", limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, s.max_extension - length])
+    reel = spec.add_tendon(name="reel", limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, s.max_extension - s.min_extension])
     reel.wrap_site("anchor"), reel.wrap_site("clamp")
     motor = spec.add_actuator(name="balancer", target="reel", trntype=mujoco.mjtTrn.mjTRN_TENDON)
     motor.set_to_motor()

@@ -34,7 +34,7 @@ class Record:
     holding: list = field(default_factory=list)  # (N,) the arms that hold the tool
     contacts: list = field(default_factory=list)  # (N,) robot links the cable touches
     table_contact: np.ndarray | None = None  # (N,) whether the cable touches the table
-    bend_deg: np.ndarray | None = None  # (N,) angle between z_t and the cable's first edge
+    bend_deg: np.ndarray | None = None  # (N,) angle between z_t (the strain relief) and the flex's first edge
     winding: dict = field(default_factory=dict)  # arm -> (N,) turns of the flexible cable about that wrist's axis
     reel_m: np.ndarray | None = None  # (N,) cable paid out: connection point to the anchor along the cable
     tension_n: np.ndarray | None = None  # (N,) the reel's pull, stop force included
@@ -84,14 +84,12 @@ def _link_names(model: mujoco.MjModel) -> list[str]:
     return [model.body(model.geom_bodyid[g]).name for g in range(model.ngeom)]
 
 
-def _cable_contacts(cm: CellModel, links: list[str], exempt_elements: int) -> tuple[set[str], bool]:
-    """Robot links the cable touches now, and whether it touches the table.  As in the planner's
-    model, the cable's first ``cable.exempt_m`` (its first ``exempt_elements`` edges) may touch
-    what is next to the connection point."""
+def _cable_contacts(cm: CellModel, links: list[str]) -> tuple[set[str], bool]:
+    """Robot links the cable touches now, and whether it touches the table."""
     touched, table = set(), False
     for c in cm.data.contact[: cm.data.ncon]:
         side = 0 if c.flex[0] >= 0 else 1 if c.flex[1] >= 0 else None
-        if side is None or c.geom[1 - side] < 0 or c.elem[side] < exempt_elements:
+        if side is None or c.geom[1 - side] < 0:
             continue
         name = links[c.geom[1 - side]]
         if name.startswith(ROBOT_PREFIXES):
@@ -117,7 +115,6 @@ def simulate(cell: WorkCell, plan: Plan) -> Record:
     d.qpos[cm.qpos] = Q[0]
     mujoco.mj_forward(m, d)
     grip, events, links = _Grip(cm), _events(plan), _link_names(m)
-    exempt = int(np.ceil(cell.scene.cable_exempt / (cm.flexible_m / (cm.nodes - 1)) - 1e-9))
     rec = _Recorder(cell, cm)
     t0, e, worst = time.perf_counter(), 0, 0.0
     for k in range(steps + 1):
@@ -129,7 +126,7 @@ def simulate(cell: WorkCell, plan: Plan) -> Record:
         mujoco.mj_step(m, d)
         if k % per_record == 0:
             worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, steps)]).max()))
-            rec.take(times[k], sorted(grip.holders), *_cable_contacts(cm, links, exempt))
+            rec.take(times[k], sorted(grip.holders), *_cable_contacts(cm, links))
         if not np.isfinite(d.qpos).all():
             raise ConfigError(f"the simulation diverged at t = {times[k]:.3f} s")
     out = rec.record()
@@ -168,7 +165,7 @@ class _Recorder:
                 "table": table,
                 "bend": bend,
                 "winding": winding,
-                "reel": reel_length + self.cm.flexible_m,
+                "reel": reel_length + self.cm.flexible_m + self.cell.scene.cable_exempt,
                 "tension": pull,
                 "nodes": nodes,
             }
