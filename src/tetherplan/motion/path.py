@@ -9,8 +9,23 @@ import numpy as np
 from ..cable.angles import gamma
 
 
+class Accumulated:
+    """What follows from the signed accumulators ``a_theta``/``a_phi`` of a sequence of states."""
+
+    a_theta: np.ndarray
+    a_phi: np.ndarray
+
+    @property
+    def gamma_deg(self) -> np.ndarray:
+        return gamma(self.a_theta, self.a_phi)
+
+    @property
+    def end_accumulators(self) -> tuple[float, float]:
+        return float(self.a_theta[-1]), float(self.a_phi[-1])
+
+
 @dataclass(eq=False)
-class DensePath:
+class DensePath(Accumulated):
     """Waypoints of one motion, consecutive joint steps <= 0.05 rad and cable turns <= 5 deg.
 
     ``q`` is (M, n): the moving arm's 6 joints inside the motion layer, both arms' 12 in a
@@ -27,14 +42,6 @@ class DensePath:
 
     def __len__(self) -> int:
         return len(self.q)
-
-    @property
-    def gamma_deg(self) -> np.ndarray:
-        return gamma(self.a_theta, self.a_phi)
-
-    @property
-    def end_accumulators(self) -> tuple[float, float]:
-        return float(self.a_theta[-1]), float(self.a_phi[-1])
 
     def with_q(self, q: np.ndarray) -> DensePath:
         """The same cable states along other joint vectors (e.g. the arm's 6 joints as 12)."""

@@ -6,13 +6,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..cable.angles import gamma
+from ..motion.path import Accumulated
 
 DIGITS = 9  # samples are rounded when made, so what is verified is what the file holds
 
 
 @dataclass(eq=False)
-class Trajectory:
+class Trajectory(Accumulated):
     """Samples of one segment on the plan's clock, both ends included, one controller period apart.
 
     ``q``, ``qd``, ``qdd`` are (N, 12), left arm then right; ``t`` (N,) seconds from the start
@@ -39,14 +39,6 @@ class Trajectory:
     @property
     def duration(self) -> float:
         return float(self.t[-1] - self.t[0])
-
-    @property
-    def gamma_deg(self) -> np.ndarray:
-        return gamma(self.a_theta, self.a_phi)
-
-    @property
-    def end_accumulators(self) -> tuple[float, float]:
-        return float(self.a_theta[-1]), float(self.a_phi[-1])
 
     def to_json(self) -> dict:
         return {
