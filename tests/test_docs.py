@@ -37,6 +37,12 @@ def test_plugin_example_runs(capsys):
     assert out.startswith("KPIECE1") and "metadata: True" in out
 
 
+def test_trajectory_and_physics_example_runs(capsys):
+    exec(compile(examples()[3], "docs/api.md", "exec"), {})
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].endswith("samples") and out[1] == "True True"
+
+
 def test_api_examples_import_only_the_public_package():
     for code in examples():
         imports = re.findall(r"^(?:from|import) (\S+)", code, re.M)

@@ -85,6 +85,9 @@ def test_public_api_is_complete():
         "CableValidityChecker",
         "CableMotionValidator",
         "PLANNERS",
+        "Trajectory",
+        "export",
+        "simulate",
     ):
         assert name in tetherplan.__all__ and getattr(tetherplan, name) is not None
     assert tetherplan.__version__

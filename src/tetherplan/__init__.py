@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 _EXPORTS = {
     # planning a task
@@ -31,6 +31,12 @@ _EXPORTS = {
     "verify": "analysis.verify",
     "Verification": "analysis.verify",
     "wrist_torques": "analysis.wrist_torque",
+    # trajectories, exports and the physics replay
+    "Trajectory": "trajectory.timed",
+    "SegmentTimer": "trajectory.parameterize",
+    "export": "io.export",
+    "simulate": "physics.replay",
+    "summary": "physics.metrics",
     # the cell
     "WorkCell": "scene.workcell",
     "load_scene": "scene.config",
@@ -83,6 +89,7 @@ if TYPE_CHECKING:
     from .cable.angles import AccumulationRegion, accumulation, bending_angle
     from .cable.constraints import CableConstraints
     from .errors import ConfigError, MotionFailure, PlanningFailure, TetherplanError, UnreachableError
+    from .io.export import export
     from .io.plan_file import Plan, Segment, read_plan, write_plan
     from .io.task_file import Task, load_task, task_for_goals
     from .motion.evaluators import HeldToolEvaluator, MotionEvaluator, TransitEvaluator
@@ -90,7 +97,11 @@ if TYPE_CHECKING:
     from .motion.path import DensePath
     from .motion.planners import PLANNERS, PlannerSpec, planner_spec
     from .motion.search import plan_motion, plan_transfer, setup_problem
+    from .physics.metrics import summary
+    from .physics.replay import simulate
     from .regrasp.planner import Planner, plan_task
     from .scene.collision import CollisionQuery
     from .scene.config import load_scene
     from .scene.workcell import WorkCell
+    from .trajectory.parameterize import SegmentTimer
+    from .trajectory.timed import Trajectory
