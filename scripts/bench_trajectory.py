@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from tetherplan.analysis.report import update_marked
-from tetherplan.analysis.wrist_torque import _constant_speed
+from tetherplan.analysis.wrist_torque import constant_speed
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.regrasp.planner import plan_task
 from tetherplan.scene.workcell import WorkCell
@@ -48,7 +48,7 @@ def capped_duration(cell: WorkCell, plan, speed: float) -> float:
 
 
 def constant_speed_duration(cell: WorkCell, plan, speed: float) -> float:
-    _, times, _ = _constant_speed(plan, speed)
+    _, times, _ = constant_speed(plan, speed)
     gripper = sum(s.kind in ("grasp", "release") for s in plan.segments)
     limits = cell.scene.motion
     # The old clock gave each gripper action 0.5 s; use the scene's durations as the plan does.

@@ -32,8 +32,9 @@ class TorqueReport:
     max_nm: dict
 
 
-def _constant_speed(plan: Plan, joint_speed: float) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
-    """Per segment: its waypoints, their times and the time each stands for, at a constant speed."""
+def constant_speed(plan: Plan, joint_speed: float) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+    """Per segment: its waypoints, their times and the time each stands for, at a constant speed
+    (the clock of untimed plans, and the baseline of ``scripts/bench_trajectory.py``)."""
     qs, times, dts, last_q, t = [], [], [], None, 0.0
     for seg in plan.segments:
         steps = np.abs(np.diff(np.vstack([seg.q[:1] if last_q is None else last_q[None], seg.q]), axis=0)).max(axis=1)
@@ -59,7 +60,7 @@ def _sampled(plan: Plan) -> tuple[list[np.ndarray], list[np.ndarray], list[np.nd
 
 def wrist_torques(cell: WorkCell, plan: Plan, joint_speed: float = JOINT_SPEED) -> TorqueReport:
     """The wrist load series of a plan (``joint_speed`` times an untimed plan only)."""
-    qs, times, dts = _sampled(plan) if plan.timed else _constant_speed(plan, joint_speed)
+    qs, times, dts = _sampled(plan) if plan.timed else constant_speed(plan, joint_speed)
     total = {a: [] for a in ARMS}
     cable = {a: [] for a in ARMS}
     for seg, q in zip(plan.segments, qs):

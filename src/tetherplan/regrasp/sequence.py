@@ -85,15 +85,15 @@ class SequenceBuilder:
         del self.elements[saved.segments :]
 
     # -- evaluators ------------------------------------------------------------------
-    def _tool_pose(self) -> np.ndarray:
-        s = self.state
+    def _tool_pose(self, state: CellState | None = None) -> np.ndarray:
+        s = state or self.state
         if s.holding is None:
             return s.resting
         robot = self.cell.robot
         return robot.tcp_poses_batch(s.holding, robot.arm_q(s.q, s.holding)[None])[0] @ s.grasp.tcp_T_tool
 
-    def _evaluator(self, arm: str, touching: frozenset) -> MotionEvaluator:
-        s = self.state
+    def _evaluator(self, arm: str, touching: frozenset, state: CellState | None = None) -> MotionEvaluator:
+        s = state or self.state
         if s.holding == arm:
             q_other = self.cell.robot.arm_q(s.q, other_arm(arm))
             return HeldToolEvaluator(self.cell, arm, s.grasp.tcp_T_tool, q_other, self.constraints, s.openings[arm])
@@ -106,7 +106,7 @@ class SequenceBuilder:
             moving=frozenset({arm}),
             cable=self.constraints.cable_collision,
         )
-        return TransitEvaluator(self.cell, arm, s.q, query, self._tool_pose(), s.acc)
+        return TransitEvaluator(self.cell, arm, s.q, query, self._tool_pose(s), s.acc)
 
     def _append(self, kind: str, arm: str, path: DensePath, element: tuple = ()) -> None:
         s = self.state
@@ -205,11 +205,8 @@ class SequenceBuilder:
         robot, arm = self.cell.robot, seg.arm
         grasp = None if seg.holding is None else Grasp(seg.tcp_T_tool, 0.0)  # the width plays no part here
         acc = (float(seg.path.a_theta[0]), float(seg.path.a_phi[0]))
-        saved, self.state = self.state, CellState(seg.q[0].copy(), seg.tool_pose[0], dict(seg.openings), seg.holding, grasp, acc)
-        try:
-            evaluator = self._evaluator(arm, frozenset()).finer(FINER)
-        finally:
-            self.state = saved
+        state = CellState(seg.q[0].copy(), seg.tool_pose[0], dict(seg.openings), seg.holding, grasp, acc)
+        evaluator = self._evaluator(arm, frozenset(), state).finer(FINER)
         try:
             path = plan_motion(
                 evaluator,

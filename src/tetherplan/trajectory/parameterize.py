@@ -75,13 +75,13 @@ def _grid(path: BlendedPath) -> np.ndarray:
     return grid[np.concatenate([[True], np.diff(grid) > 1e-9])]
 
 
-def _finite_difference_ratio(q: np.ndarray, period: float, limits: MotionLimits, jerk: bool = False) -> float:
+def _finite_difference_ratio(q: np.ndarray, period: float, limits: MotionLimits, with_jerk: bool = False) -> float:
     """The time stretch that brings the samples' finite-difference rates within the limits."""
     ratio = 1.0 if len(q) < 2 else float((np.abs(np.diff(q, axis=0)).max(axis=0) / period / limits.velocity).max())
     if len(q) > 2:
         a = np.abs(np.diff(q, 2, axis=0)).max(axis=0) / period**2
         ratio = max(ratio, float(np.sqrt((a / limits.acceleration).max())))
-    if jerk and len(q) > 3:
+    if with_jerk and len(q) > 3:
         j = np.abs(np.diff(q, 3, axis=0)).max(axis=0) / period**3
         ratio = max(ratio, float(np.cbrt((j / limits.jerk).max())))
     return ratio
@@ -97,7 +97,7 @@ def _jerk_limited(path: BlendedPath, timed: Timed | None, limits: MotionLimits) 
         return None
     t, q, qd, qdd = timed
     q = rounded(q)
-    if _finite_difference_ratio(q, limits.period, limits, jerk=True) > 1.0 + JERK_TOL:
+    if _finite_difference_ratio(q, limits.period, limits, with_jerk=True) > 1.0 + JERK_TOL:
         return None
     return t, q, rounded(qd), rounded(qdd)
 
