@@ -8,7 +8,13 @@ home), and check the same bodies: both arms, grippers, frame, table, tool and ca
   full state  collision + cable length + bending (what the StateValidityChecker answers)
   edges       the MotionValidator on random RRT-sized edges (dense states, accumulation)
 
-    python scripts/bench_validity.py [--states 10000] [--repeats 3] [--report docs/performance.md]
+Then the compiled kernels against the former NumPy implementation (``tests/reference.py``, kept
+as the test oracle): one ``isValid`` state at a time, and the held-tool edges the planner itself
+checks while planning benchmarks 3 and 5+2 (recorded, then replayed through both); and their
+agreement on many random states and edges (θ and Γ to 1e-9 deg, collision verdicts exact).
+
+    python scripts/bench_validity.py [--states 10000] [--repeats 3] [--agree-states 100000]
+        [--agree-edges 10000] [--report docs/performance.md]
 """
 
 from __future__ import annotations
@@ -16,20 +22,27 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import trimesh
 
 from tetherplan.analysis.report import update_marked
 from tetherplan.cable.constraints import CableConstraints
+from tetherplan.io.task_file import task_for_goals
+from tetherplan.motion import evaluators
 from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
+from tetherplan.regrasp.planner import plan_task
 from tetherplan.scene.collision import mesh_bvh
 from tetherplan.scene.geometry import invert, make_transform, quat_xyzw
+from tetherplan.scene.meshes import load_mesh
 from tetherplan.scene.workcell import WorkCell
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import reference  # (the NumPy oracle lives with the tests)
 
 TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
 
@@ -39,7 +52,7 @@ def naive_geometry(cell: WorkCell, prepared) -> pin.GeometryModel:
     geom = prepared.geom.copy()
     urdf = cell.robot.build_geometry()
     meshes = {cell.robot.model.frames[o.parentFrame].name: o.geometry for o in urdf.geometryObjects}
-    tool = mesh_bvh(trimesh.load(cell.scene.tool_mesh, force="mesh"))
+    tool = mesh_bvh(*load_mesh(cell.scene.tool_mesh))
     for gid, body in cell.collision.body.items():
         if body in meshes:
             geom.geometryObjects[gid].geometry = meshes[body]
@@ -57,11 +70,67 @@ def median_rate(fn, count: int, repeats: int) -> float:
     return count / float(np.median(times))
 
 
+def planner_edges(cell: WorkCell) -> list[tuple]:
+    """The held-tool edges the planner checks while planning benchmarks 3 and 5+2 (seed 1)."""
+    recorded, original = [], HeldToolEvaluator.edge
+
+    def edge(self, q1, q2, start=(0.0, 0.0), check_collision=True):
+        recorded.append((self, np.array(q1, float), np.array(q2, float), tuple(start)))
+        return original(self, q1, q2, start, check_collision)
+
+    evaluators.HeldToolEvaluator.edge = edge
+    try:
+        for goals in ([3], [5, 2]):
+            plan_task(task_for_goals(goals), "proposed", 1, None, cell)
+    finally:
+        evaluators.HeldToolEvaluator.edge = original
+    return recorded
+
+
+def per_call_us(fn, items, repeats: int) -> float:
+    return 1e6 / median_rate(lambda: [fn(*item) for item in items], len(items), repeats)
+
+
+def kernel_rows(cell: WorkCell, ev: HeldToolEvaluator, q_arm: np.ndarray, repeats: int) -> list[tuple[str, float, float]]:
+    """(what, reference µs, compiled µs) per single state and per planner edge."""
+    singles = [(q,) for q in q_arm[:2000]]
+    rows = [("isValid (one state)", per_call_us(lambda q: reference.state_valid(ev, q), singles, repeats),
+             per_call_us(ev.state_valid, singles, repeats))]  # fmt: skip
+    edges = planner_edges(cell)
+    rows.append((f"held-tool edge ({len(edges)} planner edges)", per_call_us(reference.edge, edges, repeats),
+                 per_call_us(lambda e, a, b, s: e.edge(a, b, s), edges, repeats)))  # fmt: skip
+    return rows
+
+
+def agreement(cell: WorkCell, ev: HeldToolEvaluator, n_states: int, n_edges: int) -> dict:
+    """Compiled vs reference: state verdicts, edge verdicts, and the largest θ/Γ differences."""
+    rng = np.random.default_rng(1)
+    lower, upper = cell.robot.limits("left")
+    q_arm = rng.uniform(lower, upper, (n_states, 6))
+    states_same = sum(ev.state_valid(q) == reference.state_valid(ev, q) for q in q_arm)
+    starts = rng.uniform(lower, upper, (n_edges, 6))
+    steps = rng.normal(size=(n_edges, 6))
+    ends = np.clip(starts + RRT_RANGE * steps / np.linalg.norm(steps, axis=1, keepdims=True), lower, upper)
+    edges_same, d_theta, d_gamma = 0, 0.0, 0.0
+    for q1, q2, start in zip(starts, ends, rng.uniform(-60, 60, (n_edges, 2))):
+        ours = ev.edge(q1, q2, tuple(start))
+        (_, _, theta, a_theta, a_phi), valid, free = reference.edge(ev, q1, q2, tuple(start))
+        same_states = len(theta) == len(ours.path)
+        edges_same += same_states and (ours.valid, ours.collision_free) == (valid, free)
+        if same_states:
+            d_theta = max(d_theta, float(np.max(np.abs(ours.path.theta_deg - theta))))
+            d_gamma = max(d_gamma, float(np.max(np.abs(ours.path.gamma_deg - reference.gamma(a_theta, a_phi)))))
+    return {"states": n_states, "states_same": int(states_same), "edges": n_edges, "edges_same": int(edges_same),
+            "d_theta": d_theta, "d_gamma": d_gamma}  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=10000)
     parser.add_argument("--edges", type=int, default=500)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--agree-states", type=int, default=100000)
+    parser.add_argument("--agree-edges", type=int, default=10000)
     parser.add_argument("--report", type=Path, action="append", default=[], help="markdown file(s) whose validity section is rewritten")
     args = parser.parse_args()
 
@@ -73,8 +142,7 @@ def main() -> None:
     q_arm = rng.uniform(lower, upper, (args.states, 6))
     Q = ev.full(q_arm)
     poses = ev.checker.tool_poses(Q)
-    cable_q, _ = ev.checker.cable_q(poses[:, :3, 3])
-    Qx = np.hstack([Q, poses[:, :3, 3], quat_xyzw(poses[:, :3, :3]), cable_q])
+    Qx = np.hstack([Q, poses[:, :3, 3], quat_xyzw(poses[:, :3, :3]), reference.pack(ev.checker, Q, poses)[0][19:].T])
 
     naive, urdf = naive_geometry(cell, ev.checker)
     model = cell.collision.model
@@ -99,6 +167,8 @@ def main() -> None:
             ev.edge(a, b)
 
     edge_rate = median_rate(run_edges, args.edges, args.repeats)
+    kernels = kernel_rows(cell, ev, q_arm, args.repeats)
+    agree = agreement(cell, ev, args.agree_states, args.agree_edges)
     base = rows[0][1]
     print(f"{args.states} random held-tool states (left arm moving), median of {args.repeats} runs, one core")
     print(f"{'check':<22}{'states/s':>12}{'us/state':>10}{'vs naive':>10}")
@@ -107,17 +177,24 @@ def main() -> None:
     print(
         f"{'motion validation':<22}{edge_rate * states / args.edges:>12,.0f}{'':>10}{'':>10}  ({edge_rate:,.0f} edges/s, {states / args.edges:.1f} states/edge)"
     )
-    agree = np.mean(naive_free == batch_free)
+    print(f"\n{'compiled vs NumPy reference':<40}{'reference us':>14}{'compiled us':>13}{'ratio':>8}")
+    for name, old, new in kernels:
+        print(f"{name:<40}{old:>14.1f}{new:>13.1f}{old / new:>7.2f}x")
+    print(
+        f"agreement: {agree['states_same']}/{agree['states']} states, {agree['edges_same']}/{agree['edges']} edges; "
+        f"max |dθ| {agree['d_theta']:.2e} deg, max |dΓ| {agree['d_gamma']:.2e} deg"
+    )
+    free_agree = np.mean(naive_free == batch_free)
     missed = int(np.sum(batch_free & ~naive_free))
     print(
-        f"free: naive {naive_free.mean():.3f}, hulls {batch_free.mean():.3f}; verdicts agree on {agree:.3f}; "
+        f"free: naive {naive_free.mean():.3f}, hulls {batch_free.mean():.3f}; verdicts agree on {free_agree:.3f}; "
         f"{missed} states free for the hulls but colliding for the meshes"
     )
     table = [
-        f"Generated by `python scripts/bench_validity.py --states {args.states} --repeats {args.repeats}` on "
-        f"{time.strftime('%Y-%m-%d', time.gmtime())}, one core of a {os.cpu_count()}-core {platform.machine()} machine: "
-        f"{args.states} random left-arm configurations with the tool held, right arm at home; every row checks both arms, "
-        "grippers, frame, table, tool and cable.",
+        f"Generated by `python scripts/bench_validity.py --states {args.states} --repeats {args.repeats} --agree-states "
+        f"{args.agree_states} --agree-edges {args.agree_edges}` on {time.strftime('%Y-%m-%d', time.gmtime())}, one core of a "
+        f"{os.cpu_count()}-core {platform.machine()} machine: {args.states} random left-arm configurations with the tool held, "
+        "right arm at home; every row checks both arms, grippers, frame, table, tool and cable.",
         "",
         "| check | states/s | µs/state | vs naive |",
         "| --- | ---: | ---: | ---: |",
@@ -130,8 +207,20 @@ def main() -> None:
     table += [
         "",
         f"Motion validation: {edge_rate:,.0f} edges/s at {states / args.edges:.1f} dense states per edge. "
-        f"Free: naive {naive_free.mean():.1%}, hulls {batch_free.mean():.1%}; verdicts agree on {agree:.1%}; "
+        f"Free: naive {naive_free.mean():.1%}, hulls {batch_free.mean():.1%}; verdicts agree on {free_agree:.1%}; "
         f"{missed} states are free for the hulls but collide for the meshes.",
+        "",
+        "Compiled kernels (`tetherplan.kernels`) against the former NumPy implementation (`tests/reference.py`), median of the same calls:",
+        "",
+        "| call | NumPy reference µs | compiled µs | speed-up |",
+        "| --- | ---: | ---: | ---: |",
+    ]
+    table += [f"| {name} | {old:.1f} | {new:.1f} | {old / new:.2f}× |" for name, old, new in kernels]
+    table += [
+        "",
+        f"Same verdicts on {agree['states_same']:,} of {agree['states']:,} random states and {agree['edges_same']:,} of "
+        f"{agree['edges']:,} random edges (same dense states, same validity and collision verdicts); largest differences "
+        f"|Δθ| {agree['d_theta']:.1e}°, |ΔΓ| {agree['d_gamma']:.1e}°.",
         "",
     ]
     for path in args.report:

@@ -45,7 +45,7 @@ def test_grasps_are_antipodal_and_fit_the_stroke(cell, database, mesh):
 
 def test_gripper_clear_of_tool_and_closing_geometry(cell, database, mesh):
     shape = G.gripper_shape(cell)
-    bvh = mesh_bvh(mesh)
+    bvh = mesh_bvh(mesh.vertices, mesh.faces)
     for grasp in database[:: max(1, len(database) // 40)]:
         assert not G._collides(bvh, coal.Transform3s(), invert(grasp.tcp_T_tool), shape, grasp.opening)
         # Closed to the contact width minus a centimetre, the fingers would be inside the tool.

@@ -14,6 +14,8 @@ ROOT = Path(tetherplan.__file__).parent
 STAGES = {
     "errors": 0,
     "defaults": 0,
+    "kernels": 0,
+    "_kernels": 0,
     "io.schema": 0,
     "io.files": 0,
     "scene": 1,

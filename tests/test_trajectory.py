@@ -113,6 +113,41 @@ def test_a_timed_polyline_keeps_the_limits_and_rests_at_its_ends(deviation):
     assert np.abs(qd[1:-1] - central).max() <= LIMITS.acceleration.max() * p + 1e-6
 
 
+@settings(max_examples=40, deadline=None)
+@given(points=polylines, deviation=st.sampled_from([0.0, 0.1, 0.3]))
+def test_our_topp_ra_gives_the_toppra_packages_speed_profile(points, deviation):
+    """The closed-form stages against toppra's seidel solver, same grid, same discretization."""
+    import toppra.algorithm
+    import toppra.constraint
+    from toppra.interpolator import AbstractGeometricPath
+
+    from tetherplan.trajectory import topp
+    from tetherplan.trajectory.parameterize import _grid, _SpeedProfile
+
+    class Path(AbstractGeometricPath):
+        def __init__(self, path):
+            self.path = path
+
+        def __call__(self, s, order=0):
+            return self.path(s, order)
+
+        dof = property(lambda self: self.path.dof)
+        path_interval = property(lambda self: self.path.path_interval)
+
+    v, a = LIMITS.velocity, LIMITS.acceleration
+    for path in pieces(points, deviation):
+        grid = _grid(path)
+        constraints = [toppra.constraint.JointVelocityConstraint(np.c_[-v, v]), toppra.constraint.JointAccelerationConstraint(np.c_[-a, a])]
+        algo = toppra.algorithm.TOPPRA(constraints, Path(path), gridpoints=grid, solver_wrapper="seidel")
+        algo.compute_parameterization(0.0, 0.0)
+        theirs = np.maximum(algo.problem_data.sd_vec, 0.0)
+        ours = topp.parameterize(path, grid, v, a)
+        # Where a joint's q' nearly vanishes on a curve, x sits on a bound that rounding makes
+        # binding or not: the two solvers may then differ locally, ours being the slower.
+        assert np.median(np.abs(ours - theirs)) <= 1e-6 * theirs.max()
+        assert _SpeedProfile(grid, ours).duration == pytest.approx(_SpeedProfile(grid, theirs).duration, rel=0.01)
+
+
 def test_rounding_corners_is_faster_than_stopping_at_them():
     assert time_polyline(CORNERS, LIMITS, 0.3)[0][-1] < time_polyline(CORNERS, LIMITS, 0.0)[0][-1]
     # a gentle arc of many short edges (an IK-tracked line): stopping at each would crawl

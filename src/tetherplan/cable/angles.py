@@ -11,10 +11,12 @@ Directions are unit 3-vectors; angles are degrees at this module's surface.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import kernels
 from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 
 # Between two evaluated states the cable may turn at most this much, so azimuth unwraps.
@@ -106,6 +108,11 @@ class AccumulationRegion:
             data.get("hand", "flange"),
         )
 
+    @cached_property
+    def as_array(self) -> np.ndarray:
+        """(Θ_H, φ_H, w_Θ, w_φ): what the compiled kernels take."""
+        return np.array([self.theta_h_deg, self.phi_h_deg, self.w_theta_deg, self.w_phi_deg])
+
     def contains(self, b: ArrayLike) -> bool | np.ndarray:
         b = np.asarray(b, dtype=float)
         inside = (np.abs(wrap_deg(azimuth_deg(b) - self.theta_h_deg)) <= self.w_theta_deg) & (
@@ -119,16 +126,17 @@ def accumulate(cable_dirs: ArrayLike, region: AccumulationRegion, start: tuple[f
 
     Step j counts when b_{j-1} or b_j is in the region; it adds the wrapped azimuth change to
     A_theta and the polar change to A_phi.  Outside the region the accumulators keep their
-    values: that memory is what makes a cable that sweeps across the arm count.
+    values: that memory is what makes a cable that sweeps across the arm count.  Compiled:
+    ``tetherplan.kernels.accumulate``.
     """
-    b = np.atleast_2d(np.asarray(cable_dirs, dtype=float))
-    inside = region.contains(b)
-    counts = inside[1:] | inside[:-1]
-    d_theta = np.where(counts, wrap_deg(np.diff(azimuth_deg(b))), 0.0)
-    d_phi = np.where(counts, np.diff(polar_deg(b)), 0.0)
-    a_theta = start[0] + np.concatenate([[0.0], np.cumsum(d_theta)])
-    a_phi = start[1] + np.concatenate([[0.0], np.cumsum(d_phi)])
-    return a_theta, a_phi
+    b = np.ascontiguousarray(np.atleast_2d(cable_dirs), dtype=float)
+    return kernels.accumulate(b, region.as_array, float(start[0]), float(start[1]))
+
+
+def cable_directions(world_T_tool: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cable directions b (N,3) in the tool frame and bending angles θ (N,) in degrees of the
+    tool poses world_T_tool (N,4,4) with the cable taut to ``anchor`` (Eq. 1-2; compiled)."""
+    return kernels.cable(np.ascontiguousarray(world_T_tool, dtype=float), np.asarray(anchor, dtype=float))
 
 
 def gamma(a_theta: ArrayLike, a_phi: ArrayLike) -> np.ndarray:
@@ -143,7 +151,4 @@ def accumulation(cable_dirs: ArrayLike, region: AccumulationRegion, start: tuple
 
 def max_step_deg(cable_dirs: ArrayLike) -> float:
     """The largest angle between consecutive directions of a sequence."""
-    b = np.atleast_2d(cable_dirs)
-    if len(b) < 2:
-        return 0.0
-    return float(np.max(bending_angle(b[1:], b[:-1])))
+    return float(kernels.max_step(np.ascontiguousarray(np.atleast_2d(cable_dirs), dtype=float)))

@@ -14,14 +14,16 @@ from typing import Protocol
 
 import numpy as np
 
-from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, accumulate, bending_angle, gamma, max_step_deg
+from .. import kernels
+from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, bending_angle, cable_directions
 from ..cable.constraints import CableConstraints
 from ..scene.collision import CollisionQuery
-from ..scene.robot import RobotModel, other_arm
+from ..scene.robot import UR3_A, UR3_ALPHA, UR3_D, RobotModel, other_arm, ur3_fk_batch
 from ..scene.workcell import WorkCell
 from .path import DensePath, EdgeCheck
 
 JOINT_STEP = 0.05  # rad: the densest joint step between evaluated (and output) states
+DH = np.array([UR3_D, UR3_A, UR3_ALPHA])
 Accumulators = tuple[float, float]
 
 
@@ -33,6 +35,8 @@ class MotionEvaluator(Protocol):
     carries_accumulation: bool  # whether edges must be evaluated from their parent's (A_Θ, A_φ)
 
     def states_valid(self, q_arm: np.ndarray) -> np.ndarray: ...
+
+    def state_valid(self, q: np.ndarray) -> bool: ...
 
     def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck: ...
 
@@ -53,6 +57,7 @@ class _ArmMotion:
         """The same evaluator checking ``factor`` times as many states along every edge."""
         clone = copy.copy(self)  # shares the prepared collision checker
         clone.joint_step = self.joint_step / factor
+        clone._kernel_args = None
         return clone
 
     def full(self, q_arm: np.ndarray) -> np.ndarray:
@@ -98,7 +103,10 @@ class HeldToolEvaluator(_ArmMotion):
             )
         )
         self.region = AccumulationRegion.for_grasp(self.tcp_T_tool, self.robot.tool0_T_tcp[arm], self.constraints.region_widths)
-        self.anchor = cell.anchor
+        self.anchor = np.asarray(cell.anchor, dtype=float)
+        self.world_T_base = self.robot.world_T_base[arm]
+        self.tool0_T_tool = self.robot.tool0_T_tcp[arm] @ self.tcp_T_tool
+        self._kernel_args = None
 
     @property
     def carries_accumulation(self) -> bool:
@@ -108,6 +116,7 @@ class HeldToolEvaluator(_ArmMotion):
         """The same evaluator without the accumulation constraint (for trees that grow from the goal)."""
         clone = copy.copy(self)  # shares the prepared collision checker
         clone.constraints = self.constraints.without_accumulation()
+        clone._kernel_args = None
         return clone
 
     def within_limits(self, path: DensePath) -> bool:
@@ -117,17 +126,38 @@ class HeldToolEvaluator(_ArmMotion):
         )
 
     def tool_poses(self, q_arm: np.ndarray) -> np.ndarray:
-        return self.robot.tcp_poses_batch(self.arm, np.atleast_2d(q_arm)) @ self.tcp_T_tool
+        return ur3_fk_batch(q_arm, self.world_T_base, self.tool0_T_tool)
 
     def cable(self, q_arm: np.ndarray, world_T_tool: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Cable directions b in the tool frame (N,3) and bending angles θ (N,) in degrees."""
-        if world_T_tool is None:
-            world_T_tool = self.tool_poses(q_arm)
-        beta = self.anchor - world_T_tool[:, :3, 3]
-        R = world_T_tool[:, :3, :3]
-        b = np.einsum("nji,nj->ni", R, beta)
-        b /= np.linalg.norm(b, axis=1, keepdims=True)
-        return b, bending_angle(R[:, :, 2], beta)
+        return cable_directions(self.tool_poses(q_arm) if world_T_tool is None else world_T_tool, self.anchor)
+
+    @property
+    def kernel_args(self) -> tuple:
+        """What :func:`tetherplan.kernels.held_motion` and ``held_state`` take besides the states:
+        both arms' joints, the moving arm's offset, DH table, frames, anchor, region, thresholds
+        (infinite when off) and the cable's layout.  Cached; the clones of :meth:`finer` and
+        :meth:`relaxed` build their own."""
+        if self._kernel_args is None:
+            c = self.constraints
+            exempt, piece, min_len, max_len, pieces = self.checker.cable_params
+            params = np.array([
+                self.joint_step, MAX_STEP_DEG, c.bending_max_deg if c.bending else np.inf,
+                c.accumulation_max_deg if c.accumulation else np.inf, exempt, piece, min_len, max_len,
+            ])  # fmt: skip
+            offset = self.robot.arms[self.arm].q_slice.start
+            self._kernel_args = (
+                self.q_full,
+                offset,
+                DH,
+                self.world_T_base,
+                self.tool0_T_tool,
+                self.anchor,
+                self.region.as_array,
+                params,
+                pieces,
+            )
+        return self._kernel_args
 
     def states_valid(self, q_arm: np.ndarray) -> np.ndarray:
         """Collision-free (tool, cable, its length) and, if enabled, within the bending threshold."""
@@ -138,37 +168,34 @@ class HeldToolEvaluator(_ArmMotion):
             ok &= self.cable(q_arm, world_T_tool)[1] <= self.constraints.bending_max_deg
         return ok
 
-    def densify(self, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def state_valid(self, q: np.ndarray) -> bool:
+        """One state, as :meth:`states_valid`: one compiled call, then collision only if the cable passes."""
+        q_full, offset, dh, world_T_base, tool0_T_tool, anchor, _, params, pieces = self.kernel_args
+        column, length_ok, theta = kernels.held_state(q, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, params, pieces)
+        return bool(length_ok and theta <= params[2]) and self.checker.columns_free(column)
+
+    def densify(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0)) -> tuple[np.ndarray, ...]:
         """States from q1 to q2 with joint steps <= ``joint_step`` and cable turns <= MAX_STEP_DEG.
 
-        Returns the states (M,6), their tool poses, cable directions and bending angles.
+        Returns the states (M,6), their tool poses, bending angles and accumulators from ``start``.
         """
-        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / self.joint_step)))
-        for _ in range(6):
-            Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
-            world_T_tool = self.tool_poses(Q)
-            b, theta = self.cable(Q, world_T_tool)
-            step = max_step_deg(b)
-            if step <= MAX_STEP_DEG:
-                break
-            n = int(np.ceil(n * step / MAX_STEP_DEG * 1.1))
-        return Q, world_T_tool, b, theta
+        return self._motion(q1, q2, start)[:5]
+
+    def _motion(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators) -> tuple:
+        q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces = self.kernel_args
+        q1, q2, start = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float), np.asarray(start, dtype=float)
+        return kernels.held_motion(q1, q2, start, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces)
 
     def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
-        """Evaluate the straight joint motion q1 -> q2 with accumulators carried in from q1."""
-        Q, world_T_tool, b, theta = self.densify(np.asarray(q1, float), np.asarray(q2, float))
-        a_theta, a_phi = accumulate(b, self.region, start)
-        c = self.constraints
-        valid = True
-        if c.bending:
-            valid &= bool(np.all(theta <= c.bending_max_deg))
-        if c.accumulation:
-            valid &= bool(np.all(gamma(a_theta, a_phi) <= c.accumulation_max_deg))
-        # The cable test is cheap numpy; the collision batch runs only for edges that pass it.
-        free = None
-        if check_collision and valid:
-            free = self.checker.all_free(self.full(Q[1:]), world_T_tool[1:])
-        return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi), valid and free is not False, free)
+        """Evaluate the straight joint motion q1 -> q2 with accumulators carried in from q1.
+
+        One compiled call densifies the edge, evaluates bending and accumulation and packs the
+        states; the collision batch (bisection order, first collision ends it) runs only for
+        edges whose cable passes.
+        """
+        Q, world_T_tool, theta, a_theta, a_phi, cable_ok, columns, lengths_ok = self._motion(q1, q2, start)
+        free = (lengths_ok and self.checker.columns_free(columns)) if check_collision and cable_ok else None
+        return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi), cable_ok and free is not False, free)
 
 
 class TransitEvaluator(_ArmMotion):
@@ -205,6 +232,9 @@ class TransitEvaluator(_ArmMotion):
 
     def states_valid(self, q_arm: np.ndarray) -> np.ndarray:
         return self.checker.check(self.full(np.atleast_2d(q_arm)))
+
+    def state_valid(self, q: np.ndarray) -> bool:
+        return bool(self.states_valid(q)[0])
 
     def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
         q1, q2 = np.asarray(q1, float), np.asarray(q2, float)

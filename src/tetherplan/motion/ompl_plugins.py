@@ -79,7 +79,7 @@ class CableValidityChecker(ob.StateValidityChecker):
         self.arm_space, self.evaluator = arm_space, evaluator
 
     def isValid(self, state: ob.State) -> bool:
-        return bool(self.evaluator.states_valid(self.arm_space.joints(state)[None])[0])
+        return self.evaluator.state_valid(self.arm_space.joints(state))
 
 
 class CableMotionValidator(ob.MotionValidator):

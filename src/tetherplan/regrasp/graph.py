@@ -16,6 +16,7 @@ ties).  Whatever the motion planner finds infeasible is removed with :meth:`remo
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from typing import Protocol
 
 import networkx as nx
@@ -39,6 +40,45 @@ class ChainCost(Protocol):
     def node(self, key: tuple) -> float: ...
 
     def chain(self, keys: list[tuple]) -> tuple[float, float]: ...  # (penalty, cost), compared in that order
+
+
+class HandoverChains:
+    """The chains with one handover, as grasp-index arrays: there can be 10⁵ of them per search,
+    so they are built as lists of node keys only when drawn or costed in full."""
+
+    def __init__(self, giver: str, taker: str, start: int, goal: int):
+        self.giver, self.taker, self.start, self.goal = giver, taker, start, goal
+        self.h = self.a = self.b = np.zeros(0, dtype=int)
+
+    def extend(self, h: int, a: np.ndarray, b: np.ndarray) -> None:
+        """Chains through handover pose ``h``: the giver holds grasp a[i], the taker takes b[i]."""
+        self.h = np.concatenate([self.h, np.full(len(a), h, dtype=int)])
+        self.a, self.b = np.concatenate([self.a, a]), np.concatenate([self.b, b])
+
+    def __len__(self) -> int:
+        return len(self.h)
+
+    def __getitem__(self, i: int) -> list[tuple]:
+        h, a, b = int(self.h[i]), int(self.a[i]), int(self.b[i])
+        return [(self.giver, a, self.start), (self.giver, a, h), (self.taker, b, h), (self.taker, b, self.goal)]
+
+    def mean_cost(self, node: Callable[[tuple], float]) -> np.ndarray:
+        """The mean node cost of every chain, summed in chain order (the value np.mean gives)."""
+        total = _node_costs(node, self.giver, self.a, self.start) + _node_costs(node, self.giver, self.a, self.h)
+        return (total + _node_costs(node, self.taker, self.b, self.h) + _node_costs(node, self.taker, self.b, self.goal)) / 4
+
+
+def _node_costs(node: Callable[[tuple], float], arm: str, grasps: np.ndarray, pose: np.ndarray | int) -> np.ndarray:
+    """node((arm, grasps[i], pose[i])) for every i, each distinct node costed once (a lookup table per pose)."""
+    poses = np.broadcast_to(pose, grasps.shape)
+    out = np.empty(len(grasps))
+    for p in np.unique(poses):
+        at = poses == p
+        table = np.zeros(int(grasps.max()) + 1)
+        ids = np.flatnonzero(np.bincount(grasps[at]))
+        table[ids] = [node((arm, int(g), int(p))) for g in ids]
+        out[at] = table[grasps[at]]
+    return out
 
 
 class RegraspGraph:
@@ -109,7 +149,10 @@ class RegraspGraph:
     def _pick(self, chains: list[list[tuple]]) -> int:
         if self.cost is None:
             return int(self.rng.integers(len(chains)))
-        static = np.array([np.mean([self.cost.node(k) for k in chain]) for chain in chains])
+        if isinstance(chains, HandoverChains):
+            static = chains.mean_cost(self.cost.node)
+        else:
+            static = np.array([np.mean([self.cost.node(k) for k in chain]) for chain in chains])
         order = np.argsort(static, kind="stable")
         # Cost the chains a shortlist at a time, the lowest node cost first, until one
         # without a penalty turns up (or MAX_COSTED have been costed).
@@ -129,24 +172,35 @@ class RegraspGraph:
         both = self._alive(arm, s) & self._alive(arm, g)
         return [[(arm, k, s), (arm, k, g)] for k in sorted(both) if self._edge_ok((arm, k, s), (arm, k, g))]
 
-    def _one_handover(self) -> list[list[tuple]]:
-        chains = []
+    def _one_handover(self) -> HandoverChains:
         taker = self.place_arm
         giver = other_arm(taker)
+        chains = HandoverChains(giver, taker, self.start, self.goal)
         if giver not in self.pick_arms:
             return chains
         for h in self.handover_poses:
-            gives = sorted(self._alive(giver, self.start) & self._alive(giver, h))
-            takes = sorted(self._alive(taker, h) & self._alive(taker, self.goal))
-            if not gives or not takes:
+            gives = np.array(sorted(self._alive(giver, self.start) & self._alive(giver, h)), dtype=int)
+            takes = np.array(sorted(self._alive(taker, h) & self._alive(taker, self.goal)), dtype=int)
+            if not len(gives) or not len(takes):
                 continue
             gap = np.linalg.norm(self.tcp_in_tool[gives][:, None] - self.tcp_in_tool[takes][None], axis=2)
-            for i, j in zip(*np.nonzero(gap >= MIN_JAW_DISTANCE)):
-                a, b = gives[i], takes[j]
-                chain = [(giver, a, self.start), (giver, a, h), (taker, b, h), (taker, b, self.goal)]
-                if all(self._edge_ok(x, y) for x, y in zip(chain, chain[1:])):
-                    chains.append(chain)
+            i, j = np.nonzero(gap >= MIN_JAW_DISTANCE)
+            a, b = gives[i], takes[j]
+            keep = self._handover_edges_ok(giver, taker, h, a, b)
+            chains.extend(h, a[keep], b[keep])
         return chains
+
+    def _handover_edges_ok(self, giver: str, taker: str, h: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Which chains start -> h (giver, grasps a) -> h (taker, grasps b) -> goal keep all three edges."""
+        ok = np.ones(len(a), dtype=bool)
+        for x, y in self.removed_edges:
+            if x == (giver, x[1], self.start) and y == (giver, x[1], h):
+                ok &= a != x[1]
+            elif x == (giver, x[1], h) and y == (taker, y[1], h):
+                ok &= (a != x[1]) | (b != y[1])
+            elif x == (taker, x[1], h) and y == (taker, x[1], self.goal):
+                ok &= b != x[1]
+        return ok
 
     def _general(self) -> list[tuple]:
         if self._graph is None:

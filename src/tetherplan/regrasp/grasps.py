@@ -10,17 +10,20 @@ intersect the tool are dropped.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import coal
 import numpy as np
 import pinocchio as pin
-import trimesh
 from tqdm import tqdm
 
 from ..io.files import cached_arrays, digest
 from ..scene.collision import mesh_bvh
 from ..scene.geometry import invert, make_transform
 from ..scene.workcell import WorkCell
+
+if TYPE_CHECKING:
+    import trimesh
 
 FRICTION = 0.5
 ROLL_STEP_DEG = 30.0
@@ -92,7 +95,9 @@ def _tcp_frames(p1: np.ndarray, p2: np.ndarray) -> list[np.ndarray]:
     return frames
 
 
-def _antipodal_pairs(mesh: trimesh.Trimesh, samples: int, stroke: float, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+def _antipodal_pairs(mesh: "trimesh.Trimesh", samples: int, stroke: float, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    import trimesh.sample
+
     points, faces = trimesh.sample.sample_surface_even(mesh, samples, seed=seed)
     normals = mesh.face_normals[faces]
     hits, rays, _ = mesh.ray.intersects_location(points - 1e-5 * normals, -normals, multiple_hits=True)
@@ -116,8 +121,8 @@ def _antipodal_pairs(mesh: trimesh.Trimesh, samples: int, stroke: float, seed: i
     return out
 
 
-def sample_grasps(mesh: trimesh.Trimesh, shape: GripperShape, samples: int = 400, seed: int = 0) -> list[Grasp]:
-    tool_bvh = mesh_bvh(mesh)
+def sample_grasps(mesh: "trimesh.Trimesh", shape: GripperShape, samples: int = 400, seed: int = 0) -> list[Grasp]:
+    tool_bvh = mesh_bvh(mesh.vertices, mesh.faces)
     identity = coal.Transform3s()
     grasps, seen = [], set()
     for p1, p2, width in tqdm(_antipodal_pairs(mesh, samples, shape.stroke, seed), desc="grasps", leave=False, disable=None):
@@ -149,6 +154,8 @@ def load_grasps(cell: WorkCell, samples: int = 400, seed: int = 0) -> list[Grasp
     key = digest(mesh_path.read_bytes(), shape.key(), repr((samples, seed, FRICTION, ROLL_STEP_DEG, CACHE_VERSION)))
 
     def compute() -> dict[str, np.ndarray]:
+        import trimesh  # only to build the database: sampling and ray casting on the surface
+
         grasps = sample_grasps(trimesh.load(mesh_path, force="mesh"), shape, samples, seed)
         return {"tcp_T_tool": np.array([g.tcp_T_tool for g in grasps]).reshape(-1, 4, 4), "width": np.array([g.width for g in grasps])}
 

@@ -151,7 +151,9 @@ class SequenceBuilder:
         q0 = robot.arm_q(self.state.q, arm)
         T0 = robot.tcp_poses_batch(arm, q0[None])[0]
         T1 = robot.tcp_poses_batch(arm, np.asarray(q_target)[None])[0]
-        n = max(1, int(np.ceil(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) / CARTESIAN_STEP)))
+        # The tolerance keeps a line of a whole number of steps (an approach of 6 cm) from gaining
+        # one when the forward kinematics round its length up by an ulp.
+        n = max(1, int(np.ceil(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) / CARTESIAN_STEP - 1e-9)))
         qs = [q0]
         for s in np.linspace(0.0, 1.0, n + 1)[1:]:
             T = T0.copy()

@@ -23,10 +23,10 @@ from pathlib import Path
 import coal
 import numpy as np
 import pinocchio as pin
-import trimesh
 
+from .. import kernels
 from .config import SceneConfig
-from .geometry import quat_xyzw
+from .meshes import load_mesh
 from .robot import ARMS, RobotModel
 
 FINGERS = ("finger_a", "finger_b")
@@ -73,14 +73,14 @@ class CollisionQuery:
         return (self.has_tool, self.tool_moving, openings, self.touching, self.moving, self.cable)
 
 
-def mesh_bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
+def mesh_bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
     """The triangle mesh as a Coal BVH (exact, slower than a hull; for offline checks)."""
     bvh = coal.BVHModelOBBRSS()
     verts = coal.StdVec_Vec3s()
-    verts.extend(list(np.asarray(mesh.vertices, dtype=float)))
+    verts.extend(list(np.asarray(vertices, dtype=float)))
     tris = coal.StdVec_Triangle()
-    tris.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in mesh.faces])
-    bvh.beginModel(len(mesh.faces), len(mesh.vertices))
+    tris.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in faces])
+    bvh.beginModel(len(faces), len(vertices))
     bvh.addSubModel(verts, tris)
     bvh.endModel()
     return bvh
@@ -96,9 +96,9 @@ def _hull(geometry: coal.BVHModelBase) -> coal.ConvexBase:
     return geometry.convex
 
 
-def _hull_of(mesh: trimesh.Trimesh) -> coal.ConvexBase:
+def _hull_of(vertices: np.ndarray) -> coal.ConvexBase:
     points = coal.StdVec_Vec3s()
-    points.extend(list(np.asarray(mesh.convex_hull.vertices, dtype=float)))
+    points.extend(list(np.asarray(vertices, dtype=float)))
     return coal.Convex.convexHull(points, False, "Qt")
 
 
@@ -156,8 +156,8 @@ class CollisionChecker:
         self.tool_geoms = []
         for path in scene.tool_parts:
             name = TOOL_PREFIX + path.stem.removeprefix("tool_")
-            mesh = trimesh.load(path, force="mesh")
-            self.tool_geoms.append(self._add(name, "tool", self.tool_joint, 0, _hull_of(mesh), pin.SE3.Identity()))
+            vertices, _ = load_mesh(path)
+            self.tool_geoms.append(self._add(name, "tool", self.tool_joint, 0, _hull_of(vertices), pin.SE3.Identity()))
 
     def _add_cable(self, scene: SceneConfig) -> None:
         self.cable_geoms = []
@@ -258,33 +258,17 @@ class PreparedChecker:
             return np.broadcast_to(q.world_T_tool if q.world_T_tool is not None else np.eye(4), (len(Q), 4, 4))
         return self.robot.tcp_poses_batch(q.holding, self.robot.arm_q(Q, q.holding)) @ q.tcp_T_tool
 
-    def cable_q(self, p_c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Free-flyer coordinates (N, 7 * pieces) of the pieces, and the cable lengths."""
-        beta = self.anchor - p_c
-        length = np.linalg.norm(beta, axis=1)
-        b = beta / np.maximum(length, 1e-12)[:, None]
-        # Quaternion (x, y, z, w) turning z onto b; a cable hanging straight down is turned about x.
-        quat = np.stack([-b[:, 1], b[:, 0], np.zeros_like(length), 1.0 + b[:, 2]], axis=1)
-        down = quat[:, 3] < 1e-9
-        quat[down] = (1.0, 0.0, 0.0, 0.0)
-        quat /= np.linalg.norm(quat, axis=1, keepdims=True)
-        usable = np.maximum(length - self.exempt, self.parent.piece_length)
-        pieces, piece = self.parent.n_pieces, self.parent.piece_length
-        # Piece k starts at an even share of the slack, so the pieces overlap and cover it all.
-        along = self.exempt + np.outer(usable - piece, np.arange(pieces) / max(pieces - 1, 1)) + piece / 2
-        out = np.empty((len(p_c), pieces, 7))
-        out[:, :, :3] = p_c[:, None, :] + b[:, None, :] * along[:, :, None]
-        out[:, :, 3:] = quat[:, None, :]
-        out = out.reshape(len(p_c), 7 * pieces)
-        return out, length
-
-    def _batch(self, Q: np.ndarray, world_T_tool: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        poses = self.tool_poses(Q) if world_T_tool is None else np.asarray(world_T_tool)
-        tool = np.hstack([poses[:, :3, 3], quat_xyzw(poses[:, :3, :3])])
-        cable, length = self.cable_q(poses[:, :3, 3])
-        length_ok = (length >= self.min_len) & (length <= self.max_len) if self.query.has_tool else np.ones(len(Q), bool)
-        return np.ascontiguousarray(np.hstack([Q, tool, cable]).T), length_ok
+    def _batch(self, Q: np.ndarray, world_T_tool: np.ndarray | None, order: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The collision model's joint vectors (one column per state, in ``order``) and cable-length verdicts."""
+        Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=float)
+        poses = self.tool_poses(Q) if world_T_tool is None else world_T_tool
+        poses = np.ascontiguousarray(poses, dtype=float)
+        if order is None:
+            order = np.arange(len(Q))
+        p = self.parent
+        return kernels.pack(
+            Q, poses, order, self.anchor, self.exempt, p.piece_length, p.n_pieces, self.min_len, self.max_len, self.query.has_tool
+        )
 
     def check(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> np.ndarray:
         """True where a configuration is free of collision (tool, cable and its length included).
@@ -296,9 +280,18 @@ class PreparedChecker:
         collide = pin.computeCollisionsInParallel(1, self.pool, Qx, True, False)
         return ~np.asarray(collide, dtype=bool) & length_ok
 
+    def columns_free(self, columns: np.ndarray) -> bool:
+        """Whether every packed state (columns as :func:`tetherplan.kernels.pack` lays them out) is
+        free; stops at the first collision."""
+        return not np.any(pin.computeCollisionsInParallel(1, self.pool, columns, True, True))
+
+    @property
+    def cable_params(self) -> tuple[float, float, float, float, int]:
+        """(exempt, piece length, min length, max length, pieces): the cable's layout for the kernels."""
+        return self.exempt, self.parent.piece_length, self.min_len, self.max_len, self.parent.n_pieces
+
     def all_free(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> bool:
         """Whether every configuration is free; stops at the first collision (motion checks)."""
-        Qx, length_ok = self._batch(Q, world_T_tool)
-        if not length_ok.all():
-            return False
-        return not np.any(pin.computeCollisionsInParallel(1, self.pool, Qx, True, True))
+        # Bisection order: a colliding motion is found after fewer states than walking it.
+        Qx, length_ok = self._batch(Q, world_T_tool, kernels.bisection_order(len(np.atleast_2d(Q))))
+        return bool(length_ok.all()) and self.columns_free(Qx)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .. import kernels
+
 
 def rpy_deg_to_matrix(rpy_deg: "np.typing.ArrayLike") -> np.ndarray:
     """URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)."""
@@ -46,21 +48,7 @@ def invert(T: np.ndarray) -> np.ndarray:
 def quat_xyzw(R: "np.typing.ArrayLike") -> np.ndarray:
     """Unit quaternions (N,4) as (x, y, z, w) of rotation matrices (N,3,3).
 
-    All four classic formulas are evaluated and, per matrix, the one dividing by its largest
-    component is kept, which is exact and stable for every rotation.
+    Per matrix, the classic formula dividing by its largest component (exact and stable for
+    every rotation); compiled: ``tetherplan.kernels.quat_xyzw``.
     """
-    R = np.asarray(R, dtype=float)
-    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
-    a21, a12, a02, a20, a10, a01 = R[:, 2, 1], R[:, 1, 2], R[:, 0, 2], R[:, 2, 0], R[:, 1, 0], R[:, 0, 1]
-    t = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22])
-    cand = np.array(
-        [
-            [a21 - a12, a02 - a20, a10 - a01, t[0]],
-            [t[1], a01 + a10, a02 + a20, a21 - a12],
-            [a01 + a10, t[2], a12 + a21, a02 - a20],
-            [a02 + a20, a12 + a21, t[3], a10 - a01],
-        ]
-    )  # (4 cases, 4 components, N)
-    k = np.argmax(t, axis=0)
-    n = np.arange(len(R))
-    return cand[k, :, n] * (0.5 / np.sqrt(t[k, n]))[:, None]
+    return kernels.quat_xyzw(np.ascontiguousarray(R, dtype=float))

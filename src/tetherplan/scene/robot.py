@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .. import kernels
 from ..errors import ConfigError
 from .config import SceneConfig
 from .geometry import invert
@@ -156,23 +157,17 @@ class RobotModel:
 
     def tcp_poses_batch(self, arm: str, q_arm: np.ndarray) -> np.ndarray:
         """world_T_tcp (N,4,4) for N arm configurations (N,6), vectorised closed-form FK."""
-        return self.world_T_base[arm] @ ur3_fk_batch(q_arm) @ self.tool0_T_tcp[arm]
+        return ur3_fk_batch(q_arm, self.world_T_base[arm], self.tool0_T_tcp[arm])
 
     def base_T_tool0(self, arm: str, world_T_tcp: np.ndarray) -> np.ndarray:
         return invert(self.world_T_base[arm]) @ world_T_tcp @ invert(self.tool0_T_tcp[arm])
 
 
-def ur3_fk_batch(q: np.ndarray) -> np.ndarray:
-    """base_T_tool0 (N,4,4) of the UR3 for joint vectors (N,6), by the DH product."""
-    q = np.atleast_2d(q)
-    ct, st = np.cos(q), np.sin(q)  # (N,6)
-    A = np.zeros(q.shape + (4, 4))
-    ca, sa = np.cos(UR3_ALPHA), np.sin(UR3_ALPHA)
-    A[..., 0, 0], A[..., 0, 1], A[..., 0, 2], A[..., 0, 3] = ct, -st * ca, st * sa, UR3_A * ct
-    A[..., 1, 0], A[..., 1, 1], A[..., 1, 2], A[..., 1, 3] = st, ct * ca, -ct * sa, UR3_A * st
-    A[..., 2, 1], A[..., 2, 2], A[..., 2, 3] = sa, ca, UR3_D
-    A[..., 3, 3] = 1.0
-    T = A[:, 0]
-    for i in range(1, 6):
-        T = T @ A[:, i]
-    return T
+def ur3_fk_batch(q: np.ndarray, world_T_base: np.ndarray | None = None, tool0_T_x: np.ndarray | None = None) -> np.ndarray:
+    """world_T_base · base_T_tool0 · tool0_T_x (N,4,4) of the UR3 for joint vectors (N,6) (DH product,
+    compiled: ``tetherplan.kernels.fk``); base_T_tool0 itself without the two transforms."""
+    eye = np.eye(4)
+    q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
+    pre = eye if world_T_base is None else np.ascontiguousarray(world_T_base, dtype=float)
+    post = eye if tool0_T_x is None else np.ascontiguousarray(tool0_T_x, dtype=float)
+    return kernels.fk(q, UR3_D, UR3_A, UR3_ALPHA, pre, post)

@@ -11,6 +11,7 @@ import numpy as np
 from .collision import CollisionChecker, CollisionQuery, PreparedChecker
 from .config import SceneConfig, load_scene
 from .ik import solve_ik
+from .meshes import centre_of_mass, load_mesh
 from .robot import RobotModel
 
 
@@ -34,10 +35,7 @@ class WorkCell:
     @cached_property
     def tool_com(self) -> np.ndarray:
         """The tool's centre of mass in the tool frame: its mesh as a solid of uniform density."""
-        import trimesh
-
-        mesh = trimesh.load(self.scene.tool_mesh, force="mesh")
-        return np.asarray(mesh.center_mass if mesh.is_watertight else mesh.centroid, dtype=float)
+        return centre_of_mass(*load_mesh(self.scene.tool_mesh))
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> "WorkCell":

@@ -5,14 +5,13 @@ corner.  As in Kunz and Stilman's time-optimal trajectory generation (RSS 2012),
 is replaced by a circular arc tangent to both edges that stays within ``deviation`` (rad,
 Euclidean in the arm's joint space) of the corner and uses at most half of either edge.  A
 corner that reverses the direction, or any corner when ``deviation`` is 0, is a stop: the
-path is split there and each piece is run from rest to rest.  The pieces implement toppra's
-geometric-path interface (position and its first two derivatives in the arc length).
+path is split there and each piece is run from rest to rest.  Each piece gives its position and first two derivatives in the arc length (the interface
+of toppra's geometric paths, which ``tetherplan.trajectory.topp`` uses).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from toppra.interpolator import AbstractGeometricPath
 
 COLLINEAR_RAD = 1e-6  # a turn below this is no corner (it moves the path < 1e-6 of an edge)
 REVERSAL_RAD = np.pi - 1e-3  # a turn above this cannot be rounded within any deviation
@@ -33,7 +32,7 @@ def vertices(points: np.ndarray) -> np.ndarray:
     return np.vstack([points[:1], points[1:-1][turn > COLLINEAR_RAD], points[-1:]])
 
 
-class BlendedPath(AbstractGeometricPath):
+class BlendedPath:
     """Lines and corner arcs through ``corners`` (no stop inside), parameterized by arc length."""
 
     def __init__(self, corners: np.ndarray, deviation: float):

@@ -1,7 +1,7 @@
 """Time parameterization: every motion of a plan as controller-period samples within the joint limits.
 
 Each moving segment is run from rest to rest (grasps and releases are stops).  Its polyline's
-corners are rounded (``tetherplan.trajectory.geometry``), TOPP-RA (``toppra``) finds the
+corners are rounded (``tetherplan.trajectory.geometry``), TOPP-RA (``tetherplan.trajectory.topp``) finds the
 time-optimal speed along the result under the velocity and acceleration limits, and the
 trajectory is sampled every controller period; the segment's duration is stretched to a
 whole number of periods and, where the finite-difference velocities or accelerations of the
@@ -14,22 +14,18 @@ itself with a stop at every corner.  Nothing unverified is returned.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import toppra
-import toppra.algorithm
-import toppra.constraint
 
 from ..cable.constraints import CableConstraints
 from ..errors import MotionFailure
 from ..io.plan_file import Segment
 from ..scene.config import MotionLimits
 from ..scene.workcell import WorkCell
-from . import jerk
+from . import jerk, topp
 from .geometry import BlendedPath, on_polyline, pieces
 from .reverify import cable_along, check_samples
 from .timed import Trajectory, rounded
@@ -54,16 +50,6 @@ class Clock:
     t: float = 0.0
     grip: tuple | None = None  # (holder, grasp) whose accumulation the next samples continue
     acc: tuple[float, float] = (0.0, 0.0)
-
-
-@functools.lru_cache(maxsize=8)
-def _toppra_constraints(velocity: tuple, acceleration: tuple) -> tuple:
-    """TOPP-RA's constraint objects, made once per set of limits (making them is not cheap)."""
-    v, a = np.asarray(velocity), np.asarray(acceleration)
-    return (
-        toppra.constraint.JointVelocityConstraint(np.c_[-v, v]),
-        toppra.constraint.JointAccelerationConstraint(np.c_[-a, a]),
-    )
 
 
 def _grid(path: BlendedPath) -> np.ndarray:
@@ -112,13 +98,11 @@ def time_piece(path: BlendedPath, limits: MotionLimits) -> Timed | None:
 
 
 def _topp_ra(path: BlendedPath, limits: MotionLimits) -> Timed | None:
-    constraints = _toppra_constraints(tuple(limits.velocity), tuple(limits.acceleration))
-    algo = toppra.algorithm.TOPPRA(list(constraints), path, gridpoints=_grid(path), solver_wrapper="seidel")
-    algo.compute_parameterization(0.0, 0.0)
-    data = algo.problem_data
-    if data.return_code != toppra.algorithm.ParameterizationReturnCode.Ok:
+    grid = _grid(path)
+    sd = topp.parameterize(path, grid, limits.velocity, limits.acceleration)
+    if sd is None:
         return None
-    speed = _SpeedProfile(data.gridpoints, np.maximum(data.sd_vec, 0.0))
+    speed = _SpeedProfile(grid, sd)
     duration, period = speed.duration, limits.period
     stretch = 1.0
     for _ in range(8):
@@ -138,7 +122,7 @@ def _topp_ra(path: BlendedPath, limits: MotionLimits) -> Timed | None:
 
 
 class _SpeedProfile:
-    """TOPP-RA's path speed ṡ at its grid points, with constant path acceleration in between."""
+    """The TOPP-RA path speed ṡ at its grid points, with constant path acceleration in between."""
 
     def __init__(self, grid: np.ndarray, sd: np.ndarray):
         self.s, self.sd = np.asarray(grid, float), sd
@@ -266,8 +250,8 @@ class SegmentTimer:
         """What made a moving segment's samples: TOPP-RA, tracked by Ruckig with a jerk limit
         (the polyline with stops, Ruckig alone)."""
         if self.limits.jerk is None:
-            return "toppra"
-        return "ruckig" if deviation == 0 else "toppra+ruckig"
+            return "topp-ra"
+        return "ruckig" if deviation == 0 else "topp-ra+ruckig"
 
     def _still(self, seg: Segment, t: np.ndarray, start: tuple[float, float]) -> Trajectory:
         n = len(t)

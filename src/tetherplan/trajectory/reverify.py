@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cable.angles import MAX_STEP_DEG, accumulate, bending_angle, gamma, max_step_deg
+from ..cable.angles import MAX_STEP_DEG, accumulate, cable_directions, gamma, max_step_deg
 from ..cable.constraints import CableConstraints
 from ..io.plan_file import Segment
 from ..motion.evaluators import JOINT_STEP
@@ -61,11 +61,7 @@ def cable_along(
     else:
         robot = cell.robot
         world_T_tool = robot.tcp_poses_batch(seg.holding, robot.arm_q(Q, seg.holding)) @ seg.tcp_T_tool
-    beta = cell.anchor - world_T_tool[:, :3, 3]
-    R = world_T_tool[:, :3, :3]
-    theta = bending_angle(R[:, :, 2], beta)
-    b = np.einsum("nji,nj->ni", R, beta)
-    b /= np.linalg.norm(b, axis=1, keepdims=True)
+    b, theta = cable_directions(world_T_tool, cell.anchor)
     if seg.holding is None or seg.region is None:
         n = len(Q)
         return world_T_tool, b, np.broadcast_to(theta, n).copy(), np.full(n, start[0]), np.full(n, start[1])

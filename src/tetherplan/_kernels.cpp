@@ -1,0 +1,434 @@
+// The compiled hot paths of state and motion validation and of time parameterization.
+//
+// One implementation of each definition, used by the planner, `tetherplan check` and the tests
+// (tests/reference.py holds the NumPy readings they are tested against); documented in
+// tetherplan/kernels.py and docs/method.md.  Angles are degrees at this module's surface,
+// lengths metres.  Built by scikit-build-core with nanobind when the package is installed.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/tuple.h>
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace {
+
+template <typename T, typename... Dims>
+using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu, Dims...>;
+using Vec = In<double, nb::ndim<1>>;
+using Mat = In<double, nb::ndim<2>>;
+using Ten = In<double, nb::ndim<3>>;
+template <typename T>
+using Out = nb::ndarray<nb::numpy, T>;
+
+constexpr double DEG = 180.0 / M_PI;
+constexpr double INF = std::numeric_limits<double>::infinity();
+
+// A NumPy array that owns a fresh buffer of the given shape.
+template <typename T>
+Out<T> make(std::initializer_list<size_t> shape) {
+    size_t n = 1;
+    for (size_t s : shape) n *= s;
+    T *data = new T[std::max<size_t>(n, 1)];
+    nb::capsule owner(data, [](void *p) noexcept { delete[] static_cast<T *>(p); });
+    return Out<T>(data, shape.size(), shape.begin(), owner);
+}
+
+double acos_deg(double c) { return std::acos(std::min(1.0, std::max(-1.0, c))) * DEG; }
+
+// Python's float modulo: the result takes the divisor's sign.
+double wrap_deg(double angle) {
+    double m = std::fmod(angle + 180.0, 360.0);
+    if (m != 0.0 && m < 0.0) m += 360.0;
+    return m - 180.0;
+}
+
+struct Transform {
+    double m[4][4];
+    static Transform from(const double *p) {
+        Transform t;
+        std::copy(p, p + 16, &t.m[0][0]);
+        return t;
+    }
+};
+
+// world_T_x = world_T_base · Π A_i(q_i) · tool0_T_x for one UR joint vector.
+void fk_one(const double *q, const double *d, const double *a, const double *alpha, const Transform &base,
+            const Transform &post, double *out) {
+    double T[4][4];
+    std::copy(&base.m[0][0], &base.m[0][0] + 16, &T[0][0]);
+    for (int i = 0; i < 6; ++i) {
+        const double ct = std::cos(q[i]), st = std::sin(q[i]), ca = std::cos(alpha[i]), sa = std::sin(alpha[i]);
+        for (int r = 0; r < 4; ++r) {
+            const double c0 = T[r][0], c1 = T[r][1], c2 = T[r][2];
+            T[r][0] = c0 * ct + c1 * st;
+            T[r][1] = -c0 * st * ca + c1 * ct * ca + c2 * sa;
+            T[r][2] = c0 * st * sa - c1 * ct * sa + c2 * ca;
+            T[r][3] = c0 * a[i] * ct + c1 * a[i] * st + c2 * d[i] + T[r][3];
+        }
+    }
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c)
+            out[4 * r + c] = T[r][0] * post.m[0][c] + T[r][1] * post.m[1][c] + T[r][2] * post.m[2][c] + T[r][3] * post.m[3][c];
+}
+
+// The cable direction b (tool frame, unit) and the bending θ (deg) at one tool pose.
+double cable_one(const double *T, const double *anchor, double *b) {
+    const double beta0 = anchor[0] - T[3], beta1 = anchor[1] - T[7], beta2 = anchor[2] - T[11];
+    const double norm_beta = std::sqrt(beta0 * beta0 + beta1 * beta1 + beta2 * beta2);
+    const double norm_z = std::sqrt(T[2] * T[2] + T[6] * T[6] + T[10] * T[10]);
+    const double theta = acos_deg((T[2] * beta0 + T[6] * beta1 + T[10] * beta2) / (norm_z * norm_beta));
+    double s = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        b[i] = T[i] * beta0 + T[4 + i] * beta1 + T[8 + i] * beta2;
+        s += b[i] * b[i];
+    }
+    s = std::sqrt(s);
+    for (int i = 0; i < 3; ++i) b[i] /= s;
+    return theta;
+}
+
+double max_step_deg(const double *b, size_t n) {
+    double worst = 0.0;
+    for (size_t k = 1; k < n; ++k) {
+        const double *x = b + 3 * k, *y = b + 3 * (k - 1);
+        const double dot = x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+        const double nx = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        const double ny = std::sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
+        worst = std::max(worst, acos_deg(dot / (nx * ny)));
+    }
+    return worst;
+}
+
+// Eq. 3 as docs/method.md reads it: step j counts when b_{j-1} or b_j is inside the region
+// (Θ_H, φ_H, w_Θ, w_φ); outside, the accumulators keep their values (the sign memory).
+void accumulate_into(const double *b, size_t n, const double *region, double start_theta, double start_phi, double *a_theta,
+                     double *a_phi) {
+    double az_prev = 0.0, polar_prev = 0.0, sum_theta = 0.0, sum_phi = 0.0;
+    bool in_prev = false;
+    for (size_t k = 0; k < n; ++k) {
+        const double *x = b + 3 * k;
+        const double az = std::atan2(x[1], x[0]) * DEG, polar = acos_deg(x[2]);
+        const bool inside = std::fabs(wrap_deg(az - region[0])) <= region[2] && polar >= region[1] - region[3];
+        if (k > 0 && (inside || in_prev)) {
+            sum_theta += wrap_deg(az - az_prev);
+            sum_phi += polar - polar_prev;
+        }
+        a_theta[k] = start_theta + sum_theta;
+        a_phi[k] = start_phi + sum_phi;
+        az_prev = az, polar_prev = polar, in_prev = inside;
+    }
+}
+
+// (x, y, z, w) of a rotation matrix (row-major, stride ``ld``), by the formula dividing by its largest component.
+void quat_one(const double *R, size_t ld, double *out) {
+    auto r = [&](int i, int j) { return R[i * ld + j]; };
+    const double m00 = r(0, 0), m11 = r(1, 1), m22 = r(2, 2);
+    const double t0 = 1 + m00 + m11 + m22, t1 = 1 + m00 - m11 - m22, t2 = 1 - m00 + m11 - m22, t3 = 1 - m00 - m11 + m22;
+    const double best = std::max(std::max(t0, t1), std::max(t2, t3));
+    double t;
+    if (t0 == best) {
+        out[0] = r(2, 1) - r(1, 2), out[1] = r(0, 2) - r(2, 0), out[2] = r(1, 0) - r(0, 1), out[3] = t0, t = t0;
+    } else if (t1 == best) {
+        out[0] = t1, out[1] = r(0, 1) + r(1, 0), out[2] = r(0, 2) + r(2, 0), out[3] = r(2, 1) - r(1, 2), t = t1;
+    } else if (t2 == best) {
+        out[0] = r(0, 1) + r(1, 0), out[1] = t2, out[2] = r(1, 2) + r(2, 1), out[3] = r(0, 2) - r(2, 0), t = t2;
+    } else {
+        out[0] = r(0, 2) + r(2, 0), out[1] = r(1, 2) + r(2, 1), out[2] = t3, out[3] = r(1, 0) - r(0, 1), t = t3;
+    }
+    const double scale = 0.5 / std::sqrt(t);
+    for (int i = 0; i < 4; ++i) out[i] *= scale;
+}
+
+std::vector<int64_t> bisection(size_t n) {
+    std::vector<int64_t> order;
+    order.reserve(n);
+    if (n == 0) return order;
+    std::vector<bool> seen(n, false);
+    order.push_back(static_cast<int64_t>(n - 1));
+    seen[n - 1] = true;
+    size_t width = n;
+    while (order.size() < n) {
+        width = (width + 1) / 2;
+        for (size_t k = width - 1; k < n; k += width)
+            if (!seen[k]) seen[k] = true, order.push_back(static_cast<int64_t>(k));
+    }
+    return order;
+}
+
+struct CableLayout {
+    double exempt, piece, min_len, max_len;
+    size_t pieces;
+    size_t rows() const { return 19 + 7 * pieces; }
+};
+
+// Column ``c`` (of ``n``) of the collision model's joint vectors: both arms' joints, the tool's free
+// flyer, and the cable pieces spread evenly over the slack past the strain relief.  Returns the
+// cable length from the connection point to the anchor.
+double pack_column(double *out, size_t n, size_t c, const double *q12, const double *T, const double *anchor, const CableLayout &cl) {
+    auto at = [&](size_t row) -> double & { return out[row * n + c]; };
+    for (int i = 0; i < 12; ++i) at(i) = q12[i];
+    for (int i = 0; i < 3; ++i) at(12 + i) = T[4 * i + 3];
+    double quat[4];
+    quat_one(T, 4, quat);
+    for (int i = 0; i < 4; ++i) at(15 + i) = quat[i];
+    double b0 = anchor[0] - T[3], b1 = anchor[1] - T[7], b2 = anchor[2] - T[11];
+    const double length = std::sqrt(b0 * b0 + b1 * b1 + b2 * b2);
+    const double inv = 1.0 / std::max(length, 1e-12);
+    b0 *= inv, b1 *= inv, b2 *= inv;
+    // Quaternion turning z onto b; a cable hanging straight down is turned about x.
+    double x = -b1, y = b0, z = 0.0, w = 1.0 + b2;
+    if (w < 1e-9) x = 1.0, y = 0.0, z = 0.0, w = 0.0;
+    const double qn = std::sqrt(x * x + y * y + z * z + w * w);
+    const double usable = std::max(length - cl.exempt, cl.piece);
+    const double denom = static_cast<double>(std::max<size_t>(cl.pieces - 1, 1));
+    for (size_t p = 0; p < cl.pieces; ++p) {
+        const double along = cl.exempt + (usable - cl.piece) * (static_cast<double>(p) / denom) + cl.piece / 2;
+        const size_t r = 19 + 7 * p;
+        at(r) = T[3] + b0 * along, at(r + 1) = T[7] + b1 * along, at(r + 2) = T[11] + b2 * along;
+        at(r + 3) = x / qn, at(r + 4) = y / qn, at(r + 5) = z / qn, at(r + 6) = w / qn;
+    }
+    return length;
+}
+
+CableLayout layout(const double *params, size_t pieces) { return {params[4], params[5], params[6], params[7], pieces}; }
+
+// --- the Python surface -----------------------------------------------------------------
+
+Out<double> fk(Mat q, Vec d, Vec a, Vec alpha, Mat world_T_base, Mat tool0_T_x) {
+    const size_t n = q.shape(0);
+    auto out = make<double>({n, 4, 4});
+    const Transform base = Transform::from(world_T_base.data()), post = Transform::from(tool0_T_x.data());
+    for (size_t k = 0; k < n; ++k) fk_one(q.data() + 6 * k, d.data(), a.data(), alpha.data(), base, post, out.data() + 16 * k);
+    return out;
+}
+
+nb::tuple cable(Ten world_T_tool, Vec anchor) {
+    const size_t n = world_T_tool.shape(0);
+    auto b = make<double>({n, 3});
+    auto theta = make<double>({n});
+    for (size_t k = 0; k < n; ++k) theta.data()[k] = cable_one(world_T_tool.data() + 16 * k, anchor.data(), b.data() + 3 * k);
+    return nb::make_tuple(b, theta);
+}
+
+double max_step(Mat b) { return max_step_deg(b.data(), b.shape(0)); }
+
+nb::tuple accumulate(Mat b, Vec region, double start_theta, double start_phi) {
+    const size_t n = b.shape(0);
+    auto a_theta = make<double>({n});
+    auto a_phi = make<double>({n});
+    accumulate_into(b.data(), n, region.data(), start_theta, start_phi, a_theta.data(), a_phi.data());
+    return nb::make_tuple(a_theta, a_phi);
+}
+
+Out<double> quat_xyzw(Ten R) {
+    const size_t n = R.shape(0);
+    auto out = make<double>({n, 4});
+    for (size_t k = 0; k < n; ++k) quat_one(R.data() + 9 * k, 3, out.data() + 4 * k);
+    return out;
+}
+
+Out<int64_t> bisection_order(size_t n) {
+    auto out = make<int64_t>({n});
+    const auto order = bisection(n);
+    std::copy(order.begin(), order.end(), out.data());
+    return out;
+}
+
+nb::tuple pack(Mat Q, Ten poses, In<int64_t, nb::ndim<1>> order, Vec anchor, double exempt, double piece, size_t pieces, double min_len,
+               double max_len, bool has_tool) {
+    const size_t n = order.shape(0), m = poses.shape(0);
+    const CableLayout cl{exempt, piece, min_len, max_len, pieces};
+    auto out = make<double>({cl.rows(), n});
+    auto ok = make<bool>({n});
+    for (size_t c = 0; c < n; ++c) {
+        const size_t k = static_cast<size_t>(order.data()[c]);
+        const double length = pack_column(out.data(), n, c, Q.data() + 12 * k, poses.data() + 16 * (m > 1 ? k : 0), anchor.data(), cl);
+        ok.data()[c] = !has_tool || (min_len <= length && length <= max_len);
+    }
+    return nb::make_tuple(out, ok);
+}
+
+// A held-tool edge q1 -> q2 in one call: dense states (joint steps <= params[0], refined up to five
+// times until consecutive cable directions turn <= params[1]), tool poses, θ, the accumulators from
+// ``start``, the cable verdict (θ <= params[2], Γ <= params[3]; infinite when off), and — when the
+// cable passes — the states after q1 packed in bisection order for the collision check.
+nb::tuple held_motion(Vec q1, Vec q2, Vec start, Vec q_full, size_t offset, Mat dh, Mat world_T_base, Mat tool0_T_tool, Vec anchor,
+                      Vec region, Vec params, size_t pieces) {
+    const double *p = params.data(), *a1 = q1.data(), *a2 = q2.data();
+    double span = 0.0;
+    for (int i = 0; i < 6; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
+    size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / p[0])));
+    const Transform base = Transform::from(world_T_base.data()), post = Transform::from(tool0_T_tool.data());
+    const double *d = dh.data(), *a = dh.data() + 6, *alpha = dh.data() + 12;
+    std::vector<double> Q, poses, b, theta;
+    for (int attempt = 0; attempt < 6; ++attempt) {
+        Q.assign(6 * (n + 1), 0.0), poses.assign(16 * (n + 1), 0.0), b.assign(3 * (n + 1), 0.0), theta.assign(n + 1, 0.0);
+        const double step = 1.0 / static_cast<double>(n);
+        for (size_t k = 0; k <= n; ++k) {
+            const double t = k == n ? 1.0 : static_cast<double>(k) * step;
+            for (int i = 0; i < 6; ++i) Q[6 * k + i] = a1[i] + t * (a2[i] - a1[i]);
+            fk_one(&Q[6 * k], d, a, alpha, base, post, &poses[16 * k]);
+            theta[k] = cable_one(&poses[16 * k], anchor.data(), &b[3 * k]);
+        }
+        const double turn = max_step_deg(b.data(), n + 1);
+        if (turn <= p[1]) break;
+        n = static_cast<size_t>(std::ceil(static_cast<double>(n) * turn / p[1] * 1.1));
+    }
+    const size_t m = theta.size();  // the last attempt's states (n may have grown after it)
+    auto Q_out = make<double>({m, 6});
+    auto poses_out = make<double>({m, 4, 4});
+    auto theta_out = make<double>({m});
+    auto a_theta = make<double>({m});
+    auto a_phi = make<double>({m});
+    std::copy(Q.begin(), Q.end(), Q_out.data());
+    std::copy(poses.begin(), poses.end(), poses_out.data());
+    std::copy(theta.begin(), theta.end(), theta_out.data());
+    accumulate_into(b.data(), m, region.data(), start.data()[0], start.data()[1], a_theta.data(), a_phi.data());
+    bool cable_ok = true;
+    for (size_t k = 0; k < m && cable_ok; ++k)
+        cable_ok = !(theta[k] > p[2] || std::fabs(a_theta.data()[k]) + std::fabs(a_phi.data()[k]) > p[3]);
+    const CableLayout cl = layout(p, pieces);
+    const size_t cols = cable_ok ? m - 1 : 0;
+    auto out = make<double>({cl.rows(), cols});
+    bool lengths_ok = true;
+    std::vector<double> q12(q_full.data(), q_full.data() + 12);
+    const auto order = bisection(cols);
+    for (size_t c = 0; c < cols; ++c) {
+        const size_t k = static_cast<size_t>(order[c]) + 1;
+        std::copy(&Q[6 * k], &Q[6 * k] + 6, q12.begin() + offset);
+        const double length = pack_column(out.data(), cols, c, q12.data(), &poses[16 * k], anchor.data(), cl);
+        lengths_ok = lengths_ok && cl.min_len <= length && length <= cl.max_len;
+    }
+    return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, cable_ok, out, lengths_ok);
+}
+
+// One held-tool state: its packed column, whether its cable length is in range, and θ.
+nb::tuple held_state(Vec q, Vec q_full, size_t offset, Mat dh, Mat world_T_base, Mat tool0_T_tool, Vec anchor, Vec params, size_t pieces) {
+    double pose[16], b[3];
+    const Transform base = Transform::from(world_T_base.data()), post = Transform::from(tool0_T_tool.data());
+    fk_one(q.data(), dh.data(), dh.data() + 6, dh.data() + 12, base, post, pose);
+    const double theta = cable_one(pose, anchor.data(), b);
+    std::vector<double> q12(q_full.data(), q_full.data() + 12);
+    std::copy(q.data(), q.data() + 6, q12.begin() + offset);
+    const CableLayout cl = layout(params.data(), pieces);
+    auto out = make<double>({cl.rows(), 1});
+    const double length = pack_column(out.data(), 1, 0, q12.data(), pose, anchor.data(), cl);
+    return nb::make_tuple(out, cl.min_len <= length && length <= cl.max_len, theta);
+}
+
+// --- TOPP-RA (tetherplan/trajectory/topp.py documents the formulation) --------------------
+
+constexpr double TOPP_TOL = 1e-9;
+
+struct Line {
+    double c0, c1;  // u bound c0 + c1·x
+};
+
+// The acceleration limits at one grid point as u >= lower, u <= upper (one per joint); returns the
+// bound on x of the joints with q'_j = 0.
+double stage_lines(const double *d1, const double *d2, const double *a, size_t ndof, Line *lower, Line *upper) {
+    double x_hi = INF;
+    for (size_t j = 0; j < ndof; ++j) {
+        if (d1[j] != 0.0) {
+            const double s = d1[j] > 0.0 ? 1.0 : -1.0;
+            lower[j] = {-s * a[j] / d1[j], -d2[j] / d1[j]};
+            upper[j] = {s * a[j] / d1[j], -d2[j] / d1[j]};
+        } else {
+            lower[j] = {-INF, 0.0};
+            upper[j] = {INF, 0.0};
+            if (d2[j] != 0.0) x_hi = std::min(x_hi, a[j] / std::fabs(d2[j]));
+        }
+    }
+    return x_hi;
+}
+
+// Intersect [x_lo, x_hi] with every pair of bounds: lower_k(x) <= upper_m(x).
+bool feasible_x(const std::vector<Line> &lower, const std::vector<Line> &upper, double &x_lo, double &x_hi) {
+    for (const Line &l : lower) {
+        if (l.c0 == -INF) continue;
+        for (const Line &u : upper) {
+            if (u.c0 == INF) continue;
+            const double c = l.c1 - u.c1, d = l.c0 - u.c0;  // c·x + d <= 0
+            if (c > 0.0)
+                x_hi = std::min(x_hi, -d / c);
+            else if (c < 0.0)
+                x_lo = std::max(x_lo, -d / c);
+            else if (d > TOPP_TOL)
+                return false;
+        }
+    }
+    return true;
+}
+
+double u_max(const double *d1, const double *d2, double x, const double *a, size_t ndof) {
+    double hi = INF;
+    for (size_t j = 0; j < ndof; ++j) {
+        if (d1[j] > 0.0) hi = std::min(hi, (a[j] - d2[j] * x) / d1[j]);
+        if (d1[j] < 0.0) hi = std::min(hi, (-a[j] - d2[j] * x) / d1[j]);
+    }
+    return hi;
+}
+
+std::optional<Out<double>> topp(Vec grid, Mat d1, Mat d2, Vec v, Vec a) {
+    const size_t N = grid.shape(0) - 1, ndof = d1.shape(1);
+    const double *s = grid.data(), *D1 = d1.data(), *D2 = d2.data();
+    std::vector<double> lo(N + 1, 0.0), hi(N + 1, 0.0), d1_end(ndof);
+    // Rows 0..n-1: the limits at s_i; n..2n-1: at s_{i+1} for the interval's u; 2n: reaching K_{i+1}.
+    std::vector<Line> lower(2 * ndof + 1), upper(2 * ndof + 1);
+    for (size_t i = N; i-- > 0;) {
+        const double two_delta = 2.0 * (s[i + 1] - s[i]);
+        for (size_t j = 0; j < ndof; ++j) d1_end[j] = D1[(i + 1) * ndof + j] + two_delta * D2[(i + 1) * ndof + j];
+        double x_hi = stage_lines(D1 + i * ndof, D2 + i * ndof, a.data(), ndof, lower.data(), upper.data());
+        x_hi = std::min(x_hi, stage_lines(d1_end.data(), D2 + (i + 1) * ndof, a.data(), ndof, lower.data() + ndof, upper.data() + ndof));
+        for (size_t j = 0; j < ndof; ++j) {
+            const double dq = D1[i * ndof + j];
+            if (dq != 0.0) x_hi = std::min(x_hi, (v.data()[j] / dq) * (v.data()[j] / dq));
+        }
+        lower[2 * ndof] = {lo[i + 1] / two_delta, -1.0 / two_delta};
+        upper[2 * ndof] = {hi[i + 1] / two_delta, -1.0 / two_delta};
+        double x_lo = 0.0;
+        if (!feasible_x(lower, upper, x_lo, x_hi) || x_lo > x_hi + TOPP_TOL) return std::nullopt;
+        lo[i] = x_lo, hi[i] = std::max(x_hi, x_lo);
+    }
+    if (lo[0] > TOPP_TOL) return std::nullopt;
+    auto sd = make<double>({N + 1});
+    double x = 0.0;
+    sd.data()[0] = 0.0;
+    for (size_t i = 0; i < N; ++i) {
+        const double two_delta = 2.0 * (s[i + 1] - s[i]);
+        for (size_t j = 0; j < ndof; ++j) d1_end[j] = D1[(i + 1) * ndof + j] + two_delta * D2[(i + 1) * ndof + j];
+        double u = std::min(u_max(D1 + i * ndof, D2 + i * ndof, x, a.data(), ndof), u_max(d1_end.data(), D2 + (i + 1) * ndof, x, a.data(), ndof));
+        u = std::min(u, (hi[i + 1] - x) / two_delta);
+        x = std::min(std::max(x + two_delta * u, lo[i + 1]), hi[i + 1]);
+        sd.data()[i + 1] = std::sqrt(std::max(x, 0.0));
+    }
+    return sd;
+}
+
+}  // namespace
+
+NB_MODULE(_kernels, m) {
+    m.doc() = "Compiled hot paths of tetherplan (see tetherplan.kernels).";
+    m.def("fk", &fk, "q"_a, "dh_d"_a, "dh_a"_a, "dh_alpha"_a, "world_T_base"_a, "tool0_T_x"_a);
+    m.def("cable", &cable, "world_T_tool"_a, "anchor"_a);
+    m.def("max_step", &max_step, "b"_a);
+    m.def("accumulate", &accumulate, "b"_a, "region"_a, "start_theta"_a, "start_phi"_a);
+    m.def("quat_xyzw", &quat_xyzw, "R"_a);
+    m.def("bisection_order", &bisection_order, "n"_a);
+    m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "has_tool"_a);
+    m.def("held_motion", &held_motion, "q1"_a, "q2"_a, "start"_a, "q_full"_a, "offset"_a, "dh"_a, "world_T_base"_a, "tool0_T_tool"_a,
+          "anchor"_a, "region"_a, "params"_a, "pieces"_a);
+    m.def("held_state", &held_state, "q"_a, "q_full"_a, "offset"_a, "dh"_a, "world_T_base"_a, "tool0_T_tool"_a, "anchor"_a, "params"_a,
+          "pieces"_a);
+    m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);
+}

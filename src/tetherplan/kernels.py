@@ -1,0 +1,46 @@
+"""The compiled hot paths of state and motion validation and of time parameterization (C++).
+
+One implementation of each definition, used by the planner, ``tetherplan check`` and the tests
+(``src/tetherplan/_kernels.cpp``, built with nanobind when the package is installed).  NumPy
+readings of the same definitions live in ``tests/reference.py`` as the oracle the kernels are
+tested against.  Why compiled: a held-tool edge has ~30 dense states, and in NumPy each of the
+~200 array operations per edge costs more in dispatch and allocation than its arithmetic.
+
+Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major matrices.
+
+``fk(q, dh_d, dh_a, dh_alpha, world_T_base, tool0_T_x)``
+    world_T_x (N,4,4) = world_T_base · Π_i A_i(q_i) · tool0_T_x for UR joint vectors q (N,6).
+``cable(world_T_tool, anchor)``
+    Cable directions b (N,3) in the tool frame, b = R_tᵀ β / |R_tᵀ β| with β = anchor − p_c, and
+    bending angles θ = ∠(z_t, β) (N,) (Eq. 1-2).
+``max_step(b)``
+    The largest angle between consecutive directions of a sequence.
+``accumulate(b, region, start_theta, start_phi)``
+    Signed accumulators (A_Θ, A_φ) after each direction (Eq. 3 as docs/method.md reads it);
+    ``region`` = (Θ_H, φ_H, w_Θ, w_φ).  Step j counts when b_{j-1} or b_j is inside; outside, the
+    accumulators keep their values (the sign memory).
+``quat_xyzw(R)``
+    Unit quaternions (N,4) of rotation matrices (N,3,3), by the formula dividing by the largest
+    component (exact and stable for every rotation).
+``bisection_order(n)``
+    0..n-1, the last index first, then midpoints of ever finer halvings: a motion check stops at
+    its first collision, and the midpoints (and RRT's new end state) find one sooner than a walk.
+``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, has_tool)``
+    The collision model's joint vectors (12 + 7 + 7·pieces, n) of states ``order`` of Q (·,12)
+    with tool poses (one per state, or one for all): the tool as a free flyer, the cable from the
+    connection point to the anchor past the ``exempt`` strain relief covered by ``pieces``
+    overlapping capsules of length ``piece``; and whether each cable length is in range.
+``held_motion(q1, q2, start, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces)``
+    A held-tool edge in one call: dense states (joint steps <= params[0], refined until
+    consecutive cable directions turn <= params[1]), tool poses, θ, A_Θ, A_φ from ``start``, the
+    cable verdict (θ <= params[2] and Γ <= params[3], infinite when off), and, when it passes,
+    the states after q1 packed in bisection order (``params[4:8]`` = exempt, piece, min/max length).
+``held_state(q, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, params, pieces)``
+    One held-tool state: its packed column, whether its cable length is in range, θ.
+``topp(grid, d1, d2, v, a)``
+    TOPP-RA under joint velocity and acceleration limits (``tetherplan.trajectory.topp``).
+"""
+
+from ._kernels import accumulate, bisection_order, cable, fk, held_motion, held_state, max_step, pack, quat_xyzw, topp
+
+__all__ = ["accumulate", "bisection_order", "cable", "fk", "held_motion", "held_state", "max_step", "pack", "quat_xyzw", "topp"]

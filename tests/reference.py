@@ -1,0 +1,137 @@
+"""NumPy readings of the definitions that ``tetherplan.kernels`` compiles: the test oracle.
+
+These are the implementations the planner used before the kernels (vectorised NumPy), kept
+verbatim so the compiled path is checked against an independent reading of each definition.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from tetherplan.cable.angles import MAX_STEP_DEG, AccumulationRegion, azimuth_deg, bending_angle, gamma, polar_deg, wrap_deg
+from tetherplan.scene.robot import UR3_A, UR3_ALPHA, UR3_D
+
+
+def ur3_fk_batch(q: np.ndarray) -> np.ndarray:
+    """base_T_tool0 (N,4,4) of the UR3 for joint vectors (N,6), by the DH product."""
+    q = np.atleast_2d(q)
+    ct, st = np.cos(q), np.sin(q)
+    A = np.zeros(q.shape + (4, 4))
+    ca, sa = np.cos(UR3_ALPHA), np.sin(UR3_ALPHA)
+    A[..., 0, 0], A[..., 0, 1], A[..., 0, 2], A[..., 0, 3] = ct, -st * ca, st * sa, UR3_A * ct
+    A[..., 1, 0], A[..., 1, 1], A[..., 1, 2], A[..., 1, 3] = st, ct * ca, -ct * sa, UR3_A * st
+    A[..., 2, 1], A[..., 2, 2], A[..., 2, 3] = sa, ca, UR3_D
+    A[..., 3, 3] = 1.0
+    T = A[:, 0]
+    for i in range(1, 6):
+        T = T @ A[:, i]
+    return T
+
+
+def quat_xyzw(R: np.ndarray) -> np.ndarray:
+    R = np.asarray(R, dtype=float)
+    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
+    a21, a12, a02, a20, a10, a01 = R[:, 2, 1], R[:, 1, 2], R[:, 0, 2], R[:, 2, 0], R[:, 1, 0], R[:, 0, 1]
+    t = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22])
+    cand = np.array(
+        [
+            [a21 - a12, a02 - a20, a10 - a01, t[0]],
+            [t[1], a01 + a10, a02 + a20, a21 - a12],
+            [a01 + a10, t[2], a12 + a21, a02 - a20],
+            [a02 + a20, a12 + a21, t[3], a10 - a01],
+        ]
+    )
+    k = np.argmax(t, axis=0)
+    n = np.arange(len(R))
+    return cand[k, :, n] * (0.5 / np.sqrt(t[k, n]))[:, None]
+
+
+def cable(world_T_tool: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    beta = anchor - world_T_tool[:, :3, 3]
+    R = world_T_tool[:, :3, :3]
+    b = np.einsum("nji,nj->ni", R, beta)
+    b /= np.linalg.norm(b, axis=1, keepdims=True)
+    return b, bending_angle(R[:, :, 2], beta)
+
+
+def max_step_deg(b: np.ndarray) -> float:
+    b = np.atleast_2d(b)
+    return 0.0 if len(b) < 2 else float(np.max(bending_angle(b[1:], b[:-1])))
+
+
+def accumulate(b: np.ndarray, region: AccumulationRegion, start=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    inside = (np.abs(wrap_deg(azimuth_deg(b) - region.theta_h_deg)) <= region.w_theta_deg) & (
+        polar_deg(b) >= region.phi_h_deg - region.w_phi_deg
+    )
+    counts = inside[1:] | inside[:-1]
+    d_theta = np.where(counts, wrap_deg(np.diff(azimuth_deg(b))), 0.0)
+    d_phi = np.where(counts, np.diff(polar_deg(b)), 0.0)
+    return start[0] + np.concatenate([[0.0], np.cumsum(d_theta)]), start[1] + np.concatenate([[0.0], np.cumsum(d_phi)])
+
+
+def cable_q(p_c: np.ndarray, anchor, exempt: float, piece: float, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    beta = anchor - p_c
+    length = np.linalg.norm(beta, axis=1)
+    b = beta / np.maximum(length, 1e-12)[:, None]
+    quat = np.stack([-b[:, 1], b[:, 0], np.zeros_like(length), 1.0 + b[:, 2]], axis=1)
+    quat[quat[:, 3] < 1e-9] = (1.0, 0.0, 0.0, 0.0)
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    usable = np.maximum(length - exempt, piece)
+    along = exempt + np.outer(usable - piece, np.arange(pieces) / max(pieces - 1, 1)) + piece / 2
+    out = np.empty((len(p_c), pieces, 7))
+    out[:, :, :3] = p_c[:, None, :] + b[:, None, :] * along[:, :, None]
+    out[:, :, 3:] = quat[:, None, :]
+    return out.reshape(len(p_c), 7 * pieces), length
+
+
+def held_edge(q1, q2, joint_step, world_T_base, tool0_T_tool, anchor, region, start=(0.0, 0.0)):
+    """Dense states, poses, θ, A_Θ, A_φ of a held-tool edge (the evaluator's former NumPy path)."""
+    n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / joint_step)))
+    for _ in range(6):
+        Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
+        poses = world_T_base @ ur3_fk_batch(Q) @ tool0_T_tool
+        b, theta = cable(poses, anchor)
+        step = max_step_deg(b)
+        if step <= MAX_STEP_DEG:
+            break
+        n = int(np.ceil(n * step / MAX_STEP_DEG * 1.1))
+    return (Q, poses, theta, *accumulate(b, region, start))
+
+
+def pack(checker, Q: np.ndarray, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The collision model's joint vectors (columns, states in order) and cable-length verdicts."""
+    scene = checker.robot.scene
+    p = checker.parent
+    cq, length = cable_q(world_T_tool[:, :3, 3], scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces)
+    tool = np.hstack([world_T_tool[:, :3, 3], quat_xyzw(world_T_tool[:, :3, :3])])
+    ok = (length >= scene.min_extension) & (length <= scene.max_extension) if checker.query.has_tool else np.ones(len(Q), bool)
+    return np.ascontiguousarray(np.hstack([Q, tool, cq]).T), ok
+
+
+def state_valid(ev, q_arm: np.ndarray) -> bool:
+    """One held-tool state: collision (tool, cable, its length) and bending, the former NumPy way."""
+    q_arm = np.atleast_2d(q_arm)
+    poses = ev.world_T_base @ ur3_fk_batch(q_arm) @ ev.tool0_T_tool
+    Qx, ok = pack(ev.checker, ev.full(q_arm), poses)
+    free = ~np.asarray(pin.computeCollisionsInParallel(1, ev.checker.pool, Qx, True, False), bool) & ok
+    return bool(free[0] and (not ev.constraints.bending or cable(poses, ev.anchor)[1][0] <= ev.constraints.bending_max_deg))
+
+
+def edge(ev, q1: np.ndarray, q2: np.ndarray, start=(0.0, 0.0)):
+    """A held-tool edge as the evaluator checked it before the kernels: NumPy densification and
+    accumulation, states packed in NumPy and checked for collision in order (stopping at the first)."""
+    Q, poses, theta, a_theta, a_phi = held_edge(q1, q2, ev.joint_step, ev.world_T_base, ev.tool0_T_tool, ev.anchor, ev.region, start)
+    c = ev.constraints
+    valid = (not c.bending or theta.max() <= c.bending_max_deg) and (
+        not c.accumulation or gamma(a_theta, a_phi).max() <= c.accumulation_max_deg
+    )
+    free = None
+    if valid:
+        Qx, ok = pack(ev.checker, ev.full(Q[1:]), poses[1:])
+        free = bool(ok.all()) and not np.any(pin.computeCollisionsInParallel(1, ev.checker.pool, Qx, True, True))
+    return (Q, poses, theta, a_theta, a_phi), bool(valid) and free is not False, free
+
+
+__all__ = ["accumulate", "cable", "cable_q", "edge", "held_edge", "max_step_deg", "pack", "quat_xyzw", "state_valid", "ur3_fk_batch"]
