@@ -297,6 +297,14 @@ CASES = {
         "the plan has no trajectory (format 2)",
     ),
     "simulate: --out a directory": (lambda tmp: ["simulate", str(tmp / "none.json"), "--out", str(tmp)], "--out:"),
+    "scene: a tool mesh that is no mesh": (
+        lambda tmp: plan_scene(setv("tool", "mesh", str(input_file(tmp / "tool.stl", None, None, text="solid nothing"))))(tmp),
+        "tool.stl: not a readable STL mesh",
+    ),
+    "scene: a tool part that is no mesh": (
+        lambda tmp: plan_scene(setv("tool", "collision_parts", [str(input_file(tmp / "part.obj", None, None, text="nonsense"))]))(tmp),
+        "part.obj: ",
+    ),
     "scene: a cable without mass": (plan_scene(setv("cable", "mass_per_m_kg", 0)), "cable.mass_per_m_kg"),
     "scene: negative bending stiffness": (plan_scene(setv("cable", "bending_stiffness_nm2", -1)), "cable.bending_stiffness_nm2"),
 }

@@ -5,8 +5,11 @@ import pinocchio as pin
 import pytest
 
 from conftest import down_pose
+from tetherplan.errors import ConfigError
 from tetherplan.scene.collision import CollisionQuery, read_disabled_pairs
 from tetherplan.scene.geometry import make_transform
+from tetherplan.scene.ik import solve_ik, solve_ik_batch
+from tetherplan.scene.meshes import centre_of_mass, is_closed, load_mesh
 from tetherplan.scene.robot import ur3_fk_batch
 
 # Tool hanging 5 cm below the TCP, z_t (the cable side) pointing up the approach axis.
@@ -154,3 +157,39 @@ def test_gripper_opening_moves_fingers(cell):
     gid = cell.collision.finger_geoms["left"]["finger_a"]
     dy = opened.geom.geometryObjects[gid].placement.translation - closed.geom.geometryObjects[gid].placement.translation
     assert np.linalg.norm(dy) == pytest.approx(0.085 / 2, abs=1e-9)
+
+
+def test_a_batch_of_ik_poses_gives_each_poses_own_solutions(cell, rng):
+    lower, upper = cell.robot.limits("left")
+    targets = cell.robot.tcp_poses_batch("left", rng.uniform(lower, upper, (40, 6)))
+    seeds = rng.uniform(lower, upper, (40, 6))
+    batch = solve_ik_batch(cell.robot, "left", targets, seeds)
+    for T, seed, sols in zip(targets, seeds, batch):
+        np.testing.assert_array_equal(sols, solve_ik(cell.robot, "left", T, seed))
+        assert len(sols) and np.all(np.linalg.norm(sols - seed, axis=1)[:-1] <= np.linalg.norm(sols - seed, axis=1)[1:])
+
+
+def test_stl_meshes_read_without_trimesh_match_trimesh(cell, tmp_path):
+    import trimesh
+
+    for path in (cell.scene.tool_mesh, *cell.scene.tool_parts):
+        vertices, faces = load_mesh(path)
+        mesh = trimesh.load(path, force="mesh")
+        assert len(faces) == len(mesh.faces) and len(vertices) == len(mesh.vertices)
+        np.testing.assert_allclose(np.sort(vertices, axis=0), np.sort(mesh.vertices, axis=0), atol=1e-6)
+        assert is_closed(faces) == mesh.is_watertight
+        expected = mesh.center_mass if mesh.is_watertight else mesh.centroid
+        np.testing.assert_allclose(centre_of_mass(vertices, faces), expected, atol=1e-9)
+    ascii_path = tmp_path / "tool.stl"
+    trimesh.load(cell.scene.tool_mesh, force="mesh").export(ascii_path, file_type="stl_ascii")
+    np.testing.assert_allclose(centre_of_mass(*load_mesh(ascii_path)), cell.tool_com, atol=1e-6)
+    (tmp_path / "bad.stl").write_text("solid nothing here")
+    with pytest.raises(ConfigError, match="bad.stl: not a readable STL mesh"):
+        load_mesh(tmp_path / "bad.stl")
+
+
+def test_an_open_surface_takes_its_area_centroid():
+    vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]])
+    faces = np.array([[0, 1, 2], [1, 3, 2]])
+    assert not is_closed(faces)
+    np.testing.assert_allclose(centre_of_mass(vertices, faces), [0.5, 0.5, 0.0])

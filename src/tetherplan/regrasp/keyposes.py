@@ -15,7 +15,8 @@ import numpy as np
 from ..cable.angles import bending_angle
 from ..io.files import cached_arrays, digest
 from ..scene.collision import CollisionQuery
-from ..scene.ik import solve_ik
+from ..scene.ik import raw_ik, select, solve_ik_batch
+from ..scene.robot import RobotModel
 from ..scene.workcell import WorkCell
 from .grasps import Grasp
 
@@ -45,8 +46,9 @@ def pose_bending_deg(cell: WorkCell, world_T_tool: np.ndarray) -> float:
 
 
 def pre_pose(world_T_tcp: np.ndarray, distance: float = APPROACH) -> np.ndarray:
+    """The pose(s) ``distance`` back along the gripper axis (one 4x4 or a batch)."""
     out = world_T_tcp.copy()
-    out[:3, 3] -= distance * world_T_tcp[:3, 2]
+    out[..., :3, 3] -= distance * world_T_tcp[..., :3, 2]
     return out
 
 
@@ -85,17 +87,25 @@ def _valid_nodes(data: dict[str, np.ndarray]) -> bool:
     return g is not None and q is not None and pre is not None and q.shape == pre.shape == (len(g), 6) and bool(np.all(np.isfinite(q)))
 
 
+def _ik_candidates(robot: RobotModel, arm: str, grasps: list[Grasp], pose: KeyPose) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(grasp, q, q_pre) for the first four IK branches of every grasp at the pose whose pre-pose
+    is reached on the same branch (the nearest pre-pose solution within MAX_PRE_JUMP)."""
+    world_T_tcp = pose.world_T_tool @ np.linalg.inv(np.array([g.tcp_T_tool for g in grasps]).reshape(-1, 4, 4))
+    home = robot.arm_q(robot.q_home, arm)
+    branches = solve_ik_batch(robot, arm, world_T_tcp, np.broadcast_to(home, (len(grasps), 6)))
+    rows = [(gid, q) for gid, qs in enumerate(branches) for q in qs[:4]]
+    if not rows:
+        return []
+    pre_raw = raw_ik(robot, arm, pre_pose(world_T_tcp))  # once per grasp, selected per branch below
+    lower, upper = robot.limits(arm)
+    pres = select(pre_raw[[gid for gid, _ in rows]], np.array([q for _, q in rows]), lower, upper)
+    return [(gid, q, pre[0]) for (gid, q), pre in zip(rows, pres) if len(pre) and np.max(np.abs(pre[0] - q)) <= MAX_PRE_JUMP]
+
+
 def arm_nodes(cell: WorkCell, grasps: list[Grasp], pose_index: int, pose: KeyPose, arm: str, cable: bool = True) -> dict[int, Node]:
     """Every grasp of ``arm`` that realises ``pose``, the other arm at home, the tool at the pose."""
     robot = cell.robot
-    seed = robot.arm_q(robot.q_home, arm)
-    candidates = []  # (grasp, q, q_pre)
-    for gid, grasp in enumerate(grasps):
-        world_T_tcp = pose.world_T_tool @ np.linalg.inv(grasp.tcp_T_tool)
-        for q in solve_ik(robot, arm, world_T_tcp, seed)[:4]:
-            pre = solve_ik(robot, arm, pre_pose(world_T_tcp), q)
-            if len(pre) and np.max(np.abs(pre[0] - q)) <= MAX_PRE_JUMP:
-                candidates.append((gid, q, pre[0]))
+    candidates = _ik_candidates(robot, arm, grasps, pose)
     if not candidates:
         return {}
     # At the start and the goal the tool travels with the gripper to and from the pre-pose

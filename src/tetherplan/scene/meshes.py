@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ConfigError
+
 _BINARY_HEADER = 80
 _BINARY_RECORD = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
 
@@ -19,13 +21,25 @@ def load_mesh(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (V,3) and triangles (F,3) of a mesh file, duplicate vertices merged."""
     path = Path(path)
     if path.suffix.lower() != ".stl":
-        import trimesh
-
-        mesh = trimesh.load(path, force="mesh")
-        return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64)
-    corners = _stl_triangles(path.read_bytes()).reshape(-1, 3)
+        return _trimesh_mesh(path)
+    try:
+        corners = _stl_triangles(path.read_bytes()).reshape(-1, 3)
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{path}: not a readable STL mesh ({exc})") from None
     vertices, faces = np.unique(corners, axis=0, return_inverse=True)
     return vertices, faces.reshape(-1, 3)
+
+
+def _trimesh_mesh(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except Exception as exc:  # trimesh raises whatever its loaders raise
+        raise ConfigError(f"{path}: not a readable mesh ({exc})") from None
+    if not len(getattr(mesh, "faces", ())):
+        raise ConfigError(f"{path}: the mesh has no triangles")
+    return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64)
 
 
 def _stl_triangles(data: bytes) -> np.ndarray:
@@ -38,7 +52,7 @@ def _stl_triangles(data: bytes) -> np.ndarray:
     words = data.decode("ascii", errors="replace").split()
     coords = [words[i + 1 : i + 4] for i, w in enumerate(words) if w == "vertex"]
     if not coords or len(coords) % 3:
-        raise ValueError("not an STL file")
+        raise ValueError("no triangles")
     return np.array(coords, dtype=float).reshape(-1, 3, 3)
 
 

@@ -23,6 +23,9 @@ class WorkCell:
         self.robot = RobotModel(scene)
         self.collision = CollisionChecker(self.robot)
         self.anchor = scene.anchor
+        # The tool's centre of mass in the tool frame (its mesh as a solid of uniform density); read
+        # now, so a broken mesh file is a configuration error rather than a crash deep in planning.
+        self.tool_com = centre_of_mass(*load_mesh(scene.tool_mesh))
 
     @cached_property
     def digest(self) -> str:
@@ -31,11 +34,6 @@ class WorkCell:
         for path in (self.scene.source, self.scene.urdf, self.scene.srdf, self.scene.tool_mesh, *self.scene.tool_parts):
             h.update(Path(path).read_bytes())
         return h.hexdigest()[:16]
-
-    @cached_property
-    def tool_com(self) -> np.ndarray:
-        """The tool's centre of mass in the tool frame: its mesh as a solid of uniform density."""
-        return centre_of_mass(*load_mesh(self.scene.tool_mesh))
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> "WorkCell":
