@@ -33,8 +33,9 @@ FINGERS = ("finger_a", "finger_b")
 TOOL_PREFIX = "tool_"
 CABLE_PREFIX = "cable_"
 # Broad-phase pools kept per checker (least recently used dropped): one per pair list and
-# finger opening, ~10 MB each; a plan uses a dozen.
-MAX_POOLS = 16
+# finger opening, ~7 MB each.  A plan uses 12-18 and building one takes 1.5-4 ms, so a process
+# that plans again (a bench worker, a service) keeps those of its last few plans.
+MAX_POOLS = 48
 
 
 @dataclass(frozen=True, eq=False)
