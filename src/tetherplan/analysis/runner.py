@@ -1,7 +1,7 @@
 """``tetherplan bench``: the paper's Table 1 and Table 2 (and Figure 9's series) in simulation.
 
-Every benchmark x planner x mode x seed runs in a worker process (one work cell per process); each run
-plans, re-verifies the plan from its joints, and evaluates the wrist torques.  Results go to
+One run of a sweep (:mod:`.sweep` says which, :mod:`.cluster` where): it plans in its thread's
+work cell, re-verifies the plan from its joints, and evaluates the wrist torques.  Results go to
 ``results.json`` (rows and Figure 9 series), ``results.csv`` and one OMPL benchmark log per
 benchmark (``ompl/benchmark_<name>.log``) that ``ompl_benchmark_statistics`` turns into a
 Planner Arena database.
@@ -12,21 +12,26 @@ from __future__ import annotations
 import csv
 import io
 import json
-import multiprocessing as mp
+import os
 import platform
+import re
 import resource
 import socket
+import threading
 import time
 from datetime import UTC, datetime
 from pathlib import Path
-
-from tqdm import tqdm
+from typing import TYPE_CHECKING
 
 from ..defaults import PLANNER, SHORTEST
 from ..errors import ConfigError
-from ..io.files import write_atomic
+from ..io.files import digest, write_atomic
 from ..io.plan_file import Plan
 from .ompl_log import ompl_logs
+
+if TYPE_CHECKING:
+    from ..scene.workcell import WorkCell
+    from .sweep import Run
 
 BENCHMARKS = ("1", "2", "3", "4", "5", "5,2", "1,3", "4,3")
 # What a bench row's ``mode`` names: the planner's mode and objective (None: the mode's default).
@@ -44,45 +49,70 @@ FIELDS = (
     "replanned_segments", "phys_torque_left_nm", "phys_torque_right_nm", "phys_static_torque_left_nm",
     "phys_static_torque_right_nm", "phys_contact_s", "phys_contact_events", "phys_wound", "phys_winding_left",
     "phys_winding_right", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n",
+    "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
-_cell = None
+_thread = threading.local()  # the work cells of this thread, by scene: the planner's state is not shared
 
 
-def _init_worker() -> None:
-    global _cell
+def work_cell(scene: str | None) -> WorkCell:
+    """This thread's work cell of ``scene`` (None: the default scene), built on first use."""
     from ..scene.workcell import WorkCell
 
-    _cell = WorkCell.from_file()
+    cells = _thread.__dict__.setdefault("cells", {})
+    if scene not in cells:
+        cells[scene] = WorkCell.from_file(scene)
+    return cells[scene]
 
 
-def run_one(job: tuple) -> dict:
-    """Plan one benchmark run in this process's work cell; verify it; measure torques."""
-    from ..io.task_file import task_for_goals
+def prepare(runs: list[Run]) -> float:
+    """Build (or load from the cache) the work cells and the grasp and key-pose databases the runs
+    need, so that no run's planning time includes them; returns the seconds it took."""
+    from ..regrasp.planner import Planner
+
+    t0 = time.perf_counter()
+    for run in runs:
+        Planner(work_cell(run.scene), run.task.build(run.overrides), VARIANTS[run.mode][0]).build_database()
+    return time.perf_counter() - t0
+
+
+def _head(run: Run) -> dict:
+    """The fields that say which run a row is, for a plan and an error alike."""
+    return {
+        "benchmark": run.label,
+        "task": run.task.label,
+        "overrides": dict(run.overrides),
+        "key": run.key,
+        "planner": run.planner,
+        "mode": run.mode,
+        "seed": run.seed,
+    }
+
+
+def error_row(run: Run, message: str) -> dict:
+    """The row of a run that raised instead of returning a plan: its error, no plan fields."""
+    return {**_head(run), "status": "error", "error": message}
+
+
+def run_one(run: Run) -> dict:
+    """Plan one run in this thread's work cell; verify it; measure torques."""
     from ..regrasp.planner import plan_task
     from .verify import verify
     from .wrist_torque import wrist_torques
 
-    benchmark, planner, mode, seed, time_limit, physics = job
-    task = task_for_goals([int(g) for g in benchmark.split(",")])
-    planner_mode, objective = VARIANTS[mode]
-    plan = plan_task(task, planner_mode, seed, time_limit, _cell, planner, objective)
-    row = {
-        "benchmark": benchmark,
-        "planner": planner,
-        "mode": mode,
-        "objective": plan.objective,
-        "seed": seed,
-        "status": plan.status,
-        "planning_time_s": plan.planning_time_s,
-    }
+    task = run.task.build(run.overrides)
+    cell = work_cell(run.scene)
+    planner_mode, objective = VARIANTS[run.mode]
+    plan = plan_task(task, planner_mode, run.seed, run.time_limit, cell, run.planner, objective)
+    row = {**_head(run), "objective": plan.objective, "status": plan.status, "planning_time_s": plan.planning_time_s}
+    row["plan_digest"] = plan_digest(plan)
     row.update(max_theta_deg=plan.max_theta(), max_gamma_deg=plan.max_gamma(), key_poses=max(len(plan.key_poses) - 1, 0))
     row.update(segments=len(plan.segments), waypoints=plan.waypoints(), **held_searches(plan))
     row["failures"] = plan.failures
     row.update(trajectory_stats(plan))
     if plan.segments:
-        v = verify(_cell, plan, task.constraints.region_widths)
-        torque = wrist_torques(_cell, plan)
+        v = verify(cell, plan, task.constraints.region_widths)
+        torque = wrist_torques(cell, plan)
         row.update(check_agrees=v.status == plan.status and v.passed, collisions=v.collisions, cable_collisions=v.cable_collisions)
         row["check_findings"] = len(v.findings)
         for arm in ("left", "right"):
@@ -90,8 +120,8 @@ def run_one(job: tuple) -> dict:
             row[f"max_torque_{arm}_nm"] = torque.max_nm[arm]
             row[f"mean_cable_torque_{arm}_nm"] = torque.mean_cable_nm[arm]
         row["figure9"] = {arm: torque.per_segment[arm] for arm in ("left", "right")}
-        if physics:
-            row.update(physics_row(plan))
+        if run.physics:
+            row.update(physics_row(cell, plan))
     else:
         row.update(check_agrees=True, collisions=0, cable_collisions=0, check_findings=0)
         row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max", "mean_cable") for a in ("left", "right")})
@@ -99,12 +129,22 @@ def run_one(job: tuple) -> dict:
     return row
 
 
-def physics_row(plan: Plan) -> dict:
+def plan_digest(plan: Plan) -> str:
+    """What the plan is, without the clock: equal digests, equal plans (``tetherplan plan`` writes the
+    same file but for its times).  The task is left out, the run's key names it."""
+    data = plan.to_json()
+    for key in ("planning_time_s", "timing", "task"):
+        data.pop(key)
+    data["scene"] = data["scene"].get("digest")
+    return digest(json.dumps(data, sort_keys=True))
+
+
+def physics_row(cell: WorkCell, plan: Plan) -> dict:
     """The MuJoCo replay of the plan (``bench --physics``), flattened into bench-row fields."""
     from ..physics.metrics import summary
     from ..physics.replay import simulate
 
-    m = summary(_cell, plan, simulate(_cell, plan))
+    m = summary(cell, plan, simulate(cell, plan))
     row = {
         "phys_contact_s": m["cable_robot_contact"]["time_s"],
         "phys_contact_events": m["cable_robot_contact"]["events"],
@@ -180,44 +220,6 @@ def _split_benchmarks(text: str) -> list[str]:
     return [b.replace("+", ",") for b in text.replace(",", " ").split()]
 
 
-def build_databases(benchmarks: list[str], modes: tuple[str, ...] = MODES) -> float:
-    """Grasp and node databases for every key pose, built before any run is timed."""
-    from ..io.task_file import task_for_goals
-    from ..regrasp.planner import Planner
-    from ..scene.workcell import WorkCell
-
-    t0 = time.perf_counter()
-    cell = WorkCell.from_file()
-    for bench in benchmarks:
-        for mode in modes:
-            Planner(cell, task_for_goals([int(g) for g in bench.split(",")]), VARIANTS[mode][0]).build_database()
-    return time.perf_counter() - t0
-
-
-def run_bench(
-    benchmarks: list[str],
-    seeds: int,
-    modes: tuple[str, ...] = MODES,
-    jobs: int | None = None,
-    time_limit: float = 60.0,
-    progress: bool = True,
-    planners: list[str] | None = None,
-    physics: bool = False,
-) -> list[dict]:
-    if seeds < 1:
-        raise ConfigError(f"--seeds: {seeds} is out of range (must be >= 1)")
-    jobs = jobs or mp.cpu_count()
-    if jobs < 1:
-        raise ConfigError(f"--jobs: {jobs} is out of range (must be >= 1)")
-    planners = planners or [PLANNER]
-    work = [(b, p, m, s, time_limit, physics) for b in benchmarks for p in planners for m in modes for s in range(seeds)]
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(jobs, initializer=_init_worker) as pool:
-        rows = list(tqdm(pool.imap_unordered(run_one, work), total=len(work), desc="bench", disable=not progress))
-    order = {b: i for i, b in enumerate(benchmarks)}
-    return sorted(rows, key=lambda r: (order[r["benchmark"]], planners.index(r["planner"]), MODES.index(r["mode"]), r["seed"]))
-
-
 def write_results(rows: list[dict], out_dir: Path, meta: dict) -> list[Path]:
     """results.json (rows and Figure 9 series), results.csv, one OMPL log per benchmark."""
     csv_text = io.StringIO(newline="")
@@ -228,8 +230,10 @@ def write_results(rows: list[dict], out_dir: Path, meta: dict) -> list[Path]:
         write_atomic(out_dir / "results.json", json.dumps({"meta": meta, "runs": rows}, indent=1, default=float)),
         write_atomic(out_dir / "results.csv", csv_text.getvalue()),
     ]
-    for bench, text in ompl_logs(rows, meta).items():
-        paths.append(write_atomic(out_dir / "ompl" / f"benchmark_{bench.replace(',', '+')}.log", text))
+    planned = [r for r in rows if r["status"] != "error"]  # an error has no planning time for a planner database
+    for bench, text in ompl_logs(planned, meta).items():
+        name = re.sub(r"[^\w+.=-]", "_", bench.replace(",", "+"))  # a task's name or a --set value may hold anything
+        paths.append(write_atomic(out_dir / "ompl" / f"benchmark_{name}.log", text))
     return paths
 
 
@@ -244,7 +248,7 @@ def bench_meta(seeds: int, time_limit: float, jobs: int) -> dict:
     return {
         "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
         "host": socket.gethostname(),
-        "cpu": f"{platform.processor() or platform.machine()}, {mp.cpu_count()} cores",
+        "cpu": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "ompl": ompl_version,
         "seeds": seeds,
         "time_limit_s": time_limit,
