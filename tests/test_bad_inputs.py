@@ -47,6 +47,11 @@ def scene_file(tmp, mutate):
     return path
 
 
+def bench_args(*args):
+    """A bench command line whose output directory is in the test's folder (so none must appear)."""
+    return lambda tmp: ["bench", *args, "--out", str(tmp / "results")]
+
+
 def setv(*keys_and_value):
     *keys, value = keys_and_value
 
@@ -248,6 +253,28 @@ CASES = {
     "cli: unknown command": (lambda tmp: ["fly"], "invalid choice: 'fly'"),
     "cli: bench with unknown mode": (lambda tmp: ["bench", "--modes", "fast"], "--modes: unknown mode 'fast'"),
     "cli: bench with refused planner": (lambda tmp: ["bench", "--planners", "PRM"], "--planners: planner PRM"),
+    "cli: bench --set of an unknown key": (
+        bench_args("--set", "constraints.bend.max_deg=100"),
+        "--set: unknown key 'constraints.bend.max_deg'",
+    ),
+    "cli: bench --set of a bad value": (bench_args("--set", "constraints.bending.max_deg=100,abc"), "'abc' is not of type 'number'"),
+    "cli: bench --set without a value": (bench_args("--set", "constraints.bending.max_deg"), "is not KEY=VALUE"),
+    "cli: bench --set of the seed": (bench_args("--set", "planner.seed=1,2"), "--set planner.seed: not set per sweep (use --seeds"),
+    "cli: bench --set of a key twice": (
+        bench_args("--set", "constraints.bending.max_deg=100", "--set", "constraints.bending.max_deg=120"),
+        "--set: a key is set twice",
+    ),
+    "cli: bench --tasks matching nothing": (lambda tmp: ["bench", "--tasks", str(tmp / "none" / "*.yaml")], "matches no file"),
+    "cli: bench --tasks with a bad task": (lambda tmp: ["bench", "--tasks", str(task_file(tmp, setv("pick_arm", "middle")))], "pick_arm"),
+    "cli: bench --resume without results": (bench_args("--resume"), "--resume: no results file"),
+    "cli: bench --seed-list garbage": (bench_args("--seed-list", "1,two"), "--seed-list: 'two' is not a seed"),
+    "cli: bench --seed-list descending": (bench_args("--seed-list", "9-2"), "--seed-list: '9-2' is out of range"),
+    "cli: bench --seed-list with --seeds": (bench_args("--seed-list", "1", "--seeds", "2"), "not allowed with argument"),
+    "cli: bench --jobs -1": (bench_args("--jobs", "-1"), "--jobs: -1 is out of range"),
+    "cli: bench from a broken runs.jsonl": (
+        lambda tmp: ["bench", "--from-results", str(input_file(tmp / "runs.jsonl", None, None, text='{"meta": {}}\n[1]\n'))],
+        "line 2 is not a tetherplan run",
+    ),
     # plan files
     "plan: missing": (lambda tmp: ["check", str(tmp / "none.json")], "file not found"),
     "plan: a directory": (lambda tmp: ["check", str(tmp)], "is a directory"),

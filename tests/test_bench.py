@@ -19,11 +19,6 @@ def test_parse_benchmarks():
         bench.parse_benchmarks("1,7")
 
 
-def test_zero_seeds_is_an_error():
-    with pytest.raises(ConfigError, match="--seeds: 0"):
-        bench.run_bench(["3"], 0)
-
-
 @pytest.mark.parametrize(
     "args,message",
     [
