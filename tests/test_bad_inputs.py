@@ -258,6 +258,7 @@ CASES = {
         "--set: unknown key 'constraints.bend.max_deg'",
     ),
     "cli: bench --set of a bad value": (bench_args("--set", "constraints.bending.max_deg=100,abc"), "'abc' is not of type 'number'"),
+    "cli: bench --set of a mapping": (bench_args("--set", "constraints.bending.max_deg={}"), "'{}' is not a value"),
     "cli: bench --set without a value": (bench_args("--set", "constraints.bending.max_deg"), "is not KEY=VALUE"),
     "cli: bench --set of the seed": (bench_args("--set", "planner.seed=1,2"), "--set planner.seed: not set per sweep (use --seeds"),
     "cli: bench --set of a key twice": (

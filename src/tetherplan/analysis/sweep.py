@@ -153,9 +153,12 @@ def parse_grid(settings: list[str]) -> list[tuple[tuple[str, object], ...]]:
 
 def _value(key: str, text: str) -> object:
     try:
-        return yaml.safe_load(text.strip())
+        value = yaml.safe_load(text.strip())
     except yaml.YAMLError:
-        raise ConfigError(f"--set {key}: {text.strip()!r} is not a value") from None
+        value = None
+    if not isinstance(value, bool | int | float | str):  # the settable keys are all scalars
+        raise ConfigError(f"--set {key}: {text.strip()!r} is not a value (a number, true/false or a word)")
+    return value
 
 
 def _check_key(key: str) -> None:
