@@ -193,4 +193,3 @@ def test_an_open_surface_takes_its_area_centroid():
     faces = np.array([[0, 1, 2], [1, 3, 2]])
     assert not is_closed(faces)
     np.testing.assert_allclose(centre_of_mass(vertices, faces), [0.5, 0.5, 0.0])
-

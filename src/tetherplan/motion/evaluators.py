@@ -57,7 +57,6 @@ class _ArmMotion:
         """The same evaluator checking ``factor`` times as many states along every edge."""
         clone = copy.copy(self)  # shares the prepared collision checker
         clone.joint_step = self.joint_step / factor
-        clone._kernel_args = None
         return clone
 
     def full(self, q_arm: np.ndarray) -> np.ndarray:
@@ -111,6 +110,11 @@ class HeldToolEvaluator(_ArmMotion):
     @property
     def carries_accumulation(self) -> bool:
         return self.constraints.accumulation
+
+    def finer(self, factor: int) -> HeldToolEvaluator:
+        clone = super().finer(factor)
+        clone._kernel_args = None  # the joint step is one of them
+        return clone
 
     def relaxed(self) -> HeldToolEvaluator:
         """The same evaluator without the accumulation constraint (for trees that grow from the goal)."""
