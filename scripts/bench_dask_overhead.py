@@ -19,6 +19,7 @@ time spent running (what the engine and the last runs' tail leave idle is the re
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -80,7 +81,10 @@ def on_own_cluster(workers: int, bench: list[str], out: Path) -> dict:
     ]
     try:
         procs += [spawn(str(DASK), "worker", "--scheduler-file", str(file), "--nthreads", "1", "--no-dashboard") for _ in range(workers)]
+        deadline = time.monotonic() + 60
         while not file.is_file():
+            if time.monotonic() > deadline or procs[0].poll() is not None:
+                raise SystemExit("bench_dask_overhead: the dask scheduler did not start")
             time.sleep(0.1)
         with Client(scheduler_file=str(file), timeout=60) as client:
             client.wait_for_workers(workers, timeout=300)
@@ -88,7 +92,8 @@ def on_own_cluster(workers: int, bench: list[str], out: Path) -> dict:
         return timed_bench(sys.executable, [*bench, "--scheduler", address], out)
     finally:
         for proc in procs:
-            os.killpg(proc.pid, signal.SIGTERM)
+            with contextlib.suppress(ProcessLookupError):  # already gone
+                os.killpg(proc.pid, signal.SIGTERM)
         for proc in procs:
             proc.wait()
 

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from tetherplan import kernels
 from tetherplan.analysis.report import update_marked
 from tetherplan.cable.constraints import CableConstraints
 from tetherplan.io.task_file import task_for_goals
@@ -37,7 +38,7 @@ from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
 from tetherplan.regrasp.planner import plan_task
 from tetherplan.scene.collision import mesh_bvh
-from tetherplan.scene.geometry import invert, make_transform, quat_xyzw
+from tetherplan.scene.geometry import invert, make_transform
 from tetherplan.scene.meshes import load_mesh
 from tetherplan.scene.workcell import WorkCell
 
@@ -97,7 +98,7 @@ def kernel_rows(cell: WorkCell, ev: HeldToolEvaluator, q_arm: np.ndarray, repeat
     rows = [("isValid (one state)", per_call_us(lambda q: reference.state_valid(ev, q), singles, repeats),
              per_call_us(ev.state_valid, singles, repeats))]  # fmt: skip
     edges = planner_edges(cell)
-    rows.append((f"held-tool edge ({len(edges)} planner edges)", per_call_us(reference.edge, edges, repeats),
+    rows.append((f"held-tool edge ({len(edges)} planner edges; compiled + bisection order)", per_call_us(reference.edge, edges, repeats),
                  per_call_us(lambda e, a, b, s: e.edge(a, b, s), edges, repeats)))  # fmt: skip
     return rows
 
@@ -142,7 +143,7 @@ def main() -> None:
     q_arm = rng.uniform(lower, upper, (args.states, 6))
     Q = ev.full(q_arm)
     poses = ev.checker.tool_poses(Q)
-    Qx = np.hstack([Q, poses[:, :3, 3], quat_xyzw(poses[:, :3, :3]), reference.pack(ev.checker, Q, poses)[0][19:].T])
+    Qx = np.hstack([Q, poses[:, :3, 3], kernels.quat_xyzw(poses[:, :3, :3]), reference.pack(ev.checker, Q, poses)[0][19:].T])
 
     naive, urdf = naive_geometry(cell, ev.checker)
     model = cell.collision.model
@@ -167,7 +168,7 @@ def main() -> None:
             ev.edge(a, b)
 
     edge_rate = median_rate(run_edges, args.edges, args.repeats)
-    kernels = kernel_rows(cell, ev, q_arm, args.repeats)
+    compiled = kernel_rows(cell, ev, q_arm, args.repeats)
     agree = agreement(cell, ev, args.agree_states, args.agree_edges)
     base = rows[0][1]
     print(f"{args.states} random held-tool states (left arm moving), median of {args.repeats} runs, one core")
@@ -178,7 +179,7 @@ def main() -> None:
         f"{'motion validation':<22}{edge_rate * states / args.edges:>12,.0f}{'':>10}{'':>10}  ({edge_rate:,.0f} edges/s, {states / args.edges:.1f} states/edge)"
     )
     print(f"\n{'compiled vs NumPy reference':<40}{'reference us':>14}{'compiled us':>13}{'ratio':>8}")
-    for name, old, new in kernels:
+    for name, old, new in compiled:
         print(f"{name:<40}{old:>14.1f}{new:>13.1f}{old / new:>7.2f}x")
     print(
         f"agreement: {agree['states_same']}/{agree['states']} states, {agree['edges_same']}/{agree['edges']} edges; "
@@ -215,7 +216,7 @@ def main() -> None:
         "| call | NumPy reference µs | compiled µs | speed-up |",
         "| --- | ---: | ---: | ---: |",
     ]
-    table += [f"| {name} | {old:.1f} | {new:.1f} | {old / new:.2f}× |" for name, old, new in kernels]
+    table += [f"| {name} | {old:.1f} | {new:.1f} | {old / new:.2f}× |" for name, old, new in compiled]
     table += [
         "",
         f"Same verdicts on {agree['states_same']:,} of {agree['states']:,} random states and {agree['edges_same']:,} of "

@@ -134,4 +134,34 @@ def edge(ev, q1: np.ndarray, q2: np.ndarray, start=(0.0, 0.0)):
     return (Q, poses, theta, a_theta, a_phi), bool(valid) and free is not False, free
 
 
-__all__ = ["accumulate", "cable", "cable_q", "edge", "held_edge", "max_step_deg", "pack", "quat_xyzw", "state_valid", "ur3_fk_batch"]
+def solve_ik(robot, arm: str, world_T_tcp: np.ndarray, seed: np.ndarray) -> np.ndarray:
+    """One pose's IK branches inside the limits, nearest the seed first (the former per-pose code)."""
+    import ur_analytic_ik
+
+    lower, upper = robot.limits(arm)
+    base_T_tool0 = np.ascontiguousarray(robot.base_T_tool0(arm, np.asarray(world_T_tcp, dtype=float)))
+    raw = np.array(ur_analytic_ik.ur3.inverse_kinematics(base_T_tool0)).reshape(-1, 6)
+    q = raw[np.all(np.isfinite(raw), axis=1)]
+    candidates = q[:, None, :] + 2.0 * np.pi * np.arange(-2, 3)[None, :, None]
+    inside = (candidates >= lower) & (candidates <= upper)
+    cost = np.where(inside, np.abs(candidates - seed), np.inf)
+    best = np.take_along_axis(candidates, np.argmin(cost, axis=1)[:, None, :], axis=1)[:, 0, :]
+    solutions = best[inside.any(axis=1).all(axis=1)]
+    same = np.abs(solutions[:, None, :] - solutions[None, :, :]).max(axis=2) < 1e-9
+    solutions = solutions[~np.triu(same, 1).any(axis=0)]
+    return solutions[np.argsort(np.linalg.norm(solutions - seed, axis=1), kind="stable")]
+
+
+__all__ = [
+    "accumulate",
+    "cable",
+    "cable_q",
+    "edge",
+    "held_edge",
+    "max_step_deg",
+    "pack",
+    "quat_xyzw",
+    "solve_ik",
+    "state_valid",
+    "ur3_fk_batch",
+]

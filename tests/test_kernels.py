@@ -14,7 +14,7 @@ from tetherplan.cable.angles import AccumulationRegion, accumulate
 from tetherplan.cable.constraints import CableConstraints
 from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
-from tetherplan.scene.geometry import invert, make_transform, quat_xyzw
+from tetherplan.scene.geometry import invert, make_transform
 from tetherplan.scene.robot import ur3_fk_batch
 
 TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
@@ -46,7 +46,7 @@ def test_forward_kinematics_and_quaternions_match_numpy(cell, states):
     np.testing.assert_allclose(
         poses, cell.robot.world_T_base["left"] @ ref.ur3_fk_batch(states) @ cell.robot.tool0_T_tcp["left"], atol=1e-12
     )
-    np.testing.assert_allclose(quat_xyzw(poses[:, :3, :3]), ref.quat_xyzw(poses[:, :3, :3]), atol=1e-12)
+    np.testing.assert_allclose(kernels.quat_xyzw(poses[:, :3, :3]), ref.quat_xyzw(poses[:, :3, :3]), atol=1e-12)
 
 
 def test_cable_state_matches_numpy(evaluator, states):

@@ -160,11 +160,15 @@ def test_gripper_opening_moves_fingers(cell):
 
 
 def test_a_batch_of_ik_poses_gives_each_poses_own_solutions(cell, rng):
+    """Against the former one-pose-at-a-time code (tests/reference.py), bit for bit."""
+    import reference
+
     lower, upper = cell.robot.limits("left")
     targets = cell.robot.tcp_poses_batch("left", rng.uniform(lower, upper, (40, 6)))
     seeds = rng.uniform(lower, upper, (40, 6))
     batch = solve_ik_batch(cell.robot, "left", targets, seeds)
     for T, seed, sols in zip(targets, seeds, batch):
+        np.testing.assert_array_equal(sols, reference.solve_ik(cell.robot, "left", T, seed))
         np.testing.assert_array_equal(sols, solve_ik(cell.robot, "left", T, seed))
         assert len(sols) and np.all(np.linalg.norm(sols - seed, axis=1)[:-1] <= np.linalg.norm(sols - seed, axis=1)[1:])
 

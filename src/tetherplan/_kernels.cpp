@@ -22,11 +22,19 @@ using namespace nb::literals;
 
 namespace {
 
+// Inputs with their shapes fixed where the definitions fix them: nanobind refuses (TypeError)
+// anything else, so no kernel reads past a buffer.
 template <typename T, typename... Dims>
 using In = nb::ndarray<const T, nb::c_contig, nb::device::cpu, Dims...>;
 using Vec = In<double, nb::ndim<1>>;
 using Mat = In<double, nb::ndim<2>>;
-using Ten = In<double, nb::ndim<3>>;
+template <ssize_t... S>
+using Fixed = In<double, nb::shape<S...>>;
+using Joints = Fixed<-1, 6>;  // N arm configurations
+using Dirs = Fixed<-1, 3>;    // N unit directions
+using Poses = Fixed<-1, 4, 4>;
+using Rotations = Fixed<-1, 3, 3>;
+using Transform4 = Fixed<4, 4>;
 template <typename T>
 using Out = nb::ndarray<nb::numpy, T>;
 
@@ -43,12 +51,12 @@ Out<T> make(std::initializer_list<size_t> shape) {
     return Out<T>(data, shape.size(), shape.begin(), owner);
 }
 
-double acos_deg(double c) { return std::acos(std::min(1.0, std::max(-1.0, c))) * DEG; }
+double acos_deg(double c) { return std::acos(std::clamp(c, -1.0, 1.0)) * DEG; }  // NaN stays NaN, as np.clip
 
 // Python's float modulo: the result takes the divisor's sign.
 double wrap_deg(double angle) {
     double m = std::fmod(angle + 180.0, 360.0);
-    if (m != 0.0 && m < 0.0) m += 360.0;
+    if (m < 0.0) m += 360.0;
     return m - 180.0;
 }
 
@@ -104,7 +112,9 @@ double max_step_deg(const double *b, size_t n) {
         const double dot = x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
         const double nx = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
         const double ny = std::sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
-        worst = std::max(worst, acos_deg(dot / (nx * ny)));
+        const double turn = acos_deg(dot / (nx * ny));
+        if (std::isnan(turn)) return turn;  // as np.max
+        worst = std::max(worst, turn);
     }
     return worst;
 }
@@ -183,8 +193,8 @@ double pack_column(double *out, size_t n, size_t c, const double *q12, const dou
     for (int i = 0; i < 4; ++i) at(15 + i) = quat[i];
     double b0 = anchor[0] - T[3], b1 = anchor[1] - T[7], b2 = anchor[2] - T[11];
     const double length = std::sqrt(b0 * b0 + b1 * b1 + b2 * b2);
-    const double inv = 1.0 / std::max(length, 1e-12);
-    b0 *= inv, b1 *= inv, b2 *= inv;
+    const double norm = std::max(length, 1e-12);
+    b0 /= norm, b1 /= norm, b2 /= norm;
     // Quaternion turning z onto b; a cable hanging straight down is turned about x.
     double x = -b1, y = b0, z = 0.0, w = 1.0 + b2;
     if (w < 1e-9) x = 1.0, y = 0.0, z = 0.0, w = 0.0;
@@ -204,7 +214,7 @@ CableLayout layout(const double *params, size_t pieces) { return {params[4], par
 
 // --- the Python surface -----------------------------------------------------------------
 
-Out<double> fk(Mat q, Vec d, Vec a, Vec alpha, Mat world_T_base, Mat tool0_T_x) {
+Out<double> fk(Joints q, Fixed<6> d, Fixed<6> a, Fixed<6> alpha, Transform4 world_T_base, Transform4 tool0_T_x) {
     const size_t n = q.shape(0);
     auto out = make<double>({n, 4, 4});
     const Transform base = Transform::from(world_T_base.data()), post = Transform::from(tool0_T_x.data());
@@ -212,7 +222,7 @@ Out<double> fk(Mat q, Vec d, Vec a, Vec alpha, Mat world_T_base, Mat tool0_T_x) 
     return out;
 }
 
-nb::tuple cable(Ten world_T_tool, Vec anchor) {
+nb::tuple cable(Poses world_T_tool, Fixed<3> anchor) {
     const size_t n = world_T_tool.shape(0);
     auto b = make<double>({n, 3});
     auto theta = make<double>({n});
@@ -220,9 +230,9 @@ nb::tuple cable(Ten world_T_tool, Vec anchor) {
     return nb::make_tuple(b, theta);
 }
 
-double max_step(Mat b) { return max_step_deg(b.data(), b.shape(0)); }
+double max_step(Dirs b) { return max_step_deg(b.data(), b.shape(0)); }
 
-nb::tuple accumulate(Mat b, Vec region, double start_theta, double start_phi) {
+nb::tuple accumulate(Dirs b, Fixed<4> region, double start_theta, double start_phi) {
     const size_t n = b.shape(0);
     auto a_theta = make<double>({n});
     auto a_phi = make<double>({n});
@@ -230,7 +240,7 @@ nb::tuple accumulate(Mat b, Vec region, double start_theta, double start_phi) {
     return nb::make_tuple(a_theta, a_phi);
 }
 
-Out<double> quat_xyzw(Ten R) {
+Out<double> quat_xyzw(Rotations R) {
     const size_t n = R.shape(0);
     auto out = make<double>({n, 4});
     for (size_t k = 0; k < n; ++k) quat_one(R.data() + 9 * k, 3, out.data() + 4 * k);
@@ -244,9 +254,12 @@ Out<int64_t> bisection_order(size_t n) {
     return out;
 }
 
-nb::tuple pack(Mat Q, Ten poses, In<int64_t, nb::ndim<1>> order, Vec anchor, double exempt, double piece, size_t pieces, double min_len,
-               double max_len, bool has_tool) {
+nb::tuple pack(Fixed<-1, 12> Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fixed<3> anchor, double exempt, double piece, size_t pieces,
+               double min_len, double max_len, bool has_tool) {
     const size_t n = order.shape(0), m = poses.shape(0);
+    if (m != 1 && m != Q.shape(0)) throw nb::value_error("pack: poses must be one, or one per state");
+    for (size_t c = 0; c < n; ++c)
+        if (order.data()[c] < 0 || static_cast<size_t>(order.data()[c]) >= Q.shape(0)) throw nb::value_error("pack: order out of range");
     const CableLayout cl{exempt, piece, min_len, max_len, pieces};
     auto out = make<double>({cl.rows(), n});
     auto ok = make<bool>({n});
@@ -262,8 +275,9 @@ nb::tuple pack(Mat Q, Ten poses, In<int64_t, nb::ndim<1>> order, Vec anchor, dou
 // times until consecutive cable directions turn <= params[1]), tool poses, θ, the accumulators from
 // ``start``, the cable verdict (θ <= params[2], Γ <= params[3]; infinite when off), and — when the
 // cable passes — the states after q1 packed in bisection order for the collision check.
-nb::tuple held_motion(Vec q1, Vec q2, Vec start, Vec q_full, size_t offset, Mat dh, Mat world_T_base, Mat tool0_T_tool, Vec anchor,
-                      Vec region, Vec params, size_t pieces) {
+nb::tuple held_motion(Fixed<6> q1, Fixed<6> q2, Fixed<2> start, Fixed<12> q_full, size_t offset, Fixed<3, 6> dh, Transform4 world_T_base,
+                      Transform4 tool0_T_tool, Fixed<3> anchor, Fixed<4> region, Fixed<8> params, size_t pieces, bool with_columns) {
+    if (offset > 6) throw nb::value_error("held_motion: the moving arm's offset must be 0 or 6");
     const double *p = params.data(), *a1 = q1.data(), *a2 = q2.data();
     double span = 0.0;
     for (int i = 0; i < 6; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
@@ -298,7 +312,7 @@ nb::tuple held_motion(Vec q1, Vec q2, Vec start, Vec q_full, size_t offset, Mat 
     for (size_t k = 0; k < m && cable_ok; ++k)
         cable_ok = !(theta[k] > p[2] || std::fabs(a_theta.data()[k]) + std::fabs(a_phi.data()[k]) > p[3]);
     const CableLayout cl = layout(p, pieces);
-    const size_t cols = cable_ok ? m - 1 : 0;
+    const size_t cols = cable_ok && with_columns ? m - 1 : 0;
     auto out = make<double>({cl.rows(), cols});
     bool lengths_ok = true;
     std::vector<double> q12(q_full.data(), q_full.data() + 12);
@@ -313,7 +327,9 @@ nb::tuple held_motion(Vec q1, Vec q2, Vec start, Vec q_full, size_t offset, Mat 
 }
 
 // One held-tool state: its packed column, whether its cable length is in range, and θ.
-nb::tuple held_state(Vec q, Vec q_full, size_t offset, Mat dh, Mat world_T_base, Mat tool0_T_tool, Vec anchor, Vec params, size_t pieces) {
+nb::tuple held_state(Fixed<6> q, Fixed<12> q_full, size_t offset, Fixed<3, 6> dh, Transform4 world_T_base, Transform4 tool0_T_tool,
+                     Fixed<3> anchor, Fixed<8> params, size_t pieces) {
+    if (offset > 6) throw nb::value_error("held_state: the moving arm's offset must be 0 or 6");
     double pose[16], b[3];
     const Transform base = Transform::from(world_T_base.data()), post = Transform::from(tool0_T_tool.data());
     fk_one(q.data(), dh.data(), dh.data() + 6, dh.data() + 12, base, post, pose);
@@ -380,7 +396,10 @@ double u_max(const double *d1, const double *d2, double x, const double *a, size
 }
 
 std::optional<Out<double>> topp(Vec grid, Mat d1, Mat d2, Vec v, Vec a) {
+    if (grid.shape(0) < 2) throw nb::value_error("topp: the grid needs two points at least");
     const size_t N = grid.shape(0) - 1, ndof = d1.shape(1);
+    if (d1.shape(0) != N + 1 || d2.shape(0) != N + 1 || d2.shape(1) != ndof || v.shape(0) != ndof || a.shape(0) != ndof)
+        throw nb::value_error("topp: q' and q'' need one row per grid point, the limits one value per joint");
     const double *s = grid.data(), *D1 = d1.data(), *D2 = d2.data();
     std::vector<double> lo(N + 1, 0.0), hi(N + 1, 0.0), d1_end(ndof);
     // Rows 0..n-1: the limits at s_i; n..2n-1: at s_{i+1} for the interval's u; 2n: reaching K_{i+1}.
@@ -427,7 +446,7 @@ NB_MODULE(_kernels, m) {
     m.def("bisection_order", &bisection_order, "n"_a);
     m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "has_tool"_a);
     m.def("held_motion", &held_motion, "q1"_a, "q2"_a, "start"_a, "q_full"_a, "offset"_a, "dh"_a, "world_T_base"_a, "tool0_T_tool"_a,
-          "anchor"_a, "region"_a, "params"_a, "pieces"_a);
+          "anchor"_a, "region"_a, "params"_a, "pieces"_a, "with_columns"_a = true);
     m.def("held_state", &held_state, "q"_a, "q_full"_a, "offset"_a, "dh"_a, "world_T_base"_a, "tool0_T_tool"_a, "anchor"_a, "params"_a,
           "pieces"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);

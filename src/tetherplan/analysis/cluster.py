@@ -36,8 +36,8 @@ class SweepWorker(WorkerPlugin):
 
     def __init__(self, runs: list[Run]):
         # The databases depend on the task, its thresholds and the planner mode, not on seed or planner.
-        firsts = {(r.task.label, r.overrides, VARIANTS[r.mode][0]): r for r in runs}
-        self.runs = list(firsts.values())
+        one_per_database = {(r.task.label, r.overrides, VARIANTS[r.mode][0]): r for r in runs}
+        self.runs = list(one_per_database.values())
         self.name = "tetherplan-sweep-" + digest(*sorted(r.key for r in self.runs))[:12]
 
     async def setup(self, worker: object) -> None:
@@ -132,7 +132,8 @@ def run_all(client: Client, runs: list[Run], record: Callable[[dict], None], pro
                 future.release()
                 bar.update()
     finally:  # before the client closes, or the scheduler would send it the news of its own leaving
-        client.unsubscribe_topic("all")
+        with suppress(Exception):  # a client whose scheduler is gone has nothing to unsubscribe
+            client.unsubscribe_topic("all")
 
 
 def _row(future: object, run: Run) -> dict:

@@ -1,21 +1,24 @@
 """What a ``tetherplan bench`` sweep runs, and the results file that lets it resume.
 
 A sweep is every task × planner × mode × threshold combination × seed.  Each run carries its
-whole task (the parsed YAML, not a path), so a worker on another machine needs no shared
-filesystem, and a stable key: a digest of the task's content and of everything else the plan
-depends on.  Finished runs are appended to ``runs.jsonl``, one JSON line each, so a sweep that
+whole task (the parsed YAML, not a path), so a worker on another machine needs no copy of the
+task files (a task's own ``scene:`` is a path, which must exist on the workers), and a stable
+key: a digest of the task's content, of the scene's files, of the tetherplan version and of
+everything else the plan depends on.  Finished runs are appended to ``runs.jsonl``, one JSON line each, so a sweep that
 is interrupted resumes (``--resume``) with the runs whose keys are not in the file yet.
 """
 
 from __future__ import annotations
 
 import copy
+import functools
 import glob
 import itertools
 import json
 import os
 import warnings
 from dataclasses import dataclass
+from importlib.metadata import version
 from pathlib import Path
 
 import yaml
@@ -24,6 +27,8 @@ from ..defaults import MAX_SEED
 from ..errors import ConfigError
 from ..io.files import digest
 from ..io.task_file import TASK_SCHEMA, Task, load_task, task_for_goals, task_from_dict
+from ..scene.config import load_scene
+from ..scene.workcell import scene_digest
 from .runner import BENCHMARKS, MODES
 
 RESULTS = "runs.jsonl"
@@ -74,6 +79,7 @@ class Run:
     overrides: tuple[tuple[str, object], ...] = ()
     time_limit: float = 60.0
     physics: bool = False
+    cell: str = ""  # the digest of the scene's files: an edited scene or mesh is another run
 
     @property
     def label(self) -> str:
@@ -92,12 +98,19 @@ class Run:
             "overrides": [list(o) for o in self.overrides],
             "time_limit": self.time_limit,
             "physics": self.physics,
+            "cell": self.cell,
+            "version": _release(),  # another release may plan another plan
         }
         return digest(json.dumps(what, sort_keys=True))
 
     @property
     def scene(self) -> str | None:
         return self.task.data.get("scene")
+
+
+@functools.cache
+def _release() -> str:
+    return version("tetherplan")
 
 
 def builtin_tasks(benchmarks: list[str]) -> list[SweepTask]:
@@ -205,8 +218,9 @@ def expand(
             task.build(overrides)
         except ConfigError as exc:
             raise ConfigError(f"--set {' '.join(f'{k}={v}' for k, v in overrides)} in task {task.label}: {exc}") from None
+    cells = {path: scene_digest(load_scene(path or None)) for path in sorted({t.data.get("scene") or "" for t in tasks})}
     return [
-        Run(task, planner, mode, seed, overrides, time_limit, physics)
+        Run(task, planner, mode, seed, overrides, time_limit, physics, cells[task.data.get("scene") or ""])
         for task in tasks
         for overrides in combos
         for planner in planners

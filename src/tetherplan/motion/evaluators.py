@@ -183,12 +183,13 @@ class HeldToolEvaluator(_ArmMotion):
 
         Returns the states (M,6), their tool poses, bending angles and accumulators from ``start``.
         """
-        return self._motion(q1, q2, start)[:5]
+        return self._motion(q1, q2, start, with_columns=False)[:5]
 
-    def _motion(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators) -> tuple:
+    def _motion(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators, with_columns: bool = True) -> tuple:
         q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces = self.kernel_args
         q1, q2, start = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float), np.asarray(start, dtype=float)
-        return kernels.held_motion(q1, q2, start, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces)
+        args = (q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces, with_columns)
+        return kernels.held_motion(q1, q2, start, *args)
 
     def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
         """Evaluate the straight joint motion q1 -> q2 with accumulators carried in from q1.
@@ -197,7 +198,7 @@ class HeldToolEvaluator(_ArmMotion):
         states; the collision batch (bisection order, first collision ends it) runs only for
         edges whose cable passes.
         """
-        Q, world_T_tool, theta, a_theta, a_phi, cable_ok, columns, lengths_ok = self._motion(q1, q2, start)
+        Q, world_T_tool, theta, a_theta, a_phi, cable_ok, columns, lengths_ok = self._motion(q1, q2, start, check_collision)
         free = (lengths_ok and self.checker.columns_free(columns)) if check_collision and cable_ok else None
         return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi), cable_ok and free is not False, free)
 

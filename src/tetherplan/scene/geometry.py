@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .. import kernels
-
 
 def rpy_deg_to_matrix(rpy_deg: "np.typing.ArrayLike") -> np.ndarray:
     """URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)."""
@@ -43,12 +41,3 @@ def invert(T: np.ndarray) -> np.ndarray:
     inv[:3, :3] = T[:3, :3].T
     inv[:3, 3] = -T[:3, :3].T @ T[:3, 3]
     return inv
-
-
-def quat_xyzw(R: "np.typing.ArrayLike") -> np.ndarray:
-    """Unit quaternions (N,4) as (x, y, z, w) of rotation matrices (N,3,3).
-
-    Per matrix, the classic formula dividing by its largest component (exact and stable for
-    every rotation); compiled: ``tetherplan.kernels.quat_xyzw``.
-    """
-    return kernels.quat_xyzw(np.ascontiguousarray(R, dtype=float))

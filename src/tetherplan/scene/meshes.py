@@ -26,6 +26,8 @@ def load_mesh(path: Path | str) -> tuple[np.ndarray, np.ndarray]:
         corners = _stl_triangles(path.read_bytes()).reshape(-1, 3)
     except (OSError, ValueError) as exc:
         raise ConfigError(f"{path}: not a readable STL mesh ({exc})") from None
+    if not len(corners):
+        raise ConfigError(f"{path}: the mesh has no triangles")
     vertices, faces = np.unique(corners, axis=0, return_inverse=True)
     return vertices, faces.reshape(-1, 3)
 

@@ -30,10 +30,7 @@ class WorkCell:
     @cached_property
     def digest(self) -> str:
         """A hash of everything the cell's geometry comes from (for on-disk caches)."""
-        h = hashlib.sha256()
-        for path in (self.scene.source, self.scene.urdf, self.scene.srdf, self.scene.tool_mesh, *self.scene.tool_parts):
-            h.update(Path(path).read_bytes())
-        return h.hexdigest()[:16]
+        return scene_digest(self.scene)
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> "WorkCell":
@@ -48,6 +45,14 @@ class WorkCell:
 
     def ik(self, arm: str, world_T_tcp: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray:
         return solve_ik(self.robot, arm, world_T_tcp, seed)
+
+
+def scene_digest(scene: SceneConfig) -> str:
+    """A hash of the files a scene is built from: the scene file, URDF, SRDF and tool meshes."""
+    h = hashlib.sha256()
+    for path in (scene.source, scene.urdf, scene.srdf, scene.tool_mesh, *scene.tool_parts):
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()[:16]
 
 
 @lru_cache(maxsize=4)
