@@ -111,16 +111,10 @@ class HeldToolEvaluator(_ArmMotion):
     def carries_accumulation(self) -> bool:
         return self.constraints.accumulation
 
-    def finer(self, factor: int) -> HeldToolEvaluator:
-        clone = super().finer(factor)
-        clone._kernel_args = None  # the joint step is one of them
-        return clone
-
     def relaxed(self) -> HeldToolEvaluator:
         """The same evaluator without the accumulation constraint (for trees that grow from the goal)."""
         clone = copy.copy(self)  # shares the prepared collision checker
         clone.constraints = self.constraints.without_accumulation()
-        clone._kernel_args = None
         return clone
 
     def within_limits(self, path: DensePath) -> bool:
@@ -140,9 +134,11 @@ class HeldToolEvaluator(_ArmMotion):
     def kernel_args(self) -> tuple:
         """What :func:`tetherplan.kernels.held_motion` and ``held_state`` take besides the states:
         both arms' joints, the moving arm's offset, DH table, frames, anchor, region, thresholds
-        (infinite when off) and the cable's layout.  Cached; the clones of :meth:`finer` and
-        :meth:`relaxed` build their own."""
-        if self._kernel_args is None:
+        (infinite when off) and the cable's layout.  Built again whenever the joint step or the
+        constraints differ from those it was built for (the clones of :meth:`finer` and
+        :meth:`relaxed` change them)."""
+        made_for, args = self._kernel_args or (None, None)
+        if made_for is None or made_for[0] != self.joint_step or made_for[1] is not self.constraints:
             c = self.constraints
             exempt, piece, min_len, max_len, pieces = self.checker.cable_params
             params = np.array([
@@ -150,18 +146,10 @@ class HeldToolEvaluator(_ArmMotion):
                 c.accumulation_max_deg if c.accumulation else np.inf, exempt, piece, min_len, max_len,
             ])  # fmt: skip
             offset = self.robot.arms[self.arm].q_slice.start
-            self._kernel_args = (
-                self.q_full,
-                offset,
-                DH,
-                self.world_T_base,
-                self.tool0_T_tool,
-                self.anchor,
-                self.region.as_array,
-                params,
-                pieces,
-            )
-        return self._kernel_args
+            frames = (DH, self.world_T_base, self.tool0_T_tool, self.anchor, self.region.as_array)
+            args = (self.q_full, offset, *frames, params, pieces)
+            self._kernel_args = ((self.joint_step, c), args)
+        return args
 
     def states_valid(self, q_arm: np.ndarray) -> np.ndarray:
         """Collision-free (tool, cable, its length) and, if enabled, within the bending threshold."""
