@@ -109,10 +109,13 @@ def _antipodal_pairs(mesh: "trimesh.Trimesh", samples: int, stroke: float, seed:
             continue
         pairs[ray] = (hit, width)
     out, cells = [], set()
-    for ray, (hit, width) in pairs.items():
+    if not pairs:
+        return out
+    # The faces under all hits in one query (one at a time, it was half the database's build time).
+    _, _, hit_faces = mesh.nearest.on_surface(np.array([hit for hit, _ in pairs.values()]))
+    for (ray, (hit, width)), face in zip(pairs.items(), hit_faces):
         axis = (hit - points[ray]) / width
-        _, _, tri = mesh.nearest.on_surface(hit[None])
-        n_hit = mesh.face_normals[tri[0]]
+        n_hit = mesh.face_normals[face]
         # One pair per PAIR_SPACING cell of jaw centre and axis keeps the database small.
         cell = tuple(np.round((hit + points[ray]) / 2 / PAIR_SPACING).astype(int)) + tuple(np.round(np.abs(axis) * 2).astype(int))
         if -normals[ray] @ axis >= cos_cone and n_hit @ axis >= cos_cone and cell not in cells:
