@@ -1,7 +1,16 @@
+import os
+
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from tetherplan.scene.workcell import default_workcell
+
+# The same examples on every run, so CI passes or fails on the code alone; HYPOTHESIS_PROFILE=explore
+# draws new ones (run it when touching a property-tested definition).
+settings.register_profile("deterministic", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 
 @pytest.fixture(scope="session")
