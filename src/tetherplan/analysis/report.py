@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -142,14 +143,8 @@ def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
         lines.append(f"| {name(b)} | {cell(p)} | {paper(pp)} | {cell(u)} | {paper(pu)} | {ratio} |")
     lines += ["", "Failure kinds (share of runs): × bending, * entanglement, ×/* both, ⊗ no solution in time.", ""]
     lines += ["| benchmark | mode | × | * | ×/* | ⊗ |", "| --- | --- | ---: | ---: | ---: | ---: |"]
-    for b in benches:
-        for mode in modes_of(rows):
-            s = st.get((b, mode))
-            if s:
-                r = s["rates"]
-                lines.append(
-                    f"| {name(b)} | {mode} | {r['bending']:.0%} | {r['entanglement']:.0%} | {r['bending+entanglement']:.0%} | {r['no_solution']:.0%} |"
-                )
+    rates = lambda r: f"{r['bending']:.0%} | {r['entanglement']:.0%} | {r['bending+entanglement']:.0%} | {r['no_solution']:.0%}"
+    lines += mode_rows(st, benches, modes_of(rows), lambda s: rates(s["rates"]))
     lines += table2_markdown(st, benches, modes_of(rows))
     lines += search_markdown(st, benches, modes_of(rows))
     lines += trajectory_markdown(st, benches, modes_of(rows))
@@ -158,6 +153,20 @@ def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
     lines += ["", f"Peak resident memory of a bench worker over the sweep: {peak:.0f} MB (`peak_rss_mb` in results.csv)."]
     lines += ["", "### Targets", ""] + [f"- {line}" for line in target_checks(st, benches, rows)]
     return "\n".join(lines) + "\n"
+
+
+def mode_rows(
+    st: dict, benches: list[str], modes: list[str], cells: Callable[[dict], str], keep: Callable[[dict], object] = bool
+) -> list[str]:
+    """One table row per benchmark and mode that has statistics (and passes ``keep``): the two
+    key columns, then ``cells`` of the statistics."""
+    rows = []
+    for b in benches:
+        for mode in modes:
+            s = st.get((b, mode))
+            if s and keep(s):
+                rows.append(f"| {b.replace(',', '+')} | {mode} | {cells(s)} |")
+    return rows
 
 
 def modes_of(rows: list[dict]) -> list[str]:
@@ -206,23 +215,18 @@ def search_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]
         "| benchmark | mode | transfers | straight | carried | relaxed+revalidated | searched | cable contact: plans | states |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for b in benches:
-        for m in modes:
-            s = st.get((b, m))
-            if s:
-                held = s["held"]
-                n = max(sum(held.values()), 1)
-                lines.append(
-                    f"| {b.replace(',', '+')} | {m} | {sum(held.values())} | {held['straight'] / n:.0%} | "
-                    f"{held['carried'] / n:.0%} | {held['revalidated'] / n:.0%} | {held['searched'] / n:.0%} | "
-                    f"{s['contact_plans']:.0%} | {s['contact_waypoints']:.0%} |"
-                )
-    return lines
+
+    def row(s: dict) -> str:
+        held = s["held"]
+        n = max(sum(held.values()), 1)
+        shares = " | ".join(f"{held[k] / n:.0%}" for k in ("straight", "carried", "revalidated", "searched"))
+        return f"{sum(held.values())} | {shares} | {s['contact_plans']:.0%} | {s['contact_waypoints']:.0%}"
+
+    return lines + mode_rows(st, benches, modes, row)
 
 
 def trajectory_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]:
     """Executed durations and what timing them cost, per benchmark and mode (solved plans)."""
-    name = lambda b: b.replace(",", "+")
     lines = [
         "",
         "### Trajectories",
@@ -237,15 +241,11 @@ def trajectory_markdown(st: dict, benches: list[str], modes: list[str]) -> list[
         "| benchmark | mode | planning s | executed s | timing s | timing share | closer fit | stops | re-planned | samples | check |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for b in benches:
-        for mode in modes:
-            x = st.get((b, mode))
-            if x and x["solved"]:
-                lines.append(
-                    f"| {name(b)} | {mode} | {x['median']:.2f} | {x['duration']:.1f} | {x['timing_s']:.3f} | {x['timing_share']:.0%} "
-                    f"| {x['repaired']} | {x['stopping']} | {x['replanned']} | {x['samples']} | {x['check_passed']}/{x['solved']} |"
-                )
-    return lines
+    row = lambda x: (
+        f"{x['median']:.2f} | {x['duration']:.1f} | {x['timing_s']:.3f} | {x['timing_share']:.0%} "
+        f"| {x['repaired']} | {x['stopping']} | {x['replanned']} | {x['samples']} | {x['check_passed']}/{x['solved']}"
+    )
+    return lines + mode_rows(st, benches, modes, row, keep=lambda x: x["solved"])
 
 
 def target_checks(st: dict, benches: list[str], rows: list[dict] | None = None) -> list[str]:
