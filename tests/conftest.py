@@ -4,6 +4,9 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from tetherplan.cable.constraints import CableConstraints
+from tetherplan.motion.evaluators import HeldToolEvaluator
+from tetherplan.scene.geometry import invert, make_transform
 from tetherplan.scene.workcell import default_workcell
 
 # The same examples on every run, so CI passes or fails on the code alone; HYPOTHESIS_PROFILE=explore
@@ -16,6 +19,17 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 @pytest.fixture(scope="session")
 def cell():
     return default_workcell()
+
+
+# The left arm holding the tool by its body, the right arm at home: the held-tool case the kernel
+# and collision tests (and scripts/bench_validity.py) check states and edges of.
+HELD_TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
+
+
+@pytest.fixture(scope="session")
+def evaluator(cell):
+    q_right = cell.robot.arm_q(cell.robot.q_home, "right")
+    return HeldToolEvaluator(cell, "left", HELD_TCP_T_TOOL, q_right, CableConstraints(), opening=0.032)
 
 
 @pytest.fixture

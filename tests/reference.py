@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from tetherplan.cable.angles import MAX_STEP_DEG, AccumulationRegion, azimuth_deg, bending_angle, gamma, polar_deg, wrap_deg
+from tetherplan.scene.collision import without_warm_start
 from tetherplan.scene.robot import UR3_A, UR3_ALPHA, UR3_D
 
 
@@ -110,12 +111,28 @@ def pack(checker, Q: np.ndarray, world_T_tool: np.ndarray) -> tuple[np.ndarray, 
     return np.ascontiguousarray(np.hstack([Q, tool, cq]).T), ok
 
 
+_BROAD_PHASE: dict = {}
+
+
+def broad_phase(checker) -> pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager:
+    """Coal's dynamic AABB tree over the checker's geometry (fingers placed, pairs listed): how the
+    collision batch was culled before the kernels bounded each batch themselves.  GJK starts
+    from the same guess in every call, as in the checker (``without_warm_start``)."""
+    key = checker.key
+    if key not in _BROAD_PHASE:
+        geom = checker.geom
+        pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(checker.parent.model, geom, 1)
+        without_warm_start(pool.getGeometryData(0))
+        _BROAD_PHASE[key] = (geom, pool)
+    return _BROAD_PHASE[key][1]
+
+
 def state_valid(ev, q_arm: np.ndarray) -> bool:
     """One held-tool state: collision (tool, cable, its length) and bending, the former NumPy way."""
     q_arm = np.atleast_2d(q_arm)
     poses = ev.world_T_base @ ur3_fk_batch(q_arm) @ ev.tool0_T_tool
     Qx, ok = pack(ev.checker, ev.full(q_arm), poses)
-    free = ~np.asarray(pin.computeCollisionsInParallel(1, ev.checker.pool, Qx, True, False), bool) & ok
+    free = ~np.asarray(pin.computeCollisionsInParallel(1, broad_phase(ev.checker), Qx, True, False), bool) & ok
     return bool(free[0] and (not ev.constraints.bending or cable(poses, ev.anchor)[1][0] <= ev.constraints.bending_max_deg))
 
 
@@ -130,7 +147,7 @@ def edge(ev, q1: np.ndarray, q2: np.ndarray, start=(0.0, 0.0)):
     free = None
     if valid:
         Qx, ok = pack(ev.checker, ev.full(Q[1:]), poses[1:])
-        free = bool(ok.all()) and not np.any(pin.computeCollisionsInParallel(1, ev.checker.pool, Qx, True, True))
+        free = bool(ok.all()) and not np.any(pin.computeCollisionsInParallel(1, broad_phase(ev.checker), Qx, True, True))
     return (Q, poses, theta, a_theta, a_phi), bool(valid) and free is not False, free
 
 

@@ -11,19 +11,8 @@ from hypothesis import strategies as st
 import reference as ref
 from tetherplan import kernels
 from tetherplan.cable.angles import AccumulationRegion, accumulate
-from tetherplan.cable.constraints import CableConstraints
-from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
-from tetherplan.scene.geometry import invert, make_transform
 from tetherplan.scene.robot import ur3_fk_batch
-
-TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
-
-
-@pytest.fixture(scope="module")
-def evaluator(cell):
-    q_right = cell.robot.arm_q(cell.robot.q_home, "right")
-    return HeldToolEvaluator(cell, "left", TCP_T_TOOL, q_right, CableConstraints(), opening=0.032)
 
 
 @pytest.fixture(scope="module")
@@ -118,4 +107,4 @@ def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator
     finer = evaluator.finer(5)
     assert len(finer.densify(q1[0], q2[0])[0]) > len(evaluator.densify(q1[0], q2[0])[0])
     relaxed = evaluator.relaxed()
-    assert relaxed.kernel_args[7][3] == np.inf and evaluator.kernel_args[7][3] == evaluator.constraints.accumulation_max_deg
+    assert relaxed.kernel.params[3] == np.inf and evaluator.kernel.params[3] == evaluator.constraints.accumulation_max_deg

@@ -30,17 +30,25 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     with tool poses (one per state, or one for all): the tool as a free flyer, the cable from the
     connection point to the anchor past the ``exempt`` strain relief covered by ``pieces``
     overlapping capsules of length ``piece``; and whether each cable length is in range.
-``held_motion(q1, q2, start, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces)``
-    A held-tool edge in one call: dense states (joint steps <= params[0], refined until
-    consecutive cable directions turn <= params[1]), tool poses, θ, A_Θ, A_φ from ``start``, the
-    cable verdict (θ <= params[2] and Γ <= params[3], infinite when off), and, when it passes,
-    the states after q1 packed in bisection order (``params[4:8]`` = exempt, piece, min/max length).
-``held_state(q, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, params, pieces)``
-    One held-tool state: its packed column, whether its cable length is in range, θ.
+``PairBounds(joints, placements, axes, object_joint, object_placements, boxes, pairs)``
+    A collision model's kinematic tree (per joint: revolute 0 or free flyer 1, parent, row of q;
+    parent_T_joint; revolute axis), its objects (joint, placement, local AABB) and the pairs to
+    check.  ``overlapping(columns)`` gives the (objects, objects) booleans of the pairs whose
+    world AABBs (each object's rotated local AABB, as a broad phase tests) overlap in at least
+    one of the packed states: only those reach Coal's narrow phase.
+``HeldTool(q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces, bounds=None)``
+    The tool held by one arm, with what stays fixed while its motions are checked (``params`` =
+    joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, min/max length).
+    ``motion(q1, q2, start, with_columns=True)``: a held-tool edge in one call — dense states
+    (joint steps <= params[0], refined until consecutive cable directions turn <= params[1]),
+    tool poses, θ, A_Θ, A_φ from ``start``, the cable verdict, and when it passes the states
+    after q1 packed in bisection order, whether their cable lengths are in range and the pairs
+    ``bounds`` lets through for them.  ``state(q)``: one state's packed column, whether its cable
+    passes (length, θ) and its pairs.
 ``topp(grid, d1, d2, v, a)``
     TOPP-RA under joint velocity and acceleration limits (``tetherplan.trajectory.topp``).
 """
 
-from ._kernels import accumulate, bisection_order, cable, fk, held_motion, held_state, max_step, pack, quat_xyzw, topp
+from ._kernels import HeldTool, PairBounds, accumulate, bisection_order, cable, fk, max_step, pack, quat_xyzw, topp
 
-__all__ = ["accumulate", "bisection_order", "cable", "fk", "held_motion", "held_state", "max_step", "pack", "quat_xyzw", "topp"]
+__all__ = ["HeldTool", "PairBounds", "accumulate", "bisection_order", "cable", "fk", "max_step", "pack", "quat_xyzw", "topp"]

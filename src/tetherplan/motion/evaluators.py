@@ -105,7 +105,7 @@ class HeldToolEvaluator(_ArmMotion):
         self.anchor = np.asarray(cell.anchor, dtype=float)
         self.world_T_base = self.robot.world_T_base[arm]
         self.tool0_T_tool = self.robot.tool0_T_tcp[arm] @ self.tcp_T_tool
-        self._kernel_args = None
+        self._kernel = None
 
     @property
     def carries_accumulation(self) -> bool:
@@ -131,13 +131,11 @@ class HeldToolEvaluator(_ArmMotion):
         return cable_directions(self.tool_poses(q_arm) if world_T_tool is None else world_T_tool, self.anchor)
 
     @property
-    def kernel_args(self) -> tuple:
-        """What :func:`tetherplan.kernels.held_motion` and ``held_state`` take besides the states:
-        both arms' joints, the moving arm's offset, DH table, frames, anchor, region, thresholds
-        (infinite when off) and the cable's layout.  Built again whenever the joint step or the
-        constraints differ from those it was built for (the clones of :meth:`finer` and
-        :meth:`relaxed` change them)."""
-        made_for, args = self._kernel_args or (None, None)
+    def kernel(self) -> kernels.HeldTool:
+        """The compiled edge and state checks (:class:`tetherplan.kernels.HeldTool`) for this
+        grasp and arm: built again whenever the joint step or the constraints differ from those
+        it was built for (the clones of :meth:`finer` and :meth:`relaxed` change them)."""
+        made_for, kernel = self._kernel or (None, None)
         if made_for is None or made_for[0] != self.joint_step or made_for[1] is not self.constraints:
             c = self.constraints
             exempt, piece, min_len, max_len, pieces = self.checker.cable_params
@@ -147,9 +145,9 @@ class HeldToolEvaluator(_ArmMotion):
             ])  # fmt: skip
             offset = self.robot.arms[self.arm].q_slice.start
             frames = (DH, self.world_T_base, self.tool0_T_tool, self.anchor, self.region.as_array)
-            args = (self.q_full, offset, *frames, params, pieces)
-            self._kernel_args = ((self.joint_step, c), args)
-        return args
+            kernel = kernels.HeldTool(self.q_full, offset, *frames, params, pieces, self.checker.bounds)
+            self._kernel = ((self.joint_step, c), kernel)
+        return kernel
 
     def states_valid(self, q_arm: np.ndarray) -> np.ndarray:
         """Collision-free (tool, cable, its length) and, if enabled, within the bending threshold."""
@@ -162,9 +160,8 @@ class HeldToolEvaluator(_ArmMotion):
 
     def state_valid(self, q: np.ndarray) -> bool:
         """One state, as :meth:`states_valid`: one compiled call, then collision only if the cable passes."""
-        q_full, offset, dh, world_T_base, tool0_T_tool, anchor, _, params, pieces = self.kernel_args
-        column, length_ok, theta = kernels.held_state(q, q_full, offset, dh, world_T_base, tool0_T_tool, anchor, params, pieces)
-        return bool(length_ok and theta <= params[2]) and self.checker.columns_free(column)
+        column, cable_ok, active = self.kernel.state(q)
+        return cable_ok and self.checker.columns_free(column, active)
 
     def densify(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0)) -> tuple[np.ndarray, ...]:
         """States from q1 to q2 with joint steps <= ``joint_step`` and cable turns <= MAX_STEP_DEG.
@@ -174,10 +171,8 @@ class HeldToolEvaluator(_ArmMotion):
         return self._motion(q1, q2, start, with_columns=False)[:5]
 
     def _motion(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators, with_columns: bool = True) -> tuple:
-        q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces = self.kernel_args
         q1, q2, start = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float), np.asarray(start, dtype=float)
-        args = (q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces, with_columns)
-        return kernels.held_motion(q1, q2, start, *args)
+        return self.kernel.motion(q1, q2, start, with_columns)
 
     def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
         """Evaluate the straight joint motion q1 -> q2 with accumulators carried in from q1.

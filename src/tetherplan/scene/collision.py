@@ -10,15 +10,23 @@ A :class:`CollisionQuery` fixes what does not change during one motion (who hold
 with which grasp, the gripper openings, which arms move); :meth:`CollisionChecker.prepare`
 turns it into a :class:`PreparedChecker` whose :meth:`~PreparedChecker.check` takes a batch of
 12-dof configurations and returns one boolean per configuration in one call into C++.
+
+Which pairs reach Coal's narrow phase is decided per batch, not per state: the compiled
+kernel bounds every object by the union of its world AABBs over the batch's states (the same
+box a broad phase tests) and only the pairs whose boxes overlap are activated.  A motion's
+states lie close together, so ~30 of ~300 pairs remain, and no broad-phase tree has to be
+refitted for every state (that refit cost more than the narrow phase itself).
 """
 
 from __future__ import annotations
 
 import itertools
+import warnings
 import xml.etree.ElementTree as ET
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import coal
 import numpy as np
@@ -32,10 +40,13 @@ from .robot import ARMS, RobotModel
 FINGERS = ("finger_a", "finger_b")
 TOOL_PREFIX = "tool_"
 CABLE_PREFIX = "cable_"
-# Broad-phase pools kept per checker (least recently used dropped): one per pair list and
-# finger opening, ~7 MB each.  A plan uses 12-18 and building one takes 1.5-4 ms, so a process
-# that plans again (a bench worker, a service) keeps those of its last few plans.
+# Geometry pools (one per pair list) and finger placements (one per pair list and gripper
+# openings) kept per checker, least recently used dropped: a process that plans again (a bench
+# worker, a service) keeps those of its last few plans.
 MAX_POOLS = 48
+CHUNK = 32  # states bounded together when a batch's per-state verdicts are wanted ...
+HEAD = 2  # columns of a motion check tried before the others
+CHUNK_JUMP = 0.05  # rad: ... unless a joint moves more than this between two of them (unrelated states)
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,10 +79,12 @@ class CollisionQuery:
             return self.tool_moves
         return self.holding is not None and self.holding in self.moving
 
-    def pool_key(self) -> tuple:
-        """What the pair list and the finger placement depend on (not where the tool is)."""
-        openings = tuple(sorted((k, round(float(v), 6)) for k, v in self.openings.items()))
-        return (self.has_tool, self.tool_moving, openings, self.touching, self.moving, self.cable)
+    def pair_key(self) -> tuple:
+        """What the pair list depends on (not where the tool is, nor the gripper openings)."""
+        return (self.has_tool, self.tool_moving, self.touching, self.moving, self.cable)
+
+    def opening_key(self) -> tuple:
+        return tuple(sorted((k, round(float(v), 6)) for k, v in self.openings.items()))
 
 
 def mesh_bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
@@ -90,6 +103,53 @@ def mesh_bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
 def read_disabled_pairs(srdf_path: Path | str) -> set[frozenset]:
     root = ET.parse(srdf_path).getroot()
     return {frozenset((d.get("link1"), d.get("link2"))) for d in root.iter("disable_collisions")}
+
+
+_REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
+
+
+def kinematic_tree(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The model's joints as :func:`tetherplan.kernels.overlapping_pairs` reads them: (kind,
+    parent, row of q) per joint, parent_T_joint placements and revolute axes."""
+    rows, placements, axes = [], [], []
+    for i in range(1, model.njoints):
+        joint, name = model.joints[i], model.joints[i].shortname()
+        if name == "JointModelFreeFlyer":
+            kind, axis = 1, (0.0, 0.0, 0.0)
+        elif name in _REVOLUTE_AXES or name == "JointModelRevoluteUnaligned":
+            kind, axis = 0, _REVOLUTE_AXES.get(name) or tuple(np.asarray(joint.axis, float))
+        else:
+            raise ValueError(f"collision model: joint {model.names[i]!r} is a {name}, not a revolute joint or a free flyer")
+        rows.append((kind, model.parents[i] - 1, joint.idx_q))
+        placements.append(model.jointPlacements[i].homogeneous)
+        axes.append(axis)
+    return np.array(rows, np.int64), np.ascontiguousarray(placements, float), np.array(axes, float)
+
+
+def local_boxes(geom: pin.GeometryModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per object: its joint (-1: fixed in the world), its placement in that joint's frame and
+    its local AABB (min and max corners, in its own frame)."""
+    joints, placements, boxes = [], [], []
+    for obj in geom.geometryObjects:
+        obj.geometry.computeLocalAABB()
+        box = obj.geometry.aabb_local
+        boxes.append((np.asarray(box.min_), np.asarray(box.max_)))
+        placements.append(obj.placement.homogeneous)
+        joints.append(obj.parentJoint - 1)
+    return np.array(joints, np.int64), np.ascontiguousarray(placements, float), np.ascontiguousarray(boxes, float)
+
+
+def without_warm_start(data: pin.GeometryData) -> pin.GeometryData:
+    """Every pair's GJK starts from the same guess, not from its last call's result: a verdict
+    is then a function of the state alone, whatever was checked before it in the process (with
+    warm starts, ~3 in 100 000 random states near contact come out differently after different
+    histories)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # the flag is deprecated, and still on by default
+        for request in data.collisionRequests:
+            request.enable_cached_gjk_guess = False
+            request.gjk_initial_guess = coal.GJKInitialGuess.BoundingVolumeGuess
+    return data
 
 
 def _hull(geometry: coal.BVHModelBase) -> coal.ConvexBase:
@@ -125,6 +185,9 @@ class CollisionChecker:
         self._add_cable(scene)
         self.disabled = read_disabled_pairs(scene.srdf)
         self._pools: OrderedDict = OrderedDict()
+        self._fingers: OrderedDict = OrderedDict()
+        self.tree = kinematic_tree(self.model)
+        self._object_joint, self._object_placements, self._boxes = local_boxes(self.geom)
         self.finger_geoms = {arm: {f: self.geom.getGeometryId(f"{arm}_{f}") for f in FINGERS} for arm in ARMS}
         self._finger_open = {
             arm: {f: self.geom.geometryObjects[g].placement.copy() for f, g in ids.items()} for arm, ids in self.finger_geoms.items()
@@ -200,8 +263,10 @@ class CollisionChecker:
         n = len(self.geom.geometryObjects)
         return [(a, b) for a, b in itertools.combinations(range(n), 2) if self._pair_allowed(a, b, query)]
 
-    def _place_fingers(self, geom: pin.GeometryModel, query: CollisionQuery) -> None:
+    def finger_placements(self, query: CollisionQuery) -> dict[int, pin.SE3]:
+        """Each finger's placement in its joint's frame at the query's gripper openings."""
         stroke = self.robot.scene.gripper_stroke
+        placements = {}
         for arm, ids in self.finger_geoms.items():
             opening = float(np.clip(query.openings.get(arm, stroke), 0.0, stroke))
             tool0 = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement
@@ -210,47 +275,120 @@ class CollisionChecker:
                 local = tool0.inverse() * self._finger_open[arm][finger]
                 sign = np.sign(local.translation[1])
                 local.translation = local.translation + np.array([0.0, sign * (opening - stroke) / 2, 0.0])
-                geom.geometryObjects[gid].placement = tool0 * local
+                placements[gid] = tool0 * local
+        return placements
 
-    def _pool(self, query: CollisionQuery) -> tuple[pin.GeometryModel, pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager]:
-        """A broad-phase pool per pair list and finger opening, built once and reused."""
-        key = query.pool_key()
-        if key in self._pools:
-            self._pools.move_to_end(key)
-        else:
+    def _pool(self, query: CollisionQuery) -> tuple["_Pool", "_Fingers"]:
+        """The query's geometry pool (one per pair list: building one costs ~4 ms) and its fingers
+        (one per pair list and gripper openings), built once and reused."""
+        pair_key, opening_key = query.pair_key(), query.opening_key()
+        pool = _recent(self._pools, pair_key)
+        if pool is None:
             geom = self.geom.copy()
-            self._place_fingers(geom, query)
-            for a, b in self.pairs_for(query):
+            pairs = self.pairs_for(query)
+            for a, b in pairs:
                 geom.addCollisionPair(pin.CollisionPair(a, b))
-            # A broad phase culls the pairs whose AABBs are apart before Coal's GJK sees them.
-            self._pools[key] = (geom, pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.model, geom, 1))
-            if len(self._pools) > MAX_POOLS:
-                self._pools.popitem(last=False)
-        return self._pools[key]
+            coal_pool = pin.GeometryPool(self.model, geom, 1)
+            without_warm_start(coal_pool.getGeometryData(0))
+            pool = _store(self._pools, pair_key, _Pool(coal_pool, np.array(pairs, np.int64).reshape(-1, 2)))
+        fingers = _recent(self._fingers, (pair_key, opening_key))
+        if fingers is None:
+            placements = self.finger_placements(query)
+            object_placements = self._object_placements.copy()
+            for gid, placement in placements.items():
+                object_placements[gid] = placement.homogeneous
+            bounds = kernels.PairBounds(*self.tree, self._object_joint, object_placements, self._boxes, pool.pairs)
+            fingers = _store(self._fingers, (pair_key, opening_key), _Fingers(opening_key, placements, bounds))
+        return pool, fingers
 
     def prepare(self, query: CollisionQuery) -> "PreparedChecker":
-        geom, pool = self._pool(query)
-        return PreparedChecker(self, query, geom, pool)
+        return PreparedChecker(self, query, *self._pool(query))
+
+
+def _chunks(Q: np.ndarray) -> list[tuple[int, int]]:
+    """Runs of at most CHUNK consecutive states, broken where a joint jumps by more than
+    CHUNK_JUMP: a run's bound is the union of its states' boxes, tight only if they are close."""
+    n = len(Q)
+    jumps = np.flatnonzero(np.abs(np.diff(Q, axis=0)).max(axis=1, initial=0.0) > CHUNK_JUMP) + 1 if n > 1 else np.zeros(0, int)
+    bounds = [0, *jumps.tolist(), n]
+    return [(k, min(k + CHUNK, b)) for a, b in zip(bounds[:-1], bounds[1:]) for k in range(a, b, CHUNK)]
+
+
+def _recent(cache: OrderedDict, key: tuple) -> Any:
+    """The cached value (now the most recently used), or None."""
+    if key in cache:
+        cache.move_to_end(key)
+        return cache[key]
+    return None
+
+
+def _store(cache: OrderedDict, key: tuple, value: Any) -> Any:
+    """Cache ``value``, dropping the least recently used entry past MAX_POOLS."""
+    cache[key] = value
+    if len(cache) > MAX_POOLS:
+        cache.popitem(last=False)
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class _Fingers:
+    """The finger placements of one set of gripper openings, and the pair bounds they imply."""
+
+    key: tuple
+    placements: dict
+    bounds: kernels.PairBounds
+
+
+@dataclass(eq=False)
+class _Pool:
+    """One pair list's Coal pool; its geometry model's fingers are moved to each batch's openings."""
+
+    pool: pin.GeometryPool
+    pairs: np.ndarray  # (P,2) geometry indices, first < second
+    placed: tuple | None = None  # the openings its fingers are at
+
+    @property
+    def geom(self) -> pin.GeometryModel:
+        return self.pool.getGeometryModel(0)
+
+    def collide(self, fingers: _Fingers, columns: np.ndarray, stop: bool, active: np.ndarray | None = None) -> np.ndarray:
+        """Per packed state, whether it collides; with ``stop``, the states after the first
+        collision are not evaluated (reported free).  ``active``: the pairs that may collide in
+        these columns, when the caller has bounded them already."""
+        geom = self.geom
+        if self.placed != fingers.key:
+            for gid, placement in fingers.placements.items():
+                geom.geometryObjects[gid].placement = placement
+            self.placed = fingers.key
+        self.pool.getGeometryData(0).setActiveCollisionPairs(geom, fingers.bounds.overlapping(columns) if active is None else active)
+        return np.asarray(pin.computeCollisionsInParallel(1, self.pool, columns, True, stop), dtype=bool)
 
 
 class PreparedChecker:
     """Batch collision check for one query: ``check(Q)`` with Q of shape (N,12)."""
 
-    def __init__(
-        self,
-        parent: CollisionChecker,
-        query: CollisionQuery,
-        geom: pin.GeometryModel,
-        pool: pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager,
-    ):
+    def __init__(self, parent: CollisionChecker, query: CollisionQuery, pool: _Pool, fingers: _Fingers):
         self.parent = parent
         self.robot = parent.robot
         self.query = query
-        self.geom, self.pool = geom, pool
+        self._pool, self._fingers = pool, fingers
         scene = self.robot.scene
         self.anchor = scene.anchor
         self.min_len, self.max_len = scene.min_extension, scene.max_extension
         self.exempt = scene.cable_exempt
+
+    @property
+    def geom(self) -> pin.GeometryModel:
+        """This query's geometry, fingers at its openings and its pairs listed (a copy, to inspect)."""
+        geom = self._pool.geom.copy()
+        for gid, placement in self._fingers.placements.items():
+            geom.geometryObjects[gid].placement = placement
+        return geom
+
+    @property
+    def key(self) -> tuple:
+        """Equal for queries that check the same pairs with the fingers at the same openings."""
+        return (self.query.pair_key(), self._fingers.key)
 
     def tool_poses(self, Q: np.ndarray) -> np.ndarray:
         """world_T_tool (N,4,4) for a batch of 12-dof configurations."""
@@ -278,13 +416,47 @@ class PreparedChecker:
         they come per state); otherwise they follow from the query and Q.
         """
         Qx, length_ok = self._batch(Q, world_T_tool)
-        collide = pin.computeCollisionsInParallel(1, self.pool, Qx, True, False)
-        return ~np.asarray(collide, dtype=bool) & length_ok
+        collide = [self._pool.collide(self._fingers, Qx[:, a:b], False) for a, b in _chunks(np.atleast_2d(Q))]
+        return ~np.concatenate(collide or [np.zeros(0, bool)]) & length_ok
 
-    def columns_free(self, columns: np.ndarray) -> bool:
+    def first_collision(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> int | None:
+        """A configuration of Q that collides (None: all free), as :meth:`check` would find it.
+
+        Runs of close states are checked in bisection order and the search ends at the first
+        run with a collision: a trajectory that fails re-verification usually fails in a few
+        places (a rounded corner), and the states after them need not be checked.
+        """
+        Qx, length_ok = self._batch(Q, world_T_tool)
+        if not length_ok.all():
+            return int(np.flatnonzero(~length_ok)[0])
+        runs = _chunks(np.atleast_2d(Q))
+        for r in kernels.bisection_order(len(runs)):
+            a, b = runs[r]
+            hit = self._pool.collide(self._fingers, Qx[:, a:b], True)
+            if hit.any():
+                return a + int(np.flatnonzero(hit)[0])
+        return None
+
+    def columns_free(self, columns: np.ndarray, active: np.ndarray | None = None) -> bool:
         """Whether every packed state (columns as :func:`tetherplan.kernels.pack` lays them out) is
-        free; stops at the first collision."""
-        return not np.any(pin.computeCollisionsInParallel(1, self.pool, columns, True, True))
+        free; stops at the first collision.  ``active``: the pairs :attr:`bounds` lets through
+        for these columns, if the caller has them.
+
+        The first columns go alone: in bisection order they are a motion's end and midpoint,
+        where most colliding motions collide (about half the planner's checked edges stop
+        there), so the other states need not even be bounded."""
+        n = columns.shape[1]
+        if active is not None or n <= 2 * HEAD:
+            return not self._pool.collide(self._fingers, columns, True, active).any()
+        bounds = self._fingers.bounds
+        if self._pool.collide(self._fingers, columns[:, :HEAD], True, bounds.overlapping(columns, 0, HEAD)).any():
+            return False
+        return not self._pool.collide(self._fingers, columns[:, HEAD:], True, bounds.overlapping(columns, HEAD)).any()
+
+    @property
+    def bounds(self) -> kernels.PairBounds:
+        """Which of this query's pairs may collide in a batch of packed states."""
+        return self._fingers.bounds
 
     @property
     def cable_params(self) -> tuple[float, float, float, float, int]:
@@ -293,6 +465,14 @@ class PreparedChecker:
 
     def all_free(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> bool:
         """Whether every configuration is free; stops at the first collision (motion checks)."""
-        # Bisection order: a colliding motion is found after fewer states than walking it.
-        Qx, length_ok = self._batch(Q, world_T_tool, kernels.bisection_order(len(np.atleast_2d(Q))))
-        return bool(length_ok.all()) and self.columns_free(Qx)
+        n = len(np.atleast_2d(Q))
+        if n <= 2 * CHUNK:
+            # Bisection order: a colliding motion is found after fewer states than walking it.
+            Qx, length_ok = self._batch(Q, world_T_tool, kernels.bisection_order(n))
+            return bool(length_ok.all()) and self.columns_free(Qx)
+        # A long path: contiguous blocks (tight bounds), the blocks themselves in bisection order.
+        Qx, length_ok = self._batch(Q, world_T_tool)
+        if not length_ok.all():
+            return False
+        starts = np.arange(0, n, CHUNK)
+        return all(self.columns_free(Qx[:, starts[b] : starts[b] + CHUNK]) for b in kernels.bisection_order(len(starts)))

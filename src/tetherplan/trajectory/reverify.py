@@ -45,7 +45,7 @@ class SampleCheck:
     a_theta: np.ndarray
     a_phi: np.ndarray
     problem: str | None
-    colliding: int | None = None  # the first sample in collision, when that is the problem
+    colliding: int | None = None  # a sample in collision, when that is the problem
 
     @property
     def valid(self) -> bool:
@@ -86,8 +86,7 @@ def check_samples(
         problem = f"accumulation {gamma(a_theta, a_phi).max():.1f} deg > {constraints.accumulation_max_deg:g} deg"
     else:
         held = world_T_tool if seg.holding is not None else None
-        free = cell.prepare(segment_query(seg, resting, constraints.cable_collision)).check(Q, held)
-        if not free.all():
-            colliding = int(np.flatnonzero(~free)[0])
+        colliding = cell.prepare(segment_query(seg, resting, constraints.cable_collision)).first_collision(Q, held)
+        if colliding is not None:
             problem = f"collision at sample {colliding}"
     return SampleCheck(theta, a_theta, a_phi, problem, colliding)
