@@ -86,6 +86,19 @@ def test_low_torque_objective_lowers_the_wrist_load_deterministically(cell):
     assert [s.q.tolist() for s in again.segments] == [s.q.tolist() for s in first.segments]
 
 
+def test_straight_transfer_costs_are_memoized_per_cell_and_change_nothing(cell):
+    from tetherplan.regrasp import objective
+
+    task = tp.task_for_goals([4])
+    objective._STRAIGHT.pop(cell, None)
+    cold = tp.plan_task(task, "proposed", seed=2, cell=cell)
+    asked = len(objective._STRAIGHT[cell])
+    assert asked > 0
+    warm = tp.plan_task(task, "proposed", seed=2, cell=cell)
+    assert len(objective._STRAIGHT[cell]) == asked  # the second plan asked for nothing new
+    assert [s.q.tolist() for s in warm.segments] == [s.q.tolist() for s in cold.segments]
+
+
 def test_unconstrained_mode_stays_cable_blind(cell):
     plan = tp.plan_task(tp.task_for_goals([1]), "unconstrained", seed=0, cell=cell)
     assert plan.objective == "shortest"

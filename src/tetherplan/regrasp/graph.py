@@ -62,22 +62,21 @@ class HandoverChains:
         h, a, b = int(self.h[i]), int(self.a[i]), int(self.b[i])
         return [(self.giver, a, self.start), (self.giver, a, h), (self.taker, b, h), (self.taker, b, self.goal)]
 
-    def mean_cost(self, node: Callable[[tuple], float]) -> np.ndarray:
-        """The mean node cost of every chain, summed in chain order (the value np.mean gives)."""
-        total = _node_costs(node, self.giver, self.a, self.start) + _node_costs(node, self.giver, self.a, self.h)
-        return (total + _node_costs(node, self.taker, self.b, self.h) + _node_costs(node, self.taker, self.b, self.goal)) / 4
+    def mean_cost(self, table: Callable[[str, int], np.ndarray]) -> np.ndarray:
+        """The mean node cost of every chain, summed in chain order (the value np.mean gives);
+        ``table(arm, pose)[grasp]`` is a node's cost."""
+        total = _node_costs(table, self.giver, self.a, self.start) + _node_costs(table, self.giver, self.a, self.h)
+        return (total + _node_costs(table, self.taker, self.b, self.h) + _node_costs(table, self.taker, self.b, self.goal)) / 4
 
 
-def _node_costs(node: Callable[[tuple], float], arm: str, grasps: np.ndarray, pose: np.ndarray | int) -> np.ndarray:
-    """node((arm, grasps[i], pose[i])) for every i, each distinct node costed once (a lookup table per pose)."""
-    poses = np.broadcast_to(pose, grasps.shape)
+def _node_costs(table: Callable[[str, int], np.ndarray], arm: str, grasps: np.ndarray, pose: np.ndarray | int) -> np.ndarray:
+    """The cost of node (arm, grasps[i], pose[i]) for every i."""
+    if np.ndim(pose) == 0:
+        return table(arm, int(pose))[grasps]
     out = np.empty(len(grasps))
-    for p in np.unique(poses):
-        at = poses == p
-        table = np.zeros(int(grasps.max()) + 1)
-        ids = np.flatnonzero(np.bincount(grasps[at]))
-        table[ids] = [node((arm, int(g), int(p))) for g in ids]
-        out[at] = table[grasps[at]]
+    for p in np.unique(pose):
+        at = pose == p
+        out[at] = table(arm, int(p))[grasps[at]]
     return out
 
 
@@ -106,6 +105,7 @@ class RegraspGraph:
         self.removed_nodes: set = set()
         self.removed_edges: set = set()
         self._graph: nx.DiGraph | None = None
+        self._tables: dict[tuple[str, int], np.ndarray] = {}
 
     @staticmethod
     def key(node: Node) -> tuple:
@@ -150,7 +150,7 @@ class RegraspGraph:
         if self.cost is None:
             return int(self.rng.integers(len(chains)))
         if isinstance(chains, HandoverChains):
-            static = chains.mean_cost(self.cost.node)
+            static = chains.mean_cost(self._cost_table)
         else:
             static = np.array([np.mean([self.cost.node(k) for k in chain]) for chain in chains])
         order = np.argsort(static, kind="stable")
@@ -164,6 +164,15 @@ class RegraspGraph:
                 break
         best = [i for i, c in zip(shortlist, costs) if c[0] == lowest[0] and c[1] <= lowest[1] + 1e-9]
         return int(best[self.rng.integers(len(best))])
+
+    def _cost_table(self, arm: str, p: int) -> np.ndarray:
+        """Node costs at (arm, pose p) indexed by grasp id (NaN where there is no node), built once."""
+        if (arm, p) not in self._tables:
+            table = np.full(len(self.tcp_in_tool), np.nan)
+            for g in self.nodes.get((arm, p), {}):
+                table[g] = self.cost.node((arm, g, p))
+            self._tables[(arm, p)] = table
+        return self._tables[(arm, p)]
 
     def _direct(self) -> list[list[tuple]]:
         arm, s, g = self.place_arm, self.start, self.goal

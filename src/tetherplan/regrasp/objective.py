@@ -12,6 +12,9 @@ lowest static load at the key poses first (``tetherplan.regrasp.graph``).
 
 from __future__ import annotations
 
+import weakref
+from collections import OrderedDict
+
 import numpy as np
 
 from ..cable.constraints import CableConstraints
@@ -24,6 +27,11 @@ from .keyposes import Node
 
 INFEASIBLE_PENALTY = 2.0  # per transfer whose straight motion breaks a cable limit
 BLOCKED_PENALTY = 1.0  # per transfer whose straight motion collides
+# A straight transfer's verdict and load depend on the cell, the grasp, the two configurations and
+# the constraints only, and a process that plans the same task again (a bench worker over seeds,
+# a service) asks for the same ones: they are kept per work cell, most recently used first.
+MAX_MEMO = 20000
+_STRAIGHT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 class LowTorqueObjective:
@@ -58,20 +66,33 @@ class LowTorqueObjective:
 
     def _straight_cost(self, a: tuple, b: tuple) -> tuple[float, float]:
         na, nb = self._node(a), self._node(b)
-        arm, grasp = a[0], self.grasps[a[1]]
         # The sequence departs from the start's pre-pose and ends a transfer at the goal's pre-pose.
         q1 = na.q_pre if a[2] == 0 else na.q
         q2 = nb.q_pre if b[2] == self.goal else nb.q
+        penalty, moving = self._straight_motion(a[0], self.grasps[a[1]], q1, q2)
+        # The arm also holds the tool still at both key poses (while the other arm comes and
+        # goes at a handover), so their static loads weigh as much as the motion between them.
+        return (penalty, (moving + self.static[a] + self.static[b]) / 3.0)
+
+    def _straight_motion(self, arm: str, grasp: Grasp, q1: np.ndarray, q2: np.ndarray) -> tuple[float, float]:
+        """(penalty, mean wrist load) of the straight held-tool motion q1 -> q2 (memoized per cell)."""
+        memo = _STRAIGHT.setdefault(self.cell, OrderedDict())
+        key = (arm, grasp.tcp_T_tool.tobytes(), grasp.width, np.asarray(q1).tobytes(), np.asarray(q2).tobytes(), self.constraints)
+        if key in memo:
+            memo.move_to_end(key)
+            return memo[key]
         q_other = self.cell.robot.arm_q(self.cell.robot.q_home, other_arm(arm))
         evaluator = HeldToolEvaluator(self.cell, arm, grasp.tcp_T_tool, q_other, self.constraints, grasp.width)
         edge = evaluator.edge(q1, q2)
         wrist = wrist_load(self.cell, arm, edge.path.tool_pose, grasp.tcp_T_tool)
-        # The arm also holds the tool still at both key poses (while the other arm comes and
-        # goes at a handover), so their static loads weigh as much as the motion between them.
-        load = float(np.mean(wrist.total_nm + wrist.cable_nm) + self.static[a] + self.static[b]) / 3.0
         if edge.collision_free is None:  # the cable limits failed before collision was checked
-            return (INFEASIBLE_PENALTY, load)
-        return (0.0 if edge.collision_free else BLOCKED_PENALTY, load)
+            penalty = INFEASIBLE_PENALTY
+        else:
+            penalty = 0.0 if edge.collision_free else BLOCKED_PENALTY
+        memo[key] = (penalty, float(np.mean(wrist.total_nm + wrist.cable_nm)))
+        if len(memo) > MAX_MEMO:
+            memo.popitem(last=False)
+        return memo[key]
 
     def _node(self, key: tuple) -> Node:
         arm, gid, p = key
