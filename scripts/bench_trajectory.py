@@ -42,7 +42,8 @@ def capped_duration(cell: WorkCell, plan, speed: float) -> float:
         if "deviation_rad" not in stats:  # a gripper action
             total += seg.trajectory.duration
             continue
-        timed = time_polyline(seg.q[:, cell.robot.arms[seg.arm].q_slice], capped, stats["deviation_rad"])
+        deviation = np.asarray(stats.get("corner_deviations_rad", stats["deviation_rad"]))  # the plan's own corners
+        timed = time_polyline(seg.q[:, cell.robot.arms[seg.arm].q_slice], capped, deviation)
         total += float(timed[0][-1])
     return total
 

@@ -26,7 +26,7 @@ from tetherplan.io.plan_file import Segment
 from tetherplan.motion.search import plan_transfer
 from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
 from tetherplan.trajectory.geometry import on_polyline, pieces
-from tetherplan.trajectory.parameterize import Clock, SegmentTimer, time_polyline
+from tetherplan.trajectory.parameterize import DEVIATIONS, Clock, SegmentTimer, time_polyline
 from tetherplan.trajectory.reverify import check_samples
 
 LIMITS = load_scene().motion
@@ -93,6 +93,19 @@ def test_a_reversal_is_a_stop_and_a_straight_line_has_no_corner():
     back = np.array([[0.0] * 6, [1.0] + [0.0] * 5, [0.5] + [0.0] * 5])
     assert len(pieces(back, 0.1)) == 2
     assert on_polyline(np.array([0.5] + [0.0] * 5), line) and not on_polyline(np.array([0.5, 0.1, 0, 0, 0, 0]), line)
+
+
+def test_each_corner_has_its_own_rounding_and_a_zero_is_a_stop():
+    zigzag = np.array([[0.0] * 6, [1.0, 0, 0, 0, 0, 0], [1.0, 1.0, 0, 0, 0, 0], [2.0, 1.0, 0, 0, 0, 0], [2.0, 2.0, 0, 0, 0, 0]])
+    assert len(pieces(zigzag, 0.1)) == 1 and len(pieces(zigzag, np.array([0.1, 0.0, 0.1]))) == 2
+    wide, mixed = pieces(zigzag, 0.3)[0], pieces(zigzag, np.array([0.3, 0.01, 0.3]))[0]
+    # The closely rounded middle corner passes nearer its corner, the others as widely as before.
+    middle = [1.0, 1.0, 0, 0, 0, 0]
+    s = np.linspace(0, wide.length, 4001)
+    assert np.linalg.norm(mixed(np.linspace(0, mixed.length, 4001)) - middle, axis=1).min() < np.linalg.norm(wide(s) - middle, axis=1).min()
+    assert mixed.length > wide.length  # a closer corner is a longer way round it
+    with pytest.raises(ValueError):
+        pieces(zigzag, np.array([0.1, 0.1]))  # one per interior corner, or one for all
 
 
 # -- time parameterization -------------------------------------------------------------------
@@ -201,13 +214,16 @@ def _samples(cell, seg, deviation):
 
 def test_a_rounded_corner_that_collides_is_repaired_by_a_closer_fit(cell, transfer_segment):
     """The benchmark-3 transfer: rounded by 0.3 rad its corners cut into the cell, while its polyline
-    is free; the timer must fall back to a closer fit that passes."""
+    is free; the timer must fall back to a closer fit that passes — of the corners that went wrong
+    only, the others keep the widest rounding."""
     seg, free = transfer_segment, CableConstraints()
     wide = check_samples(cell, free, seg, _samples(cell, seg, 0.3), seg.tool_pose[0], (0.0, 0.0))
     assert wide.colliding is not None, "the widely rounded path must collide for the case to mean anything"
     assert check_samples(cell, free, seg, _samples(cell, seg, 0.0), seg.tool_pose[0], (0.0, 0.0)).valid
     _, (traj,), clock = SegmentTimer(cell, free).time_segments([seg], Clock())
-    assert traj.stats["attempts"] > 1 and traj.stats["deviation_rad"] < 0.3
+    corners = np.array(traj.stats["corner_deviations_rad"])
+    assert traj.stats["attempts"] > 1 and corners.min() < DEVIATIONS[0] and traj.stats["deviation_rad"] == corners.max()
+    assert (corners == DEVIATIONS[0]).any(), "only the corners that went wrong are rounded closer"
     assert check_samples(cell, free, seg, traj.q, seg.tool_pose[0], (0.0, 0.0)).valid
     assert clock.t == pytest.approx(traj.t[-1]) and clock.acc == traj.end_accumulators
 

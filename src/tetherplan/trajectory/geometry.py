@@ -4,7 +4,7 @@ A planner's path is a polyline in joint space; following it exactly means stoppi
 corner.  As in Kunz and Stilman's time-optimal trajectory generation (RSS 2012), each corner
 is replaced by a circular arc tangent to both edges that stays within ``deviation`` (rad,
 Euclidean in the arm's joint space) of the corner and uses at most half of either edge.  A
-corner that reverses the direction, or any corner when ``deviation`` is 0, is a stop: the
+corner that reverses the direction, or a corner whose ``deviation`` is 0, is a stop: the
 path is split there and each piece is run from rest to rest.  Each piece gives its position and first two derivatives in the arc length (the interface
 of toppra's geometric paths, which ``tetherplan.trajectory.topp`` uses).
 """
@@ -33,10 +33,14 @@ def vertices(points: np.ndarray) -> np.ndarray:
 
 
 class BlendedPath:
-    """Lines and corner arcs through ``corners`` (no stop inside), parameterized by arc length."""
+    """Lines and corner arcs through ``corners`` (no stop inside), parameterized by arc length.
 
-    def __init__(self, corners: np.ndarray, deviation: float):
+    ``deviation``: one for every corner, or one per interior corner (``len(corners) - 2``).
+    """
+
+    def __init__(self, corners: np.ndarray, deviation: float | np.ndarray):
         corners = np.asarray(corners, dtype=float)
+        deviations = np.broadcast_to(np.asarray(deviation, dtype=float), (max(len(corners) - 2, 0),))
         self._dof = corners.shape[1]
         edges = np.diff(corners, axis=0)
         lengths = np.linalg.norm(edges, axis=1)
@@ -48,7 +52,7 @@ class BlendedPath:
             u_in, u_out = units[i - 1], units[i]
             turn = float(np.arccos(np.clip(u_in @ u_out, -1.0, 1.0)))
             half = turn / 2
-            reach = min(lengths[i - 1] / 2, lengths[i] / 2, deviation * np.sin(half) / (1 - np.cos(half)))
+            reach = min(lengths[i - 1] / 2, lengths[i] / 2, deviations[i - 1] * np.sin(half) / (1 - np.cos(half)))
             radius = reach / np.tan(half)
             arc_start = corners[i] - reach * u_in
             line = float(np.linalg.norm(arc_start - start))
@@ -121,16 +125,19 @@ class BlendedPath:
         return out[0] if np.ndim(path_positions) == 0 else out
 
 
-def pieces(points: np.ndarray, deviation: float) -> list[BlendedPath]:
-    """The polyline as paths to run from rest to rest: split at the corners that must be stops."""
+def pieces(points: np.ndarray, deviation: float | np.ndarray) -> list[BlendedPath]:
+    """The polyline as paths to run from rest to rest: split at the corners that must be stops
+    (a reversal, or a corner whose deviation is 0).  ``deviation``: one for all corners, or one
+    per interior corner of :func:`vertices`."""
     corners = vertices(points)
     if len(corners) < 2:
         return []
     d = np.diff(corners, axis=0)
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     turn = np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0))
-    stops = [0, *(i + 1 for i, a in enumerate(turn) if deviation <= 0 or a >= REVERSAL_RAD), len(corners) - 1]
-    return [BlendedPath(corners[a : b + 1], deviation) for a, b in zip(stops[:-1], stops[1:])]
+    deviations = np.broadcast_to(np.asarray(deviation, dtype=float), turn.shape)
+    stops = [0, *(i + 1 for i, a in enumerate(turn) if deviations[i] <= 0 or a >= REVERSAL_RAD), len(corners) - 1]
+    return [BlendedPath(corners[a : b + 1], deviations[a : b - 1]) for a, b in zip(stops[:-1], stops[1:])]
 
 
 def on_polyline(point: np.ndarray, points: np.ndarray, tol: float = 1e-6) -> bool:

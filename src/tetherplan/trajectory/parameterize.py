@@ -7,8 +7,9 @@ trajectory is sampled every controller period; the segment's duration is stretch
 whole number of periods and, where the finite-difference velocities or accelerations of the
 samples still exceed a limit (TOPP-RA bounds them at its grid points only), slowed down
 uniformly until none does.  The samples are then re-verified
-(``tetherplan.trajectory.reverify``); a failure tries a closer fit, down to the polyline
-itself with a stop at every corner.  Nothing unverified is returned.
+(``tetherplan.trajectory.reverify``); a failure tries a closer fit — of the one corner whose arc
+a colliding sample is on, or of every corner — down to the polyline itself with a stop at every
+corner.  Nothing unverified is returned.
 """
 
 from __future__ import annotations
@@ -26,12 +27,16 @@ from ..io.plan_file import Segment
 from ..scene.config import MotionLimits
 from ..scene.workcell import WorkCell
 from . import jerk, topp
-from .geometry import BlendedPath, on_polyline, pieces
+from .geometry import BlendedPath, on_polyline, pieces, vertices
 from .reverify import cable_along, check_samples
 from .timed import Trajectory, rounded
 
 # Corner deviations tried in turn (rad, in the arm's joint space); 0 is the polyline, stopping at corners.
-DEVIATIONS = (0.3, 0.1, 0.03, 0.01, 0.0)
+# A sample that breaks a rule (collision, θ, Γ, a joint or cable step) moves only the corner nearest
+# to it down the ladder (up to CORNER_ATTEMPTS times); no profile, or any failure after that, moves
+# every corner down one rung.
+DEVIATIONS = (1.0, 0.5, 0.2, 0.05, 0.01, 0.0)
+CORNER_ATTEMPTS = 8
 # Approach and depart are straight lines of the gripper: their corners are IK steps, kept close.
 CARTESIAN_DEVIATIONS = (0.005, 0.0)
 CARTESIAN_KINDS = ("approach", "depart")
@@ -141,8 +146,9 @@ class _SpeedProfile:
         return s, np.maximum(self.sd[i] + self.u[i] * tau, 0.0), self.u[i]
 
 
-def time_polyline(points: np.ndarray, limits: MotionLimits, deviation: float) -> Timed | None:
-    """The polyline ``points`` (M, 6) with corners rounded by ``deviation``, timed from rest to rest."""
+def time_polyline(points: np.ndarray, limits: MotionLimits, deviation: float | np.ndarray) -> Timed | None:
+    """The polyline ``points`` (M, 6) with corners rounded by ``deviation`` (one for all, or one per
+    interior corner of its :func:`~tetherplan.trajectory.geometry.vertices`), timed from rest to rest."""
     parts = [time_piece(p, limits) for p in pieces(points, deviation)]
     if any(p is None for p in parts):
         return None
@@ -153,6 +159,11 @@ def time_polyline(points: np.ndarray, limits: MotionLimits, deviation: float) ->
         t.append(t[-1][-1] + part[0][1:])
         q.append(part[1][1:]), qd.append(part[2][1:]), qdd.append(part[3][1:])
     return np.concatenate(t), np.vstack(q), np.vstack(qd), np.vstack(qdd)
+
+
+def _nearest_corner(corners: np.ndarray, q: np.ndarray) -> int:
+    """The interior corner (index among them) nearest to q: the arc a stray sample is on."""
+    return int(np.argmin(np.linalg.norm(corners[1:-1] - q, axis=1)))
 
 
 def _segment_key(seg: Segment, start: tuple[float, float]) -> bytes:
@@ -222,28 +233,46 @@ class SegmentTimer:
             hold = limits.close_s if seg.kind == "grasp" else limits.open_s
             n = int(np.ceil(hold / limits.period - 1e-9))
             return self._still(seg, t_start + np.arange(n + 1) * limits.period, start)
-        arm_slice = self.cell.robot.arms[seg.arm].q_slice
-        ladder = CARTESIAN_DEVIATIONS if seg.kind in CARTESIAN_KINDS else DEVIATIONS
+        points = seg.q[:, self.cell.robot.arms[seg.arm].q_slice]
+        ladder = np.array(CARTESIAN_DEVIATIONS if seg.kind in CARTESIAN_KINDS else DEVIATIONS)
+        corners = vertices(points)
+        levels = np.zeros(max(len(corners) - 2, 0), dtype=int)  # each interior corner's rung of the ladder
+        last = len(ladder) - 1
         problem = "TOPP-RA found no parameterization"
-        for attempt, deviation in enumerate(ladder, 1):
+        for attempt in range(1, CORNER_ATTEMPTS + len(ladder) + 1):
+            deviation = ladder[levels]
+            widest = float(ladder[levels.min()]) if len(levels) else float(ladder[0])
             t0 = time.perf_counter()
-            timed = time_polyline(seg.q[:, arm_slice], limits, deviation)
+            timed = time_polyline(points, limits, deviation)
             t1 = time.perf_counter()
             self.stats["parameterize_s"] += t1 - t0
-            if timed is None:
-                continue
-            t, q6, qd6, qdd6 = timed
-            Q, Qd, Qdd = (np.tile(seg.q[0], (len(t), 1)) for _ in range(3))
-            Qd[:], Qdd[:] = 0.0, 0.0
-            Q[:, arm_slice], Qd[:, arm_slice], Qdd[:, arm_slice] = q6, qd6, qdd6
-            check = check_samples(self.cell, self.constraints, seg, Q, seg.tool_pose[0], start)
-            self.stats["reverify_s"] += time.perf_counter() - t1
-            if check.valid:
-                stats = {"method": self.method(deviation), "deviation_rad": deviation, "attempts": attempt}
-                return Trajectory(rounded(t_start + t), Q, Qd, Qdd, check.theta_deg, check.a_theta, check.a_phi, stats)
-            problem = check.problem
-            if check.colliding is not None and on_polyline(q6[check.colliding], seg.q[:, arm_slice]):
-                break  # the polyline itself collides there: no closer fit can pass
+            if timed is not None:
+                t, q6, qd6, qdd6 = timed
+                Q, Qd, Qdd = (np.tile(seg.q[0], (len(t), 1)) for _ in range(3))
+                Qd[:], Qdd[:] = 0.0, 0.0
+                sl = self.cell.robot.arms[seg.arm].q_slice
+                Q[:, sl], Qd[:, sl], Qdd[:, sl] = q6, qd6, qdd6
+                check = check_samples(self.cell, self.constraints, seg, Q, seg.tool_pose[0], start)
+                self.stats["reverify_s"] += time.perf_counter() - t1
+                if check.valid:
+                    stats = {
+                        "method": self.method(widest),
+                        "deviation_rad": widest,
+                        "corner_deviations_rad": deviation.tolist(),
+                        "attempts": attempt,
+                    }
+                    return Trajectory(rounded(t_start + t), Q, Qd, Qdd, check.theta_deg, check.a_theta, check.a_phi, stats)
+                problem = check.problem
+                if check.colliding is not None and on_polyline(q6[check.colliding], points):
+                    break  # the polyline itself collides there: no closer fit can pass
+                if check.at is not None and len(levels) and attempt <= CORNER_ATTEMPTS:
+                    corner = _nearest_corner(corners, q6[check.at])
+                    if levels[corner] < last:
+                        levels[corner] += 1  # the samples go wrong at one rounded corner: round that one closer
+                        continue
+            if len(levels) == 0 or (levels == last).all():
+                break
+            levels = np.minimum(levels + 1, last)  # no profile, or many corners tried: all closer
         raise MotionFailure("trajectory", f"{seg.kind} of the {seg.arm} arm: no timed trajectory passes re-verification ({problem})")
 
     def method(self, deviation: float) -> str:

@@ -46,6 +46,7 @@ class SampleCheck:
     a_phi: np.ndarray
     problem: str | None
     colliding: int | None = None  # a sample in collision, when that is the problem
+    at: int | None = None  # the sample where the problem shows (a collision: ``colliding``)
 
     @property
     def valid(self) -> bool:
@@ -74,19 +75,38 @@ def check_samples(
 ) -> SampleCheck:
     """Check the states ``Q`` (N,12) of one segment in order, the accumulators carried from ``start``."""
     world_T_tool, b, theta, a_theta, a_phi = cable_along(cell, seg, Q, resting, start)
-    problem, colliding = None, None
+    problem, colliding, at = None, None, None
     steps = np.abs(np.diff(Q, axis=0)).max(axis=1) if len(Q) > 1 else np.zeros(0)
+    turn = max_step_deg(b) if seg.holding is not None else 0.0
+    g = gamma(a_theta, a_phi)
     if (steps > JOINT_STEP).any():
-        problem = f"joint step {steps.max():.3g} rad > {JOINT_STEP} rad"
-    elif seg.holding is not None and max_step_deg(b) > MAX_STEP_DEG:
-        problem = f"cable turns {max_step_deg(b):.3g} deg > {MAX_STEP_DEG:g} deg between samples"
+        problem, at = f"joint step {steps.max():.3g} rad > {JOINT_STEP} rad", int(np.argmax(steps > JOINT_STEP)) + 1
+    elif turn > MAX_STEP_DEG:
+        problem, at = f"cable turns {turn:.3g} deg > {MAX_STEP_DEG:g} deg between samples", _first_turn_over(b, MAX_STEP_DEG)
     elif constraints.bending and theta.max() > constraints.bending_max_deg:
         problem = f"bending {theta.max():.1f} deg > {constraints.bending_max_deg:g} deg"
-    elif constraints.accumulation and gamma(a_theta, a_phi).max() > constraints.accumulation_max_deg:
-        problem = f"accumulation {gamma(a_theta, a_phi).max():.1f} deg > {constraints.accumulation_max_deg:g} deg"
+        at = int(np.argmax(theta > constraints.bending_max_deg))
+    elif constraints.accumulation and g.max() > constraints.accumulation_max_deg:
+        problem, at = (
+            f"accumulation {g.max():.1f} deg > {constraints.accumulation_max_deg:g} deg",
+            int(np.argmax(g > constraints.accumulation_max_deg)),
+        )
     else:
         held = world_T_tool if seg.holding is not None else None
-        colliding = cell.prepare(segment_query(seg, resting, constraints.cable_collision)).first_collision(Q, held)
+        colliding = at = cell.prepare(segment_query(seg, resting, constraints.cable_collision)).first_collision(Q, held)
         if colliding is not None:
             problem = f"collision at sample {colliding}"
-    return SampleCheck(theta, a_theta, a_phi, problem, colliding)
+    return SampleCheck(theta, a_theta, a_phi, problem, colliding, at)
+
+
+def _first_turn_over(b: np.ndarray, limit: float) -> int:
+    """The first sample whose cable direction turned more than ``limit`` from the one before (the
+    largest turn over b[:k+1] grows with k: a bisection over the compiled definition)."""
+    lo, hi = 1, len(b) - 1  # max_step_deg(b[: hi + 1]) > limit
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if max_step_deg(b[: mid + 1]) > limit:
+            hi = mid
+        else:
+            lo = mid + 1
+    return hi
