@@ -76,3 +76,28 @@ def test_removal_and_re_search():
     graph.remove(second[0])
     with pytest.raises(NoSequence):
         graph.search()
+
+
+class _Costs:
+    """A chain cost like low_torque's: node loads, and per chain a load plus a surcharge."""
+
+    def __init__(self, node_loads, chain_costs):
+        self.node_loads, self.chain_costs = node_loads, chain_costs
+
+    def node(self, key):
+        return self.node_loads[key[1]]
+
+    def chain(self, keys):
+        return self.chain_costs[(keys[1][1], keys[2][1])]
+
+
+def test_a_chain_whose_straight_transfer_fails_wins_when_it_loads_the_wrists_much_less():
+    """Chain costs are one number in N·m, surcharges included: a collision-free chain with a
+    heavy load loses to one whose straight motion needs a search (+1 N·m) but loads far less."""
+    spec = {("left", 0): [0, 1], ("left", 1): [0, 1], ("right", 1): [2, 3], ("right", 3): [2, 3]}
+    heavy_but_straight, light_needs_search = 3.0, 0.4 + 1.0
+    costs = {(0, 2): heavy_but_straight, (0, 3): heavy_but_straight, (1, 2): heavy_but_straight, (1, 3): light_needs_search}
+    for seed in range(5):
+        graph = RegraspGraph(POSES, nodes(spec), GRASPS, ["left"], "right", seed, _Costs([1.0, 1.0, 1.0, 1.0], costs))
+        path = graph.search()
+        assert (path[1][1], path[2][1]) == (1, 3)

@@ -32,14 +32,13 @@ SOURCE, SINK = "source", "sink"
 MIN_JAW_DISTANCE = 0.07  # m between the two TCPs of a handover pair
 HANDOVER_WEIGHT = 0.1  # < 1, so key poses dominate, yet a needless extra handover costs
 LOAD_WEIGHT = 0.005  # per N·m of node cost: a few N·m stay below a handover's weight
-SHORTLIST = 24  # chains costed in full (``ChainCost.chain``) at a time, the lowest node cost first
-MAX_COSTED = 120  # chains costed in full at most, per search
+SHORTLIST = 24  # chains costed in full (``ChainCost.chain``), the lowest node cost first
 
 
 class ChainCost(Protocol):
     def node(self, key: tuple) -> float: ...
 
-    def chain(self, keys: list[tuple]) -> tuple[float, float]: ...  # (penalty, cost), compared in that order
+    def chain(self, keys: list[tuple]) -> float: ...
 
 
 class HandoverChains:
@@ -153,16 +152,11 @@ class RegraspGraph:
             static = chains.mean_cost(self._cost_table)
         else:
             static = np.array([np.mean([self.cost.node(k) for k in chain]) for chain in chains])
-        order = np.argsort(static, kind="stable")
-        # Cost the chains a shortlist at a time, the lowest node cost first, until one
-        # without a penalty turns up (or MAX_COSTED have been costed).
-        for end in range(SHORTLIST, max(len(order), SHORTLIST) + SHORTLIST, SHORTLIST):
-            shortlist = order[: min(end, MAX_COSTED)]
-            costs = [self.cost.chain(chains[i]) for i in shortlist]
-            lowest = min(costs)
-            if lowest[0] == 0.0 or end >= MAX_COSTED:
-                break
-        best = [i for i, c in zip(shortlist, costs) if c[0] == lowest[0] and c[1] <= lowest[1] + 1e-9]
+        # The chains with the lowest node cost are costed in full; the cheapest of them is taken.
+        shortlist = np.argsort(static, kind="stable")[:SHORTLIST]
+        costs = [self.cost.chain(chains[i]) for i in shortlist]
+        lowest = min(costs)
+        best = [i for i, c in zip(shortlist, costs) if c <= lowest + 1e-9]
         return int(best[self.rng.integers(len(best))])
 
     def _cost_table(self, arm: str, p: int) -> np.ndarray:

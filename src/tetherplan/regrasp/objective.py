@@ -3,11 +3,11 @@
 A chain's cost comes from its held-tool transfers: for each, the wrist load (cable and weight,
 ``tetherplan.cable.wrist_load``, total plus cable share) averaged along the straight joint
 motion between the transfer's end configurations — the motion the planner tries first — and
-at its two key poses, where the arm holds the tool still — ranked after a penalty
-when that straight motion collides (``BLOCKED_PENALTY``) or breaks θ_t or Γ_t
-(``INFEASIBLE_PENALTY``): the search around it then costs planning time, may fail, and makes
-the tool detour.  The regrasp graph costs chains this way a shortlist at a time, the
-lowest static load at the key poses first (``tetherplan.regrasp.graph``).
+at its two key poses, where the arm holds the tool still; plus a surcharge in the same unit when
+that straight motion collides (``BLOCKED_NM``) or breaks θ_t or Γ_t (``INFEASIBLE_NM``): the
+planner must then search around it, which costs planning time and makes the tool detour, but a
+chain that loads the wrists much less is worth it.  The regrasp graph costs the chains with the
+lowest static load at the key poses this way (``tetherplan.regrasp.graph``).
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from ..scene.workcell import WorkCell
 from .grasps import Grasp
 from .keyposes import Node
 
-INFEASIBLE_PENALTY = 2.0  # per transfer whose straight motion breaks a cable limit
-BLOCKED_PENALTY = 1.0  # per transfer whose straight motion collides
+INFEASIBLE_NM = 2.0  # per transfer whose straight motion breaks a cable limit
+BLOCKED_NM = 1.0  # per transfer whose straight motion collides
 # A straight transfer's verdict and load depend on the cell, the grasp, the two configurations and
 # the constraints only, and a process that plans the same task again (a bench worker over seeds,
 # a service) asks for the same ones: they are kept per work cell, most recently used first.
@@ -46,18 +46,17 @@ class LowTorqueObjective:
         """The static wrist load of a node's grasp at its key pose."""
         return self.static[key]
 
-    def chain(self, keys: list[tuple]) -> tuple[float, float]:
-        """(penalty, load) of the chain's transfers (consecutive nodes of one arm at different poses).
-
-        The penalty is the sum of the transfers' penalties; the load the worst plus the mean of
-        their loads: the worst, so that neither arm's load is traded for the other's, the mean,
-        so that the arm that is not the worst is lowered too.  Chains compare penalty first.
+    def chain(self, keys: list[tuple]) -> float:
+        """The cost (N·m) of the chain's transfers (consecutive nodes of one arm at different poses):
+        the worst plus the mean of their loads — the worst, so that neither arm's load is traded
+        for the other's, the mean, so that the arm that is not the worst is lowered too — plus the
+        surcharges of the transfers whose straight motion fails.
         """
         costs = [self._transfer(a, b) for a, b in zip(keys, keys[1:]) if a[0] == b[0] and a[2] != b[2]]
         if not costs:
-            return (0.0, 0.0)
+            return 0.0
         loads = [load for _, load in costs]
-        return (sum(p for p, _ in costs), max(loads) + float(np.mean(loads)))
+        return max(loads) + float(np.mean(loads)) + sum(surcharge for surcharge, _ in costs)
 
     def _transfer(self, a: tuple, b: tuple) -> tuple[float, float]:
         if (a, b) not in self._transfers:
@@ -65,17 +64,18 @@ class LowTorqueObjective:
         return self._transfers[(a, b)]
 
     def _straight_cost(self, a: tuple, b: tuple) -> tuple[float, float]:
+        """(surcharge, load) of transfer a -> b, in N·m."""
         na, nb = self._node(a), self._node(b)
         # The sequence departs from the start's pre-pose and ends a transfer at the goal's pre-pose.
         q1 = na.q_pre if a[2] == 0 else na.q
         q2 = nb.q_pre if b[2] == self.goal else nb.q
-        penalty, moving = self._straight_motion(a[0], self.grasps[a[1]], q1, q2)
+        surcharge, moving = self._straight_motion(a[0], self.grasps[a[1]], q1, q2)
         # The arm also holds the tool still at both key poses (while the other arm comes and
         # goes at a handover), so their static loads weigh as much as the motion between them.
-        return (penalty, (moving + self.static[a] + self.static[b]) / 3.0)
+        return (surcharge, (moving + self.static[a] + self.static[b]) / 3.0)
 
     def _straight_motion(self, arm: str, grasp: Grasp, q1: np.ndarray, q2: np.ndarray) -> tuple[float, float]:
-        """(penalty, mean wrist load) of the straight held-tool motion q1 -> q2 (memoized per cell)."""
+        """(surcharge, mean wrist load) of the straight held-tool motion q1 -> q2 (memoized per cell)."""
         memo = _STRAIGHT.setdefault(self.cell, OrderedDict())
         key = (arm, grasp.tcp_T_tool.tobytes(), grasp.width, np.asarray(q1).tobytes(), np.asarray(q2).tobytes(), self.constraints)
         if key in memo:
@@ -86,10 +86,10 @@ class LowTorqueObjective:
         edge = evaluator.edge(q1, q2)
         wrist = wrist_load(self.cell, arm, edge.path.tool_pose, grasp.tcp_T_tool)
         if edge.collision_free is None:  # the cable limits failed before collision was checked
-            penalty = INFEASIBLE_PENALTY
+            surcharge = INFEASIBLE_NM
         else:
-            penalty = 0.0 if edge.collision_free else BLOCKED_PENALTY
-        memo[key] = (penalty, float(np.mean(wrist.total_nm + wrist.cable_nm)))
+            surcharge = 0.0 if edge.collision_free else BLOCKED_NM
+        memo[key] = (surcharge, float(np.mean(wrist.total_nm + wrist.cable_nm)))
         if len(memo) > MAX_MEMO:
             memo.popitem(last=False)
         return memo[key]
