@@ -11,11 +11,11 @@ with which grasp, the gripper openings, which arms move); :meth:`CollisionChecke
 turns it into a :class:`PreparedChecker` whose :meth:`~PreparedChecker.check` takes a batch of
 12-dof configurations and returns one boolean per configuration in one call into C++.
 
-Which pairs reach Coal's narrow phase is decided per batch, not per state: the compiled
-kernel bounds every object by the union of its world AABBs over the batch's states (the same
-box a broad phase tests) and only the pairs whose boxes overlap are activated.  A motion's
-states lie close together, so ~30 of ~300 pairs remain, and no broad-phase tree has to be
-refitted for every state (that refit cost more than the narrow phase itself).
+Which pairs reach Coal's narrow phase is decided per batch: the compiled pair bounds
+(:class:`tetherplan.kernels.PairBounds`) place every object in every state of the batch and
+activate only the pairs whose world AABBs (the box a broad phase tests) overlap in at least one
+of them.  A motion's states lie close together, so ~13 of ~300 pairs remain, and no broad-phase
+tree has to be refitted for every state (that refit cost more than the narrow phase itself).
 """
 
 from __future__ import annotations
@@ -109,8 +109,8 @@ _REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.
 
 
 def kinematic_tree(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The model's joints as :func:`tetherplan.kernels.overlapping_pairs` reads them: (kind,
-    parent, row of q) per joint, parent_T_joint placements and revolute axes."""
+    """The model's joints as :class:`tetherplan.kernels.PairBounds` reads them: (kind, parent,
+    row of q) per joint, parent_T_joint placements and revolute axes."""
     rows, placements, axes = [], [], []
     for i in range(1, model.njoints):
         joint, name = model.joints[i], model.joints[i].shortname()
