@@ -182,3 +182,11 @@ __all__ = [
     "state_valid",
     "ur3_fk_batch",
 ]
+
+
+def transit_edge(ev, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, bool]:
+    """A transit edge (the arm without the tool) as the evaluator checked it before the kernel:
+    NumPy interpolation, the checker's own packing and motion check."""
+    n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / ev.joint_step)))
+    Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
+    return Q, ev.checker.all_free(ev.full(Q[1:]))

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reference as ref
+from conftest import HELD_TCP_T_TOOL
 from tetherplan import kernels
 from tetherplan.cable.angles import AccumulationRegion, accumulate
 from tetherplan.motion.planners import RRT_RANGE
@@ -108,3 +109,25 @@ def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator
     assert len(finer.densify(q1[0], q2[0])[0]) > len(evaluator.densify(q1[0], q2[0])[0])
     relaxed = evaluator.relaxed()
     assert relaxed.kernel.params[3] == np.inf and evaluator.kernel.params[3] == evaluator.constraints.accumulation_max_deg
+
+
+def test_transit_edges_match_the_former_numpy_edge(cell):
+    """An arm moving past the tool held by the other arm: same dense states, same verdicts, at
+    the default and at a 5x finer joint step."""
+    from tetherplan.motion.evaluators import TransitEvaluator
+    from tetherplan.scene.collision import CollisionQuery
+
+    tool_pose = cell.robot.tcp_poses_batch("right", cell.robot.arm_q(cell.robot.q_home, "right")[None])[0] @ HELD_TCP_T_TOOL
+    query = CollisionQuery(
+        holding="right", tcp_T_tool=HELD_TCP_T_TOOL, openings={"right": 0.032}, touching=frozenset({"right"}), moving=frozenset({"left"})
+    )
+    transit = TransitEvaluator(cell, "left", cell.robot.q_home, query, tool_pose)
+    verdicts = []
+    for ev in (transit, transit.finer(5)):
+        for q1, q2 in zip(*random_edges(cell, 150, seed=9)):
+            edge = ev.edge(q1, q2)
+            Q, free = ref.transit_edge(ev, q1, q2)
+            np.testing.assert_array_equal(edge.path.q, Q)
+            assert edge.collision_free == free
+            verdicts.append(free)
+    assert 0 < sum(verdicts) < len(verdicts)  # free and colliding edges both

@@ -579,6 +579,54 @@ class HeldTool {
     double q_full_[12], dh_[18], anchor_[3], region_[4], params_[8];
 };
 
+// An arm moving without the tool (which rests, or is held by the other arm, at a pose that does
+// not change during the motion): an edge densified and packed in one call, as ``HeldTool``.
+class Transit {
+  public:
+    Transit(Fixed<12> q_full, size_t offset, Transform4 world_T_tool, Fixed<3> anchor, Fixed<8> params, size_t pieces, bool has_tool)
+        : offset_(offset), layout_(layout(params.data(), pieces)), step_(params.data()[0]), has_tool_(has_tool) {
+        if (offset > 6) throw nb::value_error("Transit: the moving arm's offset must be 0 or 6");
+        if (!(step_ > 0.0)) throw nb::value_error("Transit: the joint step must be positive");
+        std::copy(q_full.data(), q_full.data() + 12, q_full_);
+        std::copy(world_T_tool.data(), world_T_tool.data() + 16, tool_);
+        std::copy(anchor.data(), anchor.data() + 3, anchor_);
+    }
+
+    // The edge q1 -> q2 at joint steps <= params[0]: its states (n+1, 6), the states after q1
+    // packed in bisection order, and whether the cable length is in range (always, without a tool).
+    nb::tuple motion(Fixed<6> q1, Fixed<6> q2) const {
+        const double *a1 = q1.data(), *a2 = q2.data();
+        double span = 0.0;
+        for (int i = 0; i < 6; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
+        const size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / step_)));
+        auto Q = make<double>({n + 1, 6});
+        const double step = 1.0 / static_cast<double>(n);
+        for (size_t k = 0; k <= n; ++k) {
+            const double t = k == n ? 1.0 : static_cast<double>(k) * step;
+            for (int i = 0; i < 6; ++i) Q.data()[6 * k + i] = a1[i] + t * (a2[i] - a1[i]);
+        }
+        auto out = make<double>({layout_.rows(), n});
+        double q12[12];
+        std::copy(q_full_, q_full_ + 12, q12);
+        const auto order = bisection(n);
+        bool lengths_ok = true;
+        for (size_t c = 0; c < n; ++c) {
+            const size_t k = static_cast<size_t>(order[c]) + 1;
+            std::copy(Q.data() + 6 * k, Q.data() + 6 * k + 6, q12 + offset_);
+            const double length = pack_column(out.data(), n, c, q12, tool_, anchor_, layout_);
+            lengths_ok = lengths_ok && (!has_tool_ || (layout_.min_len <= length && length <= layout_.max_len));
+        }
+        return nb::make_tuple(Q, out, lengths_ok);
+    }
+
+  private:
+    size_t offset_;
+    CableLayout layout_;
+    double step_;
+    bool has_tool_;
+    double q_full_[12], tool_[16], anchor_[3];
+};
+
 // --- TOPP-RA (tetherplan/trajectory/topp.py documents the formulation) --------------------
 
 constexpr double TOPP_TOL = 1e-9;
@@ -694,5 +742,9 @@ NB_MODULE(_kernels, m) {
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
         .def("state", &HeldTool::state, "q"_a)
         .def_prop_ro("params", &HeldTool::params, nb::rv_policy::move);
+    nb::class_<Transit>(m, "Transit")
+        .def(nb::init<Fixed<12>, size_t, Transform4, Fixed<3>, Fixed<8>, size_t, bool>(), "q_full"_a, "offset"_a, "world_T_tool"_a,
+             "anchor"_a, "params"_a, "pieces"_a, "has_tool"_a)
+        .def("motion", &Transit::motion, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);
 }

@@ -45,10 +45,14 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     after q1 packed in bisection order, whether their cable lengths are in range and the pairs
     ``bounds`` lets through for them.  ``state(q)``: one state's packed column, whether its cable
     passes (length, θ) and its pairs.
+``Transit(q_full, offset, world_T_tool, anchor, params, pieces, has_tool)``
+    An arm moving without the tool, which stays at ``world_T_tool``: ``motion(q1, q2)`` gives the
+    edge's states at joint steps <= params[0], the states after q1 packed in bisection order
+    (``params`` laid out as ``HeldTool``'s), and whether the cable length is in range.
 ``topp(grid, d1, d2, v, a)``
     TOPP-RA under joint velocity and acceleration limits (``tetherplan.trajectory.topp``).
 """
 
-from ._kernels import HeldTool, PairBounds, accumulate, bisection_order, cable, fk, max_step, pack, quat_xyzw, topp
+from ._kernels import HeldTool, PairBounds, Transit, accumulate, bisection_order, cable, fk, max_step, pack, quat_xyzw, topp
 
-__all__ = ["HeldTool", "PairBounds", "accumulate", "bisection_order", "cable", "fk", "max_step", "pack", "quat_xyzw", "topp"]
+__all__ = ["HeldTool", "PairBounds", "Transit", "accumulate", "bisection_order", "cable", "fk", "max_step", "pack", "quat_xyzw", "topp"]

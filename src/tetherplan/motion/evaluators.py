@@ -210,6 +210,7 @@ class TransitEvaluator(_ArmMotion):
         self.tool_pose = np.asarray(tool_pose, dtype=float)
         self.theta_deg = float(bending_angle(self.tool_pose[:3, 2], cell.anchor - self.tool_pose[:3, 3]))
         self.accumulators = accumulators
+        self._kernel = None
 
     def relaxed(self) -> TransitEvaluator:
         return self
@@ -224,9 +225,23 @@ class TransitEvaluator(_ArmMotion):
     def state_valid(self, q: np.ndarray) -> bool:
         return bool(self.states_valid(q)[0])
 
+    @property
+    def kernel(self) -> kernels.Transit:
+        """The compiled edge (:class:`tetherplan.kernels.Transit`), built again for another joint step."""
+        made_for, kernel = self._kernel or (None, None)
+        if made_for != self.joint_step:
+            exempt, piece, min_len, max_len, pieces = self.checker.cable_params
+            params = np.array([self.joint_step, 0.0, 0.0, 0.0, exempt, piece, min_len, max_len])
+            offset = self.robot.arms[self.arm].q_slice.start
+            # The collision tool pose exactly as the checker computes it (the other arm is still).
+            world_T_tool = np.ascontiguousarray(self.checker.tool_poses(self.q_full[None])[0], dtype=float)
+            kernel = kernels.Transit(self.q_full, offset, world_T_tool, self.cell.anchor, params, pieces, self.checker.query.has_tool)
+            self._kernel = (self.joint_step, kernel)
+        return kernel
+
     def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
-        q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
-        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / self.joint_step)))
-        Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
-        free = self.checker.all_free(self.full(Q[1:])) if check_collision else None
+        """The straight joint motion q1 -> q2: one compiled call densifies and packs it, then the
+        collision batch (bisection order, first collision ends it)."""
+        Q, columns, lengths_ok = self.kernel.motion(np.asarray(q1, float), np.asarray(q2, float))
+        free = (lengths_ok and self.checker.columns_free(columns)) if check_collision else None
         return EdgeCheck(DensePath.still(Q, self.tool_pose, self.theta_deg, self.accumulators), free is not False, free)
