@@ -15,6 +15,7 @@ STAGES = {
     "errors": 0,
     "defaults": 0,
     "kernels": 0,
+    "lru": 0,
     "_kernels": 0,
     "io.schema": 0,
     "io.files": 0,

@@ -13,12 +13,12 @@ lowest static load at the key poses this way (``tetherplan.regrasp.graph``).
 from __future__ import annotations
 
 import weakref
-from collections import OrderedDict
 
 import numpy as np
 
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
+from ..lru import Lru
 from ..motion.evaluators import HeldToolEvaluator
 from ..scene.robot import other_arm
 from ..scene.workcell import WorkCell
@@ -76,11 +76,10 @@ class LowTorqueObjective:
 
     def _straight_motion(self, arm: str, grasp: Grasp, q1: np.ndarray, q2: np.ndarray) -> tuple[float, float]:
         """(surcharge, mean wrist load) of the straight held-tool motion q1 -> q2 (memoized per cell)."""
-        memo = _STRAIGHT.setdefault(self.cell, OrderedDict())
         key = (arm, grasp.tcp_T_tool.tobytes(), grasp.width, np.asarray(q1).tobytes(), np.asarray(q2).tobytes(), self.constraints)
-        if key in memo:
-            memo.move_to_end(key)
-            return memo[key]
+        return _STRAIGHT.setdefault(self.cell, Lru(MAX_MEMO)).get(key, lambda: self._check_straight(arm, grasp, q1, q2))
+
+    def _check_straight(self, arm: str, grasp: Grasp, q1: np.ndarray, q2: np.ndarray) -> tuple[float, float]:
         q_other = self.cell.robot.arm_q(self.cell.robot.q_home, other_arm(arm))
         evaluator = HeldToolEvaluator(self.cell, arm, grasp.tcp_T_tool, q_other, self.constraints, grasp.width)
         edge = evaluator.edge(q1, q2)
@@ -89,10 +88,7 @@ class LowTorqueObjective:
             surcharge = INFEASIBLE_NM
         else:
             surcharge = 0.0 if edge.collision_free else BLOCKED_NM
-        memo[key] = (surcharge, float(np.mean(wrist.total_nm + wrist.cable_nm)))
-        if len(memo) > MAX_MEMO:
-            memo.popitem(last=False)
-        return memo[key]
+        return (surcharge, float(np.mean(wrist.total_nm + wrist.cable_nm)))
 
     def _node(self, key: tuple) -> Node:
         arm, gid, p = key

@@ -23,16 +23,15 @@ from __future__ import annotations
 import itertools
 import warnings
 import xml.etree.ElementTree as ET
-from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import coal
 import numpy as np
 import pinocchio as pin
 
 from .. import kernels
+from ..lru import Lru
 from .config import SceneConfig
 from .meshes import load_mesh
 from .robot import ARMS, RobotModel
@@ -184,8 +183,7 @@ class CollisionChecker:
         self._add_tool(scene)
         self._add_cable(scene)
         self.disabled = read_disabled_pairs(scene.srdf)
-        self._pools: OrderedDict = OrderedDict()
-        self._fingers: OrderedDict = OrderedDict()
+        self._pools, self._fingers = Lru(MAX_POOLS), Lru(MAX_POOLS)
         self.tree = kinematic_tree(self.model)
         self._object_joint, self._object_placements, self._boxes = local_boxes(self.geom)
         self.finger_geoms = {arm: {f: self.geom.getGeometryId(f"{arm}_{f}") for f in FINGERS} for arm in ARMS}
@@ -282,24 +280,26 @@ class CollisionChecker:
         """The query's geometry pool (one per pair list: building one costs ~4 ms) and its fingers
         (one per pair list and gripper openings), built once and reused."""
         pair_key, opening_key = query.pair_key(), query.opening_key()
-        pool = _recent(self._pools, pair_key)
-        if pool is None:
-            geom = self.geom.copy()
-            pairs = self.pairs_for(query)
-            for a, b in pairs:
-                geom.addCollisionPair(pin.CollisionPair(a, b))
-            coal_pool = pin.GeometryPool(self.model, geom, 1)
-            without_warm_start(coal_pool.getGeometryData(0))
-            pool = _store(self._pools, pair_key, _Pool(coal_pool, np.array(pairs, np.int64).reshape(-1, 2)))
-        fingers = _recent(self._fingers, (pair_key, opening_key))
-        if fingers is None:
-            placements = self.finger_placements(query)
-            object_placements = self._object_placements.copy()
-            for gid, placement in placements.items():
-                object_placements[gid] = placement.homogeneous
-            bounds = kernels.PairBounds(*self.tree, self._object_joint, object_placements, self._boxes, pool.pairs)
-            fingers = _store(self._fingers, (pair_key, opening_key), _Fingers(opening_key, placements, bounds))
+        pool = self._pools.get(pair_key, lambda: self._new_pool(query))
+        fingers = self._fingers.get((pair_key, opening_key), lambda: self._new_fingers(query, pool))
         return pool, fingers
+
+    def _new_pool(self, query: CollisionQuery) -> "_Pool":
+        geom = self.geom.copy()
+        pairs = self.pairs_for(query)
+        for a, b in pairs:
+            geom.addCollisionPair(pin.CollisionPair(a, b))
+        coal_pool = pin.GeometryPool(self.model, geom, 1)
+        without_warm_start(coal_pool.getGeometryData(0))
+        return _Pool(coal_pool, np.array(pairs, np.int64).reshape(-1, 2))
+
+    def _new_fingers(self, query: CollisionQuery, pool: "_Pool") -> "_Fingers":
+        placements = self.finger_placements(query)
+        object_placements = self._object_placements.copy()
+        for gid, placement in placements.items():
+            object_placements[gid] = placement.homogeneous
+        bounds = kernels.PairBounds(*self.tree, self._object_joint, object_placements, self._boxes, pool.pairs)
+        return _Fingers(query.opening_key(), placements, bounds)
 
     def prepare(self, query: CollisionQuery) -> "PreparedChecker":
         return PreparedChecker(self, query, *self._pool(query))
@@ -312,22 +312,6 @@ def _chunks(Q: np.ndarray) -> list[tuple[int, int]]:
     jumps = np.flatnonzero(np.abs(np.diff(Q, axis=0)).max(axis=1, initial=0.0) > CHUNK_JUMP) + 1 if n > 1 else np.zeros(0, int)
     bounds = [0, *jumps.tolist(), n]
     return [(k, min(k + CHUNK, b)) for a, b in zip(bounds[:-1], bounds[1:]) for k in range(a, b, CHUNK)]
-
-
-def _recent(cache: OrderedDict, key: tuple) -> Any:
-    """The cached value (now the most recently used), or None."""
-    if key in cache:
-        cache.move_to_end(key)
-        return cache[key]
-    return None
-
-
-def _store(cache: OrderedDict, key: tuple, value: Any) -> Any:
-    """Cache ``value``, dropping the least recently used entry past MAX_POOLS."""
-    cache[key] = value
-    if len(cache) > MAX_POOLS:
-        cache.popitem(last=False)
-    return value
 
 
 @dataclass(frozen=True, eq=False)
