@@ -66,8 +66,9 @@ def test_cable_colours_follow_the_thresholds():
     assert cable_colour(125, 0, th) == RED and cable_colour(30, 95, th) == RED
 
 
-def screenshot(html: str, tmp_path, name: str):
-    """Render a page in headless Chromium: the screenshot, console errors and remote requests."""
+def screenshot(html: str, tmp_path, name: str, shots: int = 1):
+    """Render a page in headless Chromium: ``shots`` screenshots a second apart from 3 s on (the
+    animation plays meanwhile), console errors and remote requests."""
     playwright = pytest.importorskip("playwright.sync_api")
     path = tmp_path / f"{name}.html"
     path.write_text(html)
@@ -83,10 +84,14 @@ def screenshot(html: str, tmp_path, name: str):
         page.goto(path.as_uri())
         page.wait_for_selector("canvas", timeout=30000)
         page.wait_for_timeout(3000)
-        shot = tmp_path / f"{name}.png"
-        page.screenshot(path=str(shot))
+        frames = []
+        for k in range(shots):
+            shot = tmp_path / f"{name}{k}.png"
+            page.screenshot(path=str(shot))
+            frames.append(np.asarray(Image.open(shot).convert("RGB"), dtype=int))
+            page.wait_for_timeout(1000)
         browser.close()
-    return np.asarray(Image.open(shot).convert("RGB"), dtype=int), errors, remote
+    return frames, errors, remote
 
 
 def scene_content(pixels: np.ndarray) -> dict[str, int]:
@@ -105,11 +110,13 @@ def has_the_cell(content: dict[str, int]) -> bool:
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
 def test_renders_in_headless_chromium(tmp_path, animation):
-    pixels, errors, remote = screenshot(animation.html, tmp_path, "plan")
+    # Three instants: how far a software-rendered playback has got by then depends on the load,
+    # and at some instants an arm hides the tool.
+    frames, errors, remote = screenshot(animation.html, tmp_path, "plan", shots=3)
     assert not errors, errors
     assert not remote, remote
-    content = scene_content(pixels)
-    assert has_the_cell(content), content
+    contents = [scene_content(pixels) for pixels in frames]
+    assert any(has_the_cell(content) for content in contents), contents
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
@@ -128,7 +135,7 @@ def test_content_check_fails_on_an_empty_scene(tmp_path):
     html = serializer.as_html()
     with contextlib.redirect_stdout(io.StringIO()):
         server.stop()
-    pixels, _, _ = screenshot(html, tmp_path, "empty")
+    (pixels,), _, _ = screenshot(html, tmp_path, "empty")
     assert pixels.std() > 10  # viser's own notice and timeline: what the old "not blank" check accepted
     assert not has_the_cell(scene_content(pixels))
 
