@@ -101,3 +101,62 @@ def test_a_chain_whose_straight_transfer_fails_wins_when_it_loads_the_wrists_muc
         graph = RegraspGraph(POSES, nodes(spec), GRASPS, ["left"], "right", seed, _Costs([1.0, 1.0, 1.0, 1.0], costs))
         path = graph.search()
         assert (path[1][1], path[2][1]) == (1, 3)
+
+
+def _chains_using_no_removed_edge(graph):
+    """Brute force: every one-handover chain whose three edges all survive (the reference for
+    the graph's index, which masks chains as edges go)."""
+    index = graph._handover_index()
+    chains = [index.chains[i] for i in range(len(index.chains))]
+    return [c for c in chains if not any((a, b) in graph.removed_edges for a, b in zip(c, c[1:]))]
+
+
+def test_removing_edges_masks_exactly_the_chains_that_use_them():
+    spec = {(arm, p): [0, 1, 2, 3] for arm in ("left", "right") for p in range(4)}
+    graph = RegraspGraph(POSES, nodes(spec), GRASPS, ["left"], "right", 0, _Costs([0.4, 0.1, 0.3, 0.2], {}))
+    graph._chain_cost = lambda keys: 0.0  # every shortlisted chain ties: the node costs decide the shortlist
+    rng = np.random.default_rng(3)
+    index = graph._handover_index()
+    for _ in range(12):
+        live = [index.chains[i] for i in index.live()]
+        assert live == _chains_using_no_removed_edge(graph)
+        chain = live[rng.integers(len(live))]
+        edge = list(zip(chain, chain[1:]))[rng.integers(3)]
+        graph.remove(*edge)
+    shortlist = [index.chains[i] for i in index.shortlist(5)]
+    loads = [np.mean([graph.cost.node(k) for k in c]) for c in shortlist]
+    assert loads == sorted(loads) and all(c in _chains_using_no_removed_edge(graph) for c in shortlist)
+
+
+def test_an_unreachable_handover_is_refused_with_the_failure_the_leg_would_meet(cell):
+    """The taker's pre-grasp pose and straight approach at a handover are checked before any of the
+    chain's motions: the preflight must report what planning the leg up to there reports."""
+    from tetherplan.errors import MotionFailure
+    from tetherplan.io.task_file import task_for_goals
+    from tetherplan.regrasp.planner import Planner
+    from tetherplan.regrasp.sequence import MotionSettings, SequenceBuilder
+
+    planner = Planner(cell, task_for_goals([2]), "proposed")
+    settings = MotionSettings(planner.planner, 0, float("inf"), 10.0, planner.task.motion_edge_budget)
+    builder = SequenceBuilder(cell, planner.grasps, planner.constraints, planner.task.start, settings)
+    start, goal = KeyPose("start", "start", planner.task.start), KeyPose("goal", "goal", planner.task.goals[0])
+    graph, poses = planner._leg_graph(start, goal, None, 7919)
+    seen = {"blocked": 0, "invalid_goal": 0, None: 0}
+    for _ in range(12):
+        keys = graph.search()
+        ka, kb = next((a, b) for a, b in zip(keys, keys[1:]) if a[0] != b[0])
+        found = builder.handover_failure(graph.node(ka), graph.node(kb), (ka, kb))
+        saved = builder.snapshot()
+        try:
+            builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1)
+            met = None
+        except MotionFailure as failure:
+            met = failure
+        builder.restore(saved)
+        if found is not None:
+            assert met is not None and (met.kind, met.reason, met.element) == (found.kind, found.reason, found.element)
+        elif met is not None and met.element == (ka, kb):  # the leg got to the handover: the taker's own search may fail
+            assert (met.kind, met.reason) not in (("transit", "invalid_goal"), ("approach", "blocked"), ("approach", "ik_branch"))
+        seen[None if found is None else found.reason] += 1
+        graph.remove(*(met.element if met is not None else (ka, kb)))
+    assert seen["blocked"] and seen["invalid_goal"] and seen[None]

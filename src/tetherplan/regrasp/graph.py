@@ -79,6 +79,35 @@ def _node_costs(table: Callable[[str, int], np.ndarray], arm: str, grasps: np.nd
     return out
 
 
+class _HandoverIndex:
+    """The one-handover chains of a graph, which of them an edge removal has cut, and (with a node
+    cost) their stable order by mean node cost."""
+
+    def __init__(self, chains: HandoverChains, static: np.ndarray | None):
+        self.chains, self.static = chains, static
+        self.alive = np.ones(len(chains), dtype=bool)
+        self.order = None if static is None else np.argsort(static, kind="stable")
+
+    def live(self) -> np.ndarray:
+        """The indices of the chains no removal has cut, in chain order."""
+        return np.flatnonzero(self.alive)
+
+    def shortlist(self, n: int) -> np.ndarray:
+        """The first ``n`` live chains by node cost (ties in chain order)."""
+        return self.order[self.alive[self.order]][:n]
+
+    def cut(self, x: tuple, y: tuple) -> None:
+        """Drop the chains that use edge x -> y: the giver's transfer to a handover pose, the
+        handover itself, or the taker's transfer from it to the goal."""
+        c = self.chains
+        if x[0] == y[0] == c.giver and x[1] == y[1] and x[2] == c.start:
+            self.alive &= (c.h != y[2]) | (c.a != x[1])
+        elif x[0] == c.giver and y[0] == c.taker and x[2] == y[2]:
+            self.alive &= (c.h != x[2]) | (c.a != x[1]) | (c.b != y[1])
+        elif x[0] == y[0] == c.taker and x[1] == y[1] and y[2] == c.goal:
+            self.alive &= (c.h != x[2]) | (c.b != x[1])
+
+
 class RegraspGraph:
     def __init__(
         self,
@@ -105,6 +134,12 @@ class RegraspGraph:
         self.removed_edges: set = set()
         self._graph: nx.DiGraph | None = None
         self._tables: dict[tuple[str, int], np.ndarray] = {}
+        # A search follows every failure, and one leg can see dozens: what does not change with an
+        # edge removed (the alive grasps, the one-handover chains, their node-cost order, a chain's
+        # cost) is kept, and a removal only masks the chains it cuts.
+        self._alive_sets: dict[tuple[str, int], set[int]] = {}
+        self._handovers: _HandoverIndex | None = None
+        self._chain_costs: dict[tuple, float] = {}
 
     @staticmethod
     def key(node: Node) -> tuple:
@@ -119,16 +154,23 @@ class RegraspGraph:
         """Drop an edge (a, b) (both directions of a handover), or the node a with its edges."""
         if b is None:
             self.removed_nodes.add(a)
+            self._alive_sets.pop((a[0], a[2]), None)
+            self._handovers = None
             if self._graph is not None and a in self._graph:
                 self._graph.remove_node(a)
             return
         gone = {(a, b), (b, a)} if a[0] != b[0] else {(a, b)}
         self.removed_edges |= gone
+        if self._handovers is not None:
+            for edge in sorted(gone):
+                self._handovers.cut(*edge)
         if self._graph is not None:
             self._graph.remove_edges_from([e for e in gone if self._graph.has_edge(*e)])
 
     def _alive(self, arm: str, p: int) -> set[int]:
-        return {g for g in self.nodes.get((arm, p), {}) if (arm, g, p) not in self.removed_nodes}
+        if (arm, p) not in self._alive_sets:
+            self._alive_sets[(arm, p)] = {g for g in self.nodes.get((arm, p), {}) if (arm, g, p) not in self.removed_nodes}
+        return self._alive_sets[(arm, p)]
 
     def _edge_ok(self, a: tuple, b: tuple) -> bool:
         return (a, b) not in self.removed_edges
@@ -140,24 +182,32 @@ class RegraspGraph:
         Without a node cost, a uniformly random one of them; with one (the ``low_torque``
         objective), the one whose nodes' mean cost is lowest, ties at random.
         """
-        for chains in (self._direct(), self._one_handover()):
-            if chains:
-                return chains[self._pick(chains)]
+        direct = self._direct()
+        if direct:
+            static = None if self.cost is None else np.array([np.mean([self.cost.node(k) for k in c]) for c in direct])
+            shortlist = None if static is None else np.argsort(static, kind="stable")[:SHORTLIST]
+            return direct[self._pick(direct, np.arange(len(direct)), shortlist)]
+        index = self._handover_index()
+        live = index.live()
+        if len(live):
+            return index.chains[self._pick(index.chains, live, None if self.cost is None else index.shortlist(SHORTLIST))]
         return self._general()
 
-    def _pick(self, chains: list[list[tuple]]) -> int:
+    def _pick(self, chains: "HandoverChains | list[list[tuple]]", live: np.ndarray, shortlist: np.ndarray | None) -> int:
+        """The index of one of the chains: without a cost, uniformly random among ``live``; with
+        one, the cheapest in full of ``shortlist`` (the live chains of lowest node cost), ties at random."""
         if self.cost is None:
-            return int(self.rng.integers(len(chains)))
-        if isinstance(chains, HandoverChains):
-            static = chains.mean_cost(self._cost_table)
-        else:
-            static = np.array([np.mean([self.cost.node(k) for k in chain]) for chain in chains])
-        # The chains with the lowest node cost are costed in full; the cheapest of them is taken.
-        shortlist = np.argsort(static, kind="stable")[:SHORTLIST]
-        costs = [self.cost.chain(chains[i]) for i in shortlist]
+            return int(live[self.rng.integers(len(live))])
+        costs = [self._chain_cost(chains[i]) for i in shortlist]
         lowest = min(costs)
         best = [i for i, c in zip(shortlist, costs) if c <= lowest + 1e-9]
         return int(best[self.rng.integers(len(best))])
+
+    def _chain_cost(self, keys: list[tuple]) -> float:
+        key = tuple(keys)
+        if key not in self._chain_costs:
+            self._chain_costs[key] = self.cost.chain(keys)
+        return self._chain_costs[key]
 
     def _cost_table(self, arm: str, p: int) -> np.ndarray:
         """Node costs at (arm, pose p) indexed by grasp id (NaN where there is no node), built once."""
@@ -175,35 +225,30 @@ class RegraspGraph:
         both = self._alive(arm, s) & self._alive(arm, g)
         return [[(arm, k, s), (arm, k, g)] for k in sorted(both) if self._edge_ok((arm, k, s), (arm, k, g))]
 
-    def _one_handover(self) -> HandoverChains:
+    def _handover_index(self) -> _HandoverIndex:
+        """Every one-handover chain through alive nodes, built again only when a node goes."""
+        if self._handovers is None:
+            self._handovers = self._build_handovers()
+        return self._handovers
+
+    def _build_handovers(self) -> _HandoverIndex:
         taker = self.place_arm
         giver = other_arm(taker)
         chains = HandoverChains(giver, taker, self.start, self.goal)
-        if giver not in self.pick_arms:
-            return chains
-        for h in self.handover_poses:
-            gives = np.array(sorted(self._alive(giver, self.start) & self._alive(giver, h)), dtype=int)
-            takes = np.array(sorted(self._alive(taker, h) & self._alive(taker, self.goal)), dtype=int)
-            if not len(gives) or not len(takes):
-                continue
-            gap = np.linalg.norm(self.tcp_in_tool[gives][:, None] - self.tcp_in_tool[takes][None], axis=2)
-            i, j = np.nonzero(gap >= MIN_JAW_DISTANCE)
-            a, b = gives[i], takes[j]
-            keep = self._handover_edges_ok(giver, taker, h, a, b)
-            chains.extend(h, a[keep], b[keep])
-        return chains
-
-    def _handover_edges_ok(self, giver: str, taker: str, h: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Which chains start -> h (giver, grasps a) -> h (taker, grasps b) -> goal keep all three edges."""
-        ok = np.ones(len(a), dtype=bool)
-        for x, y in self.removed_edges:
-            if x == (giver, x[1], self.start) and y == (giver, x[1], h):
-                ok &= a != x[1]
-            elif x == (giver, x[1], h) and y == (taker, y[1], h):
-                ok &= (a != x[1]) | (b != y[1])
-            elif x == (taker, x[1], h) and y == (taker, x[1], self.goal):
-                ok &= b != x[1]
-        return ok
+        if giver in self.pick_arms:
+            for h in self.handover_poses:
+                gives = np.array(sorted(self._alive(giver, self.start) & self._alive(giver, h)), dtype=int)
+                takes = np.array(sorted(self._alive(taker, h) & self._alive(taker, self.goal)), dtype=int)
+                if not len(gives) or not len(takes):
+                    continue
+                gap = np.linalg.norm(self.tcp_in_tool[gives][:, None] - self.tcp_in_tool[takes][None], axis=2)
+                i, j = np.nonzero(gap >= MIN_JAW_DISTANCE)
+                chains.extend(h, gives[i], takes[j])
+        static = None if self.cost is None else chains.mean_cost(self._cost_table)
+        index = _HandoverIndex(chains, static)
+        for edge in sorted(self.removed_edges):
+            index.cut(*edge)
+        return index
 
     def _general(self) -> list[tuple]:
         if self._graph is None:

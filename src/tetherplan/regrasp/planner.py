@@ -137,6 +137,7 @@ class Planner:
     def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> list[str]:
         """The key poses of the leg's chain, its motions appended to ``builder``."""
         graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
+        handovers: dict[tuple, MotionFailure | None] = {}  # the taker's reach at each handover tried
         while True:
             if time.perf_counter() > builder.settings.deadline:
                 raise PlanningTimeout("task time limit reached")
@@ -145,6 +146,12 @@ class Planner:
             if clash:
                 graph.remove(*clash)
                 self.failures["handover: arms collide"] += 1
+                continue
+            blocked = self._unreachable_handover(builder, graph, keys, handovers)
+            if blocked:
+                graph.remove(*blocked.element)
+                self.failures[f"{blocked.kind}: {blocked.reason}"] += 1
+                self.first_failure = self.first_failure or str(blocked)
                 continue
             saved = builder.snapshot()
             try:
@@ -166,6 +173,18 @@ class Planner:
             seg.trajectory = trajectory
         builder.segments[first:] = segments
         self.clock = clock
+
+    @staticmethod
+    def _unreachable_handover(builder: SequenceBuilder, graph: RegraspGraph, keys: list[tuple], tried: dict) -> MotionFailure | None:
+        """The first handover of the chain whose taker cannot reach the tool (its pre-grasp pose
+        or its approach blocked), checked before any of the chain's motions is planned."""
+        for ka, kb in zip(keys, keys[1:]):
+            if ka[0] != kb[0]:
+                if (ka, kb) not in tried:
+                    tried[(ka, kb)] = builder.handover_failure(graph.node(ka), graph.node(kb), (ka, kb))
+                if tried[(ka, kb)] is not None:
+                    return tried[(ka, kb)]
+        return None
 
     def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:
         """The first handover of the chain whose two arms collide at the pose or the taker's pre-pose."""

@@ -147,8 +147,11 @@ class SequenceBuilder:
 
     def straight(self, kind: str, arm: str, q_target: np.ndarray, element: tuple, touching: frozenset = frozenset()) -> None:
         """IK-tracked straight TCP line from the current configuration to q_target's TCP."""
+        self._append(kind, arm, self._straight_path(kind, arm, q_target, element, touching, self.state), element)
+
+    def _straight_path(self, kind: str, arm: str, q_target: np.ndarray, element: tuple, touching: frozenset, state: CellState) -> DensePath:
         robot = self.cell.robot
-        q0 = robot.arm_q(self.state.q, arm)
+        q0 = robot.arm_q(state.q, arm)
         T0 = robot.tcp_poses_batch(arm, q0[None])[0]
         T1 = robot.tcp_poses_batch(arm, np.asarray(q_target)[None])[0]
         # The tolerance keeps a line of a whole number of steps (an approach of 6 cm) from gaining
@@ -162,11 +165,32 @@ class SequenceBuilder:
             if not len(sols) or np.max(np.abs(sols[0] - qs[-1])) > MAX_IK_JUMP:
                 raise MotionFailure("ik_branch", f"{kind} of the {arm} arm leaves the IK branch", element=element, kind=kind)
             qs.append(sols[0])
-        path, valid = self._evaluator(arm, touching).path(np.array(qs), self.state.acc, check_collision=True)
+        path, valid = self._evaluator(arm, touching, state).path(np.array(qs), state.acc, check_collision=True)
         if not valid:
             raise MotionFailure("blocked", f"{kind} of the {arm} arm is blocked or violates the cable limits", element=element, kind=kind)
         path.stats = {"planner": STRAIGHT, "search": "cartesian"}
-        self._append(kind, arm, path, element)
+        return path
+
+    def handover_failure(self, giver: Node, taker: Node, element: tuple) -> MotionFailure | None:
+        """What would stop the taker of a handover before it reaches the tool, if anything: its
+        pre-grasp pose in collision (its transit's goal) or its straight approach blocked, the giver
+        waiting at the handover pose.  Neither depends on how the arms got there (the taker's
+        motions leave the tool and its Γ as they are), so a chain need not be planned up to a
+        handover that cannot happen: :meth:`leg` would fail there with the same failure."""
+        robot = self.cell.robot
+        grasp = self.grasps[giver.grasp]
+        q = robot.full_q(**{f"q_{giver.arm}": giver.q, f"q_{taker.arm}": taker.q_pre})
+        # The taker's jaws are open (it has released whatever it held before); the giver's closed on the tool.
+        openings = {giver.arm: grasp.width, taker.arm: self.cell.scene.gripper_stroke}
+        state = CellState(q, self.state.resting, openings, giver.arm, grasp)
+        if not self._evaluator(taker.arm, frozenset(), state).states_valid(taker.q_pre[None])[0]:
+            detail = f"transit of the {taker.arm} arm: in collision or over the bending threshold"
+            return MotionFailure("invalid_goal", detail, element=element, kind="transit")
+        try:
+            self._straight_path("approach", taker.arm, taker.q, element, frozenset({taker.arm}), state)
+        except MotionFailure as failure:
+            return failure
+        return None
 
     def _still(self, kind: str, arm: str) -> None:
         """A gripper action: one waypoint, nothing moves."""
