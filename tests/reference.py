@@ -190,3 +190,64 @@ def transit_edge(ev, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, bool]:
     n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / ev.joint_step)))
     Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
     return Q, ev.checker.all_free(ev.full(Q[1:]))
+
+
+# -- time parameterization: the NumPy reading of kernels.time_piece -----------------------------
+def topp_grid(path) -> np.ndarray:
+    """TOPP-RA's grid along a BlendedPath: even steps, every line/arc junction, points inside arcs."""
+    from tetherplan.trajectory.parameterize import ARC_GRID, GRID_STEP, MAX_GRID, MIN_GRID
+
+    n = int(np.clip(np.ceil(path.length / GRID_STEP), MIN_GRID, MAX_GRID))
+    arcs = [np.linspace(a, b, ARC_GRID + 1) for a, b in path.arc_spans()]
+    grid = np.unique(np.concatenate([np.linspace(0.0, path.length, n + 1), path.breakpoints, *arcs]))
+    return grid[np.concatenate([[True], np.diff(grid) > 1e-9])]
+
+
+class SpeedProfile:
+    """The TOPP-RA path speed ṡ at its grid points, with constant path acceleration in between."""
+
+    def __init__(self, grid: np.ndarray, sd: np.ndarray):
+        self.s, self.sd = np.asarray(grid, float), sd
+        self.u = (sd[1:] ** 2 - sd[:-1] ** 2) / (2 * np.diff(self.s))  # s̈ on each interval
+        self.t = np.concatenate([[0.0], np.cumsum(2 * np.diff(self.s) / np.maximum(sd[1:] + sd[:-1], 1e-12))])
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.u) - 1)
+        tau = t - self.t[i]
+        s = np.minimum(self.s[i] + self.sd[i] * tau + 0.5 * self.u[i] * tau**2, self.s[-1])
+        return s, np.maximum(self.sd[i] + self.u[i] * tau, 0.0), self.u[i]
+
+
+def time_piece(path, limits):
+    """One rest-to-rest piece timed as ``kernels.time_piece`` times it: (t, q, qd, qdd) or None."""
+    from tetherplan.trajectory import topp
+    from tetherplan.trajectory.parameterize import LIMIT_MARGIN, _finite_difference_ratio
+    from tetherplan.trajectory.timed import rounded
+
+    if path.length <= 1e-12:
+        return None
+    grid = topp_grid(path)
+    sd = topp.parameterize(path, grid, limits.velocity, limits.acceleration)
+    if sd is None:
+        return None
+    speed = SpeedProfile(grid, sd)
+    duration, period = speed.duration, limits.period
+    stretch = 1.0
+    for _ in range(8):
+        n = max(1, int(np.ceil(duration * stretch / period - 1e-9)))
+        stretch = n * period / duration
+        s, sd, sdd = speed(np.minimum(np.arange(n + 1) * period / stretch, duration))
+        q = rounded(path(s))
+        ratio = _finite_difference_ratio(q, period, limits)
+        if ratio <= 1.0:
+            dq = path(s, 1)
+            qd = dq * (sd / stretch)[:, None]
+            qdd = path(s, 2) * (sd / stretch)[:, None] ** 2 + dq * (sdd / stretch**2)[:, None]
+            qd[[0, -1]] = 0.0
+            return np.arange(n + 1) * period, q, rounded(qd), rounded(qdd)
+        stretch *= ratio * (1 + LIMIT_MARGIN)
+    return None

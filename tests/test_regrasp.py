@@ -160,3 +160,35 @@ def test_an_unreachable_handover_is_refused_with_the_failure_the_leg_would_meet(
         seen[None if found is None else found.reason] += 1
         graph.remove(*(met.element if met is not None else (ka, kb)))
     assert seen["blocked"] and seen["invalid_goal"] and seen[None]
+
+
+@pytest.mark.parametrize("goal", [3, 4])
+def test_the_objectives_reach_verdicts_are_what_the_planner_meets(cell, goal):
+    """The low-torque objective charges a chain for a blocked straight transit from home to its pick
+    and for a blocked way home after its place (the tool resting; its cable is the usual obstacle).
+    Its verdicts must be the planner's: straight where it predicts free, a search where blocked."""
+    from tetherplan.io.task_file import task_for_goals
+    from tetherplan.regrasp.objective import REACH_NM
+    from tetherplan.regrasp.planner import Planner
+
+    task = task_for_goals([goal])
+    planner = Planner(cell, task, "proposed")
+    plan = planner.plan(0)
+    graph, poses = planner._leg_graph(KeyPose("start", "start", task.start), KeyPose("goal", "goal", task.goals[0]), None, 7919)
+    robot, objective = cell.robot, graph.cost
+    pick_transit, way_home = plan.segments[0], [s for s in plan.segments if s.kind == "home"][-1]
+
+    def node(arm, pose, q_pre):
+        # A depart ends on its IK-tracked line, within IK tolerance of the node's pre-pose.
+        return next((arm, g, pose) for g, n in graph.nodes[(arm, pose)].items() if np.allclose(n.q_pre, q_pre, atol=1e-6))
+
+    first = node(pick_transit.arm, 0, robot.arm_q(pick_transit.q[-1], pick_transit.arm))
+    last = node(way_home.arm, len(poses) - 1, robot.arm_q(way_home.q[0], way_home.arm))
+    pick, place = graph.node(first), graph.node(last)
+    home = robot.q_home
+    blocked_pick = objective._reach(pick.arm, robot.arm_q(home, pick.arm), pick.q_pre, task.start)
+    placed_T_tool = robot.tcp_poses_batch(place.arm, place.q[None])[0] @ planner.grasps[place.grasp].tcp_T_tool
+    blocked_home = objective._reach(place.arm, place.q_pre, robot.arm_q(home, place.arm), placed_T_tool)
+    assert (pick_transit.path.stats["search"] == "straight") == (blocked_pick == 0)
+    assert (way_home.path.stats["search"] == "straight") == (blocked_home == 0)
+    assert objective._reaches(first, last) == REACH_NM * (blocked_pick + blocked_home)

@@ -15,6 +15,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import reference
 import tetherplan as tp
 from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL
 from tetherplan.analysis.audit import cable_states, timing_findings
@@ -26,7 +27,7 @@ from tetherplan.io.plan_file import Segment
 from tetherplan.motion.search import plan_transfer
 from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
 from tetherplan.trajectory.geometry import on_polyline, pieces
-from tetherplan.trajectory.parameterize import DEVIATIONS, Clock, SegmentTimer, time_polyline
+from tetherplan.trajectory.parameterize import DEVIATIONS, Clock, SegmentTimer, time_piece, time_polyline
 from tetherplan.trajectory.reverify import check_samples
 
 LIMITS = load_scene().motion
@@ -135,7 +136,6 @@ def test_our_topp_ra_gives_the_toppra_packages_speed_profile(points, deviation):
     from toppra.interpolator import AbstractGeometricPath
 
     from tetherplan.trajectory import topp
-    from tetherplan.trajectory.parameterize import _grid, _SpeedProfile
 
     class Path(AbstractGeometricPath):
         def __init__(self, path):
@@ -149,7 +149,7 @@ def test_our_topp_ra_gives_the_toppra_packages_speed_profile(points, deviation):
 
     v, a = LIMITS.velocity, LIMITS.acceleration
     for path in pieces(points, deviation):
-        grid = _grid(path)
+        grid = reference.topp_grid(path)
         constraints = [toppra.constraint.JointVelocityConstraint(np.c_[-v, v]), toppra.constraint.JointAccelerationConstraint(np.c_[-a, a])]
         algo = toppra.algorithm.TOPPRA(constraints, Path(path), gridpoints=grid, solver_wrapper="seidel")
         algo.compute_parameterization(0.0, 0.0)
@@ -160,7 +160,46 @@ def test_our_topp_ra_gives_the_toppra_packages_speed_profile(points, deviation):
         # they agree to toppra's solver tolerance (its seidel LP keeps a margin of ~1e-8 in ṡ²,
         # which on a short, slow piece is 1e-5 of ṡ).
         assert np.median(np.abs(ours - theirs)) <= 1e-4 * theirs.max()
-        assert _SpeedProfile(grid, ours).duration == pytest.approx(_SpeedProfile(grid, theirs).duration, rel=0.01)
+        assert reference.SpeedProfile(grid, ours).duration == pytest.approx(reference.SpeedProfile(grid, theirs).duration, rel=0.01)
+
+
+@settings(max_examples=80, deadline=None)
+@given(points=polylines, deviation=st.sampled_from([0.0, 0.01, 0.1, 0.3, 1.0]))
+def test_the_compiled_piece_timing_gives_the_numpy_readings_samples(points, deviation):
+    """kernels.time_piece (rounded corners, grid, TOPP-RA, speed profile, samples, stretch) against
+    the NumPy reading in tests/reference.py: the same number of samples, the same positions to
+    the 1e-9 rad the samples are rounded to, velocities and accelerations to rounding."""
+    for path in pieces(points, deviation):
+        ours, theirs = time_piece(path, LIMITS), reference.time_piece(path, LIMITS)
+        assert (ours is None) == (theirs is None)
+        if ours is not None:
+            assert len(ours[0]) == len(theirs[0]) and np.array_equal(ours[0], theirs[0])
+            for x, y in zip(ours[1:], theirs[1:]):
+                assert np.abs(x - y).max() <= 2e-9  # positions are rounded to 1e-9 rad: one rounding apart at most
+
+
+def test_the_compiled_piece_timing_agrees_where_a_sample_falls_on_the_switch_of_the_speed_profile():
+    """A straight transfer of a plan: its profile accelerates, then brakes, and the switch falls on
+    a sample; one ulp in the path length once put that sample's s̈ on the other side of it."""
+    for k in range(40):
+        line = np.array([[-1.973331711796, -3.070472405958, -1.578426673523, -0.431437425012, -1.48289146953, -0.782975227315],
+                         [-2.333068847844, -2.78160560876, -1.325439822476, -1.659316654004, -2.501104784849, -3.951311476828]])  # fmt: skip
+        line[1] = line[0] + (line[1] - line[0]) * (1.0 - 0.01 * k)
+        (path,) = pieces(line, 0.5)
+        ours, theirs = time_piece(path, LIMITS), reference.time_piece(path, LIMITS)
+        assert all(np.array_equal(x, y) for x, y in zip(ours, theirs))
+
+
+def test_the_compiled_piece_timing_refuses_malformed_input():
+    from tetherplan import kernels
+    from tetherplan.trajectory.parameterize import GRID, LIMIT_MARGIN
+
+    v, a = LIMITS.velocity, LIMITS.acceleration
+    with pytest.raises(ValueError, match="deviation per interior corner"):
+        kernels.time_piece(CORNERS, np.zeros(len(CORNERS)), v, a, 0.008, GRID, LIMIT_MARGIN)
+    with pytest.raises(ValueError):
+        kernels.time_piece(CORNERS, np.full(len(CORNERS) - 2, 0.1), v, a, 0.0, GRID, LIMIT_MARGIN)
+    assert kernels.time_piece(np.zeros((2, 6)), np.zeros(0), v, a, 0.008, GRID, LIMIT_MARGIN) is None
 
 
 def test_rounding_corners_is_faster_than_stopping_at_them():

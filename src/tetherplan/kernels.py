@@ -51,8 +51,26 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     (``params`` laid out as ``HeldTool``'s), and whether the cable length is in range.
 ``topp(grid, d1, d2, v, a)``
     TOPP-RA under joint velocity and acceleration limits (``tetherplan.trajectory.topp``).
+``time_piece(corners, deviations, v, a, period, grid, margin)``
+    One rest-to-rest piece of a trajectory: the corners rounded (``tetherplan.trajectory.geometry``),
+    TOPP-RA on the grid that ``grid`` = (step, min, max, per-arc intervals) describes, samples every
+    ``period`` stretched until their finite differences keep the limits
+    (``tetherplan.trajectory.parameterize``): (t, q, qd, qdd), or None.
 """
 
-from ._kernels import HeldTool, PairBounds, Transit, accumulate, bisection_order, cable, fk, max_step, pack, quat_xyzw, topp
+from ._kernels import HeldTool, PairBounds, Transit, accumulate, bisection_order, cable, fk, max_step, pack, quat_xyzw, time_piece, topp
 
-__all__ = ["HeldTool", "PairBounds", "Transit", "accumulate", "bisection_order", "cable", "fk", "max_step", "pack", "quat_xyzw", "topp"]
+__all__ = [
+    "HeldTool",
+    "PairBounds",
+    "Transit",
+    "accumulate",
+    "bisection_order",
+    "cable",
+    "fk",
+    "max_step",
+    "pack",
+    "quat_xyzw",
+    "time_piece",
+    "topp",
+]

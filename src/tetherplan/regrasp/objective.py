@@ -6,8 +6,11 @@ motion between the transfer's end configurations — the motion the planner trie
 at its two key poses, where the arm holds the tool still; plus a surcharge in the same unit when
 that straight motion collides (``BLOCKED_NM``) or breaks θ_t or Γ_t (``INFEASIBLE_NM``): the
 planner must then search around it, which costs planning time and makes the tool detour, but a
-chain that loads the wrists much less is worth it.  The regrasp graph costs the chains with the
-lowest static load at the key poses this way (``tetherplan.regrasp.graph``).
+chain that loads the wrists much less is worth it.  A chain also pays ``REACH_NM`` for each of
+its two arm motions whose ends it fixes while the tool rests — the pick arm's transit from home
+and the place arm's way home — whose straight motion collides (mostly with the tool's own cable,
+which the arm must then go around).  The regrasp graph costs the chains with the lowest static
+load at the key poses this way (``tetherplan.regrasp.graph``).
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ import numpy as np
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
 from ..lru import Lru
-from ..motion.evaluators import HeldToolEvaluator
+from ..motion.evaluators import HeldToolEvaluator, TransitEvaluator
+from ..scene.collision import CollisionQuery
 from ..scene.robot import other_arm
 from ..scene.workcell import WorkCell
 from .grasps import Grasp
@@ -27,6 +31,7 @@ from .keyposes import Node
 
 INFEASIBLE_NM = 2.0  # per transfer whose straight motion breaks a cable limit
 BLOCKED_NM = 1.0  # per transfer whose straight motion collides
+REACH_NM = 0.5  # per blocked reach: the pick arm's straight transit to the tool, the place arm's way home
 # A straight transfer's verdict and load depend on the cell, the grasp, the two configurations and
 # the constraints only, and a process that plans the same task again (a bench worker over seeds,
 # a service) asks for the same ones: they are kept per work cell, most recently used first.
@@ -37,9 +42,20 @@ _STRAIGHT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 class LowTorqueObjective:
     """Node and chain costs in N·m for one leg's regrasp graph."""
 
-    def __init__(self, cell: WorkCell, grasps: list[Grasp], constraints: CableConstraints, static: dict, nodes: dict, goal: int):
+    def __init__(
+        self,
+        cell: WorkCell,
+        grasps: list[Grasp],
+        constraints: CableConstraints,
+        static: dict,
+        nodes: dict,
+        goal: int,
+        start_T_tool: np.ndarray | None = None,
+    ):
+        """``start_T_tool``: where the tool rests when the leg starts (None: the reaches are not costed)."""
         self.cell, self.grasps, self.constraints = cell, grasps, constraints
         self.static, self.nodes, self.goal = static, nodes, goal
+        self.start_T_tool = start_T_tool
         self._transfers: dict = {}
 
     def node(self, key: tuple) -> float:
@@ -56,7 +72,38 @@ class LowTorqueObjective:
         if not costs:
             return 0.0
         loads = [load for _, load in costs]
-        return max(loads) + float(np.mean(loads)) + sum(surcharge for surcharge, _ in costs)
+        return max(loads) + float(np.mean(loads)) + sum(surcharge for surcharge, _ in costs) + self._reaches(keys[0], keys[-1])
+
+    def _reaches(self, first: tuple, last: tuple) -> float:
+        """The surcharge of the chain's two arm motions whose ends the chain fixes, the tool resting:
+        the pick arm's transit from home to the first grasp's pre-pose, and the place arm's way home
+        from the last one's.  Straight, each is what the planner tries first; blocked — by the
+        tool's own cable, mostly, which the arm then has to go around — it needs a search."""
+        if self.start_T_tool is None:
+            return 0.0
+        robot = self.cell.robot
+        pick, place = self._node(first), self._node(last)
+        blocked = self._reach(pick.arm, robot.arm_q(robot.q_home, pick.arm), pick.q_pre, self.start_T_tool)
+        placed_T_tool = robot.tcp_poses_batch(place.arm, place.q[None])[0] @ self.grasps[place.grasp].tcp_T_tool
+        blocked += self._reach(place.arm, place.q_pre, robot.arm_q(robot.q_home, place.arm), placed_T_tool)
+        return REACH_NM * blocked
+
+    def _reach(self, arm: str, q1: np.ndarray, q2: np.ndarray, world_T_tool: np.ndarray) -> int:
+        """1 if the straight transit q1 -> q2 of ``arm`` (the other arm home, both open, the tool
+        resting at ``world_T_tool``) collides, else 0 (memoized per cell)."""
+        key = ("reach", arm, np.asarray(q1).tobytes(), np.asarray(q2).tobytes(), np.asarray(world_T_tool).tobytes(), self.constraints)
+        return _STRAIGHT.setdefault(self.cell, Lru(MAX_MEMO)).get(key, lambda: self._check_reach(arm, q1, q2, world_T_tool))
+
+    def _check_reach(self, arm: str, q1: np.ndarray, q2: np.ndarray, world_T_tool: np.ndarray) -> int:
+        stroke = self.cell.scene.gripper_stroke
+        query = CollisionQuery(
+            world_T_tool=world_T_tool,
+            openings={"left": stroke, "right": stroke},
+            moving=frozenset({arm}),
+            cable=self.constraints.cable_collision,
+        )
+        evaluator = TransitEvaluator(self.cell, arm, self.cell.robot.q_home, query, world_T_tool)
+        return 0 if evaluator.edge(np.asarray(q1, float), np.asarray(q2, float)).valid else 1
 
     def _transfer(self, a: tuple, b: tuple) -> tuple[float, float]:
         if (a, b) not in self._transfers:

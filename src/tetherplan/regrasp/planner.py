@@ -119,7 +119,7 @@ class Planner:
         cost = None
         if self.objective == LOW_TORQUE:
             static = {(arm, g, p): load for p, pose in enumerate(poses) for arm in ARMS for g, load in self.node_loads(pose, arm).items()}
-            cost = LowTorqueObjective(self.cell, self.grasps, self.constraints, static, nodes, len(poses) - 1)
+            cost = LowTorqueObjective(self.cell, self.grasps, self.constraints, static, nodes, len(poses) - 1, start.world_T_tool)
         graph = RegraspGraph(poses, nodes, self.grasps, picks, self.task.place_arm, seed, cost)
         return graph, poses
 

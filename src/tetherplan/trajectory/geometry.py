@@ -32,6 +32,13 @@ def vertices(points: np.ndarray) -> np.ndarray:
     return np.vstack([points[:1], points[1:-1][turn > COLLINEAR_RAD], points[-1:]])
 
 
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis, summed in order (as the compiled path sums it; a BLAS
+    dot product may fuse and reorder, which moves a sample that falls on a switch of the speed
+    profile to the other side of it)."""
+    return np.sqrt(np.sum(x * x, axis=-1))
+
+
 class BlendedPath:
     """Lines and corner arcs through ``corners`` (no stop inside), parameterized by arc length.
 
@@ -39,34 +46,40 @@ class BlendedPath:
     """
 
     def __init__(self, corners: np.ndarray, deviation: float | np.ndarray):
-        corners = np.asarray(corners, dtype=float)
-        deviations = np.broadcast_to(np.asarray(deviation, dtype=float), (max(len(corners) - 2, 0),))
-        self._dof = corners.shape[1]
+        self.corners = np.ascontiguousarray(corners, dtype=float)
+        self.deviations = np.ascontiguousarray(np.broadcast_to(np.asarray(deviation, dtype=float), (max(len(self.corners) - 2, 0),)))
+        self._dof = self.corners.shape[1]
+        self._built = False  # the timing kernel builds its own; the arrays are for evaluating here
+
+    def _build(self) -> None:
+        if self._built:
+            return
+        corners, deviations = self.corners, self.deviations
         edges = np.diff(corners, axis=0)
-        lengths = np.linalg.norm(edges, axis=1)
+        lengths = _norm(edges)
         units = edges / lengths[:, None]
         # Per piece: start arc length, kind (0 line, 1 arc), origin, first and second axis, radius.
         self._s0, kinds, origins, axes_x, axes_y, radii = [], [], [], [], [], []
         s, start = 0.0, corners[0]
         for i in range(1, len(corners) - 1):
             u_in, u_out = units[i - 1], units[i]
-            turn = float(np.arccos(np.clip(u_in @ u_out, -1.0, 1.0)))
+            turn = float(np.arccos(np.clip(np.sum(u_in * u_out), -1.0, 1.0)))
             half = turn / 2
             reach = min(lengths[i - 1] / 2, lengths[i] / 2, deviations[i - 1] * np.sin(half) / (1 - np.cos(half)))
             radius = reach / np.tan(half)
             arc_start = corners[i] - reach * u_in
-            line = float(np.linalg.norm(arc_start - start))
+            line = float(_norm(arc_start - start))
             self._s0.append(s)
             kinds.append(0), origins.append(start), axes_x.append(u_in), axes_y.append(u_in), radii.append(1.0)
             s += line
-            bisector = (u_out - u_in) / np.linalg.norm(u_out - u_in)
+            bisector = (u_out - u_in) / _norm(u_out - u_in)
             centre = corners[i] + bisector * radius / np.cos(half)
             self._s0.append(s)
             kinds.append(1), origins.append(centre), axes_x.append((arc_start - centre) / radius), axes_y.append(u_in)
             radii.append(radius)
             s += radius * turn
             start = corners[i] + reach * u_out
-        last = float(np.linalg.norm(corners[-1] - start))
+        last = float(_norm(corners[-1] - start))
         self._s0.append(s)
         u_last = units[-1] if len(units) else np.zeros(self._dof)
         kinds.append(0), origins.append(start), axes_x.append(u_last), axes_y.append(u_last), radii.append(1.0)
@@ -76,6 +89,7 @@ class BlendedPath:
         self._origin, self._x, self._y = np.asarray(origins), np.asarray(axes_x), np.asarray(axes_y)
         self._radius = np.asarray(radii)
         self._end = corners[-1]
+        self._built = True
 
     @property
     def dof(self) -> int:
@@ -83,28 +97,32 @@ class BlendedPath:
 
     @property
     def path_interval(self) -> np.ndarray:
-        return np.array([0.0, self._length])
+        return np.array([0.0, self.length])
 
     @property
     def length(self) -> float:
+        self._build()
         return self._length
 
     @property
     def breakpoints(self) -> np.ndarray:
         """Arc lengths where a line meets an arc (the path's curvature jumps there)."""
+        self._build()
         return np.append(self._s0, self._length)
 
     @property
     def straight(self) -> bool:
-        """Whether the path is one straight line (no corner inside)."""
-        return not (self._kind == 1).any()
+        """Whether the path is one straight line (no corner inside: every interior corner is an arc)."""
+        return len(self.corners) <= 2
 
     def arc_spans(self) -> list[tuple[float, float]]:
         """(start, end) arc lengths of the corner arcs, where the speed limit changes fastest."""
+        self._build()
         ends = np.append(self._s0[1:], self._length)
         return [(float(a), float(b)) for a, b, k in zip(self._s0, ends, self._kind) if k == 1 and b > a]
 
     def __call__(self, path_positions: float | np.ndarray, order: int = 0) -> np.ndarray:
+        self._build()
         s = np.atleast_1d(np.asarray(path_positions, dtype=float))
         k = np.clip(np.searchsorted(self._s0, s, side="right") - 1, 0, len(self._s0) - 1)
         ds = (s - self._s0[k])[:, None]

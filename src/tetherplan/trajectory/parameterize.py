@@ -3,7 +3,8 @@
 Each moving segment is run from rest to rest (grasps and releases are stops).  Its polyline's
 corners are rounded (``tetherplan.trajectory.geometry``), TOPP-RA (``tetherplan.trajectory.topp``) finds the
 time-optimal speed along the result under the velocity and acceleration limits, and the
-trajectory is sampled every controller period; the segment's duration is stretched to a
+trajectory is sampled every controller period — one compiled call per piece,
+``kernels.time_piece`` (the NumPy reading is ``tests/reference.py``'s); the segment's duration is stretched to a
 whole number of periods and, where the finite-difference velocities or accelerations of the
 samples still exceed a limit (TOPP-RA bounds them at its grid points only), slowed down
 uniformly until none does.  The samples are then re-verified
@@ -21,12 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import kernels
 from ..cable.constraints import CableConstraints
 from ..errors import MotionFailure
 from ..io.plan_file import Segment
 from ..scene.config import MotionLimits
 from ..scene.workcell import WorkCell
-from . import jerk, topp
+from . import jerk
 from .geometry import BlendedPath, on_polyline, pieces, vertices
 from .reverify import cable_along, check_samples
 from .timed import Trajectory, rounded
@@ -40,9 +42,13 @@ CORNER_ATTEMPTS = 8
 # Approach and depart are straight lines of the gripper: their corners are IK steps, kept close.
 CARTESIAN_DEVIATIONS = (0.005, 0.0)
 CARTESIAN_KINDS = ("approach", "depart")
-GRID_STEP = 0.05  # rad of path between TOPP-RA grid points
+# TOPP-RA's grid: even steps of GRID_STEP rad of path (MIN_GRID to MAX_GRID intervals), every
+# line/arc junction, and ARC_GRID intervals inside every arc (a short arc between two grid points
+# would pass unseen, and its curvature with it).
+GRID_STEP = 0.05
 MIN_GRID, MAX_GRID = 20, 200
-ARC_GRID = 3  # grid intervals inside each corner arc
+ARC_GRID = 3
+GRID = np.array([GRID_STEP, MIN_GRID, MAX_GRID, ARC_GRID], dtype=float)
 Timed = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # t, q, qd, qdd of one arm
 LIMIT_MARGIN = 1e-3
 JERK_TOL = 1e-3  # Ruckig's samples are exact; rounding them to 1e-9 rad adds a little finite-difference jerk  # slow-down beyond the exact ratio, so the rounded samples stay inside
@@ -55,15 +61,6 @@ class Clock:
     t: float = 0.0
     grip: tuple | None = None  # (holder, grasp) whose accumulation the next samples continue
     acc: tuple[float, float] = (0.0, 0.0)
-
-
-def _grid(path: BlendedPath) -> np.ndarray:
-    """TOPP-RA's grid: even steps, every line/arc junction, and a few points inside every arc
-    (a short arc between two grid points would pass unseen, and its curvature with it)."""
-    n = int(np.clip(np.ceil(path.length / GRID_STEP), MIN_GRID, MAX_GRID))
-    arcs = [np.linspace(a, b, ARC_GRID + 1) for a, b in path.arc_spans()]
-    grid = np.unique(np.concatenate([np.linspace(0.0, path.length, n + 1), path.breakpoints, *arcs]))
-    return grid[np.concatenate([[True], np.diff(grid) > 1e-9])]
 
 
 def _finite_difference_ratio(q: np.ndarray, period: float, limits: MotionLimits, with_jerk: bool = False) -> float:
@@ -95,55 +92,17 @@ def _jerk_limited(path: BlendedPath, timed: Timed | None, limits: MotionLimits) 
 
 def time_piece(path: BlendedPath, limits: MotionLimits) -> Timed | None:
     """One rest-to-rest piece: times from 0, positions, velocities, accelerations (None: it failed)."""
+    if limits.jerk is None:
+        return _topp_ra(path, limits)
     if path.length <= 1e-12:
         return None
-    if limits.jerk is not None:
-        return _jerk_limited(path, None if path.straight else _topp_ra(path, limits), limits)
-    return _topp_ra(path, limits)
+    return _jerk_limited(path, None if path.straight else _topp_ra(path, limits), limits)
 
 
 def _topp_ra(path: BlendedPath, limits: MotionLimits) -> Timed | None:
-    grid = _grid(path)
-    sd = topp.parameterize(path, grid, limits.velocity, limits.acceleration)
-    if sd is None:
-        return None
-    speed = _SpeedProfile(grid, sd)
-    duration, period = speed.duration, limits.period
-    stretch = 1.0
-    for _ in range(8):
-        n = max(1, int(np.ceil(duration * stretch / period - 1e-9)))
-        stretch = n * period / duration
-        s, sd, sdd = speed(np.minimum(np.arange(n + 1) * period / stretch, duration))
-        q = rounded(path(s))
-        ratio = _finite_difference_ratio(q, period, limits)
-        if ratio <= 1.0:
-            dq = path(s, 1)
-            qd = dq * (sd / stretch)[:, None]
-            qdd = path(s, 2) * (sd / stretch)[:, None] ** 2 + dq * (sdd / stretch**2)[:, None]
-            qd[[0, -1]] = 0.0
-            return np.arange(n + 1) * period, q, rounded(qd), rounded(qdd)
-        stretch *= ratio * (1 + LIMIT_MARGIN)
-    return None
-
-
-class _SpeedProfile:
-    """The TOPP-RA path speed ṡ at its grid points, with constant path acceleration in between."""
-
-    def __init__(self, grid: np.ndarray, sd: np.ndarray):
-        self.s, self.sd = np.asarray(grid, float), sd
-        self.u = (sd[1:] ** 2 - sd[:-1] ** 2) / (2 * np.diff(self.s))  # s̈ on each interval
-        self.t = np.concatenate([[0.0], np.cumsum(2 * np.diff(self.s) / np.maximum(sd[1:] + sd[:-1], 1e-12))])
-
-    @property
-    def duration(self) -> float:
-        return float(self.t[-1])
-
-    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """s, ṡ, s̈ at times ``t``."""
-        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.u) - 1)
-        tau = t - self.t[i]
-        s = np.minimum(self.s[i] + self.sd[i] * tau + 0.5 * self.u[i] * tau**2, self.s[-1])
-        return s, np.maximum(self.sd[i] + self.u[i] * tau, 0.0), self.u[i]
+    """TOPP-RA along the piece, sampled every controller period (compiled: ``kernels.time_piece``)."""
+    v, a = np.asarray(limits.velocity, dtype=float), np.asarray(limits.acceleration, dtype=float)
+    return kernels.time_piece(path.corners, path.deviations, v, a, float(limits.period), GRID, LIMIT_MARGIN)
 
 
 def time_polyline(points: np.ndarray, limits: MotionLimits, deviation: float | np.ndarray) -> Timed | None:
