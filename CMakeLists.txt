@@ -16,6 +16,11 @@ find_package(nanobind CONFIG REQUIRED)
 
 # No -ffast-math: the kernels must give the NumPy oracle's numbers (tests/reference.py).
 nanobind_add_module(_kernels NB_STATIC src/tetherplan/_kernels.cpp)
+# Nor contracted multiply-adds (GCC's default in gnu++ modes where the target has FMA): the
+# trajectory kernel reproduces the NumPy reading bit for bit, which rounds every product.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(_kernels PRIVATE -ffp-contract=off)
+endif()
 install(TARGETS _kernels LIBRARY DESTINATION tetherplan)
 install(DIRECTORY config/ DESTINATION tetherplan/config)
 install(DIRECTORY urdf/ DESTINATION tetherplan/urdf)

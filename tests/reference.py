@@ -231,6 +231,8 @@ def time_piece(path, limits):
     if path.length <= 1e-12:
         return None
     grid = topp_grid(path)
+    if len(grid) < 2:  # shorter than the grid's resolution
+        return None
     sd = topp.parameterize(path, grid, limits.velocity, limits.acceleration)
     if sd is None:
         return None

@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 import yaml
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import reference
@@ -129,6 +129,17 @@ def test_a_timed_polyline_keeps_the_limits_and_rests_at_its_ends(deviation):
 
 @settings(max_examples=40, deadline=None)
 @given(points=polylines, deviation=st.sampled_from([0.0, 0.1, 0.3]))
+# A corner where one joint's q' nearly vanishes (1e-38) on a curve: the forward pass once stopped there.
+@example(
+    points=np.array(
+        [
+            [0.0, 0.3125, 0.0, 0.0, 1.7289004567704707, 0.125],
+            [0.0, 0.0, -1.1754943508222875e-38, 0.0, 1.25, 0.5],
+            [0.0, 0.0, -2.0, 0.0, 1.0, 1.0],
+        ]
+    ),  # fmt: skip
+    deviation=0.1,
+)
 def test_our_topp_ra_gives_the_toppra_packages_speed_profile(points, deviation):
     """The closed-form stages against toppra's seidel solver, same grid, same discretization."""
     import toppra.algorithm
@@ -199,7 +210,16 @@ def test_the_compiled_piece_timing_refuses_malformed_input():
         kernels.time_piece(CORNERS, np.zeros(len(CORNERS)), v, a, 0.008, GRID, LIMIT_MARGIN)
     with pytest.raises(ValueError):
         kernels.time_piece(CORNERS, np.full(len(CORNERS) - 2, 0.1), v, a, 0.0, GRID, LIMIT_MARGIN)
-    assert kernels.time_piece(np.zeros((2, 6)), np.zeros(0), v, a, 0.008, GRID, LIMIT_MARGIN) is None
+    with pytest.raises(ValueError, match="coincide"):
+        kernels.time_piece(np.zeros((2, 6)), np.zeros(0), v, a, 0.008, GRID, LIMIT_MARGIN)
+    with pytest.raises(ValueError, match="finite"):
+        kernels.time_piece(np.array([[0.0] * 6, [np.nan] + [0.0] * 5]), np.zeros(0), v, a, 0.008, GRID, LIMIT_MARGIN)
+    with pytest.raises(ValueError, match="grid"):
+        kernels.time_piece(CORNERS[:2], np.zeros(0), v, a, 0.008, np.array([0.05, 0.0, 200.0, 3.0]), LIMIT_MARGIN)
+    # Shorter than the grid's 1e-9 resolution (it once read past its profile): no profile, as the NumPy reading.
+    tiny = np.array([[0.0] * 6, [1e-8] + [0.0] * 5])
+    assert kernels.time_piece(tiny, np.zeros(0), v, a, 0.008, GRID, LIMIT_MARGIN) is None
+    assert reference.time_piece(pieces(tiny, 0.5)[0], LIMITS) is None
 
 
 def test_rounding_corners_is_faster_than_stopping_at_them():

@@ -671,11 +671,17 @@ bool feasible_x(const std::vector<Line> &lower, const std::vector<Line> &upper, 
     return true;
 }
 
+// The largest s̈ the acceleration limits allow at x = ṡ².  Where x sits on a joint's own bound
+// |q''_j| x = a_j (the backward pass put it there), rounding leaves a residual of either sign in
+// a_j - |q''_j| x; divided by a nearly vanishing q'_j it became ±1e35 and stopped the path there.
+// A residual within TOPP_TOL is no violation.
 double u_max(const double *d1, const double *d2, double x, const double *a, size_t ndof) {
     double hi = INF;
     for (size_t j = 0; j < ndof; ++j) {
-        if (d1[j] > 0.0) hi = std::min(hi, (a[j] - d2[j] * x) / d1[j]);
-        if (d1[j] < 0.0) hi = std::min(hi, (-a[j] - d2[j] * x) / d1[j]);
+        if (d1[j] == 0.0) continue;
+        double room = (d1[j] > 0.0 ? a[j] : -a[j]) - d2[j] * x;  // d1·u must stay within it
+        if (std::fabs(room) <= TOPP_TOL) room = 0.0;
+        hi = std::min(hi, room / d1[j]);
     }
     return hi;
 }
@@ -853,11 +859,21 @@ std::optional<nb::tuple> time_piece(Mat corners, Vec deviations, Vec v, Vec a, d
     const size_t m = corners.shape(0), dof = corners.shape(1);
     if (m < 2 || deviations.shape(0) != m - 2 || v.shape(0) != dof || a.shape(0) != dof || grid_params.shape(0) != 4 || !(period > 0.0))
         throw nb::value_error("time_piece: two corners at least, a deviation per interior corner, limits per joint, four grid parameters");
+    const double *gp = grid_params.data();
+    if (!(gp[0] > 0.0) || gp[1] < 1.0 || gp[2] < gp[1] || gp[3] < 1.0)
+        throw nb::value_error("time_piece: grid = (step > 0, min >= 1, max >= min, per-arc intervals >= 1)");
+    for (size_t i = 0; i < m * dof; ++i)
+        if (!std::isfinite(corners.data()[i])) throw nb::value_error("time_piece: corners must be finite");
+    for (size_t i = 0; i + 1 < m; ++i) {
+        double step = 0.0;
+        for (size_t j = 0; j < dof; ++j) step = std::max(step, std::fabs(corners.data()[(i + 1) * dof + j] - corners.data()[i * dof + j]));
+        if (step == 0.0) throw nb::value_error("time_piece: two consecutive corners coincide");
+    }
     const Blend path(corners.data(), m, dof, deviations.data());
     if (path.length() <= 1e-12) return std::nullopt;
-    const double *gp = grid_params.data();
     const std::vector<double> grid = path.grid(gp[0], static_cast<size_t>(gp[1]), static_cast<size_t>(gp[2]), static_cast<size_t>(gp[3]));
     const size_t G = grid.size();
+    if (G < 2) return std::nullopt;  // shorter than the grid's 1e-9 resolution: no profile to find
     std::vector<double> d1(G * dof), d2(G * dof);
     for (size_t i = 0; i < G; ++i) path.eval(grid[i], 1, d1.data() + i * dof), path.eval(grid[i], 2, d2.data() + i * dof);
     const std::vector<double> sd = topp_core(grid.data(), G - 1, d1.data(), d2.data(), v.data(), a.data(), dof);
