@@ -137,7 +137,7 @@ def test_a_timed_polyline_keeps_the_limits_and_rests_at_its_ends(deviation):
             [0.0, 0.0, -1.1754943508222875e-38, 0.0, 1.25, 0.5],
             [0.0, 0.0, -2.0, 0.0, 1.0, 1.0],
         ]
-    ),  # fmt: skip
+    ),
     deviation=0.1,
 )
 def test_our_topp_ra_gives_the_toppra_packages_speed_profile(points, deviation):
