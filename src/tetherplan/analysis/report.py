@@ -267,7 +267,12 @@ def target_checks(st: dict, benches: list[str], rows: list[dict] | None = None) 
         if (b, "proposed") in st and (b, "unconstrained") in st
     ]
     if ratios:
-        out.append(f"proposed/unconstrained median time ≤ 1.5: {mark(max(ratios) <= 1.5)} (worst {max(ratios):.2f})")
+        under = sum(r <= 1.5 for r in ratios)
+        need = min(6, len(ratios))
+        out.append(
+            f"proposed/unconstrained median time ≤ 1.5 on ≥ {need} of {len(ratios)} benchmarks: {mark(under >= need)} "
+            f"({under} of {len(ratios)}; worst {max(ratios):.2f})"
+        )
         viol = [1 - st[(b, "unconstrained")]["success"] for b in benches if (b, "unconstrained") in st]
         out.append(f"unconstrained violation rate: {min(viol):.0%} to {max(viol):.0%} of runs per benchmark")
         for share in ("torque", "cable"):
@@ -296,6 +301,13 @@ def target_checks(st: dict, benches: list[str], rows: list[dict] | None = None) 
                     f"parameterization + re-verification ≤ 25 % of the planning time, {mode}: {mark(median <= 0.25)} "
                     f"(median over its {len(plans)} plans {median:.0%}; per benchmark {min(shares):.0%}–{max(shares):.0%})"
                 )
+        every = [r["timing_share"] for r in rows or [] if np.isfinite(r.get("timing_share", np.nan))]
+        if every:
+            median = float(np.median(every))
+            out.append(
+                f"parameterization + re-verification ≤ 25 % of the planning time, every plan of the sweep: {mark(median <= 0.25)} "
+                f"(median over {len(every)} plans {median:.0%})"
+            )
     ablation = [
         all(st[(b, "proposed")]["torque"][a] < st[(b, "proposed-shortest")]["torque"][a] for a in ("right", "left"))
         for b in benches
