@@ -84,7 +84,7 @@ class _HandoverIndex:
     cost) their stable order by mean node cost."""
 
     def __init__(self, chains: HandoverChains, static: np.ndarray | None):
-        self.chains, self.static = chains, static
+        self.chains = chains
         self.alive = np.ones(len(chains), dtype=bool)
         self.order = None if static is None else np.argsort(static, kind="stable")
 
@@ -193,7 +193,7 @@ class RegraspGraph:
             return index.chains[self._pick(index.chains, live, None if self.cost is None else index.shortlist(SHORTLIST))]
         return self._general()
 
-    def _pick(self, chains: "HandoverChains | list[list[tuple]]", live: np.ndarray, shortlist: np.ndarray | None) -> int:
+    def _pick(self, chains: HandoverChains | list[list[tuple]], live: np.ndarray, shortlist: np.ndarray | None) -> int:
         """The index of one of the chains: without a cost, uniformly random among ``live``; with
         one, the cheapest in full of ``shortlist`` (the live chains of lowest node cost), ties at random."""
         if self.cost is None:

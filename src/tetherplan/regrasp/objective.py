@@ -32,9 +32,10 @@ from .keyposes import Node
 INFEASIBLE_NM = 2.0  # per transfer whose straight motion breaks a cable limit
 BLOCKED_NM = 1.0  # per transfer whose straight motion collides
 REACH_NM = 0.5  # per blocked reach: the pick arm's straight transit to the tool, the place arm's way home
-# A straight transfer's verdict and load depend on the cell, the grasp, the two configurations and
-# the constraints only, and a process that plans the same task again (a bench worker over seeds,
-# a service) asks for the same ones: they are kept per work cell, most recently used first.
+# A straight transfer's verdict and load, and a reach's verdict, depend on the cell, the grasp or
+# tool pose, the two configurations and the constraints only, and a process that plans the same
+# task again (a bench worker over seeds, a service) asks for the same ones: they are kept per work
+# cell, most recently used first.
 MAX_MEMO = 20000
 _STRAIGHT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
