@@ -178,15 +178,33 @@ def test_our_topp_ra_gives_the_toppra_packages_speed_profile(points, deviation):
 @given(points=polylines, deviation=st.sampled_from([0.0, 0.01, 0.1, 0.3, 1.0]))
 def test_the_compiled_piece_timing_gives_the_numpy_readings_samples(points, deviation):
     """kernels.time_piece (rounded corners, grid, TOPP-RA, speed profile, samples, stretch) against
-    the NumPy reading in tests/reference.py: the same number of samples, the same positions to
-    the 1e-9 rad the samples are rounded to, velocities and accelerations to rounding."""
+    the NumPy reading in tests/reference.py: the same samples, bit for bit (both sum in order and
+    use the C library's trigonometry)."""
     for path in pieces(points, deviation):
         ours, theirs = time_piece(path, LIMITS), reference.time_piece(path, LIMITS)
         assert (ours is None) == (theirs is None)
         if ours is not None:
-            assert len(ours[0]) == len(theirs[0]) and np.array_equal(ours[0], theirs[0])
-            for x, y in zip(ours[1:], theirs[1:]):
-                assert np.abs(x - y).max() <= 2e-9  # positions are rounded to 1e-9 rad: one rounding apart at most
+            assert all(np.array_equal(x, y) for x, y in zip(ours, theirs))
+
+
+def test_the_compiled_piece_timing_agrees_on_fuzzed_pieces_of_every_scale():
+    """Random polylines from 1e-9 to 10 rad, near-duplicate corners, frozen joints, deviations from
+    1e-6 to 5 rad: the compiled timing and the NumPy reading give the same samples or both none."""
+    rng = np.random.default_rng(0)
+    timed = 0
+    for _ in range(300):
+        points = rng.normal(size=(rng.integers(2, 9), 6)) * 10.0 ** rng.uniform(-9, 1)
+        if rng.random() < 0.3:
+            points[:, rng.integers(6)] = 0.0
+        if rng.random() < 0.2:
+            points[1] = points[0] + 1e-10 * rng.normal(size=6)
+        for path in pieces(points, rng.choice([0.0, 1e-6, 0.01, 0.3, 1.0, 5.0])):
+            ours, theirs = time_piece(path, LIMITS), reference.time_piece(path, LIMITS)
+            assert (ours is None) == (theirs is None)
+            if ours is not None:
+                timed += 1
+                assert all(np.array_equal(x, y) for x, y in zip(ours, theirs))
+    assert timed > 300
 
 
 def test_the_compiled_piece_timing_agrees_where_a_sample_falls_on_the_switch_of_the_speed_profile():

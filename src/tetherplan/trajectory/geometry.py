@@ -11,6 +11,8 @@ of toppra's geometric paths, which ``tetherplan.trajectory.topp`` uses).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 COLLINEAR_RAD = 1e-6  # a turn below this is no corner (it moves the path < 1e-6 of an edge)
@@ -30,6 +32,12 @@ def vertices(points: np.ndarray) -> np.ndarray:
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     turn = np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0))
     return np.vstack([points[:1], points[1:-1][turn > COLLINEAR_RAD], points[-1:]])
+
+
+# The C library's trigonometry, as the compiled timing kernel uses it: NumPy's vectorized sin and
+# cos (SVML on AVX-512 machines) differ by ulps, which a tight corner arc amplifies to ~1e-7 rad.
+_cos = np.vectorize(math.cos, otypes=[float])
+_sin = np.vectorize(math.sin, otypes=[float])
 
 
 def _norm(x: np.ndarray) -> np.ndarray:
@@ -63,17 +71,17 @@ class BlendedPath:
         s, start = 0.0, corners[0]
         for i in range(1, len(corners) - 1):
             u_in, u_out = units[i - 1], units[i]
-            turn = float(np.arccos(np.clip(np.sum(u_in * u_out), -1.0, 1.0)))
+            turn = math.acos(min(max(float(np.sum(u_in * u_out)), -1.0), 1.0))
             half = turn / 2
-            reach = min(lengths[i - 1] / 2, lengths[i] / 2, deviations[i - 1] * np.sin(half) / (1 - np.cos(half)))
-            radius = reach / np.tan(half)
+            reach = min(lengths[i - 1] / 2, lengths[i] / 2, deviations[i - 1] * math.sin(half) / (1 - math.cos(half)))
+            radius = reach / math.tan(half)
             arc_start = corners[i] - reach * u_in
             line = float(_norm(arc_start - start))
             self._s0.append(s)
             kinds.append(0), origins.append(start), axes_x.append(u_in), axes_y.append(u_in), radii.append(1.0)
             s += line
             bisector = (u_out - u_in) / _norm(u_out - u_in)
-            centre = corners[i] + bisector * radius / np.cos(half)
+            centre = corners[i] + bisector * radius / math.cos(half)
             self._s0.append(s)
             kinds.append(1), origins.append(centre), axes_x.append((arc_start - centre) / radius), axes_y.append(u_in)
             radii.append(radius)
@@ -130,7 +138,7 @@ class BlendedPath:
         arc = (self._kind[k] == 1)[:, None]
         angle = ds / r
         x, y, o = self._x[k], self._y[k], self._origin[k]
-        cos, sin = np.cos(angle), np.sin(angle)
+        cos, sin = _cos(angle), _sin(angle)
         if order == 0:
             out = np.where(arc, o + r * (x * cos + y * sin), o + x * ds)
             out[s >= self._length] = self._end
