@@ -90,12 +90,12 @@ def test_straight_transfer_costs_are_memoized_per_cell_and_change_nothing(cell):
     from tetherplan.regrasp import objective
 
     task = tp.task_for_goals([4])
-    objective._STRAIGHT.pop(cell, None)
+    objective._STRAIGHT.forget(cell)
     cold = tp.plan_task(task, "proposed", seed=2, cell=cell)
-    asked = len(objective._STRAIGHT[cell])
+    asked = objective._STRAIGHT.entries(cell)
     assert asked > 0
     warm = tp.plan_task(task, "proposed", seed=2, cell=cell)
-    assert len(objective._STRAIGHT[cell]) == asked  # the second plan asked for nothing new
+    assert objective._STRAIGHT.entries(cell) == asked  # the second plan asked for nothing new
     assert [s.q.tolist() for s in warm.segments] == [s.q.tolist() for s in cold.segments]
 
 

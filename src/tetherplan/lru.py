@@ -3,6 +3,7 @@ asks for again (geometry pools, finger placements, straight-transfer costs)."""
 
 from __future__ import annotations
 
+import weakref
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Any
@@ -27,3 +28,23 @@ class Lru:
 
     def __len__(self) -> int:
         return len(self._entries)
+
+
+class PerOwner:
+    """One :class:`Lru` of ``size`` per owner (a work cell: what it holds is a pure function of the
+    cell and the key), dropped with the owner."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self._caches: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+    def get(self, owner: object, key: Hashable, make: Callable[[], Any]) -> Any:
+        return self._caches.setdefault(owner, Lru(self.size)).get(key, make)
+
+    def entries(self, owner: object) -> int:
+        """How many values ``owner`` has."""
+        return len(self._caches.get(owner, ()))
+
+    def forget(self, owner: object) -> None:
+        """Drop what ``owner`` has."""
+        self._caches.pop(owner, None)

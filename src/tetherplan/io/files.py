@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..lru import Lru
 
 
 def write_atomic(path: Path | str, data: str | bytes) -> Path:
@@ -78,6 +79,17 @@ def digest(*parts: bytes | str) -> str:
     return h.hexdigest()[:24]
 
 
+_READ = Lru(512)  # (path, mtime, size) -> the arrays of a cache entry this process has read
+
+
+def _read(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {name: data[name] for name in data.files}
+    for a in arrays.values():
+        a.flags.writeable = False
+    return arrays
+
+
 def cached_arrays(
     kind: str, key: str, compute: Callable[[], dict[str, np.ndarray]], valid: Callable[[dict[str, np.ndarray]], bool] | None = None
 ) -> dict[str, np.ndarray]:
@@ -90,8 +102,10 @@ def cached_arrays(
     path = cache_dir() / kind / f"{key}.npz"
     if path.is_file():
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {name: data[name] for name in data.files}
+            stat = path.stat()
+            # Every plan reads the same entries again (~15 ms a plan from disk): an entry read
+            # before is reused while the file is unchanged.  Its arrays are read-only, as shared.
+            arrays = dict(_READ.get((str(path), stat.st_mtime_ns, stat.st_size), lambda: _read(path)))
             if valid is None or valid(arrays):
                 return arrays
         except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):

@@ -15,13 +15,11 @@ load at the key poses this way (``tetherplan.regrasp.graph``).
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
-from ..lru import Lru
+from ..lru import PerOwner
 from ..motion.evaluators import HeldToolEvaluator, TransitEvaluator
 from ..scene.collision import CollisionQuery
 from ..scene.robot import other_arm
@@ -37,7 +35,7 @@ REACH_NM = 0.5  # per blocked reach: the pick arm's straight transit to the tool
 # task again (a bench worker over seeds, a service) asks for the same ones: they are kept per work
 # cell, most recently used first.
 MAX_MEMO = 20000
-_STRAIGHT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_STRAIGHT = PerOwner(MAX_MEMO)
 
 
 class LowTorqueObjective:
@@ -93,7 +91,7 @@ class LowTorqueObjective:
         """1 if the straight transit q1 -> q2 of ``arm`` (the other arm home, both open, the tool
         resting at ``world_T_tool``) collides, else 0 (memoized per cell)."""
         key = ("reach", arm, np.asarray(q1).tobytes(), np.asarray(q2).tobytes(), np.asarray(world_T_tool).tobytes(), self.constraints)
-        return _STRAIGHT.setdefault(self.cell, Lru(MAX_MEMO)).get(key, lambda: self._check_reach(arm, q1, q2, world_T_tool))
+        return _STRAIGHT.get(self.cell, key, lambda: self._check_reach(arm, q1, q2, world_T_tool))
 
     def _check_reach(self, arm: str, q1: np.ndarray, q2: np.ndarray, world_T_tool: np.ndarray) -> int:
         stroke = self.cell.scene.gripper_stroke
@@ -125,7 +123,7 @@ class LowTorqueObjective:
     def _straight_motion(self, arm: str, grasp: Grasp, q1: np.ndarray, q2: np.ndarray) -> tuple[float, float]:
         """(surcharge, mean wrist load) of the straight held-tool motion q1 -> q2 (memoized per cell)."""
         key = (arm, grasp.tcp_T_tool.tobytes(), grasp.width, np.asarray(q1).tobytes(), np.asarray(q2).tobytes(), self.constraints)
-        return _STRAIGHT.setdefault(self.cell, Lru(MAX_MEMO)).get(key, lambda: self._check_straight(arm, grasp, q1, q2))
+        return _STRAIGHT.get(self.cell, key, lambda: self._check_straight(arm, grasp, q1, q2))
 
     def _check_straight(self, arm: str, grasp: Grasp, q1: np.ndarray, q2: np.ndarray) -> tuple[float, float]:
         q_other = self.cell.robot.arm_q(self.cell.robot.q_home, other_arm(arm))

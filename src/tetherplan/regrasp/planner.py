@@ -21,6 +21,7 @@ from ..defaults import LOW_TORQUE, MAX_SEED, MODES, OBJECTIVES, SHORTEST
 from ..errors import ConfigError, MotionFailure, NoSequence, PlanningTimeout, UnreachableError
 from ..io.plan_file import Plan, label
 from ..io.task_file import Task
+from ..lru import PerOwner
 from ..motion.planners import planner_spec
 from ..scene.collision import CollisionQuery
 from ..scene.robot import ARMS
@@ -31,6 +32,10 @@ from .grasps import load_grasps
 from .keyposes import KeyPose, cached_arm_nodes, pose_bending_deg
 from .objective import LowTorqueObjective
 from .sequence import MotionSettings, SequenceBuilder
+
+# The static wrist load of a pose's nodes depends on the cell, the arm, the pose and the grasps only;
+# every plan of a process asks for the same ones again.
+_LOADS = PerOwner(256)
 
 
 class Planner:
@@ -129,10 +134,13 @@ class Planner:
         if key not in self._loads:
             gids = sorted(self.nodes_at(pose, arm))
             grasps = np.array([self.grasps[g].tcp_T_tool for g in gids]).reshape(-1, 4, 4)
-            load = wrist_load(self.cell, arm, pose.world_T_tool, grasps)
-            loads = load.total_nm + load.cable_nm
-            self._loads[key] = {g: float(x) for g, x in zip(gids, loads)}
+            memo_key = (arm, np.asarray(pose.world_T_tool, dtype=float).tobytes(), grasps.tobytes())
+            self._loads[key] = dict(_LOADS.get(self.cell, memo_key, lambda: self._loads_of(arm, pose, gids, grasps)))
         return self._loads[key]
+
+    def _loads_of(self, arm: str, pose: KeyPose, gids: list[int], grasps: np.ndarray) -> dict[int, float]:
+        load = wrist_load(self.cell, arm, pose.world_T_tool, grasps)
+        return {g: float(x) for g, x in zip(gids, load.total_nm + load.cable_nm)}
 
     def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> list[str]:
         """The key poses of the leg's chain, its motions appended to ``builder``."""
