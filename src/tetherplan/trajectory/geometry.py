@@ -151,11 +151,11 @@ class BlendedPath:
         return out[0] if np.ndim(path_positions) == 0 else out
 
 
-def pieces(points: np.ndarray, deviation: float | np.ndarray) -> list[BlendedPath]:
+def pieces(points: np.ndarray, deviation: float | np.ndarray, corners: np.ndarray | None = None) -> list[BlendedPath]:
     """The polyline as paths to run from rest to rest: split at the corners that must be stops
     (a reversal, or a corner whose deviation is 0).  ``deviation``: one for all corners, or one
-    per interior corner of :func:`vertices`."""
-    corners = vertices(points)
+    per interior corner of :func:`vertices`; ``corners``: ``vertices(points)``, if the caller has it."""
+    corners = vertices(points) if corners is None else corners
     if len(corners) < 2:
         return []
     d = np.diff(corners, axis=0)

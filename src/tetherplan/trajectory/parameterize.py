@@ -105,10 +105,13 @@ def _topp_ra(path: BlendedPath, limits: MotionLimits) -> Timed | None:
     return kernels.time_piece(path.corners, path.deviations, v, a, float(limits.period), GRID, LIMIT_MARGIN)
 
 
-def time_polyline(points: np.ndarray, limits: MotionLimits, deviation: float | np.ndarray) -> Timed | None:
+def time_polyline(
+    points: np.ndarray, limits: MotionLimits, deviation: float | np.ndarray, corners: np.ndarray | None = None
+) -> Timed | None:
     """The polyline ``points`` (M, 6) with corners rounded by ``deviation`` (one for all, or one per
-    interior corner of its :func:`~tetherplan.trajectory.geometry.vertices`), timed from rest to rest."""
-    parts = [time_piece(p, limits) for p in pieces(points, deviation)]
+    interior corner of its :func:`~tetherplan.trajectory.geometry.vertices`, ``corners`` if given),
+    timed from rest to rest."""
+    parts = [time_piece(p, limits) for p in pieces(points, deviation, corners)]
     if any(p is None for p in parts):
         return None
     if not parts:  # nothing moves
@@ -202,7 +205,7 @@ class SegmentTimer:
             deviation = ladder[levels]
             widest = float(ladder[levels.min()]) if len(levels) else float(ladder[0])
             t0 = time.perf_counter()
-            timed = time_polyline(points, limits, deviation)
+            timed = time_polyline(points, limits, deviation, corners)
             t1 = time.perf_counter()
             self.stats["parameterize_s"] += t1 - t0
             if timed is not None:

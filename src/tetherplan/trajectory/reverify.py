@@ -62,7 +62,11 @@ def cable_along(
     else:
         robot = cell.robot
         world_T_tool = robot.tcp_poses_batch(seg.holding, robot.arm_q(Q, seg.holding)) @ seg.tcp_T_tool
-    b, theta = cable_directions(world_T_tool, cell.anchor)
+    if seg.holding is None:  # the tool rests: one cable state for every sample
+        b, theta = cable_directions(world_T_tool[:1], cell.anchor)
+        b = np.broadcast_to(b, (len(Q), 3))
+    else:
+        b, theta = cable_directions(world_T_tool, cell.anchor)
     if seg.holding is None or seg.region is None:
         n = len(Q)
         return world_T_tool, b, np.broadcast_to(theta, n).copy(), np.full(n, start[0]), np.full(n, start[1])
