@@ -11,7 +11,8 @@ Gripper actions take the scene's durations in all three.
     python scripts/bench_trajectory.py --benchmark 3 --seeds 20 --report docs/results.md
 
 prints one row per seed, the medians, and whether the trajectory is at least 30 % shorter;
-``--report`` rewrites the file's ``duration`` section with the same table.
+``--report`` rewrites the file's ``duration`` section with the same table; ``--speed-scale 1``
+runs both at the UR3's full datasheet limits instead of the scene's.
 """
 
 from __future__ import annotations
@@ -62,8 +63,16 @@ def main() -> None:
     parser.add_argument("--benchmark", default="3", help="goal numbers, e.g. 3 or 5,2")
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--report", default=None, help="markdown file whose duration section is rewritten")
+    parser.add_argument("--speed-scale", type=float, default=None, help="the scene's speed scale replaced (0, 1]: both plans and baselines")
     args = parser.parse_args()
     cell = WorkCell.from_file()
+    if args.speed_scale is not None:
+        if not 0.0 < args.speed_scale <= 1.0:
+            sys.exit(f"bench_trajectory: error: --speed-scale {args.speed_scale:g} is outside (0, 1]")
+        m = cell.scene.motion
+        k = args.speed_scale / m.speed_scale
+        motion = dataclasses.replace(m, velocity=m.velocity * k, acceleration=m.acceleration * k, speed_scale=args.speed_scale)
+        cell.scene = dataclasses.replace(cell.scene, motion=motion)
     task = task_for_goals([int(g) for g in args.benchmark.split(",")])
     print(f"benchmark {args.benchmark}: executed duration [s] (proposed mode, speed scale {cell.scene.motion.speed_scale:g})")
     table = [
