@@ -1,8 +1,10 @@
 """A bounded least-recently-used cache, for what a long-lived process computes once per key and
-asks for again (geometry pools, finger placements, straight-transfer costs)."""
+asks for again (geometry pools, finger placements, straight-transfer and reach verdicts, node
+loads, the cache entries read from disk)."""
 
 from __future__ import annotations
 
+import threading
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
@@ -15,15 +17,19 @@ class Lru:
     def __init__(self, size: int):
         self.size = size
         self._entries: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()  # a process-wide cache is shared by a worker's threads
 
     def get(self, key: Hashable, make: Callable[[], Any]) -> Any:
-        """The value under ``key``, made (and kept) when absent."""
-        if key in self._entries:
-            self._entries.move_to_end(key)
-            return self._entries[key]
-        value = self._entries[key] = make()
-        if len(self._entries) > self.size:
-            self._entries.popitem(last=False)
+        """The value under ``key``, made (and kept) when absent; ``make`` runs outside the lock."""
+        with self._lock:
+            if key in self._entries:
+                self._entries.move_to_end(key)
+                return self._entries[key]
+        value = make()
+        with self._lock:
+            self._entries[key] = value
+            while len(self._entries) > self.size:
+                self._entries.popitem(last=False)
         return value
 
     def __len__(self) -> int:

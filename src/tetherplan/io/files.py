@@ -112,6 +112,8 @@ def cached_arrays(
             pass
         warnings.warn(f"{path}: corrupt cache entry, rebuilding it", stacklevel=2)
     arrays = compute()
+    for a in arrays.values():
+        a.flags.writeable = False  # as a read entry's, whether or not it came from the disk
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     try:

@@ -134,7 +134,7 @@ class Planner:
         if key not in self._loads:
             gids = sorted(self.nodes_at(pose, arm))
             grasps = np.array([self.grasps[g].tcp_T_tool for g in gids]).reshape(-1, 4, 4)
-            memo_key = (arm, np.asarray(pose.world_T_tool, dtype=float).tobytes(), grasps.tobytes())
+            memo_key = (arm, np.asarray(pose.world_T_tool, dtype=float).tobytes(), tuple(gids), grasps.tobytes())
             self._loads[key] = dict(_LOADS.get(self.cell, memo_key, lambda: self._loads_of(arm, pose, gids, grasps)))
         return self._loads[key]
 
