@@ -45,13 +45,15 @@ def down_pose(xyz) -> np.ndarray:
     return T
 
 
-# A held-tool transfer from a benchmark-3 plan: the right arm carries the tool from the handover
-# towards goal 3. The straight joint move sweeps the cable 150 deg through the accumulation
-# region at the wrist; the constrained planners find a way round it, the unconstrained do not.
+# A held-tool transfer after a benchmark-3 plan: the right arm carries the tool from near the
+# handover towards goal 3 (the start moved 0.2 rad off the plan's in release 0.7, where the
+# widened cable obstacle touches the palm). The straight joint move sweeps the cable 125 deg
+# through the accumulation region at the wrist, and no one-corner move is valid; the constrained
+# planners find a way round it, the unconstrained do not.
 TRANSFER_ARM = "right"
 TRANSFER_TCP_T_TOOL = np.array(
     [[0.056641, 0.864171, 0.5, 0.001105], [0.997859, -0.065404, 0.0, 0.0], [0.032702, 0.498929, -0.866025, -0.00062], [0.0, 0.0, 0.0, 1.0]]
 )
 TRANSFER_OPENING = 0.0559
-TRANSFER_START = np.array([1.8197, -0.0592, 1.6175, -2.2998, 1.2256, -0.1176])
+TRANSFER_START = np.array([2.013, 0.0882, 1.8073, -2.1045, 1.0514, -0.0787])
 TRANSFER_GOAL = np.array([2.1038, -1.6072, 1.4013, -1.6087, 4.6085, 2.1435])

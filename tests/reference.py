@@ -72,17 +72,21 @@ def accumulate(b: np.ndarray, region: AccumulationRegion, start=(0.0, 0.0)) -> t
     return start[0] + np.concatenate([[0.0], np.cumsum(d_theta)]), start[1] + np.concatenate([[0.0], np.cumsum(d_phi)])
 
 
-def cable_q(p_c: np.ndarray, anchor, exempt: float, piece: float, pieces: int) -> tuple[np.ndarray, np.ndarray]:
-    beta = anchor - p_c
-    length = np.linalg.norm(beta, axis=1)
-    b = beta / np.maximum(length, 1e-12)[:, None]
-    quat = np.stack([-b[:, 1], b[:, 0], np.zeros_like(length), 1.0 + b[:, 2]], axis=1)
+def cable_q(world_T_tool: np.ndarray, anchor, exempt: float, piece: float, pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cable pieces' free-flyer coordinates: from the strain relief's end to the anchor."""
+    p_c, z_t = world_T_tool[:, :3, 3], world_T_tool[:, :3, 2]
+    length = np.linalg.norm(anchor - p_c, axis=1)
+    end = p_c + exempt * z_t
+    beta = anchor - end
+    span = np.linalg.norm(beta, axis=1)
+    b = beta / np.maximum(span, 1e-12)[:, None]
+    quat = np.stack([-b[:, 1], b[:, 0], np.zeros_like(span), 1.0 + b[:, 2]], axis=1)
     quat[quat[:, 3] < 1e-9] = (1.0, 0.0, 0.0, 0.0)
     quat /= np.linalg.norm(quat, axis=1, keepdims=True)
-    usable = np.maximum(length - exempt, piece)
-    along = exempt + np.outer(usable - piece, np.arange(pieces) / max(pieces - 1, 1)) + piece / 2
+    usable = np.maximum(span, piece)
+    along = np.outer(usable - piece, np.arange(pieces) / max(pieces - 1, 1)) + piece / 2
     out = np.empty((len(p_c), pieces, 7))
-    out[:, :, :3] = p_c[:, None, :] + b[:, None, :] * along[:, :, None]
+    out[:, :, :3] = end[:, None, :] + b[:, None, :] * along[:, :, None]
     out[:, :, 3:] = quat[:, None, :]
     return out.reshape(len(p_c), 7 * pieces), length
 
@@ -105,7 +109,7 @@ def pack(checker, Q: np.ndarray, world_T_tool: np.ndarray) -> tuple[np.ndarray, 
     """The collision model's joint vectors (columns, states in order) and cable-length verdicts."""
     scene = checker.robot.scene
     p = checker.parent
-    cq, length = cable_q(world_T_tool[:, :3, 3], scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces)
+    cq, length = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces)
     tool = np.hstack([world_T_tool[:, :3, 3], quat_xyzw(world_T_tool[:, :3, :3])])
     ok = (length >= scene.min_extension) & (length <= scene.max_extension) if checker.query.has_tool else np.ones(len(Q), bool)
     return np.ascontiguousarray(np.hstack([Q, tool, cq]).T), ok

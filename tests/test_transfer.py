@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL, down_pose
-from tetherplan import CableConstraints, DensePath, HeldToolEvaluator, MotionFailure, accumulation, plan_transfer
+from tetherplan import CableConstraints, DensePath, HeldToolEvaluator, MotionFailure, accumulation, plan_motion, plan_transfer
 from tetherplan.cable.angles import MAX_STEP_DEG, max_step_deg
 from tetherplan.motion.planners import PLANNERS
-from tetherplan.motion.search import setup_problem
+from tetherplan.motion.search import _corner_masks, corner_path, setup_problem
 
 ARM, OTHER = TRANSFER_ARM, "left"
 TCP_T_TOOL, OPENING = TRANSFER_TCP_T_TOOL, TRANSFER_OPENING
@@ -107,3 +107,55 @@ def test_typed_failures(cell, q_other):
         assert exc.reason == "no_path"
     else:
         assert path.gamma_deg.max() <= 1.0
+
+
+def _blocked_queries(evaluator, n=600):
+    """Pairs of valid states around the transfer's goal whose straight move is invalid (seeded: the same pairs every run)."""
+    rng = np.random.default_rng(0)
+    for _ in range(n):
+        a, b = Q_GOAL + rng.uniform(-1.0, 1.0, 6), Q_GOAL + rng.uniform(-1.0, 1.0, 6)
+        if evaluator.states_valid(np.array([a, b])).all() and not evaluator.edge(a, b).valid:
+            yield a, b
+
+
+def _shortest_valid_corner(evaluator, a, b):
+    """Every corner path evaluated in full; the shortest valid one (first in the masks' order on a tie)."""
+    best = None
+    for m in _corner_masks(6):
+        via = a + m * (b - a)
+        first = evaluator.edge(a, via)
+        second = evaluator.edge(via, b, first.path.end_accumulators)
+        length = np.linalg.norm(via - a) + np.linalg.norm(b - via)
+        if first.valid and second.valid and (best is None or length < best[0]):
+            best = (length, via)
+    return None if best is None else best[1]
+
+
+@pytest.mark.parametrize("constraints", [PROPOSED, UNCONSTRAINED], ids=["proposed", "unconstrained"])
+def test_a_blocked_straight_move_takes_the_shortest_valid_corner(cell, q_other, constraints):
+    evaluator = HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_other, constraints, OPENING)
+    outcomes = set()
+    for a, b in _blocked_queries(evaluator):
+        via = _shortest_valid_corner(evaluator, a, b)
+        path, tried = corner_path(evaluator, a, b)
+        outcomes.add(via is not None)
+        if via is None:
+            assert path is None and tried >= len(_corner_masks(6))
+            continue
+        # The path is the two densely evaluated edges through that corner, Γ carried across it.
+        expected, valid = evaluator.path(np.array([a, via, b]), check_collision=True)
+        assert valid and tried < 2 * len(_corner_masks(6))
+        np.testing.assert_array_equal(path.q, expected.q)
+        np.testing.assert_array_equal(path.gamma_deg, expected.gamma_deg)
+        assert np.all(evaluator.states_valid(path.q)) and evaluator.within_limits(path)
+        planned = plan_motion(evaluator, a, b)
+        assert planned.stats["search"] == "corner" and planned.stats["edges"] == 1 + tried
+        np.testing.assert_array_equal(planned.q, path.q)
+    assert outcomes == {True, False}  # both kinds of query were met
+
+
+def test_a_search_counts_the_corner_checks_it_made_first(cell, q_other, evaluator):
+    assert corner_path(evaluator, Q_START, Q_GOAL)[0] is None
+    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING)
+    assert path.stats["search"] in ("carried", "relaxed+revalidated")
+    assert path.stats["edges"] > 1 + corner_path(evaluator, Q_START, Q_GOAL)[1]

@@ -182,8 +182,9 @@ struct CableLayout {
 };
 
 // Column ``c`` (of ``n``) of the collision model's joint vectors: both arms' joints, the tool's free
-// flyer, and the cable pieces spread evenly over the slack past the strain relief.  Returns the
-// cable length from the connection point to the anchor.
+// flyer, and the cable pieces spread evenly over the straight cable from the strain relief's end
+// (``exempt`` along z_t from the connection point, where the real cable leaves it) to the anchor.
+// Returns the cable length from the connection point to the anchor (Eq. 1's segment).
 double pack_column(double *out, size_t n, size_t c, const double *q12, const double *T, const double *anchor, const CableLayout &cl) {
     auto at = [&](size_t row) -> double & { return out[row * n + c]; };
     for (int i = 0; i < 12; ++i) at(i) = q12[i];
@@ -191,20 +192,23 @@ double pack_column(double *out, size_t n, size_t c, const double *q12, const dou
     double quat[4];
     quat_one(T, 4, quat);
     for (int i = 0; i < 4; ++i) at(15 + i) = quat[i];
-    double b0 = anchor[0] - T[3], b1 = anchor[1] - T[7], b2 = anchor[2] - T[11];
-    const double length = std::sqrt(b0 * b0 + b1 * b1 + b2 * b2);
-    const double norm = std::max(length, 1e-12);
+    const double a0 = anchor[0] - T[3], a1 = anchor[1] - T[7], a2 = anchor[2] - T[11];
+    const double length = std::sqrt(a0 * a0 + a1 * a1 + a2 * a2);
+    const double e0 = T[3] + cl.exempt * T[2], e1 = T[7] + cl.exempt * T[6], e2 = T[11] + cl.exempt * T[10];
+    double b0 = anchor[0] - e0, b1 = anchor[1] - e1, b2 = anchor[2] - e2;
+    const double span = std::sqrt(b0 * b0 + b1 * b1 + b2 * b2);
+    const double norm = std::max(span, 1e-12);
     b0 /= norm, b1 /= norm, b2 /= norm;
     // Quaternion turning z onto b; a cable hanging straight down is turned about x.
     double x = -b1, y = b0, z = 0.0, w = 1.0 + b2;
     if (w < 1e-9) x = 1.0, y = 0.0, z = 0.0, w = 0.0;
     const double qn = std::sqrt(x * x + y * y + z * z + w * w);
-    const double usable = std::max(length - cl.exempt, cl.piece);
+    const double usable = std::max(span, cl.piece);
     const double denom = static_cast<double>(std::max<size_t>(cl.pieces - 1, 1));
     for (size_t p = 0; p < cl.pieces; ++p) {
-        const double along = cl.exempt + (usable - cl.piece) * (static_cast<double>(p) / denom) + cl.piece / 2;
+        const double along = (usable - cl.piece) * (static_cast<double>(p) / denom) + cl.piece / 2;
         const size_t r = 19 + 7 * p;
-        at(r) = T[3] + b0 * along, at(r + 1) = T[7] + b1 * along, at(r + 2) = T[11] + b2 * along;
+        at(r) = e0 + b0 * along, at(r + 1) = e1 + b1 * along, at(r + 2) = e2 + b2 * along;
         at(r + 3) = x / qn, at(r + 4) = y / qn, at(r + 5) = z / qn, at(r + 6) = w / qn;
     }
     return length;

@@ -44,3 +44,7 @@ GRIPPER_OPEN_S = 0.5
 # cables of that size (1e-3 to 1e-2 N·m²).
 CABLE_MASS_PER_M_KG = 0.09
 CABLE_BENDING_STIFFNESS_NM2 = 0.005
+# The straight cable model's obstacle is the cable widened by this much: the real cable, stiff and
+# heavy, curves off the straight line by ~1 cm within its first 20 cm (MuJoCo replays).
+CABLE_CLEARANCE_M = 0.01
+MAX_CABLE_CLEARANCE_M = 0.1

@@ -28,8 +28,9 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, has_tool)``
     The collision model's joint vectors (12 + 7 + 7·pieces, n) of states ``order`` of Q (·,12)
     with tool poses (one per state, or one for all): the tool as a free flyer, the cable from the
-    connection point to the anchor past the ``exempt`` strain relief covered by ``pieces``
-    overlapping capsules of length ``piece``; and whether each cable length is in range.
+    end of the strain relief (``exempt`` along z_t from the connection point) to the anchor
+    covered by ``pieces`` overlapping capsules of length ``piece``; and whether each cable length
+    (connection point to anchor) is in range.
 ``PairBounds(joints, placements, axes, object_joint, object_placements, boxes, pairs)``
     A collision model's kinematic tree (per joint: revolute 0 or free flyer 1, parent, row of q;
     parent_T_joint; revolute axis), its objects (joint, placement, local AABB) and the pairs to

@@ -11,6 +11,7 @@ import numpy as np
 from ..io.files import write_atomic
 from ..io.plan_file import STATUSES, SYMBOLS
 from .paper import PAPER_TABLE1, PAPER_TABLE2
+from .runner import HELD_KINDS
 
 
 def planners_of(rows: list[dict]) -> list[str]:
@@ -88,7 +89,7 @@ def _stats(rows: list[dict]) -> dict:
             "rates": {s: counts[s] / len(rs) for s in STATUSES},
             "torque": _mean_of(solved, "mean_torque_{}_nm"),
             "cable": _mean_of(solved, "mean_cable_torque_{}_nm"),
-            "held": {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in ("straight", "carried", "revalidated", "searched")},
+            "held": {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in HELD_KINDS},
             "duration": _median(solved, "duration_s"),
             "timing_s": float(np.median([r["parameterize_s"] + r["reverify_s"] for r in solved])) if solved else float("nan"),
             "timing_share": _median(solved, "timing_share"),
@@ -207,19 +208,19 @@ def search_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]
         "",
         "### How the held-tool transfers were found, and where the cable touches",
         "",
-        "Share of the transfers (tool in hand, between key poses): the straight joint move; a forward RRT carrying Γ on "
-        "its edges; the bidirectional search with Γ relaxed, re-validated from the start; a search with nothing to carry "
+        "Share of the transfers (tool in hand, between key poses): the straight joint move; two straight moves through "
+        "one corner of the joint box (some joints first, then the rest); a forward RRT carrying Γ on its edges; the bidirectional search with Γ relaxed, re-validated from the start; a search with nothing to carry "
         "(the unconstrained planner). *Cable contact*: the share of plans, and of all states (waypoints and trajectory samples), where the straight cable "
         "passes through the robot, the tool or the table (`tetherplan check` counts them; a real cable would drape there).",
         "",
-        "| benchmark | mode | transfers | straight | carried | relaxed+revalidated | searched | cable contact: plans | states |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| benchmark | mode | transfers | straight | corner | carried | relaxed+revalidated | searched | cable contact: plans | states |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
 
     def row(s: dict) -> str:
         held = s["held"]
         n = max(sum(held.values()), 1)
-        shares = " | ".join(f"{held[k] / n:.0%}" for k in ("straight", "carried", "revalidated", "searched"))
+        shares = " | ".join(f"{held[k] / n:.0%}" for k in HELD_KINDS)
         return f"{sum(held.values())} | {shares} | {s['contact_plans']:.0%} | {s['contact_waypoints']:.0%}"
 
     return lines + mode_rows(st, benches, modes, row)
@@ -320,12 +321,12 @@ def target_checks(st: dict, benches: list[str], rows: list[dict] | None = None) 
 
 def planner_table(rows: list[dict]) -> str:
     """Per benchmark and planner (proposed mode): success, median time, how held motions were found."""
-    head = f"{'benchmark':<10}{'planner':<17}{'success':>9}{'median s':>10}{'straight':>10}{'carried':>9}{'relaxed+reval':>15}"
+    head = f"{'benchmark':<10}{'planner':<17}{'success':>9}{'median s':>10}{'straight':>10}{'corner':>8}{'carried':>9}{'relaxed+reval':>15}"
     lines = [head, "-" * len(head)]
     for row in _planner_rows(rows):
         lines.append(
             f"{row['bench']:<10}{row['planner']:<17}{row['success']:>9.0%}{row['median']:>10.2f}"
-            f"{row['straight']:>10.0%}{row['carried']:>9.0%}{row['revalidated']:>15.0%}"
+            f"{row['straight']:>10.0%}{row['corner']:>8.0%}{row['carried']:>9.0%}{row['revalidated']:>15.0%}"
         )
     return "\n".join(lines)
 
@@ -339,7 +340,7 @@ def _planner_rows(rows: list[dict]) -> list[dict]:
             if not rs:
                 continue
             solved = [r["planning_time_s"] for r in rs if r["status"] != "no_solution"]
-            held = {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in ("straight", "carried", "revalidated")}
+            held = {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in ("straight", "corner", "carried", "revalidated")}
             total = max(sum(held.values()), 1)
             out.append(
                 {
@@ -370,14 +371,15 @@ def planner_section(rows: list[dict]) -> list[str]:
         "### Planner comparison (proposed mode)",
         "",
         "Every motion search of the task with the planner named; held-tool transfers found by the straight move, "
-        "by a forward tree carrying Γ, or by a relaxed search whose path was re-validated from the start (share of transfers).",
+        "through one corner of the joint box, by a forward tree carrying Γ, or by a relaxed search whose path was "
+        "re-validated from the start (share of transfers).",
         "",
-        "| benchmark | planner | success | median s | straight | carried | relaxed+revalidated |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
+        "| benchmark | planner | success | median s | straight | corner | carried | relaxed+revalidated |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in _planner_rows(rows):
         lines.append(
-            f"| {r['bench']} | {r['planner']} | {r['success']:.0%} | {r['median']:.2f} | {r['straight']:.0%} | {r['carried']:.0%} | {r['revalidated']:.0%} |"
+            f"| {r['bench']} | {r['planner']} | {r['success']:.0%} | {r['median']:.2f} | {r['straight']:.0%} | {r['corner']:.0%} | {r['carried']:.0%} | {r['revalidated']:.0%} |"
         )
     return lines
 

@@ -44,7 +44,7 @@ FIELDS = (
     "mean_torque_left_nm", "mean_torque_right_nm", "max_torque_left_nm", "max_torque_right_nm",
     "mean_cable_torque_left_nm", "mean_cable_torque_right_nm", "objective",
     "key_poses", "segments", "waypoints", "check_agrees", "collisions", "cable_collisions",
-    "held_straight", "held_carried", "held_revalidated", "held_searched", "check_findings", "peak_rss_mb",
+    "held_straight", "held_corner", "held_carried", "held_revalidated", "held_searched", "check_findings", "peak_rss_mb",
     "duration_s", "parameterize_s", "reverify_s", "timing_share", "samples", "repaired_segments", "stopping_segments",
     "replanned_segments", "phys_torque_left_nm", "phys_torque_right_nm", "phys_static_torque_left_nm",
     "phys_static_torque_right_nm", "phys_contact_s", "phys_contact_events", "phys_wound", "phys_winding_left",
@@ -181,14 +181,18 @@ def trajectory_stats(plan: Plan) -> dict:
     }
 
 
+# How a held-tool transfer was found, as a run row names it (``held_<kind>``).
+HELD_KINDS = ("straight", "corner", "carried", "revalidated", "searched")
+
+
 def held_searches(plan: Plan) -> dict[str, int]:
-    """How the plan's held-tool transfers were found: straight, carrying Γ, relaxed + re-validated,
-    or searched with nothing to carry (the unconstrained planner)."""
-    from ..motion.search import CARRIED, REVALIDATED, SEARCH, STRAIGHT
+    """How the plan's held-tool transfers were found: straight, through one corner, carrying Γ,
+    relaxed + re-validated, or searched with nothing to carry (the unconstrained planner)."""
+    from ..motion.search import CARRIED, CORNER, REVALIDATED, SEARCH, STRAIGHT
 
     searches = [s.path.stats.get("search") for s in plan.segments if s.kind == "transfer"]
-    kinds = (("straight", STRAIGHT), ("carried", CARRIED), ("revalidated", REVALIDATED), ("searched", SEARCH))
-    return {f"held_{name}": searches.count(kind) for name, kind in kinds}
+    kinds = dict(zip(HELD_KINDS, (STRAIGHT, CORNER, CARRIED, REVALIDATED, SEARCH), strict=True))
+    return {f"held_{name}": searches.count(kind) for name, kind in kinds.items()}
 
 
 def parse_planners(text: str | None) -> list[str]:

@@ -1,4 +1,5 @@
-"""One arm's motion: the straight joint move if it is valid, else an OMPL search.
+"""One arm's motion: the straight joint move if it is valid, else the shortest valid move
+through one corner of the joint box between start and goal, else an OMPL search.
 
 Every path this module returns has been evaluated densely from the start's accumulators and
 is within every enforced limit, whatever the planner: a forward tree carries Γ on its edges,
@@ -8,6 +9,8 @@ RRT that carries Γ (``tetherplan.motion.planners`` says which planner is which)
 
 from __future__ import annotations
 
+import functools
+import itertools
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -33,6 +36,7 @@ RELAXED_SHARE = 0.7  # at most this share of a held-tool motion's edge budget go
 
 # How a motion was found (``DensePath.stats["search"]``).
 STRAIGHT = "straight"  # the direct joint move was valid
+CORNER = "corner"  # two straight joint moves: some joints first, then the others
 SEARCH = "search"  # a search with nothing to carry (no tool in hand, or Γ off)
 CARRIED = "carried"  # a forward tree carrying Γ along its edges
 REVALIDATED = "relaxed+revalidated"  # a search with Γ relaxed, its path re-validated from the start
@@ -85,6 +89,9 @@ def plan_motion(
     direct = evaluator.edge(q_start, q_goal, start_accumulators)
     if direct.valid:
         return _done(direct.path, t0, planner=STRAIGHT, search=STRAIGHT, edges=1, states=len(direct.path) - 1, tree_vertices=0)
+    corner, tried = corner_path(evaluator, q_start, q_goal, start_accumulators)
+    if corner is not None:
+        return _done(corner, t0, planner=CORNER, search=CORNER, edges=1 + tried, states=len(corner) - 1, tree_vertices=0)
     budget = float("inf") if edge_budget is None else float(edge_budget)
     query = _Query(evaluator, q_start, q_goal, start_accumulators, seed, t0 + time_limit)
     if not evaluator.carries_accumulation or spec.carries_metadata:
@@ -98,7 +105,42 @@ def plan_motion(
             path, _ = query.run(FALLBACK, evaluator, budget - used, CARRIED)
     if path is None:
         raise MotionFailure("no_path", f"no valid path within {budget:g} motion checks or {time_limit:.1f} s", time.perf_counter() - t0)
-    return _done(path, t0, **path.stats)
+    return _done(path, t0, **{**path.stats, "edges": path.stats["edges"] + 1 + tried})
+
+
+@functools.cache
+def _corner_masks(dof: int) -> np.ndarray:
+    """Every proper, non-empty subset of the joints as a 0/1 row (lexicographic, so ties break the same way)."""
+    return np.array([m for m in itertools.product((0.0, 1.0), repeat=dof) if 0 < sum(m) < dof])
+
+
+def corner_path(
+    evaluator: MotionEvaluator, q_start: np.ndarray, q_goal: np.ndarray, start: Accumulators = (0.0, 0.0)
+) -> tuple[DensePath | None, int]:
+    """The shortest valid path that moves some joints to their goal values first, then the rest.
+
+    Its via point is a corner of the box spanned by start and goal; the corners are tried in
+    order of path length (each edge densely evaluated from the accumulators it inherits, first
+    failure ends a candidate), so the first valid one is the shortest.  A cable or a link that
+    blocks the straight move often lies across one diagonal of that box only: the way home
+    past the resting tool's cable took RRTConnect ~800 motion checks and takes at most ~70 here.
+    Returns the path (None if no corner is valid) and the motion checks spent.
+    """
+    delta = q_goal - q_start
+    masks = _corner_masks(len(delta))
+    lengths = np.linalg.norm(masks * delta, axis=1) + np.linalg.norm((1.0 - masks) * delta, axis=1)
+    tried = 0
+    for k in np.argsort(lengths, kind="stable"):
+        via = q_start + masks[k] * delta
+        first = evaluator.edge(q_start, via, start)
+        tried += 1
+        if not first.valid:
+            continue
+        second = evaluator.edge(via, q_goal, first.path.end_accumulators)
+        tried += 1
+        if second.valid:
+            return DensePath.join([first.path, second.path]), tried
+    return None, tried
 
 
 def _done(path: DensePath, t0: float, **stats: object) -> DensePath:

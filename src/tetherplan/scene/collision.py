@@ -169,9 +169,10 @@ class CollisionChecker:
         self.robot = robot
         scene = robot.scene
         self.model = pin.Model(robot.model)
-        # Overlapping pieces of one length cover any cable from the shortest to the longest.
+        # Overlapping pieces of one length cover any cable from the shortest to the longest; the
+        # covered span starts at the strain relief's end, within ``exempt`` of the connection point.
         self.piece_length = scene.min_extension - scene.cable_exempt
-        self.n_pieces = int(np.ceil((scene.max_extension - scene.cable_exempt) / self.piece_length))
+        self.n_pieces = int(np.ceil((scene.max_extension + scene.cable_exempt) / self.piece_length))
         self.tool_joint = self.model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "tool")
         self.cable_joints = [
             self.model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), f"{CABLE_PREFIX}{k}") for k in range(self.n_pieces)
@@ -224,7 +225,7 @@ class CollisionChecker:
     def _add_cable(self, scene: SceneConfig) -> None:
         self.cable_geoms = []
         for k, joint in enumerate(self.cable_joints):
-            capsule = coal.Capsule(scene.cable_radius, self.piece_length)
+            capsule = coal.Capsule(scene.cable_radius + scene.cable_clearance, self.piece_length)
             self.cable_geoms.append(self._add(f"{CABLE_PREFIX}{k}", "cable", joint, 0, capsule, pin.SE3.Identity()))
 
     # -- specialising to a query -------------------------------------------------------

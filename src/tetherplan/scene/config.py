@@ -60,6 +60,7 @@ SCENE_SCHEMA = strict_object(
         "cable": strict_object(
             {
                 "radius_m": POSITIVE,
+                "clearance_m": {"type": "number", "minimum": 0, "maximum": defaults.MAX_CABLE_CLEARANCE_M},
                 "exempt_m": POSITIVE,
                 "mass_per_m_kg": {"type": "number", "exclusiveMinimum": 0, "maximum": 10},
                 "bending_stiffness_nm2": {"type": "number", "minimum": 0, "maximum": 10},
@@ -161,6 +162,7 @@ class SceneConfig:
     tension: float
     cable_radius: float
     cable_exempt: float
+    cable_clearance: float = defaults.CABLE_CLEARANCE_M  # widens the cable obstacle (planning and check), not the physics cable
     cable_mass_per_m: float = defaults.CABLE_MASS_PER_M_KG
     cable_bending_stiffness: float = defaults.CABLE_BENDING_STIFFNESS_NM2  # N·m² (EI)
 
@@ -183,7 +185,7 @@ def _check_ranges(data: dict, path: Path) -> None:
     if exempt >= bal["min_extension_m"]:
         raise ConfigError(f"{path}: cable.exempt_m: must be below balancer.min_extension_m")
     # The cable is covered by capsules of length min_extension - exempt (scene.collision).
-    pieces = math.ceil((bal["max_extension_m"] - exempt) / (bal["min_extension_m"] - exempt))
+    pieces = math.ceil((bal["max_extension_m"] + exempt) / (bal["min_extension_m"] - exempt))
     if pieces > MAX_CABLE_PIECES:
         raise ConfigError(
             f"{path}: balancer.min_extension_m: {bal['min_extension_m']} m is too close to cable.exempt_m ({exempt} m): "
@@ -225,6 +227,7 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         tension=float(bal["tension_n"]),
         cable_radius=float(data["cable"]["radius_m"]),
         cable_exempt=float(data["cable"]["exempt_m"]),
+        cable_clearance=float(data["cable"].get("clearance_m", defaults.CABLE_CLEARANCE_M)),
         cable_mass_per_m=float(data["cable"].get("mass_per_m_kg", defaults.CABLE_MASS_PER_M_KG)),
         cable_bending_stiffness=float(data["cable"].get("bending_stiffness_nm2", defaults.CABLE_BENDING_STIFFNESS_NM2)),
     )
