@@ -91,15 +91,15 @@ def main() -> None:
             capped_duration(cell, plan, BASELINE_SPEED),
         )
         rows.append((ours, old, capped))
-        table.append(f"| {seed} | {ours:.2f} | {old:.2f} | {capped:.2f} | {1 - ours / old:.0%} | {1 - ours / capped:.0%} |")
+        table.append(f"| {seed} | {ours:.2f} | {old:.2f} | {capped:.2f} | {1 - ours / old:.1%} | {1 - ours / capped:.1%} |")
         print(table[-1])
     ours, old, capped = np.median(np.array(rows), axis=0)
-    table.append(f"| median | {ours:.2f} | {old:.2f} | {capped:.2f} | {1 - ours / old:.0%} | {1 - ours / capped:.0%} |")
+    table.append(f"| median | {ours:.2f} | {old:.2f} | {capped:.2f} | {1 - ours / old:.1%} | {1 - ours / capped:.1%} |")
     print(table[-1])
     shorter = 1 - ours / capped
     verdict = "met" if shorter >= 0.30 else "**missed**"
     target = (
-        f"Target: the trajectory ≥ 30 % shorter than the same paths capped at 0.5 rad/s with the same limits: {verdict} ({shorter:.0%})."
+        f"Target: the trajectory ≥ 30 % shorter than the same paths capped at 0.5 rad/s with the same limits: {verdict} ({shorter:.1%})."
     )
     print(target)
     if args.report:

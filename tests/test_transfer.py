@@ -140,7 +140,9 @@ def test_a_blocked_straight_move_takes_the_shortest_valid_corner(cell, q_other, 
         path, tried = corner_path(evaluator, a, b)
         outcomes.add(via is not None)
         if via is None:
-            assert path is None and tried >= len(_corner_masks(6))
+            # Every corner was tried: one edge from each collision-free corner, two where it passed.
+            free = int(evaluator.states_valid(a + _corner_masks(6) * (b - a)).sum())
+            assert path is None and free <= tried <= 2 * free
             continue
         # The path is the two densely evaluated edges through that corner, Γ carried across it.
         expected, valid = evaluator.path(np.array([a, via, b]), check_collision=True)

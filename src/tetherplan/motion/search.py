@@ -121,17 +121,20 @@ def corner_path(
 
     Its via point is a corner of the box spanned by start and goal; the corners are tried in
     order of path length (each edge densely evaluated from the accumulators it inherits, first
-    failure ends a candidate), so the first valid one is the shortest.  A cable or a link that
-    blocks the straight move often lies across one diagonal of that box only: the way home
-    past the resting tool's cable took RRTConnect ~800 motion checks and takes at most ~70 here.
-    Returns the path (None if no corner is valid) and the motion checks spent.
+    failure ends a candidate; corners in collision are skipped after one batched check), so the
+    first valid one is the shortest.  A cable or a link that blocks the straight move often
+    lies across one diagonal of that box only: benchmark 4's way home past the resting tool's
+    cable took RRTConnect ~800 motion checks and takes 5 edge checks here.
+    Returns the path (None if no corner is valid) and the edge checks spent.
     """
     delta = q_goal - q_start
     masks = _corner_masks(len(delta))
     lengths = np.linalg.norm(masks * delta, axis=1) + np.linalg.norm((1.0 - masks) * delta, axis=1)
+    vias = q_start + masks[np.argsort(lengths, kind="stable")] * delta
+    # One batched check of the corners themselves: most are in collision, and an edge check
+    # densifies and packs its whole edge before its first collision query.
     tried = 0
-    for k in np.argsort(lengths, kind="stable"):
-        via = q_start + masks[k] * delta
+    for via in vias[evaluator.states_valid(vias)]:
         first = evaluator.edge(q_start, via, start)
         tried += 1
         if not first.valid:
