@@ -42,7 +42,30 @@ CASES = {
     "missing file": (lambda d: d["tool"].update(mesh="nowhere.stl"), "tool.mesh: file not found"),
     "bad range": (lambda d: d["balancer"].update(min_extension_m=2.0), "balancer.min_extension_m: must be below"),
     "home outside limits": (lambda d: d["robot"]["home_deg"].update(left=[400, 0, 0, 0, 0, 0]), "robot.home_deg.left: outside"),
+    "clearance too wide": (lambda d: d["cable"].update(clearance_m=0.5), "cable.clearance_m: 0.5 is greater than the maximum of 0.1"),
 }
+
+
+def test_the_cable_obstacle_starts_at_the_strain_relief_and_is_widened_by_the_clearance(tmp_path, cell):
+    import numpy as np
+
+    from tetherplan.scene.collision import CABLE_PREFIX, CollisionQuery
+
+    scene = cell.scene
+    assert scene.cable_clearance == pytest.approx(0.01)
+    bare = scene_with(tmp_path, lambda d: d["cable"].pop("clearance_m"))
+    assert load_scene(bare).cable_clearance == scene.cable_clearance  # the default when left out
+    capsules = [o.geometry for o in cell.collision.geom.geometryObjects if o.name.startswith(CABLE_PREFIX)]
+    assert [c.radius for c in capsules] == pytest.approx([scene.cable_radius + scene.cable_clearance] * len(capsules))
+    # A tool lying with its connection normal along +x: the first piece leaves from p_c + exempt x.
+    world_T_tool = np.eye(4)
+    world_T_tool[:3, :3] = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]
+    world_T_tool[:3, 3] = [0.30, -0.15, 1.25]
+    checker = cell.prepare(CollisionQuery(world_T_tool=world_T_tool))
+    columns, _ = checker._batch(cell.robot.q_home[None], world_T_tool[None])
+    end = world_T_tool[:3, 3] + scene.cable_exempt * world_T_tool[:3, 2]
+    b = (scene.anchor - end) / np.linalg.norm(scene.anchor - end)
+    np.testing.assert_allclose(columns[19:22, 0], end + b * capsules[0].halfLength, atol=1e-12)
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
