@@ -156,8 +156,31 @@ def test_a_blocked_straight_move_takes_the_shortest_valid_corner(cell, q_other, 
     assert outcomes == {True, False}  # both kinds of query were met
 
 
-def test_a_search_counts_the_corner_checks_it_made_first(cell, q_other, evaluator):
-    assert corner_path(evaluator, Q_START, Q_GOAL)[0] is None
+def test_a_search_counts_the_corner_checks_it_made_first(cell, q_other, evaluator, monkeypatch):
+    from tetherplan.motion import search
+
+    none_valid, tried = corner_path(evaluator, Q_START, Q_GOAL)
+    assert none_valid is None and tried > 0
     path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING)
     assert path.stats["search"] in ("carried", "relaxed+revalidated")
-    assert path.stats["edges"] > 1 + corner_path(evaluator, Q_START, Q_GOAL)[1]
+    # The same search (same seed), with the corner step reporting 1000 checks instead.
+    monkeypatch.setattr(search, "corner_path", lambda *args: (None, 1000))
+    again = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING)
+    np.testing.assert_array_equal(again.q, path.q)
+    assert again.stats["edges"] - path.stats["edges"] == 1000 - tried
+
+
+def test_corners_that_coincide_are_tried_once(cell, q_other):
+    evaluator = HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_other, UNCONSTRAINED, OPENING)
+    for a, b in _blocked_queries(evaluator):
+        b = b.copy()
+        b[1:4] = a[1:4]  # three joints still: 6 distinct corners of 62, none the start or the goal
+        if evaluator.states_valid(b[None])[0] and not evaluator.edge(a, b).valid:
+            break
+    firsts = []
+    edge = evaluator.edge
+    evaluator.edge = lambda q1, q2, *rest: (firsts.append(q2) if np.array_equal(q1, a) else None) or edge(q1, q2, *rest)
+    corner_path(evaluator, a, b)
+    vias = np.array(firsts)
+    assert 0 < len(vias) <= 6 and len(np.unique(vias, axis=0)) == len(vias)
+    assert not any(np.array_equal(v, a) or np.array_equal(v, b) for v in vias)

@@ -340,7 +340,7 @@ def _planner_rows(rows: list[dict]) -> list[dict]:
             if not rs:
                 continue
             solved = [r["planning_time_s"] for r in rs if r["status"] != "no_solution"]
-            held = {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in ("straight", "corner", "carried", "revalidated")}
+            held = {k: sum(r.get(f"held_{k}", 0) for r in rs) for k in HELD_KINDS if k != "searched"}  # proposed mode: Γ is on
             total = max(sum(held.values()), 1)
             out.append(
                 {

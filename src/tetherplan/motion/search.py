@@ -61,7 +61,8 @@ def plan_transfer(
 
     ``start_accumulators`` carries (A_Θ, A_φ) in from an earlier motion with the same grasp.
     The search ends after ``edge_budget`` motion checks (deterministic) or ``time_limit``
-    seconds, whichever comes first.  Raises :class:`~tetherplan.errors.MotionFailure`.
+    seconds, whichever comes first; the straight move and the corner moves (at most 1 + 124
+    edge checks) are tried before it and counted in ``stats["edges"]``, not in the budget.  Raises :class:`~tetherplan.errors.MotionFailure`.
     """
     t0 = time.perf_counter()
     evaluator = HeldToolEvaluator(cell, arm, tcp_T_tool, q_other, constraints, opening)
@@ -111,7 +112,9 @@ def plan_motion(
 @functools.cache
 def _corner_masks(dof: int) -> np.ndarray:
     """Every proper, non-empty subset of the joints as a 0/1 row (lexicographic, so ties break the same way)."""
-    return np.array([m for m in itertools.product((0.0, 1.0), repeat=dof) if 0 < sum(m) < dof])
+    masks = np.array([m for m in itertools.product((0.0, 1.0), repeat=dof) if 0 < sum(m) < dof])
+    masks.flags.writeable = False  # cached: shared by every call
+    return masks
 
 
 def corner_path(
@@ -131,8 +134,13 @@ def corner_path(
     masks = _corner_masks(len(delta))
     lengths = np.linalg.norm(masks * delta, axis=1) + np.linalg.norm((1.0 - masks) * delta, axis=1)
     vias = q_start + masks[np.argsort(lengths, kind="stable")] * delta
-    # One batched check of the corners themselves: most are in collision, and an edge check
-    # densifies and packs its whole edge before its first collision query.
+    # A joint that does not move makes pairs of corners coincide, and some with the start or
+    # the goal (the straight move again): each distinct corner once, in order.
+    _, first = np.unique(vias, axis=0, return_index=True)
+    vias = vias[np.sort(first)]
+    vias = vias[(vias != q_start).any(axis=1) & (vias != q_goal).any(axis=1)]
+    # One batched check of the corners themselves: most are invalid (collision, cable length,
+    # bending), and an edge check densifies and packs its whole edge before its first query.
     tried = 0
     for via in vias[evaluator.states_valid(vias)]:
         first = evaluator.edge(q_start, via, start)
