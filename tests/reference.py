@@ -173,12 +173,28 @@ def solve_ik(robot, arm: str, world_T_tcp: np.ndarray, seed: np.ndarray) -> np.n
     return solutions[np.argsort(np.linalg.norm(solutions - seed, axis=1), kind="stable")]
 
 
+def ik_select(raw: np.ndarray, seeds: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[np.ndarray]:
+    """Batch branch selection as NumPy read it (the planner's code before ``kernels.ik_select``)."""
+    candidates = raw[:, :, None, :] + 2.0 * np.pi * np.arange(-2, 3)[:, None]  # (N,8,5,6)
+    inside = (candidates >= lower) & (candidates <= upper)
+    cost = np.where(inside, np.abs(candidates - seeds[:, None, None, :]), np.inf)
+    best = np.take_along_axis(candidates, np.argmin(cost, axis=2)[:, :, None, :], axis=2)[:, :, 0, :]
+    valid = np.isfinite(raw).all(axis=2) & inside.any(axis=2).all(axis=2)
+    same = np.abs(best[:, :, None, :] - best[:, None, :, :]).max(axis=3) < 1e-9
+    same &= valid[:, :, None] & valid[:, None, :]
+    keep = valid & ~np.triu(same, 1).any(axis=1)
+    distance = np.where(keep, np.linalg.norm(best - seeds[:, None, :], axis=2), np.inf)
+    order = np.argsort(distance, axis=1, kind="stable")
+    return [best[n, order[n, : keep[n].sum()]] for n in range(len(raw))]
+
+
 __all__ = [
     "accumulate",
     "cable",
     "cable_q",
     "edge",
     "held_edge",
+    "ik_select",
     "max_step_deg",
     "pack",
     "quat_xyzw",

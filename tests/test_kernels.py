@@ -131,3 +131,22 @@ def test_transit_edges_match_the_former_numpy_edge(cell):
             assert edge.collision_free == free
             verdicts.append(free)
     assert 0 < sum(verdicts) < len(verdicts)  # free and colliding edges both
+
+
+def test_ik_branch_selection_matches_numpy(cell):
+    """On IK branches of random poses, with missing branches, coinciding branches and joints that
+    no 2*pi shift brings inside tightened limits: the same branches in the same order."""
+    from tetherplan.scene.ik import raw_ik, select
+
+    rng = np.random.default_rng(11)
+    lower, upper = cell.robot.limits("left")
+    raw = raw_ik(cell.robot, "left", cell.robot.tcp_poses_batch("left", rng.uniform(lower, upper, (300, 6))))
+    raw[::7, 5:] = np.nan  # missing branches
+    raw[1::5, 1] = raw[1::5, 0] + 1e-10  # a branch that coincides with the one before it
+    raw[2::9, 3, 2] += 4 * np.pi  # the same branch a turn or two away
+    seeds = rng.uniform(lower, upper, (300, 6))
+    for lo, hi in ((lower, upper), (np.maximum(lower, -2.0), np.minimum(upper, 2.0))):
+        ours, theirs = select(raw, seeds, lo, hi), ref.ik_select(raw, seeds, lo, hi)
+        assert sum(map(len, ours)) > 50 and any(len(s) < 8 for s in ours)
+        for a, b in zip(ours, theirs):
+            np.testing.assert_array_equal(a, b)

@@ -194,3 +194,33 @@ def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
     for g in fresh:
         np.testing.assert_array_equal(fresh[g].q, loaded[g].q)
         np.testing.assert_array_equal(fresh[g].q_pre, rebuilt[g].q_pre)
+
+
+def test_key_pose_nodes_take_each_grasps_first_free_branch(cell):
+    """The node database checks branches in rounds (the next branch only of grasps still without a
+    node); its nodes are those of checking every branch and taking each grasp's first free one."""
+    from tetherplan.regrasp.grasps import load_grasps
+    from tetherplan.regrasp.keyposes import KeyPose, _ik_candidates, arm_nodes
+    from tetherplan.scene.collision import CollisionQuery
+
+    grasps = load_grasps(cell)
+    pose = KeyPose("goal3", "goal", task_for_goals([3]).goals[0])
+    candidates = _ik_candidates(cell.robot, "right", grasps, pose)
+    expected = {}
+    for gid, q, q_pre in candidates:
+        if gid in expected:
+            continue
+        query = CollisionQuery(
+            openings={"right": round(grasps[gid].opening, 4)}, touching=frozenset({"right"}), moving=frozenset({"right"}), tool_moves=True
+        )
+        full = np.tile(cell.robot.q_home, (2, 1))
+        full[:, cell.robot.arms["right"].q_slice] = [q, q_pre]
+        pre_tool = cell.robot.tcp_poses_batch("right", q_pre[None])[0] @ grasps[gid].tcp_T_tool
+        if cell.prepare(query).check(full, np.array([pose.world_T_tool, pre_tool])).all():
+            expected[gid] = (q, q_pre)
+    nodes = arm_nodes(cell, grasps, 0, pose, "right")
+    assert len({gid for gid, _, _ in candidates}) > len(nodes) > 20
+    assert list(nodes) == sorted(expected)
+    for gid, (q, q_pre) in expected.items():
+        np.testing.assert_array_equal(nodes[gid].q, q)
+        np.testing.assert_array_equal(nodes[gid].q_pre, q_pre)

@@ -74,5 +74,5 @@ def test_plan_task_with_a_forward_planner_records_it(cell):
     plan = tp.plan_task(tp.task_for_goals([3]), "proposed", seed=0, cell=cell, planner="KPIECE1")
     assert plan.planner == "KPIECE1" and plan.status == "success"
     held = [s.path.stats for s in plan.segments if s.kind == "transfer"]
-    assert held and all(st["search"] in ("straight", "carried") for st in held)
+    assert held and all(st["search"] in ("straight", "corner", "carried") for st in held)  # no bidirectional fallback
     assert tp.verify(cell, plan).status == "success"

@@ -9,7 +9,7 @@ from tetherplan.errors import ConfigError
 from tetherplan.scene.collision import CollisionQuery, read_disabled_pairs
 from tetherplan.scene.geometry import make_transform
 from tetherplan.scene.ik import solve_ik, solve_ik_batch
-from tetherplan.scene.meshes import centre_of_mass, is_closed, load_mesh
+from tetherplan.scene.meshes import centre_of_mass, face_normals, is_closed, load_mesh, ray_hits, sample_surface_even
 from tetherplan.scene.robot import ur3_fk_batch
 
 # Tool hanging 5 cm below the TCP, z_t (the cable side) pointing up the approach axis.
@@ -197,3 +197,38 @@ def test_an_open_surface_takes_its_area_centroid():
     faces = np.array([[0, 1, 2], [1, 3, 2]])
     assert not is_closed(faces)
     np.testing.assert_allclose(centre_of_mass(vertices, faces), [0.5, 0.5, 0.0])
+
+
+def test_surface_sampling_is_trimeshs_without_trimesh(cell):
+    """The grasp database samples the tool without importing trimesh (half a second), by trimesh's
+    own algorithm: the same points and faces for the same seed."""
+    import trimesh
+
+    mesh = trimesh.load(cell.scene.tool_mesh, force="mesh")
+    vertices, faces = load_mesh(cell.scene.tool_mesh)
+    for count, seed in ((400, 0), (150, 7)):
+        points, face = sample_surface_even(vertices, faces, count, seed)
+        expected_points, expected_face = trimesh.sample.sample_surface_even(mesh, count, seed=seed)
+        np.testing.assert_allclose(points, expected_points, atol=1e-12)
+        np.testing.assert_array_equal(face, expected_face)
+    normals, area = face_normals(vertices, faces)
+    np.testing.assert_allclose(normals, mesh.face_normals, atol=1e-12)
+    assert area.sum() == pytest.approx(mesh.area, rel=1e-12)
+
+
+def test_ray_hits_are_trimeshs_crossings(cell, rng):
+    """Every crossing of rays through the tool, against trimesh's ray caster."""
+    import trimesh
+
+    mesh = trimesh.load(cell.scene.tool_mesh, force="mesh")
+    vertices, faces = load_mesh(cell.scene.tool_mesh)
+    # From around the tool towards points inside its bounds: most rays cross it two or more times.
+    low, high = mesh.bounds
+    origins = low - 0.05 + rng.uniform(0, 1, (100, 3)) * (high - low + 0.1)
+    directions = low + rng.uniform(0.3, 0.7, (100, 3)) * (high - low) - origins
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    t, points = ray_hits(vertices, faces, origins, directions)
+    ours = {(r, *np.round(points[r, f], 9)) for r, f in zip(*np.nonzero(np.isfinite(t)))}
+    locations, rays, _ = mesh.ray.intersects_location(origins, directions, multiple_hits=True)
+    theirs = {(r, *np.round(p, 9)) for r, p in zip(rays, locations)}
+    assert len(theirs) > 100 and ours == theirs

@@ -39,6 +39,7 @@ template <typename T>
 using Out = nb::ndarray<nb::numpy, T>;
 
 constexpr double DEG = 180.0 / M_PI;
+constexpr double TWO_PI = 2.0 * M_PI;
 constexpr double INF = std::numeric_limits<double>::infinity();
 
 // A NumPy array that owns a fresh buffer of the given shape.
@@ -459,6 +460,62 @@ Out<double> quat_xyzw(Rotations R) {
     auto out = make<double>({n, 4});
     for (size_t k = 0; k < n; ++k) quat_one(R.data() + 9 * k, 3, out.data() + 4 * k);
     return out;
+}
+
+// One pose's IK branches (8,6), NaN rows missing: each joint shifted by 2*pi*k (k = -2..2) to the
+// equivalent inside its limits nearest the seed (the first such k on a tie); a branch is kept when
+// it has one for every joint and no earlier branch coincides with it (within 1e-9 rad); the kept
+// ones are written nearest the seed first (a stable sort on the Euclidean distance).
+size_t ik_select_one(const double *raw, const double *seed, const double *lo, const double *hi, double *out) {
+    constexpr int B = 8, J = 6;
+    double best[B][J];
+    bool valid[B];
+    for (int b = 0; b < B; ++b) {
+        valid[b] = true;
+        for (int j = 0; j < J; ++j) {
+            const double r = raw[J * b + j];
+            double cost = INF;
+            best[b][j] = r + TWO_PI * -2.0;
+            bool any = false;
+            for (int k = -2; k <= 2; ++k) {
+                const double c = r + TWO_PI * k;
+                if (c >= lo[j] && c <= hi[j]) {
+                    any = true;
+                    if (std::abs(c - seed[j]) < cost) cost = std::abs(c - seed[j]), best[b][j] = c;
+                }
+            }
+            valid[b] = valid[b] && std::isfinite(r) && any;
+        }
+    }
+    std::vector<std::pair<double, int>> kept;
+    for (int b = 0; b < B; ++b) {
+        if (!valid[b]) continue;
+        bool duplicate = false;
+        for (int c = 0; c < b && !duplicate; ++c) {
+            if (!valid[c]) continue;
+            double gap = 0.0;
+            for (int j = 0; j < J; ++j) gap = std::max(gap, std::abs(best[b][j] - best[c][j]));
+            duplicate = gap < 1e-9;
+        }
+        if (duplicate) continue;
+        double d2 = 0.0;
+        for (int j = 0; j < J; ++j) d2 += (best[b][j] - seed[j]) * (best[b][j] - seed[j]);
+        kept.emplace_back(std::sqrt(d2), b);
+    }
+    std::stable_sort(kept.begin(), kept.end(), [](const auto &x, const auto &y) { return x.first < y.first; });
+    for (size_t i = 0; i < kept.size(); ++i) std::copy(best[kept[i].second], best[kept[i].second] + J, out + J * i);
+    return kept.size();
+}
+
+nb::tuple ik_select(Fixed<-1, 8, 6> raw, Joints seeds, Fixed<6> lower, Fixed<6> upper) {
+    const size_t n = raw.shape(0);
+    if (seeds.shape(0) != n) throw nb::value_error("ik_select: one seed per pose");
+    auto out = make<double>({n, 8, 6});
+    auto count = make<int64_t>({n});
+    std::fill(out.data(), out.data() + 48 * n, std::numeric_limits<double>::quiet_NaN());
+    for (size_t k = 0; k < n; ++k)
+        count.data()[k] = static_cast<int64_t>(ik_select_one(raw.data() + 48 * k, seeds.data() + 6 * k, lower.data(), upper.data(), out.data() + 48 * k));
+    return nb::make_tuple(out, count);
 }
 
 Out<int64_t> bisection_order(size_t n) {
@@ -942,6 +999,7 @@ NB_MODULE(_kernels, m) {
     m.def("accumulate", &accumulate, "b"_a, "region"_a, "start_theta"_a, "start_phi"_a);
     m.def("quat_xyzw", &quat_xyzw, "R"_a);
     m.def("bisection_order", &bisection_order, "n"_a);
+    m.def("ik_select", &ik_select, "raw"_a, "seeds"_a, "lower"_a, "upper"_a);
     m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "has_tool"_a);
     nb::class_<HeldTool>(m, "HeldTool")
         .def(nb::init<Fixed<12>, size_t, Fixed<3, 6>, Transform4, Transform4, Fixed<3>, Fixed<4>, Fixed<8>, size_t, const PairBounds *>(),

@@ -22,6 +22,11 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``quat_xyzw(R)``
     Unit quaternions (N,4) of rotation matrices (N,3,3), by the formula dividing by the largest
     component (exact and stable for every rotation).
+``ik_select(raw, seeds, lower, upper)``
+    Per pose, its analytic IK branches (N,8,6; NaN rows missing) with each joint shifted by 2πk
+    (k = −2..2) to the equivalent inside [lower, upper] nearest the seed (N,6); a branch is kept
+    when every joint has one and no earlier branch coincides (1e-9 rad).  Returns the kept branches
+    first, nearest the seed first (N,8,6, NaN after them), and their counts (N,).
 ``bisection_order(n)``
     0..n-1, the last index first, then midpoints of ever finer halvings: a motion check stops at
     its first collision, and the midpoints (and RRT's new end state) find one sooner than a walk.
@@ -59,7 +64,21 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     (``tetherplan.trajectory.parameterize``): (t, q, qd, qdd), or None.
 """
 
-from ._kernels import HeldTool, PairBounds, Transit, accumulate, bisection_order, cable, fk, max_step, pack, quat_xyzw, time_piece, topp
+from ._kernels import (
+    HeldTool,
+    PairBounds,
+    Transit,
+    accumulate,
+    bisection_order,
+    cable,
+    fk,
+    ik_select,
+    max_step,
+    pack,
+    quat_xyzw,
+    time_piece,
+    topp,
+)
 
 __all__ = [
     "HeldTool",
@@ -69,6 +88,7 @@ __all__ = [
     "bisection_order",
     "cable",
     "fk",
+    "ik_select",
     "max_step",
     "pack",
     "quat_xyzw",

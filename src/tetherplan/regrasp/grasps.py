@@ -10,7 +10,6 @@ intersect the tool are dropped.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import coal
 import numpy as np
@@ -20,17 +19,15 @@ from tqdm import tqdm
 from ..io.files import cached_arrays, digest
 from ..scene.collision import mesh_bvh
 from ..scene.geometry import invert, make_transform
+from ..scene.meshes import face_normals, load_mesh, ray_hits, sample_surface_even
 from ..scene.workcell import WorkCell
-
-if TYPE_CHECKING:
-    import trimesh
 
 FRICTION = 0.5
 ROLL_STEP_DEG = 30.0
 MIN_WIDTH = 0.01
 JAW_CLEARANCE = 0.005  # m each side: the fingers open this much wider than the width
 PAIR_SPACING = 0.03  # m between the jaw centres of kept contact pairs
-CACHE_VERSION = 2
+CACHE_VERSION = 3  # 3: contact pairs taken in sampling order (2 took trimesh's hit order)
 
 
 @dataclass(frozen=True)
@@ -81,54 +78,51 @@ def _gripper_boxes(shape: GripperShape, opening: float) -> list[tuple[coal.Box, 
     return out
 
 
-def _tcp_frames(p1: np.ndarray, p2: np.ndarray) -> list[np.ndarray]:
-    """tool_T_tcp for every roll about the jaw axis p1->p2, both finger orders."""
+def _tcp_frames(p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """tool_T_tcp (24,4,4) for every roll about the jaw axis p1->p2, both finger orders."""
     centre, y = (p1 + p2) / 2, (p2 - p1) / np.linalg.norm(p2 - p1)
+    roll = np.radians(np.arange(0.0, 360.0, ROLL_STEP_DEG))[:, None]
     frames = []
     for axis in (y, -y):
         helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
         z0 = np.cross(axis, helper)
         z0 /= np.linalg.norm(z0)
-        for roll in np.radians(np.arange(0.0, 360.0, ROLL_STEP_DEG)):
-            z = np.cos(roll) * z0 + np.sin(roll) * np.cross(axis, z0)
-            frames.append(make_transform(np.column_stack([np.cross(axis, z), axis, z]), centre))
-    return frames
+        z = np.cos(roll) * z0 + np.sin(roll) * np.cross(axis, z0)
+        T = np.broadcast_to(np.eye(4), (len(roll), 4, 4)).copy()
+        T[:, :3, 0], T[:, :3, 1], T[:, :3, 2], T[:, :3, 3] = np.cross(axis, z), axis, z, centre
+        frames.append(T)
+    return np.concatenate(frames)
 
 
-def _antipodal_pairs(mesh: "trimesh.Trimesh", samples: int, stroke: float, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
-    import trimesh.sample
-
-    points, faces = trimesh.sample.sample_surface_even(mesh, samples, seed=seed)
-    normals = mesh.face_normals[faces]
-    hits, rays, _ = mesh.ray.intersects_location(points - 1e-5 * normals, -normals, multiple_hits=True)
+def _antipodal_pairs(
+    vertices: np.ndarray, faces: np.ndarray, samples: int, stroke: float, seed: int
+) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    points, face = sample_surface_even(vertices, faces, samples, seed)
+    normal, _ = face_normals(vertices, faces)
+    inward = -normal[face]
+    # The nearest crossing beyond MIN_WIDTH along the inward normal is the opposite contact.
+    t, hits = ray_hits(vertices, faces, points + 1e-5 * inward, inward)
+    width = np.linalg.norm(hits - points[:, None, :], axis=2)
+    width = np.where(np.isfinite(t) & (width >= MIN_WIDTH) & (width <= stroke - 2 * JAW_CLEARANCE), width, np.inf)
+    opposite = np.argmin(width, axis=1)
     cos_cone = np.cos(np.arctan(FRICTION))
-    pairs = {}
-    for hit, ray in zip(hits, rays):
-        width = np.linalg.norm(hit - points[ray])
-        if not MIN_WIDTH <= width <= stroke - 2 * JAW_CLEARANCE or ray in pairs and pairs[ray][1] < width:
-            continue
-        pairs[ray] = (hit, width)
     out, cells = [], set()
-    if not pairs:
-        return out
-    # The faces under all hits in one query (one at a time, it was half the database's build time).
-    _, _, hit_faces = mesh.nearest.on_surface(np.array([hit for hit, _ in pairs.values()]))
-    for (ray, (hit, width)), face in zip(pairs.items(), hit_faces):
-        axis = (hit - points[ray]) / width
-        n_hit = mesh.face_normals[face]
+    for ray in np.flatnonzero(np.isfinite(width.min(axis=1))):
+        hit, w = hits[ray, opposite[ray]], width[ray, opposite[ray]]
+        axis = (hit - points[ray]) / w
         # One pair per PAIR_SPACING cell of jaw centre and axis keeps the database small.
         cell = tuple(np.round((hit + points[ray]) / 2 / PAIR_SPACING).astype(int)) + tuple(np.round(np.abs(axis) * 2).astype(int))
-        if -normals[ray] @ axis >= cos_cone and n_hit @ axis >= cos_cone and cell not in cells:
+        if inward[ray] @ axis >= cos_cone and normal[opposite[ray]] @ axis >= cos_cone and cell not in cells:
             cells.add(cell)
-            out.append((points[ray], hit, width))
+            out.append((points[ray], hit, float(w)))
     return out
 
 
-def sample_grasps(mesh: "trimesh.Trimesh", shape: GripperShape, samples: int = 400, seed: int = 0) -> list[Grasp]:
-    tool_bvh = mesh_bvh(mesh.vertices, mesh.faces)
+def sample_grasps(vertices: np.ndarray, faces: np.ndarray, shape: GripperShape, samples: int = 400, seed: int = 0) -> list[Grasp]:
+    tool_bvh = mesh_bvh(vertices, faces)
     identity = coal.Transform3s()
     grasps, seen = [], set()
-    for p1, p2, width in tqdm(_antipodal_pairs(mesh, samples, shape.stroke, seed), desc="grasps", leave=False, disable=None):
+    for p1, p2, width in tqdm(_antipodal_pairs(vertices, faces, samples, shape.stroke, seed), desc="grasps", leave=False, disable=None):
         for tool_T_tcp in _tcp_frames(p1, p2):
             key = tuple(np.round(np.concatenate([tool_T_tcp[:3, 3] / 0.01, tool_T_tcp[:3, 1:].ravel() * 4])).astype(int))
             if key in seen:
@@ -157,9 +151,7 @@ def load_grasps(cell: WorkCell, samples: int = 400, seed: int = 0) -> list[Grasp
     key = digest(mesh_path.read_bytes(), shape.key(), repr((samples, seed, FRICTION, ROLL_STEP_DEG, CACHE_VERSION)))
 
     def compute() -> dict[str, np.ndarray]:
-        import trimesh  # only to build the database: sampling and ray casting on the surface
-
-        grasps = sample_grasps(trimesh.load(mesh_path, force="mesh"), shape, samples, seed)
+        grasps = sample_grasps(*load_mesh(mesh_path), shape, samples, seed)
         return {"tcp_T_tool": np.array([g.tcp_T_tool for g in grasps]).reshape(-1, 4, 4), "width": np.array([g.width for g in grasps])}
 
     data = cached_arrays("grasps", key, compute, _valid_grasps)

@@ -15,7 +15,7 @@ import numpy as np
 from ..cable.angles import bending_angle
 from ..io.files import cached_arrays, digest
 from ..scene.collision import CollisionQuery
-from ..scene.ik import raw_ik, select, solve_ik_batch
+from ..scene.ik import raw_ik, select_arrays, solve_ik_batch
 from ..scene.robot import RobotModel
 from ..scene.workcell import WorkCell
 from .grasps import Grasp
@@ -98,36 +98,53 @@ def _ik_candidates(robot: RobotModel, arm: str, grasps: list[Grasp], pose: KeyPo
         return []
     pre_raw = raw_ik(robot, arm, pre_pose(world_T_tcp))  # once per grasp, selected per branch below
     lower, upper = robot.limits(arm)
-    pres = select(pre_raw[[gid for gid, _ in rows]], np.array([q for _, q in rows]), lower, upper)
-    return [(gid, q, pre[0]) for (gid, q), pre in zip(rows, pres) if len(pre) and np.max(np.abs(pre[0] - q)) <= MAX_PRE_JUMP]
+    q = np.array([q for _, q in rows])
+    pre, count = select_arrays(pre_raw[[gid for gid, _ in rows]], q, lower, upper)
+    near = (count > 0) & (np.abs(pre[:, 0] - q).max(axis=1) <= MAX_PRE_JUMP)
+    return [(gid, q[k], pre[k, 0]) for k, (gid, _) in enumerate(rows) if near[k]]
 
 
 def arm_nodes(cell: WorkCell, grasps: list[Grasp], pose_index: int, pose: KeyPose, arm: str, cable: bool = True) -> dict[int, Node]:
-    """Every grasp of ``arm`` that realises ``pose``, the other arm at home, the tool at the pose."""
-    robot = cell.robot
-    candidates = _ik_candidates(robot, arm, grasps, pose)
-    if not candidates:
-        return {}
+    """Every grasp of ``arm`` that realises ``pose``, the other arm at home, the tool at the pose:
+    per grasp, the first of its IK branches (nearest home first) free at the pose and the pre-pose."""
+    candidates = _ik_candidates(cell.robot, arm, grasps, pose)
+    untried: dict[int, list[int]] = {}
+    for k, (gid, _, _) in enumerate(candidates):
+        untried.setdefault(gid, []).append(k)
+    nodes: dict[int, Node] = {}
+    # Round r checks the r-th branch of the grasps still without a node: the same nodes as checking
+    # every branch, from about a third of the states.
+    while batch := [ks.pop(0) for gid, ks in untried.items() if ks and gid not in nodes]:
+        for k in _free_candidates(cell, grasps, pose, arm, cable, [candidates[k] for k in batch]):
+            gid, q, q_pre = candidates[batch[k]]
+            nodes[gid] = Node(arm, gid, pose_index, q, q_pre)
+    return dict(sorted(nodes.items()))
+
+
+def _free_candidates(
+    cell: WorkCell, grasps: list[Grasp], pose: KeyPose, arm: str, cable: bool, candidates: list[tuple[int, np.ndarray, np.ndarray]]
+) -> list[int]:
+    """Indices of the candidates free of collision at the pose and then at the pre-pose."""
+    robot, sl = cell.robot, cell.robot.arms[arm].q_slice
     # At the start and the goal the tool travels with the gripper to and from the pre-pose
     # (lifted out of its holder, lowered into its fixture); at a handover it stays put.
     carried = pose.kind in ("start", "goal")
-    nodes: dict[int, Node] = {}
     by_opening: dict[float, list[int]] = {}
     for k, (gid, _, _) in enumerate(candidates):
         by_opening.setdefault(round(grasps[gid].opening, 4), []).append(k)
-    sl = robot.arms[arm].q_slice
+    free = []
     for opening, ks in by_opening.items():
         query = CollisionQuery(openings={arm: opening}, touching=frozenset({arm}), moving=frozenset({arm}), cable=cable, tool_moves=True)
-        full = np.tile(robot.q_home, (2 * len(ks), 1))
-        full[: len(ks), sl] = [candidates[k][1] for k in ks]
-        full[len(ks) :, sl] = [candidates[k][2] for k in ks]
-        poses = np.repeat(pose.world_T_tool[None], 2 * len(ks), axis=0)
+        checker = cell.prepare(query)
+        full = np.tile(robot.q_home, (len(ks), 1))
+        full[:, sl] = [candidates[k][1] for k in ks]
+        ks = [k for k, ok in zip(ks, checker.check(full, np.broadcast_to(pose.world_T_tool, (len(ks), 4, 4)))) if ok]
+        if not ks:
+            continue
+        full = np.tile(robot.q_home, (len(ks), 1))
+        full[:, sl] = [candidates[k][2] for k in ks]
+        poses = np.broadcast_to(pose.world_T_tool, (len(ks), 4, 4))
         if carried:
-            pre_tcp = robot.tcp_poses_batch(arm, full[len(ks) :, sl])
-            poses[len(ks) :] = pre_tcp @ np.array([grasps[candidates[k][0]].tcp_T_tool for k in ks])
-        ok = cell.prepare(query).check(full, poses)
-        for i, k in enumerate(ks):
-            gid, q, q_pre = candidates[k]
-            if ok[i] and ok[len(ks) + i] and gid not in nodes:
-                nodes[gid] = Node(arm, gid, pose_index, q, q_pre)
-    return nodes
+            poses = robot.tcp_poses_batch(arm, full[:, sl]) @ np.array([grasps[candidates[k][0]].tcp_T_tool for k in ks])
+        free += [k for k, ok in zip(ks, checker.check(full, poses)) if ok]
+    return sorted(free)

@@ -11,12 +11,9 @@ from __future__ import annotations
 import numpy as np
 import ur_analytic_ik
 
+from .. import kernels
 from .robot import RobotModel
 
-TWO_PI = 2.0 * np.pi
-
-
-_SHIFTS = TWO_PI * np.arange(-2, 3)[:, None]  # (5, 1): the 2*pi-equivalents tried per joint
 MAX_BRANCHES = 8
 
 
@@ -35,19 +32,16 @@ def select(raw: np.ndarray, seeds: np.ndarray, lower: np.ndarray, upper: np.ndar
 
     Each joint of a branch is shifted by multiples of 2*pi to the equivalent nearest the seed
     inside its limits; a branch with a joint that has none is dropped, and branches that
-    coincide (at singularities) are one solution.
+    coincide (at singularities) are one solution (``kernels.ik_select``).
     """
-    candidates = raw[:, :, None, :] + _SHIFTS  # (N,8,5,6)
-    inside = (candidates >= lower) & (candidates <= upper)
-    cost = np.where(inside, np.abs(candidates - seeds[:, None, None, :]), np.inf)
-    best = np.take_along_axis(candidates, np.argmin(cost, axis=2)[:, :, None, :], axis=2)[:, :, 0, :]
-    valid = np.isfinite(raw).all(axis=2) & inside.any(axis=2).all(axis=2)
-    same = np.abs(best[:, :, None, :] - best[:, None, :, :]).max(axis=3) < 1e-9
-    same &= valid[:, :, None] & valid[:, None, :]
-    keep = valid & ~np.triu(same, 1).any(axis=1)
-    distance = np.where(keep, np.linalg.norm(best - seeds[:, None, :], axis=2), np.inf)
-    order = np.argsort(distance, axis=1, kind="stable")
-    return [best[n, order[n, : keep[n].sum()]] for n in range(len(raw))]
+    best, count = select_arrays(raw, seeds, lower, upper)
+    return [best[n, : count[n]] for n in range(len(best))]
+
+
+def select_arrays(raw: np.ndarray, seeds: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`select` as arrays: the branches (N,8,6), kept ones first in order, and their counts (N,)."""
+    raw, seeds, lower, upper = (np.ascontiguousarray(a, dtype=float) for a in (raw, np.broadcast_to(seeds, (len(raw), 6)), lower, upper))
+    return kernels.ik_select(raw, seeds, lower, upper)
 
 
 def solve_ik_batch(robot: RobotModel, arm: str, world_T_tcp: np.ndarray, seeds: np.ndarray) -> list[np.ndarray]:

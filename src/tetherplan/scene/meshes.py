@@ -78,3 +78,71 @@ def centre_of_mass(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         return (volume[:, None] * (a + b + c)).sum(axis=0) / (4.0 * volume.sum())
     area = np.linalg.norm(np.cross(b - a, c - a), axis=1)
     return (area[:, None] * (a + b + c) / 3.0).sum(axis=0) / area.sum()
+
+
+def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals (F,3) of the triangles (right-handed in their vertex order) and their areas (F,)."""
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    cross = np.cross(b - a, c - a)
+    norm = np.linalg.norm(cross, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.nan_to_num(cross / norm[:, None]), norm / 2
+
+
+def sample_surface_even(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Up to ``count`` surface points (and their faces), roughly evenly spread.
+
+    trimesh's ``sample.sample_surface_even`` exactly (the tests compare the two): 3·count
+    area-weighted samples from ``default_rng(seed)``, then, of every pair closer than
+    sqrt(area / 3·count), the point in more close pairs is dropped.
+    """
+    _, area = face_normals(vertices, faces)
+    rng = np.random.default_rng(seed)
+    n = 3 * count
+    weight_cum = np.cumsum(area)
+    face = np.searchsorted(weight_cum, rng.random(n) * weight_cum[-1])
+    origin = vertices[faces[face, 0]]
+    edges = vertices[faces[face, 1:]] - origin[:, None, :]
+    lengths = rng.random((n, 2, 1))
+    lengths[lengths.sum(axis=1).reshape(-1) > 1.0] -= 1.0
+    points = origin + (np.abs(lengths) * edges).sum(axis=1)
+    keep = _far_apart(points, np.sqrt(area.sum() / n))
+    return points[keep][:count], face[keep][:count]
+
+
+def _far_apart(points: np.ndarray, radius: float) -> np.ndarray:
+    """Mask of the points left when, for every pair at most ``radius`` apart, the one in more
+    such pairs (the first, on a tie) is dropped."""
+    d2 = ((points[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
+    i, j = np.nonzero(np.triu(d2 <= radius * radius, 1))
+    pairs = np.column_stack([i, j])
+    degree = np.bincount(pairs.ravel(), minlength=len(points))
+    drop = pairs[np.arange(len(pairs)), degree[pairs].argmax(axis=1)]
+    keep = np.ones(len(points), dtype=bool)
+    keep[drop] = False
+    return keep
+
+
+def ray_hits(vertices: np.ndarray, faces: np.ndarray, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every crossing of every ray with the surface: (R,F) distances along the (unit) rays and
+    hit points (R,F,3); NaN where ray and triangle miss.  Rays within 1e-5 of a triangle's plane
+    miss it; a hit on an edge counts for both of its triangles."""
+    normal, _ = face_normals(vertices, faces)
+    tri = vertices[faces]  # (F,3,3)
+    facing = directions @ normal.T  # (R,F)
+    along = np.einsum("fk,fk->f", tri[:, 0], normal)[None, :] - origins @ normal.T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(np.abs(facing) > 1e-5, along / facing, np.nan)
+    points = origins[:, None, :] + t[..., None] * directions[:, None, :]
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    w = points - tri[None, :, 0]
+    d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+    d02, d12 = (w * e1).sum(2), (w * e2).sum(2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inv = 1.0 / (d00 * d11 - d01 * d01)
+    v = (d00 * d12 - d01 * d02) * inv
+    u = (d11 * d02 - d01 * d12) * inv
+    bary = np.stack([1 - u - v, u, v], axis=-1)
+    inside = (bary > -1e-12).all(axis=-1) & (bary < 1 + 1e-12).all(axis=-1) & (t > -1e-6)
+    t = np.where(inside, t, np.nan)
+    return t, points

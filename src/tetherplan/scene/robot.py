@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -111,7 +112,10 @@ class RobotModel:
         )
 
     def build_geometry(self, kind: pin.GeometryType = pin.GeometryType.COLLISION) -> pin.GeometryModel:
-        return pin.buildGeomFromUrdfString(self.model, self.urdf_xml, kind, package_dirs=self.package_dirs)
+        # The cached loader reads a mesh the two arms share once (half the build time).
+        return pin.buildGeomFromUrdfString(
+            self.model, self.urdf_xml, kind, package_dirs=self.package_dirs, mesh_loader=coal.CachedMeshLoader()
+        )
 
     def full_q(self, q_left: np.ndarray, q_right: np.ndarray) -> np.ndarray:
         q = np.zeros(12)
