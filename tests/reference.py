@@ -188,8 +188,37 @@ def ik_select(raw: np.ndarray, seeds: np.ndarray, lower: np.ndarray, upper: np.n
     return [best[n, order[n, : keep[n].sum()]] for n in range(len(raw))]
 
 
+def antipodal_pairs(mesh, samples: int, stroke: float, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """The grasp database's contact pairs as trimesh found them (the code of release 0.7)."""
+    import trimesh.sample
+
+    from tetherplan.regrasp.grasps import FRICTION, JAW_CLEARANCE, MIN_WIDTH, PAIR_SPACING
+
+    points, faces = trimesh.sample.sample_surface_even(mesh, samples, seed=seed)
+    normals = mesh.face_normals[faces]
+    hits, rays, _ = mesh.ray.intersects_location(points - 1e-5 * normals, -normals, multiple_hits=True)
+    cos_cone = np.cos(np.arctan(FRICTION))
+    pairs = {}
+    for hit, ray in zip(hits, rays):
+        width = np.linalg.norm(hit - points[ray])
+        if not MIN_WIDTH <= width <= stroke - 2 * JAW_CLEARANCE or ray in pairs and pairs[ray][1] < width:
+            continue
+        pairs[ray] = (hit, width)
+    out, cells = [], set()
+    _, _, hit_faces = mesh.nearest.on_surface(np.array([hit for hit, _ in pairs.values()]))
+    for (ray, (hit, width)), face in zip(pairs.items(), hit_faces):
+        axis = (hit - points[ray]) / width
+        n_hit = mesh.face_normals[face]
+        cell = tuple(np.round((hit + points[ray]) / 2 / PAIR_SPACING).astype(int)) + tuple(np.round(np.abs(axis) * 2).astype(int))
+        if -normals[ray] @ axis >= cos_cone and n_hit @ axis >= cos_cone and cell not in cells:
+            cells.add(cell)
+            out.append((points[ray], hit, width))
+    return out
+
+
 __all__ = [
     "accumulate",
+    "antipodal_pairs",
     "cable",
     "cable_q",
     "edge",

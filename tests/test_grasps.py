@@ -26,6 +26,19 @@ def test_at_least_100_distinct_grasps(database):
     assert len(keys) == len(database)
 
 
+def test_contact_pairs_are_those_trimesh_found(cell, mesh):
+    """Built without trimesh since release 0.8, the database holds the pairs trimesh found, in its
+    order and to the bit: which pair stands for a cell decides the grasps, and the plans."""
+    import reference
+
+    stroke = cell.scene.gripper_stroke
+    ours = G._antipodal_pairs(mesh.vertices, mesh.faces, 400, stroke, 0)
+    theirs = reference.antipodal_pairs(mesh, 400, stroke, 0)
+    assert len(ours) == len(theirs) > 40
+    for (p1, p2, w), (q1, q2, v) in zip(ours, theirs):
+        np.testing.assert_array_equal(np.concatenate([p1, p2, [w]]), np.concatenate([q1, q2, [v]]))  # bit for bit
+
+
 def test_grasps_are_antipodal_and_fit_the_stroke(cell, database, mesh):
     cos_cone = np.cos(np.arctan(G.FRICTION))
     for grasp in database[:: max(1, len(database) // 60)]:

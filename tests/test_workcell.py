@@ -227,8 +227,9 @@ def test_ray_hits_are_trimeshs_crossings(cell, rng):
     origins = low - 0.05 + rng.uniform(0, 1, (100, 3)) * (high - low + 0.1)
     directions = low + rng.uniform(0.3, 0.7, (100, 3)) * (high - low) - origins
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    t, points = ray_hits(vertices, faces, origins, directions)
-    ours = {(r, *np.round(points[r, f], 9)) for r, f in zip(*np.nonzero(np.isfinite(t)))}
+    ray, _, t = ray_hits(vertices, faces, origins, directions)
+    points = origins[ray] + t[:, None] * directions[ray]
+    ours = {(r, *np.round(p, 9)) for r, p in zip(ray, points)}
     locations, rays, _ = mesh.ray.intersects_location(origins, directions, multiple_hits=True)
     theirs = {(r, *np.round(p, 9)) for r, p in zip(rays, locations)}
     assert len(theirs) > 100 and ours == theirs

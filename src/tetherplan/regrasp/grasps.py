@@ -27,7 +27,7 @@ ROLL_STEP_DEG = 30.0
 MIN_WIDTH = 0.01
 JAW_CLEARANCE = 0.005  # m each side: the fingers open this much wider than the width
 PAIR_SPACING = 0.03  # m between the jaw centres of kept contact pairs
-CACHE_VERSION = 3  # 3: contact pairs taken in sampling order (2 took trimesh's hit order)
+CACHE_VERSION = 5  # 5: built without trimesh, bit for bit the grasps of 2 (3 and 4 were trial orders)
 
 
 @dataclass(frozen=True)
@@ -100,22 +100,33 @@ def _antipodal_pairs(
     points, face = sample_surface_even(vertices, faces, samples, seed)
     normal, _ = face_normals(vertices, faces)
     inward = -normal[face]
-    # The nearest crossing beyond MIN_WIDTH along the inward normal is the opposite contact.
-    t, hits = ray_hits(vertices, faces, points + 1e-5 * inward, inward)
-    width = np.linalg.norm(hits - points[:, None, :], axis=2)
-    width = np.where(np.isfinite(t) & (width >= MIN_WIDTH) & (width <= stroke - 2 * JAW_CLEARANCE), width, np.inf)
-    opposite = np.argmin(width, axis=1)
+    origins = points + 1e-5 * inward
+    ray, hit_face, t = ray_hits(vertices, faces, origins, inward)
+    hits = inward[ray] * t[:, None] + origins[ray]
+    pairs: dict[int, tuple[np.ndarray, float, int]] = {}  # ray -> the opposite contact: its nearest fitting crossing
+    for k in _database_order(hits, ray):
+        width = float(np.linalg.norm(hits[k] - points[ray[k]]))
+        if MIN_WIDTH <= width <= stroke - 2 * JAW_CLEARANCE and not (ray[k] in pairs and pairs[ray[k]][1] < width):
+            pairs[ray[k]] = (hits[k], width, hit_face[k])
     cos_cone = np.cos(np.arctan(FRICTION))
     out, cells = [], set()
-    for ray in np.flatnonzero(np.isfinite(width.min(axis=1))):
-        hit, w = hits[ray, opposite[ray]], width[ray, opposite[ray]]
-        axis = (hit - points[ray]) / w
+    for r, (hit, width, f) in pairs.items():
+        axis = (hit - points[r]) / width
         # One pair per PAIR_SPACING cell of jaw centre and axis keeps the database small.
-        cell = tuple(np.round((hit + points[ray]) / 2 / PAIR_SPACING).astype(int)) + tuple(np.round(np.abs(axis) * 2).astype(int))
-        if inward[ray] @ axis >= cos_cone and normal[opposite[ray]] @ axis >= cos_cone and cell not in cells:
+        cell = tuple(np.round((hit + points[r]) / 2 / PAIR_SPACING).astype(int)) + tuple(np.round(np.abs(axis) * 2).astype(int))
+        if inward[r] @ axis >= cos_cone and normal[f] @ axis >= cos_cone and cell not in cells:
             cells.add(cell)
-            out.append((points[ray], hit, float(w)))
+            out.append((points[r], hit, width))
     return out
+
+
+def _database_order(hits: np.ndarray, ray: np.ndarray) -> np.ndarray:
+    """The distinct hits, in the order the database has always taken them (which pair stands
+    for a cell depends on it): trimesh's ``ray.intersects_location``, which built it up to
+    release 0.7, sorts the rows (hit point, ray) rounded to 1e-8 by their bytes."""
+    rows = np.ascontiguousarray(np.round(np.column_stack([hits, ray]) * 10**8 - 1e-6).astype(np.int64))
+    _, first = np.unique(rows.view(np.dtype((np.void, rows.itemsize * rows.shape[1]))).ravel(), return_index=True)
+    return first
 
 
 def sample_grasps(vertices: np.ndarray, faces: np.ndarray, shape: GripperShape, samples: int = 400, seed: int = 0) -> list[Grasp]:

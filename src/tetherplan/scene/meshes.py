@@ -81,12 +81,20 @@ def centre_of_mass(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals (F,3) of the triangles (right-handed in their vertex order) and their areas (F,)."""
+    """Unit normals (F,3) of the triangles (right-handed in their vertex order) and their areas (F,).
+
+    Rounded as trimesh rounds them (edges v1-v0 and v2-v1, rows summed by ``np.dot`` with ones,
+    scaled by the reciprocal norm), so that the grasp database built from them is bit for bit
+    the one trimesh built."""
     a, b, c = (vertices[faces[:, k]] for k in range(3))
-    cross = np.cross(b - a, c - a)
-    norm = np.linalg.norm(cross, axis=1)
+    cross = np.cross(b - a, c - b)
+    norm = np.sqrt(_row_dot(cross, cross))
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.nan_to_num(cross / norm[:, None]), norm / 2
+        return np.nan_to_num(cross * (1.0 / norm)[:, None]), norm / 2
+
+
+def _row_dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.dot(a * b, [1.0] * a.shape[-1])
 
 
 def sample_surface_even(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -113,9 +121,12 @@ def sample_surface_even(vertices: np.ndarray, faces: np.ndarray, count: int, see
 def _far_apart(points: np.ndarray, radius: float) -> np.ndarray:
     """Mask of the points left when, for every pair at most ``radius`` apart, the one in more
     such pairs (the first, on a tie) is dropped."""
-    d2 = ((points[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
-    i, j = np.nonzero(np.triu(d2 <= radius * radius, 1))
-    pairs = np.column_stack([i, j])
+    blocks = []
+    for a in range(0, len(points), 256):  # 256 rows at a time: memory stays small for any count
+        d2 = ((points[a : a + 256, None, :] - points[None, :, :]) ** 2).sum(axis=2)
+        i, j = np.nonzero(d2 <= radius * radius)
+        blocks.append(np.column_stack([i + a, j])[j > i + a])
+    pairs = np.concatenate(blocks) if blocks else np.zeros((0, 2), int)
     degree = np.bincount(pairs.ravel(), minlength=len(points))
     drop = pairs[np.arange(len(pairs)), degree[pairs].argmax(axis=1)]
     keep = np.ones(len(points), dtype=bool)
@@ -123,26 +134,43 @@ def _far_apart(points: np.ndarray, radius: float) -> np.ndarray:
     return keep
 
 
-def ray_hits(vertices: np.ndarray, faces: np.ndarray, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Every crossing of every ray with the surface: (R,F) distances along the (unit) rays and
-    hit points (R,F,3); NaN where ray and triangle miss.  Rays within 1e-5 of a triangle's plane
-    miss it; a hit on an edge counts for both of its triangles."""
+RAY_BLOCK = 200_000  # ray-triangle tests at a time: memory stays ~100 MB for any mesh
+
+
+def ray_hits(
+    vertices: np.ndarray, faces: np.ndarray, origins: np.ndarray, directions: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every crossing of every ray with the surface: (ray, face, distance) per hit, by ray then
+    face, the distance along the (unit) ray.  Rays within 1e-5 of a triangle's plane miss it;
+    a hit on an edge counts for both of its triangles."""
     normal, _ = face_normals(vertices, faces)
-    tri = vertices[faces]  # (F,3,3)
-    facing = directions @ normal.T  # (R,F)
-    along = np.einsum("fk,fk->f", tri[:, 0], normal)[None, :] - origins @ normal.T
+    tri = vertices[faces]
+    step = max(1, RAY_BLOCK // max(len(faces), 1))
+    hits = [_block_hits(tri, normal, origins[k : k + step], directions[k : k + step], k) for k in range(0, len(origins), step)]
+    ray, face, t = (np.concatenate(parts) for parts in zip(*hits)) if hits else (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
+    return ray, face, t
+
+
+def _block_hits(
+    tri: np.ndarray, normal: np.ndarray, origins: np.ndarray, directions: np.ndarray, first: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The hits of a block of rays, every ray against every triangle (as trimesh rounds them: the
+    ray meets the triangle's plane, then barycentric coordinates decide)."""
+    n_rays, n_faces = len(origins), len(tri)
+    o, d = np.repeat(origins, n_faces, axis=0), np.repeat(directions, n_faces, axis=0)
+    corners, normals = np.tile(tri, (n_rays, 1, 1)), np.tile(normal, (n_rays, 1))
+    facing = _row_dot(d, normals)
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(np.abs(facing) > 1e-5, along / facing, np.nan)
-    points = origins[:, None, :] + t[..., None] * directions[:, None, :]
-    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    w = points - tri[None, :, 0]
-    d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
-    d02, d12 = (w * e1).sum(2), (w * e2).sum(2)
+        t = np.where(np.abs(facing) > 1e-5, _row_dot(corners[:, 0] - o, normals) / facing, np.nan)
+    points = d * t[:, None] + o
+    e1, e2, w = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0], points - corners[:, 0]
+    d00, d01, d02, d11, d12 = _row_dot(e1, e1), _row_dot(e1, e2), _row_dot(e1, w), _row_dot(e2, e2), _row_dot(e2, w)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = 1.0 / (d00 * d11 - d01 * d01)
     v = (d00 * d12 - d01 * d02) * inv
     u = (d11 * d02 - d01 * d12) * inv
-    bary = np.stack([1 - u - v, u, v], axis=-1)
-    inside = (bary > -1e-12).all(axis=-1) & (bary < 1 + 1e-12).all(axis=-1) & (t > -1e-6)
-    t = np.where(inside, t, np.nan)
-    return t, points
+    bary = np.column_stack([1 - u - v, u, v])
+    tol = 1e-12
+    inside = (bary > -tol).all(axis=1) & (bary < 1 + tol).all(axis=1) & (_row_dot(points - o, d) > -1e-6)
+    k = np.flatnonzero(inside)
+    return k // n_faces + first, k % n_faces, t[k]

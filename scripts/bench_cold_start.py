@@ -1,0 +1,106 @@
+"""Cold start: the first `tetherplan plan --goal 3` of a fresh install, databases included.
+
+Each cold run gets an empty cache directory (``XDG_CACHE_HOME``), so the grasp and key-pose
+databases are built inside the timed command; the warm run repeats the command on the cache the
+cold run left (the same work minus the databases).  With ``--baseline EXE`` another install's
+``tetherplan`` (say, the previous release's) runs alternately with this one, so both see the same
+machine load.
+
+    python scripts/bench_cold_start.py --runs 10 --report docs/performance.md
+    python scripts/bench_cold_start.py --baseline /tmp/old/.venv/bin/tetherplan
+
+prints each install's cold and warm wall times (median, range) and ``import tetherplan``, the
+cold median against the 3 s target, and the ratio against the warm run (and the baseline).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from tetherplan.analysis.report import update_marked
+
+TARGET_S = 3.0
+
+
+def _timed(command: list[str], cache: Path) -> float:
+    env = {**os.environ, "XDG_CACHE_HOME": str(cache)}
+    start = time.perf_counter()
+    done = subprocess.run(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    elapsed = time.perf_counter() - start
+    if done.returncode:
+        sys.exit(f"bench_cold_start: error: {' '.join(command)} exited {done.returncode}: {done.stderr.strip().splitlines()[-1:]}")
+    return elapsed
+
+
+def measure(exe: Path, goal: str) -> dict[str, float]:
+    """One cold run, one warm run after it, one import, each in a new process."""
+    work = Path(tempfile.mkdtemp(prefix="tetherplan-cold-"))
+    try:
+        plan = [str(exe), "plan", "--goal", goal, "--out", str(work / "plan.json")]
+        cold = _timed(plan, work / "cache")
+        warm = _timed(plan, work / "cache")
+        python = exe.parent / "python"
+        imported = _timed([str(python), "-c", "import tetherplan"], work / "cache")
+        return {"cold": cold, "warm": warm, "import": imported}
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _summary(values: list[float]) -> str:
+    return f"{statistics.median(values):.2f} ({min(values):.2f}–{max(values):.2f})"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--goal", default="3")
+    parser.add_argument("--exe", default=None, help="the tetherplan executable to time (default: the one beside this Python)")
+    parser.add_argument("--baseline", default=None, help="another install's tetherplan, run alternately")
+    parser.add_argument("--report", default=None, help="markdown file whose cold-start section is rewritten")
+    args = parser.parse_args()
+    if args.runs < 1:
+        sys.exit("bench_cold_start: error: --runs must be at least 1")
+    exe = Path(args.exe or Path(sys.executable).parent / "tetherplan")
+    installs = {"this install": exe} | ({"baseline": Path(args.baseline)} if args.baseline else {})
+    for name, path in installs.items():
+        if not path.is_file():
+            sys.exit(f"bench_cold_start: error: {name}: no executable {path}")
+    runs: dict[str, list[dict[str, float]]] = {name: [] for name in installs}
+    for _ in range(args.runs):
+        for name, path in installs.items():
+            runs[name].append(measure(path, args.goal))
+    table = [
+        f"| install | cold `tetherplan plan --goal {args.goal}` s | warm s | `import tetherplan` s | cold ≤ {TARGET_S:g} s |",
+        "| --- | ---: | ---: | ---: | ---: |",
+    ]
+    for name, rs in runs.items():
+        cold = [r["cold"] for r in rs]
+        within = sum(c <= TARGET_S for c in cold)
+        table.append(
+            f"| {name} | {_summary(cold)} | {_summary([r['warm'] for r in rs])} | {_summary([r['import'] for r in rs])} | {within} of {len(cold)} |"
+        )
+    cold = statistics.median(r["cold"] for r in runs["this install"])
+    ratios = [f"cold / warm {cold / statistics.median(r['warm'] for r in runs['this install']):.2f}"]
+    if args.baseline:
+        ratios.append(f"this install / baseline (cold) {cold / statistics.median(r['cold'] for r in runs['baseline']):.2f}")
+    verdict = "met" if cold <= TARGET_S and all(r["cold"] <= TARGET_S for r in runs["this install"]) else "missed"
+    head = (
+        f"Median (range) wall time of {args.runs} runs, each cold run with an empty cache, on {os.cpu_count()} cores"
+        f" (`python scripts/bench_cold_start.py --runs {args.runs}`{' --baseline …' if args.baseline else ''}):"
+    )
+    foot = f"{'; '.join(ratios)}. Every cold run ≤ {TARGET_S:g} s: {verdict}."
+    print("\n".join([head, "", *table, "", foot]))
+    if args.report:
+        update_marked(Path(args.report), "\n".join([head, "", *table, "", foot, ""]), "cold-start")
+
+
+if __name__ == "__main__":
+    main()
