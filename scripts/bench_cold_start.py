@@ -64,12 +64,15 @@ def main() -> None:
     parser.add_argument("--goal", default="3")
     parser.add_argument("--exe", default=None, help="the tetherplan executable to time (default: the one beside this Python)")
     parser.add_argument("--baseline", default=None, help="another install's tetherplan, run alternately")
+    parser.add_argument("--baseline-label", default="baseline", help="its name in the table, e.g. 'release 0.7.0'")
     parser.add_argument("--report", default=None, help="markdown file whose cold-start section is rewritten")
     args = parser.parse_args()
     if args.runs < 1:
         sys.exit("bench_cold_start: error: --runs must be at least 1")
     exe = Path(args.exe or Path(sys.executable).parent / "tetherplan")
-    installs = {"this install": exe} | ({"baseline": Path(args.baseline)} if args.baseline else {})
+    installs = {"this install": exe} | ({args.baseline_label: Path(args.baseline)} if args.baseline else {})
+    if args.baseline and args.baseline_label == "this install":
+        sys.exit("bench_cold_start: error: --baseline-label must differ from 'this install'")
     for name, path in installs.items():
         if not path.is_file():
             sys.exit(f"bench_cold_start: error: {name}: no executable {path}")
@@ -90,11 +93,12 @@ def main() -> None:
     cold = statistics.median(r["cold"] for r in runs["this install"])
     ratios = [f"cold / warm {cold / statistics.median(r['warm'] for r in runs['this install']):.2f}"]
     if args.baseline:
-        ratios.append(f"this install / baseline (cold) {cold / statistics.median(r['cold'] for r in runs['baseline']):.2f}")
+        base = statistics.median(r["cold"] for r in runs[args.baseline_label])
+        ratios.append(f"this install / {args.baseline_label} (cold) {cold / base:.2f}")
     verdict = "met" if cold <= TARGET_S and all(r["cold"] <= TARGET_S for r in runs["this install"]) else "missed"
     head = (
         f"Median (range) wall time of {args.runs} runs, each cold run with an empty cache, on {os.cpu_count()} cores"
-        f" (`python scripts/bench_cold_start.py --runs {args.runs}`{' --baseline …' if args.baseline else ''}):"
+        f" (`python scripts/bench_cold_start.py --runs {args.runs}{' --baseline EXE' if args.baseline else ''}`):"
     )
     foot = f"{'; '.join(ratios)}. Every cold run ≤ {TARGET_S:g} s: {verdict}."
     print("\n".join([head, "", *table, "", foot]))

@@ -376,7 +376,8 @@ def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch)
     np.testing.assert_array_equal(data["x"], np.arange(3))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "c"))
     cached_arrays("nodes", "k", lambda: {"x": np.arange(3)})
-    (tmp_path / "c" / "tetherplan" / "nodes" / "k.npz").write_bytes(b"")
+    (entry,) = (tmp_path / "c" / "tetherplan" / "nodes").glob("*.npz")
+    entry.write_bytes(b"")
     with pytest.warns(UserWarning, match="corrupt cache entry"):
         again = cached_arrays("nodes", "k", lambda: {"x": np.arange(4)})
     assert len(again["x"]) == 4

@@ -65,6 +65,17 @@ def test_gripper_clear_of_tool_and_closing_geometry(cell, database, mesh):
         assert G._collides(bvh, coal.Transform3s(), invert(grasp.tcp_T_tool), shape, max(grasp.width - 0.01, 0.0))
 
 
+def test_cache_entries_are_read_only_by_the_code_that_wrote_them(tmp_path, monkeypatch):
+    """A cache key names a database's inputs; the code computing it is added to every key."""
+    from tetherplan.io import files
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    files.cached_arrays("nodes", "k", lambda: {"x": np.arange(3)})
+    monkeypatch.setattr(files, "code_digest", lambda: "another build")
+    again = files.cached_arrays("nodes", "k", lambda: {"x": np.arange(4)})
+    assert len(again["x"]) == 4 and len(list((tmp_path / "tetherplan" / "nodes").glob("*.npz"))) == 2
+
+
 def test_cache_is_used_and_rebuilt_when_unreadable(cell, tmp_path, monkeypatch, database):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     first = G.load_grasps(cell)

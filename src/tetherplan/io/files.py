@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import glob
 import hashlib
 import io
@@ -79,6 +80,22 @@ def digest(*parts: bytes | str) -> str:
     return h.hexdigest()[:24]
 
 
+@functools.cache
+def code_digest() -> str:
+    """A hash of this installation's code: its modules and its compiled kernels.
+
+    Every cache key includes it, so an entry is read only by the code that wrote it.  Keys name
+    the inputs of a database, not how it is computed, and a change to the collision model or
+    the IK once left release 0.7's node databases valid for its predecessor's nodes.
+    """
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".cpp", ".so", ".pyd") and "__pycache__" not in p.parts):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 _READ = Lru(512)  # (path, mtime, size) -> the arrays of a cache entry this process has read
 
 
@@ -97,9 +114,10 @@ def cached_arrays(
 
     A corrupt entry — unreadable, or refused by ``valid`` — is rebuilt (with a warning); an
     unwritable cache only costs the recomputation next time (with a warning).  ``key`` must
-    cover everything the arrays depend on, so a stale entry is never read.
+    cover every input the arrays depend on; the code that computes them is added to it
+    (:func:`code_digest`), so a stale entry is never read.
     """
-    path = cache_dir() / kind / f"{key}.npz"
+    path = cache_dir() / kind / f"{digest(key, code_digest())}.npz"
     if path.is_file():
         try:
             stat = path.stat()

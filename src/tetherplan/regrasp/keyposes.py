@@ -113,7 +113,7 @@ def arm_nodes(cell: WorkCell, grasps: list[Grasp], pose_index: int, pose: KeyPos
         untried.setdefault(gid, []).append(k)
     nodes: dict[int, Node] = {}
     # Round r checks the r-th branch of the grasps still without a node: the same nodes as checking
-    # every branch, from about a third of the states.
+    # every branch, from ~40 % of the states (goal 3: 9 000 instead of 22 000).
     while batch := [ks.pop(0) for gid, ks in untried.items() if ks and gid not in nodes]:
         for k in _free_candidates(cell, grasps, pose, arm, cable, [candidates[k] for k in batch]):
             gid, q, q_pre = candidates[batch[k]]
@@ -136,15 +136,20 @@ def _free_candidates(
     for opening, ks in by_opening.items():
         query = CollisionQuery(openings={arm: opening}, touching=frozenset({arm}), moving=frozenset({arm}), cable=cable, tool_moves=True)
         checker = cell.prepare(query)
-        full = np.tile(robot.q_home, (len(ks), 1))
-        full[:, sl] = [candidates[k][1] for k in ks]
-        ks = [k for k, ok in zip(ks, checker.check(full, np.broadcast_to(pose.world_T_tool, (len(ks), 4, 4)))) if ok]
+        at_pose = _with_arm(robot, sl, [candidates[k][1] for k in ks])
+        ks = [k for k, ok in zip(ks, checker.check(at_pose, np.broadcast_to(pose.world_T_tool, (len(ks), 4, 4)))) if ok]
         if not ks:
             continue
-        full = np.tile(robot.q_home, (len(ks), 1))
-        full[:, sl] = [candidates[k][2] for k in ks]
+        at_pre = _with_arm(robot, sl, [candidates[k][2] for k in ks])
         poses = np.broadcast_to(pose.world_T_tool, (len(ks), 4, 4))
         if carried:
-            poses = robot.tcp_poses_batch(arm, full[:, sl]) @ np.array([grasps[candidates[k][0]].tcp_T_tool for k in ks])
-        free += [k for k, ok in zip(ks, checker.check(full, poses)) if ok]
+            poses = robot.tcp_poses_batch(arm, at_pre[:, sl]) @ np.array([grasps[candidates[k][0]].tcp_T_tool for k in ks])
+        free += [k for k, ok in zip(ks, checker.check(at_pre, poses)) if ok]
     return sorted(free)
+
+
+def _with_arm(robot: RobotModel, sl: slice, qs: list[np.ndarray]) -> np.ndarray:
+    """Full configurations (N,12): the other arm at home, this arm at each of ``qs``."""
+    full = np.tile(robot.q_home, (len(qs), 1))
+    full[:, sl] = qs
+    return full
