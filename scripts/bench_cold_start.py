@@ -36,7 +36,8 @@ def _timed(command: list[str], cache: Path) -> float:
     done = subprocess.run(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     elapsed = time.perf_counter() - start
     if done.returncode:
-        sys.exit(f"bench_cold_start: error: {' '.join(command)} exited {done.returncode}: {done.stderr.strip().splitlines()[-1:]}")
+        last = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
+        sys.exit(f"bench_cold_start: error: {' '.join(command)} exited {done.returncode}: {last}")
     return elapsed
 
 
@@ -47,8 +48,7 @@ def measure(exe: Path, goal: str) -> dict[str, float]:
         plan = [str(exe), "plan", "--goal", goal, "--out", str(work / "plan.json")]
         cold = _timed(plan, work / "cache")
         warm = _timed(plan, work / "cache")
-        python = exe.parent / "python"
-        imported = _timed([str(python), "-c", "import tetherplan"], work / "cache")
+        imported = _timed([str(exe.parent / "python"), "-c", "import tetherplan"], work / "cache")
         return {"cold": cold, "warm": warm, "import": imported}
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -74,8 +74,9 @@ def main() -> None:
     if args.baseline and args.baseline_label == "this install":
         sys.exit("bench_cold_start: error: --baseline-label must differ from 'this install'")
     for name, path in installs.items():
-        if not path.is_file():
-            sys.exit(f"bench_cold_start: error: {name}: no executable {path}")
+        for needed in (path, path.parent / "python"):
+            if not needed.is_file():
+                sys.exit(f"bench_cold_start: error: {name}: no {needed} (give a virtual environment's bin/tetherplan)")
     runs: dict[str, list[dict[str, float]]] = {name: [] for name in installs}
     for _ in range(args.runs):
         for name, path in installs.items():

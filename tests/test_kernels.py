@@ -150,3 +150,6 @@ def test_ik_branch_selection_matches_numpy(cell):
         assert sum(map(len, ours)) > 50 and any(len(s) < 8 for s in ours)
         for a, b in zip(ours, theirs):
             np.testing.assert_array_equal(a, b)
+    seeds[3, 2] = np.nan
+    with pytest.raises(ValueError, match="IK seeds must be finite"):
+        select(raw, seeds, lower, upper)

@@ -227,9 +227,15 @@ def test_ray_hits_are_trimeshs_crossings(cell, rng):
     origins = low - 0.05 + rng.uniform(0, 1, (100, 3)) * (high - low + 0.1)
     directions = low + rng.uniform(0.3, 0.7, (100, 3)) * (high - low) - origins
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    ray, _, t = ray_hits(vertices, faces, origins, directions)
+    ray, face, t = ray_hits(vertices, faces, origins, directions)
     points = origins[ray] + t[:, None] * directions[ray]
     ours = {(r, *np.round(p, 9)) for r, p in zip(ray, points)}
     locations, rays, _ = mesh.ray.intersects_location(origins, directions, multiple_hits=True)
     theirs = {(r, *np.round(p, 9)) for r, p in zip(rays, locations)}
     assert len(theirs) > 100 and ours == theirs
+    # Bounded rays test only the triangles whose boxes meet them: the same hits, those within reach.
+    near = ray_hits(vertices, faces, origins, directions, max_t=0.05)
+    within = t <= 0.05
+    assert 0 < within.sum() < len(t)
+    for got, expected in zip(near, (ray[within], face[within], t[within])):
+        np.testing.assert_array_equal(got, expected)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import glob
 import hashlib
+import importlib.metadata
 import io
 import os
 import tempfile
@@ -80,19 +81,35 @@ def digest(*parts: bytes | str) -> str:
     return h.hexdigest()[:24]
 
 
+# The libraries whose results a database holds: collision, kinematics, IK, arithmetic.
+DATABASE_LIBRARIES = ("coal", "pin", "ur-analytic-ik", "numpy")
+
+
 @functools.cache
 def code_digest() -> str:
-    """A hash of this installation's code: its modules and its compiled kernels.
+    """A hash of the code that computes the databases: this installation's modules, its compiled
+    kernels and the versions of the libraries in DATABASE_LIBRARIES.
 
     Every cache key includes it, so an entry is read only by the code that wrote it.  Keys name
-    the inputs of a database, not how it is computed, and a change to the collision model or
-    the IK once left release 0.7's node databases valid for its predecessor's nodes.
+    the inputs of a database, not how it is computed, and a change to the collision model once
+    left release 0.7's node databases valid for its predecessor's nodes.
     """
+    from .. import _kernels
+
     root = Path(__file__).resolve().parents[1]
+    sources = sorted(p for p in root.rglob("*") if p.suffix in (".py", ".cpp") and "__pycache__" not in p.parts)
     h = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".cpp", ".so", ".pyd") and "__pycache__" not in p.parts):
-        h.update(path.relative_to(root).as_posix().encode())
-        h.update(path.read_bytes())
+    for path in [*sources, Path(_kernels.__file__)]:  # the extension may live outside the sources (editable installs)
+        h.update(path.name.encode())
+        try:
+            h.update(path.read_bytes())
+        except OSError:
+            h.update(b"unreadable")  # the name still counts; the entry is rebuilt when it becomes readable
+    for name in DATABASE_LIBRARIES:
+        try:
+            h.update(f"{name}=={importlib.metadata.version(name)}".encode())
+        except importlib.metadata.PackageNotFoundError:
+            h.update(f"{name} missing".encode())
     return h.hexdigest()[:16]
 
 
@@ -110,7 +127,8 @@ def _read(path: Path) -> dict[str, np.ndarray]:
 def cached_arrays(
     kind: str, key: str, compute: Callable[[], dict[str, np.ndarray]], valid: Callable[[dict[str, np.ndarray]], bool] | None = None
 ) -> dict[str, np.ndarray]:
-    """The arrays stored under ``cache_dir()/kind/key.npz``, computed and stored when absent.
+    """The arrays stored under ``cache_dir()/kind/``, named by ``key`` and :func:`code_digest`,
+    computed and stored when absent.
 
     A corrupt entry — unreadable, or refused by ``valid`` — is rebuilt (with a warning); an
     unwritable cache only costs the recomputation next time (with a warning).  ``key`` must

@@ -101,7 +101,7 @@ def _antipodal_pairs(
     normal, _ = face_normals(vertices, faces)
     inward = -normal[face]
     origins = points + 1e-5 * inward
-    ray, hit_face, t = ray_hits(vertices, faces, origins, inward)
+    ray, hit_face, t = ray_hits(vertices, faces, origins, inward, max_t=stroke)  # wider pairs do not fit
     hits = inward[ray] * t[:, None] + origins[ray]
     pairs: dict[int, tuple[np.ndarray, float, int]] = {}  # ray -> the opposite contact: its nearest fitting crossing
     for k in _database_order(hits, ray):

@@ -41,6 +41,8 @@ def select(raw: np.ndarray, seeds: np.ndarray, lower: np.ndarray, upper: np.ndar
 def select_arrays(raw: np.ndarray, seeds: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`select` as arrays: the branches (N,8,6), kept ones first in order, and their counts (N,)."""
     raw, seeds, lower, upper = (np.ascontiguousarray(a, dtype=float) for a in (raw, np.broadcast_to(seeds, (len(raw), 6)), lower, upper))
+    if not np.isfinite(seeds).all():
+        raise ValueError("IK seeds must be finite joint angles")  # no branch is nearest a NaN
     return kernels.ik_select(raw, seeds, lower, upper)
 
 

@@ -1,8 +1,9 @@
-"""Triangle meshes of the tool: loading, and the mass properties the wrist load needs.
+"""Triangle meshes of the tool: loading, the mass properties the wrist load needs, and the
+surface sampling and ray casting the grasp database needs.
 
-STL (binary or ASCII), the format of the shipped tool, is read here with NumPy: importing
-trimesh costs half a second (it pulls in SciPy), and planning needs only the vertices (for
-the convex hulls Coal builds) and the centre of mass.  Other formats go through trimesh.
+STL (binary or ASCII), the format of the shipped tool, is read here with NumPy, and the grasp
+database samples and casts rays with NumPy too: importing trimesh costs half a second (it pulls
+in SciPy).  Other formats go through trimesh.
 """
 
 from __future__ import annotations
@@ -80,8 +81,12 @@ def centre_of_mass(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return (area[:, None] * (a + b + c) / 3.0).sum(axis=0) / area.sum()
 
 
+ZERO = 1e-13  # trimesh's tol.zero: a triangle's normal is zero below it, and barycentric slack
+
+
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals (F,3) of the triangles (right-handed in their vertex order) and their areas (F,).
+    """Unit normals (F,3) of the triangles (right-handed in their vertex order; zero for a
+    degenerate one) and their areas (F,).
 
     Rounded as trimesh rounds them (edges v1-v0 and v2-v1, rows summed by ``np.dot`` with ones,
     scaled by the reciprocal norm), so that the grasp database built from them is bit for bit
@@ -89,8 +94,10 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     cross = np.cross(b - a, c - b)
     norm = np.sqrt(_row_dot(cross, cross))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.nan_to_num(cross * (1.0 / norm)[:, None]), norm / 2
+    valid = norm > ZERO
+    scale = np.zeros_like(norm)
+    scale[valid] = 1.0 / norm[valid]
+    return cross * scale[:, None], norm / 2
 
 
 def _row_dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -134,43 +141,54 @@ def _far_apart(points: np.ndarray, radius: float) -> np.ndarray:
     return keep
 
 
-RAY_BLOCK = 200_000  # ray-triangle tests at a time: memory stays ~100 MB for any mesh
+RAY_BLOCK = 4_000_000  # ray-triangle box tests at a time (one byte each): memory stays bounded
 
 
 def ray_hits(
-    vertices: np.ndarray, faces: np.ndarray, origins: np.ndarray, directions: np.ndarray
+    vertices: np.ndarray, faces: np.ndarray, origins: np.ndarray, directions: np.ndarray, max_t: float = np.inf
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every crossing of every ray with the surface: (ray, face, distance) per hit, by ray then
-    face, the distance along the (unit) ray.  Rays within 1e-5 of a triangle's plane miss it;
-    a hit on an edge counts for both of its triangles."""
+    """Every crossing of every ray with the surface up to ``max_t`` along it: (ray, face, t) per
+    hit, by ray then face, the hit at origin + t·direction.
+
+    As trimesh's ray caster finds and rounds them: a ray nearly parallel to a triangle's plane
+    (|direction·normal| ≤ 1e-5) misses it, the plane's crossing is inside the triangle with
+    barycentric slack ZERO, and a hit on an edge counts for both of its triangles.  With a
+    finite ``max_t`` only triangles whose bounding box meets the segment's are tested.
+    """
     normal, _ = face_normals(vertices, faces)
     tri = vertices[faces]
+    low, high = tri.min(axis=1), tri.max(axis=1)
     step = max(1, RAY_BLOCK // max(len(faces), 1))
-    hits = [_block_hits(tri, normal, origins[k : k + step], directions[k : k + step], k) for k in range(0, len(origins), step)]
-    ray, face, t = (np.concatenate(parts) for parts in zip(*hits)) if hits else (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
+    hits = []
+    for k in range(0, len(origins), step):
+        o, d = origins[k : k + step], directions[k : k + step]
+        if np.isfinite(max_t):
+            ends = o + max_t * d
+            near = np.all((np.minimum(o, ends)[:, None] - 1e-9 <= high) & (np.maximum(o, ends)[:, None] + 1e-9 >= low), axis=2)
+        else:
+            near = np.ones((len(o), len(tri)), dtype=bool)
+        ray, face = np.nonzero(near)
+        inside, t = _crossings(tri[face], normal[face], o[ray], d[ray])
+        keep = inside & (t <= max_t)
+        hits.append((ray[keep] + k, face[keep], t[keep]))
+    if not hits:
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0)
+    ray, face, t = (np.concatenate(parts) for parts in zip(*hits))
     return ray, face, t
 
 
-def _block_hits(
-    tri: np.ndarray, normal: np.ndarray, origins: np.ndarray, directions: np.ndarray, first: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The hits of a block of rays, every ray against every triangle (as trimesh rounds them: the
-    ray meets the triangle's plane, then barycentric coordinates decide)."""
-    n_rays, n_faces = len(origins), len(tri)
-    o, d = np.repeat(origins, n_faces, axis=0), np.repeat(directions, n_faces, axis=0)
-    corners, normals = np.tile(tri, (n_rays, 1, 1)), np.tile(normal, (n_rays, 1))
-    facing = _row_dot(d, normals)
+def _crossings(tri: np.ndarray, normal: np.ndarray, o: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per (triangle, ray) row: whether the ray crosses it at or after its origin, and where (t)."""
+    facing = _row_dot(d, normal)
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(np.abs(facing) > 1e-5, _row_dot(corners[:, 0] - o, normals) / facing, np.nan)
+        t = np.where(np.abs(facing) > 1e-5, _row_dot(tri[:, 0] - o, normal) / facing, np.nan)
     points = d * t[:, None] + o
-    e1, e2, w = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0], points - corners[:, 0]
+    e1, e2, w = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], points - tri[:, 0]
     d00, d01, d02, d11, d12 = _row_dot(e1, e1), _row_dot(e1, e2), _row_dot(e1, w), _row_dot(e2, e2), _row_dot(e2, w)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = 1.0 / (d00 * d11 - d01 * d01)
-    v = (d00 * d12 - d01 * d02) * inv
-    u = (d11 * d02 - d01 * d12) * inv
+        v = (d00 * d12 - d01 * d02) * inv
+        u = (d11 * d02 - d01 * d12) * inv
     bary = np.column_stack([1 - u - v, u, v])
-    tol = 1e-12
-    inside = (bary > -tol).all(axis=1) & (bary < 1 + tol).all(axis=1) & (_row_dot(points - o, d) > -1e-6)
-    k = np.flatnonzero(inside)
-    return k // n_faces + first, k % n_faces, t[k]
+    inside = (bary > -ZERO).all(axis=1) & (bary < 1 + ZERO).all(axis=1) & (_row_dot(points - o, d) > -1e-6)
+    return inside, t
