@@ -60,9 +60,7 @@ class _ArmMotion:
         return clone
 
     def full(self, q_arm: np.ndarray) -> np.ndarray:
-        Q = np.tile(self.q_full, (len(q_arm), 1))
-        Q[:, self.robot.arms[self.arm].q_slice] = q_arm
-        return Q
+        return self.robot.with_arm(self.q_full, self.arm, q_arm)
 
     def path(self, waypoints: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = False) -> tuple[DensePath, bool]:
         """Densify a coarse path (>= 2 waypoints) from ``start``: the dense path and its verdict."""

@@ -136,20 +136,13 @@ def _free_candidates(
     for opening, ks in by_opening.items():
         query = CollisionQuery(openings={arm: opening}, touching=frozenset({arm}), moving=frozenset({arm}), cable=cable, tool_moves=True)
         checker = cell.prepare(query)
-        at_pose = _with_arm(robot, sl, [candidates[k][1] for k in ks])
+        at_pose = robot.with_arm(robot.q_home, arm, [candidates[k][1] for k in ks])
         ks = [k for k, ok in zip(ks, checker.check(at_pose, np.broadcast_to(pose.world_T_tool, (len(ks), 4, 4)))) if ok]
         if not ks:
             continue
-        at_pre = _with_arm(robot, sl, [candidates[k][2] for k in ks])
+        at_pre = robot.with_arm(robot.q_home, arm, [candidates[k][2] for k in ks])
         poses = np.broadcast_to(pose.world_T_tool, (len(ks), 4, 4))
         if carried:
             poses = robot.tcp_poses_batch(arm, at_pre[:, sl]) @ np.array([grasps[candidates[k][0]].tcp_T_tool for k in ks])
         free += [k for k, ok in zip(ks, checker.check(at_pre, poses)) if ok]
     return sorted(free)
-
-
-def _with_arm(robot: RobotModel, sl: slice, qs: list[np.ndarray]) -> np.ndarray:
-    """Full configurations (N,12): the other arm at home, this arm at each of ``qs``."""
-    full = np.tile(robot.q_home, (len(qs), 1))
-    full[:, sl] = qs
-    return full

@@ -126,6 +126,13 @@ class RobotModel:
     def arm_q(self, q: np.ndarray, arm: str) -> np.ndarray:
         return np.asarray(q)[..., self.arms[arm].q_slice]
 
+    def with_arm(self, base: np.ndarray, arm: str, q_arm: "np.typing.ArrayLike") -> np.ndarray:
+        """Full configurations (N,12): ``base`` (12,) with ``arm`` at each row of ``q_arm`` (N,6)."""
+        q_arm = np.asarray(q_arm, dtype=float).reshape(-1, 6)
+        Q = np.tile(base, (len(q_arm), 1))
+        Q[:, self.arms[arm].q_slice] = q_arm
+        return Q
+
     def limits(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
         lim = self.scene.limits[arm]
         return lim.lower, lim.upper
