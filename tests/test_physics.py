@@ -1,20 +1,21 @@
-"""The MuJoCo replay: winding, the balancer, a plan replayed against the static model, bad input."""
+"""The MuJoCo replay: wraps, the balancer, cases the straight cable model gets wrong, a plan replayed against the
+static model, bad input."""
 
 import json
 import subprocess
 import sys
 
-import mujoco
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import tetherplan as tp
-from tetherplan.physics.metrics import summary
-from tetherplan.physics.model import build
-from tetherplan.physics.replay import simulate
-from tetherplan.physics.winding import winding_turns
+from conftest import HELD_TCP_T_TOOL
+from tetherplan.physics.metrics import disagrees, summary
+from tetherplan.physics.model import EYELET_RADIUS_M, EYELET_TUBE_M
+from tetherplan.physics.replay import run, simulate
+from tetherplan.physics.wrapping import linking_turns
 
 
 def rotation(axis, angle):
@@ -30,42 +31,74 @@ def rotation(axis, angle):
     tilt=st.floats(0.0, np.pi),
     radius=st.floats(0.03, 0.1),
 )
-def test_a_cable_wound_n_times_around_a_turning_cylinder_measures_n(turns, spin, tilt, radius):
-    """A helix of N turns on a cylinder, the cylinder turned and tilted anywhere: W = N ± 0.1."""
-    s = np.linspace(0.0, 1.0, 40 * max(abs(turns), 1) + 2)
-    local = np.stack([radius * np.cos(2 * np.pi * turns * s + spin), radius * np.sin(2 * np.pi * turns * s + spin), 0.3 * s], axis=1)
+def test_a_cable_coiled_n_times_about_a_link_links_it_n_times(turns, spin, tilt, radius):
+    """A helix of N turns about a link's segment, the two turned and tilted anywhere: Lk = N ± 0.05."""
+    s = np.linspace(0.0, 1.0, 60 * max(abs(turns), 1) + 2)
+    local = np.stack([radius * np.cos(2 * np.pi * turns * s + spin), radius * np.sin(2 * np.pi * turns * s + spin), 0.2 * s - 0.1], axis=1)
     R = rotation([1.0, 0.3, 0.0], tilt)
     centre = np.array([0.4, -0.1, 1.2])
-    points = local @ R.T + centre
-    assert winding_turns(points, centre, R[:, 2]) == pytest.approx(turns, abs=0.1)
+    link = np.array([[0.0, 0.0, -2.0], [0.0, 0.0, 2.0]]) @ R.T + centre
+    assert linking_turns(local @ R.T + centre, link[None])[0] == pytest.approx(turns, abs=0.05)
 
 
-def test_a_straight_cable_past_an_axis_winds_less_than_half_a_turn():
-    line = np.linspace([-1.0, 0.05, -0.5], [1.0, 0.05, 0.5], 50)
-    assert abs(winding_turns(line, np.zeros(3), [0.0, 0.0, 1.0])) < 0.5
-    hanging = np.linspace([0.0, 0.0, 0.0], [0.1, 0.2, 1.0], 20)  # from the axis outwards
-    assert abs(winding_turns(hanging, np.zeros(3), [0.0, 0.0, 1.0])) < 0.05
+def test_a_straight_cable_past_a_link_links_it_less_than_half_a_turn():
+    link = np.array([[[0.0, 0.0, -0.05], [0.0, 0.0, 0.05]]])
+    across = np.linspace([-1.0, 0.01, 0.0], [1.0, 0.01, 0.0], 50)  # grazing the link, within its extent
+    assert 0.3 < abs(linking_turns(across, link)[0]) < 0.5
+    beyond = np.linspace([-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], 50)  # crossing the link's axis 1 m past its end
+    assert abs(linking_turns(beyond, link)[0]) < 0.01
 
 
-def test_the_balancer_holds_its_tension_within_its_range(cell):
-    """The tool in its holder, the cable hanging from it for 1 s: the reel's end at the anchor, its
-    extension within range, and the pull on the tool's connection point ≈ F plus the cable's weight."""
-    start = tp.task_for_goals([1]).start
-    cm = build(cell, start, cell.robot.joint_names)
-    m, d = cm.model, cm.data
-    mujoco.mj_forward(m, d)
-    for _ in range(1000):
-        mujoco.mj_step(m, d)
-    reel = float(d.sensor("reel_length").data[0])
-    clamp = d.site_xpos[m.site("clamp").id]
-    assert reel == pytest.approx(np.linalg.norm(cell.anchor - clamp), abs=1e-6)  # the tendon ends at the anchor
-    paid_out = reel + cm.flexible_m
-    assert cell.scene.min_extension <= paid_out <= cell.scene.max_extension
-    pin = m.equality("cable_pin").id
-    rows = [k for k in range(d.nefc) if d.efc_type[k] == mujoco.mjtConstraint.mjCNSTR_EQUALITY and d.efc_id[k] == pin]
-    pull = np.linalg.norm(d.efc_force[rows])
-    cable_weight = cell.scene.cable_mass_per_m * cm.flexible_m * 9.81
-    assert pull == pytest.approx(cell.scene.tension, abs=cable_weight + 0.3)
+def test_the_cable_runs_through_the_eyelet_at_the_balancers_tension(cell):
+    """The tool in its holder, the cable hanging from it for 1 s: it leaves through the eyelet at the anchor,
+    the length paid out is the straight distance, and its pull on the tool is F less the weight of the cable below."""
+    start, home = tp.task_for_goals([1]).start, cell.robot.q_home
+    rec = run(cell, start, cell.robot.joint_names, np.array([0.0, 1.0]), np.stack([home, home]), [], 0.008)
+    x = rec.nodes[-1]
+    top = np.nonzero(x[:, 2] > cell.anchor[2])[0][0]
+    assert np.linalg.norm(x[top, :2] - cell.anchor[:2]) < EYELET_RADIUS_M - EYELET_TUBE_M  # through the ring's hole
+    straight = np.linalg.norm(cell.anchor - start[:3, 3])
+    assert rec.reel_m[-1] == pytest.approx(straight, abs=0.005)
+    below = cell.scene.cable_mass_per_m * straight * 9.81
+    assert rec.tension_n[-1] == pytest.approx(cell.scene.tension - below, abs=0.2)
+    assert rec.any_contact_s == rec.tool_contact_s == 0.0
+
+
+def rotated(p, tilt_deg, spin_deg):
+    T = np.eye(4)
+    T[:3, :3] = rotation([1.0, 0.0, 0.0], np.radians(tilt_deg)) @ rotation([0.0, 0.0, 1.0], np.radians(spin_deg))
+    T[:3, 3] = p
+    return T
+
+
+def test_a_tool_bent_to_150_degrees_has_its_cable_on_the_tool(cell):
+    """The straight model lets the cable pass the tool; the simulated cable, leaving the strain relief at
+    θ = 150°, comes back round and lies on the tool's body."""
+    T = rotated([0.45, 0.0, 1.35], 150.0, 270.0)
+    up = (cell.anchor - T[:3, 3]) / np.linalg.norm(cell.anchor - T[:3, 3])
+    assert np.degrees(np.arccos(T[:3, 2] @ up)) == pytest.approx(150.0)
+    home = cell.robot.q_home
+    rec = run(cell, T, cell.robot.joint_names, np.array([0.0, 0.5]), np.stack([home, home]), [], 0.008)
+    assert rec.tool_contact_s > 0.2 and rec.any_contact_s == 0.0
+    upright = run(
+        cell, rotated([0.45, 0.0, 1.35], 10.0, 270.0), cell.robot.joint_names, np.array([0.0, 0.5]), np.stack([home, home]), [], 0.008
+    )
+    assert upright.tool_contact_s == 0.0  # the same tool upright: the cable leaves it
+
+
+def test_two_turns_of_the_wrist_coil_the_cable_about_it(cell):
+    """Wrist 3 turned 720° while it holds the tool, the cable against the palm: ≥ 1.5 turns about that link."""
+    names, q0 = cell.robot.joint_names, cell.robot.q_home.copy()
+    j = names.index("left_wrist_3_joint")
+    q0[j] = 3.0 - 2 * np.pi
+    T = cell.robot.tcp_poses_batch("left", cell.robot.arm_q(q0, "left")[None])[0] @ HELD_TCP_T_TOOL
+    t = np.linspace(0.0, 8.0, 9)
+    q = np.repeat(q0[None], len(t), axis=0)
+    q[:, j] += np.clip((t - 1.0) / 6.0, 0.0, 1.0) * 4 * np.pi
+    rec = run(cell, T, names, t, q, [(0.0, "grasp", "left")], 0.008)
+    wrist = np.abs(rec.wraps[:, rec.segments.index("left_wrist_3_link")])
+    assert wrist[-1] >= 1.5 and wrist[: len(wrist) // 8].max() < 0.5  # coiled by the turning, not from the start
+    assert rec.contact_s[rec.links.index("left_wrist_3_link")] > 0
 
 
 @pytest.fixture(scope="module")
@@ -84,9 +117,11 @@ def test_a_replay_follows_the_plan_and_matches_the_static_model(replay):
         w = m["wrists"][arm]
         assert w["mean_static_torque_nm"] > 0
         assert w["mean_torque_nm"] == pytest.approx(w["mean_static_torque_nm"], rel=0.3)
-    reel = m["reel"]
-    assert plan.task["name"] and 0.3 <= reel["min_m"] <= reel["max_m"] <= 1.3
-    assert m["cable_robot_contact"]["time_s"] == 0.0  # a proposed plan keeps the cable off the arms
+    s = m["summary"]
+    assert plan.task["name"] and 0.3 <= m["reel"]["min_m"] <= m["reel"]["max_m"] <= 1.3
+    assert 5.0 < s["tension_at_tool_n"]["min"] <= s["tension_at_tool_n"]["mean"] <= s["tension_at_tool_n"]["max"] < 15.0
+    assert s["contact_s"] == 0.0 and not s["wraps"] and not disagrees(m)  # a proposed plan keeps the cable off the arms
+    assert set(s) >= {"contact_s", "contact_by_link", "tool_contact_s", "max_wrap_turns", "tension_at_tool_n"}
 
 
 def test_cli_simulate_writes_metrics_and_refuses_bad_plans(replay, tmp_path):
@@ -97,6 +132,7 @@ def test_cli_simulate_writes_metrics_and_refuses_bad_plans(replay, tmp_path):
     assert result.returncode == 0, result.stderr
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert set(metrics["wrists"]) == {"left", "right"} and (tmp_path / "plots" / "physics.png").is_file()
+    assert "wraps" in result.stdout and "tension at the tool" in result.stdout
     result = run(str(tmp_path / "none.json"))
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1 and "file not found" in result.stderr
     data = json.loads(path.read_text())

@@ -56,9 +56,10 @@ def test_wrist_load_is_cable_tension_plus_weight_about_the_flange(cell, grasps, 
     world_T_tool = world_T_tcp @ grasp.tcp_T_tool
     p_f = (world_T_tcp @ np.linalg.inv(cell.robot.tool0_T_tcp["left"]))[:3, 3]
     p_c = world_T_tool[:3, 3]
+    p_s = p_c + cell.scene.cable_exempt * world_T_tool[:3, 2]  # the strain relief's end, where the cable pulls
     p_m = world_T_tool[:3, :3] @ cell.tool_com + p_c
-    beta = (cell.anchor - p_c) / np.linalg.norm(cell.anchor - p_c)
-    tau_cable = np.cross(p_c - p_f, cell.scene.tension * beta)
+    beta = (cell.anchor - p_s) / np.linalg.norm(cell.anchor - p_s)
+    tau_cable = np.cross(p_s - p_f, cell.scene.tension * beta)
     tau_weight = np.cross(p_m - p_f, cell.scene.tool_mass * GRAVITY)
     load = wrist_load(cell, "left", world_T_tool, grasp.tcp_T_tool)
     assert load.cable_nm[0] == pytest.approx(np.linalg.norm(tau_cable), abs=1e-12)

@@ -241,21 +241,24 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _print_physics(m: dict, out: Path) -> None:
-    w, c = m["wrists"], m["cable_robot_contact"]
+    s, w = m["summary"], m["wrists"]
     print(f"replayed    {m['duration_s']:.1f} s of plan in {m['wall_s']:.1f} s ({m['real_time_factor']:.1f}× real time)")
     for arm in ("left", "right"):
         x = w[arm]
         print(
-            f"{arm:<11} mean |τ| {x['mean_torque_nm']:.2f} N·m (static model {x['mean_static_torque_nm']:.2f}), "
-            f"max |F| {x['max_force_n']:.1f} N, winding {x['max_winding_turns']:.2f} turns"
+            f"{arm:<11} mean |τ| {x['mean_torque_nm']:.2f} N·m (static model {x['mean_static_torque_nm']:.2f}), max |F| {x['max_force_n']:.1f} N"
         )
-    links = ", ".join(f"{k} {v:.1f} s" for k, v in c["links_s"].items()) or "none"
+    links = ", ".join(f"{k} {v:.1f} s" for k, v in s["contact_by_link"].items()) or "none"
     print(
-        f"contacts    cable on the robot {c['time_s']:.1f} s in {c['events']} events ({links}); on the table {m['cable_table_contact_s']:.1f} s"
+        f"contacts    cable on the robot {s['contact_s']:.1f} s ({links}); on the tool {s['tool_contact_s']:.1f} s, the table {s['table_contact_s']:.1f} s"
     )
-    r = m["reel"]
+    worst = max(s["max_wrap_turns"].items(), key=lambda kv: kv[1], default=("none", 0.0))
+    found = ", ".join(f"{x['link']} {x['turns']:+.2f} at {x['t_s']:.1f} s" for x in s["wraps"]) or "none"
+    print(f"wraps       ≥ ½ turn: {found}; the most about one link {worst[1]:.2f} turns ({worst[0]})")
+    tension = s["tension_at_tool_n"]
     print(
-        f"reel        {r['min_m']:.2f}–{r['max_m']:.2f} m paid out, tension mean {r['mean_tension_n']:.1f} N, max {r['max_tension_n']:.1f} N"
+        f"cable       tension at the tool {tension['min']:.1f}–{tension['max']:.1f} N (mean {tension['mean']:.1f}), "
+        f"{m['reel']['min_m']:.2f}–{m['reel']['max_m']:.2f} m paid out"
     )
     print(f"metrics     → {out}")
 
@@ -313,7 +316,7 @@ def _print_bench_tables(rows: list[dict], meta: dict) -> None:
     print(f"check agrees with the planner's label on {len(planned) - len(disagree)} of {len(planned)} plans")
     if physics:
         print()
-        print("Physics replay (MuJoCo): wrist load, cable-robot contact, winding")
+        print("Physics replay (MuJoCo): wrist load, cable-robot contact, wraps")
         print(report.physics_table(planned))
     errors = [r for r in rows if r["status"] == "error"]
     if errors:
@@ -572,7 +575,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate = sub.add_parser("simulate", help="replay a timed plan in MuJoCo with a real cable on the balancer")
     simulate.add_argument("plan")
     simulate.add_argument("--out", default="metrics.json", help="metrics JSON to write (default metrics.json)")
-    simulate.add_argument("--plots", default=None, help="directory for physics.png (wrist load, contacts, winding over time)")
+    simulate.add_argument("--plots", default=None, help="directory for physics.png (wrist load, contacts, wraps over time)")
     simulate.add_argument("--html", default=None, help="an HTML animation with the simulated cable")
     simulate.add_argument("--scene", default=None, help="scene YAML (default: the plan's own)")
     simulate.set_defaults(func=_cmd_simulate)

@@ -44,6 +44,12 @@ GRIPPER_OPEN_S = 0.5
 # cables of that size (1e-3 to 1e-2 N·m²).
 CABLE_MASS_PER_M_KG = 0.09
 CABLE_BENDING_STIFFNESS_NM2 = 0.005
+# The bending's damping (MuJoCo's stiffness-proportional flex damping, in seconds): enough to calm
+# the rod's fastest bending modes at the 1 ms step, far below the cable's swing period (~1 s).
+CABLE_DAMPING_S = 0.002
+# The physics replay reports contacts along the whole cable, and apart those from this far along it on:
+# release 0.8's replay simulated only the cable's last 0.3 m and drew the rest as a straight tendon.
+UPPER_CABLE_FROM_M = 0.3
 # The straight cable model's obstacle is the cable widened by this much: the real cable, stiff and
 # heavy, curves off the straight line by ~1 cm within its first 20 cm (MuJoCo replays).
 CABLE_CLEARANCE_M = 0.01

@@ -47,8 +47,8 @@ FIELDS = (
     "held_straight", "held_corner", "held_carried", "held_revalidated", "held_searched", "check_findings", "peak_rss_mb",
     "duration_s", "parameterize_s", "reverify_s", "timing_share", "samples", "repaired_segments", "stopping_segments",
     "replanned_segments", "phys_torque_left_nm", "phys_torque_right_nm", "phys_static_torque_left_nm",
-    "phys_static_torque_right_nm", "phys_contact_s", "phys_contact_events", "phys_wound", "phys_winding_left",
-    "phys_winding_right", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n",
+    "phys_static_torque_right_nm", "phys_contact_s", "phys_upper_contact_s", "phys_tool_contact_s", "phys_wrapped",
+    "phys_max_wrap_turns", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n",
     "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
@@ -145,19 +145,22 @@ def physics_row(cell: WorkCell, plan: Plan) -> dict:
     from ..physics.replay import simulate
 
     m = summary(cell, plan, simulate(cell, plan))
+    s = m["summary"]
     row = {
-        "phys_contact_s": m["cable_robot_contact"]["time_s"],
-        "phys_contact_events": m["cable_robot_contact"]["events"],
-        "phys_wound": m["wound"],
+        "phys_contact_s": s["contact_s"],
+        "phys_upper_contact_s": float(sum(s["upper_contact_by_link"].values())),
+        "phys_tool_contact_s": s["tool_contact_s"],
+        "phys_wrapped": bool(s["wraps"]),
+        "phys_max_wrap_turns": max(s["max_wrap_turns"].values(), default=0.0),
         "phys_wall_s": m["wall_s"],
         "phys_real_time_factor": m["real_time_factor"],
-        "phys_max_tension_n": m["reel"]["max_tension_n"],
-        "phys_contact_links": m["cable_robot_contact"]["links_s"],
+        "phys_max_tension_n": s["tension_at_tool_n"]["max"],
+        "phys_contact_links": s["contact_by_link"],
+        "phys_upper_contact_links": s["upper_contact_by_link"],
     }
     for arm, w in m["wrists"].items():
         row[f"phys_torque_{arm}_nm"] = w["mean_torque_nm"]
         row[f"phys_static_torque_{arm}_nm"] = w["mean_static_torque_nm"]
-        row[f"phys_winding_{arm}"] = w["max_winding_turns"]
     return row
 
 

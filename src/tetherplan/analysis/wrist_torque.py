@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cable.wrist_load import wrist_load
-from ..io.plan_file import Plan
+from ..io.plan_file import Plan, Segment
 from ..scene.robot import ARMS
 from ..scene.workcell import WorkCell
 
@@ -58,6 +58,11 @@ def _sampled(plan: Plan) -> tuple[list[np.ndarray], list[np.ndarray], list[np.nd
     return qs, times, dts
 
 
+def _handover(segment: Segment) -> bool:
+    """The taker's grasp at a handover: both grippers hold the tool."""
+    return segment.kind == "grasp" and segment.holding is not None and segment.arm != segment.holding
+
+
 def wrist_torques(cell: WorkCell, plan: Plan, joint_speed: float = JOINT_SPEED) -> TorqueReport:
     """The wrist load series of a plan (``joint_speed`` times an untimed plan only)."""
     qs, times, dts = _sampled(plan) if plan.timed else constant_speed(plan, joint_speed)
@@ -78,7 +83,9 @@ def wrist_torques(cell: WorkCell, plan: Plan, joint_speed: float = JOINT_SPEED) 
     total = {a: np.concatenate(v) if v else np.zeros(0) for a, v in total.items()}
     cable = {a: np.concatenate(v) if v else np.zeros(0) for a, v in cable.items()}
     holding = {
-        a: np.concatenate([np.full(len(q), s.holding == a) for s, q in zip(plan.segments, qs)]) if plan.segments else np.zeros(0, bool)
+        a: np.concatenate([np.full(len(q), s.holding == a and not _handover(s)) for s, q in zip(plan.segments, qs)])
+        if plan.segments
+        else np.zeros(0, bool)
         for a in ARMS
     }
 

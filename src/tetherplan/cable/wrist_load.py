@@ -1,10 +1,14 @@
 """The static load a held tool puts on the holding arm's wrist, where a force/torque sensor sits.
 
-Two forces act on the tool: the balancer's cable tension F along β̂ at the connection point
-p_c, and the tool's weight m·g at its centre of mass p_m (scene ``tool.mass_kg``; p_m from the
-tool mesh as a solid of uniform density).  About the flange origin p_f (``{arm}_tool0``):
+Two forces act on the tool: the balancer's cable tension F where the cable leaves the rigid
+strain relief — at p_s = p_c + ``cable.exempt_m``·z_t, along û from there to the anchor — and the
+tool's weight m·g at its centre of mass p_m (scene ``tool.mass_kg``; p_m from the tool mesh as a
+solid of uniform density).  About the flange origin p_f (``{arm}_tool0``):
 
-    τ = (p_c − p_f) × F·β̂ + (p_m − p_f) × m·g,      g = (0, 0, −9.81) m/s²
+    τ = (p_s − p_f) × F·û + (p_m − p_f) × m·g,      g = (0, 0, −9.81) m/s²
+
+The strain relief is a lever: applied at the connection point p_c instead, the tension's moment
+missed ~28 % of what the physics replay's wrist sensor measured.
 
 which is what a wrist sensor reads once its own tare is removed (quasi-static: the tool's
 inertia is ignored).  ``cable_nm`` is the cable's share alone, the quantity of the paper's
@@ -40,10 +44,11 @@ def wrist_load(cell: WorkCell, arm: str, world_T_tool: np.ndarray, tcp_T_tool: n
     tool_T_flange = np.linalg.inv(tcp_T_tool) @ np.linalg.inv(cell.robot.tool0_T_tcp[arm])
     p_f = (world_T_tool @ tool_T_flange)[:, :3, 3]
     p_c = world_T_tool[:, :3, 3]
+    p_s = p_c + cell.scene.cable_exempt * world_T_tool[:, :3, 2]
     p_m = p_c + world_T_tool[:, :3, :3] @ cell.tool_com
-    beta = cell.anchor - p_c
-    tension = cell.scene.tension * beta / np.linalg.norm(beta, axis=1, keepdims=True)
+    u = cell.anchor - p_s
+    tension = cell.scene.tension * u / np.linalg.norm(u, axis=1, keepdims=True)
     weight = cell.scene.tool_mass * GRAVITY
-    tau_cable = np.cross(p_c - p_f, tension)
+    tau_cable = np.cross(p_s - p_f, tension)
     tau = tau_cable + np.cross(p_m - p_f, weight)
     return WristLoad(np.linalg.norm(tau, axis=1), np.linalg.norm(tau_cable, axis=1), tension + weight)

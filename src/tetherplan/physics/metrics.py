@@ -1,4 +1,9 @@
-"""What a physics replay measured, summarised per plan (the metrics JSON of ``tetherplan simulate``)."""
+"""What a physics replay measured, summarised per plan (the metrics JSON of ``tetherplan simulate``).
+
+Wrist means are taken while exactly one arm holds the tool: during a handover both grippers hold
+it and the load splits between them in a way neither model decides (the static model puts it all
+on the giver), so those instants are left out of the physics and the static means alike.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +13,8 @@ from ..analysis.wrist_torque import wrist_torques
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
 from .model import ARMS
-from .replay import Record
-
-WOUND_TURNS = 0.5  # a cable wound at least half a turn about a wrist counts as wound
+from .replay import UPPER_FROM_M, Record
+from .wrapping import WRAP_TURNS
 
 
 def static_on(cell: WorkCell, plan: Plan, t: np.ndarray) -> dict[str, np.ndarray]:
@@ -19,45 +23,68 @@ def static_on(cell: WorkCell, plan: Plan, t: np.ndarray) -> dict[str, np.ndarray
     return {a: np.interp(t, report.time_s, report.torque_nm[a]) for a in ARMS}
 
 
-def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
-    """Per plan: wrist loads (physics and static), cable contacts, bending, winding, the reel, speed."""
-    period = float(np.median(np.diff(rec.t))) if len(rec.t) > 1 else 0.0
-    holding = {a: np.array([a in h for h in rec.holding]) for a in ARMS}
+def _wrists(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     static = static_on(cell, plan, rec.t)
-    wrists = {}
+    out = {}
     for a in ARMS:
-        held = holding[a]
+        alone = np.array([h == [a] for h in rec.holding])  # this arm, and only this arm, holds the tool
         torque = np.linalg.norm(rec.torque[a], axis=1)
-        wrists[a] = {
-            "mean_torque_nm": float(torque[held].mean()) if held.any() else 0.0,
-            "mean_static_torque_nm": float(static[a][held].mean()) if held.any() else 0.0,
-            "max_torque_nm": float(torque[held].max()) if held.any() else 0.0,
-            "max_force_n": float(np.linalg.norm(rec.force[a], axis=1)[held].max()) if held.any() else 0.0,
-            "max_winding_turns": float(np.abs(rec.winding[a][held]).max()) if held.any() else 0.0,
+        out[a] = {
+            "mean_torque_nm": float(torque[alone].mean()) if alone.any() else 0.0,
+            "mean_static_torque_nm": float(static[a][alone].mean()) if alone.any() else 0.0,
+            "max_torque_nm": float(torque[alone].max()) if alone.any() else 0.0,
+            "max_force_n": float(np.linalg.norm(rec.force[a], axis=1)[alone].max()) if alone.any() else 0.0,
         }
+    return out
+
+
+def wraps(rec: Record) -> list[dict]:
+    """Each episode of a cable at least WRAP_TURNS about a link: the link, its peak turns and their time."""
+    out = []
+    for j, link in enumerate(rec.segments):
+        over = np.abs(rec.wraps[:, j]) >= WRAP_TURNS
+        starts = np.nonzero(over & ~np.r_[False, over[:-1]])[0]
+        ends = np.nonzero(over & ~np.r_[over[1:], False])[0]
+        for s, e in zip(starts, ends):
+            k = s + int(np.argmax(np.abs(rec.wraps[s : e + 1, j])))
+            out.append({"link": link, "turns": round(float(rec.wraps[k, j]), 3), "t_s": round(float(rec.t[k]), 3)})
+    return sorted(out, key=lambda w: w["t_s"])
+
+
+def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
+    """Per plan: the ``summary`` block (what a script reads), wrist loads, contacts, wraps, the reel, speed."""
+    by_link = {link: round(float(s), 3) for link, s in zip(rec.links, rec.contact_s) if s > 0}
+    upper = {link: round(float(s), 3) for link, s in zip(rec.links, rec.upper_contact_s) if s > 0}
+    turns = {link: round(float(np.abs(rec.wraps[:, j]).max()), 3) for j, link in enumerate(rec.segments)} if len(rec.t) else {}
     touching = np.array([bool(c) for c in rec.contacts])
-    links: dict[str, float] = {}
-    for c in rec.contacts:
-        for link in c:
-            links[link] = links.get(link, 0.0) + period
     return {
+        "summary": {
+            "contact_s": round(rec.any_contact_s, 3),
+            "contact_by_link": by_link,
+            "upper_contact_by_link": upper,
+            "tool_contact_s": round(rec.tool_contact_s, 3),
+            "table_contact_s": round(rec.table_contact_s, 3),
+            "max_wrap_turns": turns,
+            "wraps": wraps(rec),
+            "tension_at_tool_n": {
+                "min": float(rec.tension_n.min()),
+                "mean": float(rec.tension_n.mean()),
+                "max": float(rec.tension_n.max()),
+            },
+        },
+        "upper_from_m": UPPER_FROM_M,
         "duration_s": float(rec.t[-1]) if len(rec.t) else 0.0,
         "wall_s": rec.wall_s,
         "real_time_factor": float(rec.t[-1] / rec.wall_s) if rec.wall_s else 0.0,
         "tracking_rad": rec.tracking_rad,
-        "wrists": wrists,
-        "cable_robot_contact": {
-            "time_s": float(touching.sum() * period),
-            "events": int(np.sum(touching[1:] & ~touching[:-1]) + (touching[0] if len(touching) else 0)),
-            "links_s": dict(sorted(links.items())),
-        },
-        "cable_table_contact_s": float(rec.table_contact.sum() * period),
-        "wound": any(w["max_winding_turns"] >= WOUND_TURNS for w in wrists.values()),
+        "wrists": _wrists(cell, plan, rec),
+        "contact_events": int(np.sum(touching[1:] & ~touching[:-1]) + (touching[0] if len(touching) else 0)),
         "bending": {"max_physics_deg": float(rec.bend_deg.max()), "max_straight_deg": plan.max_theta()},
-        "reel": {
-            "min_m": float(rec.reel_m.min()),
-            "max_m": float(rec.reel_m.max()),
-            "mean_tension_n": float(rec.tension_n.mean()),
-            "max_tension_n": float(rec.tension_n.max()),
-        },
+        "reel": {"min_m": float(rec.reel_m.min()), "max_m": float(rec.reel_m.max())},
     }
+
+
+def disagrees(metrics: dict) -> bool:
+    """Whether the replay contradicts the planner: the cable touched the robot or wrapped a link."""
+    s = metrics["summary"]
+    return s["contact_s"] > 0 or bool(s["wraps"])

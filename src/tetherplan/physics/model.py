@@ -12,16 +12,20 @@ What is in it, and why:
   wrist readings then hold the tool and the cable only, as the static model does.
 - **Table** as a box, colliding with the cable.
 - **Tool**: a free body with the mesh's mass (``tool.mass_kg``) and its inertia as a solid of
-  uniform density, held by welds: to the world in its holder and at a goal, to a gripper's TCP
-  while grasped (switched on at a grasp, off at a release; both during a handover).
-- **Cable**: its first ``cable.exempt_m`` is the strain relief, rigid along z_t from the
-  connection point (the length the planner lets touch the tool); the rest of the last
-  ``balancer.min_extension_m`` — the length that never enters the reel — is a 1-D MuJoCo flex
-  (a discrete elastic rod with ``cable.bending_stiffness_nm2``, mass ``cable.mass_per_m_kg``,
-  radius ``cable.radius_m``), its first node pinned to the strain relief's end.  Above it, a
-  straight tendon runs to the anchor: the balancer.
-- **Balancer**: a constant force ``balancer.tension_n`` on that tendon, its range the reel's
-  extension range; the clamp where it holds the cable is a 50 g weightless body.
+  uniform density, its collision parts (``tool.collision_parts``, convex) solid to the cable;
+  held by welds: to the world in its holder and at a goal, to a gripper's TCP while grasped.
+- **Cable**: the whole cable, one 1-D MuJoCo flex (a discrete elastic rod with
+  ``cable.bending_stiffness_nm2``, ``cable.damping_s``, mass ``cable.mass_per_m_kg``, radius
+  ``cable.radius_m``, inextensible edges) of the reel's full length, ``balancer.max_extension_m``
+  from the connection point.  Its first edge is the strain relief: ``cable.exempt_m`` along z_t,
+  both its vertices pinned in the tool, so the rod's bending stiffness clamps the free cable to
+  the strain relief's direction where it leaves it.  It collides with every robot link, the
+  tool's parts (beyond the edges that touch the strain relief), the table and the eyelet.
+- **Balancer**: the cable runs up through a frictionless eyelet (a ring at ``balancer.anchor_m``)
+  into the reel; a constant force ``balancer.tension_n`` pulls its top end upwards, and the cable
+  above the eyelet — wound on the drum in the real device — carries no weight.  So the paid-out
+  length is whatever the cable below the eyelet takes, sag included.  Two stops on the cable
+  (spheres that cannot pass the ring) end it at ``min_extension_m`` and ``max_extension_m``.
 """
 
 from __future__ import annotations
@@ -37,12 +41,22 @@ from ..scene.workcell import WorkCell
 
 TIMESTEP_S = 0.001
 ARMATURE = 10.0  # kg m^2 on every arm joint: the kinematic drive's stiffness against reactions
-CLAMP_MASS_KG = 0.05
 WAVE_MARGIN = 1.5  # node spacing >= this x (wave speed x timestep): the inextensible cable stays stable
-MAX_NODES = 40
-HARD = {"solref": [0.004, 1.0], "solimp": [0.9999, 0.9999, 0.001, 0.5, 2.0]}  # welds and the pin: no give
-GRIPPER_BODIES = ("gripper_palm", "finger_a", "finger_b")
+MAX_NODES = 160
+HARD = {"solref": [0.004, 1.0], "solimp": [0.9999, 0.9999, 0.001, 0.5, 2.0]}  # welds: no give
+EYELET_RADIUS_M = 0.03  # the ring's centre line; its tube, EYELET_TUBE_M thick, leaves a hole just wider than the cable
+EYELET_TUBE_M = 0.021
+EYELET_PIECES = 16
+STOP_RADIUS_M = 0.03  # a cable stop: too big for the ring's hole
+DRAG_PER_S = 1.0  # air and internal friction: a free cable's swing decays in about a second (force -DRAG x mass x velocity)
+REEL_GUIDE_PER_S = 50.0  # the drum's guide: the reeled cable's sideways motion dies in 20 ms
+# Contacts with the cable: stiff on both parties (a light vertex under 10 N sinks centimetres into a default-soft contact).
+SOLREF, SOLIMP = [0.002, 1.0], [0.95, 0.99, 0.001, 0.5, 2.0]
+CONTACT = f'solref="{SOLREF[0]} {SOLREF[1]}" solimp="{" ".join(map(str, SOLIMP))}"'
 ARMS = ("left", "right")
+TOOL = "tool/body"  # the tool and its cable come in one fragment (a flex pins its vertices to its own body)
+# Collision bits: robot links, the table, the tool and the eyelet (1) meet the cable (2); the stops (4) meet only the eyelet.
+ROBOT, CABLE, STOP = 1, 2, 4
 
 
 @dataclass(eq=False)
@@ -53,8 +67,16 @@ class CellModel:
     data: mujoco.MjData
     qpos: np.ndarray  # qpos addresses of the 12 arm joints, in the plan's order
     qvel: np.ndarray
-    flexible_m: float  # length of the flex part of the cable
-    nodes: int
+    arc: np.ndarray  # (V,) each cable vertex's arc length from the connection point [m]
+    free_bodies: np.ndarray  # body ids of the vertices that move (all but the strain relief's two)
+    free_dofs: np.ndarray  # (F,3) their slides' dof addresses, along the world's x, y, z
+    free_mass: np.ndarray  # (F,) their masses
+    top: int  # body id of the cable's top vertex, pulled by the balancer
+    edges: int  # the equality holding the cable's edges (its first row: the first free edge, the pull on the strain relief)
+
+    @property
+    def spacing(self) -> float:
+        return float(self.arc[2] - self.arc[1])
 
     def weld(self, name: str) -> int:
         return self.model.equality(name).id
@@ -66,105 +88,138 @@ def _quat(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def _x_onto(u: np.ndarray) -> np.ndarray:
-    """The quaternion turning +x onto the unit vector ``u``."""
-    q = np.r_[1.0 + u[0], np.cross([1.0, 0.0, 0.0], u)]
-    if np.linalg.norm(q) < 1e-9:
-        return np.array([0.0, 0.0, 0.0, 1.0])
-    return q / np.linalg.norm(q)
-
-
 def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
     xml = cell.robot.urdf_xml.replace("package://", cell.robot.package_dirs[0].rstrip("/") + "/")
     spec = mujoco.MjSpec.from_string(xml)
     spec.compiler.fusestatic = False  # keep {arm}_tool0 and {arm}_tcp
     spec.option.timestep = TIMESTEP_S
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the rod's bending elasticity needs it
     for g in spec.geoms:
-        g.contype, g.conaffinity = 1, 0  # robot links hit the cable, not one another
+        _solid(g, ROBOT)
     for j in spec.joints:
         j.armature = ARMATURE
     for b in spec.bodies:
-        if b.name.endswith(GRIPPER_BODIES):
+        if b.name.endswith(("gripper_palm", "finger_a", "finger_b")):
             b.mass, b.inertia, b.explicitinertial = 1e-9, [1e-12] * 3, True
         elif b.name != "world":
             b.gravcomp = 1.0
     return spec
 
 
+def _solid(geom: mujoco.MjsGeom, bits: int) -> None:
+    """A geom the cable meets (and only the cable).  No margin: MuJoCo 4 adds the margins of a flex contact
+    but ignores its gap, so a margin would push the cable off at a distance instead of reporting it."""
+    geom.contype, geom.conaffinity = bits, 0
+    geom.solref, geom.solimp = SOLREF, SOLIMP
+
+
 def _add_table(spec: mujoco.MjSpec, cell: WorkCell) -> None:
     s = cell.scene
     (x0, x1), (y0, y1), t = s.table_x, s.table_y, s.table_thickness
     centre = [(x0 + x1) / 2, (y0 + y1) / 2, s.table_top_z - t / 2]
-    spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[(x1 - x0) / 2, (y1 - y0) / 2, t / 2], pos=centre)
-    spec.geoms[-1].contype, spec.geoms[-1].conaffinity = 1, 0
+    _solid(
+        spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[(x1 - x0) / 2, (y1 - y0) / 2, t / 2], pos=centre), ROBOT
+    )
 
 
-def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> None:
+def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> np.ndarray:
+    """The tool and, inside it, the cable (a flex pins its vertices to the body that holds it)."""
+    arc = cable_arc(cell)
+    spec.attach(_cable_fragment(cell, arc, world_T_tool), frame=spec.worldbody.add_frame(), prefix="tool/")
+    tool = spec.body(TOOL)
     spec.add_mesh(name="tool_mesh", file=str(cell.scene.tool_mesh))
-    tool = spec.worldbody.add_body(name="tool", pos=world_T_tool[:3, 3], quat=_quat(world_T_tool[:3, :3]))
     tool.add_freejoint(name="tool_free")
-    tool.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="tool_mesh", mass=cell.scene.tool_mass, contype=0, conaffinity=0)
+    tool.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="tool_mesh", mass=cell.scene.tool_mass, contype=0, conaffinity=0, group=1)
+    for i, part in enumerate(cell.scene.tool_parts):
+        spec.add_mesh(name=f"tool_part_{i}", file=str(part))
+        _solid(tool.add_geom(name=f"tool_part_{i}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"tool_part_{i}", density=0.0), ROBOT)
     for name, body in (("weld_holder", "world"), *((f"weld_{arm}", f"{arm}_tcp") for arm in ARMS)):
         relative = [*world_T_tool[:3, 3], *_quat(world_T_tool[:3, :3])] if body == "world" else [0.0] * 3 + [1.0, 0.0, 0.0, 0.0]
         weld = spec.add_equality(
-            name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY, name1=body, name2="tool",
+            name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY, name1=body, name2=TOOL,
             data=[0.0, 0.0, 0.0, *relative, 1.0, 0.0], **HARD,
         )  # fmt: skip
         weld.active = body == "world"
+    _add_eyelet(spec, cell)
+    for k in (len(arc) - 1, int(np.argmin(np.abs(arc - cell.scene.min_extension)))):  # the stops: full extension, fully retracted
+        stop = spec.body(f"tool/cable_{k}")
+        stop.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[STOP_RADIUS_M, 0, 0], density=0.0, contype=STOP, conaffinity=STOP, group=3)
+    return arc
 
 
-def cable_nodes(cell: WorkCell) -> tuple[float, int]:
-    """Length of the flex part and its node count: spaced for stability at the tension and timestep."""
+def cable_arc(cell: WorkCell) -> np.ndarray:
+    """Arc lengths of the cable's vertices from the connection point: the strain relief's two ends, then
+    nodes spaced for stability at the tension and timestep, up to the reel's full length."""
     s = cell.scene
-    length = s.min_extension - s.cable_exempt
     wave = math.sqrt(s.tension / s.cable_mass_per_m) * TIMESTEP_S
     spacing = max(WAVE_MARGIN * wave, 2.5 * s.cable_radius)
-    nodes = min(MAX_NODES, int(length / spacing) + 1)
-    if nodes < 3:
+    free = s.max_extension + STOP_RADIUS_M + EYELET_TUBE_M - s.cable_exempt  # the top stop sits above the ring at full extension
+    nodes = math.ceil(free / spacing) + 1
+    if nodes > MAX_NODES:
         raise ConfigError(
-            f"{s.source}: cable.mass_per_m_kg: {s.cable_mass_per_m:g} kg/m at {s.tension:g} N leaves fewer than 3 cable nodes "
-            f"in {length:g} m; a heavier cable or a longer balancer.min_extension_m is needed"
+            f"{s.source}: cable.mass_per_m_kg: {s.cable_mass_per_m:g} kg/m at {s.tension:g} N needs {nodes} cable nodes "
+            f"over {free:g} m (at most {MAX_NODES}); a lighter cable or a higher tension is needed"
         )
-    return length, nodes
+    return np.r_[0.0, s.cable_exempt + np.linspace(0.0, free, nodes)]
 
 
-def _add_cable(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> tuple[float, int]:
+def _initial_cable(cell: WorkCell, world_T_tool: np.ndarray, arc: np.ndarray) -> np.ndarray:
+    """World positions of the vertices at the start: straight from the strain relief to the eyelet, then up."""
     s = cell.scene
-    length, n = cable_nodes(cell)
-    # The strain relief: the cable's first cable.exempt_m leaves the tool rigidly along z_t.
-    start = world_T_tool[:3, 3] + s.cable_exempt * world_T_tool[:3, 2]
-    u = (cell.anchor - start) / np.linalg.norm(cell.anchor - start)
-    centre, q = start + u * length / 2, _x_onto(u)
-    inertia = math.pi * s.cable_radius**4 / 4
-    young = s.cable_bending_stiffness / inertia
-    elastic = f'<elasticity young="{young:.6g}" damping="0.002"/>' if young > 0 else ""
-    fragment = mujoco.MjSpec.from_string(
-        f"""<mujoco><worldbody>
-        <flexcomp name="cable" type="grid" dim="1" count="{n} 1 1" spacing="{length / (n - 1):.9g} 1 1"
-                  radius="{s.cable_radius:.9g}" mass="{s.cable_mass_per_m * length:.9g}"
-                  pos="{centre[0]:.9g} {centre[1]:.9g} {centre[2]:.9g}" quat="{q[0]:.9g} {q[1]:.9g} {q[2]:.9g} {q[3]:.9g}">
-          <edge equality="true" solref="0.004 1" solimp="0.9999 0.9999 0.001"/>
-          <contact contype="2" conaffinity="1" selfcollide="none"/>{elastic}
-        </flexcomp></worldbody></mujoco>"""
-    )
-    spec.attach(fragment, frame=spec.worldbody.add_frame(), prefix="cable/")
-    if young > 0:
-        spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the rod's elasticity needs it
-    # The first node stays where it starts in the tool's frame: the strain relief's end.
-    pin = spec.add_equality(name="cable_pin", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY, data=[0.0] * 12, **HARD)
-    pin.name1, pin.name2 = "cable/cable_0", "tool"
-    clamp = spec.body(f"cable/cable_{n - 1}")
-    clamp.mass, clamp.gravcomp = CLAMP_MASS_KG, 1.0
-    clamp.add_site(name="clamp")
-    spec.worldbody.add_site(name="anchor", pos=cell.anchor)
-    reel = spec.add_tendon(name="reel", limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, s.max_extension - s.min_extension])
-    reel.wrap_site("anchor"), reel.wrap_site("clamp")
-    motor = spec.add_actuator(name="balancer", target="reel", trntype=mujoco.mjtTrn.mjTRN_TENDON)
-    motor.set_to_motor()
-    motor.ctrlrange = [-10 * s.tension, 0.0]
-    for name, kind in (("reel_length", mujoco.mjtSensor.mjSENS_TENDONPOS), ("reel_stop", mujoco.mjtSensor.mjSENS_TENDONLIMITFRC)):
-        spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_TENDON, objname="reel")
-    return length, n
+    z_t, p_c = world_T_tool[:3, 2], world_T_tool[:3, 3]
+    start = p_c + s.cable_exempt * z_t
+    reach = np.linalg.norm(cell.anchor - start)
+    u = (cell.anchor - start) / reach
+    along = arc - s.cable_exempt
+    up = np.maximum(along - reach, 0.0)
+    pos = start + np.outer(along - up, u) + np.outer(up, [0.0, 0.0, 1.0])
+    pos[0] = p_c
+    return pos
+
+
+def _cable_fragment(cell: WorkCell, arc: np.ndarray, world_T_tool: np.ndarray) -> mujoco.MjSpec:
+    """The tool's body and the cable: a flex whose first two vertices (the strain relief) sit in the tool,
+    the others on bodies of their own in the world (three slides along the world's axes each: cheaper
+    than under the tool).  The bodies lie on the straight line along z_t, the rod's rest shape."""
+    s = cell.scene
+    mass = s.cable_mass_per_m * np.gradient(arc)  # each vertex carries the cable around it
+    straight = world_T_tool[:3, 3] + np.outer(arc, world_T_tool[:3, 2])
+    nodes = "".join(
+        f'<body name="cable_{k}" pos="{_xyz(p)}"><joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>'
+        f'<joint type="slide" axis="0 0 1"/><inertial pos="0 0 0" mass="{w:.9g}" diaginertia="1e-9 1e-9 1e-9"/></body>'
+        for k, (p, w) in enumerate(zip(straight, mass)) if k >= 2
+    )  # fmt: skip
+    bodies = "relief relief " + " ".join(f"cable_{k}" for k in range(2, len(arc)))
+    vertices = f"0 0 0 0 0 {arc[1]:.9g} " + " ".join("0 0 0" for _ in arc[2:])
+    elements = " ".join(f"{k} {k + 1}" for k in range(len(arc) - 1))
+    young = s.cable_bending_stiffness / (math.pi * s.cable_radius**4 / 4)
+    elastic = f'<elasticity young="{young:.6g}" damping="{s.cable_damping:.6g}"/>' if young > 0 else ""
+    return mujoco.MjSpec.from_string(
+        f"""<mujoco><worldbody><body name="body" pos="{_xyz(world_T_tool[:3, 3])}" quat="{_xyz(_quat(world_T_tool[:3, :3]))}">
+        <body name="relief"/></body>{nodes}</worldbody>
+        <deformable><flex name="cable" dim="1" radius="{s.cable_radius:.9g}" body="{bodies}" vertex="{vertices}" element="{elements}">
+          <contact contype="{CABLE}" conaffinity="{ROBOT}" selfcollide="none" {CONTACT}/>{elastic}
+        </flex></deformable>
+        <equality><flex name="edges" flex="cable" solref="0.004 1" solimp="0.9999 0.9999 0.001"/></equality></mujoco>"""
+    )  # the inextensible edges are one equality
+
+
+def _xyz(v: np.ndarray) -> str:
+    return " ".join(f"{x:.9g}" for x in v)
+
+
+def _add_eyelet(spec: mujoco.MjSpec, cell: WorkCell) -> None:
+    """A frictionless ring around the anchor, in the horizontal plane: the balancer's cable exit."""
+    half = math.pi * EYELET_RADIUS_M / EYELET_PIECES
+    for k in range(EYELET_PIECES):
+        a = 2 * math.pi * (k + 0.5) / EYELET_PIECES
+        pos = cell.anchor + EYELET_RADIUS_M * np.array([math.cos(a), math.sin(a), 0.0])
+        tangent = np.array([-math.sin(a), math.cos(a), 0.0])
+        q = np.r_[1.0 + tangent[2], np.cross([0.0, 0.0, 1.0], tangent)]  # z onto the tangent
+        spec.worldbody.add_geom(
+            name=f"eyelet_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[EYELET_TUBE_M, half, 0], pos=pos, quat=q / np.linalg.norm(q),
+            contype=ROBOT | STOP, conaffinity=STOP, friction=[0.0, 0.0, 0.0], condim=1, priority=1, solref=SOLREF, solimp=SOLIMP,
+        )  # fmt: skip  # priority: its condim and friction, not the cable's, rule the contact
 
 
 def _add_wrist_sensors(spec: mujoco.MjSpec) -> None:
@@ -174,15 +229,35 @@ def _add_wrist_sensors(spec: mujoco.MjSpec) -> None:
             spec.add_sensor(name=f"{arm}_{kind}", type=sensor, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{arm}_ft")
 
 
+def _place_cable(cm: CellModel, cell: WorkCell, world_T_tool: np.ndarray) -> None:
+    """Move the free vertices from the straight rest line onto the initial cable."""
+    m, d = cm.model, cm.data
+    mujoco.mj_forward(m, d)
+    target = _initial_cable(cell, world_T_tool, cm.arc)
+    for v, body in enumerate(m.flex_vertbodyid):
+        if body in cm.free_bodies:
+            adr = m.jnt_qposadr[m.body_jntadr[body]]
+            d.qpos[adr : adr + 3] = target[v] - d.flexvert_xpos[v]
+    mujoco.mj_forward(m, d)
+
+
 def build(cell: WorkCell, world_T_tool: np.ndarray, joint_names: list[str]) -> CellModel:
-    """The cell with the tool at ``world_T_tool`` in its holder and the cable hanging straight."""
+    """The cell with the tool at ``world_T_tool`` in its holder and the cable straight to the eyelet."""
+    world_T_tool = np.asarray(world_T_tool, float)
     spec = _robot_spec(cell)
     _add_table(spec, cell)
-    _add_tool(spec, cell, np.asarray(world_T_tool, float))
-    length, nodes = _add_cable(spec, cell, np.asarray(world_T_tool, float))
+    arc = _add_tool(spec, cell, world_T_tool)
     _add_wrist_sensors(spec)
     model = spec.compile()
     data = mujoco.MjData(model)
     joints = [model.joint(name).id for name in joint_names]
-    data.ctrl[model.actuator("balancer").id] = -cell.scene.tension
-    return CellModel(model, data, model.jnt_qposadr[joints], model.jnt_dofadr[joints], length, nodes)
+    vert = model.flex_vertbodyid
+    free = vert[vert != model.body("tool/relief").id]
+    dofs = model.body_dofadr[free][:, None] + np.arange(3)
+    cm = CellModel(
+        model, data, model.jnt_qposadr[joints], model.jnt_dofadr[joints], arc, free, dofs, model.body_mass[free].copy(), int(vert[-1]),
+        model.equality("tool/edges").id,
+    )  # fmt: skip
+    _place_cable(cm, cell, world_T_tool)
+    data.xfrc_applied[cm.top, 2] = cell.scene.tension
+    return cm

@@ -1,9 +1,10 @@
-"""Replay a timed plan in MuJoCo and record what a real cable does: wrist force/torque, contacts,
-bending at the connection point, winding around the holding wrist, the reel.
+"""Replay a timed plan in MuJoCo and record what a real cable does: wrist force/torque, contacts along
+the whole cable (every step), its bend at the strain relief, its wraps about each arm link, the reel.
 
 The arms follow the trajectory exactly (positions interpolated between the controller samples,
 velocities their finite differences); the tool is welded to its holder, a gripper or a goal;
-the cable and the balancer move freely.  One record per controller period.
+the cable and the balancer move freely.  Before the plan's first sample the cell is left still
+for ``SETTLE_S`` so the cable starts at rest, sagging.  One record per controller period.
 """
 
 from __future__ import annotations
@@ -14,31 +15,42 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ..defaults import UPPER_CABLE_FROM_M as UPPER_FROM_M
 from ..errors import ConfigError
 from ..io.export import timeline
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
-from .model import ARMS, CellModel, build
-from .winding import winding_turns
+from .model import ARMS, DRAG_PER_S, REEL_GUIDE_PER_S, TOOL, CellModel, build
+from .wrapping import linking_turns
 
+SETTLE_S = 0.5
 ROBOT_PREFIXES = ("left_", "right_", "frame_")
+MIN_SEGMENT_M = 0.01  # joints closer than this share a link segment
 
 
 @dataclass(eq=False)
 class Record:
-    """The simulated cell once per controller period (N records)."""
+    """The simulated cell once per controller period (N records), and the contact totals of every step."""
 
     t: np.ndarray  # (N,)
+    links: list[str]  # the robot links, in the order of the per-link arrays
+    segments: list[str]  # the link segments the wraps are measured about
     force: dict = field(default_factory=dict)  # arm -> (N,3) N, in the tool0 frame, on the subtree below the flange
     torque: dict = field(default_factory=dict)  # arm -> (N,3) N·m, same
     holding: list = field(default_factory=list)  # (N,) the arms that hold the tool
-    contacts: list = field(default_factory=list)  # (N,) robot links the cable touches
-    table_contact: np.ndarray | None = None  # (N,) whether the cable touches the table
-    bend_deg: np.ndarray | None = None  # (N,) angle between z_t (the strain relief) and the flex's first edge
-    winding: dict = field(default_factory=dict)  # arm -> (N,) turns of the flexible cable about that wrist's axis
-    reel_m: np.ndarray | None = None  # (N,) cable paid out: connection point to the anchor along the cable
-    tension_n: np.ndarray | None = None  # (N,) the reel's pull, stop force included
-    nodes: np.ndarray | None = None  # (N, nodes, 3) the flex's node positions
+    contacts: list = field(default_factory=list)  # (N,) robot links the cable touched during the period
+    tool_contact: np.ndarray | None = None  # (N,) whether the cable touched the tool (beyond the strain relief) in the period
+    table_contact: np.ndarray | None = None  # (N,)
+    bend_deg: np.ndarray | None = None  # (N,) angle between z_t (the strain relief) and the cable's first free edge
+    wraps: np.ndarray | None = None  # (N, segments) turns of the cable about each link segment (Gauss linking integral)
+    reel_m: np.ndarray | None = None  # (N,) cable paid out: connection point to the eyelet along the cable
+    tension_n: np.ndarray | None = None  # (N,) the cable's pull on the strain relief (the first free edge's constraint force)
+    nodes: np.ndarray | None = None  # (N, vertices, 3) the cable's vertices
+    contact_s: np.ndarray | None = None  # (links,) seconds each link touched the cable, counted every step
+    upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
+    any_contact_s: float = 0.0  # seconds with any cable-robot contact
+    tool_contact_s: float = 0.0
+    table_contact_s: float = 0.0
     wall_s: float = 0.0
     tracking_rad: float = 0.0  # worst gap between the simulated and the planned joints
 
@@ -80,23 +92,83 @@ def _events(plan: Plan) -> list[tuple[float, str, str]]:
     return [(s.trajectory.start, s.kind, s.arm) for s in plan.segments if s.kind in ("grasp", "release")]
 
 
-def _link_names(model: mujoco.MjModel) -> list[str]:
-    return [model.body(model.geom_bodyid[g]).name for g in range(model.ngeom)]
+class _Contacts:
+    """Cable contacts of every step: time per robot link (all of the cable, and beyond UPPER_FROM_M), with the
+    tool and the table."""
+
+    def __init__(self, cm: CellModel, dt: float):
+        m = cm.model
+        bodies = [m.body(m.geom_bodyid[g]).name for g in range(m.ngeom)]
+        self.links = sorted({b for b in bodies if b.startswith(ROBOT_PREFIXES)})
+        index = {name: i for i, name in enumerate(self.links)}
+        n = len(self.links)
+        self.kind = np.array([index.get(b, -1) for b in bodies])  # >= 0: a robot link
+        self.kind[[g for g in range(m.ngeom) if m.geom(g).name.startswith("tool_part_")]] = n
+        self.kind[m.geom("table").id] = n + 1
+        self.upper = cm.arc[:-1] + np.diff(cm.arc) / 2 >= UPPER_FROM_M  # per flex element (edge)
+        self.cm, self.dt, self.n = cm, dt, n
+        self.time = np.zeros(n + 2)
+        self.upper_time = np.zeros(n)
+        self.any_time = 0.0
+        self.period = np.zeros(n + 2, bool)  # what was touched since the last record
+
+    def step(self) -> None:
+        d = self.cm.data
+        if d.ncon == 0:
+            return
+        con = d.contact
+        flex, geom, elem, dist = con.flex, con.geom, con.elem, con.dist
+        side = (flex[:, 0] >= 0).astype(int)  # 1: the flex is the first party, the geom the second
+        other = np.where(flex[:, 0] >= 0, geom[:, 1], geom[:, 0])
+        edge = elem[np.arange(len(side)), 1 - side]
+        mine = ((flex[:, 0] >= 0) | (flex[:, 1] >= 0)) & (other >= 0)
+        kind, edge, dist = self.kind[other[mine]], edge[mine], dist[mine]
+        keep = (kind >= 0) & (edge >= 1)  # the strain relief (edge 0) is part of the tool
+        kind, edge, dist = kind[keep], edge[keep], dist[keep]
+        link = kind < self.n
+        touching = dist <= 0.0
+        hit = np.zeros(self.n + 2, bool)
+        hit[kind[touching]] = True
+        upper = np.zeros(self.n, bool)
+        upper[kind[touching & link & self.upper[edge]]] = True
+        self.time += hit * self.dt
+        self.upper_time += upper * self.dt
+        self.any_time += self.dt * bool(hit[: self.n].any())
+        self.period |= hit
+
+    def take(self) -> tuple[list[str], bool, bool]:
+        hit, self.period = self.period, np.zeros(self.n + 2, bool)
+        return [self.links[i] for i in np.nonzero(hit[: self.n])[0]], bool(hit[self.n]), bool(hit[self.n + 1])
 
 
-def _cable_contacts(cm: CellModel, links: list[str]) -> tuple[set[str], bool]:
-    """Robot links the cable touches now, and whether it touches the table."""
-    touched, table = set(), False
-    for c in cm.data.contact[: cm.data.ncon]:
-        side = 0 if c.flex[0] >= 0 else 1 if c.flex[1] >= 0 else None
-        if side is None or c.geom[1 - side] < 0:
-            continue
-        name = links[c.geom[1 - side]]
-        if name.startswith(ROBOT_PREFIXES):
-            touched.add(name)
-        elif cm.model.geom(c.geom[1 - side]).name == "table":
-            table = True
-    return touched, table
+class _Reel:
+    """What the balancer does to the cable above its eyelet (wound on the drum in the real device): carries
+    its weight and guides it (sideways damping); and the cable's drag in the air below it."""
+
+    def __init__(self, cell: WorkCell, cm: CellModel):
+        self.cm, self.z = cm, cell.anchor[2]
+        self.vertices = np.isin(cm.model.flex_vertbodyid, cm.free_bodies)
+
+    def step(self) -> None:
+        m, d, cm = self.cm.model, self.cm.data, self.cm
+        reeled = d.flexvert_xpos[self.vertices, 2] > self.z
+        m.body_gravcomp[cm.free_bodies] = reeled
+        rate = np.where(reeled, REEL_GUIDE_PER_S, DRAG_PER_S)[:, None] * np.array([1.0, 1.0, 0.0]) + np.array([0.0, 0.0, 1.0]) * DRAG_PER_S
+        d.qfrc_applied[cm.free_dofs] = -(rate * cm.free_mass[:, None]) * d.qvel[cm.free_dofs]
+
+
+def link_segments(cm: CellModel, joint_names: list[str]) -> tuple[list[str], np.ndarray]:
+    """Each arm link's own segment, as pairs of body ids: a joint's body to the next joint's, and the last
+    joint's to the TCP — the wrist's last link and the gripper it carries are one rigid body, and a cable
+    coiled about the wrist spans both.  Segments are named by the link's body."""
+    m = cm.model
+    names, pairs = [], []
+    for arm in ARMS:
+        chain = [m.jnt_bodyid[m.joint(j).id] for j in joint_names if j.startswith(f"{arm}_")] + [m.body(f"{arm}_tcp").id]
+        for a, b in zip(chain[:-1], chain[1:]):
+            names.append(m.body(a).name)
+            pairs.append((a, b))
+    return names, np.array(pairs)
 
 
 def simulate(cell: WorkCell, plan: Plan) -> Record:
@@ -104,85 +176,115 @@ def simulate(cell: WorkCell, plan: Plan) -> Record:
     if not plan.timed:
         raise ConfigError(f"the plan has no trajectory (format {plan.format_version}): plan it again with this version to simulate it")
     line = timeline(plan)
-    cm = build(cell, plan.segments[0].tool_pose[0], plan.joint_names)
+    return run(cell, plan.segments[0].tool_pose[0], plan.joint_names, line.t, line.q, _events(plan), line.period)
+
+
+def run(
+    cell: WorkCell, world_T_tool: np.ndarray, joint_names: list[str], t: np.ndarray, q: np.ndarray, events: list, period: float
+) -> Record:
+    """Drive the arms along joints ``q`` (N, joints) at times ``t`` (from 0), the tool starting in its holder
+    at ``world_T_tool``; ``events`` are (time, "grasp" | "release", arm) in time order."""
+    cm = build(cell, world_T_tool, joint_names)
     m, d = cm.model, cm.data
     dt = m.opt.timestep
-    per_record = max(1, int(round(line.period / dt)))
-    steps = int(round(line.t[-1] / dt))
-    times = np.arange(steps + 1) * dt
-    Q = np.stack([np.interp(times, line.t, line.q[:, j]) for j in range(12)], axis=1)
-    V = np.vstack([np.diff(Q, axis=0) / dt, np.zeros((1, 12))])
+    per_record = max(1, int(round(period / dt)))
+    settle, steps = int(round(SETTLE_S / dt)), int(round(t[-1] / dt))
+    times = np.arange(-settle, steps + 1) * dt
+    Q = np.stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])], axis=1)
+    V = np.vstack([np.diff(Q, axis=0) / dt, np.zeros((1, Q.shape[1]))])
     d.qpos[cm.qpos] = Q[0]
     mujoco.mj_forward(m, d)
-    grip, events, links = _Grip(cm), _events(plan), _link_names(m)
-    rec = _Recorder(cell, cm)
+    grip, reel = _Grip(cm), _Reel(cell, cm)
+    contacts, rec = _Contacts(cm, dt), _Recorder(cell, cm, joint_names)
     t0, e, worst = time.perf_counter(), 0, 0.0
-    for k in range(steps + 1):
-        while e < len(events) and events[e][0] <= times[k] + 1e-9:
+    for k, now in enumerate(times):
+        while e < len(events) and events[e][0] <= now + 1e-9:
             _, kind, arm = events[e]
             grip.grasp(arm) if kind == "grasp" else grip.release(arm)
             e += 1
+        reel.step()
         d.qpos[cm.qpos], d.qvel[cm.qvel] = Q[k], V[k]
         mujoco.mj_step(m, d)
-        if k % per_record == 0:
-            worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, steps)]).max()))
-            rec.take(times[k], sorted(grip.holders), *_cable_contacts(cm, links))
+        if k < settle:
+            continue
+        contacts.step()
+        if (k - settle) % per_record == 0:
+            worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, len(Q) - 1)]).max()))
+            rec.take(float(now), sorted(grip.holders), *contacts.take())
         if not np.isfinite(d.qpos).all():
-            raise ConfigError(f"the simulation diverged at t = {times[k]:.3f} s")
-    out = rec.record()
+            raise ConfigError(f"the simulation diverged at t = {now:.3f} s")
+    out = rec.record(contacts)
     out.wall_s, out.tracking_rad = time.perf_counter() - t0, worst
     return out
 
 
 class _Recorder:
-    def __init__(self, cell: WorkCell, cm: CellModel):
+    def __init__(self, cell: WorkCell, cm: CellModel, joint_names: list[str]):
         self.cell, self.cm = cell, cm
         self.rows: list[dict] = []
-        self.tool = cm.model.body("tool").id
-        self.tool0 = {arm: cm.model.body(f"{arm}_tool0").id for arm in ARMS}
+        self.tool = cm.model.body(TOOL).id
+        self.segment_names, self.segment_bodies = link_segments(cm, joint_names)
 
-    def take(self, t: float, holding: list[str], touched: set[str], table: bool) -> None:
-        m, d = self.cm.model, self.cm.data
+    def _tension(self) -> float:
+        d = self.cm.data
+        rows = np.nonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self.cm.edges))[0]
+        return float(abs(d.efc_force[rows[1]])) if len(rows) > 1 else 0.0  # the second free edge: the first also carries the clamp
+
+    def take(self, t: float, holding: list[str], touched: list[str], tool: bool, table: bool) -> None:
+        d, cm = self.cm.data, self.cm
         nodes = d.flexvert_xpos.copy()
         z_t = d.xmat[self.tool].reshape(3, 3)[:, 2]
-        first = nodes[1] - nodes[0]
+        first = nodes[2] - nodes[1]
         bend = float(np.degrees(np.arccos(np.clip(z_t @ first / np.linalg.norm(first), -1.0, 1.0))))
-        reel_length = float(d.sensor("reel_length").data[0])
-        stop = float(d.sensor("reel_stop").data[0])
-        lower, upper = m.tendon_range[m.tendon("reel").id]
-        pull = self.cell.scene.tension + (-stop if reel_length < (lower + upper) / 2 else stop)  # the stop is unsigned
-        winding = {}
-        for arm in ARMS:  # about each wrist's last axis (the flange's z)
-            R, p = d.xmat[self.tool0[arm]].reshape(3, 3), d.xpos[self.tool0[arm]]
-            winding[arm] = winding_turns(nodes, p, R[:, 2])
+        above = np.nonzero(nodes[:, 2] > self.cell.anchor[2])[0]
+        top = int(above[0]) if len(above) else len(nodes) - 1  # the first vertex past the eyelet
+        reel = cm.arc[top - 1] + (cm.arc[top] - cm.arc[top - 1]) * _crossing(nodes[top - 1, 2], nodes[top, 2], self.cell.anchor[2])
+        lower = np.vstack([nodes[:top], self.cell.anchor])  # the cable below the eyelet, closed at the anchor
+        ends = d.xpos[self.segment_bodies]
+        length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
+        wraps = np.where(length > MIN_SEGMENT_M, linking_turns(lower, ends), 0.0)
         self.rows.append(
             {
                 "t": t,
                 "force": {a: d.sensor(f"{a}_force").data.copy() for a in ARMS},
                 "torque": {a: d.sensor(f"{a}_torque").data.copy() for a in ARMS},
                 "holding": holding,
-                "contacts": sorted(touched),
+                "contacts": touched,
+                "tool": tool,
                 "table": table,
                 "bend": bend,
-                "winding": winding,
-                "reel": reel_length + self.cm.flexible_m + self.cell.scene.cable_exempt,
-                "tension": pull,
+                "wraps": wraps,
+                "reel": float(reel),
+                "tension": self._tension(),
                 "nodes": nodes,
             }
         )
 
-    def record(self) -> Record:
-        rows = self.rows
+    def record(self, contacts: _Contacts) -> Record:
+        rows, n = self.rows, contacts.n
         return Record(
             t=np.array([r["t"] for r in rows]),
+            links=contacts.links,
+            segments=self.segment_names,
             force={a: np.array([r["force"][a] for r in rows]) for a in ARMS},
             torque={a: np.array([r["torque"][a] for r in rows]) for a in ARMS},
             holding=[r["holding"] for r in rows],
             contacts=[r["contacts"] for r in rows],
+            tool_contact=np.array([r["tool"] for r in rows]),
             table_contact=np.array([r["table"] for r in rows]),
             bend_deg=np.array([r["bend"] for r in rows]),
-            winding={a: np.array([r["winding"][a] for r in rows]) for a in ARMS},
+            wraps=np.array([r["wraps"] for r in rows]),
             reel_m=np.array([r["reel"] for r in rows]),
             tension_n=np.array([r["tension"] for r in rows]),
             nodes=np.array([r["nodes"] for r in rows]),
+            contact_s=contacts.time[:n].copy(),
+            upper_contact_s=contacts.upper_time.copy(),
+            any_contact_s=contacts.any_time,
+            tool_contact_s=float(contacts.time[n]),
+            table_contact_s=float(contacts.time[n + 1]),
         )
+
+
+def _crossing(z0: float, z1: float, z: float) -> float:
+    """Where between two heights the plane at ``z`` lies, as a fraction."""
+    return float(np.clip((z - z0) / (z1 - z0), 0.0, 1.0)) if z1 != z0 else 0.0

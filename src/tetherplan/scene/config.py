@@ -64,6 +64,7 @@ SCENE_SCHEMA = strict_object(
                 "exempt_m": POSITIVE,
                 "mass_per_m_kg": {"type": "number", "exclusiveMinimum": 0, "maximum": 10},
                 "bending_stiffness_nm2": {"type": "number", "minimum": 0, "maximum": 10},
+                "damping_s": {"type": "number", "minimum": 0, "maximum": 1},
             },
             required=["radius_m", "exempt_m"],
         ),
@@ -165,6 +166,7 @@ class SceneConfig:
     cable_clearance: float = defaults.CABLE_CLEARANCE_M  # widens the cable obstacle (planning and check), not the physics cable
     cable_mass_per_m: float = defaults.CABLE_MASS_PER_M_KG
     cable_bending_stiffness: float = defaults.CABLE_BENDING_STIFFNESS_NM2  # N·m² (EI)
+    cable_damping: float = defaults.CABLE_DAMPING_S  # s: the bending's stiffness-proportional damping
 
 
 def _check_ranges(data: dict, path: Path) -> None:
@@ -230,4 +232,5 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         cable_clearance=float(data["cable"].get("clearance_m", defaults.CABLE_CLEARANCE_M)),
         cable_mass_per_m=float(data["cable"].get("mass_per_m_kg", defaults.CABLE_MASS_PER_M_KG)),
         cable_bending_stiffness=float(data["cable"].get("bending_stiffness_nm2", defaults.CABLE_BENDING_STIFFNESS_NM2)),
+        cable_damping=float(data["cable"].get("damping_s", defaults.CABLE_DAMPING_S)),
     )

@@ -162,7 +162,7 @@ def plot_table2(rows: list[dict], path: Path) -> dict:
 
 def plot_physics(record: "Record", static: dict, path: Path) -> dict:
     """The physics replay over time: wrist load per arm (physics and the static model), the links
-    the cable touches, and its winding about each holding wrist."""
+    the cable touches, and its turns about each link it comes round (the Gauss linking integral)."""
     fig = Figure(figsize=(9, 8))
     ax_r, ax_l, ax_c, ax_w = fig.subplots(4, 1, sharex=True)
     series = {}
@@ -183,18 +183,18 @@ def plot_physics(record: "Record", static: dict, path: Path) -> dict:
     if not links:
         ax_c.text(0.5, 0.5, "the cable touches no robot link", transform=ax_c.transAxes, ha="center", va="center")
     ax_c.set_ylabel("cable touches")
-    for arm in ARM_ORDER:
-        held = np.array([arm in h for h in record.holding])
-        w = np.where(held, record.winding[arm], np.nan)
-        ax_w.plot(record.t, w, lw=1, label=f"{arm} wrist")
-        series[f"winding {arm}"] = (record.t, w)
+    for j, link in enumerate(record.segments):
+        if np.abs(record.wraps[:, j]).max() >= 0.1:  # the links the cable comes round at all
+            ax_w.plot(record.t, record.wraps[:, j], lw=1, label=link)
+            series[f"wrap {link}"] = (record.t, record.wraps[:, j])
     ax_w.axhline(0.5, color="red", ls="--", lw=0.8)
     ax_w.axhline(-0.5, color="red", ls="--", lw=0.8)
-    ax_w.set_ylabel("winding [turns]")
+    ax_w.set_ylabel("wrap [turns]")
     ax_w.set_xlabel("time [s]")
-    ax_w.legend(loc="upper right", fontsize=8)
+    if ax_w.lines[2:]:
+        ax_w.legend(loc="upper right", fontsize=8)
     for ax in (ax_r, ax_l, ax_c, ax_w):
         ax.grid(alpha=0.3)
-    ax_r.set_title("physics replay (MuJoCo): wrist load, cable contacts, winding")
+    ax_r.set_title("physics replay (MuJoCo): wrist load, cable contacts, wraps")
     _save(fig, path)
     return series
