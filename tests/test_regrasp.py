@@ -142,7 +142,7 @@ def test_an_unreachable_handover_is_refused_with_the_failure_the_leg_would_meet(
     start, goal = KeyPose("start", "start", planner.task.start), KeyPose("goal", "goal", planner.task.goals[0])
     graph, poses = planner._leg_graph(start, goal, None, 7919)
     seen = {"blocked": 0, "invalid_goal": 0, None: 0}
-    for _ in range(12):
+    for _ in range(40):
         keys = graph.search()
         ka, kb = next((a, b) for a, b in zip(keys, keys[1:]) if a[0] != b[0])
         found = builder.handover_failure(graph.node(ka), graph.node(kb), (ka, kb))
@@ -153,8 +153,9 @@ def test_an_unreachable_handover_is_refused_with_the_failure_the_leg_would_meet(
         except MotionFailure as failure:
             met = failure
         builder.restore(saved)
-        if found is not None:
-            assert met is not None and (met.kind, met.reason, met.element) == (found.kind, found.reason, found.element)
+        if found is not None:  # the leg fails too: at the handover as found, unless an earlier motion fails first
+            assert met is not None
+            assert met.element != found.element or (met.kind, met.reason) == (found.kind, found.reason)
         elif met is not None and met.element == (ka, kb):  # the leg got to the handover: the taker's own search may fail
             assert (met.kind, met.reason) not in (("transit", "invalid_goal"), ("approach", "blocked"), ("approach", "ik_branch"))
         seen[None if found is None else found.reason] += 1
