@@ -443,9 +443,9 @@ def test_cli_export_writes_one_file_per_arm_and_refuses_an_untimed_plan(timed_pl
 
 # -- what the samples found about the motions ------------------------------------------------------
 def test_a_motion_whose_samples_collide_between_waypoints_is_planned_again_finer(cell):
-    """Benchmarks 5+2, seed 0: the way home's polyline steps over a thin collision at 0.05 rad that its
-    8 ms samples find; the motion is planned again with edges checked 5x finer, and passes."""
-    plan = tp.plan_task(tp.task_for_goals([5, 2]), "proposed", seed=0, cell=cell)
+    """Benchmark 2, shortest-chain objective, seed 9: a polyline steps over a thin collision at 0.05 rad that
+    its 8 ms samples find; the motion is planned again with edges checked 5x finer, and passes."""
+    plan = tp.plan_task(tp.task_for_goals([2]), "proposed", seed=9, cell=cell, objective="shortest")
     again = [s for s in plan.segments if "joint_step_rad" in s.path.stats]
     assert again and all(s.kind in ("transit", "home") for s in again)
     assert all(s.path.stats["joint_step_rad"] == pytest.approx(0.01) for s in again)

@@ -7,12 +7,12 @@ solid of uniform density).  About the flange origin p_f (``{arm}_tool0``):
 
     τ = (p_s − p_f) × F·û + (p_m − p_f) × m·g,      g = (0, 0, −9.81) m/s²
 
-The strain relief is a lever: applied at the connection point p_c instead, the tension's moment
-missed ~28 % of what the physics replay's wrist sensor measured.
 
 which is what a wrist sensor reads once its own tare is removed (quasi-static: the tool's
 inertia is ignored).  ``cable_nm`` is the cable's share alone, the quantity of the paper's
-Table 2 caption; ``total_nm`` what the paper's sensor measured.
+Table 2 caption; ``total_nm`` what the paper's sensor measured.  The strain relief is a lever: applied at the
+connection point p_c instead, the tension's moment missed ~28 % of what the physics replay's
+wrist sensor measured.
 """
 
 from __future__ import annotations

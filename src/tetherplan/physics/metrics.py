@@ -56,7 +56,6 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     by_link = {link: round(float(s), 3) for link, s in zip(rec.links, rec.contact_s) if s > 0}
     upper = {link: round(float(s), 3) for link, s in zip(rec.links, rec.upper_contact_s) if s > 0}
     turns = {link: round(float(np.abs(rec.wraps[:, j]).max()), 3) for j, link in enumerate(rec.segments)} if len(rec.t) else {}
-    touching = np.array([bool(c) for c in rec.contacts])
     return {
         "summary": {
             "contact_s": round(rec.any_contact_s, 3),
@@ -78,13 +77,6 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
         "real_time_factor": float(rec.t[-1] / rec.wall_s) if rec.wall_s else 0.0,
         "tracking_rad": rec.tracking_rad,
         "wrists": _wrists(cell, plan, rec),
-        "contact_events": int(np.sum(touching[1:] & ~touching[:-1]) + (touching[0] if len(touching) else 0)),
         "bending": {"max_physics_deg": float(rec.bend_deg.max()), "max_straight_deg": plan.max_theta()},
         "reel": {"min_m": float(rec.reel_m.min()), "max_m": float(rec.reel_m.max())},
     }
-
-
-def disagrees(metrics: dict) -> bool:
-    """Whether the replay contradicts the planner: the cable touched the robot or wrapped a link."""
-    s = metrics["summary"]
-    return s["contact_s"] > 0 or bool(s["wraps"])

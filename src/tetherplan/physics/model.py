@@ -72,11 +72,7 @@ class CellModel:
     free_dofs: np.ndarray  # (F,3) their slides' dof addresses, along the world's x, y, z
     free_mass: np.ndarray  # (F,) their masses
     top: int  # body id of the cable's top vertex, pulled by the balancer
-    edges: int  # the equality holding the cable's edges (its first row: the first free edge, the pull on the strain relief)
-
-    @property
-    def spacing(self) -> float:
-        return float(self.arc[2] - self.arc[1])
+    edges: int  # the equality holding the cable's edges, a row per free edge in order (the strain relief has none)
 
     def weld(self, name: str) -> int:
         return self.model.equality(name).id
@@ -141,7 +137,10 @@ def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> 
         )  # fmt: skip
         weld.active = body == "world"
     _add_eyelet(spec, cell)
-    for k in (len(arc) - 1, int(np.argmin(np.abs(arc - cell.scene.min_extension)))):  # the stops: full extension, fully retracted
+    # The stops: at the cable's top end (full extension) and below the ring, where a stop resting on the
+    # ring's hole leaves min_extension_m paid out (its centre this far below the anchor).
+    drop = math.sqrt((STOP_RADIUS_M + EYELET_TUBE_M) ** 2 - EYELET_RADIUS_M**2)
+    for k in (len(arc) - 1, int(np.argmin(np.abs(arc - (cell.scene.min_extension - drop))))):
         stop = spec.body(f"tool/cable_{k}")
         stop.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[STOP_RADIUS_M, 0, 0], density=0.0, contype=STOP, conaffinity=STOP, group=3)
     return arc

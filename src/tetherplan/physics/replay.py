@@ -44,7 +44,7 @@ class Record:
     bend_deg: np.ndarray | None = None  # (N,) angle between z_t (the strain relief) and the cable's first free edge
     wraps: np.ndarray | None = None  # (N, segments) turns of the cable about each link segment (Gauss linking integral)
     reel_m: np.ndarray | None = None  # (N,) cable paid out: connection point to the eyelet along the cable
-    tension_n: np.ndarray | None = None  # (N,) the cable's pull on the strain relief (the first free edge's constraint force)
+    tension_n: np.ndarray | None = None  # (N,) the cable's tension at the tool: the second free edge's constraint force
     nodes: np.ndarray | None = None  # (N, vertices, 3) the cable's vertices
     contact_s: np.ndarray | None = None  # (links,) seconds each link touched the cable, counted every step
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
@@ -205,14 +205,14 @@ def run(
         reel.step()
         d.qpos[cm.qpos], d.qvel[cm.qvel] = Q[k], V[k]
         mujoco.mj_step(m, d)
+        if not np.isfinite(d.qpos).all():
+            raise ConfigError(f"the simulation diverged at t = {now:.3f} s")
         if k < settle:
             continue
         contacts.step()
         if (k - settle) % per_record == 0:
             worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, len(Q) - 1)]).max()))
             rec.take(float(now), sorted(grip.holders), *contacts.take())
-        if not np.isfinite(d.qpos).all():
-            raise ConfigError(f"the simulation diverged at t = {now:.3f} s")
     out = rec.record(contacts)
     out.wall_s, out.tracking_rad = time.perf_counter() - t0, worst
     return out
