@@ -116,7 +116,7 @@ def test_a_replay_follows_the_plan_and_matches_the_static_model(replay):
     for arm in ("left", "right"):
         w = m["wrists"][arm]
         assert w["mean_static_torque_nm"] > 0
-        assert w["mean_torque_nm"] == pytest.approx(w["mean_static_torque_nm"], rel=0.3)
+        assert w["mean_torque_nm"] == pytest.approx(w["mean_static_torque_nm"], rel=0.15)
     s = m["summary"]
     assert plan.task["name"] and 0.3 <= m["reel"]["min_m"] <= m["reel"]["max_m"] <= 1.3
     assert 5.0 < s["tension_at_tool_n"]["min"] <= s["tension_at_tool_n"]["mean"] <= s["tension_at_tool_n"]["max"] < 15.0

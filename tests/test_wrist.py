@@ -58,13 +58,16 @@ def test_wrist_load_is_cable_tension_plus_weight_about_the_flange(cell, grasps, 
     p_c = world_T_tool[:3, 3]
     p_s = p_c + cell.scene.cable_exempt * world_T_tool[:3, 2]  # the strain relief's end, where the cable pulls
     p_m = world_T_tool[:3, :3] @ cell.tool_com + p_c
-    beta = (cell.anchor - p_s) / np.linalg.norm(cell.anchor - p_s)
-    tau_cable = np.cross(p_s - p_f, cell.scene.tension * beta)
+    chord = cell.anchor - p_s
+    beta = chord / np.linalg.norm(chord)
+    w = cell.scene.cable_mass_per_m * 9.81  # the cable's weight: tension lost on the rise, half the cross load at this end
+    pull = (cell.scene.tension - w * chord[2]) * beta - w * np.linalg.norm(chord) / 2 * (np.array([0, 0, 1.0]) - beta[2] * beta)
+    tau_cable = np.cross(p_s - p_f, pull)
     tau_weight = np.cross(p_m - p_f, cell.scene.tool_mass * GRAVITY)
     load = wrist_load(cell, "left", world_T_tool, grasp.tcp_T_tool)
     assert load.cable_nm[0] == pytest.approx(np.linalg.norm(tau_cable), abs=1e-12)
     assert load.total_nm[0] == pytest.approx(np.linalg.norm(tau_cable + tau_weight), abs=1e-12)
-    np.testing.assert_allclose(load.force_n[0], cell.scene.tension * beta + cell.scene.tool_mass * GRAVITY, atol=1e-12)
+    np.testing.assert_allclose(load.force_n[0], pull + cell.scene.tool_mass * GRAVITY, atol=1e-12)
 
 
 def test_tool_centre_of_mass_is_inside_the_tool(cell):
@@ -149,3 +152,13 @@ def test_format_1_plan_files_still_read(tmp_path, cell):
 def test_bad_objective_argument(tmp_path, args, message):
     result = cli("plan", *args, "--out", str(tmp_path / "o.json"))
     assert result.returncode == 2 and message in result.stderr
+
+
+def test_the_cable_pull_loses_its_weight_on_the_rise_and_carries_half_of_it_across(cell):
+    from tetherplan.cable.wrist_load import cable_pull
+
+    w, F = cell.scene.cable_mass_per_m * 9.81, cell.scene.tension
+    below = cell.anchor - [0.0, 0.0, 0.8]  # hanging straight down from the eyelet: the full weight off the tension
+    np.testing.assert_allclose(cable_pull(cell, below[None])[0], [0.0, 0.0, F - 0.8 * w], atol=1e-12)
+    beside = cell.anchor - [0.8, 0.0, 0.0]  # level with it: the full tension, half the weight hanging on this end
+    np.testing.assert_allclose(cable_pull(cell, beside[None])[0], [F, 0.0, -0.4 * w], atol=1e-12)

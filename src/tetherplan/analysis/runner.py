@@ -148,7 +148,7 @@ def physics_row(cell: WorkCell, plan: Plan) -> dict:
     s = m["summary"]
     row = {
         "phys_contact_s": s["contact_s"],
-        "phys_upper_contact_s": float(sum(s["upper_contact_by_link"].values())),
+        "phys_upper_contact_s": s["upper_contact_s"],
         "phys_tool_contact_s": s["tool_contact_s"],
         "phys_wrapped": bool(s["wraps"]),
         "phys_max_wrap_turns": max(s["max_wrap_turns"].values(), default=0.0),

@@ -1,18 +1,18 @@
 """The static load a held tool puts on the holding arm's wrist, where a force/torque sensor sits.
 
-Two forces act on the tool: the balancer's cable tension F where the cable leaves the rigid
-strain relief — at p_s = p_c + ``cable.exempt_m``·z_t, along û from there to the anchor — and the
-tool's weight m·g at its centre of mass p_m (scene ``tool.mass_kg``; p_m from the tool mesh as a
-solid of uniform density).  About the flange origin p_f (``{arm}_tool0``):
+Two forces act on the tool: the cable's pull f where it leaves the rigid strain relief — at
+p_s = p_c + ``cable.exempt_m``·z_t — and the tool's weight m·g at its centre of mass p_m (scene
+``tool.mass_kg``; p_m from the tool mesh as a solid of uniform density).  The cable is taut
+(``balancer.tension_n`` F at the eyelet) and heavy (``cable.mass_per_m_kg``): ``cable_pull``.
+About the flange origin p_f (``{arm}_tool0``):
 
-    τ = (p_s − p_f) × F·û + (p_m − p_f) × m·g,      g = (0, 0, −9.81) m/s²
-
+    τ = (p_s − p_f) × f + (p_m − p_f) × m·g,      g = (0, 0, −9.81) m/s²
 
 which is what a wrist sensor reads once its own tare is removed (quasi-static: the tool's
 inertia is ignored).  ``cable_nm`` is the cable's share alone, the quantity of the paper's
-Table 2 caption; ``total_nm`` what the paper's sensor measured.  The strain relief is a lever: applied at the
-connection point p_c instead, the tension's moment missed ~28 % of what the physics replay's
-wrist sensor measured.
+Table 2 caption; ``total_nm`` what the paper's sensor measured.  Release 0.8 applied F along the
+chord at the connection point p_c: the strain relief's lever and the cable's weight were then
+most of the 28 % the physics replay's wrist sensor read above it.
 """
 
 from __future__ import annotations
@@ -33,6 +33,23 @@ class WristLoad:
     force_n: np.ndarray  # (N,3) the force on the flange, world frame
 
 
+def cable_pull(cell: WorkCell, p_s: np.ndarray) -> np.ndarray:
+    """The force (N,3) the taut, heavy cable puts on the strain relief's ends ``p_s`` (N,3).
+
+    Along the chord û of length L to the anchor the tension drops from F at the eyelet by the cable's
+    weight per metre w times the rise Δz (the catenary's exact property), and the end carries half the
+    weight's component across the chord (a taut string's small-sag shear):
+
+        f = (F − w·Δz)·û − (w·L / 2)·(ẑ − (ẑ·û)·û)
+    """
+    chord = cell.anchor - p_s
+    length = np.linalg.norm(chord, axis=1, keepdims=True)
+    u = chord / length
+    w = cell.scene.cable_mass_per_m * -GRAVITY[2]
+    across = np.array([0.0, 0.0, 1.0]) - u[:, 2:3] * u
+    return (cell.scene.tension - w * chord[:, 2:3]) * u - (w * length / 2) * across
+
+
 def wrist_load(cell: WorkCell, arm: str, world_T_tool: np.ndarray, tcp_T_tool: np.ndarray) -> WristLoad:
     """The load at ``arm``'s flange for tool poses held with grasps ``tcp_T_tool``.
 
@@ -46,8 +63,7 @@ def wrist_load(cell: WorkCell, arm: str, world_T_tool: np.ndarray, tcp_T_tool: n
     p_c = world_T_tool[:, :3, 3]
     p_s = p_c + cell.scene.cable_exempt * world_T_tool[:, :3, 2]
     p_m = p_c + world_T_tool[:, :3, :3] @ cell.tool_com
-    u = cell.anchor - p_s
-    tension = cell.scene.tension * u / np.linalg.norm(u, axis=1, keepdims=True)
+    tension = cable_pull(cell, p_s)
     weight = cell.scene.tool_mass * GRAVITY
     tau_cable = np.cross(p_s - p_f, tension)
     tau = tau_cable + np.cross(p_m - p_f, weight)

@@ -59,6 +59,7 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     return {
         "summary": {
             "contact_s": round(rec.any_contact_s, 3),
+            "upper_contact_s": round(rec.any_upper_contact_s, 3),
             "contact_by_link": by_link,
             "upper_contact_by_link": upper,
             "tool_contact_s": round(rec.tool_contact_s, 3),

@@ -39,8 +39,6 @@ class Record:
     torque: dict = field(default_factory=dict)  # arm -> (N,3) N·m, same
     holding: list = field(default_factory=list)  # (N,) the arms that hold the tool
     contacts: list = field(default_factory=list)  # (N,) robot links the cable touched during the period
-    tool_contact: np.ndarray | None = None  # (N,) whether the cable touched the tool (beyond the strain relief) in the period
-    table_contact: np.ndarray | None = None  # (N,)
     bend_deg: np.ndarray | None = None  # (N,) angle between z_t (the strain relief) and the cable's first free edge
     wraps: np.ndarray | None = None  # (N, segments) turns of the cable about each link segment (Gauss linking integral)
     reel_m: np.ndarray | None = None  # (N,) cable paid out: connection point to the eyelet along the cable
@@ -49,6 +47,7 @@ class Record:
     contact_s: np.ndarray | None = None  # (links,) seconds each link touched the cable, counted every step
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     any_contact_s: float = 0.0  # seconds with any cable-robot contact
+    any_upper_contact_s: float = 0.0  # seconds with any cable-robot contact beyond UPPER_FROM_M
     tool_contact_s: float = 0.0
     table_contact_s: float = 0.0
     wall_s: float = 0.0
@@ -109,8 +108,8 @@ class _Contacts:
         self.cm, self.dt, self.n = cm, dt, n
         self.time = np.zeros(n + 2)
         self.upper_time = np.zeros(n)
-        self.any_time = 0.0
-        self.period = np.zeros(n + 2, bool)  # what was touched since the last record
+        self.any_time = self.any_upper_time = 0.0
+        self.period = np.zeros(n, bool)  # the links touched since the last record
 
     def step(self) -> None:
         d = self.cm.data
@@ -118,10 +117,10 @@ class _Contacts:
             return
         con = d.contact
         flex, geom, elem, dist = con.flex, con.geom, con.elem, con.dist
-        side = (flex[:, 0] >= 0).astype(int)  # 1: the flex is the first party, the geom the second
-        other = np.where(flex[:, 0] >= 0, geom[:, 1], geom[:, 0])
-        edge = elem[np.arange(len(side)), 1 - side]
-        mine = ((flex[:, 0] >= 0) | (flex[:, 1] >= 0)) & (other >= 0)
+        first = flex[:, 0] >= 0  # the flex is the first party, the geom the second
+        other = np.where(first, geom[:, 1], geom[:, 0])
+        edge = np.where(first, elem[:, 0], elem[:, 1])
+        mine = (first | (flex[:, 1] >= 0)) & (other >= 0)
         kind, edge, dist = self.kind[other[mine]], edge[mine], dist[mine]
         keep = (kind >= 0) & (edge >= 1)  # the strain relief (edge 0) is part of the tool
         kind, edge, dist = kind[keep], edge[keep], dist[keep]
@@ -134,11 +133,12 @@ class _Contacts:
         self.time += hit * self.dt
         self.upper_time += upper * self.dt
         self.any_time += self.dt * bool(hit[: self.n].any())
-        self.period |= hit
+        self.any_upper_time += self.dt * bool(upper.any())
+        self.period |= hit[: self.n]
 
-    def take(self) -> tuple[list[str], bool, bool]:
-        hit, self.period = self.period, np.zeros(self.n + 2, bool)
-        return [self.links[i] for i in np.nonzero(hit[: self.n])[0]], bool(hit[self.n]), bool(hit[self.n + 1])
+    def take(self) -> list[str]:
+        hit, self.period = self.period, np.zeros(self.n, bool)
+        return [self.links[i] for i in np.nonzero(hit)[0]]
 
 
 class _Reel:
@@ -212,7 +212,7 @@ def run(
         contacts.step()
         if (k - settle) % per_record == 0:
             worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, len(Q) - 1)]).max()))
-            rec.take(float(now), sorted(grip.holders), *contacts.take())
+            rec.take(float(now), sorted(grip.holders), contacts.take())
     out = rec.record(contacts)
     out.wall_s, out.tracking_rad = time.perf_counter() - t0, worst
     return out
@@ -230,7 +230,7 @@ class _Recorder:
         rows = np.nonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self.cm.edges))[0]
         return float(abs(d.efc_force[rows[1]])) if len(rows) > 1 else 0.0  # the second free edge: the first also carries the clamp
 
-    def take(self, t: float, holding: list[str], touched: list[str], tool: bool, table: bool) -> None:
+    def take(self, t: float, holding: list[str], touched: list[str]) -> None:
         d, cm = self.cm.data, self.cm
         nodes = d.flexvert_xpos.copy()
         z_t = d.xmat[self.tool].reshape(3, 3)[:, 2]
@@ -250,8 +250,6 @@ class _Recorder:
                 "torque": {a: d.sensor(f"{a}_torque").data.copy() for a in ARMS},
                 "holding": holding,
                 "contacts": touched,
-                "tool": tool,
-                "table": table,
                 "bend": bend,
                 "wraps": wraps,
                 "reel": float(reel),
@@ -270,8 +268,6 @@ class _Recorder:
             torque={a: np.array([r["torque"][a] for r in rows]) for a in ARMS},
             holding=[r["holding"] for r in rows],
             contacts=[r["contacts"] for r in rows],
-            tool_contact=np.array([r["tool"] for r in rows]),
-            table_contact=np.array([r["table"] for r in rows]),
             bend_deg=np.array([r["bend"] for r in rows]),
             wraps=np.array([r["wraps"] for r in rows]),
             reel_m=np.array([r["reel"] for r in rows]),
@@ -280,6 +276,7 @@ class _Recorder:
             contact_s=contacts.time[:n].copy(),
             upper_contact_s=contacts.upper_time.copy(),
             any_contact_s=contacts.any_time,
+            any_upper_contact_s=contacts.any_upper_time,
             tool_contact_s=float(contacts.time[n]),
             table_contact_s=float(contacts.time[n + 1]),
         )
