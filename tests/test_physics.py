@@ -141,3 +141,64 @@ def test_cli_simulate_writes_metrics_and_refuses_bad_plans(replay, tmp_path):
     other.write_text(json.dumps(data))
     result = run(str(other), "--out", str(tmp_path / "x.json"))
     assert result.returncode == 2 and "digest" in result.stderr and not (tmp_path / "x.json").exists()
+
+
+def test_the_physics_check_rejects_a_plan_whose_cable_touches_the_robot_and_plans_another(cell):
+    """The cable-blind planner's benchmark-3 plan drags the cable over an arm: the check rejects it, takes
+    the element it happened in out of the regrasp graph and replays the next chain, which differs."""
+    from tetherplan.physics.check import plan_checked
+
+    plan = plan_checked(cell, tp.task_for_goals([3]), "unconstrained", seed=0, max_candidates=2)
+    first, second = plan.physics["candidates"]
+    assert not first["accepted"] and first["rejected_for"].startswith("touches") and first["contact_s"] > 1.0
+    assert (first["key_poses"], first["contact_by_link"]) != (second["key_poses"], second["contact_by_link"])
+    assert plan.physics["accepted"] == second["accepted"]
+    assert sum(n for k, n in plan.failures.items() if k.startswith("physics:")) == 1 + (not second["accepted"])
+
+
+def test_cli_plan_with_the_physics_check_records_the_replay(tmp_path):
+    out = tmp_path / "p.json"
+    result = subprocess.run(
+        [sys.executable, "-m", "tetherplan.cli", "plan", "--goal", "1", "--physics-check", "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "physics 1" in result.stdout and "accepted" in result.stdout
+    physics = tp.read_plan(out).physics
+    assert physics["accepted"] and len(physics["candidates"]) == 1 and physics["candidates"][0]["contact_s"] == 0.0
+
+
+def test_a_cable_just_outside_the_planners_clearance_over_a_gripper_touches_it_once_it_sags(cell):
+    """The right gripper raised under the middle of a 0.96 m span until the planner's straight cable (with its
+    clearance) is as close as it allows: the simulated cable sags onto the fingers; a near-weightless one does not."""
+    import dataclasses
+
+    from tetherplan.scene.collision import CollisionQuery
+    from tetherplan.scene.workcell import WorkCell
+
+    mid = np.array([0.35, -0.35, 1.62])
+    T = np.eye(4)
+    T[:3, 3] = 2 * mid - cell.anchor
+    u = (cell.anchor - T[:3, 3]) / np.linalg.norm(cell.anchor - T[:3, 3])
+    x = np.cross([0.0, 0.0, 1.0], u) / np.linalg.norm(np.cross([0.0, 0.0, 1.0], u))
+    T[:3, :3] = np.stack([x, np.cross(u, x), u], axis=1)  # the cable leaves along the chord: no bend at the tool
+    down = np.array([0.0, 0.0, -1.0]) + u[2] * u
+    down /= np.linalg.norm(down)
+    query = CollisionQuery(world_T_tool=T, openings={"left": 0.085, "right": 0.085})
+    q_left, clear = cell.robot.arm_q(cell.robot.q_home, "left"), None
+    for d in np.arange(0.06, 0.0, -0.002):  # the gripper points up at the cable, d below it
+        tcp = np.eye(4)
+        tcp[:3, :3] = np.stack([np.cross(-down, u), np.cross(-down, np.cross(-down, u)), -down], axis=1)
+        tcp[:3, 3] = mid + d * down
+        Q = cell.robot.full_q(q_left=q_left, q_right=np.atleast_2d(cell.ik("right", tcp))[0])
+        if not cell.prepare(query).check(Q[None])[0]:
+            break
+        clear = Q
+    assert clear is not None and not cell.prepare(dataclasses.replace(query, cable=True)).check(Q[None])[0]
+    assert cell.prepare(dataclasses.replace(query, cable=False)).check(Q[None])[0]  # what stopped it was the cable
+    hold = lambda c: run(c, T, cell.robot.joint_names, np.array([0.0, 1.5]), np.stack([clear, clear]), [], 0.008)
+    sagging = hold(cell)
+    assert sagging.contact_s[[sagging.links.index(f"right_finger_{s}") for s in "ab"]].max() > 1.0
+    light = hold(WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=0.01)))
+    assert light.any_contact_s == 0.0

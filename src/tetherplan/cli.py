@@ -96,15 +96,31 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     scene = args.scene or task.scene
     cell = WorkCell.from_file(scene)
     mode = "unconstrained" if args.unconstrained else "proposed"
-    plan = plan_task(task, mode, args.seed, args.time_limit, cell, args.planner, args.objective)
+    if args.physics_check:
+        from .physics.check import plan_checked
+
+        plan = plan_checked(cell, task, mode, args.seed, args.time_limit, args.planner, args.objective)
+    else:
+        plan = plan_task(task, mode, args.seed, args.time_limit, cell, args.planner, args.objective)
     write_plan(plan, out)
     _print_summary(plan, out)
     if plan.segments:
         _print_wrist_load(cell, plan)
-    if plan.status == "no_solution":
+    if plan.physics:
+        _print_physics_check(plan.physics)
+    if plan.status == "no_solution" or (plan.physics and not plan.physics["accepted"]):
         return 1
     _render(cell, [(plan.mode, plan)], args.html, args.plots, args.bent_fraction, args.speed)
     return 0
+
+
+def _print_physics_check(physics: dict) -> None:
+    for k, c in enumerate(physics["candidates"], 1):
+        verdict = "accepted" if c["accepted"] else f"rejected: the cable {c['rejected_for']}"
+        print(f"physics {k:<3} seed {c['seed']}  {' → '.join(c['key_poses'])}: {verdict} (largest wrap {c['max_wrap_turns']:.2f} turns)")
+    if not physics["accepted"]:
+        print(f"physics     no candidate passed the replay ({len(physics['candidates'])} tried); the plan file holds the last")
+    print(f"physics     replays took {physics['check_wall_s']:.1f} s")
 
 
 def _check_bent_fraction(value: float) -> None:
@@ -367,7 +383,14 @@ def _bench_sweep(args: argparse.Namespace) -> tuple[list, dict]:
     sweep.check_labels(tasks)
     runs = sweep.expand(tasks, planners, modes, seeds, sweep.parse_grid(args.set), args.time_limit, args.physics)
     meta = runner.bench_meta(len(seeds), args.time_limit, args.jobs)
-    meta.update(planners=planners, modes=modes, physics=args.physics, tasks=[t.label for t in tasks], grid=args.set, runs=len(runs))
+    meta.update(
+        planners=planners,
+        modes=modes,
+        physics=args.physics or runner.PHYSICS_CHECKED in modes,
+        tasks=[t.label for t in tasks],
+        grid=args.set,
+        runs=len(runs),
+    )
     meta["command"] = "tetherplan bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "tetherplan bench"
     return runs, meta
 
@@ -512,6 +535,11 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--seed", type=int, default=None, help="random seed (default: the task's, 0)")
     plan.add_argument("--time-limit", type=float, default=None, help="planning time limit in seconds (default: the task's, 60)")
     plan.add_argument("--out", default="plan.json", help="plan file to write (default plan.json)")
+    plan.add_argument(
+        "--physics-check",
+        action="store_true",
+        help="replay each candidate in MuJoCo and plan again while the cable touches the robot or wraps a link",
+    )
     plan.add_argument("--html", default=None, help="also write a self-contained HTML animation")
     plan.add_argument("--plots", default=None, help="also write PNG plots (θ, Γ, torque) into this directory")
     plan.add_argument("--bent-fraction", type=float, default=0.75, help="cable drawn yellow above this fraction of θ_t (default 0.75)")
@@ -539,7 +567,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--modes",
         default="proposed,proposed-shortest,unconstrained",
-        help="proposed (low_torque), proposed-shortest (the objective ablation), unconstrained (default: all three)",
+        help="proposed (low_torque), proposed-shortest (the objective ablation), unconstrained (default: all three); "
+        "proposed+physics: the proposed planner with every candidate replayed in MuJoCo (plan --physics-check)",
     )
     bench.add_argument("--planners", default=None, help="comma-separated OMPL planners, e.g. RRT,RRTConnect,KPIECE1 (default RRTConnect)")
     bench.add_argument(

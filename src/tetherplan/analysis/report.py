@@ -12,7 +12,7 @@ from ..defaults import UPPER_CABLE_FROM_M
 from ..io.files import write_atomic
 from ..io.plan_file import STATUSES, SYMBOLS
 from .paper import PAPER_TABLE1, PAPER_TABLE2
-from .runner import HELD_KINDS
+from .runner import HELD_KINDS, PHYSICS_CHECKED
 
 
 def planners_of(rows: list[dict]) -> list[str]:
@@ -422,6 +422,9 @@ def _physics_stats(rows: list[dict]) -> dict:
             "wrap": max(r["phys_max_wrap_turns"] for r in rs),
             "links": dict(sorted(links.items(), key=lambda kv: -kv[1])),
             "rtf": float(np.median([r["phys_real_time_factor"] for r in rs])),
+            "planning": float(np.median([r["planning_time_s"] for r in rs])),
+            "candidates": [r["phys_candidates"] for r in rs if "phys_candidates" in r],
+            "check_s": float(np.median([r.get("phys_check_s", 0.0) for r in rs])),
         }
     return out
 
@@ -448,7 +451,18 @@ def _physics_verdicts(st: dict) -> list[str]:
         b for b in compared if all(st[(b, "proposed")]["torque"][a] < st[(b, "unconstrained")]["torque"][a] for a in ("right", "left"))
     ]
     clean = [b for b in benches if (b, "proposed") in st and st[(b, "proposed")]["clean_share"] >= 0.95]
-    return [
+    checked = [b for b in benches if (b, PHYSICS_CHECKED) in st]
+    loop = []
+    if checked:
+        xs = [st[(b, PHYSICS_CHECKED)] for b in checked]
+        extra = [x["planning"] + x["check_s"] - st[(b, "proposed")]["planning"] for b, x in zip(checked, xs) if (b, "proposed") in st]
+        counts = [c for x in xs for c in x["candidates"]]
+        loop = [
+            f"- {PHYSICS_CHECKED} plans clean in 100 % of plans: {sum(x['clean_share'] == 1.0 for x in xs)} of {len(xs)} benchmarks; "
+            f"candidates replayed per plan: median {np.median(counts):.0f}, most {max(counts)}; extra time per plan over proposed "
+            f"(re-planning and replays, median per benchmark): {min(extra, default=0):.1f}–{max(extra, default=0):.1f} s"
+        ]
+    return loop + [
         f"- proposed plans free of cable–robot contact and of wraps ≥ ½ turn in ≥ 95 % of plans: {len(clean)} of "
         f"{sum((b, 'proposed') in st for b in benches)} benchmarks",
         f"- physics wrist torque within 15 % of the static model's on proposed plans: {sum(close)} of {len(close)} benchmark-arm pairs",

@@ -38,6 +38,9 @@ BENCHMARKS = ("1", "2", "3", "4", "5", "5,2", "1,3", "4,3")
 # ``proposed-shortest`` is the ablation: the cable constraints without the low-torque objective.
 VARIANTS = {"proposed": ("proposed", None), "proposed-shortest": ("proposed", SHORTEST), "unconstrained": ("unconstrained", None)}
 MODES = tuple(VARIANTS)
+# Opt-in: the proposed planner with the physics replay in the loop (tetherplan plan --physics-check).
+PHYSICS_CHECKED = "proposed+physics"
+VARIANTS[PHYSICS_CHECKED] = ("proposed", None)
 QUICK_SEEDS = 3
 FIELDS = (
     "benchmark", "planner", "mode", "seed", "status", "planning_time_s", "max_theta_deg", "max_gamma_deg",
@@ -48,7 +51,7 @@ FIELDS = (
     "duration_s", "parameterize_s", "reverify_s", "timing_share", "samples", "repaired_segments", "stopping_segments",
     "replanned_segments", "phys_torque_left_nm", "phys_torque_right_nm", "phys_static_torque_left_nm",
     "phys_static_torque_right_nm", "phys_contact_s", "phys_upper_contact_s", "phys_tool_contact_s", "phys_wrapped",
-    "phys_max_wrap_turns", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n",
+    "phys_max_wrap_turns", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n", "phys_candidates", "phys_check_s",
     "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
@@ -103,7 +106,13 @@ def run_one(run: Run) -> dict:
     task = run.task.build(run.overrides)
     cell = work_cell(run.scene)
     planner_mode, objective = VARIANTS[run.mode]
-    plan = plan_task(task, planner_mode, run.seed, run.time_limit, cell, run.planner, objective)
+    replayed = None
+    if run.mode == PHYSICS_CHECKED:
+        from ..physics.check import check
+
+        plan, replayed = check(cell, task, planner_mode, run.seed, run.time_limit, run.planner, objective)
+    else:
+        plan = plan_task(task, planner_mode, run.seed, run.time_limit, cell, run.planner, objective)
     row = {**_head(run), "objective": plan.objective, "status": plan.status, "planning_time_s": plan.planning_time_s}
     row["plan_digest"] = plan_digest(plan)
     row.update(max_theta_deg=plan.max_theta(), max_gamma_deg=plan.max_gamma(), key_poses=max(len(plan.key_poses) - 1, 0))
@@ -120,8 +129,10 @@ def run_one(run: Run) -> dict:
             row[f"max_torque_{arm}_nm"] = torque.max_nm[arm]
             row[f"mean_cable_torque_{arm}_nm"] = torque.mean_cable_nm[arm]
         row["figure9"] = {arm: torque.per_segment[arm] for arm in ("left", "right")}
-        if run.physics:
-            row.update(physics_row(cell, plan))
+        if run.physics or replayed:
+            row.update(physics_row(cell, plan, replayed))
+        if plan.physics:
+            row.update(phys_candidates=len(plan.physics["candidates"]), phys_check_s=plan.physics["check_wall_s"])
     else:
         row.update(check_agrees=True, collisions=0, cable_collisions=0, check_findings=0)
         row.update({f"{k}_torque_{a}_nm": float("nan") for k in ("mean", "max", "mean_cable") for a in ("left", "right")})
@@ -135,16 +146,18 @@ def plan_digest(plan: Plan) -> str:
     data = plan.to_json()
     for key in ("planning_time_s", "timing", "task"):
         data.pop(key)
+    data.get("physics", {}).pop("check_wall_s", None)
     data["scene"] = data["scene"].get("digest")
     return digest(json.dumps(data, sort_keys=True))
 
 
-def physics_row(cell: WorkCell, plan: Plan) -> dict:
-    """The MuJoCo replay of the plan (``bench --physics``), flattened into bench-row fields."""
+def physics_row(cell: WorkCell, plan: Plan, metrics: dict | None = None) -> dict:
+    """The MuJoCo replay of the plan (``bench --physics``; ``metrics``: one already made), flattened into
+    bench-row fields."""
     from ..physics.metrics import summary
     from ..physics.replay import simulate
 
-    m = summary(cell, plan, simulate(cell, plan))
+    m = metrics or summary(cell, plan, simulate(cell, plan))
     s = m["summary"]
     row = {
         "phys_contact_s": s["contact_s"],

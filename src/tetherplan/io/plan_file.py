@@ -130,6 +130,7 @@ class Plan:
     joint_names: list[str] = field(default_factory=list)  # the 12 columns of every q, left arm first
     limits: dict = field(default_factory=dict)  # the joint limits the trajectory keeps (MotionLimits.to_json)
     timing: dict = field(default_factory=dict)  # seconds spent on parameterization and re-verification
+    physics: dict = field(default_factory=dict)  # the physics check's candidates (plan --physics-check), else empty
     format_version: int = FORMAT_VERSION  # the version read; files are always written in the newest
 
     @property
@@ -175,6 +176,7 @@ class Plan:
             "joint_names": self.joint_names,
             "limits": self.limits,
             "timing": self.timing,
+            **({"physics": self.physics} if self.physics else {}),
             "duration_s": self.duration_s,
             "segments": [s.to_json() for s in self.segments],
         }
@@ -206,6 +208,7 @@ class Plan:
             joint_names=list(data.get("joint_names", [])),
             limits=dict(data.get("limits", {})),
             timing=dict(data.get("timing", {})),
+            physics=dict(data.get("physics", {})),
             format_version=int(data["format_version"]),
         )
 
@@ -298,6 +301,15 @@ PLAN_SCHEMA = {
         "joint_names": {"type": "array", "items": {"type": "string"}, "minItems": 12, "maxItems": 12},
         "limits": {"anyOf": [LIMITS_SCHEMA, {"type": "object", "maxProperties": 0}]},
         "timing": {"type": "object", "additionalProperties": _NONNEG},
+        "physics": {
+            "type": "object",
+            "required": ["accepted", "candidates", "check_wall_s"],
+            "properties": {
+                "accepted": {"type": "boolean"},
+                "candidates": {"type": "array", "items": {"type": "object", "required": ["seed", "key_poses", "accepted", "rejected_for"]}},
+                "check_wall_s": _NONNEG,
+            },
+        },
         "duration_s": _NONNEG,
         "segments": {
             "type": "array",

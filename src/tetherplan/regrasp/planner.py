@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections import Counter
+from collections import Counter, defaultdict
 
 import numpy as np
 
@@ -59,6 +59,10 @@ class Planner:
         self._nodes: dict = {}
         self._loads: dict = {}
         self.failures: Counter = Counter()  # why chains were given up, "kind: reason" -> count
+        # Graph elements given up on by a check after planning (tetherplan.physics.check), per leg; and
+        # the (leg, element) of each segment of the last plan, for that check to name what it rejects.
+        self.banned: dict[int, set[tuple]] = defaultdict(set)
+        self.segment_elements: list[tuple[int, tuple]] = []
         self.first_failure = ""
         self.timer = SegmentTimer(cell, self.constraints)
         self.clock = Clock()
@@ -142,9 +146,11 @@ class Planner:
         load = wrist_load(self.cell, arm, pose.world_T_tool, grasps)
         return {g: float(x) for g, x in zip(gids, load.total_nm + load.cable_nm)}
 
-    def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int) -> list[str]:
+    def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, leg: int) -> list[str]:
         """The key poses of the leg's chain, its motions appended to ``builder``."""
         graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
+        for element in sorted(self.banned[leg]):
+            graph.remove(*element)
         handovers: dict[tuple, MotionFailure | None] = {}  # the taker's reach at each handover tried
         while True:
             if time.perf_counter() > builder.settings.deadline:
@@ -227,17 +233,20 @@ class Planner:
         settings = MotionSettings(self.planner, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
         builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, settings)
         chain: list[str] = []
+        legs: list[int] = []
         current, pick_arm = KeyPose("start", "start", self.task.start), self.task.pick_arm
         try:
             for i, (name, T) in enumerate(zip(self.task.goal_names, self.task.goals), 1):
                 goal = KeyPose(name, "goal", T)
-                names = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i)
+                names = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i, i)
+                legs += [i] * (len(builder.elements) - len(legs))
                 chain += names if not chain else names[1:]
                 current, pick_arm = goal, None
             chain.append("home")
         except (NoSequence, PlanningTimeout) as exc:
             self.failures[f"search: {exc}"] += 1
             return self._plan_file([], "no_solution", time.perf_counter() - t0, seed, chain)
+        self.segment_elements = list(zip(legs, builder.elements))
         plan = self._plan_file(builder.segments, "success", time.perf_counter() - t0, seed, chain)
         plan.status = label(plan.max_theta(), plan.max_gamma(), plan.thresholds)
         return plan

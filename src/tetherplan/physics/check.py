@@ -1,0 +1,126 @@
+"""Physics in the loop: plan, replay the plan in MuJoCo, and plan again while the real cable disagrees.
+
+A candidate plan is rejected when its replay has the cable touching the robot or wrapping a link at
+least ``WRAP_TURNS``.  The first such event names the segment it happened in, and the regrasp-graph
+element that segment realises (a held-tool transfer, a transit to a grasp, ...) is taken out of that
+leg's graph: the planner then takes the next chain.  When no chain is left for a seed, the next seed
+starts with the full graph again.  A fixed number of candidates bounds the work (not a clock: the
+same task and seed give the same plan on any machine).  Every candidate's replay, the accepted one's
+included, is recorded in the plan's ``physics`` field.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..io.plan_file import Plan
+from ..io.task_file import Task
+from ..regrasp.planner import Planner
+from ..scene.workcell import WorkCell
+from .metrics import summary
+from .replay import Record, simulate
+
+MAX_CANDIDATES = 6
+MAX_SEEDS = 3
+
+
+def _first_event(rec: Record, metrics: dict) -> float | None:
+    """When the replay first contradicts the planner: a contact with the robot, or a wrap's start."""
+    times = [float(t) for t, c in zip(rec.t, rec.contacts) if c][:1]
+    times += [w["t_s"] for w in metrics["summary"]["wraps"]]
+    return min(times, default=None)
+
+
+def _culprit(plan: Plan, elements: list[tuple[int, tuple]], t: float) -> tuple[int, tuple] | None:
+    """The (leg, element) of the segment running at ``t``, or of the last one before it that has one."""
+    starts = np.array([s.trajectory.start for s in plan.segments])
+    k = int(np.searchsorted(starts, t, side="right")) - 1
+    for leg, element in reversed(elements[: max(k, 0) + 1]):
+        if element:
+            return leg, element
+    return None
+
+
+def _verdict(metrics: dict) -> str:
+    s = metrics["summary"]
+    if s["contact_s"] > 0:
+        return "touches " + ", ".join(s["contact_by_link"])
+    if s["wraps"]:
+        return "wraps " + ", ".join(sorted({w["link"] for w in s["wraps"]}))
+    return ""
+
+
+def _candidate(plan: Plan, metrics: dict, verdict: str) -> dict:
+    s = metrics["summary"]
+    return {
+        "seed": plan.seed,
+        "key_poses": plan.key_poses,
+        "accepted": not verdict,
+        "rejected_for": verdict,
+        "contact_s": s["contact_s"],
+        "contact_by_link": s["contact_by_link"],
+        "tool_contact_s": s["tool_contact_s"],
+        "wraps": s["wraps"],
+        "max_wrap_turns": max(s["max_wrap_turns"].values(), default=0.0),
+        "tension_at_tool_n": s["tension_at_tool_n"],
+    }
+
+
+def plan_checked(
+    cell: WorkCell, task: Task, mode: str = "proposed", seed: int | None = None, time_limit: float | None = None,
+    planner: str | None = None, objective: str | None = None, max_candidates: int = MAX_CANDIDATES,
+) -> Plan:  # fmt: skip
+    """Plan the task and replay each candidate until one passes the physics check (or none is left).
+
+    The returned plan is the accepted candidate, or — when every candidate was rejected — the last one,
+    its ``physics["accepted"]`` false.  ``planning_time_s`` covers every candidate's planning;
+    ``physics["check_wall_s"]`` the replays.
+    """
+    return check(cell, task, mode, seed, time_limit, planner, objective, max_candidates)[0]
+
+
+def check(
+    cell: WorkCell, task: Task, mode: str = "proposed", seed: int | None = None, time_limit: float | None = None,
+    planner: str | None = None, objective: str | None = None, max_candidates: int = MAX_CANDIDATES,
+) -> tuple[Plan, dict | None]:  # fmt: skip
+    """``plan_checked``, and the replay metrics of the plan it returns (None if none was replayed)."""
+    p = Planner(cell, task, mode, planner, objective)
+    seed = task.seed if seed is None else seed
+    candidates, planning, replaying, plan, metrics = [], 0.0, 0.0, None, None
+    for s in range(seed, seed + MAX_SEEDS):
+        p.banned.clear()
+        while len(candidates) < max_candidates:
+            plan = p.plan(s, time_limit)
+            planning += plan.planning_time_s
+            if plan.status == "no_solution":
+                metrics = None
+                break
+            t0 = time.perf_counter()
+            record = simulate(cell, plan)
+            metrics = summary(cell, plan, record)
+            replaying += time.perf_counter() - t0
+            verdict = _verdict(metrics)
+            candidates.append(_candidate(plan, metrics, verdict))
+            if not verdict:
+                return _finish(p, plan, candidates, planning, replaying), metrics
+            p.failures["physics: the cable " + ("touches the robot" if metrics["summary"]["contact_s"] > 0 else "wraps a link")] += 1
+            culprit = _culprit(plan, p.segment_elements, _first_event(record, metrics))
+            if culprit is None:
+                break
+            p.banned[culprit[0]].add(culprit[1])
+        if len(candidates) >= max_candidates:
+            break
+    return _finish(p, plan, candidates, planning, replaying), metrics
+
+
+def _finish(p: Planner, plan: Plan, candidates: list[dict], planning: float, replaying: float) -> Plan:
+    plan.planning_time_s = planning
+    plan.failures = dict(sorted(p.failures.items()))
+    plan.physics = {
+        "accepted": bool(candidates) and candidates[-1]["accepted"],
+        "candidates": candidates,
+        "check_wall_s": round(replaying, 6),
+    }
+    return plan
