@@ -72,22 +72,32 @@ def accumulate(b: np.ndarray, region: AccumulationRegion, start=(0.0, 0.0)) -> t
     return start[0] + np.concatenate([[0.0], np.cumsum(d_theta)]), start[1] + np.concatenate([[0.0], np.cumsum(d_phi)])
 
 
-def cable_q(world_T_tool: np.ndarray, anchor, exempt: float, piece: float, pieces: int) -> tuple[np.ndarray, np.ndarray]:
-    """The cable pieces' free-flyer coordinates: from the strain relief's end to the anchor."""
+def _z_onto(t: np.ndarray) -> np.ndarray:
+    quat = np.stack([-t[..., 1], t[..., 0], np.zeros(t.shape[:-1]), 1.0 + t[..., 2]], axis=-1)
+    quat[quat[..., 3] < 1e-9] = (1.0, 0.0, 0.0, 0.0)
+    return quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+
+
+def cable_q(world_T_tool: np.ndarray, anchor, exempt: float, piece: float, pieces: int, sag: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cable pieces' free-flyer coordinates: from the strain relief's end to the anchor, each piece
+    between its ends on the sagging curve sag·cosα·s·(span − s) below the chord."""
     p_c, z_t = world_T_tool[:, :3, 3], world_T_tool[:, :3, 2]
     length = np.linalg.norm(anchor - p_c, axis=1)
     end = p_c + exempt * z_t
     beta = anchor - end
     span = np.linalg.norm(beta, axis=1)
     b = beta / np.maximum(span, 1e-12)[:, None]
-    quat = np.stack([-b[:, 1], b[:, 0], np.zeros_like(span), 1.0 + b[:, 2]], axis=1)
-    quat[quat[:, 3] < 1e-9] = (1.0, 0.0, 0.0, 0.0)
-    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    down = b[:, 2:3] * b - [0.0, 0.0, 1.0]
+    cos_a = np.linalg.norm(down, axis=1)
+    down /= np.maximum(cos_a, 1e-12)[:, None]
     usable = np.maximum(span, piece)
     along = np.outer(usable - piece, np.arange(pieces) / max(pieces - 1, 1)) + piece / 2
+    curve = lambda s: np.maximum(0.0, sag * cos_a[:, None] * s * (span[:, None] - s))
+    g0, g1 = curve(along - piece / 2), curve(along + piece / 2)
     out = np.empty((len(p_c), pieces, 7))
-    out[:, :, :3] = end[:, None, :] + b[:, None, :] * along[:, :, None]
-    out[:, :, 3:] = quat[:, None, :]
+    out[:, :, :3] = end[:, None, :] + b[:, None, :] * along[:, :, None] + down[:, None, :] * ((g0 + g1) / 2)[:, :, None]
+    tangent = b[:, None, :] * piece + down[:, None, :] * (g1 - g0)[:, :, None]
+    out[:, :, 3:] = _z_onto(tangent / np.linalg.norm(tangent, axis=2, keepdims=True))
     return out.reshape(len(p_c), 7 * pieces), length
 
 
@@ -109,7 +119,7 @@ def pack(checker, Q: np.ndarray, world_T_tool: np.ndarray) -> tuple[np.ndarray, 
     """The collision model's joint vectors (columns, states in order) and cable-length verdicts."""
     scene = checker.robot.scene
     p = checker.parent
-    cq, length = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces)
+    cq, length = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces, checker.sag)
     tool = np.hstack([world_T_tool[:, :3, 3], quat_xyzw(world_T_tool[:, :3, :3])])
     ok = (length >= scene.min_extension) & (length <= scene.max_extension) if checker.query.has_tool else np.ones(len(Q), bool)
     return np.ascontiguousarray(np.hstack([Q, tool, cq]).T), ok

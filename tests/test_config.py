@@ -46,7 +46,7 @@ CASES = {
 }
 
 
-def test_the_cable_obstacle_starts_at_the_strain_relief_and_is_widened_by_the_clearance(tmp_path, cell):
+def test_the_cable_obstacle_starts_at_the_strain_relief_sags_and_is_widened_by_the_clearance(tmp_path, cell):
     import numpy as np
 
     from tetherplan.scene.collision import CABLE_PREFIX, CollisionQuery
@@ -64,8 +64,15 @@ def test_the_cable_obstacle_starts_at_the_strain_relief_and_is_widened_by_the_cl
     checker = cell.prepare(CollisionQuery(world_T_tool=world_T_tool))
     columns, _ = checker._batch(cell.robot.q_home[None], world_T_tool[None])
     end = world_T_tool[:3, 3] + scene.cable_exempt * world_T_tool[:3, 2]
-    b = (scene.anchor - end) / np.linalg.norm(scene.anchor - end)
-    np.testing.assert_allclose(columns[19:22, 0], end + b * capsules[0].halfLength, atol=1e-12)
+    span = np.linalg.norm(scene.anchor - end)
+    b = (scene.anchor - end) / span
+    # ... and hangs below the chord as the cable's weight bends it: w s (L - s) cos(a) / 2F, across the chord, downwards
+    down = b[2] * b - [0.0, 0.0, 1.0]
+    cos_a = np.linalg.norm(down)
+    sag = lambda s: scene.cable_mass_per_m * 9.81 / (2 * scene.tension) * cos_a * s * (span - s)
+    h = capsules[0].halfLength
+    np.testing.assert_allclose(columns[19:22, 0], end + b * h + down / cos_a * (sag(0.0) + sag(2 * h)) / 2, atol=1e-12)
+    assert sag(span / 2) > 0.001  # a steep 0.7 m span: 1.5 mm at its middle
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

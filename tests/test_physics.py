@@ -1,6 +1,7 @@
 """The MuJoCo replay: wraps, the balancer, cases the straight cable model gets wrong, a plan replayed against the
 static model, bad input."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -16,6 +17,7 @@ from tetherplan.physics.metrics import summary
 from tetherplan.physics.model import EYELET_RADIUS_M, EYELET_TUBE_M
 from tetherplan.physics.replay import run, simulate
 from tetherplan.physics.wrapping import linking_turns
+from tetherplan.scene.workcell import WorkCell
 
 
 def rotation(axis, angle):
@@ -169,14 +171,29 @@ def test_cli_plan_with_the_physics_check_records_the_replay(tmp_path):
     assert physics["accepted"] and len(physics["candidates"]) == 1 and physics["candidates"][0]["contact_s"] == 0.0
 
 
-def test_a_cable_just_outside_the_planners_clearance_over_a_gripper_touches_it_once_it_sags(cell):
-    """The right gripper raised under the middle of a 0.96 m span until the planner's straight cable (with its
-    clearance) is as close as it allows: the simulated cable sags onto the fingers; a near-weightless one does not."""
-    import dataclasses
-
+def _closest_clear(planner_cell, T, mid, u, down):
+    """The right arm's configuration with its gripper pointing up at the cable's chord from below, as close to
+    it as ``planner_cell``'s collision check lets it (the gripper d below the chord's middle)."""
     from tetherplan.scene.collision import CollisionQuery
-    from tetherplan.scene.workcell import WorkCell
 
+    query = CollisionQuery(world_T_tool=T, openings={"left": 0.085, "right": 0.085})
+    q_left, clear = planner_cell.robot.arm_q(planner_cell.robot.q_home, "left"), None
+    for d in np.arange(0.06, 0.0, -0.002):
+        tcp = np.eye(4)
+        tcp[:3, :3] = np.stack([np.cross(-down, u), np.cross(-down, np.cross(-down, u)), -down], axis=1)
+        tcp[:3, 3] = mid + d * down
+        Q = planner_cell.robot.full_q(q_left=q_left, q_right=np.atleast_2d(planner_cell.ik("right", tcp))[0])
+        if not planner_cell.prepare(query).check(Q[None])[0]:
+            assert planner_cell.prepare(dataclasses.replace(query, cable=False)).check(Q[None])[0]  # what stops it is the cable
+            return clear
+        clear = Q
+    raise AssertionError("the gripper never met the cable")
+
+
+def test_the_planners_cable_obstacle_follows_the_sag_the_simulation_shows(cell):
+    """The right gripper raised under the middle of a 0.96 m span as close as the planner lets it. With a
+    straight cable obstacle (release 0.8's model) the simulated cable sags onto the fingers; with the
+    obstacle along the sag (the planner's now) it stays clear; a near-weightless cable does not sag."""
     mid = np.array([0.35, -0.35, 1.62])
     T = np.eye(4)
     T[:3, 3] = 2 * mid - cell.anchor
@@ -185,20 +202,11 @@ def test_a_cable_just_outside_the_planners_clearance_over_a_gripper_touches_it_o
     T[:3, :3] = np.stack([x, np.cross(u, x), u], axis=1)  # the cable leaves along the chord: no bend at the tool
     down = np.array([0.0, 0.0, -1.0]) + u[2] * u
     down /= np.linalg.norm(down)
-    query = CollisionQuery(world_T_tool=T, openings={"left": 0.085, "right": 0.085})
-    q_left, clear = cell.robot.arm_q(cell.robot.q_home, "left"), None
-    for d in np.arange(0.06, 0.0, -0.002):  # the gripper points up at the cable, d below it
-        tcp = np.eye(4)
-        tcp[:3, :3] = np.stack([np.cross(-down, u), np.cross(-down, np.cross(-down, u)), -down], axis=1)
-        tcp[:3, 3] = mid + d * down
-        Q = cell.robot.full_q(q_left=q_left, q_right=np.atleast_2d(cell.ik("right", tcp))[0])
-        if not cell.prepare(query).check(Q[None])[0]:
-            break
-        clear = Q
-    assert clear is not None and not cell.prepare(dataclasses.replace(query, cable=True)).check(Q[None])[0]
-    assert cell.prepare(dataclasses.replace(query, cable=False)).check(Q[None])[0]  # what stopped it was the cable
-    hold = lambda c: run(c, T, cell.robot.joint_names, np.array([0.0, 1.5]), np.stack([clear, clear]), [], 0.008)
-    sagging = hold(cell)
-    assert sagging.contact_s[[sagging.links.index(f"right_finger_{s}") for s in "ab"]].max() > 1.0
-    light = hold(WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=0.01)))
-    assert light.any_contact_s == 0.0
+    straight_model = WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=1e-9))  # the planner's sag then vanishes
+    hold = lambda c, Q: run(c, T, cell.robot.joint_names, np.array([0.0, 1.5]), np.stack([Q, Q]), [], 0.008)
+    fingers = [f"right_finger_{s}" for s in "ab"]
+    near = _closest_clear(straight_model, T, mid, u, down)
+    sagging = hold(cell, near)
+    assert sagging.contact_s[[sagging.links.index(f) for f in fingers]].max() > 1.0
+    assert hold(WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=0.01)), near).any_contact_s == 0.0
+    assert hold(cell, _closest_clear(cell, T, mid, u, down)).any_contact_s == 0.0

@@ -37,6 +37,7 @@ _EXPORTS = {
     "export": "io.export",
     "simulate": "physics.replay",
     "summary": "physics.metrics",
+    "plan_checked": "physics.check",
     # the cell
     "WorkCell": "scene.workcell",
     "load_scene": "scene.config",
@@ -97,6 +98,7 @@ if TYPE_CHECKING:
     from .motion.path import DensePath
     from .motion.planners import PLANNERS, PlannerSpec, planner_spec
     from .motion.search import plan_motion, plan_transfer, setup_problem
+    from .physics.check import plan_checked
     from .physics.metrics import summary
     from .physics.replay import simulate
     from .regrasp.planner import Planner, plan_task

@@ -177,15 +177,18 @@ std::vector<int64_t> bisection(size_t n) {
 }
 
 struct CableLayout {
-    double exempt, piece, min_len, max_len;
+    double exempt, piece, min_len, max_len, sag;  // sag: w / 2F [1/m], the cable's weight over twice its tension
     size_t pieces;
     size_t rows() const { return 19 + 7 * pieces; }
 };
 
 // Column ``c`` (of ``n``) of the collision model's joint vectors: both arms' joints, the tool's free
-// flyer, and the cable pieces spread evenly over the straight cable from the strain relief's end
-// (``exempt`` along z_t from the connection point, where the real cable leaves it) to the anchor.
-// Returns the cable length from the connection point to the anchor (Eq. 1's segment).
+// flyer, and the cable pieces spread evenly over the cable from the strain relief's end (``exempt``
+// along z_t from the connection point, where the real cable leaves it) to the anchor.  The cable
+// sags below its chord, as a taut string of weight w per metre under tension F does: by
+// sag·cosα·s·(span − s) at s along it, in the vertical plane through the chord (cosα its horizontal
+// share); each piece runs between its ends on that curve.  Returns the straight length from the
+// connection point to the anchor (Eq. 1's segment).
 double pack_column(double *out, size_t n, size_t c, const double *q12, const double *T, const double *anchor, const CableLayout &cl) {
     auto at = [&](size_t row) -> double & { return out[row * n + c]; };
     for (int i = 0; i < 12; ++i) at(i) = q12[i];
@@ -204,18 +207,33 @@ double pack_column(double *out, size_t n, size_t c, const double *q12, const dou
     double x = -b1, y = b0, z = 0.0, w = 1.0 + b2;
     if (w < 1e-9) x = 1.0, y = 0.0, z = 0.0, w = 0.0;
     const double qn = std::sqrt(x * x + y * y + z * z + w * w);
+    double d0 = b2 * b0, d1 = b2 * b1, d2 = b2 * b2 - 1.0;  // down across the chord: -z + (z.b) b
+    const double cos_a = std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+    if (cos_a > 1e-12) d0 /= cos_a, d1 /= cos_a, d2 /= cos_a;
+    auto sag = [&](double s) { return std::max(0.0, cl.sag * cos_a * s * (span - s)); };
     const double usable = std::max(span, cl.piece);
     const double denom = static_cast<double>(std::max<size_t>(cl.pieces - 1, 1));
     for (size_t p = 0; p < cl.pieces; ++p) {
         const double along = (usable - cl.piece) * (static_cast<double>(p) / denom) + cl.piece / 2;
+        const double g0 = sag(along - cl.piece / 2), g1 = sag(along + cl.piece / 2), g = (g0 + g1) / 2;
         const size_t r = 19 + 7 * p;
-        at(r) = e0 + b0 * along, at(r + 1) = e1 + b1 * along, at(r + 2) = e2 + b2 * along;
-        at(r + 3) = x / qn, at(r + 4) = y / qn, at(r + 5) = z / qn, at(r + 6) = w / qn;
+        at(r) = e0 + b0 * along + d0 * g, at(r + 1) = e1 + b1 * along + d1 * g, at(r + 2) = e2 + b2 * along + d2 * g;
+        if (g1 == g0) {  // along the chord (no sag, or a piece centred on the span)
+            at(r + 3) = x / qn, at(r + 4) = y / qn, at(r + 5) = z / qn, at(r + 6) = w / qn;
+            continue;
+        }
+        double t0 = b0 * cl.piece + d0 * (g1 - g0), t1 = b1 * cl.piece + d1 * (g1 - g0), t2 = b2 * cl.piece + d2 * (g1 - g0);
+        const double tn = std::sqrt(t0 * t0 + t1 * t1 + t2 * t2);
+        t0 /= tn, t1 /= tn, t2 /= tn;
+        double px = -t1, py = t0, pz = 0.0, pw = 1.0 + t2;
+        if (pw < 1e-9) px = 1.0, py = 0.0, pz = 0.0, pw = 0.0;
+        const double pn = std::sqrt(px * px + py * py + pz * pz + pw * pw);
+        at(r + 3) = px / pn, at(r + 4) = py / pn, at(r + 5) = pz / pn, at(r + 6) = pw / pn;
     }
     return length;
 }
 
-CableLayout layout(const double *params, size_t pieces) { return {params[4], params[5], params[6], params[7], pieces}; }
+CableLayout layout(const double *params, size_t pieces) { return {params[4], params[5], params[6], params[7], params[8], pieces}; }
 
 // --- bounding the collision model over a batch of states ---------------------------------
 
@@ -526,12 +544,12 @@ Out<int64_t> bisection_order(size_t n) {
 }
 
 nb::tuple pack(Fixed<-1, 12> Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fixed<3> anchor, double exempt, double piece, size_t pieces,
-               double min_len, double max_len, bool has_tool) {
+               double min_len, double max_len, double sag, bool has_tool) {
     const size_t n = order.shape(0), m = poses.shape(0);
     if (m != 1 && m != Q.shape(0)) throw nb::value_error("pack: poses must be one, or one per state");
     for (size_t c = 0; c < n; ++c)
         if (order.data()[c] < 0 || static_cast<size_t>(order.data()[c]) >= Q.shape(0)) throw nb::value_error("pack: order out of range");
-    const CableLayout cl{exempt, piece, min_len, max_len, pieces};
+    const CableLayout cl{exempt, piece, min_len, max_len, sag, pieces};
     auto out = make<double>({cl.rows(), n});
     auto ok = make<bool>({n});
     for (size_t c = 0; c < n; ++c) {
@@ -548,7 +566,7 @@ nb::tuple pack(Fixed<-1, 12> Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fix
 class HeldTool {
   public:
     HeldTool(Fixed<12> q_full, size_t offset, Fixed<3, 6> dh, Transform4 world_T_base, Transform4 tool0_T_tool, Fixed<3> anchor,
-             Fixed<4> region, Fixed<8> params, size_t pieces, const PairBounds *bounds)
+             Fixed<4> region, Fixed<9> params, size_t pieces, const PairBounds *bounds)
         : offset_(offset), base_(Transform::from(world_T_base.data())), post_(Transform::from(tool0_T_tool.data())),
           layout_(layout(params.data(), pieces)), bounds_(bounds) {
         if (offset > 6) throw nb::value_error("HeldTool: the moving arm's offset must be 0 or 6");
@@ -557,7 +575,7 @@ class HeldTool {
         std::copy(dh.data(), dh.data() + 18, dh_);
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
         std::copy(region.data(), region.data() + 4, region_);
-        std::copy(params.data(), params.data() + 8, params_);
+        std::copy(params.data(), params.data() + 9, params_);
     }
 
     Out<double> params() const {
@@ -637,14 +655,14 @@ class HeldTool {
     Transform base_, post_;
     CableLayout layout_;
     const PairBounds *bounds_;
-    double q_full_[12], dh_[18], anchor_[3], region_[4], params_[8];
+    double q_full_[12], dh_[18], anchor_[3], region_[4], params_[9];
 };
 
 // An arm moving without the tool (which rests, or is held by the other arm, at a pose that does
 // not change during the motion): an edge densified and packed in one call, as ``HeldTool``.
 class Transit {
   public:
-    Transit(Fixed<12> q_full, size_t offset, Transform4 world_T_tool, Fixed<3> anchor, Fixed<8> params, size_t pieces, bool has_tool)
+    Transit(Fixed<12> q_full, size_t offset, Transform4 world_T_tool, Fixed<3> anchor, Fixed<9> params, size_t pieces, bool has_tool)
         : offset_(offset), layout_(layout(params.data(), pieces)), step_(params.data()[0]), has_tool_(has_tool) {
         if (offset > 6) throw nb::value_error("Transit: the moving arm's offset must be 0 or 6");
         if (!(step_ > 0.0)) throw nb::value_error("Transit: the joint step must be positive");
@@ -1000,16 +1018,16 @@ NB_MODULE(_kernels, m) {
     m.def("quat_xyzw", &quat_xyzw, "R"_a);
     m.def("bisection_order", &bisection_order, "n"_a);
     m.def("ik_select", &ik_select, "raw"_a, "seeds"_a, "lower"_a, "upper"_a);
-    m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "has_tool"_a);
+    m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "sag"_a, "has_tool"_a);
     nb::class_<HeldTool>(m, "HeldTool")
-        .def(nb::init<Fixed<12>, size_t, Fixed<3, 6>, Transform4, Transform4, Fixed<3>, Fixed<4>, Fixed<8>, size_t, const PairBounds *>(),
+        .def(nb::init<Fixed<12>, size_t, Fixed<3, 6>, Transform4, Transform4, Fixed<3>, Fixed<4>, Fixed<9>, size_t, const PairBounds *>(),
              "q_full"_a, "offset"_a, "dh"_a, "world_T_base"_a, "tool0_T_tool"_a, "anchor"_a, "region"_a, "params"_a, "pieces"_a,
              "bounds"_a = nb::none(), nb::keep_alive<1, 11>())
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
         .def("state", &HeldTool::state, "q"_a)
         .def_prop_ro("params", &HeldTool::params, nb::rv_policy::move);
     nb::class_<Transit>(m, "Transit")
-        .def(nb::init<Fixed<12>, size_t, Transform4, Fixed<3>, Fixed<8>, size_t, bool>(), "q_full"_a, "offset"_a, "world_T_tool"_a,
+        .def(nb::init<Fixed<12>, size_t, Transform4, Fixed<3>, Fixed<9>, size_t, bool>(), "q_full"_a, "offset"_a, "world_T_tool"_a,
              "anchor"_a, "params"_a, "pieces"_a, "has_tool"_a)
         .def("motion", &Transit::motion, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);

@@ -47,6 +47,7 @@ CABLE_BENDING_STIFFNESS_NM2 = 0.005
 # The bending's damping (MuJoCo's stiffness-proportional flex damping, in seconds): enough to calm
 # the rod's fastest bending modes at the 1 ms step, far below the cable's swing period (~1 s).
 CABLE_DAMPING_S = 0.002
+GRAVITY_MS2 = 9.81  # standard gravity, for the cable's weight and the tool's
 # The physics replay reports contacts along the whole cable, and apart those from this far along it on:
 # release 0.8's replay simulated only the cable's last 0.3 m and drew the rest as a straight tendon.
 UPPER_CABLE_FROM_M = 0.3

@@ -30,11 +30,12 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``bisection_order(n)``
     0..n-1, the last index first, then midpoints of ever finer halvings: a motion check stops at
     its first collision, and the midpoints (and RRT's new end state) find one sooner than a walk.
-``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, has_tool)``
+``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, sag, has_tool)``
     The collision model's joint vectors (12 + 7 + 7·pieces, n) of states ``order`` of Q (·,12)
     with tool poses (one per state, or one for all): the tool as a free flyer, the cable from the
-    end of the strain relief (``exempt`` along z_t from the connection point) to the anchor
-    covered by ``pieces`` overlapping capsules of length ``piece``; and whether each cable length
+    end of the strain relief (``exempt`` along z_t from the connection point) to the anchor,
+    sagging by sag·cosα·s·(span − s) below its chord, covered by ``pieces`` overlapping capsules
+    of length ``piece``; and whether each cable length
     (connection point to anchor) is in range.
 ``PairBounds(joints, placements, axes, object_joint, object_placements, boxes, pairs)``
     A collision model's kinematic tree (per joint: revolute 0 or free flyer 1, parent, row of q;
@@ -44,7 +45,7 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     one of the packed states: only those reach Coal's narrow phase.
 ``HeldTool(q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces, bounds=None)``
     The tool held by one arm, with what stays fixed while its motions are checked (``params`` =
-    joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, min/max length).
+    joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, min/max length, sag: w / 2F).
     ``motion(q1, q2, start, with_columns=True)``: a held-tool edge in one call — dense states
     (joint steps <= params[0], refined until consecutive cable directions turn <= params[1]),
     tool poses, θ, A_Θ, A_φ from ``start``, the cable verdict, and when it passes the states

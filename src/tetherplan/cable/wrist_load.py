@@ -21,9 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..defaults import GRAVITY_MS2
 from ..scene.workcell import WorkCell
 
-GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s², world frame (z up)
+GRAVITY = np.array([0.0, 0.0, -GRAVITY_MS2])  # m/s², world frame (z up)
 
 
 @dataclass(eq=False)

@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import kernels
+from ..defaults import GRAVITY_MS2
 from ..lru import Lru
 from .config import SceneConfig
 from .meshes import load_mesh
@@ -160,6 +161,12 @@ def _hull_of(vertices: np.ndarray) -> coal.ConvexBase:
     points = coal.StdVec_Vec3s()
     points.extend(list(np.asarray(vertices, dtype=float)))
     return coal.Convex.convexHull(points, False, "Qt")
+
+
+def cable_sag(scene: SceneConfig) -> float:
+    """w / 2F [1/m]: a taut cable of weight w per metre under tension F hangs sag·cosα·s·(L − s) below
+    its chord of length L at s along it (cosα the chord's horizontal share); the obstacle follows it."""
+    return scene.cable_mass_per_m * GRAVITY_MS2 / (2.0 * scene.tension)
 
 
 class CollisionChecker:
@@ -361,6 +368,7 @@ class PreparedChecker:
         self.anchor = scene.anchor
         self.min_len, self.max_len = scene.min_extension, scene.max_extension
         self.exempt = scene.cable_exempt
+        self.sag = cable_sag(scene)
 
     @property
     def geom(self) -> pin.GeometryModel:
@@ -391,7 +399,7 @@ class PreparedChecker:
             order = np.arange(len(Q))
         p = self.parent
         return kernels.pack(
-            Q, poses, order, self.anchor, self.exempt, p.piece_length, p.n_pieces, self.min_len, self.max_len, self.query.has_tool
+            Q, poses, order, self.anchor, self.exempt, p.piece_length, p.n_pieces, self.min_len, self.max_len, self.sag, self.query.has_tool
         )
 
     def check(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> np.ndarray:
@@ -444,9 +452,9 @@ class PreparedChecker:
         return self._fingers.bounds
 
     @property
-    def cable_params(self) -> tuple[float, float, float, float, int]:
-        """(exempt, piece length, min length, max length, pieces): the cable's layout for the kernels."""
-        return self.exempt, self.parent.piece_length, self.min_len, self.max_len, self.parent.n_pieces
+    def cable_params(self) -> tuple[float, float, float, float, float, int]:
+        """(exempt, piece length, min length, max length, sag, pieces): the cable's layout for the kernels."""
+        return self.exempt, self.parent.piece_length, self.min_len, self.max_len, self.sag, self.parent.n_pieces
 
     def all_free(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> bool:
         """Whether every configuration is free; stops at the first collision (motion checks)."""
