@@ -19,6 +19,7 @@ STAGES = {
     "_kernels": 0,
     "io.schema": 0,
     "io.files": 0,
+    "io.options": 0,
     "scene": 1,
     "cable": 2,
     "io.task_file": 2,

@@ -25,11 +25,13 @@ if TYPE_CHECKING:  # the commands import what they use when they run, so --help 
 
 
 def _goal_ids(text: str) -> list[int]:
+    from .io.options import items, unique
+
     try:
-        ids = [int(part) for part in text.split(",")]
+        ids = [int(part) for part in items("--goal", text)]
     except ValueError:
         raise ConfigError(f"--goal: {text!r} is not a goal number or a comma-separated list of them") from None
-    return ids
+    return unique("--goal", ids)
 
 
 def _load_task(args: argparse.Namespace) -> Task:
@@ -37,7 +39,7 @@ def _load_task(args: argparse.Namespace) -> Task:
 
     if args.task:
         return load_task(args.task)
-    return task_for_goals(_goal_ids(args.goal or "3"))
+    return task_for_goals(_goal_ids(args.goal if args.goal is not None else "3"))
 
 
 def _positive(name: str, value: float | None, integer: bool = False) -> float | None:
@@ -363,9 +365,10 @@ def _bench_report(args: argparse.Namespace, rows: list[dict], meta: dict) -> Non
 def _bench_sweep(args: argparse.Namespace) -> tuple[list, dict]:
     """The sweep the arguments ask for, every part checked, and what it runs with."""
     from .analysis import runner, sweep
+    from .io.options import items
 
     planners = runner.parse_planners(args.planners)
-    modes = [m.strip() for m in args.modes.split(",")]
+    modes = items("--modes", args.modes)
     unknown = [m for m in modes if m not in runner.VARIANTS]
     if unknown:
         raise ConfigError(f"--modes: unknown mode {unknown[0]!r}; known: {', '.join(runner.VARIANTS)}")

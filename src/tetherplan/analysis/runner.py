@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 from ..defaults import PLANNER, SHORTEST
 from ..errors import ConfigError
 from ..io.files import digest, write_atomic
+from ..io.options import items, unique
 from ..io.plan_file import Plan
 from .ompl_log import ompl_logs
 
@@ -215,19 +216,17 @@ def parse_planners(text: str | None) -> list[str]:
     """'RRTConnect,KPIECE1' -> the registry names, each checked (refused ones with their reason)."""
     from ..motion.planners import planner_spec
 
-    names = [p.strip() for p in (text or PLANNER).split(",") if p.strip()]
-    if not names:
-        raise ConfigError("--planners: no planner named")
+    names = items("--planners", text) if text is not None else [PLANNER]
     try:
-        return [planner_spec(name).name for name in dict.fromkeys(names)]
+        return unique("--planners", [planner_spec(name).name for name in names])
     except ConfigError as exc:
-        raise ConfigError(f"--planners: {exc}") from None
+        raise ConfigError(exc if str(exc).startswith("--planners") else f"--planners: {exc}") from None
 
 
 def parse_benchmarks(text: str | None) -> list[str]:
     if not text:
         return list(BENCHMARKS)
-    names = _split_benchmarks(text)
+    names = unique("--benchmarks", _split_benchmarks(text))
     unknown = [b for b in names if b not in BENCHMARKS]
     if unknown:
         known = " ".join(b.replace(",", "+") for b in BENCHMARKS)

@@ -26,6 +26,7 @@ import yaml
 from ..defaults import MAX_SEED
 from ..errors import ConfigError
 from ..io.files import digest
+from ..io.options import items, unique
 from ..io.task_file import TASK_SCHEMA, Task, load_task, task_for_goals, task_from_dict
 from ..scene.config import load_scene
 from ..scene.workcell import scene_digest
@@ -134,9 +135,9 @@ def check_labels(tasks: list[SweepTask]) -> None:
 
 
 def parse_seed_list(text: str) -> list[int]:
-    """'0,3,7' or '0-9' or '0-4,10' -> the seeds, in the order written, each once."""
+    """'0,3,7' or '0-9' or '0-4,10' -> the seeds, in the order written; a seed given twice is refused."""
     seeds: list[int] = []
-    for part in (p.strip() for p in text.split(",")):
+    for part in items("--seed-list", text):
         lo, sep, hi = part.partition("-")
         try:
             span = range(int(lo), int(hi) + 1) if sep else [int(part)]
@@ -145,7 +146,7 @@ def parse_seed_list(text: str) -> list[int]:
         if not span or not all(0 <= s <= MAX_SEED for s in (span[0], span[-1])):
             raise ConfigError(f"--seed-list: {part!r} is out of range (seeds are 0 to {MAX_SEED}, ranges ascending)")
         seeds += span
-    return list(dict.fromkeys(seeds))
+    return unique("--seed-list", seeds)
 
 
 def parse_grid(settings: list[str]) -> list[tuple[tuple[str, object], ...]]:
@@ -157,8 +158,8 @@ def parse_grid(settings: list[str]) -> list[tuple[tuple[str, object], ...]]:
         if not sep or not values.strip():
             raise ConfigError(f"--set: {text!r} is not KEY=VALUE[,VALUE...]")
         _check_key(key)
-        parsed = [_value(key, v) for v in values.split(",")]
-        axes.append([(key, v) for v in dict.fromkeys(parsed)])
+        parsed = unique(f"--set {key}", [_value(key, v) for v in items(f"--set {key}", values)])
+        axes.append([(key, v) for v in parsed])
     if len({key for key, _ in (axis[0] for axis in axes)}) < len(axes):
         raise ConfigError("--set: a key is set twice")
     return list(itertools.product(*axes))
