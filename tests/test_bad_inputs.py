@@ -380,7 +380,7 @@ def test_the_suite_covers_every_category():
 def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch):
     import numpy as np
 
-    from tetherplan.io.files import cached_arrays
+    from tetherplan.io.cache import cached_arrays
 
     blocker = tmp_path / "cache-is-a-file"
     blocker.write_text("")
@@ -390,7 +390,7 @@ def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch)
     np.testing.assert_array_equal(data["x"], np.arange(3))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "c"))
     cached_arrays("nodes", "k", lambda: {"x": np.arange(3)})
-    (entry,) = (tmp_path / "c" / "tetherplan" / "nodes").glob("*.npz")
+    (entry,) = (tmp_path / "c" / "tetherplan").glob("*/nodes/*.npz")
     entry.write_bytes(b"")
     with pytest.warns(UserWarning, match="corrupt cache entry"):
         again = cached_arrays("nodes", "k", lambda: {"x": np.arange(4)})
@@ -442,7 +442,7 @@ def test_a_grasp_cache_holding_a_singular_grasp_is_rebuilt(cell, tmp_path, monke
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     first = G.load_grasps(cell)
-    (entry,) = (tmp_path / "tetherplan" / "grasps").glob("*.npz")
+    (entry,) = (tmp_path / "tetherplan").glob("*/grasps/*.npz")
     T = np.array([g.tcp_T_tool for g in first])
     T[3] = 0.0  # a valid npz whose grasp 3 is singular
     np.savez(entry, tcp_T_tool=T, width=np.array([g.width for g in first]))

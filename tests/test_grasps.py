@@ -67,19 +67,19 @@ def test_gripper_clear_of_tool_and_closing_geometry(cell, database, mesh):
 
 def test_cache_entries_are_read_only_by_the_code_that_wrote_them(tmp_path, monkeypatch):
     """A cache key names a database's inputs; the code computing it is added to every key."""
-    from tetherplan.io import files
+    from tetherplan.io import cache
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
-    files.cached_arrays("nodes", "k", lambda: {"x": np.arange(3)})
-    monkeypatch.setattr(files, "code_digest", lambda: "another build")
-    again = files.cached_arrays("nodes", "k", lambda: {"x": np.arange(4)})
-    assert len(again["x"]) == 4 and len(list((tmp_path / "tetherplan" / "nodes").glob("*.npz"))) == 2
+    cache.cached_arrays("nodes", "k", lambda: {"x": np.arange(3)})
+    monkeypatch.setattr(cache, "code_digest", lambda: "another build")
+    again = cache.cached_arrays("nodes", "k", lambda: {"x": np.arange(4)})
+    assert len(again["x"]) == 4 and len(list((tmp_path / "tetherplan").glob("*/nodes/*.npz"))) == 2
 
 
 def test_cache_is_used_and_rebuilt_when_unreadable(cell, tmp_path, monkeypatch, database):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     first = G.load_grasps(cell)
-    files = list((tmp_path / "tetherplan" / "grasps").glob("*.npz"))
+    files = list((tmp_path / "tetherplan").glob("*/grasps/*.npz"))
     assert len(files) == 1 and len(first) == len(database)
     files[0].write_bytes(b"not a numpy archive")
     with pytest.warns(UserWarning, match="corrupt cache entry"):

@@ -281,6 +281,25 @@ def _print_physics(m: dict, out: Path) -> None:
     print(f"metrics     → {out}")
 
 
+def _cmd_cache(args: argparse.Namespace) -> int:
+    from .io import cache
+
+    if args.stale and args.action != "clear":
+        raise ConfigError("--stale: only with clear")
+    if args.action == "clear":
+        count, size = cache.clear(stale=args.stale)
+        print(f"removed {count} {'stale ' if args.stale else ''}entries ({size / 1e6:.1f} MB) from {cache.cache_dir()}")
+        return 0
+    found = cache.entries()
+    print(f"cache       {cache.cache_dir()}: {len(found)} entries, {sum(e.size for e in found) / 1e6:.1f} MB "
+          f"(cap {cache.cap_bytes() / 1e6:.0f} MB, {cache.CAP_VARIABLE})")  # fmt: skip
+    for code in sorted({e.code for e in found}):
+        mine = [e for e in found if e.code == code]
+        state = "current" if code == cache.code_digest() else "stale"
+        print(f"  {code or '(release 0.8 and before)':<24} {len(mine):>6} entries {sum(e.size for e in mine) / 1e6:8.1f} MB  {state}")
+    return 0
+
+
 def _cmd_scene(args: argparse.Namespace) -> int:
     from .scene.workcell import WorkCell
 
@@ -614,6 +633,10 @@ def build_parser() -> argparse.ArgumentParser:
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--scene", default=None)
     scene.set_defaults(func=_cmd_scene)
+    cache = sub.add_parser("cache", help="the on-disk database cache: what is in it, and clearing it")
+    cache.add_argument("action", choices=("info", "clear"))
+    cache.add_argument("--stale", action="store_true", help="clear: only the entries no current code reads")
+    cache.set_defaults(func=_cmd_cache)
     return parser
 
 

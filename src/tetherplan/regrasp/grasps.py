@@ -16,7 +16,8 @@ import numpy as np
 import pinocchio as pin
 from tqdm import tqdm
 
-from ..io.files import cached_arrays, digest
+from ..io.cache import cached_arrays
+from ..io.files import digest
 from ..scene.collision import mesh_bvh
 from ..scene.geometry import invert, make_transform
 from ..scene.meshes import face_normals, load_mesh, ray_hits, sample_surface_even
@@ -27,7 +28,6 @@ ROLL_STEP_DEG = 30.0
 MIN_WIDTH = 0.01
 JAW_CLEARANCE = 0.005  # m each side: the fingers open this much wider than the width
 PAIR_SPACING = 0.03  # m between the jaw centres of kept contact pairs
-CACHE_VERSION = 5  # 5: built without trimesh, bit for bit the grasps of 2 (3 and 4 were trial orders)
 
 
 @dataclass(frozen=True)
@@ -159,7 +159,7 @@ def load_grasps(cell: WorkCell, samples: int = 400, seed: int = 0) -> list[Grasp
     """The tool's grasp database, from the cache when it matches the mesh and the gripper."""
     mesh_path = cell.scene.tool_mesh
     shape = gripper_shape(cell)
-    key = digest(mesh_path.read_bytes(), shape.key(), repr((samples, seed, FRICTION, ROLL_STEP_DEG, CACHE_VERSION)))
+    key = digest(mesh_path.read_bytes(), shape.key(), repr((samples, seed, FRICTION, ROLL_STEP_DEG)))
 
     def compute() -> dict[str, np.ndarray]:
         grasps = sample_grasps(*load_mesh(mesh_path), shape, samples, seed)

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cable.angles import bending_angle
-from ..io.files import cached_arrays, digest
+from ..io.cache import cached_arrays
+from ..io.files import digest
 from ..scene.collision import CollisionQuery
 from ..scene.ik import raw_ik, select_arrays, solve_ik_batch
 from ..scene.robot import RobotModel
@@ -52,9 +53,6 @@ def pre_pose(world_T_tcp: np.ndarray, distance: float = APPROACH) -> np.ndarray:
     return out
 
 
-NODE_CACHE_VERSION = 1
-
-
 def cached_arm_nodes(cell: WorkCell, grasps: list[Grasp], pose: KeyPose, arm: str, cable: bool = True) -> dict[int, Node]:
     """:func:`arm_nodes`, read from the on-disk node database when it holds this pose.
 
@@ -66,7 +64,7 @@ def cached_arm_nodes(cell: WorkCell, grasps: list[Grasp], pose: KeyPose, arm: st
         cell.digest,
         np.array([g.tcp_T_tool for g in grasps]).tobytes(),
         np.round(pose.world_T_tool, 12).tobytes(),
-        repr((pose.kind in ("start", "goal"), arm, cable, APPROACH, MAX_PRE_JUMP, NODE_CACHE_VERSION)),
+        repr((pose.kind in ("start", "goal"), arm, cable, APPROACH, MAX_PRE_JUMP)),
     )
 
     def compute() -> dict[str, np.ndarray]:
