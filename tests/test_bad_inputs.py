@@ -205,11 +205,20 @@ CASES = {
     "task: zero edge budget": (plan_task(setv("planner", "motion_edge_budget", 0)), "planner.motion_edge_budget"),
     "task: scene missing": (plan_task(setv("scene", "nowhere.yaml")), "scene: file not found"),
     "task: 65 handovers": (plan_task(setv("handovers", [json.loads(json.dumps(TASK["start"])) for _ in range(65)])), "handovers"),
-    "task: goal inside the table": (plan_task(setv("goals", 0, "xyz", [0.3, -0.15, 1.05])), "goal1: the tool there collides with the cell"),
+    "task: goal inside the table": (plan_task(setv("goals", 0, "xyz", [0.3, -0.15, 1.05])), "goal1: the tool there collides with table"),
     "task: goal out of reach": (plan_task(setv("goals", 0, "xyz", [1.2, 0.0, 1.3])), "goal1: the right arm has no collision-free grasp"),
     "task: goal over-bent": (plan_task(setv("goals", 0, "rpy_deg", [180, 0, 0])), "goal1: the cable bends"),
     "task: start over-bent": (plan_task(setv("start", "rpy_deg", [180, 0, 0])), "start: the cable bends"),
-    "task: start inside the table": (plan_task(setv("start", "xyz", [0.3, 0.15, 1.05])), "start: the tool there collides with the cell"),
+    "task: goal out of the cable's reach": (
+        plan_task(setv("goals", 0, "xyz", [0.45, 0.0, -2.97])),
+        "goal1: the cable would pay out 4.90 m there; the balancer's range is 0.3–1.3 m",
+    ),
+    "task: goal with its cable through the frame": (
+        plan_task(setv("goals", 0, "xyz", [-0.35, 0.0, 1.3])),
+        "goal1: the cable there collides with frame_torso (the arms at home)",
+    ),
+    "task: goal in the frame": (plan_task(setv("goals", 0, "xyz", [0.0, 0.0, 1.75])), "goal1: the tool there collides with frame_torso"),
+    "task: start inside the table": (plan_task(setv("start", "xyz", [0.3, 0.15, 1.05])), "start: the tool there collides with table"),
     # scene files
     "scene: missing": (lambda tmp: ["scene", "--scene", str(tmp / "none.yaml")], "file not found"),
     "scene: unknown key": (plan_scene(setv("table", "colour", "oak")), "table: unknown key"),

@@ -130,7 +130,7 @@ BAD = {
         None,
         "goal1: the right arm has no collision-free grasp there",
     ),
-    "goal inside the table": (lambda d: d["goals"][0].update(xyz=[0.8, -0.45, 1.1]), None, "goal1: the tool there collides with the cell"),
+    "goal inside the table": (lambda d: d["goals"][0].update(xyz=[0.8, -0.45, 1.1]), None, "goal1: the tool there collides with table"),
     "goal violating bending": (lambda d: d["goals"][0].update(rpy_deg=[180, 0, 0]), None, "over the 120 deg threshold"),
 }
 

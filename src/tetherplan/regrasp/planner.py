@@ -102,16 +102,28 @@ class Planner:
                 raise ConfigError(
                     f"{where}{pose.name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
                 )
-            if not self.cell.is_free(
-                self.cell.robot.q_home, CollisionQuery(world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True)
-            ):
-                raise UnreachableError(
-                    f"{where}{pose.name}: the tool there collides with the cell (the table, the frame or an arm at home)"
-                )
+            self._check_reach(pose, where)
             if not self.nodes_at(pose, arm):
                 raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
 
     # -- one leg -------------------------------------------------------------------------
+    def _check_reach(self, pose: KeyPose, where: str) -> None:
+        """The balancer's cable reaching the pose, and the tool and the cable there clear of the cell
+        (the arms at home): else a refusal naming the extension needed or the bodies that meet."""
+        scene = self.cell.scene
+        length = float(np.linalg.norm(self.cell.anchor - pose.world_T_tool[:3, 3]))
+        if not scene.min_extension <= length <= scene.max_extension:
+            raise UnreachableError(
+                f"{where}{pose.name}: the cable would pay out {length:.2f} m there; the balancer's range is "
+                f"{scene.min_extension:g}–{scene.max_extension:g} m"
+            )
+        query = CollisionQuery(world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True, cable=self.constraints.cable_collision)
+        hits = self.cell.prepare(query).touching(self.cell.robot.q_home, pose.world_T_tool)
+        for thing in ("tool", "cable"):
+            others = sorted({b for pair in hits if thing in pair for b in pair if b != thing})
+            if others:
+                raise UnreachableError(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)} (the arms at home)")
+
     def _leg_graph(
         self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, deadline: float = math.inf
     ) -> tuple[RegraspGraph, list[KeyPose]]:

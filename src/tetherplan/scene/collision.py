@@ -412,6 +412,18 @@ class PreparedChecker:
         collide = [self._pool.collide(self._fingers, Qx[:, a:b], False) for a, b in _chunks(np.atleast_2d(Q))]
         return ~np.concatenate(collide or [np.zeros(0, bool)]) & length_ok
 
+    def touching(self, q: np.ndarray, world_T_tool: np.ndarray | None = None) -> list[tuple[str, str]]:
+        """The bodies in collision at one configuration, each pair once, as names: links, "table",
+        "frame_…", "tool" (any of its parts), "cable" (any of its pieces)."""
+        Qx, _ = self._batch(np.asarray(q, float)[None], None if world_T_tool is None else np.asarray(world_T_tool, float)[None])
+        geom = self.geom
+        data, gdata = self.parent.model.createData(), pin.GeometryData(geom)
+        pin.updateGeometryPlacements(self.parent.model, data, geom, gdata, Qx[:, 0])
+        pin.computeCollisions(geom, gdata, False)
+        body = self.parent.body
+        hits = {tuple(sorted((body[p.first], body[p.second]))) for p, r in zip(geom.collisionPairs, gdata.collisionResults) if r.isCollision()}
+        return sorted(hits)
+
     def first_collision(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> int | None:
         """A configuration of Q that collides (None: all free), as :meth:`check` would find it.
 
