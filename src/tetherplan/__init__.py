@@ -23,6 +23,7 @@ _EXPORTS = {
     "task_for_goals": "io.task_file",
     "Planner": "regrasp.planner",
     "plan_task": "regrasp.planner",
+    "generate_tasks": "regrasp.generate",
     # the plan file and its audit
     "Plan": "io.plan_file",
     "Segment": "io.plan_file",
@@ -101,6 +102,7 @@ if TYPE_CHECKING:
     from .physics.check import plan_checked
     from .physics.metrics import summary
     from .physics.replay import simulate
+    from .regrasp.generate import generate_tasks
     from .regrasp.planner import Planner, plan_task
     from .scene.collision import CollisionQuery
     from .scene.config import load_scene

@@ -300,6 +300,31 @@ def _cmd_cache(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_tasks(args: argparse.Namespace) -> int:
+    import yaml
+
+    from .io.files import write_atomic
+    from .regrasp.generate import generate_tasks
+    from .scene.workcell import WorkCell
+
+    _positive("--seed", args.seed, integer=True)
+    if not 1 <= args.n <= 100_000:
+        raise ConfigError(f"--n: {args.n} is out of range (1 to 100000 tasks)")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out: {out} is a file, not a directory")
+    if out.is_dir() and any(out.glob("*.yaml")):
+        raise ConfigError(f"--out: {out} already holds task files; give an empty or new directory")
+    scene = Path(args.scene).resolve() if args.scene else None
+    tasks = generate_tasks(WorkCell.from_file(scene), args.n, args.seed)
+    texts = [yaml.safe_dump({**t, **({"scene": str(scene)} if scene else {})}, sort_keys=False, default_flow_style=None) for t in tasks]
+    out.mkdir(parents=True, exist_ok=True)
+    for task, text in zip(tasks, texts):
+        write_atomic(out / f"{task['name']}.yaml", text)
+    print(f"wrote {len(tasks)} tasks (seed {args.seed}) → {out}/")
+    return 0
+
+
 def _cmd_scene(args: argparse.Namespace) -> int:
     from .scene.workcell import WorkCell
 
@@ -633,6 +658,13 @@ def build_parser() -> argparse.ArgumentParser:
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--scene", default=None)
     scene.set_defaults(func=_cmd_scene)
+    tasks = sub.add_parser("tasks", help="generate random tool re-posing tasks (task files)")
+    tasks.add_argument("action", choices=("generate",))
+    tasks.add_argument("--n", type=int, default=100, help="how many tasks (default 100)")
+    tasks.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    tasks.add_argument("--out", default="tasks", help="directory for the task files (default tasks/)")
+    tasks.add_argument("--scene", default=None, help="scene YAML (default config/scene.yaml)")
+    tasks.set_defaults(func=_cmd_tasks)
     cache = sub.add_parser("cache", help="the on-disk database cache: what is in it, and clearing it")
     cache.add_argument("action", choices=("info", "clear"))
     cache.add_argument("--stale", action="store_true", help="clear: only the entries no current code reads")

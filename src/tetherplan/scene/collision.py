@@ -421,7 +421,9 @@ class PreparedChecker:
         pin.updateGeometryPlacements(self.parent.model, data, geom, gdata, Qx[:, 0])
         pin.computeCollisions(geom, gdata, False)
         body = self.parent.body
-        hits = {tuple(sorted((body[p.first], body[p.second]))) for p, r in zip(geom.collisionPairs, gdata.collisionResults) if r.isCollision()}
+        hits = {
+            tuple(sorted((body[p.first], body[p.second]))) for p, r in zip(geom.collisionPairs, gdata.collisionResults) if r.isCollision()
+        }
         return sorted(hits)
 
     def first_collision(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> int | None:
