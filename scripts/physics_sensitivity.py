@@ -46,12 +46,15 @@ def cables() -> list[dict]:
 
 
 _CELLS: dict = {}
+_PLANS: dict = {}
 
 
 def _replay(job: tuple[str, int, dict]) -> dict:
     bench, seed, cable = job
     nominal = _CELLS.setdefault("nominal", WorkCell.from_file())
-    plan = plan_task(task_for_goals([int(g) for g in bench.split(",")]), "proposed", seed=seed, cell=nominal)
+    if (bench, seed) not in _PLANS:  # the same plan for every cable: planned once in this worker
+        _PLANS[(bench, seed)] = plan_task(task_for_goals([int(g) for g in bench.split(",")]), "proposed", seed=seed, cell=nominal)
+    plan = _PLANS[(bench, seed)]
     key = tuple(sorted(cable.items()))
     cell = _CELLS.setdefault(key, WorkCell(dataclasses.replace(nominal.scene, **cable)))
     s = summary(cell, plan, simulate(cell, plan))

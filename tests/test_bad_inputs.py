@@ -280,6 +280,16 @@ CASES = {
     "cli: bench --seed-list garbage": (bench_args("--seed-list", "1,two"), "--seed-list: 'two' is not a seed"),
     "cli: bench --seed-list descending": (bench_args("--seed-list", "9-2"), "--seed-list: '9-2' is out of range"),
     "cli: bench --seed-list with --seeds": (bench_args("--seed-list", "1", "--seeds", "2"), "not allowed with argument"),
+    "cli: tasks generate --n 0": (lambda tmp: ["tasks", "generate", "--n", "0", "--out", str(tmp / "t")], "--n: 0 is out of range"),
+    "cli: tasks generate --out a file": (
+        lambda tmp: ["tasks", "generate", "--out", str(input_file(tmp / "f.yaml", None, None, text="x"))],
+        "is a file, not a directory",
+    ),
+    "cli: tasks generate --out under a file": (
+        lambda tmp: ["tasks", "generate", "--out", str(input_file(tmp / "f", None, None, text="x") / "sub")],
+        "cannot be made",
+    ),
+    "cli: cache info --stale": (lambda tmp: ["cache", "info", "--stale"], "--stale: only with clear"),
     # list-valued options: one way of splitting, no empty value or item, nothing given twice
     "cli: empty --goal": (plan_args("--goal", ""), "--goal: empty value"),
     "cli: blank --goal": (plan_args("--goal", "  "), "--goal: empty value"),

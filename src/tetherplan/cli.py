@@ -318,7 +318,10 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
     scene = Path(args.scene).resolve() if args.scene else None
     tasks = generate_tasks(WorkCell.from_file(scene), args.n, args.seed)
     texts = [yaml.safe_dump({**t, **({"scene": str(scene)} if scene else {})}, sort_keys=False, default_flow_style=None) for t in tasks]
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out: {out} cannot be made ({exc.strerror})") from None
     for task, text in zip(tasks, texts):
         write_atomic(out / f"{task['name']}.yaml", text)
     print(f"wrote {len(tasks)} tasks (seed {args.seed}) → {out}/")

@@ -10,9 +10,8 @@ About the flange origin p_f (``{arm}_tool0``):
 
 which is what a wrist sensor reads once its own tare is removed (quasi-static: the tool's
 inertia is ignored).  ``cable_nm`` is the cable's share alone, the quantity of the paper's
-Table 2 caption; ``total_nm`` what the paper's sensor measured.  Release 0.8 applied F along the
-chord at the connection point p_c: the strain relief's lever and the cable's weight were then
-most of the 28 % the physics replay's wrist sensor read above it.
+Table 2 caption; ``total_nm`` what the paper's sensor measured.  (Release 0.8 applied F along the
+chord at the connection point p_c; that replay's wrist sensor read 28 % above it.)
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 Entries live at ``cache_dir()/<code digest>/<kind>/<key digest>.npz``: the digest of the code that
 wrote an entry is its directory, so the entries of other builds (and release 0.8's flat
 ``grasps/`` and ``nodes/`` folders) are *stale* — never read, and removed by ``clear(stale=True)``.
-The cache is capped (``TETHERPLAN_CACHE_MB``, default ``DEFAULT_CAP_MB``): after each write the
-least recently used entries go until it fits.  Several processes may share it: writes are atomic,
+The cache is capped (``TETHERPLAN_CACHE_MB``, default ``DEFAULT_CAP_MB``): at a process's first
+write and every ``EVICT_EVERY``-th after it, the least recently used entries go until it fits (so it
+may pass the cap by what one process writes between two checks, ~30 entries of ~10 kB).  Several processes may share it: writes are atomic,
 and an entry evicted between another process's look and its read is simply computed again.
 """
 
@@ -16,7 +17,6 @@ import importlib.metadata
 import io
 import itertools
 import os
-import shutil
 import time
 import warnings
 import zipfile
@@ -197,14 +197,21 @@ def evict(cap: float) -> int:
 
 def clear(stale: bool = False) -> tuple[int, int]:
     """Remove every entry (or, ``stale``, those no current code reads) and emptied folders: (entries, bytes)."""
-    gone = [e for e in entries() if e.stale or not stale]
-    for e in gone:
+    gone = []
+    for e in entries():
+        if stale and not e.stale:
+            continue
         try:
             e.path.unlink()
         except FileNotFoundError:
-            pass
+            pass  # another process's eviction got there first
+        except OSError as exc:
+            raise ConfigError(f"{e.path}: cannot remove it ({exc.strerror})") from None
+        gone.append(e)
     root = cache_dir()
     for folder in sorted((p for p in root.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)) if root.is_dir() else []:
-        if not any(folder.iterdir()):
-            shutil.rmtree(folder, ignore_errors=True)
+        try:
+            folder.rmdir()  # only if empty: an entry another process just wrote stays
+        except OSError:
+            pass
     return len(gone), sum(e.size for e in gone)

@@ -4,8 +4,9 @@ A candidate plan is rejected when its replay has the cable touching the robot or
 least ``WRAP_TURNS``.  The first such event names the segment it happened in, and the regrasp-graph
 element that segment realises (a held-tool transfer, a transit to a grasp, ...) is taken out of that
 leg's graph: the planner then takes the next chain.  When no chain is left for a seed, the next seed
-starts with the full graph again.  A fixed number of candidates bounds the work (not a clock: the
-same task and seed give the same plan on any machine).  Every candidate's replay, the accepted one's
+starts with the full graph again.  A fixed number of candidates bounds the work — a count, not a
+clock, so the check adds no dependence on the machine's speed to what planning already has (each
+candidate is planned within the task's time limit, as any plan is).  Every candidate's replay, the accepted one's
 included, is recorded in the plan's ``physics`` field.
 """
 
@@ -15,6 +16,7 @@ import time
 
 import numpy as np
 
+from ..defaults import MAX_SEED
 from ..io.plan_file import Plan
 from ..io.task_file import Task
 from ..regrasp.planner import Planner
@@ -26,11 +28,14 @@ MAX_CANDIDATES = 6
 MAX_SEEDS = 3
 
 
-def _first_event(rec: Record, metrics: dict) -> float | None:
-    """When the replay first contradicts the planner: a contact with the robot, or a wrap's start."""
-    times = [float(t) for t, c in zip(rec.t, rec.contacts) if c][:1]
-    times += [w["t_s"] for w in metrics["summary"]["wraps"]]
-    return min(times, default=None)
+def _first_event(rec: Record, metrics: dict) -> float:
+    """When the replay first contradicts the planner: the start of the period in which the cable first
+    touched the robot (a record holds the contacts since the one before), or the start of the first wrap."""
+    touched = next((k for k, c in enumerate(rec.contacts) if c), None)
+    times = [w["from_s"] for w in metrics["summary"]["wraps"]]
+    if touched is not None:
+        times.append(float(rec.t[max(touched - 1, 0)]))
+    return min(times, default=float(rec.t[-1]))  # contact only after the last record: the plan's end
 
 
 def _culprit(plan: Plan, elements: list[tuple[int, tuple]], t: float) -> tuple[int, tuple] | None:
@@ -88,14 +93,13 @@ def check(
     """``plan_checked``, and the replay metrics of the plan it returns (None if none was replayed)."""
     p = Planner(cell, task, mode, planner, objective)
     seed = task.seed if seed is None else seed
-    candidates, planning, replaying, plan, metrics = [], 0.0, 0.0, None, None
-    for s in range(seed, seed + MAX_SEEDS):
+    candidates, planning, replaying, plan, metrics, last = [], 0.0, 0.0, None, None, None
+    for s in range(seed, min(seed + MAX_SEEDS, MAX_SEED + 1)):
         p.banned.clear()
         while len(candidates) < max_candidates:
             plan = p.plan(s, time_limit)
             planning += plan.planning_time_s
             if plan.status == "no_solution":
-                metrics = None
                 break
             t0 = time.perf_counter()
             record = simulate(cell, plan)
@@ -103,6 +107,7 @@ def check(
             replaying += time.perf_counter() - t0
             verdict = _verdict(metrics)
             candidates.append(_candidate(plan, metrics, verdict))
+            last = (plan, metrics)
             if not verdict:
                 return _finish(p, plan, candidates, planning, replaying), metrics
             p.failures["physics: the cable " + ("touches the robot" if metrics["summary"]["contact_s"] > 0 else "wraps a link")] += 1
@@ -112,6 +117,7 @@ def check(
             p.banned[culprit[0]].add(culprit[1])
         if len(candidates) >= max_candidates:
             break
+    plan, metrics = last or (plan, None)  # the last candidate replayed, rather than a seed's empty end
     return _finish(p, plan, candidates, planning, replaying), metrics
 
 

@@ -39,7 +39,8 @@ def _wrists(cell: WorkCell, plan: Plan, rec: Record) -> dict:
 
 
 def wraps(rec: Record) -> list[dict]:
-    """Each episode of a cable at least WRAP_TURNS about a link: the link, its peak turns and their time."""
+    """Each episode of a cable at least WRAP_TURNS about a link: the link, its peak turns and their time,
+    and when the episode began."""
     out = []
     for j, link in enumerate(rec.segments):
         over = np.abs(rec.wraps[:, j]) >= WRAP_TURNS
@@ -47,7 +48,14 @@ def wraps(rec: Record) -> list[dict]:
         ends = np.nonzero(over & ~np.r_[over[1:], False])[0]
         for s, e in zip(starts, ends):
             k = s + int(np.argmax(np.abs(rec.wraps[s : e + 1, j])))
-            out.append({"link": link, "turns": round(float(rec.wraps[k, j]), 3), "t_s": round(float(rec.t[k]), 3)})
+            out.append(
+                {
+                    "link": link,
+                    "turns": round(float(rec.wraps[k, j]), 3),
+                    "t_s": round(float(rec.t[k]), 3),
+                    "from_s": round(float(rec.t[s]), 3),
+                }
+            )
     return sorted(out, key=lambda w: w["t_s"])
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import defaults as D
+from ..errors import ConfigError
 from ..scene.geometry import pose_from_dict
 from ..scene.workcell import WorkCell
 from .keyposes import pose_bending_deg
@@ -46,7 +47,10 @@ def _draw_pose(cell: WorkCell, rng: np.random.Generator, box: tuple, max_theta_d
         reach = float(np.linalg.norm(cell.anchor - T[:3, 3]))
         if pose_bending_deg(cell, T) <= max_theta_deg and scene.min_extension <= reach <= scene.max_extension:
             return pose
-    raise RuntimeError(f"no pose under {max_theta_deg:g} deg of bending in {MAX_DRAWS} draws")  # the boxes are fixed: never met
+    raise ConfigError(
+        f"{scene.source}: no pose in the box {box} has the bending under {max_theta_deg:g} deg and the pay-out within "
+        f"balancer.min_extension_m–max_extension_m ({MAX_DRAWS} draws): this cell's balancer does not reach the generator's boxes"
+    )
 
 
 def generate_tasks(cell: WorkCell, n: int, seed: int = 0, max_theta_deg: float = D.BENDING_MAX_DEG) -> list[dict]:
