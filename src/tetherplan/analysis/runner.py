@@ -147,7 +147,8 @@ def plan_digest(plan: Plan) -> str:
     data = plan.to_json()
     for key in ("planning_time_s", "timing", "task"):
         data.pop(key)
-    data.get("physics", {}).pop("check_wall_s", None)
+    if "physics" in data:  # the check's replays are clocked: left out like the planning time
+        data["physics"] = {k: v for k, v in data["physics"].items() if k != "check_wall_s"}
     data["scene"] = data["scene"].get("digest")
     return digest(json.dumps(data, sort_keys=True))
 

@@ -176,7 +176,7 @@ class Plan:
             "joint_names": self.joint_names,
             "limits": self.limits,
             "timing": self.timing,
-            **({"physics": self.physics} if self.physics else {}),
+            **({"physics": dict(self.physics)} if self.physics else {}),
             "duration_s": self.duration_s,
             "segments": [s.to_json() for s in self.segments],
         }
