@@ -210,3 +210,12 @@ def test_the_planners_cable_obstacle_follows_the_sag_the_simulation_shows(cell):
     assert sagging.contact_s[[sagging.links.index(f) for f in fingers]].max() > 1.0
     assert hold(WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=0.01)), near).any_contact_s == 0.0
     assert hold(cell, _closest_clear(cell, T, mid, u, down)).any_contact_s == 0.0
+
+
+def test_a_proposed_physics_bench_run_reports_its_candidates_and_the_accepted_replay():
+    from tetherplan.analysis import runner, sweep
+
+    (run,) = sweep.expand(sweep.builtin_tasks(["1"]), ["RRTConnect"], [runner.PHYSICS_CHECKED], [0], [()], None, False)
+    row = runner.run_one(run)
+    assert row["status"] == "success" and row["phys_candidates"] == 1 and row["phys_check_s"] > 0
+    assert row["phys_contact_s"] == 0.0 and not row["phys_wrapped"] and row["phys_torque_left_nm"] > 0

@@ -481,7 +481,7 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         "#### Table 2 from physics: mean wrist torque while one arm holds the tool [N·m]",
         "",
         "The force/torque sensor at each flange in MuJoCo (the tool's weight and the real cable's pull) beside the "
-        "static model's value on the same samples (tension at the strain relief's end); ratio physics / static. "
+        "static model's value on the same samples (the heavy cable's pull at the strain relief's end); ratio physics / static. "
         "Handovers, while both grippers hold the tool, are left out of both.",
         "",
         "| benchmark | mode | right: physics | static | ratio | left: physics | static | ratio |",
