@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from tetherplan.analysis import sweep
+from tetherplan.errors import ConfigError
 from tetherplan.scene.config import DEFAULT_CONFIG_DIR
 
 SWEEP = ["--quick", "--benchmarks", "1", "--modes", "proposed,unconstrained", "--no-progress"]  # 6 runs
@@ -219,4 +220,6 @@ def test_run_keys_name_the_content_not_the_order():
     again = sweep.expand(tasks[::-1], ["RRTConnect"], ["proposed"], [1, 0], sweep.parse_grid(["constraints.bending.max_deg=120,100"]))
     assert {r.key for r in again} == {r.key for r in runs}
     assert runs[0].label == "1 constraints.bending.max_deg=100" and runs[0].task.build(runs[0].overrides).constraints.bending_max_deg == 100
-    assert sweep.parse_seed_list("3,0-2,3") == [3, 0, 1, 2]
+    assert sweep.parse_seed_list("3,0-2") == [3, 0, 1, 2]
+    with pytest.raises(ConfigError, match="--seed-list: 2 is given twice"):
+        sweep.parse_seed_list("0-2,2")

@@ -20,6 +20,7 @@ STAGES = {
     "io.schema": 0,
     "io.files": 0,
     "io.options": 0,
+    "io.cache": 0,
     "scene": 1,
     "cable": 2,
     "io.task_file": 2,

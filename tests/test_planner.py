@@ -185,7 +185,7 @@ def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
     pose = KeyPose("goal3", "goal", task_for_goals([3]).goals[0])
     fresh = arm_nodes(cell, grasps, 0, pose, "right")
     built = cached_arm_nodes(cell, grasps, pose, "right")
-    (entry,) = (tmp_path / "tetherplan" / "nodes").glob("*.npz")
+    (entry,) = (tmp_path / "tetherplan").glob("*/nodes/*.npz")
     loaded = cached_arm_nodes(cell, grasps, pose, "right")
     entry.write_bytes(b"garbage")
     with pytest.warns(UserWarning, match="corrupt cache entry"):
