@@ -16,6 +16,7 @@ STAGES = {
     "defaults": 0,
     "kernels": 0,
     "lru": 0,
+    "memory": 0,
     "_kernels": 0,
     "io.schema": 0,
     "io.files": 0,

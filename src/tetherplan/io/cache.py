@@ -83,7 +83,10 @@ def code_digest() -> str:
     return h.hexdigest()[:16]
 
 
-_READ = Lru(512)  # (path, mtime, size) -> the arrays of a cache entry this process has read
+# (path, mtime, size) -> the arrays of a cache entry this process has read.  A plan reads ~16 entries
+# (~10 kB each), the eight benchmarks ~70 together; a process planning ever new tasks holds at most
+# this many (scripts/soak.py: 512 kept its memory growing for 500 plans of 208 tasks).
+_READ = Lru(128)
 # The cap is checked at a process's first write and every EVICT_EVERY-th after it: a cold start
 # writes ~100 entries, and a walk of the cache costs a few milliseconds.
 EVICT_EVERY = 32

@@ -197,9 +197,17 @@ class Problem:
     planner: ob.Planner
 
     def tree(self) -> ob.PlannerData:
+        """The planner's graph.  Not for BIT* in a long-lived process: its ``getPlannerData`` leaks
+        the space information and with it the Python plugins and their evaluator."""
         data = ob.PlannerData(self.si)
         self.planner.getPlannerData(data)
         return data
+
+    def tree_vertices(self) -> int | None:
+        """The vertices of the planner's graph; None for BIT* (see :meth:`tree`: ~2 plugins kept
+        per plan for the life of the process, which ``scripts/soak.py`` found; no other planner
+        of the registry leaks)."""
+        return None if isinstance(self.planner, og.BITstar) else self.tree().numVertices()
 
     def waypoints(self, path: og.PathGeometric) -> np.ndarray:
         return np.array([self.arm_space.joints(path.getState(k)) for k in range(path.getStateCount())])
@@ -270,9 +278,8 @@ class _Query:
             "search": search,
             "edges": v.edges,
             "states": v.states,
-            "tree_vertices": problem.tree().numVertices(),
+            "tree_vertices": problem.tree_vertices(),
         }
-        problem.planner.clear()  # BIT* keeps its graph otherwise, and with it the Python checkers past exit
         # The reduced and raw paths' edges all went through the motion validator (collision,
         # bending); the rope's need not have (a rope path was seen crossing a collision the
         # validator catches), so its path is collision-checked densely here.  Γ is recomputed

@@ -33,8 +33,9 @@ REACH_NM = 0.5  # per blocked reach: the pick arm's straight transit to the tool
 # A straight transfer's verdict and load, and a reach's verdict, depend on the cell, the grasp or
 # tool pose, the two configurations and the constraints only, and a process that plans the same
 # task again (a bench worker over seeds, a service) asks for the same ones: they are kept per work
-# cell, most recently used first.
-MAX_MEMO = 20000
+# cell, most recently used first: a plan asks for ~20-30 new ones, and the bound (~1 kB each)
+# is what a process planning ever new tasks holds of them.
+MAX_MEMO = 2000
 _STRAIGHT = PerOwner(MAX_MEMO)
 
 

@@ -22,6 +22,7 @@ from ..errors import ConfigError, MotionFailure, NoSequence, PlanningTimeout, Un
 from ..io.plan_file import Plan, label
 from ..io.task_file import Task
 from ..lru import PerOwner
+from ..memory import release_free_heap
 from ..motion.planners import planner_spec
 from ..scene.collision import CollisionQuery
 from ..scene.robot import ARMS
@@ -34,8 +35,10 @@ from .objective import LowTorqueObjective
 from .sequence import MotionSettings, SequenceBuilder
 
 # The static wrist load of a pose's nodes depends on the cell, the arm, the pose and the grasps only;
-# every plan of a process asks for the same ones again.
-_LOADS = PerOwner(256)
+# every plan of a process asks for the same ones again.  A plan asks for ~20 (its start and goals,
+# the handovers, both arms), each a few hundred nodes' loads (~30 kB): a bench worker planning one
+# task over seeds needs them all, a process planning ever new tasks holds this many.
+_LOADS = PerOwner(64)
 
 
 class Planner:
@@ -234,6 +237,12 @@ class Planner:
 
     # -- the task ------------------------------------------------------------------------
     def plan(self, seed: int | None = None, time_limit: float | None = None) -> Plan:
+        try:
+            return self._plan(seed, time_limit)
+        finally:
+            release_free_heap()  # what the searches took and freed goes back to the system, for a long-lived process
+
+    def _plan(self, seed: int | None, time_limit: float | None) -> Plan:
         seed = self.task.seed if seed is None else seed
         if not 0 <= seed <= MAX_SEED:
             raise ConfigError(f"seed: {seed} is out of range [0, {MAX_SEED}]")
