@@ -8,6 +8,10 @@ machine load.
 
     python scripts/bench_cold_start.py --runs 10 --report docs/performance.md
     python scripts/bench_cold_start.py --baseline /tmp/old/.venv/bin/tetherplan
+    python scripts/bench_cold_start.py --ik numeric --runs 3
+
+``--ik numeric`` times the same cell with both arms on the numeric IK solver (scene ``robot.ik``)
+instead of the closed form: what a cell of arms without one pays for its databases.
 
 prints each install's cold and warm wall times (median, range) and ``import tetherplan``, the
 cold median against the 3 s target, and the ratio against the warm run (and the baseline).
@@ -25,7 +29,11 @@ import tempfile
 import time
 from pathlib import Path
 
+import yaml
+
 from tetherplan.analysis.report import update_marked
+from tetherplan.defaults import IK_SOLVERS
+from tetherplan.scene.config import DEFAULT_CONFIG_DIR
 
 TARGET_S = 3.0
 
@@ -41,11 +49,24 @@ def _timed(command: list[str], cache: Path) -> float:
     return elapsed
 
 
-def measure(exe: Path, goal: str) -> dict[str, float]:
+def scene_with_ik(solver: str, folder: Path) -> Path:
+    """The default scene with both arms on ``solver``, its paths made absolute."""
+    source = DEFAULT_CONFIG_DIR / "scene.yaml"
+    data = yaml.safe_load(source.read_text())
+    for key in ("urdf", "srdf"):
+        data["robot"][key] = str((source.parent / data["robot"][key]).resolve())
+    data["robot"]["ik"] = {"left": solver, "right": solver}
+    path = folder / "scene.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def measure(exe: Path, goal: str, ik: str | None) -> dict[str, float]:
     """One cold run, one warm run after it, one import, each in a new process."""
     work = Path(tempfile.mkdtemp(prefix="tetherplan-cold-"))
     try:
         plan = [str(exe), "plan", "--goal", goal, "--out", str(work / "plan.json")]
+        plan += ["--scene", str(scene_with_ik(ik, work))] if ik else []
         cold = _timed(plan, work / "cache")
         warm = _timed(plan, work / "cache")
         imported = _timed([str(exe.parent / "python"), "-c", "import tetherplan"], work / "cache")
@@ -66,7 +87,10 @@ def main() -> None:
     parser.add_argument("--baseline", default=None, help="another install's tetherplan, run alternately")
     parser.add_argument("--baseline-label", default="baseline", help="its name in the table, e.g. 'release 0.7.0'")
     parser.add_argument("--report", default=None, help="markdown file whose cold-start section is rewritten")
+    parser.add_argument("--ik", choices=IK_SOLVERS, default=None, help="both arms on this IK solver (default: the scene's)")
     args = parser.parse_args()
+    if args.ik and args.baseline:
+        sys.exit("bench_cold_start: error: --ik and --baseline: an earlier install's scene schema may not know robot.ik")
     if args.runs < 1:
         sys.exit("bench_cold_start: error: --runs must be at least 1")
     exe = Path(args.exe or Path(sys.executable).parent / "tetherplan")
@@ -80,7 +104,7 @@ def main() -> None:
     runs: dict[str, list[dict[str, float]]] = {name: [] for name in installs}
     for _ in range(args.runs):
         for name, path in installs.items():
-            runs[name].append(measure(path, args.goal))
+            runs[name].append(measure(path, args.goal, args.ik))
     table = [
         f"| install | cold `tetherplan plan --goal {args.goal}` s | warm s | `import tetherplan` s | cold ≤ {TARGET_S:g} s |",
         "| --- | ---: | ---: | ---: | ---: |",
@@ -99,12 +123,12 @@ def main() -> None:
     verdict = "met" if cold <= TARGET_S and all(r["cold"] <= TARGET_S for r in runs["this install"]) else "missed"
     head = (
         f"Median (range) wall time of {args.runs} runs, each cold run with an empty cache, on {os.cpu_count()} cores"
-        f" (`python scripts/bench_cold_start.py --runs {args.runs}{' --baseline EXE' if args.baseline else ''}`):"
+        f" (`python scripts/bench_cold_start.py --runs {args.runs}{' --baseline EXE' if args.baseline else ''}{f' --ik {args.ik}' if args.ik else ''}`):"
     )
     foot = f"{'; '.join(ratios)}. Every cold run ≤ {TARGET_S:g} s: {verdict}."
     print("\n".join([head, "", *table, "", foot]))
     if args.report:
-        update_marked(Path(args.report), "\n".join([head, "", *table, "", foot, ""]), "cold-start")
+        update_marked(Path(args.report), "\n".join([head, "", *table, "", foot, ""]), f"cold-start-{args.ik}" if args.ik else "cold-start")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,12 @@ import pinocchio as pin
 
 from tetherplan.cable.angles import MAX_STEP_DEG, AccumulationRegion, azimuth_deg, bending_angle, gamma, polar_deg, wrap_deg
 from tetherplan.scene.collision import without_warm_start
-from tetherplan.scene.robot import UR3_A, UR3_ALPHA, UR3_D
+
+# Standard UR3 Denavit-Hartenberg parameters (frame ``base`` to ``tool0``): the oracle's own
+# kinematics, independent of the URDF chains the planner reads.
+UR3_D = np.array([0.1519, 0.0, 0.0, 0.11235, 0.08535, 0.0819])
+UR3_A = np.array([0.0, -0.24365, -0.21325, 0.0, 0.0, 0.0])
+UR3_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
 
 
 def ur3_fk_batch(q: np.ndarray) -> np.ndarray:
@@ -141,10 +146,16 @@ def broad_phase(checker) -> pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionMa
     return _BROAD_PHASE[key][1]
 
 
+def frames(ev) -> tuple[np.ndarray, np.ndarray]:
+    """world_T_base and tool0_T_tool of a held-tool evaluator: where the DH product sits."""
+    return ev.robot.world_T_base[ev.arm], ev.robot.tool0_T_tcp[ev.arm] @ ev.tcp_T_tool
+
+
 def state_valid(ev, q_arm: np.ndarray) -> bool:
     """One held-tool state: collision (tool, cable, its length) and bending, the former NumPy way."""
     q_arm = np.atleast_2d(q_arm)
-    poses = ev.world_T_base @ ur3_fk_batch(q_arm) @ ev.tool0_T_tool
+    world_T_base, tool0_T_tool = frames(ev)
+    poses = world_T_base @ ur3_fk_batch(q_arm) @ tool0_T_tool
     Qx, ok = pack(ev.checker, ev.full(q_arm), poses)
     free = ~np.asarray(pin.computeCollisionsInParallel(1, broad_phase(ev.checker), Qx, True, False), bool) & ok
     return bool(free[0] and (not ev.constraints.bending or cable(poses, ev.anchor)[1][0] <= ev.constraints.bending_max_deg))
@@ -153,7 +164,7 @@ def state_valid(ev, q_arm: np.ndarray) -> bool:
 def edge(ev, q1: np.ndarray, q2: np.ndarray, start=(0.0, 0.0)):
     """A held-tool edge as the evaluator checked it before the kernels: NumPy densification and
     accumulation, states packed in NumPy and checked for collision in order (stopping at the first)."""
-    Q, poses, theta, a_theta, a_phi = held_edge(q1, q2, ev.joint_step, ev.world_T_base, ev.tool0_T_tool, ev.anchor, ev.region, start)
+    Q, poses, theta, a_theta, a_phi = held_edge(q1, q2, ev.joint_step, *frames(ev), ev.anchor, ev.region, start)
     c = ev.constraints
     valid = (not c.bending or theta.max() <= c.bending_max_deg) and (
         not c.accumulation or gamma(a_theta, a_phi).max() <= c.accumulation_max_deg

@@ -4,6 +4,7 @@
 """
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -13,7 +14,7 @@ from conftest import HELD_TCP_T_TOOL
 from tetherplan import kernels
 from tetherplan.cable.angles import AccumulationRegion, accumulate
 from tetherplan.motion.planners import RRT_RANGE
-from tetherplan.scene.robot import ur3_fk_batch
+from tetherplan.scene.robot import serial_chain
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +32,10 @@ def random_edges(cell, count, seed=3):
 
 
 def test_forward_kinematics_and_quaternions_match_numpy(cell, states):
-    np.testing.assert_allclose(ur3_fk_batch(states), ref.ur3_fk_batch(states), atol=1e-12)
     poses = cell.robot.tcp_poses_batch("left", states)
+    # The URDF's origins (rpy to 9 digits) and the DH table differ by up to ~1.5e-11.
     np.testing.assert_allclose(
-        poses, cell.robot.world_T_base["left"] @ ref.ur3_fk_batch(states) @ cell.robot.tool0_T_tcp["left"], atol=1e-12
+        poses, cell.robot.world_T_base["left"] @ ref.ur3_fk_batch(states) @ cell.robot.tool0_T_tcp["left"], rtol=0, atol=1e-10
     )
     np.testing.assert_allclose(kernels.quat_xyzw(poses[:, :3, :3]), ref.quat_xyzw(poses[:, :3, :3]), atol=1e-12)
 
@@ -153,3 +154,82 @@ def test_ik_branch_selection_matches_numpy(cell):
     seeds[3, 2] = np.nan
     with pytest.raises(ValueError, match="IK seeds must be finite"):
         select(raw, seeds, lower, upper)
+
+
+SEVEN_DOF_URDF = """<robot name="seven">
+  <link name="base"/>
+  {links}
+</robot>"""
+# (type, axis, origin xyz, origin rpy) per joint: aligned and unaligned revolute and prismatic axes.
+SEVEN_JOINTS = [
+    ("revolute", "0 0 1", "0 0 0.3", "0 0 0.2"),
+    ("revolute", "0 1 0", "0.05 0 0.1", "0.3 0 0"),
+    ("prismatic", "0 0 1", "0 0.02 0.2", "0 0.1 0"),
+    ("revolute", "0.6 0 0.8", "0 0 0.25", "0 0 -0.4"),
+    ("revolute", "1 0 0", "0.1 0 0", "0.2 0.1 0"),
+    ("prismatic", "0.48 0.6 0.64", "0 0.1 0", "0 0 0"),
+    ("revolute", "0 0 1", "0 0 0.08", "-0.5 0 0.3"),
+]
+
+
+def seven_dof_model():
+    parts = []
+    for k, (kind, axis, xyz, rpy) in enumerate(SEVEN_JOINTS):
+        limit = '<limit lower="-3" upper="3" effort="1" velocity="1"/>'
+        parent = "base" if k == 0 else f"l{k - 1}"
+        parts.append(
+            f'<link name="l{k}"/><joint name="j{k}" type="{kind}"><parent link="{parent}"/><child link="l{k}"/>'
+            f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>{limit}</joint>'
+        )
+    return pin.buildModelFromXML(SEVEN_DOF_URDF.format(links="".join(parts)))
+
+
+def test_a_chain_of_any_dof_with_prismatic_and_unaligned_joints_matches_pinocchio(rng):
+
+    model = seven_dof_model()
+    data = model.createData()
+    tip = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.01, 0.02, 0.15]))
+    chain = serial_chain(model, list(range(1, 8)), tip.homogeneous)
+    Q = rng.uniform(-1.0, 1.0, (50, 7))
+    poses = chain.fk(Q)
+    assert chain.dof == 7 and poses.shape == (50, 4, 4)
+    for q, pose in zip(Q, poses):
+        pin.forwardKinematics(model, data, q)
+        np.testing.assert_allclose(pose, (data.oMi[7] * tip).homogeneous, atol=1e-12)
+
+
+def test_a_chain_refuses_what_is_not_one(rng):
+
+    model = seven_dof_model()
+    with pytest.raises(ValueError, match="'j2' does not hang from joint 'j0'"):
+        serial_chain(model, [1, 3], np.eye(4))
+    chain = serial_chain(model, list(range(1, 8)), np.eye(4))
+    with pytest.raises(ValueError, match="one column per joint"):
+        chain.fk(np.zeros((3, 6)))
+    with pytest.raises(ValueError, match="unit vector"):
+        kernels.Chain(np.eye(4)[None].copy(), np.array([[0.0, 0.0, 2.0]]), np.array([0]), np.eye(4), np.eye(4))
+
+
+def test_a_seven_dof_arm_is_densified_and_packed_in_its_robot(rng):
+
+    chain = serial_chain(seven_dof_model(), list(range(1, 8)), np.eye(4))
+    q_full = rng.uniform(-1.0, 1.0, 16)  # another arm's 7 joints first, then two fingers... any layout
+    params = np.array([0.05, 2.0, np.inf, np.inf, 0.03, 0.1, 0.0, 10.0, 0.0])
+    held = kernels.HeldTool(q_full, 7, chain, np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 30.0, 30.0]), params, 4)
+    q1, q2 = np.zeros(7), np.full(7, 0.4)
+    Q, poses, theta, a_theta, a_phi, cable_ok, columns, lengths_ok = held.motion(q1, q2, np.zeros(2), True)
+    assert Q.shape[1] == 7 and cable_ok and lengths_ok
+    np.testing.assert_allclose(poses, chain.fk(Q), atol=0)
+    assert columns.shape == (16 + 7 + 7 * 4, len(Q) - 1)
+    order = kernels.bisection_order(len(Q) - 1) + 1
+    np.testing.assert_array_equal(columns[7:14], Q[order].T)  # the arm's joints in their place
+    np.testing.assert_array_equal(columns[:7], np.repeat(q_full[:7, None], len(Q) - 1, axis=1))
+    np.testing.assert_array_equal(columns[14:16], np.repeat(q_full[14:16, None], len(Q) - 1, axis=1))
+    np.testing.assert_allclose(columns[16:19], poses[order, :3, 3].T, atol=0)
+    with pytest.raises(ValueError, match="one entry per joint"):
+        held.state(np.zeros(6))
+    with pytest.raises(ValueError, match="inside q_full"):
+        kernels.HeldTool(q_full[:10], 7, chain, np.zeros(3), np.zeros(4), params, 4)
+    transit = kernels.Transit(q_full, 0, 7, np.eye(4), np.array([0.0, 0.0, 3.0]), params, 4, False)
+    Q, columns, _ = transit.motion(q1, q2)
+    assert Q.shape[1] == 7 and columns.shape[0] == 16 + 7 + 7 * 4

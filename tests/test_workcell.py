@@ -10,7 +10,6 @@ from tetherplan.scene.collision import CollisionQuery, read_disabled_pairs
 from tetherplan.scene.geometry import make_transform
 from tetherplan.scene.ik import solve_ik, solve_ik_batch
 from tetherplan.scene.meshes import centre_of_mass, face_normals, is_closed, load_mesh, ray_hits, sample_surface_even
-from tetherplan.scene.robot import ur3_fk_batch
 
 # Tool hanging 5 cm below the TCP, z_t (the cable side) pointing up the approach axis.
 TCP_T_TOOL = make_transform(np.diag([1.0, -1.0, -1.0]), [0.0, 0.0, 0.05])
@@ -136,11 +135,18 @@ def test_ik_round_trip_every_branch(cell, rng):
     assert checked > 100
 
 
-def test_dh_fk_matches_ur_analytic_ik(rng):
+@pytest.mark.parametrize("arm", ["left", "right"])
+def test_the_urdf_chain_matches_ur_analytic_ik_and_pinocchio(cell, rng, arm):
     import ur_analytic_ik
 
-    for q in rng.uniform(-np.pi, np.pi, (20, 6)):
-        np.testing.assert_allclose(ur3_fk_batch(q[None])[0], ur_analytic_ik.ur3.forward_kinematics(*q), atol=1e-12)
+    robot = cell.robot
+    Q = rng.uniform(-np.pi, np.pi, (20, 6))
+    poses = robot.tcp_poses_batch(arm, Q)
+    for q, pose in zip(Q, poses):
+        base_T_tool0 = ur_analytic_ik.ur3.forward_kinematics(*q)
+        # The URDF's origins and ur-analytic-ik's DH constants differ by up to ~1.5e-11 m.
+        np.testing.assert_allclose(pose, robot.world_T_base[arm] @ base_T_tool0 @ robot.tool0_T_tcp[arm], rtol=0, atol=1e-10)
+        np.testing.assert_allclose(pose, robot.tcp_pose(robot.with_arm(robot.q_home, arm, q)[0], arm), rtol=0, atol=1e-12)
 
 
 def test_srdf_never_disables_a_cross_arm_pair(cell):

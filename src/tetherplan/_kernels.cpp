@@ -9,7 +9,11 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
+#include <string>
+#include <system_error>
+#include <thread>
 #include <vector>
 
 #include <nanobind/nanobind.h>
@@ -30,7 +34,6 @@ using Vec = In<double, nb::ndim<1>>;
 using Mat = In<double, nb::ndim<2>>;
 template <ssize_t... S>
 using Fixed = In<double, nb::shape<S...>>;
-using Joints = Fixed<-1, 6>;  // N arm configurations
 using Dirs = Fixed<-1, 3>;    // N unit directions
 using Poses = Fixed<-1, 4, 4>;
 using Rotations = Fixed<-1, 3, 3>;
@@ -59,35 +62,6 @@ double wrap_deg(double angle) {
     double m = std::fmod(angle + 180.0, 360.0);
     if (m < 0.0) m += 360.0;
     return m - 180.0;
-}
-
-struct Transform {
-    double m[4][4];
-    static Transform from(const double *p) {
-        Transform t;
-        std::copy(p, p + 16, &t.m[0][0]);
-        return t;
-    }
-};
-
-// world_T_x = world_T_base · Π A_i(q_i) · tool0_T_x for one UR joint vector.
-void fk_one(const double *q, const double *d, const double *a, const double *alpha, const Transform &base,
-            const Transform &post, double *out) {
-    double T[4][4];
-    std::copy(&base.m[0][0], &base.m[0][0] + 16, &T[0][0]);
-    for (int i = 0; i < 6; ++i) {
-        const double ct = std::cos(q[i]), st = std::sin(q[i]), ca = std::cos(alpha[i]), sa = std::sin(alpha[i]);
-        for (int r = 0; r < 4; ++r) {
-            const double c0 = T[r][0], c1 = T[r][1], c2 = T[r][2];
-            T[r][0] = c0 * ct + c1 * st;
-            T[r][1] = -c0 * st * ca + c1 * ct * ca + c2 * sa;
-            T[r][2] = c0 * st * sa - c1 * ct * sa + c2 * ca;
-            T[r][3] = c0 * a[i] * ct + c1 * a[i] * st + c2 * d[i] + T[r][3];
-        }
-    }
-    for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c)
-            out[4 * r + c] = T[r][0] * post.m[0][c] + T[r][1] * post.m[1][c] + T[r][2] * post.m[2][c] + T[r][3] * post.m[3][c];
 }
 
 // The cable direction b (tool frame, unit) and the bending θ (deg) at one tool pose.
@@ -176,26 +150,29 @@ std::vector<int64_t> bisection(size_t n) {
     return order;
 }
 
+constexpr size_t MAX_Q = 64;  // joints of a collision model's configuration (both arms, fingers): a stack buffer's size
+
 struct CableLayout {
     double exempt, piece, min_len, max_len, sag;  // sag: w / 2F [1/m], the cable's weight over twice its tension
-    size_t pieces;
-    size_t rows() const { return 19 + 7 * pieces; }
+    size_t pieces, nq;                           // nq: the robot's configuration entries, ahead of the tool's
+    size_t rows() const { return nq + 7 + 7 * pieces; }
 };
 
-// Column ``c`` (of ``n``) of the collision model's joint vectors: both arms' joints, the tool's free
+// Column ``c`` (of ``n``) of the collision model's joint vectors: the robot's nq joints, the tool's free
 // flyer, and the cable pieces spread evenly over the cable from the strain relief's end (``exempt``
 // along z_t from the connection point, where the real cable leaves it) to the anchor.  The cable
 // sags below its chord, as a taut string of weight w per metre under tension F does: by
 // sag·cosα·s·(span − s) at s along it, in the vertical plane through the chord (cosα its horizontal
 // share); each piece runs between its ends on that curve.  Returns the straight length from the
 // connection point to the anchor (Eq. 1's segment).
-double pack_column(double *out, size_t n, size_t c, const double *q12, const double *T, const double *anchor, const CableLayout &cl) {
+double pack_column(double *out, size_t n, size_t c, const double *q, const double *T, const double *anchor, const CableLayout &cl) {
     auto at = [&](size_t row) -> double & { return out[row * n + c]; };
-    for (int i = 0; i < 12; ++i) at(i) = q12[i];
-    for (int i = 0; i < 3; ++i) at(12 + i) = T[4 * i + 3];
+    const size_t nq = cl.nq;
+    for (size_t i = 0; i < nq; ++i) at(i) = q[i];
+    for (size_t i = 0; i < 3; ++i) at(nq + i) = T[4 * i + 3];
     double quat[4];
     quat_one(T, 4, quat);
-    for (int i = 0; i < 4; ++i) at(15 + i) = quat[i];
+    for (size_t i = 0; i < 4; ++i) at(nq + 3 + i) = quat[i];
     const double a0 = anchor[0] - T[3], a1 = anchor[1] - T[7], a2 = anchor[2] - T[11];
     const double length = std::sqrt(a0 * a0 + a1 * a1 + a2 * a2);
     const double e0 = T[3] + cl.exempt * T[2], e1 = T[7] + cl.exempt * T[6], e2 = T[11] + cl.exempt * T[10];
@@ -216,7 +193,7 @@ double pack_column(double *out, size_t n, size_t c, const double *q12, const dou
     for (size_t p = 0; p < cl.pieces; ++p) {
         const double along = (usable - cl.piece) * (static_cast<double>(p) / denom) + cl.piece / 2;
         const double g0 = sag(along - cl.piece / 2), g1 = sag(along + cl.piece / 2), g = (g0 + g1) / 2;
-        const size_t r = 19 + 7 * p;
+        const size_t r = nq + 7 + 7 * p;
         at(r) = e0 + b0 * along + d0 * g, at(r + 1) = e1 + b1 * along + d1 * g, at(r + 2) = e2 + b2 * along + d2 * g;
         if (g1 == g0) {  // along the chord (no sag, or a piece centred on the span)
             at(r + 3) = x / qn, at(r + 4) = y / qn, at(r + 5) = z / qn, at(r + 6) = w / qn;
@@ -233,7 +210,10 @@ double pack_column(double *out, size_t n, size_t c, const double *q12, const dou
     return length;
 }
 
-CableLayout layout(const double *params, size_t pieces) { return {params[4], params[5], params[6], params[7], params[8], pieces}; }
+CableLayout layout(const double *params, size_t pieces, size_t nq) {
+    if (nq > MAX_Q) throw nb::value_error("the robot has more joints than the kernels' buffers hold (64)");
+    return {params[4], params[5], params[6], params[7], params[8], pieces, nq};
+}
 
 // --- bounding the collision model over a batch of states ---------------------------------
 
@@ -445,15 +425,252 @@ class PairBounds {
     }
 };
 
-// --- the Python surface -----------------------------------------------------------------
+// --- one arm's kinematics -----------------------------------------------------------------
 
-Out<double> fk(Joints q, Fixed<6> d, Fixed<6> a, Fixed<6> alpha, Transform4 world_T_base, Transform4 tool0_T_x) {
-    const size_t n = q.shape(0);
-    auto out = make<double>({n, 4, 4});
-    const Transform base = Transform::from(world_T_base.data()), post = Transform::from(tool0_T_x.data());
-    for (size_t k = 0; k < n; ++k) fk_one(q.data() + 6 * k, d.data(), a.data(), alpha.data(), base, post, out.data() + 16 * k);
-    return out;
-}
+// A serial chain read from a URDF (tetherplan/scene/robot.py builds it from Pinocchio's model):
+// per joint its placement in the previous joint's frame (the first's in the root's), its unit
+// axis and kind (revolute 0, prismatic 1); the root's pose in the world and the pose of the frame
+// x (a TCP, a held tool) in the last joint's frame.  world_T_x = world_T_root · Π_j placement_j ·
+// motion_j(q_j) · last_T_x, for any number of joints.
+class Chain {
+    static constexpr size_t STALL = 10;  // numeric IK: steps between two checks of its progress
+
+  public:
+    Chain(Poses placements, Dirs axes, In<int64_t, nb::ndim<1>> kinds, Transform4 world_T_root, Transform4 last_T_x)
+        : root_(from_matrix(world_T_root.data())), tip_(from_matrix(last_T_x.data())) {
+        const size_t n = placements.shape(0);
+        if (n == 0 || axes.shape(0) != n || kinds.shape(0) != n) throw nb::value_error("Chain: one placement, axis and kind per joint, at least one joint");
+        if (n > MAX_Q) throw nb::value_error("Chain: more joints than the kernels' buffers hold (64)");
+        for (size_t j = 0; j < n; ++j) {
+            const int64_t kind = kinds.data()[j];
+            const double *u = axes.data() + 3 * j;
+            if (kind < 0 || kind > 1) throw nb::value_error("Chain: a joint's kind is revolute 0 or prismatic 1");
+            if (std::fabs(u[0] * u[0] + u[1] * u[1] + u[2] * u[2] - 1.0) > 1e-9) throw nb::value_error("Chain: a joint's axis must be a unit vector");
+            placement_.push_back(from_matrix(placements.data() + 16 * j));
+            kind_.push_back(static_cast<int>(kind));
+            axis_.insert(axis_.end(), u, u + 3);
+            int principal = -1;
+            for (int r = 0; r < 3; ++r)
+                if (u[r] == 1.0 && u[(r + 1) % 3] == 0.0 && u[(r + 2) % 3] == 0.0) principal = r;
+            principal_.push_back(principal);
+        }
+    }
+
+    size_t dof() const { return kind_.size(); }
+
+    Out<bool> revolute_joints() const {
+        auto out = make<bool>({dof()});
+        for (size_t j = 0; j < dof(); ++j) out.data()[j] = kind_[j] == 0;
+        return out;
+    }
+
+    // The same chain ending at another frame of its last joint.
+    Chain with_tip(Transform4 last_T_x) const {
+        Chain c = *this;
+        c.tip_ = from_matrix(last_T_x.data());
+        return c;
+    }
+
+    void pose(const double *q, double *out) const {
+        Rigid T = root_;
+        for (size_t j = 0; j < kind_.size(); ++j) {
+            T = compose(T, placement_[j]);
+            const double *u = &axis_[3 * j];
+            if (kind_[j] == 1) {
+                for (int r = 0; r < 3; ++r) T.p[r] += q[j] * (T.R[3 * r] * u[0] + T.R[3 * r + 1] * u[1] + T.R[3 * r + 2] * u[2]);
+            } else {
+                T = principal_[j] >= 0 ? turn_about(T, principal_[j], q[j]) : compose(T, revolute(u, q[j]));
+            }
+        }
+        T = compose(T, tip_);
+        for (int r = 0; r < 3; ++r) {
+            for (int k = 0; k < 3; ++k) out[4 * r + k] = T.R[3 * r + k];
+            out[4 * r + 3] = T.p[r];
+        }
+        out[12] = 0.0, out[13] = 0.0, out[14] = 0.0, out[15] = 1.0;
+    }
+
+    // world_T_x (N,4,4) for configurations (N, dof).
+    Out<double> fk(Mat q) const {
+        if (q.shape(1) != dof()) throw nb::value_error("Chain.fk: q must have one column per joint of the chain");
+        const size_t n = q.shape(0), d = dof();
+        auto out = make<double>({n, 4, 4});
+        for (size_t k = 0; k < n; ++k) pose(q.data() + d * k, out.data() + 16 * k);
+        return out;
+    }
+
+    // Numeric IK: from each seed (N, S, dof) of each target (N,4,4), damped least squares on the
+    // pose error (position; rotation as the axis-angle of target·currentᵀ, both in the world),
+    // each step clamped to [lower, upper] and to ``max_step`` rad per joint; (N, S, dof) with the
+    // converged configurations (both errors <= tolerance) and NaN rows for seeds that did not.
+    Out<double> ik(Poses targets, In<double, nb::ndim<3>> seeds, Vec lower, Vec upper, size_t iterations, double tolerance,
+                   double damping, double max_step, size_t threads) const {
+        const size_t n = targets.shape(0), s = seeds.shape(1), d = dof();
+        if (seeds.shape(0) != n || seeds.shape(2) != d) throw nb::value_error("Chain.ik: seeds must be (targets, seeds, dof)");
+        if (lower.shape(0) != d || upper.shape(0) != d) throw nb::value_error("Chain.ik: one lower and upper limit per joint");
+        for (size_t j = 0; j < d; ++j)
+            if (!(lower.data()[j] <= upper.data()[j])) throw nb::value_error("Chain.ik: every lower limit must be at most its upper limit");
+        auto out = make<double>({n, s, d});
+        double *result = out.data();
+        const double *T = targets.data(), *S = seeds.data(), *lo = lower.data(), *hi = upper.data();
+        auto work = [&](size_t first, size_t last) {
+            for (size_t t = first; t < last; ++t) {
+                const Rigid target = from_matrix(T + 16 * t);
+                for (size_t k = 0; k < s; ++k) {
+                    double *q = result + d * (s * t + k);
+                    std::copy(S + d * (s * t + k), S + d * (s * t + k + 1), q);
+                    for (size_t j = 0; j < d; ++j) q[j] = std::clamp(q[j], lo[j], hi[j]);
+                    if (!solve(target, q, lo, hi, iterations, tolerance, damping, max_step)) std::fill(q, q + d, std::numeric_limits<double>::quiet_NaN());
+                }
+            }
+        };
+        // The targets are independent: split over ``threads`` (the same results whatever their number);
+        // a thread that cannot start leaves its share to this one.
+        const size_t parts = std::clamp<size_t>(n / 16, 1, std::max<size_t>(threads, 1));
+        {
+            nb::gil_scoped_release release;
+            std::vector<std::thread> pool;
+            pool.reserve(parts);  // no reallocation (and no exception) once a thread runs
+            size_t started = 1;
+            try {
+                for (; started < parts; ++started) pool.emplace_back(work, n * started / parts, n * (started + 1) / parts);
+            } catch (const std::system_error &) {
+            }
+            work(0, n / parts);
+            work(n * started / parts, n);
+            for (auto &thread : pool) thread.join();
+        }
+        return out;
+    }
+
+  private:
+    // The world pose of each joint's frame after its placement (where its axis is fixed), and the tip's.
+    Rigid frames(const double *q, Rigid *joints) const {
+        Rigid T = root_;
+        for (size_t j = 0; j < kind_.size(); ++j) {
+            T = compose(T, placement_[j]);
+            joints[j] = T;
+            const double *u = &axis_[3 * j];
+            if (kind_[j] == 1) {
+                for (int r = 0; r < 3; ++r) T.p[r] += q[j] * (T.R[3 * r] * u[0] + T.R[3 * r + 1] * u[1] + T.R[3 * r + 2] * u[2]);
+            } else {
+                T = principal_[j] >= 0 ? turn_about(T, principal_[j], q[j]) : compose(T, revolute(u, q[j]));
+            }
+        }
+        return compose(T, tip_);
+    }
+
+    // e = (p_target − p, log(R_target·Rᵀ)) in the world; returns max(|e_p|, |e_r|).
+    static double pose_error(const Rigid &target, const Rigid &x, double *e) {
+        for (int r = 0; r < 3; ++r) e[r] = target.p[r] - x.p[r];
+        double M[9];  // target.R · x.Rᵀ
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c)
+                M[3 * r + c] = target.R[3 * r] * x.R[3 * c] + target.R[3 * r + 1] * x.R[3 * c + 1] + target.R[3 * r + 2] * x.R[3 * c + 2];
+        const double w[3] = {M[7] - M[5], M[2] - M[6], M[3] - M[1]};  // 2 sin(angle) · axis
+        const double sin2 = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), cos2 = M[0] + M[4] + M[8] - 1.0;
+        const double angle = std::atan2(sin2, cos2);
+        if (sin2 > 1e-12) {
+            for (int r = 0; r < 3; ++r) e[3 + r] = angle * w[r] / sin2;
+        } else if (cos2 > 0.0) {
+            for (int r = 0; r < 3; ++r) e[3 + r] = 0.5 * w[r];
+        } else {  // a half turn: the axis is the column of M + I with the largest norm
+            int best = 0;
+            for (int c = 1; c < 3; ++c)
+                if (M[4 * c] > M[4 * best]) best = c;
+            double a[3] = {M[best], M[3 + best], M[6 + best]};
+            a[best] += 1.0;
+            const double na = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+            for (int r = 0; r < 3; ++r) e[3 + r] = M_PI * a[r] / na;
+        }
+        const double ep = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), er = std::sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]);
+        return std::max(ep, er);
+    }
+
+    bool solve(const Rigid &target, double *q, const double *lower, const double *upper, size_t iterations, double tolerance,
+               double damping, double max_step) const {
+        const size_t d = dof();
+        std::vector<Rigid> joints(d);
+        std::vector<double> J(6 * d), dq(d);
+        double e[6], checkpoint = INF;
+        for (size_t it = 0; it < iterations; ++it) {
+            const Rigid x = frames(q, joints.data());
+            const double err = pose_error(target, x, e);
+            if (err <= tolerance) return true;
+            // A start that converges more than halves its error every few steps; one that has not
+            // gained 10 % in STALL steps is in a local minimum or against a limit: given up.
+            if (it % STALL == 0) {
+                if (err > 0.9 * checkpoint) return false;
+                checkpoint = err;
+            }
+            for (size_t j = 0; j < d; ++j) {  // the geometric Jacobian's column j: (linear; angular)
+                const double *u = &axis_[3 * j];
+                const Rigid &F = joints[j];
+                double z[3];
+                for (int r = 0; r < 3; ++r) z[r] = F.R[3 * r] * u[0] + F.R[3 * r + 1] * u[1] + F.R[3 * r + 2] * u[2];
+                if (kind_[j] == 1) {
+                    for (int r = 0; r < 3; ++r) J[r * d + j] = z[r], J[(3 + r) * d + j] = 0.0;
+                } else {
+                    const double v[3] = {x.p[0] - F.p[0], x.p[1] - F.p[1], x.p[2] - F.p[2]};
+                    J[0 * d + j] = z[1] * v[2] - z[2] * v[1], J[1 * d + j] = z[2] * v[0] - z[0] * v[2], J[2 * d + j] = z[0] * v[1] - z[1] * v[0];
+                    for (int r = 0; r < 3; ++r) J[(3 + r) * d + j] = z[r];
+                }
+            }
+            // (J Jᵀ + λ² I) y = e by Cholesky, then dq = Jᵀ y; λ shrinks near the solution.
+            const double lambda2 = std::max(1e-12, damping * damping * std::min(1.0, err));
+            double A[36], y[6];
+            for (int r = 0; r < 6; ++r)
+                for (int c = 0; c <= r; ++c) {
+                    double sum = r == c ? lambda2 : 0.0;
+                    for (size_t j = 0; j < d; ++j) sum += J[r * d + j] * J[c * d + j];
+                    A[6 * r + c] = sum;
+                }
+            if (!cholesky_solve(A, e, y)) return false;
+            double biggest = 0.0;
+            for (size_t j = 0; j < d; ++j) {
+                dq[j] = 0.0;
+                for (int r = 0; r < 6; ++r) dq[j] += J[r * d + j] * y[r];
+                biggest = std::max(biggest, std::fabs(dq[j]));
+            }
+            const double scale = biggest > max_step ? max_step / biggest : 1.0;
+            for (size_t j = 0; j < d; ++j) q[j] = std::clamp(q[j] + scale * dq[j], lower[j], upper[j]);
+        }
+        return pose_error(target, frames(q, joints.data()), e) <= tolerance;
+    }
+
+    // A y = b for the symmetric positive definite 6×6 A (its lower triangle); false if it is not.
+    static bool cholesky_solve(double *A, const double *b, double *y) {
+        for (int c = 0; c < 6; ++c) {
+            double diag = A[6 * c + c];
+            for (int k = 0; k < c; ++k) diag -= A[6 * c + k] * A[6 * c + k];
+            if (!(diag > 0.0)) return false;
+            A[6 * c + c] = std::sqrt(diag);
+            for (int r = c + 1; r < 6; ++r) {
+                double sum = A[6 * r + c];
+                for (int k = 0; k < c; ++k) sum -= A[6 * r + k] * A[6 * c + k];
+                A[6 * r + c] = sum / A[6 * c + c];
+            }
+        }
+        for (int r = 0; r < 6; ++r) {
+            double sum = b[r];
+            for (int k = 0; k < r; ++k) sum -= A[6 * r + k] * y[k];
+            y[r] = sum / A[6 * r + r];
+        }
+        for (int r = 5; r >= 0; --r) {
+            double sum = y[r];
+            for (int k = r + 1; k < 6; ++k) sum -= A[6 * k + r] * y[k];
+            y[r] = sum / A[6 * r + r];
+        }
+        return true;
+    }
+
+    std::vector<Rigid> placement_;
+    std::vector<int> kind_, principal_;  // principal: 0, 1, 2 when the axis is x, y or z; -1 otherwise
+    std::vector<double> axis_;
+    Rigid root_, tip_;
+};
+
+// --- the Python surface -----------------------------------------------------------------
 
 nb::tuple cable(Poses world_T_tool, Fixed<3> anchor) {
     const size_t n = world_T_tool.shape(0);
@@ -480,59 +697,66 @@ Out<double> quat_xyzw(Rotations R) {
     return out;
 }
 
-// One pose's IK branches (8,6), NaN rows missing: each joint shifted by 2*pi*k (k = -2..2) to the
-// equivalent inside its limits nearest the seed (the first such k on a tie); a branch is kept when
-// it has one for every joint and no earlier branch coincides with it (within 1e-9 rad); the kept
-// ones are written nearest the seed first (a stable sort on the Euclidean distance).
-size_t ik_select_one(const double *raw, const double *seed, const double *lo, const double *hi, double *out) {
-    constexpr int B = 8, J = 6;
-    double best[B][J];
-    bool valid[B];
-    for (int b = 0; b < B; ++b) {
+// One pose's solutions (B, J), NaN rows missing: each periodic joint shifted by 2πk (k = −2..2) to
+// the equivalent inside its limits nearest the seed (the first such k on a tie; other joints kept
+// as they are, if inside); a solution is kept when every joint has one and no earlier valid one lies
+// within ``same`` rad of it; the kept ones are written nearest the seed first (a stable sort on the
+// Euclidean distance).
+size_t ik_select_one(const double *raw, size_t B, size_t J, const double *seed, const double *lo, const double *hi, const bool *periodic,
+                     double same, double *out) {
+    std::vector<double> best(B * J);
+    std::vector<char> valid(B);
+    for (size_t b = 0; b < B; ++b) {
         valid[b] = true;
-        for (int j = 0; j < J; ++j) {
+        for (size_t j = 0; j < J; ++j) {
             const double r = raw[J * b + j];
             double cost = INF;
-            best[b][j] = r + TWO_PI * -2.0;
+            best[J * b + j] = periodic[j] ? r + TWO_PI * -2.0 : r;
             bool any = false;
-            for (int k = -2; k <= 2; ++k) {
+            for (int k = periodic[j] ? -2 : 0; k <= (periodic[j] ? 2 : 0); ++k) {
                 const double c = r + TWO_PI * k;
                 if (c >= lo[j] && c <= hi[j]) {
                     any = true;
-                    if (std::abs(c - seed[j]) < cost) cost = std::abs(c - seed[j]), best[b][j] = c;
+                    if (std::abs(c - seed[j]) < cost) cost = std::abs(c - seed[j]), best[J * b + j] = c;
                 }
             }
             valid[b] = valid[b] && std::isfinite(r) && any;
         }
     }
-    std::vector<std::pair<double, int>> kept;
-    for (int b = 0; b < B; ++b) {
+    std::vector<std::pair<double, size_t>> kept;
+    for (size_t b = 0; b < B; ++b) {
         if (!valid[b]) continue;
         bool duplicate = false;
-        for (int c = 0; c < b && !duplicate; ++c) {
+        for (size_t c = 0; c < b && !duplicate; ++c) {
             if (!valid[c]) continue;
             double gap = 0.0;
-            for (int j = 0; j < J; ++j) gap = std::max(gap, std::abs(best[b][j] - best[c][j]));
-            duplicate = gap < 1e-9;
+            for (size_t j = 0; j < J; ++j) gap = std::max(gap, std::abs(best[J * b + j] - best[J * c + j]));
+            duplicate = gap < same;
         }
         if (duplicate) continue;
         double d2 = 0.0;
-        for (int j = 0; j < J; ++j) d2 += (best[b][j] - seed[j]) * (best[b][j] - seed[j]);
+        for (size_t j = 0; j < J; ++j) d2 += (best[J * b + j] - seed[j]) * (best[J * b + j] - seed[j]);
         kept.emplace_back(std::sqrt(d2), b);
     }
     std::stable_sort(kept.begin(), kept.end(), [](const auto &x, const auto &y) { return x.first < y.first; });
-    for (size_t i = 0; i < kept.size(); ++i) std::copy(best[kept[i].second], best[kept[i].second] + J, out + J * i);
+    for (size_t i = 0; i < kept.size(); ++i) std::copy(&best[J * kept[i].second], &best[J * kept[i].second] + J, out + J * i);
     return kept.size();
 }
 
-nb::tuple ik_select(Fixed<-1, 8, 6> raw, Joints seeds, Fixed<6> lower, Fixed<6> upper) {
-    const size_t n = raw.shape(0);
-    if (seeds.shape(0) != n) throw nb::value_error("ik_select: one seed per pose");
-    auto out = make<double>({n, 8, 6});
+nb::tuple ik_select(In<double, nb::ndim<3>> raw, Mat seeds, Vec lower, Vec upper, std::optional<In<bool, nb::ndim<1>>> periodic, double same) {
+    const size_t n = raw.shape(0), B = raw.shape(1), J = raw.shape(2);
+    if (seeds.shape(0) != n || seeds.shape(1) != J) throw nb::value_error("ik_select: one seed per pose, one entry per joint");
+    if (lower.shape(0) != J || upper.shape(0) != J) throw nb::value_error("ik_select: one lower and upper limit per joint");
+    if (periodic && periodic->shape(0) != J) throw nb::value_error("ik_select: one periodic flag per joint");
+    std::unique_ptr<bool[]> all(new bool[J]);
+    std::fill(all.get(), all.get() + J, true);
+    const bool *flags = periodic ? periodic->data() : all.get();
+    auto out = make<double>({n, B, J});
     auto count = make<int64_t>({n});
-    std::fill(out.data(), out.data() + 48 * n, std::numeric_limits<double>::quiet_NaN());
+    std::fill(out.data(), out.data() + B * J * n, std::numeric_limits<double>::quiet_NaN());
     for (size_t k = 0; k < n; ++k)
-        count.data()[k] = static_cast<int64_t>(ik_select_one(raw.data() + 48 * k, seeds.data() + 6 * k, lower.data(), upper.data(), out.data() + 48 * k));
+        count.data()[k] = static_cast<int64_t>(
+            ik_select_one(raw.data() + B * J * k, B, J, seeds.data() + J * k, lower.data(), upper.data(), flags, same, out.data() + B * J * k));
     return nb::make_tuple(out, count);
 }
 
@@ -543,36 +767,55 @@ Out<int64_t> bisection_order(size_t n) {
     return out;
 }
 
-nb::tuple pack(Fixed<-1, 12> Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fixed<3> anchor, double exempt, double piece, size_t pieces,
+nb::tuple pack(Mat Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fixed<3> anchor, double exempt, double piece, size_t pieces,
                double min_len, double max_len, double sag, bool has_tool) {
     const size_t n = order.shape(0), m = poses.shape(0);
     if (m != 1 && m != Q.shape(0)) throw nb::value_error("pack: poses must be one, or one per state");
     for (size_t c = 0; c < n; ++c)
         if (order.data()[c] < 0 || static_cast<size_t>(order.data()[c]) >= Q.shape(0)) throw nb::value_error("pack: order out of range");
-    const CableLayout cl{exempt, piece, min_len, max_len, sag, pieces};
+    const CableLayout cl{exempt, piece, min_len, max_len, sag, pieces, Q.shape(1)};
     auto out = make<double>({cl.rows(), n});
     auto ok = make<bool>({n});
     for (size_t c = 0; c < n; ++c) {
         const size_t k = static_cast<size_t>(order.data()[c]);
-        const double length = pack_column(out.data(), n, c, Q.data() + 12 * k, poses.data() + 16 * (m > 1 ? k : 0), anchor.data(), cl);
+        const double length = pack_column(out.data(), n, c, Q.data() + cl.nq * k, poses.data() + 16 * (m > 1 ? k : 0), anchor.data(), cl);
         ok.data()[c] = !has_tool || (min_len <= length && length <= max_len);
     }
     return nb::make_tuple(out, ok);
 }
 
+// The robot's configuration with one arm's joints [offset, offset + dof) replaced: what stays
+// fixed while that arm's edges and states are packed.
+class Configuration {
+  public:
+    Configuration(Vec q_full, size_t offset, size_t dof, const char *who) : nq_(q_full.shape(0)), offset_(offset), dof_(dof) {
+        if (nq_ > MAX_Q) throw nb::value_error((std::string(who) + ": the robot has more joints than the kernels' buffers hold (64)").c_str());
+        if (dof == 0 || offset > nq_ || dof > nq_ - offset) throw nb::value_error((std::string(who) + ": the moving arm's joints must lie inside q_full").c_str());
+        std::copy(q_full.data(), q_full.data() + nq_, q_);
+    }
+    size_t nq() const { return nq_; }
+    size_t dof() const { return dof_; }
+    // A stack copy of the configuration ready for ``set``.
+    void start(double *buffer) const { std::copy(q_, q_ + nq_, buffer); }
+    void set(double *buffer, const double *q_arm) const { std::copy(q_arm, q_arm + dof_, buffer + offset_); }
+    void check(Vec q, const char *who) const {
+        if (q.shape(0) != dof_) throw nb::value_error((std::string(who) + ": the joint vector must have one entry per joint of the moving arm").c_str());
+    }
+
+  private:
+    size_t nq_, offset_, dof_;
+    double q_[MAX_Q];
+};
+
 // The tool held by one arm: what stays fixed while its edges and states are checked (the other
-// arm's joints, DH table, frames, anchor, region, thresholds, cable layout, and the bounds of the
-// query's collision pairs), so that a check passes only the states themselves.
+// arm's joints, the moving arm's chain ending at the tool, anchor, region, thresholds, cable
+// layout, and the bounds of the query's collision pairs), so that a check passes only the states.
 class HeldTool {
   public:
-    HeldTool(Fixed<12> q_full, size_t offset, Fixed<3, 6> dh, Transform4 world_T_base, Transform4 tool0_T_tool, Fixed<3> anchor,
-             Fixed<4> region, Fixed<9> params, size_t pieces, const PairBounds *bounds)
-        : offset_(offset), base_(Transform::from(world_T_base.data())), post_(Transform::from(tool0_T_tool.data())),
-          layout_(layout(params.data(), pieces)), bounds_(bounds) {
-        if (offset > 6) throw nb::value_error("HeldTool: the moving arm's offset must be 0 or 6");
+    HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, Fixed<9> params, size_t pieces,
+             const PairBounds *bounds)
+        : config_(q_full, offset, chain.dof(), "HeldTool"), chain_(chain), layout_(layout(params.data(), pieces, q_full.shape(0))), bounds_(bounds) {
         if (bounds && bounds->rows() > layout_.rows()) throw nb::value_error("HeldTool: the bounds need more rows than a packed state has");
-        std::copy(q_full.data(), q_full.data() + 12, q_full_);
-        std::copy(dh.data(), dh.data() + 18, dh_);
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
         std::copy(region.data(), region.data() + 4, region_);
         std::copy(params.data(), params.data() + 9, params_);
@@ -589,19 +832,21 @@ class HeldTool {
     // ``start``, the cable verdict (θ <= params[2], Γ <= params[3]; infinite when off), and — when
     // the cable passes and ``with_columns`` — the states after q1 packed in bisection order and
     // whether their cable lengths are in range.
-    nb::tuple motion(Fixed<6> q1, Fixed<6> q2, Fixed<2> start, bool with_columns) const {
+    nb::tuple motion(Vec q1, Vec q2, Fixed<2> start, bool with_columns) const {
+        config_.check(q1, "HeldTool.motion"), config_.check(q2, "HeldTool.motion");
+        const size_t d = config_.dof();
         const double *p = params_, *a1 = q1.data(), *a2 = q2.data();
         double span = 0.0;
-        for (int i = 0; i < 6; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
+        for (size_t i = 0; i < d; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
         size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / p[0])));
         std::vector<double> Q, poses, b, theta;
         for (int attempt = 0; attempt < 6; ++attempt) {
-            Q.assign(6 * (n + 1), 0.0), poses.assign(16 * (n + 1), 0.0), b.assign(3 * (n + 1), 0.0), theta.assign(n + 1, 0.0);
+            Q.assign(d * (n + 1), 0.0), poses.assign(16 * (n + 1), 0.0), b.assign(3 * (n + 1), 0.0), theta.assign(n + 1, 0.0);
             const double step = 1.0 / static_cast<double>(n);
             for (size_t k = 0; k <= n; ++k) {
                 const double t = k == n ? 1.0 : static_cast<double>(k) * step;
-                for (int i = 0; i < 6; ++i) Q[6 * k + i] = a1[i] + t * (a2[i] - a1[i]);
-                fk_one(&Q[6 * k], dh_, dh_ + 6, dh_ + 12, base_, post_, &poses[16 * k]);
+                for (size_t i = 0; i < d; ++i) Q[d * k + i] = a1[i] + t * (a2[i] - a1[i]);
+                chain_.pose(&Q[d * k], &poses[16 * k]);
                 theta[k] = cable_one(&poses[16 * k], anchor_, &b[3 * k]);
             }
             const double turn = max_step_deg(b.data(), n + 1);
@@ -609,7 +854,7 @@ class HeldTool {
             n = static_cast<size_t>(std::ceil(static_cast<double>(n) * turn / p[1] * 1.1));
         }
         const size_t m = theta.size();  // the last attempt's states (n may have grown after it)
-        auto Q_out = make<double>({m, 6});
+        auto Q_out = make<double>({m, d});
         auto poses_out = make<double>({m, 4, 4});
         auto theta_out = make<double>({m});
         auto a_theta = make<double>({m});
@@ -624,13 +869,13 @@ class HeldTool {
         const size_t cols = cable_ok && with_columns ? m - 1 : 0;
         auto out = make<double>({layout_.rows(), cols});
         bool lengths_ok = true;
-        double q12[12];
-        std::copy(q_full_, q_full_ + 12, q12);
+        double q[MAX_Q];
+        config_.start(q);
         const auto order = bisection(cols);
         for (size_t c = 0; c < cols; ++c) {
             const size_t k = static_cast<size_t>(order[c]) + 1;
-            std::copy(&Q[6 * k], &Q[6 * k] + 6, q12 + offset_);
-            const double length = pack_column(out.data(), cols, c, q12, &poses[16 * k], anchor_, layout_);
+            config_.set(q, &Q[d * k]);
+            const double length = pack_column(out.data(), cols, c, q, &poses[16 * k], anchor_, layout_);
             lengths_ok = lengths_ok && layout_.min_len <= length && length <= layout_.max_len;
         }
         return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, cable_ok, out, lengths_ok);
@@ -638,72 +883,74 @@ class HeldTool {
 
     // One state: its packed column, whether its cable passes (length in range, θ <= params[2]), and
     // (with bounds) the pairs that may collide in it.
-    nb::tuple state(Fixed<6> q) const {
-        double pose[16], b[3], q12[12];
-        fk_one(q.data(), dh_, dh_ + 6, dh_ + 12, base_, post_, pose);
+    nb::tuple state(Vec q_arm) const {
+        config_.check(q_arm, "HeldTool.state");
+        double pose[16], b[3], q[MAX_Q];
+        chain_.pose(q_arm.data(), pose);
         const double theta = cable_one(pose, anchor_, b);
-        std::copy(q_full_, q_full_ + 12, q12);
-        std::copy(q.data(), q.data() + 6, q12 + offset_);
+        config_.start(q);
+        config_.set(q, q_arm.data());
         auto out = make<double>({layout_.rows(), 1});
-        const double length = pack_column(out.data(), 1, 0, q12, pose, anchor_, layout_);
+        const double length = pack_column(out.data(), 1, 0, q, pose, anchor_, layout_);
         nb::object active = bounds_ ? nb::cast(bounds_->overlapping_raw(out.data(), 1, 1)) : nb::none();
         return nb::make_tuple(out, layout_.min_len <= length && length <= layout_.max_len && !(theta > params_[2]), active);
     }
 
   private:
-    size_t offset_;
-    Transform base_, post_;
+    Configuration config_;
+    Chain chain_;
     CableLayout layout_;
     const PairBounds *bounds_;
-    double q_full_[12], dh_[18], anchor_[3], region_[4], params_[9];
+    double anchor_[3], region_[4], params_[9];
 };
 
 // An arm moving without the tool (which rests, or is held by the other arm, at a pose that does
 // not change during the motion): an edge densified and packed in one call, as ``HeldTool``.
 class Transit {
   public:
-    Transit(Fixed<12> q_full, size_t offset, Transform4 world_T_tool, Fixed<3> anchor, Fixed<9> params, size_t pieces, bool has_tool)
-        : offset_(offset), layout_(layout(params.data(), pieces)), step_(params.data()[0]), has_tool_(has_tool) {
-        if (offset > 6) throw nb::value_error("Transit: the moving arm's offset must be 0 or 6");
+    Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, Fixed<9> params, size_t pieces, bool has_tool)
+        : config_(q_full, offset, dof, "Transit"), layout_(layout(params.data(), pieces, q_full.shape(0))), step_(params.data()[0]),
+          has_tool_(has_tool) {
         if (!(step_ > 0.0)) throw nb::value_error("Transit: the joint step must be positive");
-        std::copy(q_full.data(), q_full.data() + 12, q_full_);
         std::copy(world_T_tool.data(), world_T_tool.data() + 16, tool_);
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
     }
 
-    // The edge q1 -> q2 at joint steps <= params[0]: its states (n+1, 6), the states after q1
+    // The edge q1 -> q2 at joint steps <= params[0]: its states (n+1, dof), the states after q1
     // packed in bisection order, and whether the cable length is in range (always, without a tool).
-    nb::tuple motion(Fixed<6> q1, Fixed<6> q2) const {
+    nb::tuple motion(Vec q1, Vec q2) const {
+        config_.check(q1, "Transit.motion"), config_.check(q2, "Transit.motion");
+        const size_t d = config_.dof();
         const double *a1 = q1.data(), *a2 = q2.data();
         double span = 0.0;
-        for (int i = 0; i < 6; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
+        for (size_t i = 0; i < d; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
         const size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / step_)));
-        auto Q = make<double>({n + 1, 6});
+        auto Q = make<double>({n + 1, d});
         const double step = 1.0 / static_cast<double>(n);
         for (size_t k = 0; k <= n; ++k) {
             const double t = k == n ? 1.0 : static_cast<double>(k) * step;
-            for (int i = 0; i < 6; ++i) Q.data()[6 * k + i] = a1[i] + t * (a2[i] - a1[i]);
+            for (size_t i = 0; i < d; ++i) Q.data()[d * k + i] = a1[i] + t * (a2[i] - a1[i]);
         }
         auto out = make<double>({layout_.rows(), n});
-        double q12[12];
-        std::copy(q_full_, q_full_ + 12, q12);
+        double q[MAX_Q];
+        config_.start(q);
         const auto order = bisection(n);
         bool lengths_ok = true;
         for (size_t c = 0; c < n; ++c) {
             const size_t k = static_cast<size_t>(order[c]) + 1;
-            std::copy(Q.data() + 6 * k, Q.data() + 6 * k + 6, q12 + offset_);
-            const double length = pack_column(out.data(), n, c, q12, tool_, anchor_, layout_);
+            config_.set(q, Q.data() + d * k);
+            const double length = pack_column(out.data(), n, c, q, tool_, anchor_, layout_);
             lengths_ok = lengths_ok && (!has_tool_ || (layout_.min_len <= length && length <= layout_.max_len));
         }
         return nb::make_tuple(Q, out, lengths_ok);
     }
 
   private:
-    size_t offset_;
+    Configuration config_;
     CableLayout layout_;
     double step_;
     bool has_tool_;
-    double q_full_[12], tool_[16], anchor_[3];
+    double tool_[16], anchor_[3];
 };
 
 // --- TOPP-RA (tetherplan/trajectory/topp.py documents the formulation) --------------------
@@ -1011,24 +1258,31 @@ NB_MODULE(_kernels, m) {
              "joints"_a, "placements"_a, "axes"_a, "object_joint"_a, "object_placements"_a, "boxes"_a, "pairs"_a)
         .def("overlapping", &PairBounds::overlapping, "columns"_a, "first"_a = 0, "count"_a = nb::none())
         .def_prop_ro("rows", &PairBounds::rows);
-    m.def("fk", &fk, "q"_a, "dh_d"_a, "dh_a"_a, "dh_alpha"_a, "world_T_base"_a, "tool0_T_x"_a);
+    nb::class_<Chain>(m, "Chain")
+        .def(nb::init<Poses, Dirs, In<int64_t, nb::ndim<1>>, Transform4, Transform4>(), "placements"_a, "axes"_a, "kinds"_a,
+             "world_T_root"_a, "last_T_x"_a)
+        .def("fk", &Chain::fk, "q"_a)
+        .def("with_tip", &Chain::with_tip, "last_T_x"_a)
+        .def("ik", &Chain::ik, "targets"_a, "seeds"_a, "lower"_a, "upper"_a, "iterations"_a = 200, "tolerance"_a = 1e-10, "damping"_a = 1e-2,
+             "max_step"_a = 0.5, "threads"_a = 1)
+        .def_prop_ro("dof", &Chain::dof)
+        .def_prop_ro("revolute", &Chain::revolute_joints, nb::rv_policy::move);
     m.def("cable", &cable, "world_T_tool"_a, "anchor"_a);
     m.def("max_step", &max_step, "b"_a);
     m.def("accumulate", &accumulate, "b"_a, "region"_a, "start_theta"_a, "start_phi"_a);
     m.def("quat_xyzw", &quat_xyzw, "R"_a);
     m.def("bisection_order", &bisection_order, "n"_a);
-    m.def("ik_select", &ik_select, "raw"_a, "seeds"_a, "lower"_a, "upper"_a);
+    m.def("ik_select", &ik_select, "raw"_a, "seeds"_a, "lower"_a, "upper"_a, "periodic"_a = nb::none(), "same"_a = 1e-9);
     m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "sag"_a, "has_tool"_a);
     nb::class_<HeldTool>(m, "HeldTool")
-        .def(nb::init<Fixed<12>, size_t, Fixed<3, 6>, Transform4, Transform4, Fixed<3>, Fixed<4>, Fixed<9>, size_t, const PairBounds *>(),
-             "q_full"_a, "offset"_a, "dh"_a, "world_T_base"_a, "tool0_T_tool"_a, "anchor"_a, "region"_a, "params"_a, "pieces"_a,
-             "bounds"_a = nb::none(), nb::keep_alive<1, 11>())
+        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, Fixed<9>, size_t, const PairBounds *>(), "q_full"_a, "offset"_a,
+             "chain"_a, "anchor"_a, "region"_a, "params"_a, "pieces"_a, "bounds"_a = nb::none(), nb::keep_alive<1, 9>())
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
         .def("state", &HeldTool::state, "q"_a)
         .def_prop_ro("params", &HeldTool::params, nb::rv_policy::move);
     nb::class_<Transit>(m, "Transit")
-        .def(nb::init<Fixed<12>, size_t, Transform4, Fixed<3>, Fixed<9>, size_t, bool>(), "q_full"_a, "offset"_a, "world_T_tool"_a,
-             "anchor"_a, "params"_a, "pieces"_a, "has_tool"_a)
+        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, Fixed<9>, size_t, bool>(), "q_full"_a, "offset"_a, "dof"_a,
+             "world_T_tool"_a, "anchor"_a, "params"_a, "pieces"_a, "has_tool"_a)
         .def("motion", &Transit::motion, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);
     m.def("time_piece", &time_piece, "corners"_a, "deviations"_a, "v"_a, "a"_a, "period"_a, "grid"_a, "margin"_a);

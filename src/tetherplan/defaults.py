@@ -17,6 +17,14 @@ MOTION_TIME_LIMIT_S = 30.0  # a cap for pathological searches only: it must not 
 SEED = 0
 MAX_SEED = 4_000_000  # OMPL takes 32-bit seeds; motion k of a plan is seeded with seed * 1000 + k
 
+# Inverse kinematics per arm (scene ``robot.ik``): a Universal Robots model, solved in closed form by
+# ur-analytic-ik, or ``numeric`` (damped least squares on the URDF chain, seeded restarts) for any arm.
+UR_MODELS = ("ur3", "ur3e", "ur5", "ur5e", "ur7e", "ur8long", "ur10", "ur10e", "ur12e", "ur15", "ur16e", "ur18", "ur20", "ur30")
+NUMERIC_IK = "numeric"
+IK_SOLVERS = (*UR_MODELS, NUMERIC_IK)
+IK_SOLVER = "ur3"
+IK_RESTARTS = 8  # numeric IK: starts besides the seed, fixed per arm and spread over the joint box
+
 # Arms of the benchmarks: pick with the left, place with the right (the paper's Figure 7).
 PICK_ARM = "left"
 PLACE_ARM = "right"

@@ -8,8 +8,19 @@ tested against.  Why compiled: a held-tool edge has ~30 dense states, and in Num
 
 Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major matrices.
 
-``fk(q, dh_d, dh_a, dh_alpha, world_T_base, tool0_T_x)``
-    world_T_x (N,4,4) = world_T_base · Π_i A_i(q_i) · tool0_T_x for UR joint vectors q (N,6).
+``Chain(placements, axes, kinds, world_T_root, last_T_x)``
+    One arm's serial chain as a URDF gives it (``RobotModel.chains`` reads it from Pinocchio): per
+    joint its placement in the previous joint's frame (the first's in the root's), unit axis and
+    kind (revolute 0, prismatic 1), any number of joints.  ``fk(q)``: world_T_x (N,4,4) =
+    world_T_root · Π_j placement_j · motion_j(q_j) · last_T_x for configurations (N, dof);
+    ``with_tip(last_T_x)`` the same chain ending at another frame of its last joint; ``dof``;
+    ``revolute`` (dof,) booleans.  ``ik(targets, seeds, lower, upper, iterations=200,
+    tolerance=1e-10, damping=1e-2, max_step=0.5, threads=1)``: numeric IK (the targets split over
+    ``threads``, the GIL released; the same result for any number), damped least squares on the pose
+    error (position, and the axis-angle of target·currentᵀ) from each seed (N,S,dof), every step
+    clamped to the limits and to ``max_step`` rad per joint: (N,S,dof), NaN rows for the seeds that
+    did not converge to ``tolerance`` (m and rad) within ``iterations`` or stalled (10 steps
+    gaining less than 10 %).
 ``cable(world_T_tool, anchor)``
     Cable directions b (N,3) in the tool frame, b = R_tᵀ β / |R_tᵀ β| with β = anchor − p_c, and
     bending angles θ = ∠(z_t, β) (N,) (Eq. 1-2).
@@ -22,16 +33,17 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``quat_xyzw(R)``
     Unit quaternions (N,4) of rotation matrices (N,3,3), by the formula dividing by the largest
     component (exact and stable for every rotation).
-``ik_select(raw, seeds, lower, upper)``
-    Per pose, its analytic IK branches (N,8,6; NaN rows missing) with each joint shifted by 2πk
-    (k = −2..2) to the equivalent inside [lower, upper] nearest the seed (N,6); a branch is kept
-    when every joint has one and no earlier branch coincides (1e-9 rad).  Returns the kept branches
-    first, nearest the seed first (N,8,6, NaN after them), and their counts (N,).
+``ik_select(raw, seeds, lower, upper, periodic=None, same=1e-9)``
+    Per pose, its IK solutions (N,B,dof; NaN rows missing) with each periodic joint (default: all)
+    shifted by 2πk (k = −2..2) to the equivalent inside [lower, upper] nearest the seed (N,dof); a
+    solution is kept when every joint has one and no earlier valid one lies within ``same`` rad of
+    it.  Returns the kept solutions first, nearest the seed first (N,B,dof, NaN after them), and
+    their counts (N,).
 ``bisection_order(n)``
     0..n-1, the last index first, then midpoints of ever finer halvings: a motion check stops at
     its first collision, and the midpoints (and RRT's new end state) find one sooner than a walk.
 ``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, sag, has_tool)``
-    The collision model's joint vectors (12 + 7 + 7·pieces, n) of states ``order`` of Q (·,12)
+    The collision model's joint vectors (nq + 7 + 7·pieces, n) of states ``order`` of Q (·,nq)
     with tool poses (one per state, or one for all): the tool as a free flyer, the cable from the
     end of the strain relief (``exempt`` along z_t from the connection point) to the anchor,
     sagging by sag·cosα·s·(span − s) below its chord, covered by ``pieces`` overlapping capsules
@@ -43,8 +55,9 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     check.  ``overlapping(columns)`` gives the (objects, objects) booleans of the pairs whose
     world AABBs (each object's rotated local AABB, as a broad phase tests) overlap in at least
     one of the packed states: only those reach Coal's narrow phase.
-``HeldTool(q_full, offset, dh, world_T_base, tool0_T_tool, anchor, region, params, pieces, bounds=None)``
-    The tool held by one arm, with what stays fixed while its motions are checked (``params`` =
+``HeldTool(q_full, offset, chain, anchor, region, params, pieces, bounds=None)``
+    The tool held by one arm — its joints ``offset``… of the robot's configuration ``q_full``, its
+    ``chain`` ending at the tool —, with what stays fixed while its motions are checked (``params`` =
     joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, min/max length, sag: w / 2F).
     ``motion(q1, q2, start, with_columns=True)``: a held-tool edge in one call — dense states
     (joint steps <= params[0], refined until consecutive cable directions turn <= params[1]),
@@ -52,8 +65,8 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     after q1 packed in bisection order, whether their cable lengths are in range and the pairs
     ``bounds`` lets through for them.  ``state(q)``: one state's packed column, whether its cable
     passes (length, θ) and its pairs.
-``Transit(q_full, offset, world_T_tool, anchor, params, pieces, has_tool)``
-    An arm moving without the tool, which stays at ``world_T_tool``: ``motion(q1, q2)`` gives the
+``Transit(q_full, offset, dof, world_T_tool, anchor, params, pieces, has_tool)``
+    An arm (joints ``offset``… ``offset + dof``) moving without the tool, which stays at ``world_T_tool``: ``motion(q1, q2)`` gives the
     edge's states at joint steps <= params[0], the states after q1 packed in bisection order
     (``params`` laid out as ``HeldTool``'s), and whether the cable length is in range.
 ``topp(grid, d1, d2, v, a)``
@@ -66,13 +79,13 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 """
 
 from ._kernels import (
+    Chain,
     HeldTool,
     PairBounds,
     Transit,
     accumulate,
     bisection_order,
     cable,
-    fk,
     ik_select,
     max_step,
     pack,
@@ -82,13 +95,13 @@ from ._kernels import (
 )
 
 __all__ = [
+    "Chain",
     "HeldTool",
     "PairBounds",
     "Transit",
     "accumulate",
     "bisection_order",
     "cable",
-    "fk",
     "ik_select",
     "max_step",
     "pack",

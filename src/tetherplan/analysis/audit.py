@@ -1,7 +1,7 @@
 """What ``tetherplan check`` audits beyond collisions: the cable state and the plan's structure.
 
 The cable state is recomputed here with an implementation of its own, not the planner's
-(``tetherplan.cable.angles`` is vectorised numpy over the DH forward kinematics): tool poses
+(``tetherplan.cable.angles`` is vectorised numpy over the compiled URDF chains): tool poses
 from Pinocchio's frame placements, θ as atan2(|α×β|, α·β), and Eq. 3 stepped one waypoint at a
 time in scalar arithmetic, so a definition bug in one implementation shows as a disagreement.
 Every finding names its segment and waypoint.

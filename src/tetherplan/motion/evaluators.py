@@ -18,12 +18,11 @@ from .. import kernels
 from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, bending_angle, cable_directions
 from ..cable.constraints import CableConstraints
 from ..scene.collision import CollisionQuery
-from ..scene.robot import UR3_A, UR3_ALPHA, UR3_D, RobotModel, other_arm, ur3_fk_batch
+from ..scene.robot import RobotModel, other_arm
 from ..scene.workcell import WorkCell
 from .path import DensePath, EdgeCheck
 
 JOINT_STEP = 0.05  # rad: the densest joint step between evaluated (and output) states
-DH = np.array([UR3_D, UR3_A, UR3_ALPHA])
 Accumulators = tuple[float, float]
 
 
@@ -101,8 +100,7 @@ class HeldToolEvaluator(_ArmMotion):
         )
         self.region = AccumulationRegion.for_grasp(self.tcp_T_tool, self.robot.tool0_T_tcp[arm], self.constraints.region_widths)
         self.anchor = np.asarray(cell.anchor, dtype=float)
-        self.world_T_base = self.robot.world_T_base[arm]
-        self.tool0_T_tool = self.robot.tool0_T_tcp[arm] @ self.tcp_T_tool
+        self.chain = self.robot.chains[arm].with_tip(np.ascontiguousarray(self.robot.wrist_T_tcp[arm] @ self.tcp_T_tool))
         self._kernel = None
 
     @property
@@ -122,7 +120,7 @@ class HeldToolEvaluator(_ArmMotion):
         )
 
     def tool_poses(self, q_arm: np.ndarray) -> np.ndarray:
-        return ur3_fk_batch(q_arm, self.world_T_base, self.tool0_T_tool)
+        return self.chain.fk(np.ascontiguousarray(np.atleast_2d(q_arm), dtype=float))
 
     def cable(self, q_arm: np.ndarray, world_T_tool: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Cable directions b in the tool frame (N,3) and bending angles θ (N,) in degrees."""
@@ -142,8 +140,9 @@ class HeldToolEvaluator(_ArmMotion):
                 c.accumulation_max_deg if c.accumulation else np.inf, exempt, piece, min_len, max_len, sag,
             ])  # fmt: skip
             offset = self.robot.arms[self.arm].q_slice.start
-            frames = (DH, self.world_T_base, self.tool0_T_tool, self.anchor, self.region.as_array)
-            kernel = kernels.HeldTool(self.q_full, offset, *frames, params, pieces, self.checker.bounds)
+            kernel = kernels.HeldTool(
+                self.q_full, offset, self.chain, self.anchor, self.region.as_array, params, pieces, self.checker.bounds
+            )
             self._kernel = ((self.joint_step, c), kernel)
         return kernel
 
@@ -233,7 +232,8 @@ class TransitEvaluator(_ArmMotion):
             offset = self.robot.arms[self.arm].q_slice.start
             # The collision tool pose exactly as the checker computes it (the other arm is still).
             world_T_tool = np.ascontiguousarray(self.checker.tool_poses(self.q_full[None])[0], dtype=float)
-            kernel = kernels.Transit(self.q_full, offset, world_T_tool, self.cell.anchor, params, pieces, self.checker.query.has_tool)
+            dof = self.robot.chains[self.arm].dof
+            kernel = kernels.Transit(self.q_full, offset, dof, world_T_tool, self.cell.anchor, params, pieces, self.checker.query.has_tool)
             self._kernel = (self.joint_step, kernel)
         return kernel
 

@@ -1,6 +1,6 @@
 """OMPL plugins that make any OMPL geometric planner cable-aware.
 
-:class:`ArmSpace` is the moving arm's 6 joints (weight 1), optionally compounded with a
+:class:`ArmSpace` is the moving arm's joints (weight 1), optionally compounded with a
 zero-weight 2-vector of metadata, the accumulators (A_Θ, A_φ) in degrees: weight zero keeps
 them out of distances, nearest neighbours and the goal test.  :class:`CableMotionValidator`
 integrates the accumulators along each edge from its parent state and writes the result into
@@ -26,10 +26,10 @@ class ArmSpace:
     """The state space of one arm's motion, and how its states are read and written."""
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray, metadata: bool):
-        self.metadata = metadata
-        joints = ob.RealVectorStateSpace(6)
-        bounds = ob.RealVectorBounds(6)
-        for k in range(6):
+        self.metadata, self.dof = metadata, len(lower)
+        joints = ob.RealVectorStateSpace(self.dof)
+        bounds = ob.RealVectorBounds(self.dof)
+        for k in range(self.dof):
             bounds.setLow(k, float(lower[k]))
             bounds.setHigh(k, float(upper[k]))
         joints.setBounds(bounds)
@@ -51,7 +51,7 @@ class ArmSpace:
         self.space = space
 
     def joints(self, state: ob.State) -> np.ndarray:
-        return np.array((state[0] if self.metadata else state)[:6])
+        return np.array((state[0] if self.metadata else state)[: self.dof])
 
     def meta(self, state: ob.State) -> Accumulators:
         if not self.metadata:
@@ -61,7 +61,7 @@ class ArmSpace:
 
     def set(self, state: ob.State, q: np.ndarray, meta: Accumulators = (0.0, 0.0)) -> None:
         j = state[0] if self.metadata else state
-        for k in range(6):
+        for k in range(self.dof):
             j[k] = float(q[k])
         self.set_meta(state, meta)
 

@@ -8,6 +8,7 @@ threshold has no nodes at all: bending depends only on the tool's pose.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ from ..cable.angles import bending_angle
 from ..io.cache import cached_arrays
 from ..io.files import digest
 from ..scene.collision import CollisionQuery
-from ..scene.ik import raw_ik, select_arrays, solve_ik_batch
+from ..scene.ik import raw_ik_rows, same_rad, select_arrays, solve_ik_batch
 from ..scene.robot import RobotModel
 from ..scene.workcell import WorkCell
 from .grasps import Grasp
@@ -70,19 +71,20 @@ def cached_arm_nodes(cell: WorkCell, grasps: list[Grasp], pose: KeyPose, arm: st
     def compute() -> dict[str, np.ndarray]:
         nodes = arm_nodes(cell, grasps, 0, pose, arm, cable)
         ids = sorted(nodes)
+        dof = len(cell.robot.limits(arm)[0])
         return {
             "grasp": np.array(ids, dtype=int),
-            "q": np.array([nodes[g].q for g in ids]).reshape(-1, 6),
-            "q_pre": np.array([nodes[g].q_pre for g in ids]).reshape(-1, 6),
+            "q": np.array([nodes[g].q for g in ids]).reshape(-1, dof),
+            "q_pre": np.array([nodes[g].q_pre for g in ids]).reshape(-1, dof),
         }
 
-    data = cached_arrays("nodes", key, compute, _valid_nodes)
+    data = cached_arrays("nodes", key, compute, functools.partial(_valid_nodes, dof=len(cell.robot.limits(arm)[0])))
     return {int(g): Node(arm, int(g), 0, q, pre) for g, q, pre in zip(data["grasp"], data["q"], data["q_pre"])}
 
 
-def _valid_nodes(data: dict[str, np.ndarray]) -> bool:
+def _valid_nodes(data: dict[str, np.ndarray], dof: int) -> bool:
     g, q, pre = data.get("grasp"), data.get("q"), data.get("q_pre")
-    return g is not None and q is not None and pre is not None and q.shape == pre.shape == (len(g), 6) and bool(np.all(np.isfinite(q)))
+    return g is not None and q is not None and pre is not None and q.shape == pre.shape == (len(g), dof) and bool(np.all(np.isfinite(q)))
 
 
 def _ik_candidates(robot: RobotModel, arm: str, grasps: list[Grasp], pose: KeyPose) -> list[tuple[int, np.ndarray, np.ndarray]]:
@@ -90,14 +92,14 @@ def _ik_candidates(robot: RobotModel, arm: str, grasps: list[Grasp], pose: KeyPo
     is reached on the same branch (the nearest pre-pose solution within MAX_PRE_JUMP)."""
     world_T_tcp = pose.world_T_tool @ np.linalg.inv(np.array([g.tcp_T_tool for g in grasps]).reshape(-1, 4, 4))
     home = robot.arm_q(robot.q_home, arm)
-    branches = solve_ik_batch(robot, arm, world_T_tcp, np.broadcast_to(home, (len(grasps), 6)))
+    branches = solve_ik_batch(robot, arm, world_T_tcp, np.broadcast_to(home, (len(grasps), len(home))))
     rows = [(gid, q) for gid, qs in enumerate(branches) for q in qs[:4]]
     if not rows:
         return []
-    pre_raw = raw_ik(robot, arm, pre_pose(world_T_tcp))  # once per grasp, selected per branch below
     lower, upper = robot.limits(arm)
     q = np.array([q for _, q in rows])
-    pre, count = select_arrays(pre_raw[[gid for gid, _ in rows]], q, lower, upper)
+    pre_raw = raw_ik_rows(robot, arm, pre_pose(world_T_tcp), np.array([gid for gid, _ in rows]), q)
+    pre, count = select_arrays(pre_raw, q, lower, upper, robot.revolute(arm), same_rad(robot, arm))
     near = (count > 0) & (np.abs(pre[:, 0] - q).max(axis=1) <= MAX_PRE_JUMP)
     return [(gid, q[k], pre[k, 0]) for k, (gid, _) in enumerate(rows) if near[k]]
 

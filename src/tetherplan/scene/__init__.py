@@ -1,1 +1,1 @@
-"""The work cell: scene file, Pinocchio model of the dual UR3, analytic IK, Coal collision."""
+"""The work cell: scene file, Pinocchio model of the dual UR3, IK (closed form for UR arms, numeric for others), Coal collision."""

@@ -117,7 +117,7 @@ def kinematic_tree(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray
         if name == "JointModelFreeFlyer":
             kind, axis = 1, (0.0, 0.0, 0.0)
         elif name in _REVOLUTE_AXES or name == "JointModelRevoluteUnaligned":
-            kind, axis = 0, _REVOLUTE_AXES.get(name) or tuple(np.asarray(joint.axis, float))
+            kind, axis = 0, _REVOLUTE_AXES.get(name) or tuple(np.asarray(joint.extract().axis, float))
         else:
             raise ValueError(f"collision model: joint {model.names[i]!r} is a {name}, not a revolute joint or a free flyer")
         rows.append((kind, model.parents[i] - 1, joint.idx_q))

@@ -50,7 +50,9 @@ SCENE_SCHEMA = strict_object(
                 "mounts": per_arm(POSE_SCHEMA),
                 "joint_limits_deg": per_arm(strict_object({"lower": VEC6, "upper": VEC6})),
                 "home_deg": per_arm(VEC6),
-            }
+                "ik": per_arm({"enum": list(defaults.IK_SOLVERS)}),
+            },
+            required=["urdf", "srdf", "mounts", "joint_limits_deg", "home_deg"],
         ),
         "gripper": strict_object({"stroke_m": POSITIVE, "close_s": _DURATION, "open_s": _DURATION}, required=["stroke_m"]),
         "motion": MOTION_SCHEMA,
@@ -167,6 +169,7 @@ class SceneConfig:
     cable_mass_per_m: float = defaults.CABLE_MASS_PER_M_KG
     cable_bending_stiffness: float = defaults.CABLE_BENDING_STIFFNESS_NM2  # N·m² (EI)
     cable_damping: float = defaults.CABLE_DAMPING_S  # s: the bending's stiffness-proportional damping
+    ik: dict[str, str] | None = None  # per arm: a UR model solved in closed form, or "numeric"; None: defaults.IK_SOLVER for both
 
 
 def _check_ranges(data: dict, path: Path) -> None:
@@ -233,4 +236,5 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         cable_mass_per_m=float(data["cable"].get("mass_per_m_kg", defaults.CABLE_MASS_PER_M_KG)),
         cable_bending_stiffness=float(data["cable"].get("bending_stiffness_nm2", defaults.CABLE_BENDING_STIFFNESS_NM2)),
         cable_damping=float(data["cable"].get("damping_s", defaults.CABLE_DAMPING_S)),
+        ik=dict(robot.get("ik", {"left": defaults.IK_SOLVER, "right": defaults.IK_SOLVER})),
     )

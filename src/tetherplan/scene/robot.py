@@ -30,10 +30,9 @@ def other_arm(arm: str) -> str:
 
 
 JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
-# Standard UR3 Denavit-Hartenberg parameters (frame ``base`` to ``tool0``).
-UR3_D = np.array([0.1519, 0.0, 0.0, 0.11235, 0.08535, 0.0819])
-UR3_A = np.array([0.0, -0.24365, -0.21325, 0.0, 0.0, 0.0])
-UR3_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
+# Pinocchio's joint models as the kernels' chains read them: (kind, axis); kind 0 revolute, 1 prismatic.
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+_JOINT_KINDS = {f"JointModel{k}{a}": (kind, axis) for k, kind in (("R", 0), ("P", 1)) for a, axis in _AXES.items()}
 
 
 def package_share_dir() -> Path:
@@ -127,8 +126,9 @@ class RobotModel:
         return np.asarray(q)[..., self.arms[arm].q_slice]
 
     def with_arm(self, base: np.ndarray, arm: str, q_arm: "np.typing.ArrayLike") -> np.ndarray:
-        """Full configurations (N,12): ``base`` (12,) with ``arm`` at each row of ``q_arm`` (N,6)."""
-        q_arm = np.asarray(q_arm, dtype=float).reshape(-1, 6)
+        """Full configurations (N,nq): ``base`` (nq,) with ``arm`` at each row of ``q_arm`` (N,dof)."""
+        index = self.arms[arm].q_slice
+        q_arm = np.asarray(q_arm, dtype=float).reshape(-1, index.stop - index.start)
         Q = np.tile(base, (len(q_arm), 1))
         Q[:, self.arms[arm].q_slice] = q_arm
         return Q
@@ -166,19 +166,53 @@ class RobotModel:
             out[arm] = self.frame_pose(self.q_home, self.model.getFrameId(f"{arm}_base")).copy()
         return out
 
+    @cached_property
+    def chains(self) -> dict[str, kernels.Chain]:
+        """Each arm's serial chain from the world to its TCP (:class:`tetherplan.kernels.Chain`), read
+        from the model: what every batched forward kinematics of the planner runs on."""
+        return {arm: self._chain(arm) for arm in ARMS}
+
+    def _chain(self, arm: str) -> kernels.Chain:
+        ids = [self.model.getJointId(f"{arm}_{name}") for name in JOINTS]
+        try:
+            return serial_chain(self.model, ids, self.wrist_T_tcp[arm])
+        except ValueError as exc:
+            raise ConfigError(f"{self.scene.urdf}: {exc}") from None
+
+    def revolute(self, arm: str) -> np.ndarray:
+        """Which of the arm's joints turn (the others slide): a turn's 2π equivalents are the same pose."""
+        return self.chains[arm].revolute
+
     def tcp_poses_batch(self, arm: str, q_arm: np.ndarray) -> np.ndarray:
-        """world_T_tcp (N,4,4) for N arm configurations (N,6), vectorised closed-form FK."""
-        return ur3_fk_batch(q_arm, self.world_T_base[arm], self.tool0_T_tcp[arm])
+        """world_T_tcp (N,4,4) for N arm configurations (N,dof), compiled over the batch."""
+        return self.chains[arm].fk(np.ascontiguousarray(np.atleast_2d(q_arm), dtype=float))
 
     def base_T_tool0(self, arm: str, world_T_tcp: np.ndarray) -> np.ndarray:
         return invert(self.world_T_base[arm]) @ world_T_tcp @ invert(self.tool0_T_tcp[arm])
 
 
-def ur3_fk_batch(q: np.ndarray, world_T_base: np.ndarray | None = None, tool0_T_x: np.ndarray | None = None) -> np.ndarray:
-    """world_T_base · base_T_tool0 · tool0_T_x (N,4,4) of the UR3 for joint vectors (N,6) (DH product,
-    compiled: ``tetherplan.kernels.fk``); base_T_tool0 itself without the two transforms."""
-    eye = np.eye(4)
-    q = np.ascontiguousarray(np.atleast_2d(q), dtype=float)
-    pre = eye if world_T_base is None else np.ascontiguousarray(world_T_base, dtype=float)
-    post = eye if tool0_T_x is None else np.ascontiguousarray(tool0_T_x, dtype=float)
-    return kernels.fk(q, UR3_D, UR3_A, UR3_ALPHA, pre, post)
+def serial_chain(model: pin.Model, joint_ids: list[int], last_T_x: np.ndarray) -> kernels.Chain:
+    """The kernels' chain of ``joint_ids`` (each hanging from the one before, the first from the
+    world), ending at ``last_T_x`` in the last joint's frame; ValueError naming a joint that breaks it."""
+    placements, axes, kinds = [], [], []
+    for k, j in enumerate(joint_ids):
+        if model.parents[j] != (joint_ids[k - 1] if k else 0):
+            what = f"joint {model.names[joint_ids[k - 1]]!r}" if k else "the world (a fixed mount)"
+            raise ValueError(f"joint {model.names[j]!r} does not hang from {what}: not a serial chain")
+        joint, name = model.joints[j], model.joints[j].shortname()
+        if name in _JOINT_KINDS:
+            kind, axis = _JOINT_KINDS[name]
+        elif name in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
+            kind, axis = int("Prismatic" in name), tuple(np.asarray(joint.extract().axis, float))
+        else:
+            raise ValueError(f"joint {model.names[j]!r} is a {name}, not a revolute or prismatic joint")
+        placements.append(model.jointPlacements[j].homogeneous)
+        axes.append(axis)
+        kinds.append(kind)
+    return kernels.Chain(
+        np.ascontiguousarray(placements, float),
+        np.array(axes, float),
+        np.array(kinds, np.int64),
+        np.eye(4),
+        np.ascontiguousarray(last_T_x, dtype=float),
+    )
