@@ -95,7 +95,7 @@ def generator_report(rows: list[dict], run: dict) -> str:
         f" {counts(checked)} — {bad} outside the three allowed outcomes (written and passing `check`, no plan with its"
         " failures listed, refused for a reason of the closed list).",
         f"- Solve rate, proposed mode ({sum(proposed.values())} plans): {counts(proposed)}; of the {accepted} the planner accepted,"
-        f" {proposed.get('success', 0)} succeeded ({100.0 * proposed.get('success', 0) / max(accepted, 1):.0f} %).",
+        f" {proposed.get('success', 0)} succeeded ({100.0 * proposed.get('success', 0) / max(accepted, 1):.1f} %).",
         f"- Unconstrained mode: {counts(outcomes(rows, True, 'unconstrained'))}.",
         f"- The benchmarks in the same run: proposed {counts(outcomes(rows, False, 'proposed'))}; unconstrained"
         f" {counts(outcomes(rows, False, 'unconstrained'))}.",

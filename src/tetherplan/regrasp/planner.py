@@ -134,9 +134,9 @@ class Planner:
         poses = [start, *handovers, goal]
         nodes = {}
         for p, pose in enumerate(poses):
-            if time.perf_counter() > deadline:  # many handover poses take a while to compute
-                raise PlanningTimeout("task time limit reached while computing key-pose nodes")
             for arm in ARMS:
+                if time.perf_counter() > deadline:  # many handover poses take a while to compute (~0.1 s an arm, cold)
+                    raise PlanningTimeout("task time limit reached while computing key-pose nodes")
                 found = self.nodes_at(pose, arm)
                 nodes[(arm, p)] = {g: dataclasses.replace(n, pose=p) for g, n in found.items()}
         picks = [pick_arm] if pick_arm else list(ARMS)
