@@ -472,17 +472,7 @@ class Chain {
     }
 
     void pose(const double *q, double *out) const {
-        Rigid T = root_;
-        for (size_t j = 0; j < kind_.size(); ++j) {
-            T = compose(T, placement_[j]);
-            const double *u = &axis_[3 * j];
-            if (kind_[j] == 1) {
-                for (int r = 0; r < 3; ++r) T.p[r] += q[j] * (T.R[3 * r] * u[0] + T.R[3 * r + 1] * u[1] + T.R[3 * r + 2] * u[2]);
-            } else {
-                T = principal_[j] >= 0 ? turn_about(T, principal_[j], q[j]) : compose(T, revolute(u, q[j]));
-            }
-        }
-        T = compose(T, tip_);
+        const Rigid T = frames(q, nullptr);
         for (int r = 0; r < 3; ++r) {
             for (int k = 0; k < 3; ++k) out[4 * r + k] = T.R[3 * r + k];
             out[4 * r + 3] = T.p[r];
@@ -544,12 +534,13 @@ class Chain {
     }
 
   private:
-    // The world pose of each joint's frame after its placement (where its axis is fixed), and the tip's.
+    // The tip's world pose; with ``joints``, also each joint's frame after its placement (where its
+    // axis is fixed: what the IK's Jacobian needs).
     Rigid frames(const double *q, Rigid *joints) const {
         Rigid T = root_;
         for (size_t j = 0; j < kind_.size(); ++j) {
             T = compose(T, placement_[j]);
-            joints[j] = T;
+            if (joints) joints[j] = T;
             const double *u = &axis_[3 * j];
             if (kind_[j] == 1) {
                 for (int r = 0; r < 3; ++r) T.p[r] += q[j] * (T.R[3 * r] * u[0] + T.R[3 * r + 1] * u[1] + T.R[3 * r + 2] * u[2]);
