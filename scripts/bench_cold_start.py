@@ -10,8 +10,10 @@ machine load.
     python scripts/bench_cold_start.py --baseline /tmp/old/.venv/bin/tetherplan
     python scripts/bench_cold_start.py --ik numeric --runs 3
 
-``--ik numeric`` times the same cell with both arms on the numeric IK solver (scene ``robot.ik``)
-instead of the closed form: what a cell of arms without one pays for its databases.
+``--ik numeric`` times the same cell with both arms on the numeric IK solver (the cell file's
+``robot.arms.<arm>.ik``) instead of the closed form: what a cell of arms without one pays for its
+databases.  ``--cell FILE`` times another cell's ``--goal`` (``--cell config/cells/baxter.yaml``:
+Baxter's 7-joint arms on the numeric solver), its target ``--target`` seconds.
 
 prints each install's cold and warm wall times (median, range) and ``import tetherplan``, the
 cold median against the 3 s target, and the ratio against the warm run (and the baseline).
@@ -33,7 +35,7 @@ import yaml
 
 from tetherplan.analysis.report import update_marked
 from tetherplan.defaults import IK_SOLVERS
-from tetherplan.scene.config import DEFAULT_CONFIG_DIR
+from tetherplan.scene.config import DEFAULT_CELL
 
 TARGET_S = 3.0
 
@@ -49,24 +51,24 @@ def _timed(command: list[str], cache: Path) -> float:
     return elapsed
 
 
-def scene_with_ik(solver: str, folder: Path) -> Path:
-    """The default scene with both arms on ``solver``, its paths made absolute."""
-    source = DEFAULT_CONFIG_DIR / "scene.yaml"
-    data = yaml.safe_load(source.read_text())
-    for key in ("urdf", "srdf"):
-        data["robot"][key] = str((source.parent / data["robot"][key]).resolve())
-    data["robot"]["ik"] = {"left": solver, "right": solver}
-    path = folder / "scene.yaml"
+def cell_with_ik(solver: str, folder: Path) -> Path:
+    """The default cell with both arms on ``solver``, its relative paths made absolute."""
+    data = yaml.safe_load(DEFAULT_CELL.read_text())
+    data["robot"]["srdf"] = str((DEFAULT_CELL.parent / data["robot"]["srdf"]).resolve())
+    for arm in data["robot"]["arms"].values():
+        arm["ik"] = solver
+    path = folder / "cell.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
 
 
-def measure(exe: Path, goal: str, ik: str | None) -> dict[str, float]:
+def measure(exe: Path, goal: str, ik: str | None, cell: Path | None) -> dict[str, float]:
     """One cold run, one warm run after it, one import, each in a new process."""
     work = Path(tempfile.mkdtemp(prefix="tetherplan-cold-"))
     try:
         plan = [str(exe), "plan", "--goal", goal, "--out", str(work / "plan.json")]
-        plan += ["--scene", str(scene_with_ik(ik, work))] if ik else []
+        cell = cell_with_ik(ik, work) if ik else cell
+        plan += ["--scene", str(cell)] if cell else []
         cold = _timed(plan, work / "cache")
         warm = _timed(plan, work / "cache")
         imported = _timed([str(exe.parent / "python"), "-c", "import tetherplan"], work / "cache")
@@ -87,12 +89,17 @@ def main() -> None:
     parser.add_argument("--baseline", default=None, help="another install's tetherplan, run alternately")
     parser.add_argument("--baseline-label", default="baseline", help="its name in the table, e.g. 'release 0.7.0'")
     parser.add_argument("--report", default=None, help="markdown file whose cold-start section is rewritten")
-    parser.add_argument("--ik", choices=IK_SOLVERS, default=None, help="both arms on this IK solver (default: the scene's)")
+    parser.add_argument("--ik", choices=IK_SOLVERS, default=None, help="both arms on this IK solver (default: the cell file's)")
+    parser.add_argument("--cell", type=Path, default=None, help="another cell file (default: the dual UR3)")
+    parser.add_argument("--target", type=float, default=TARGET_S, help=f"cold target in seconds (default {TARGET_S:g})")
     args = parser.parse_args()
+    if args.cell and (args.ik or args.baseline):
+        sys.exit("bench_cold_start: error: --cell times one install's cell as its file gives it; leave out --ik and --baseline")
     if args.ik and args.baseline:
         sys.exit("bench_cold_start: error: --ik and --baseline: an earlier install's scene schema may not know robot.ik")
     if args.runs < 1:
         sys.exit("bench_cold_start: error: --runs must be at least 1")
+    target = args.target
     exe = Path(args.exe or Path(sys.executable).parent / "tetherplan")
     installs = {"this install": exe} | ({args.baseline_label: Path(args.baseline)} if args.baseline else {})
     if args.baseline and args.baseline_label == "this install":
@@ -104,14 +111,14 @@ def main() -> None:
     runs: dict[str, list[dict[str, float]]] = {name: [] for name in installs}
     for _ in range(args.runs):
         for name, path in installs.items():
-            runs[name].append(measure(path, args.goal, args.ik))
+            runs[name].append(measure(path, args.goal, args.ik, args.cell))
     table = [
-        f"| install | cold `tetherplan plan --goal {args.goal}` s | warm s | `import tetherplan` s | cold ≤ {TARGET_S:g} s |",
+        f"| install | cold `tetherplan plan --goal {args.goal}` s | warm s | `import tetherplan` s | cold ≤ {target:g} s |",
         "| --- | ---: | ---: | ---: | ---: |",
     ]
     for name, rs in runs.items():
         cold = [r["cold"] for r in rs]
-        within = sum(c <= TARGET_S for c in cold)
+        within = sum(c <= target for c in cold)
         table.append(
             f"| {name} | {_summary(cold)} | {_summary([r['warm'] for r in rs])} | {_summary([r['import'] for r in rs])} | {within} of {len(cold)} |"
         )
@@ -120,15 +127,17 @@ def main() -> None:
     if args.baseline:
         base = statistics.median(r["cold"] for r in runs[args.baseline_label])
         ratios.append(f"this install / {args.baseline_label} (cold) {cold / base:.2f}")
-    verdict = "met" if cold <= TARGET_S and all(r["cold"] <= TARGET_S for r in runs["this install"]) else "missed"
+    verdict = "met" if cold <= target and all(r["cold"] <= target for r in runs["this install"]) else "missed"
     head = (
         f"Median (range) wall time of {args.runs} runs, each cold run with an empty cache, on {os.cpu_count()} cores"
-        f" (`python scripts/bench_cold_start.py --runs {args.runs}{' --baseline EXE' if args.baseline else ''}{f' --ik {args.ik}' if args.ik else ''}`):"
+        f" (`python scripts/bench_cold_start.py --runs {args.runs}{' --baseline EXE' if args.baseline else ''}{f' --ik {args.ik}' if args.ik else ''}"
+        f"{f' --cell {args.cell} --target {target:g}' if args.cell else ''}`):"
     )
-    foot = f"{'; '.join(ratios)}. Every cold run ≤ {TARGET_S:g} s: {verdict}."
+    foot = f"{'; '.join(ratios)}. Every cold run ≤ {target:g} s: {verdict}."
     print("\n".join([head, "", *table, "", foot]))
     if args.report:
-        update_marked(Path(args.report), "\n".join([head, "", *table, "", foot, ""]), f"cold-start-{args.ik}" if args.ik else "cold-start")
+        tag = f"cold-start-{args.ik}" if args.ik else f"cold-start-{args.cell.stem}" if args.cell else "cold-start"
+        update_marked(Path(args.report), "\n".join([head, "", *table, "", foot, ""]), tag)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ are random start/goal pairs that both libraries find collision-free and whose st
 motion collides (the blocked queries, where planning is a search).  Both sides run OMPL's
 RRTConnect with path simplification: tetherplan's ``plan_motion`` (dense validation, rope
 shortcutting) and mplib's OMPL planner (its time parameterization is not timed).  Twice: with
-the URDF's joint limits (±2π, the elbow ±π) and with the project's (``config/scene.yaml``).
+the URDF's joint limits (±2π, the elbow ±π) and with the project's (``config/cells/dual_ur3.yaml``).
 mplib needs numpy < 2, so it runs in its own virtual environment, which this script creates
 (``pip install mplib==0.2.1 'numpy<2'``) and drives through ``scripts/mplib_worker.py``.
 
@@ -32,7 +32,7 @@ from tetherplan.motion.evaluators import TransitEvaluator
 from tetherplan.motion.planners import RRT_RANGE
 from tetherplan.motion.search import plan_motion
 from tetherplan.scene.collision import CollisionQuery
-from tetherplan.scene.config import ArmLimits, load_scene
+from tetherplan.scene.config import load_scene
 from tetherplan.scene.workcell import WorkCell
 
 ARM, OTHER = "left", "right"
@@ -53,15 +53,10 @@ def mplib_python(venv: Path) -> Path:
 
 
 def urdf_limits_cell() -> WorkCell:
-    """The cell with the URDF file's joint limits instead of the scene's."""
+    """The cell with the URDF file's joint limits instead of the cell file's."""
     scene = load_scene()
-    robot = WorkCell(scene).robot
-    joints = {j.get("name"): j.find("limit") for j in ET.parse(scene.urdf).getroot().iter("joint")}
-    limits = {}
-    for arm in scene.limits:
-        names = robot.joint_names[robot.arms[arm].q_slice]
-        limits[arm] = ArmLimits(*(np.array([float(joints[n].get(side)) for n in names]) for side in ("lower", "upper")))
-    return WorkCell(dataclasses.replace(scene, limits=limits))
+    arms = {arm: dataclasses.replace(config, lower=None, upper=None) for arm, config in scene.arms.items()}
+    return WorkCell(dataclasses.replace(scene, arms=arms))
 
 
 def blocked_queries(cell: WorkCell, count: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -184,7 +179,7 @@ def main() -> None:
     ranges = [RRT_RANGE, 0.1]  # tetherplan's range, and mplib's plan_qpos default
     rows, state_rows, mplib_version = [], [], ""
     with tempfile.TemporaryDirectory() as tmp:
-        for label, cell in (("URDF limits (±2π, elbow ±π)", urdf_limits_cell()), ("project limits (config/scene.yaml)", project)):
+        for label, cell in (("URDF limits (±2π, elbow ±π)", urdf_limits_cell()), ("project limits (config/cells/dual_ur3.yaml)", project)):
             result = run_mplib(python, mplib_job(cell, queries, states, args.repeats, ranges, Path(tmp)), Path(tmp))
             mplib_version = result["mplib"]
             valid = [q["valid"] for q in result["queries"]]

@@ -7,8 +7,8 @@ import os
 import pytest
 import yaml
 
+from cells import cell_data
 from tetherplan.cli import main
-from tetherplan.scene.config import DEFAULT_CONFIG_DIR
 
 TASK = {
     "name": "t",
@@ -17,7 +17,7 @@ TASK = {
     "constraints": {"bending": {"max_deg": 120}, "accumulation": {"max_deg": 90}},
     "planner": {"name": "RRTConnect", "seed": 0},
 }
-SCENE = yaml.safe_load((DEFAULT_CONFIG_DIR / "scene.yaml").read_text())
+SCENE = cell_data()
 
 
 def input_file(path, base, dump, mutate=None, text=None, raw=None):
@@ -39,8 +39,6 @@ def task_file(tmp, mutate=None, text=None, raw=None):
 
 def scene_file(tmp, mutate):
     data = json.loads(json.dumps(SCENE))
-    for key in ("urdf", "srdf"):
-        data["robot"][key] = str((DEFAULT_CONFIG_DIR / data["robot"][key]).resolve())
     mutate(data)
     path = tmp / "scene.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -228,11 +226,14 @@ CASES = {
     "scene: min extension just over exempt": (plan_scene(setv("balancer", "min_extension_m", 0.0300001)), "too close to cable.exempt_m"),
     "scene: anchor 1000 km away": (plan_scene(setv("balancer", "anchor_m", [1e6, 0.0, 1.9])), "balancer.anchor_m: more than 10 m"),
     "scene: home outside the limits": (
-        plan_scene(setv("robot", "home_deg", "left", [90, -146, -140, -7, -130, -123])),
-        "robot.home_deg.left",
+        plan_scene(setv("robot", "arms", "left", "home_deg", [90, -146, -140, -7, -130, -123])),
+        "robot.arms.left.home_deg",
     ),
     "scene: negative tension": (plan_scene(setv("balancer", "tension_n", -1)), "balancer.tension_n"),
-    "scene: urdf missing": (plan_scene(setv("robot", "urdf", "/nowhere/robot.urdf")), "robot.urdf: file not found"),
+    "scene: urdf missing": (
+        plan_scene(setv("robot", "arms", "left", "urdf", "/nowhere/robot.urdf")),
+        "robot.arms.left.urdf: file not found",
+    ),
     "scene: speed scale over 1": (plan_scene(setv("motion", "speed_scale", 1.5)), "motion.speed_scale"),
     "scene: zero joint speed": (plan_scene(setv("motion", "velocity_deg_s", [0, 180, 180, 360, 360, 360])), "motion.velocity_deg_s.0"),
     "scene: five accelerations": (plan_scene(setv("motion", "acceleration_deg_s2", [80.0] * 5)), "motion.acceleration_deg_s2"),

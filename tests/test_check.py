@@ -105,12 +105,11 @@ def test_untampered_plan_passes(plan_file):
 
 
 def test_plan_checked_against_another_scene_is_refused(tmp_path, plan_file):
-    from tetherplan.scene.config import DEFAULT_CONFIG_DIR
+    from cells import cell_data, write_cell
 
-    text = (DEFAULT_CONFIG_DIR / "scene.yaml").read_text().replace("tension_n: 10.0", "tension_n: 12.0")
-    text = text.replace("../urdf/", str(DEFAULT_CONFIG_DIR.parent / "urdf") + "/")
-    scene = tmp_path / "scene.yaml"
-    scene.write_text(text)
+    data = cell_data()
+    data["balancer"]["tension_n"] = 12.0
+    scene = write_cell(tmp_path, data, "scene.yaml")
     result = check(plan_file, "--scene", str(scene))
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()

@@ -5,23 +5,16 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
 
+from cells import cell_data, write_cell
 from tetherplan.errors import ConfigError
-from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
-
-SCENE = DEFAULT_CONFIG_DIR / "scene.yaml"
+from tetherplan.scene.config import load_scene
 
 
 def scene_with(tmp_path: Path, mutate) -> Path:
-    data = yaml.safe_load(SCENE.read_text())
-    for section in ("robot",):
-        for key in ("urdf", "srdf"):
-            data[section][key] = str((SCENE.parent / data[section][key]).resolve())
+    data = cell_data()
     mutate(data)
-    path = tmp_path / "scene.yaml"
-    path.write_text(yaml.safe_dump(data))
-    return path
+    return write_cell(tmp_path, data, "scene.yaml")
 
 
 def cli(*args):
@@ -41,7 +34,10 @@ CASES = {
     "missing key": (lambda d: d.pop("cable"), "'cable' is a required property"),
     "missing file": (lambda d: d["tool"].update(mesh="nowhere.stl"), "tool.mesh: file not found"),
     "bad range": (lambda d: d["balancer"].update(min_extension_m=2.0), "balancer.min_extension_m: must be below"),
-    "home outside limits": (lambda d: d["robot"]["home_deg"].update(left=[400, 0, 0, 0, 0, 0]), "robot.home_deg.left: outside"),
+    "home outside limits": (
+        lambda d: d["robot"]["arms"]["left"].update(home_deg=[400, 0, 0, 0, 0, 0]),
+        "robot.arms.left.home_deg: outside",
+    ),
     "clearance too wide": (lambda d: d["cable"].update(clearance_m=0.5), "cable.clearance_m: 0.5 is greater than the maximum of 0.1"),
 }
 

@@ -157,7 +157,7 @@ def test_an_interrupted_sweep_resumes_without_redoing_runs(local_plans, tmp_path
 
 def test_task_files_a_threshold_grid_and_a_run_that_raises(tmp_path):
     base = yaml.safe_load((DEFAULT_CONFIG_DIR / "tasks" / "goal3.yaml").read_text())
-    base.update(name="near", scene=str(DEFAULT_CONFIG_DIR / "scene.yaml"))
+    base.update(name="near", scene=str(DEFAULT_CONFIG_DIR / "cells" / "dual_ur3.yaml"))
     base["goals"] = [{"xyz": [0.30, -0.15, 1.25], "rpy_deg": [0, 0, 0]}]
     far = {**base, "name": "far", "goals": [{"xyz": [1.2, 0.0, 1.3], "rpy_deg": [0, 0, 0]}]}  # no arm reaches it
     tasks = tmp_path / "tasks"

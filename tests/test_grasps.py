@@ -32,7 +32,7 @@ def test_contact_pairs_are_those_trimesh_found(cell, mesh):
     import reference
 
     stroke = cell.scene.gripper_stroke
-    ours = G._antipodal_pairs(mesh.vertices, mesh.faces, 400, stroke, 0)
+    ours = G._antipodal_pairs(mesh.vertices, mesh.faces, 400, G.gripper_shape(cell), 0)
     theirs = reference.antipodal_pairs(mesh, 400, stroke, 0)
     assert len(ours) == len(theirs) > 40
     for (p1, p2, w), (q1, q2, v) in zip(ours, theirs):

@@ -14,11 +14,16 @@ from tetherplan.defaults import UR_MODELS
 from tetherplan.errors import ConfigError
 from tetherplan.scene.config import load_scene
 from tetherplan.scene.ik import solve_ik_batch
-from tetherplan.scene.robot import package_share_dir, serial_chain
+from tetherplan.scene.parts import package_share_dir
+from tetherplan.scene.robot import serial_chain
+
+
+def set_ik(data, left, right):
+    data["robot"]["arms"]["left"]["ik"], data["robot"]["arms"]["right"]["ik"] = left, right
 
 
 def numeric_scene(tmp_path):
-    return scene_with(tmp_path, lambda d: d["robot"].update(ik={"left": "numeric", "right": "numeric"}))
+    return scene_with(tmp_path, lambda d: set_ik(d, "numeric", "numeric"))
 
 
 @pytest.fixture(scope="module")
@@ -95,13 +100,13 @@ def test_a_cell_with_numeric_ik_plans_and_passes_the_check(numeric_cell):
 
 
 def test_an_unknown_ik_solver_is_named(tmp_path):
-    path = scene_with(tmp_path, lambda d: d["robot"].update(ik={"left": "ur4", "right": "numeric"}))
-    with pytest.raises(ConfigError, match=r"robot\.ik\.left"):
+    path = scene_with(tmp_path, lambda d: set_ik(d, "ur4", "numeric"))
+    with pytest.raises(ConfigError, match=r"robot\.arms\.left\.ik"):
         load_scene(path)
 
 
 def test_a_closed_form_for_another_arm_finds_nothing_rather_than_wrong_joints(cell, tmp_path, rng):
-    wrong = tp.WorkCell.from_file(scene_with(tmp_path, lambda d: d["robot"].update(ik={"left": "ur5", "right": "ur3"})))
+    wrong = tp.WorkCell.from_file(scene_with(tmp_path, lambda d: set_ik(d, "ur5", "ur3")))
     lower, upper = cell.robot.limits("left")
     targets = cell.robot.tcp_poses_batch("left", rng.uniform(lower, upper, (20, 6)))
     home = np.broadcast_to(cell.robot.arm_q(cell.robot.q_home, "left"), (20, 6))

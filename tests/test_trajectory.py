@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 import reference
 import tetherplan as tp
+from cells import cell_data
 from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL
 from tetherplan.analysis.audit import cable_states, timing_findings
 from tetherplan.analysis.verify import verify
@@ -25,7 +26,7 @@ from tetherplan.cable.constraints import CableConstraints
 from tetherplan.io.export import export, timeline
 from tetherplan.io.plan_file import Segment
 from tetherplan.motion.search import plan_transfer
-from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
+from tetherplan.scene.config import load_scene
 from tetherplan.trajectory.geometry import on_polyline, pieces
 from tetherplan.trajectory.parameterize import DEVIATIONS, Clock, SegmentTimer, time_piece, time_polyline
 from tetherplan.trajectory.reverify import check_samples
@@ -45,9 +46,7 @@ def test_default_limits_are_the_ur3_datasheet_at_half_speed():
 
 
 def test_a_scene_without_a_motion_section_gets_the_defaults(tmp_path):
-    data = yaml.safe_load((DEFAULT_CONFIG_DIR / "scene.yaml").read_text())
-    for key in ("urdf", "srdf"):
-        data["robot"][key] = str((DEFAULT_CONFIG_DIR / data["robot"][key]).resolve())
+    data = cell_data()
     data.pop("motion")
     data["gripper"] = {"stroke_m": 0.085}
     data["tool"]["mesh"] = data["tool"]["mesh"]

@@ -6,10 +6,11 @@ import pytest
 
 from conftest import down_pose
 from tetherplan.errors import ConfigError
-from tetherplan.scene.collision import CollisionQuery, read_disabled_pairs
+from tetherplan.scene.collision import CollisionQuery
 from tetherplan.scene.geometry import make_transform
 from tetherplan.scene.ik import solve_ik, solve_ik_batch
 from tetherplan.scene.meshes import centre_of_mass, face_normals, is_closed, load_mesh, ray_hits, sample_surface_even
+from tetherplan.scene.srdf import read_disabled_pairs
 
 # Tool hanging 5 cm below the TCP, z_t (the cable side) pointing up the approach axis.
 TCP_T_TOOL = make_transform(np.diag([1.0, -1.0, -1.0]), [0.0, 0.0, 0.05])

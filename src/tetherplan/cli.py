@@ -39,7 +39,7 @@ def _load_task(args: argparse.Namespace) -> Task:
 
     if args.task:
         return load_task(args.task)
-    return task_for_goals(_goal_ids(args.goal if args.goal is not None else "3"))
+    return task_for_goals(_goal_ids(args.goal if args.goal is not None else "3"), args.scene)
 
 
 def _positive(name: str, value: float | None, integer: bool = False) -> float | None:
@@ -148,7 +148,6 @@ def _render(cell: WorkCell, plans: list, html: str | None, plots: str | None, be
 
 def _cmd_show(args: argparse.Namespace) -> int:
     from .io.plan_file import read_plan
-    from .scene.workcell import WorkCell
 
     if not args.html and not args.plots:
         raise ConfigError("show: nothing to do; give --html FILE and/or --plots DIR")
@@ -160,7 +159,13 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if any(not p.segments for p in plans):
         raise ConfigError("show: a plan without segments (no_solution) has nothing to show")
     labels = [f"{p.mode} ({Path(name).name})" for p, name in zip(plans, args.plans)]
-    _render(WorkCell.from_file(args.scene), list(zip(labels, plans)), args.html, args.plots, args.bent_fraction, args.speed)
+    cell = _plan_cell(plans[0], args.scene, args.plans[0])
+    for plan, name in zip(plans[1:], args.plans[1:]):
+        if plan.scene.get("digest") and plan.scene["digest"] != cell.digest:
+            raise ConfigError(
+                f"{name}: made in another cell than {args.plans[0]} ({plan.scene.get('path')}); show plans of one cell together"
+            )
+    _render(cell, list(zip(labels, plans)), args.html, args.plots, args.bent_fraction, args.speed)
     return 0
 
 
@@ -207,6 +212,19 @@ def _plan_cell(plan: Plan, scene: str | None, plan_path: str) -> WorkCell:
     return cell
 
 
+def _ur_arms(cell: WorkCell, arms: list[str]) -> None:
+    """URScript runs on a UR controller: refuse an arm the cell file names no UR model for."""
+    from .defaults import UR_MODELS
+
+    for arm in arms:
+        solver = cell.scene.arms[arm].ik
+        if solver not in UR_MODELS:
+            raise ConfigError(
+                f"--format urscript: the {arm} arm is not a Universal Robots arm ({cell.scene.source}: robot.arms.{arm}.ik is {solver!r}); "
+                "export csv or trajectory-json for it"
+            )
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
     from .io.export import ARMS, PER_ARM, export
     from .io.files import write_atomic
@@ -217,6 +235,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
         raise ConfigError("--arm: a CSV holds both arms; leave --arm out")
     plan = read_plan(args.plan)
     arms = [None] if args.format not in PER_ARM else (list(ARMS) if args.arm in (None, "both") else [args.arm])
+    if args.format == "urscript":
+        _ur_arms(_plan_cell(plan, args.scene, args.plan), arms)
     texts = [(arm, export(plan, args.format, arm, Path(args.plan).name)) for arm in arms]  # all made before any is written
     for arm, text in texts:
         path = out if arm is None or len(arms) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")
@@ -329,12 +349,26 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
 
 
 def _cmd_scene(args: argparse.Namespace) -> int:
+    from .scene.collision import CollisionQuery
     from .scene.workcell import WorkCell
 
     cell = WorkCell.from_file(args.scene)
-    free = cell.is_free(cell.robot.q_home)
-    print(f"{cell.scene.source}: valid; home configuration {'collision-free' if free else 'IN COLLISION'}")
-    return 0 if free else 1
+    robot, scene = cell.robot, cell.scene
+    for arm, config in scene.arms.items():
+        tcp = robot.tcp_pose(robot.q_home, arm)[:3, 3]
+        print(
+            f"{arm:<6} {len(config.joints)} joints ({config.joints[0]} … {config.joints[-1]}), IK {config.ik}, home TCP at {[round(float(v), 3) for v in tcp]} m"
+        )
+    srdf = scene.srdf or "sampled (no robot.srdf)"
+    print(
+        f"bodies {len(set(cell.collision.body.values()))} ({len(scene.obstacles)} obstacles), {len(cell.collision.disabled)} pairs disabled ({srdf})"
+    )
+    hits = cell.prepare(CollisionQuery(cable=False)).touching(robot.q_home)
+    if hits:
+        print(f"{scene.source}: valid; home configuration IN COLLISION: {', '.join(f'{a} with {b}' for a, b in hits)}")
+        return 1
+    print(f"{scene.source}: valid; home configuration collision-free")
+    return 0
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -405,7 +439,9 @@ def _bench_report(args: argparse.Namespace, rows: list[dict], meta: dict) -> Non
     elif meta.get("physics", False):  # so does a physics sweep
         report.update_marked(Path(args.report), report.physics_markdown(rows, meta, command), "physics")
     else:
-        report.update_marked(Path(args.report), report.markdown_report(rows, meta, command), "bench")
+        cell = meta.get("cell")
+        tag = f"bench-{Path(cell).stem}" if cell else "bench"  # another cell's tables go beside the dual UR3's
+        report.update_marked(Path(args.report), report.markdown_report(rows, meta, command, paper=not cell), tag)
     print(f"updated {args.report}")
 
 
@@ -428,7 +464,7 @@ def _bench_sweep(args: argparse.Namespace) -> tuple[list, dict]:
             raise ConfigError(f"--seeds: {args.seeds} is out of range (must be >= 1)")
     if args.jobs < 0:
         raise ConfigError(f"--jobs: {args.jobs} is out of range (must be >= 0, 0: all cores)")
-    tasks = sweep.builtin_tasks(runner.parse_benchmarks(args.benchmarks)) if args.benchmarks or not args.tasks else []
+    tasks = sweep.builtin_tasks(runner.parse_benchmarks(args.benchmarks), args.cell) if args.benchmarks or not args.tasks else []
     tasks += sweep.file_tasks(args.tasks) if args.tasks else []
     sweep.check_labels(tasks)
     runs = sweep.expand(tasks, planners, modes, seeds, sweep.parse_grid(args.set), args.time_limit, args.physics)
@@ -440,6 +476,7 @@ def _bench_sweep(args: argparse.Namespace) -> tuple[list, dict]:
         tasks=[t.label for t in tasks],
         grid=args.set,
         runs=len(runs),
+        **({"cell": str(args.cell)} if args.cell else {}),
     )
     meta["command"] = "tetherplan bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "tetherplan bench"
     return runs, meta
@@ -573,7 +610,9 @@ def build_parser() -> argparse.ArgumentParser:
     source = plan.add_mutually_exclusive_group()
     source.add_argument("--goal", default=None, help="default goal pose number(s) in order, e.g. 3 or 5,2 (default 3)")
     source.add_argument("--task", help="a task YAML file instead of --goal")
-    plan.add_argument("--scene", default=None, help="scene YAML (default: the task's, else config/scene.yaml)")
+    plan.add_argument(
+        "--cell", "--scene", dest="scene", default=None, help="cell file (default: the task's, else config/cells/dual_ur3.yaml)"
+    )
     plan.add_argument("--unconstrained", action="store_true", help="the paper's original planner: no cable constraints")
     plan.add_argument("--planner", default=None, help="OMPL planner for every motion search (default: the task's, RRTConnect)")
     plan.add_argument(
@@ -601,15 +640,16 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--plots", default=None, help="directory for cable.png and torque.png")
     show.add_argument("--bent-fraction", type=float, default=0.75, help="cable drawn yellow above this fraction of θ_t")
     show.add_argument("--speed", type=float, default=1.0, help="playback speed of the animation, 1 = real time (default 1)")
-    show.add_argument("--scene", default=None)
+    show.add_argument("--cell", "--scene", dest="scene", default=None, help="cell file (default: the plan's own)")
     show.set_defaults(func=_cmd_show)
     check = sub.add_parser("check", help="re-verify a plan file independently of the planner")
     check.add_argument("plan")
-    check.add_argument("--scene", default=None)
+    check.add_argument("--cell", "--scene", dest="scene", default=None, help="cell file (default: the plan's own)")
     check.set_defaults(func=_cmd_check)
     bench = sub.add_parser("bench", help="run a sweep of benchmarks or task files over seeds, modes, planners and thresholds (Dask)")
     bench.add_argument("--benchmarks", default=None, help="e.g. 1,3,5+2 (default: 1 2 3 4 5 5+2 1+3 4+3, unless --tasks is given)")
     bench.add_argument("--tasks", default=None, help="a glob of task files to sweep, e.g. 'mytasks/*.yaml' (quoted)")
+    bench.add_argument("--cell", default=None, help="the numbered benchmarks of this cell file's poses (default: the dual UR3)")
     seeds = bench.add_mutually_exclusive_group()
     seeds.add_argument("--seeds", type=int, default=None, help="seeds 0..N-1 (default 20; --quick 3)")
     seeds.add_argument("--seed-list", default=None, help="these seeds, e.g. 0,3,7 or 0-99 or 0-9,100")
@@ -650,23 +690,24 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--format", required=True, choices=("csv", "trajectory-json", "urscript"))
     export.add_argument("--out", required=True, help="file to write; per-arm formats for both arms add _left/_right to its name")
     export.add_argument("--arm", choices=("left", "right", "both"), default=None, help="per-arm formats: one arm or both (default both)")
+    export.add_argument("--cell", "--scene", dest="scene", default=None, help="urscript: the cell file (default: the plan's own)")
     export.set_defaults(func=_cmd_export)
     simulate = sub.add_parser("simulate", help="replay a timed plan in MuJoCo with a real cable on the balancer")
     simulate.add_argument("plan")
     simulate.add_argument("--out", default="metrics.json", help="metrics JSON to write (default metrics.json)")
     simulate.add_argument("--plots", default=None, help="directory for physics.png (wrist load, contacts, wraps over time)")
     simulate.add_argument("--html", default=None, help="an HTML animation with the simulated cable")
-    simulate.add_argument("--scene", default=None, help="scene YAML (default: the plan's own)")
+    simulate.add_argument("--cell", "--scene", dest="scene", default=None, help="cell file (default: the plan's own)")
     simulate.set_defaults(func=_cmd_simulate)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
-    scene.add_argument("--scene", default=None)
+    scene.add_argument("--cell", "--scene", dest="scene", default=None, help="cell file (default: config/cells/dual_ur3.yaml)")
     scene.set_defaults(func=_cmd_scene)
     tasks = sub.add_parser("tasks", help="generate random tool re-posing tasks (task files)")
     tasks.add_argument("action", choices=("generate",))
     tasks.add_argument("--n", type=int, default=100, help="how many tasks (default 100)")
     tasks.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     tasks.add_argument("--out", default="tasks", help="directory for the task files (default tasks/)")
-    tasks.add_argument("--scene", default=None, help="scene YAML (default config/scene.yaml)")
+    tasks.add_argument("--cell", "--scene", dest="scene", default=None, help="cell file (default: config/cells/dual_ur3.yaml)")
     tasks.set_defaults(func=_cmd_tasks)
     cache = sub.add_parser("cache", help="the on-disk database cache: what is in it, and clearing it")
     cache.add_argument("action", choices=("info", "clear"))

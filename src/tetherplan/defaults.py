@@ -21,6 +21,7 @@ MAX_SEED = 4_000_000  # OMPL takes 32-bit seeds; motion k of a plan is seeded wi
 # ur-analytic-ik, or ``numeric`` (damped least squares on the URDF chain, seeded restarts) for any arm.
 UR_MODELS = ("ur3", "ur3e", "ur5", "ur5e", "ur7e", "ur8long", "ur10", "ur10e", "ur12e", "ur15", "ur16e", "ur18", "ur20", "ur30")
 NUMERIC_IK = "numeric"
+MAX_JOINTS = 32  # of one arm (the kernels' chains take up to 64 joints, both arms)
 IK_SOLVERS = (*UR_MODELS, NUMERIC_IK)
 IK_SOLVER = "ur3"
 IK_RESTARTS = 8  # numeric IK: starts besides the seed, fixed per arm and spread over the joint box

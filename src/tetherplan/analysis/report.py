@@ -117,7 +117,8 @@ def _mean_of(rows: list[dict], key: str) -> dict[str, float]:
     return {a: float(np.mean([r[key.format(a)] for r in rows])) if rows else float("nan") for a in ("right", "left")}
 
 
-def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
+def markdown_report(rows: list[dict], meta: dict, command: str, paper: bool = True) -> str:
+    """The bench section; ``paper``: the paper's values beside (its benchmarks are the dual UR3's)."""
     every = rows
     rows = primary(rows)
     st = _stats(rows)
@@ -138,7 +139,7 @@ def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
     ]
     for b in benches:
         p, u = st.get((b, "proposed")), st.get((b, "unconstrained"))
-        pp, pu = PAPER_TABLE1.get(b, (("", None), ("", None)))
+        pp, pu = PAPER_TABLE1.get(b, (("", None), ("", None))) if paper else (("—", None), ("—", None))
         cell = lambda s: "—" if s is None else f"{s['symbol']} | {s['success']:.0%} | {s['median']:.2f} | {s['p90']:.2f}"
         paper = lambda x: f"{x[0]} {{{x[1]:.2f}}}" if x[1] is not None else x[0]
         ratio = f"{p['median'] / u['median']:.2f}" if p and u else "—"
@@ -147,7 +148,7 @@ def markdown_report(rows: list[dict], meta: dict, command: str) -> str:
     lines += ["| benchmark | mode | × | * | ×/* | ⊗ |", "| --- | --- | ---: | ---: | ---: | ---: |"]
     rates = lambda r: f"{r['bending']:.0%} | {r['entanglement']:.0%} | {r['bending+entanglement']:.0%} | {r['no_solution']:.0%}"
     lines += mode_rows(st, benches, modes_of(rows), lambda s: rates(s["rates"]))
-    lines += table2_markdown(st, benches, modes_of(rows))
+    lines += table2_markdown(st, benches, modes_of(rows), paper)
     lines += search_markdown(st, benches, modes_of(rows))
     lines += trajectory_markdown(st, benches, modes_of(rows))
     lines += planner_section(every)
@@ -175,7 +176,7 @@ def modes_of(rows: list[dict]) -> list[str]:
     return list(dict.fromkeys(r["mode"] for r in rows))
 
 
-def table2_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]:
+def table2_markdown(st: dict, benches: list[str], modes: list[str], paper: bool = True) -> list[str]:
     """Table 2: mean wrist load per arm, total (what a wrist sensor reads) and the cable's share."""
     lines = [
         "",
@@ -196,9 +197,9 @@ def table2_markdown(st: dict, benches: list[str], modes: list[str]) -> list[str]
         for m in modes:
             s = st.get((b, m))
             cells.append("— | —" if s is None else f"{pair(s['torque'])} | {pair(s['cable'])}")
-        paper = PAPER_TABLE2.get(b)
-        pp = f"[{paper[0][0]:.2f}, {paper[0][1]:.2f}]" if paper else "—"
-        pu = f"[{paper[1][0]:.2f}, {paper[1][1]:.2f}]" if paper else "—"
+        values = PAPER_TABLE2.get(b) if paper else None
+        pp = f"[{values[0][0]:.2f}, {values[0][1]:.2f}]" if values else "—"
+        pu = f"[{values[1][0]:.2f}, {values[1][1]:.2f}]" if values else "—"
         lines.append(f"| {b.replace(',', '+')} | " + " | ".join(cells) + f" | {pp} | {pu} |")
     return lines
 

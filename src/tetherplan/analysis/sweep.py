@@ -28,8 +28,7 @@ from ..errors import ConfigError
 from ..io.files import digest
 from ..io.options import items, unique
 from ..io.task_file import TASK_SCHEMA, Task, load_task, task_for_goals, task_from_dict
-from ..scene.config import load_scene
-from ..scene.workcell import scene_digest
+from ..scene.config import load_scene, scene_digest
 from .runner import BENCHMARKS, MODES
 
 RESULTS = "runs.jsonl"
@@ -114,8 +113,9 @@ def _release() -> str:
     return version("tetherplan")
 
 
-def builtin_tasks(benchmarks: list[str]) -> list[SweepTask]:
-    return [SweepTask.of(b, task_for_goals([int(g) for g in b.split(",")])) for b in benchmarks]
+def builtin_tasks(benchmarks: list[str], cell: str | None = None) -> list[SweepTask]:
+    """The numbered benchmarks of a cell (default: the dual UR3), from its benchmark poses."""
+    return [SweepTask.of(b, task_for_goals([int(g) for g in b.split(",")], cell)) for b in benchmarks]
 
 
 def file_tasks(pattern: str) -> list[SweepTask]:

@@ -57,11 +57,13 @@ def timeline(plan: Plan) -> Timeline:
 
 
 def arm_columns(line: Timeline, arm: str) -> slice:
-    return slice(0, 6) if arm == "left" else slice(6, 12)
+    """The arm's joints among the plan's (left arm first, both arms as many)."""
+    half = len(line.joint_names) // 2
+    return slice(0, half) if arm == "left" else slice(half, 2 * half)
 
 
 def to_csv(plan: Plan) -> str:
-    """``t`` then the 12 joint positions (rad) and both jaw openings (m), one row per period."""
+    """``t`` then the joint positions (rad) and both jaw openings (m), one row per period."""
     line = timeline(plan)
     out = io.StringIO(newline="")
     writer = csv.writer(out, lineterminator="\n")

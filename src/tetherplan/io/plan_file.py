@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..cable.angles import AccumulationRegion
+from ..defaults import MAX_JOINTS
 from ..errors import ConfigError
 from ..motion.path import DensePath
 from ..trajectory.timed import Trajectory
@@ -35,7 +36,7 @@ class Segment:
     """One motion of one arm (the other still), with the tool's state along it.
 
     ``holding``: the arm whose grasp carries the tool (and its accumulation) during the
-    segment, None while it rests.  ``path.q`` is (M,12), left then right.
+    segment, None while it rests.  ``path.q`` is (M, 2·dof), left arm then right.
     """
 
     kind: str
@@ -76,8 +77,8 @@ class Segment:
             **({"trajectory": self.trajectory.to_json()} if self.trajectory is not None else {}),
             "waypoints": [
                 {
-                    "q_left": q[:6].tolist(),
-                    "q_right": q[6:].tolist(),
+                    "q_left": q[: len(q) // 2].tolist(),
+                    "q_right": q[len(q) // 2 :].tolist(),
                     "tool_pose": T.tolist(),
                     "theta_deg": float(th),
                     "gamma_deg": float(g),
@@ -95,8 +96,11 @@ class Segment:
         # Format 1 stored Γ only: as (A_Θ, A_φ) = (Γ, 0) it reads back as the same Γ.
         a_theta = np.array([w.get("a_theta_deg", w["gamma_deg"]) for w in wps])
         a_phi = np.array([w.get("a_phi_deg", 0.0) for w in wps])
+        lengths = {(len(w["q_left"]), len(w["q_right"])) for w in wps}
+        if len(lengths) != 1 or len(set(lengths.pop())) != 1:
+            raise ConfigError(f"segment {data['kind']} ({data['arm']}): the waypoints' q_left and q_right differ in length")
         path = DensePath(
-            q=np.array([w["q_left"] + w["q_right"] for w in wps]).reshape(-1, 12),
+            q=np.array([w["q_left"] + w["q_right"] for w in wps], dtype=float),
             tool_pose=np.array([w["tool_pose"] for w in wps]).reshape(-1, 4, 4),
             theta_deg=np.array([w["theta_deg"] for w in wps]),
             a_theta=a_theta,
@@ -127,7 +131,7 @@ class Plan:
     scene: dict = field(default_factory=dict)  # {"path", "digest"} of the cell the plan was made in
     failures: dict = field(default_factory=dict)  # why chains were given up on the way, "kind: reason" -> count
     first_failure: str = ""  # the first motion that failed, with arm and segment kind
-    joint_names: list[str] = field(default_factory=list)  # the 12 columns of every q, left arm first
+    joint_names: list[str] = field(default_factory=list)  # the columns of every q, left arm first
     limits: dict = field(default_factory=dict)  # the joint limits the trajectory keeps (MotionLimits.to_json)
     timing: dict = field(default_factory=dict)  # seconds spent on parameterization and re-verification
     physics: dict = field(default_factory=dict)  # the physics check's candidates (plan --physics-check), else empty
@@ -222,14 +226,17 @@ def _both(seg: Segment, attr: str) -> list[np.ndarray]:
 
 _NUMBER = {"type": "number"}
 _MAT4 = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems": 4, "maxItems": 4}, "minItems": 4, "maxItems": 4}
-_VEC6 = {"type": "array", "items": _NUMBER, "minItems": 6, "maxItems": 6}
+_ARM_Q = {"type": "array", "items": _NUMBER, "minItems": 1, "maxItems": MAX_JOINTS}
 # The sample arrays (up to 10^6 numbers) are checked with numpy by shape and finiteness, not
 # item by item here; their schema says what they hold.
 _NUMBERS = {"type": "array", "items": _NUMBER, "minItems": 1}
-_ROWS12 = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems": 12, "maxItems": 12}, "minItems": 1}
-SAMPLE_ARRAYS = {"t": 1, "q": 12, "qd": 12, "qdd": 12, "theta_deg": 1, "a_theta_deg": 1, "a_phi_deg": 1}
+_ROWS = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems": 2, "maxItems": 2 * MAX_JOINTS}, "minItems": 1}
+# Per sample: one number, or one per joint (JOINTS: as many as the plan's joint_names; 12 in files before them).
+JOINTS = 0
+SAMPLE_ARRAYS = {"t": 1, "q": JOINTS, "qd": JOINTS, "qdd": JOINTS, "theta_deg": 1, "a_theta_deg": 1, "a_phi_deg": 1}
+UR3_PAIR_JOINTS = 12
 _NONNEG = {"type": "number", "minimum": 0}
-_POSITIVE_VEC6 = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 6, "maxItems": 6}
+_POSITIVE_PER_JOINT = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 1, "maxItems": MAX_JOINTS}
 TRAJECTORY_SCHEMA = {
     "type": "object",
     "required": ["start_s", "duration_s", "t", "q", "qd", "qdd", "theta_deg", "a_theta_deg", "a_phi_deg"],
@@ -238,9 +245,9 @@ TRAJECTORY_SCHEMA = {
         "duration_s": _NONNEG,
         "stats": {"type": "object"},
         "t": _NUMBERS,
-        "q": _ROWS12,
-        "qd": _ROWS12,
-        "qdd": _ROWS12,
+        "q": _ROWS,
+        "qd": _ROWS,
+        "qdd": _ROWS,
         "theta_deg": _NUMBERS,
         "a_theta_deg": _NUMBERS,
         "a_phi_deg": _NUMBERS,
@@ -259,9 +266,9 @@ LIMITS_SCHEMA = {
         "gripper_open_s",
     ],
     "properties": {
-        "velocity_rad_s": _POSITIVE_VEC6,
-        "acceleration_rad_s2": _POSITIVE_VEC6,
-        "jerk_rad_s3": {"oneOf": [_POSITIVE_VEC6, {"type": "null"}]},
+        "velocity_rad_s": _POSITIVE_PER_JOINT,
+        "acceleration_rad_s2": _POSITIVE_PER_JOINT,
+        "jerk_rad_s3": {"oneOf": [_POSITIVE_PER_JOINT, {"type": "null"}]},
         "speed_scale": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
         "controller_period_s": {"type": "number", "exclusiveMinimum": 0},
         "gripper_close_s": _NONNEG,
@@ -298,7 +305,7 @@ PLAN_SCHEMA = {
             "properties": {"bending_deg": _NUMBER, "accumulation_deg": _NUMBER},
         },
         "key_poses": {"type": "array", "items": {"type": "string"}},
-        "joint_names": {"type": "array", "items": {"type": "string"}, "minItems": 12, "maxItems": 12},
+        "joint_names": {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2 * MAX_JOINTS},
         "limits": {"anyOf": [LIMITS_SCHEMA, {"type": "object", "maxProperties": 0}]},
         "timing": {"type": "object", "additionalProperties": _NONNEG},
         "physics": {
@@ -353,8 +360,8 @@ PLAN_SCHEMA = {
                             "type": "object",
                             "required": ["q_left", "q_right", "tool_pose", "theta_deg", "gamma_deg"],
                             "properties": {
-                                "q_left": _VEC6,
-                                "q_right": _VEC6,
+                                "q_left": _ARM_Q,
+                                "q_right": _ARM_Q,
                                 "tool_pose": _MAT4,
                                 "theta_deg": _NUMBER,
                                 "gamma_deg": _NUMBER,
@@ -399,6 +406,8 @@ def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:
     """Move each trajectory's sample arrays out of ``data`` (leaving a one-item stand-in that the
     schema accepts) and check them with numpy: numbers, finite, one row per sample."""
     taken = {}
+    names = data.get("joint_names")
+    joints = len(names) if isinstance(names, list) and names else UR3_PAIR_JOINTS
     segments = data.get("segments")
     for k, seg in enumerate(segments if isinstance(segments, list) else []):
         traj = seg.get("trajectory") if isinstance(seg, dict) else None
@@ -406,6 +415,7 @@ def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:
             continue  # the schema reports what is missing
         arrays = {}
         for key, width in SAMPLE_ARRAYS.items():
+            width = width or joints
             where = f"{path}: segments.{k}.trajectory.{key}"
             try:
                 a = np.asarray(traj[key], dtype=float)
@@ -418,6 +428,6 @@ def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:
             arrays[key] = a
         if len({len(a) for a in arrays.values()}) != 1:
             raise ConfigError(f"{path}: segments.{k}.trajectory: the sample arrays differ in length")
-        traj.update({key: [[0.0] * w] if w > 1 else [0.0] for key, w in SAMPLE_ARRAYS.items()})
+        traj.update({key: [[0.0] * (w or joints)] if w != 1 else [0.0] for key, w in SAMPLE_ARRAYS.items()})
         taken[k] = arrays
     return taken

@@ -14,7 +14,7 @@ import numpy as np
 from .. import defaults as D
 from ..cable.constraints import CableConstraints
 from ..errors import ConfigError
-from ..scene.config import DEFAULT_CONFIG_DIR
+from ..scene.config import DEFAULT_CONFIG_DIR, load_scene
 from ..scene.geometry import pose_from_dict
 from .schema import POSE_SCHEMA, read_yaml, resolve_path, strict_object, validate
 
@@ -88,8 +88,9 @@ class Task:
             self.goal_names = [f"goal{i}" for i in range(1, len(self.goals) + 1)]
 
 
-def _default_poses() -> dict:
-    path = DEFAULT_CONFIG_DIR / "goals.yaml"
+def benchmark_poses(path: Path | None = None) -> dict:
+    """A cell's benchmark poses file (default: the dual UR3's ``config/goals.yaml``), validated."""
+    path = path or DEFAULT_CONFIG_DIR / "goals.yaml"
     data = read_yaml(path)
     validate(data, GOALS_SCHEMA, path)
     return data
@@ -113,11 +114,11 @@ def _constraints(data: dict, path: Path | str) -> CableConstraints:
 def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -> Task:
     """A task from its parsed YAML; ``path`` names it in errors, ``base_dir`` resolves ``scene``."""
     validate(data, TASK_SCHEMA, path)
-    handovers = data.get("handovers") or _default_poses()["handovers"]
     planner = data.get("planner", {})
     scene = None
     if "scene" in data:
         scene = resolve_path(data["scene"], base_dir or Path.cwd(), "scene", path)
+    handovers = data.get("handovers") or benchmark_poses(load_scene(scene).poses if scene else None)["handovers"]
     return Task(
         name=data["name"],
         scene=scene,
@@ -144,13 +145,14 @@ def load_task(path: Path | str) -> Task:
     return task_from_dict(read_yaml(path), path, path.resolve().parent)
 
 
-def task_for_goals(goal_ids: list[int]) -> Task:
-    """A benchmark task: the default start, the numbered default goals in order."""
-    poses = _default_poses()
+def task_for_goals(goal_ids: list[int], scene: Path | str | None = None) -> Task:
+    """A benchmark task of a cell (default: the dual UR3): its start, its numbered goals in order."""
+    source = load_scene(scene).poses if scene else DEFAULT_CONFIG_DIR / "goals.yaml"
+    poses = benchmark_poses(source)
     known = {k + 1: v for k, v in enumerate(poses["goals"])}
     missing = [g for g in goal_ids if g not in known]
     if missing or not goal_ids:
-        raise ConfigError(f"unknown goal {missing[0] if missing else '(none)'}: the default goals are {sorted(known)}")
+        raise ConfigError(f"unknown goal {missing[0] if missing else '(none)'}: {source} has goals {sorted(known)}")
     data = {
         "name": "goal" + "+".join(map(str, goal_ids)),
         "start": poses["start"],
@@ -158,7 +160,8 @@ def task_for_goals(goal_ids: list[int]) -> Task:
         "handovers": poses["handovers"],
         "pick_arm": D.PICK_ARM,
         "place_arm": D.PLACE_ARM,
+        **({"scene": str(Path(scene).resolve())} if scene else {}),
     }
-    task = task_from_dict(data, DEFAULT_CONFIG_DIR / "goals.yaml")
+    task = task_from_dict(data, source)
     task.goal_names = [f"goal{g}" for g in goal_ids]
     return task

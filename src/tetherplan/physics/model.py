@@ -3,7 +3,7 @@
 What is in it, and why:
 
 - **Robot**: the URDF the planner uses (mounts and joint limits written in), with fixed frames
-  kept (``{arm}_tool0`` carries each wrist's force/torque sensor).  The arms are driven
+  kept (each arm's flange, ``robot.arms.<arm>.flange``, carries its wrist's force/torque sensor).  The arms are driven
   kinematically: their positions and velocities are written from the trajectory every step,
   with a large armature so that contact and weld reactions cannot push them off it — a plan
   is a position trajectory, and a UR's position controller tracks it to well under a mrad.
@@ -32,13 +32,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from ..errors import ConfigError
+from ..scene.meshes import load_mesh
 from ..scene.workcell import WorkCell
 
+MUJOCO_MESHES = (".stl", ".obj", ".msh")  # what MuJoCo reads itself
 TIMESTEP_S = 0.001
 ARMATURE = 10.0  # kg m^2 on every arm joint: the kinematic drive's stiffness against reactions
 WAVE_MARGIN = 1.5  # node spacing >= this x (wave speed x timestep): the inextensible cable stays stable
@@ -54,7 +57,8 @@ REEL_GUIDE_PER_S = 50.0  # the drum's guide: the reeled cable's sideways motion 
 SOLREF, SOLIMP = [0.002, 1.0], [0.95, 0.99, 0.001, 0.5, 2.0]
 CONTACT = f'solref="{SOLREF[0]} {SOLREF[1]}" solimp="{" ".join(map(str, SOLIMP))}"'
 ARMS = ("left", "right")
-TOOL = "tool/body"  # the tool and its cable come in one fragment (a flex pins its vertices to its own body)
+FRAGMENT = "tool/"  # the tool and its cable come in one fragment (a flex pins its vertices to its own body)
+TOOL = f"{FRAGMENT}body"
 # Collision bits: robot links, the table, the tool and the eyelet (1) meet the cable (2); the stops (4) meet only the eyelet.
 ROBOT, CABLE, STOP = 1, 2, 4
 
@@ -65,7 +69,7 @@ class CellModel:
 
     model: mujoco.MjModel
     data: mujoco.MjData
-    qpos: np.ndarray  # qpos addresses of the 12 arm joints, in the plan's order
+    qpos: np.ndarray  # qpos addresses of the arms' joints, in the plan's order
     qvel: np.ndarray
     arc: np.ndarray  # (V,) each cable vertex's arc length from the connection point [m]
     free_bodies: np.ndarray  # body ids of the vertices that move (all but the strain relief's two)
@@ -87,7 +91,8 @@ def _quat(R: np.ndarray) -> np.ndarray:
 def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
     xml = cell.robot.urdf_xml.replace("package://", cell.robot.package_dirs[0].rstrip("/") + "/")
     spec = mujoco.MjSpec.from_string(xml)
-    spec.compiler.fusestatic = False  # keep {arm}_tool0 and {arm}_tcp
+    _inline_meshes(spec)
+    spec.compiler.fusestatic = False  # keep the flanges and {arm}_tcp
     spec.option.timestep = TIMESTEP_S
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the rod's bending elasticity needs it
     for g in spec.geoms:
@@ -100,6 +105,16 @@ def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
         elif b.name != "world":
             b.gravcomp = 1.0
     return spec
+
+
+def _inline_meshes(spec: mujoco.MjSpec) -> None:
+    """Meshes in a format MuJoCo does not read (Baxter's COLLADA .DAE) given to it as vertices and faces."""
+    for mesh in spec.meshes:
+        if mesh.file and Path(mesh.file).suffix.lower() not in MUJOCO_MESHES:
+            vertices, faces = load_mesh(mesh.file)
+            mesh.file = ""
+            mesh.uservert = np.asarray(vertices, np.float32).ravel().tolist()
+            mesh.userface = np.asarray(faces, np.int32).ravel().tolist()
 
 
 def _solid(geom: mujoco.MjsGeom, bits: int) -> None:
@@ -221,9 +236,10 @@ def _add_eyelet(spec: mujoco.MjSpec, cell: WorkCell) -> None:
         )  # fmt: skip  # priority: its condim and friction, not the cable's, rule the contact
 
 
-def _add_wrist_sensors(spec: mujoco.MjSpec) -> None:
+def _add_wrist_sensors(spec: mujoco.MjSpec, cell: WorkCell) -> None:
     for arm in ARMS:
-        spec.body(f"{arm}_tool0").add_site(name=f"{arm}_ft")
+        flange = cell.robot.model.frames[cell.robot.arms[arm].tool0_frame].name
+        spec.body(flange).add_site(name=f"{arm}_ft")
         for kind, sensor in (("force", mujoco.mjtSensor.mjSENS_FORCE), ("torque", mujoco.mjtSensor.mjSENS_TORQUE)):
             spec.add_sensor(name=f"{arm}_{kind}", type=sensor, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{arm}_ft")
 
@@ -246,7 +262,7 @@ def build(cell: WorkCell, world_T_tool: np.ndarray, joint_names: list[str]) -> C
     spec = _robot_spec(cell)
     _add_table(spec, cell)
     arc = _add_tool(spec, cell, world_T_tool)
-    _add_wrist_sensors(spec)
+    _add_wrist_sensors(spec, cell)
     model = spec.compile()
     data = mujoco.MjData(model)
     joints = [model.joint(name).id for name in joint_names]

@@ -20,11 +20,10 @@ from ..errors import ConfigError
 from ..io.export import timeline
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
-from .model import ARMS, DRAG_PER_S, REEL_GUIDE_PER_S, TOOL, CellModel, build
+from .model import ARMS, DRAG_PER_S, FRAGMENT, REEL_GUIDE_PER_S, TOOL, CellModel, build
 from .wrapping import linking_turns
 
 SETTLE_S = 0.5
-ROBOT_PREFIXES = ("left_", "right_", "frame_")
 MIN_SEGMENT_M = 0.01  # joints closer than this share a link segment
 
 
@@ -98,7 +97,7 @@ class _Contacts:
     def __init__(self, cm: CellModel, dt: float):
         m = cm.model
         bodies = [m.body(m.geom_bodyid[g]).name for g in range(m.ngeom)]
-        self.links = sorted({b for b in bodies if b.startswith(ROBOT_PREFIXES)})
+        self.links = sorted({b for b in bodies if b != "world" and not b.startswith(FRAGMENT)})  # the URDF's links
         index = {name: i for i, name in enumerate(self.links)}
         n = len(self.links)
         self.kind = np.array([index.get(b, -1) for b in bodies])  # >= 0: a robot link
@@ -157,14 +156,14 @@ class _Reel:
         d.qfrc_applied[cm.free_dofs] = -(rate * cm.free_mass[:, None]) * d.qvel[cm.free_dofs]
 
 
-def link_segments(cm: CellModel, joint_names: list[str]) -> tuple[list[str], np.ndarray]:
+def link_segments(cm: CellModel, arm_joints: dict[str, list[str]]) -> tuple[list[str], np.ndarray]:
     """Each arm link's own segment, as pairs of body ids: a joint's body to the next joint's, and the last
     joint's to the TCP — the wrist's last link and the gripper it carries are one rigid body, and a cable
     coiled about the wrist spans both.  Segments are named by the link's body."""
     m = cm.model
     names, pairs = [], []
     for arm in ARMS:
-        chain = [m.jnt_bodyid[m.joint(j).id] for j in joint_names if j.startswith(f"{arm}_")] + [m.body(f"{arm}_tcp").id]
+        chain = [m.jnt_bodyid[m.joint(j).id] for j in arm_joints[arm]] + [m.body(f"{arm}_tcp").id]
         for a, b in zip(chain[:-1], chain[1:]):
             names.append(m.body(a).name)
             pairs.append((a, b))
@@ -223,7 +222,8 @@ class _Recorder:
         self.cell, self.cm = cell, cm
         self.rows: list[dict] = []
         self.tool = cm.model.body(TOOL).id
-        self.segment_names, self.segment_bodies = link_segments(cm, joint_names)
+        arm_joints = {arm: joint_names[index.q_slice] for arm, index in cell.robot.arms.items()}
+        self.segment_names, self.segment_bodies = link_segments(cm, arm_joints)
 
     def _tension(self) -> float:
         d = self.cm.data

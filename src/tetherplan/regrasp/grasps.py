@@ -10,14 +10,17 @@ intersect the tool are dropped.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import coal
 import numpy as np
 import pinocchio as pin
 from tqdm import tqdm
 
+from ..errors import ConfigError
 from ..io.cache import cached_arrays
 from ..io.files import digest
+from ..io.schema import read_yaml, strict_object, validate
 from ..scene.collision import mesh_bvh
 from ..scene.geometry import invert, make_transform
 from ..scene.meshes import face_normals, load_mesh, ray_hits, sample_surface_even
@@ -35,11 +38,12 @@ class GripperShape:
     """The gripper's collision boxes in the TCP frame, read from the robot's geometry."""
 
     stroke: float
+    min_opening: float  # the jaws close no further (fingers mounted for a wider range)
     palm: tuple  # (size (3,), centre (3,)) in the TCP frame
     finger: tuple  # (size (3,), z of centre) in the TCP frame
 
     def key(self) -> bytes:
-        return repr((round(self.stroke, 6), self.palm, self.finger)).encode()
+        return repr((round(self.stroke, 6), self.palm, self.finger) + ((round(self.min_opening, 6),) if self.min_opening else ())).encode()
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +69,7 @@ def gripper_shape(cell: WorkCell) -> GripperShape:
 
     palm = box("left_gripper_palm")
     finger_size, finger_centre = box("left_finger_a")
-    return GripperShape(cell.scene.gripper_stroke, palm, (finger_size, finger_centre[2]))
+    return GripperShape(cell.scene.gripper_stroke, cell.scene.gripper_min_opening, palm, (finger_size, finger_centre[2]))
 
 
 def _gripper_boxes(shape: GripperShape, opening: float) -> list[tuple[coal.Box, np.ndarray]]:
@@ -95,8 +99,9 @@ def _tcp_frames(p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
 
 
 def _antipodal_pairs(
-    vertices: np.ndarray, faces: np.ndarray, samples: int, stroke: float, seed: int
+    vertices: np.ndarray, faces: np.ndarray, samples: int, shape: GripperShape, seed: int
 ) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    stroke, narrowest = shape.stroke, max(MIN_WIDTH, shape.min_opening - 2 * JAW_CLEARANCE)
     points, face = sample_surface_even(vertices, faces, samples, seed)
     normal, _ = face_normals(vertices, faces)
     inward = -normal[face]
@@ -106,7 +111,7 @@ def _antipodal_pairs(
     pairs: dict[int, tuple[np.ndarray, float, int]] = {}  # ray -> the opposite contact: its nearest fitting crossing
     for k in _database_order(hits, ray):
         width = float(np.linalg.norm(hits[k] - points[ray[k]]))
-        if MIN_WIDTH <= width <= stroke - 2 * JAW_CLEARANCE and not (ray[k] in pairs and pairs[ray[k]][1] < width):
+        if narrowest <= width <= stroke - 2 * JAW_CLEARANCE and not (ray[k] in pairs and pairs[ray[k]][1] < width):
             pairs[ray[k]] = (hits[k], width, hit_face[k])
     cos_cone = np.cos(np.arctan(FRICTION))
     out, cells = [], set()
@@ -133,7 +138,7 @@ def sample_grasps(vertices: np.ndarray, faces: np.ndarray, shape: GripperShape, 
     tool_bvh = mesh_bvh(vertices, faces)
     identity = coal.Transform3s()
     grasps, seen = [], set()
-    for p1, p2, width in tqdm(_antipodal_pairs(vertices, faces, samples, shape.stroke, seed), desc="grasps", leave=False, disable=None):
+    for p1, p2, width in tqdm(_antipodal_pairs(vertices, faces, samples, shape, seed), desc="grasps", leave=False, disable=None):
         for tool_T_tcp in _tcp_frames(p1, p2):
             key = tuple(np.round(np.concatenate([tool_T_tcp[:3, 3] / 0.01, tool_T_tcp[:3, 1:].ravel() * 4])).astype(int))
             if key in seen:
@@ -155,8 +160,51 @@ def _collides(
     return False
 
 
+_MATRIX = {
+    "type": "array",
+    "items": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4},
+    "minItems": 4,
+    "maxItems": 4,
+}
+GRASP_FILE_SCHEMA = strict_object(
+    {
+        "grasps": {
+            "type": "array",
+            "minItems": 1,
+            "maxItems": 100_000,
+            "items": strict_object({"tcp_T_tool": _MATRIX, "width_m": {"type": "number", "exclusiveMinimum": 0}}),
+        }
+    }
+)
+RIGID_TOL = 1e-6
+
+
+def read_grasp_file(path: Path, shape: GripperShape) -> list[Grasp]:
+    """A cell's own grasps (``grasps`` in the cell file): each a rigid ``tcp_T_tool`` and the jaw
+    width at contact, which the gripper must open to (``width_m`` plus the clearance each side)."""
+    data = read_yaml(path)
+    validate(data, GRASP_FILE_SCHEMA, path)
+    grasps = []
+    for k, item in enumerate(data["grasps"]):
+        T, width = np.array(item["tcp_T_tool"], dtype=float), float(item["width_m"])
+        R = T[:3, :3]
+        if not (np.allclose(R @ R.T, np.eye(3), atol=RIGID_TOL) and np.linalg.det(R) > 0 and np.allclose(T[3], [0, 0, 0, 1], atol=0)):
+            raise ConfigError(f"{path}: grasps.{k}.tcp_T_tool: not a rigid transform (a rotation and a translation, last row 0 0 0 1)")
+        opening = width + 2 * JAW_CLEARANCE
+        if not shape.min_opening <= opening <= shape.stroke:
+            raise ConfigError(
+                f"{path}: grasps.{k}.width_m: {width:g} m needs the jaws {opening:g} m apart; the gripper opens "
+                f"{shape.min_opening:g}–{shape.stroke:g} m"
+            )
+        grasps.append(Grasp(T, width))
+    return grasps
+
+
 def load_grasps(cell: WorkCell, samples: int = 400, seed: int = 0) -> list[Grasp]:
-    """The tool's grasp database, from the cache when it matches the mesh and the gripper."""
+    """The tool's grasp database: the cell's grasp file, or sampled on the tool mesh for the gripper
+    (from the cache when it matches the mesh and the gripper)."""
+    if cell.scene.grasps is not None:
+        return read_grasp_file(cell.scene.grasps, gripper_shape(cell))
     mesh_path = cell.scene.tool_mesh
     shape = gripper_shape(cell)
     key = digest(mesh_path.read_bytes(), shape.key(), repr((samples, seed, FRICTION, ROLL_STEP_DEG)))

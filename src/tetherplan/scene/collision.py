@@ -22,9 +22,7 @@ from __future__ import annotations
 
 import itertools
 import warnings
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import coal
 import numpy as np
@@ -36,6 +34,7 @@ from ..lru import Lru
 from .config import SceneConfig
 from .meshes import load_mesh
 from .robot import ARMS, RobotModel
+from .srdf import disabled_pairs
 
 FINGERS = ("finger_a", "finger_b")
 TOOL_PREFIX = "tool_"
@@ -98,11 +97,6 @@ def mesh_bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
     bvh.addSubModel(verts, tris)
     bvh.endModel()
     return bvh
-
-
-def read_disabled_pairs(srdf_path: Path | str) -> set[frozenset]:
-    root = ET.parse(srdf_path).getroot()
-    return {frozenset((d.get("link1"), d.get("link2"))) for d in root.iter("disable_collisions")}
 
 
 _REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
@@ -186,11 +180,12 @@ class CollisionChecker:
         ]
         self.geom = pin.GeometryModel()
         self.body = {}  # geometry index -> the link (or scene body) it belongs to
+        self.owner = {}  # link -> the arm it moves with (links fixed in the world: none)
         self._add_robot_links()
         self._add_table(scene)
         self._add_tool(scene)
         self._add_cable(scene)
-        self.disabled = read_disabled_pairs(scene.srdf)
+        self.disabled = disabled_pairs(self)
         self._pools, self._fingers = Lru(MAX_POOLS), Lru(MAX_POOLS)
         self.tree = kinematic_tree(self.model)
         self._object_joint, self._object_placements, self._boxes = local_boxes(self.geom)
@@ -216,6 +211,8 @@ class CollisionChecker:
             if isinstance(geometry, coal.BVHModelBase):
                 geometry = _hull(geometry)
             self._add(link, link, obj.parentJoint, obj.parentFrame, geometry, obj.placement)
+            if obj.parentJoint in self.robot.joint_arm:
+                self.owner[link] = self.robot.joint_arm[obj.parentJoint]
 
     def _add_table(self, scene: SceneConfig) -> None:
         (x0, x1), (y0, y1), t = scene.table_x, scene.table_y, scene.table_thickness
@@ -236,26 +233,26 @@ class CollisionChecker:
             self.cable_geoms.append(self._add(f"{CABLE_PREFIX}{k}", "cable", joint, 0, capsule, pin.SE3.Identity()))
 
     # -- specialising to a query -------------------------------------------------------
-    def _owner(self, body: str) -> str | None:
-        for arm in ARMS:
-            if body.startswith(arm + "_"):
-                return arm
-        return None
-
     def _is_moving(self, body: str, query: CollisionQuery) -> bool:
         if body in ("tool", "cable"):
             return query.tool_moving
-        owner = self._owner(body)
-        return owner is not None and owner in query.moving and not body.endswith("base_link")
+        return self.owner.get(body) in query.moving
 
     def _pair_allowed(self, a: int, b: int, query: CollisionQuery) -> bool:
         ba, bb = self.body[a], self.body[b]
         kinds = {ba, bb}
-        if frozenset(kinds) in self.disabled or ba == bb:
+        if frozenset(kinds) in self.disabled or ba == bb or self._rigidly_joined(a, b):
             return False
         if not (self._is_moving(ba, query) or self._is_moving(bb, query)):
             return False
         return self._tool_pair_allowed(kinds, query) if kinds & {"tool", "cable"} else True
+
+    def _rigidly_joined(self, a: int, b: int) -> bool:
+        """Two links on one moving joint: no motion brings them into contact (an SRDF that does not
+        know a gripper's boxes leaves them with the wrist they hang from)."""
+        objs = self.geom.geometryObjects
+        joint = objs[a].parentJoint
+        return joint == objs[b].parentJoint and joint in self.robot.joint_arm
 
     @staticmethod
     def _tool_pair_allowed(kinds: set, query: CollisionQuery) -> bool:

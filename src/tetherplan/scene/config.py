@@ -6,6 +6,7 @@ and the key.  Lengths are metres, angles are degrees in the file and radians onc
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,14 +14,27 @@ from pathlib import Path
 import numpy as np
 
 from .. import defaults
+from ..defaults import MAX_JOINTS
 from ..errors import ConfigError
-from ..io.schema import NUM, POSE_SCHEMA, POSITIVE, RANGE, STRING, VEC3, VEC6, per_arm, read_yaml, resolve_path, strict_object, validate
-from .geometry import pose_from_dict
+from ..io.schema import NUM, POSITIVE, RANGE, STRING, VEC3, read_yaml, resolve_path, strict_object, validate
+from .parts import (
+    GRIPPER_BOXES,
+    OBSTACLE_SCHEMA,
+    ROBOT_SCHEMA,
+    ArmConfig,
+    GripperBoxes,
+    Obstacle,
+    arms_from_dict,
+    gripper_boxes,
+    obstacles_from_list,
+    resolve_file,
+)
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 # A wheel carries config/ and urdf/ inside the package; a source checkout has them at the top.
 _CONFIG_DIRS = (PACKAGE_ROOT / "config", PACKAGE_ROOT.parents[1] / "config")
 DEFAULT_CONFIG_DIR = next((d for d in _CONFIG_DIRS if d.is_dir()), _CONFIG_DIRS[0])
+DEFAULT_CELL = DEFAULT_CONFIG_DIR / "cells" / "dual_ur3.yaml"
 
 MAX_CABLE_PIECES = 64
 MAX_ANCHOR_DISTANCE_M = 10.0
@@ -28,7 +42,7 @@ MAX_JOINT_SPEED_DEG_S = 3600.0  # ten turns a second: anything above is a typo
 MAX_PERIOD_S = 0.1
 MAX_GRIPPER_S = 10.0
 
-_JOINT_RATES = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0, "maximum": 1e6}, "minItems": 6, "maxItems": 6}
+_JOINT_RATES = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0, "maximum": 1e6}, "minItems": 1, "maxItems": MAX_JOINTS}
 _DURATION = {"type": "number", "minimum": 0, "maximum": MAX_GRIPPER_S}
 MOTION_SCHEMA = strict_object(
     {
@@ -43,18 +57,20 @@ MOTION_SCHEMA = strict_object(
 
 SCENE_SCHEMA = strict_object(
     {
-        "robot": strict_object(
+        "robot": ROBOT_SCHEMA,
+        "gripper": strict_object(
             {
-                "urdf": STRING,
-                "srdf": STRING,
-                "mounts": per_arm(POSE_SCHEMA),
-                "joint_limits_deg": per_arm(strict_object({"lower": VEC6, "upper": VEC6})),
-                "home_deg": per_arm(VEC6),
-                "ik": per_arm({"enum": list(defaults.IK_SOLVERS)}),
+                "stroke_m": POSITIVE,
+                "min_opening_m": {"type": "number", "minimum": 0},
+                "close_s": _DURATION,
+                "open_s": _DURATION,
+                **GRIPPER_BOXES,
             },
-            required=["urdf", "srdf", "mounts", "joint_limits_deg", "home_deg"],
+            required=["stroke_m"],
         ),
-        "gripper": strict_object({"stroke_m": POSITIVE, "close_s": _DURATION, "open_s": _DURATION}, required=["stroke_m"]),
+        "obstacles": OBSTACLE_SCHEMA,
+        "poses": STRING,
+        "grasps": STRING,
         "motion": MOTION_SCHEMA,
         "table": strict_object({"top_z_m": NUM, "x_m": RANGE, "y_m": RANGE, "thickness_m": POSITIVE}),
         "tool": strict_object({"mesh": STRING, "collision_parts": {"type": "array", "items": STRING, "minItems": 1}, "mass_kg": POSITIVE}),
@@ -115,12 +131,22 @@ class MotionLimits:
         )
 
 
-def motion_limits(motion: dict, gripper: dict) -> MotionLimits:
+def _rates(motion: dict, key: str, dof: int, path: Path) -> None:
+    values = motion.get(key)
+    if values is not None and len(values) != dof:
+        raise ConfigError(f"{path}: motion.{key}: {len(values)} values for arms of {dof} joints")
+
+
+def motion_limits(motion: dict, gripper: dict, dof: int = 6, path: Path | str = "scene") -> MotionLimits:
     """The scene's ``motion`` and ``gripper`` sections (defaults for what they leave out), in SI units."""
+    for key in ("velocity_deg_s", "acceleration_deg_s2", "jerk_deg_s3"):
+        _rates(motion, key, dof, path)
+    if "velocity_deg_s" not in motion and dof != len(defaults.VELOCITY_DEG_S):
+        raise ConfigError(f"{path}: motion.velocity_deg_s: the default is a UR's six joints; give {dof} values for these arms")
     scale = float(motion.get("speed_scale", defaults.SPEED_SCALE))
     velocity = np.deg2rad(motion.get("velocity_deg_s", defaults.VELOCITY_DEG_S))
     acceleration = (
-        np.deg2rad(motion["acceleration_deg_s2"]) if "acceleration_deg_s2" in motion else np.full(6, defaults.ACCELERATION_RAD_S2)
+        np.deg2rad(motion["acceleration_deg_s2"]) if "acceleration_deg_s2" in motion else np.full(dof, defaults.ACCELERATION_RAD_S2)
     )
     jerk = motion.get("jerk_deg_s3")
     return MotionLimits(
@@ -135,22 +161,17 @@ def motion_limits(motion: dict, gripper: dict) -> MotionLimits:
 
 
 @dataclass(frozen=True, eq=False)
-class ArmLimits:
-    lower: np.ndarray  # rad
-    upper: np.ndarray  # rad
-
-
-@dataclass(frozen=True, eq=False)
 class SceneConfig:
     """The validated scene: everything the work cell is built from."""
 
     source: Path
-    urdf: Path
-    srdf: Path
-    world_T_base: dict[str, np.ndarray]
-    limits: dict[str, ArmLimits]
-    home: dict[str, np.ndarray]
+    urdf: Path | None  # one URDF holding both arms; None: each arm's own, composed (ArmConfig.urdf)
+    srdf: Path | None  # None: the disabled pairs are found by sampling (scene.srdf), and cached
+    arms: dict[str, ArmConfig]
+    fixed_joints: dict[str, float]  # joints of the URDF in no arm, held at these values (rad; others at 0)
+    remove_links: tuple[str, ...]  # links left out of the URDF with their subtrees
     gripper_stroke: float
+    gripper_min_opening: float  # m: the narrowest the jaws close (0: fully)
     motion: MotionLimits
     table_top_z: float
     table_x: tuple[float, float]
@@ -169,20 +190,32 @@ class SceneConfig:
     cable_mass_per_m: float = defaults.CABLE_MASS_PER_M_KG
     cable_bending_stiffness: float = defaults.CABLE_BENDING_STIFFNESS_NM2  # N·m² (EI)
     cable_damping: float = defaults.CABLE_DAMPING_S  # s: the bending's stiffness-proportional damping
-    ik: dict[str, str] | None = None  # per arm: a UR model solved in closed form, or "numeric"; None: defaults.IK_SOLVER for both
+    poses: Path = DEFAULT_CONFIG_DIR / "goals.yaml"  # the cell's benchmark poses: start, goals, handovers (--goal N)
+    grasps: Path | None = None  # a file of tcp_T_tool grasps; None: sampled on the tool for the gripper
+    gripper_boxes: GripperBoxes | None = None  # None: the URDF carries {arm}_gripper_palm, {arm}_finger_a/_b and {arm}_tcp
+    obstacles: tuple[Obstacle, ...] = ()
+
+    @property
+    def dof(self) -> int:
+        """Joints per arm (both arms have as many)."""
+        return len(self.arms["left"].joints)
+
+    def files(self) -> list[Path]:
+        """Every file the cell is built from (the cell file first): what its digest covers."""
+        arm_urdfs = [a.urdf for a in self.arms.values() if a.urdf is not None]
+        meshes = [o.mesh for o in self.obstacles if o.mesh is not None]
+        optional = [p for p in (self.urdf, self.srdf, self.grasps) if p is not None]
+        return [self.source, *optional, *arm_urdfs, self.tool_mesh, *self.tool_parts, *meshes]
 
 
 def _check_ranges(data: dict, path: Path) -> None:
-    for arm, lim in data["robot"]["joint_limits_deg"].items():
-        if any(lo >= hi for lo, hi in zip(lim["lower"], lim["upper"])):
-            raise ConfigError(f"{path}: robot.joint_limits_deg.{arm}: every lower limit must be below its upper limit")
-        home = data["robot"]["home_deg"][arm]
-        if any(not lo <= h <= hi for lo, h, hi in zip(lim["lower"], home, lim["upper"])):
-            raise ConfigError(f"{path}: robot.home_deg.{arm}: outside the joint limits")
     for key in ("x_m", "y_m"):
         lo, hi = data["table"][key]
         if lo >= hi:
             raise ConfigError(f"{path}: table.{key}: the first value must be below the second")
+    gripper = data["gripper"]
+    if gripper.get("min_opening_m", 0.0) >= gripper["stroke_m"]:
+        raise ConfigError(f"{path}: gripper.min_opening_m: must be below gripper.stroke_m")
     bal = data["balancer"]
     if bal["min_extension_m"] >= bal["max_extension_m"]:
         raise ConfigError(f"{path}: balancer.min_extension_m: must be below balancer.max_extension_m")
@@ -202,23 +235,37 @@ def _check_ranges(data: dict, path: Path) -> None:
         )
 
 
+def scene_digest(scene: SceneConfig) -> str:
+    """A hash of every file the cell is built from (:meth:`SceneConfig.files`), for caches and plan files."""
+    h = hashlib.sha256()
+    for path in scene.files():
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()[:16]
+
+
 def load_scene(path: Path | str | None = None) -> SceneConfig:
-    """Load and validate a scene file (default: the repository's ``config/scene.yaml``)."""
-    path = Path(path) if path is not None else DEFAULT_CONFIG_DIR / "scene.yaml"
+    """Load and validate a cell file (default: the repository's dual UR3, ``config/cells/dual_ur3.yaml``)."""
+    path = Path(path) if path is not None else DEFAULT_CELL
     data = read_yaml(path)
     validate(data, SCENE_SCHEMA, path)
     _check_ranges(data, path)
     base = path.resolve().parent
     robot, tool, bal, table = data["robot"], data["tool"], data["balancer"], data["table"]
+    arms = arms_from_dict(robot, base, path)
     return SceneConfig(
         source=path,
-        urdf=resolve_path(robot["urdf"], base, "robot.urdf", path),
-        srdf=resolve_path(robot["srdf"], base, "robot.srdf", path),
-        world_T_base={arm: pose_from_dict(p) for arm, p in robot["mounts"].items()},
-        limits={arm: ArmLimits(np.deg2rad(lim["lower"]), np.deg2rad(lim["upper"])) for arm, lim in robot["joint_limits_deg"].items()},
-        home={arm: np.deg2rad(q) for arm, q in robot["home_deg"].items()},
+        urdf=resolve_file(robot["urdf"], base, "robot.urdf", path) if "urdf" in robot else None,
+        srdf=resolve_file(robot["srdf"], base, "robot.srdf", path) if "srdf" in robot else None,
+        arms=arms,
+        fixed_joints={k: math.radians(v) for k, v in robot.get("fixed_joints_deg", {}).items()},
+        remove_links=tuple(robot.get("remove_links", ())),
         gripper_stroke=float(data["gripper"]["stroke_m"]),
-        motion=motion_limits(data.get("motion", {}), data["gripper"]),
+        gripper_min_opening=float(data["gripper"].get("min_opening_m", 0.0)),
+        gripper_boxes=gripper_boxes(data["gripper"], path),
+        obstacles=obstacles_from_list(data.get("obstacles", []), base, path),
+        poses=resolve_path(data["poses"], base, "poses", path) if "poses" in data else DEFAULT_CONFIG_DIR / "goals.yaml",
+        grasps=resolve_path(data["grasps"], base, "grasps", path) if "grasps" in data else None,
+        motion=motion_limits(data.get("motion", {}), data["gripper"], len(arms["left"].joints), path),
         table_top_z=float(table["top_z_m"]),
         table_x=tuple(table["x_m"]),
         table_y=tuple(table["y_m"]),
@@ -236,5 +283,4 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         cable_mass_per_m=float(data["cable"].get("mass_per_m_kg", defaults.CABLE_MASS_PER_M_KG)),
         cable_bending_stiffness=float(data["cable"].get("bending_stiffness_nm2", defaults.CABLE_BENDING_STIFFNESS_NM2)),
         cable_damping=float(data["cable"].get("damping_s", defaults.CABLE_DAMPING_S)),
-        ik=dict(robot.get("ik", {"left": defaults.IK_SOLVER, "right": defaults.IK_SOLVER})),
     )

@@ -27,7 +27,7 @@ import numpy as np
 import ur_analytic_ik
 
 from .. import kernels
-from ..defaults import IK_RESTARTS, IK_SOLVER, NUMERIC_IK
+from ..defaults import IK_RESTARTS, NUMERIC_IK
 from .robot import RobotModel
 
 MAX_BRANCHES = 8  # of the closed-form solvers
@@ -42,7 +42,7 @@ RESTART_SEED = 20201218  # the numeric starts' generator: fixed, so the starts a
 
 
 def solver(robot: RobotModel, arm: str) -> str:
-    return (robot.scene.ik or {}).get(arm, IK_SOLVER)
+    return robot.scene.arms[arm].ik
 
 
 @functools.lru_cache(maxsize=8)

@@ -1,123 +1,143 @@
-"""The dual-UR3 robot model: Pinocchio kinematics of both arms from ``urdf/dual_ur3.urdf``.
+"""The cell's robot model: Pinocchio kinematics of both arms from the cell's URDF text.
 
-The URDF refers to example-robot-data's meshes by ``package://`` URI; the package directory
-is resolved from the installed distribution.  The scene's mounts and joint limits replace
-the URDF's own values before Pinocchio parses it, so the YAML file is the single source.
+The text comes from :mod:`tetherplan.scene.compose` (arms composed or read, the cell file's
+mounts, limits, gripper boxes and obstacles written in).  Joints of the URDF in neither arm (a
+head, a gripper's prismatic fingers) are fixed there, so the planner's configuration is the two
+arms' joints, the left arm's first.
+Meshes are ``package://`` URIs resolved in example-robot-data's installed share directory.
 """
 
 from __future__ import annotations
 
-import importlib.metadata
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 
 import coal
 import numpy as np
 import pinocchio as pin
 
 from .. import kernels
+from ..defaults import NUMERIC_IK
 from ..errors import ConfigError
+from .compose import cell_urdf
 from .config import SceneConfig
 from .geometry import invert
-
-ARMS = ("left", "right")
+from .parts import ARMS, package_share_dir
 
 
 def other_arm(arm: str) -> str:
     return "right" if arm == "left" else "left"
 
 
-JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
 # Pinocchio's joint models as the kernels' chains read them: (kind, axis); kind 0 revolute, 1 prismatic.
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 _JOINT_KINDS = {f"JointModel{k}{a}": (kind, axis) for k, kind in (("R", 0), ("P", 1)) for a, axis in _AXES.items()}
+_REVOLUTE = {f"JointModelR{a}" for a in _AXES} | {"JointModelRevoluteUnaligned"}
 
 
-def package_share_dir() -> Path:
-    """The ``share`` directory holding ``example-robot-data`` in the installed distribution."""
-    dist = importlib.metadata.distribution("example-robot-data")
-    share = Path(str(dist.locate_file("cmeel.prefix/share")))
-    if not (share / "example-robot-data").is_dir():
-        raise ConfigError(f"example-robot-data is installed but {share / 'example-robot-data'} is missing")
-    return share
-
-
-def ur3_urdf_path() -> Path:
-    return package_share_dir() / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur3_robot.urdf"
-
-
-def _fmt(values: "np.typing.ArrayLike") -> str:
-    return " ".join(repr(float(v)) for v in values)
-
-
-def _configured_urdf(scene: SceneConfig) -> str:
-    """The URDF text with the scene's mounts and joint limits written in."""
-    root = ET.parse(scene.urdf).getroot()
-    joints = {j.get("name"): j for j in root.iter("joint")}
-    for arm in ARMS:
-        mount = joints.get(f"{arm}_mount")
-        if mount is None:
-            raise ConfigError(f"{scene.urdf}: no joint named {arm}_mount")
-        T = scene.world_T_base[arm]
-        origin = mount.find("origin")
-        origin.set("xyz", _fmt(T[:3, 3]))
-        origin.set("rpy", _fmt(pin.rpy.matrixToRpy(T[:3, :3])))
-        for k, name in enumerate(JOINTS):
-            limit = joints[f"{arm}_{name}"].find("limit")
-            limit.set("lower", repr(float(scene.limits[arm].lower[k])))
-            limit.set("upper", repr(float(scene.limits[arm].upper[k])))
-    return ET.tostring(root, encoding="unicode")
+def _parse(xml: str, source: str) -> pin.Model:
+    try:
+        return pin.buildModelFromXML(xml)
+    except (RuntimeError, ValueError) as exc:
+        raise ConfigError(f"{source}: Pinocchio cannot read the URDF: {str(exc).splitlines()[0]}") from None
 
 
 @dataclass(frozen=True, eq=False)
 class ArmIndex:
-    """Where one arm lives in the 12-dof model."""
+    """Where one arm lives in the model."""
 
     q_slice: slice
     tcp_frame: int
-    tool0_frame: int
+    tool0_frame: int  # the flange the gripper hangs from
     wrist_joint: int
+    joint_ids: tuple[int, ...]
 
 
 class RobotModel:
-    """Pinocchio model of both arms (12 revolute joints, left first) and its URDF collision model."""
+    """Pinocchio model of both arms (their joints only, left arm first) and its URDF collision model."""
 
     def __init__(self, scene: SceneConfig):
         self.scene = scene
-        self.urdf_xml = _configured_urdf(scene)
+        self.source = str(scene.urdf or scene.source)
+        self.urdf_xml = cell_urdf(scene)
         self.package_dirs = [str(package_share_dir())]
-        self.model = pin.buildModelFromXML(self.urdf_xml)
+        self.model = _parse(self.urdf_xml, self.source)
         self.data = self.model.createData()
-        if self.model.nq != 12:
-            raise ConfigError(f"{scene.urdf}: expected 12 joints, found {self.model.nq}")
         self.arms = {arm: self._index(arm) for arm in ARMS}
-        self.q_home = self.full_q(scene.home["left"], scene.home["right"])
+        self._check_order()
+        self.q_home = self.full_q(scene.arms["left"].home, scene.arms["right"].home)
+        self._check_home()
+
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def dof(self) -> int:
+        """Joints per arm."""
+        return self.scene.dof
 
     @property
     def joint_names(self) -> list[str]:
-        """The names of the 12 configuration entries, in order (left arm first)."""
+        """The names of the configuration entries, in order (left arm first)."""
         return list(self.model.names)[1:]
 
     def _index(self, arm: str) -> ArmIndex:
-        first = self.model.getJointId(f"{arm}_{JOINTS[0]}")
-        start = self.model.idx_qs[first]
+        config = self.scene.arms[arm]
+        for name in config.joints:
+            j = self.model.getJointId(name) if self.model.existJointName(name) else None
+            if j is None or self.model.joints[j].shortname() not in _REVOLUTE:
+                what = "no such joint" if j is None else f"a {self.model.joints[j].shortname()}, not a revolute joint"
+                raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: {name!r}: {what}")
+        if config.ik != NUMERIC_IK and config.base is None:
+            raise ConfigError(
+                f"{self.scene.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
+            )
+        if config.base is not None:
+            self._frame(arm, config.base, f"robot.arms.{arm}.base")
+        ids = tuple(self.model.getJointId(name) for name in config.joints)
+        start = self.model.idx_qs[ids[0]]
+        if [self.model.idx_qs[j] for j in ids] != list(range(start, start + len(ids))):
+            raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: not one serial chain in the URDF's order (base to wrist)")
         return ArmIndex(
-            q_slice=slice(start, start + 6),
-            tcp_frame=self.model.getFrameId(f"{arm}_tcp"),
-            tool0_frame=self.model.getFrameId(f"{arm}_tool0"),
-            wrist_joint=self.model.getJointId(f"{arm}_{JOINTS[-1]}"),
+            q_slice=slice(start, start + len(ids)),
+            tcp_frame=self._frame(arm, f"{arm}_tcp", "gripper.tcp_z_m"),
+            tool0_frame=self._frame(arm, config.flange, f"robot.arms.{arm}.flange"),
+            wrist_joint=ids[-1],
+            joint_ids=ids,
         )
+
+    def _frame(self, arm: str, name: str, key: str) -> int:
+        if not self.model.existFrame(name):
+            raise ConfigError(f"{self.scene.source}: {key}: the robot has no link {name!r} for the {arm} arm")
+        return self.model.getFrameId(name)
+
+    def _check_order(self) -> None:
+        left, right = self.arms["left"].q_slice, self.arms["right"].q_slice
+        if left.start != 0 or right.start != left.stop or right.stop != self.model.nq:
+            raise ConfigError(
+                f"{self.source}: the left arm's joints must come first in the model and the two arms must be all its moving joints "
+                f"(Pinocchio orders sibling branches by joint name)"
+            )
+
+    def _check_home(self) -> None:
+        for arm in ARMS:
+            lower, upper = self.limits(arm)
+            home = self.scene.arms[arm].home
+            if np.any((home < lower - 1e-12) | (home > upper + 1e-12)):
+                raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.home_deg: outside the joint limits")
 
     def build_geometry(self, kind: pin.GeometryType = pin.GeometryType.COLLISION) -> pin.GeometryModel:
         # The cached loader reads a mesh the two arms share once (half the build time).
-        return pin.buildGeomFromUrdfString(
-            self.model, self.urdf_xml, kind, package_dirs=self.package_dirs, mesh_loader=coal.CachedMeshLoader()
-        )
+        try:
+            return pin.buildGeomFromUrdfString(
+                self.model, self.urdf_xml, kind, package_dirs=self.package_dirs, mesh_loader=coal.CachedMeshLoader()
+            )
+        except (RuntimeError, ValueError) as exc:
+            raise ConfigError(f"{self.source}: a mesh of the robot cannot be read: {str(exc).splitlines()[0]}") from None
 
     def full_q(self, q_left: np.ndarray, q_right: np.ndarray) -> np.ndarray:
-        q = np.zeros(12)
+        q = np.zeros(self.model.nq)
         q[self.arms["left"].q_slice] = q_left
         q[self.arms["right"].q_slice] = q_right
         return q
@@ -134,15 +154,18 @@ class RobotModel:
         return Q
 
     def limits(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
-        lim = self.scene.limits[arm]
-        return lim.lower, lim.upper
+        """The arm's joint limits (rad): the cell file's, else the URDF's."""
+        config, index = self.scene.arms[arm], self.arms[arm].q_slice
+        if config.lower is not None:
+            return config.lower, config.upper
+        return self.model.lowerPositionLimit[index].copy(), self.model.upperPositionLimit[index].copy()
 
     def frame_pose(self, q: np.ndarray, frame: int) -> np.ndarray:
         pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
         return self.data.oMf[frame].homogeneous
 
     def tcp_pose(self, q: np.ndarray, arm: str) -> np.ndarray:
-        """world_T_tcp of one arm for a full 12-vector."""
+        """world_T_tcp of one arm for a full configuration."""
         return self.frame_pose(q, self.arms[arm].tcp_frame)
 
     @cached_property
@@ -160,10 +183,17 @@ class RobotModel:
 
     @cached_property
     def world_T_base(self) -> dict[str, np.ndarray]:
-        """The UR ``base`` frame (the analytic-IK root) of each arm."""
+        """Each arm's closed-form IK root (``robot.arms.<arm>.base``, the UR ``base`` frame)."""
         out = {}
         for arm in ARMS:
-            out[arm] = self.frame_pose(self.q_home, self.model.getFrameId(f"{arm}_base")).copy()
+            config = self.scene.arms[arm]
+            if config.ik == NUMERIC_IK:
+                continue
+            if config.base is None:
+                raise ConfigError(
+                    f"{self.scene.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
+                )
+            out[arm] = self.frame_pose(self.q_home, self._frame(arm, config.base, f"robot.arms.{arm}.base")).copy()
         return out
 
     @cached_property
@@ -173,11 +203,23 @@ class RobotModel:
         return {arm: self._chain(arm) for arm in ARMS}
 
     def _chain(self, arm: str) -> kernels.Chain:
-        ids = [self.model.getJointId(f"{arm}_{name}") for name in JOINTS]
         try:
-            return serial_chain(self.model, ids, self.wrist_T_tcp[arm])
+            return serial_chain(self.model, list(self.arms[arm].joint_ids), self.wrist_T_tcp[arm])
         except ValueError as exc:
-            raise ConfigError(f"{self.scene.urdf}: {exc}") from None
+            raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: {exc}") from None
+
+    @cached_property
+    def joint_arm(self) -> dict[int, str]:
+        """The arm each joint moves with: its own, or the arm of a joint it hangs from."""
+        own = {j: arm for arm, index in self.arms.items() for j in index.joint_ids}
+        out = {}
+        for j in range(self.model.njoints):
+            k = j
+            while k and k not in own:
+                k = self.model.parents[k]
+            if k:
+                out[j] = own[k]
+        return out
 
     def revolute(self, arm: str) -> np.ndarray:
         """Which of the arm's joints turn (the others slide): a turn's 2π equivalents are the same pose."""

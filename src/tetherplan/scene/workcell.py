@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import hashlib
 from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from .collision import CollisionChecker, CollisionQuery, PreparedChecker
-from .config import SceneConfig, load_scene
+from .config import SceneConfig, load_scene, scene_digest
 from .ik import solve_ik
 from .meshes import centre_of_mass, load_mesh
 from .robot import RobotModel
@@ -45,14 +44,6 @@ class WorkCell:
 
     def ik(self, arm: str, world_T_tcp: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray:
         return solve_ik(self.robot, arm, world_T_tcp, seed)
-
-
-def scene_digest(scene: SceneConfig) -> str:
-    """A hash of the files a scene is built from: the scene file, URDF, SRDF and tool meshes."""
-    h = hashlib.sha256()
-    for path in (scene.source, scene.urdf, scene.srdf, scene.tool_mesh, *scene.tool_parts):
-        h.update(Path(path).read_bytes())
-    return h.hexdigest()[:16]
 
 
 @lru_cache(maxsize=4)

@@ -15,7 +15,7 @@ DIGITS = 9  # samples are rounded when made, so what is verified is what the fil
 class Trajectory(Accumulated):
     """Samples of one segment on the plan's clock, both ends included, one controller period apart.
 
-    ``q``, ``qd``, ``qdd`` are (N, 12), left arm then right; ``t`` (N,) seconds from the start
+    ``q``, ``qd``, ``qdd`` are (N, 2·dof), left arm then right; ``t`` (N,) seconds from the start
     of the plan.  ``theta_deg``, ``a_theta``, ``a_phi`` are the cable's bending and the signed
     accumulators at each sample, carried across samples (and segments) as along any path.
     """
@@ -56,15 +56,15 @@ class Trajectory(Accumulated):
 
     @classmethod
     def from_json(cls, data: dict) -> Trajectory:
-        def rows(key: str, width: int | None = None) -> np.ndarray:
+        def rows(key: str, per_joint: bool = False) -> np.ndarray:
             a = np.asarray(data[key], dtype=float)  # read_plan has checked shapes and finiteness
-            return a.reshape(-1, width) if width else a.reshape(-1)
+            return a.reshape(len(a), -1) if per_joint else a.reshape(-1)
 
         return cls(
             rows("t"),
-            rows("q", 12),
-            rows("qd", 12),
-            rows("qdd", 12),
+            rows("q", True),
+            rows("qd", True),
+            rows("qdd", True),
             rows("theta_deg"),
             rows("a_theta_deg"),
             rows("a_phi_deg"),

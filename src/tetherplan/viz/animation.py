@@ -18,19 +18,23 @@ import io
 import socket
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 import pinocchio as pin
 import trimesh
 
 from ..io.plan_file import Plan
 from ..scene.geometry import pose_from_dict
+from ..scene.meshes import load_mesh
 from ..scene.workcell import WorkCell
 
 BLUE, YELLOW, RED = (40, 110, 230), (240, 190, 20), (220, 40, 40)
 MAX_FRAMES = 600
 FRAME_DT = 1.0 / 30.0
-CAMERA_POSITION = (1.45, -0.95, 1.85)  # in front of the robot, to its right, above the table
-CAMERA_LOOK_AT = (0.3, 0.0, 1.3)
+# From the table top's centre: the camera in front of the robot, to its right, above the table,
+# looking at the space above it (the dual UR3's: from (1.45, -0.95, 1.85) at (0.3, 0, 1.3)).
+CAMERA_FROM_TABLE = np.array([1.0, -0.95, 0.82])
+LOOK_FROM_TABLE = np.array([-0.15, 0.0, 0.27])
 
 
 @dataclass
@@ -106,12 +110,18 @@ def _wxyz(T: np.ndarray) -> tuple[float, float, float, float]:
 
 
 def _mesh_of(obj: pin.GeometryObject) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and faces of a URDF geometry object: its mesh file, or its box."""
-    if obj.meshPath and obj.meshPath.lower().endswith((".stl", ".obj", ".ply")):
-        mesh = trimesh.load(obj.meshPath, force="mesh")
-        return mesh.vertices * np.asarray(obj.meshScale), mesh.faces
-    box = trimesh.creation.box(extents=2 * np.asarray(obj.geometry.halfSide))
-    return box.vertices, box.faces
+    """Vertices and faces of a URDF geometry object: its primitive, or its mesh file (any format trimesh reads)."""
+    g = obj.geometry
+    if isinstance(g, coal.Box):
+        shape = trimesh.creation.box(extents=2 * np.asarray(g.halfSide))
+    elif isinstance(g, coal.Cylinder):
+        shape = trimesh.creation.cylinder(radius=g.radius, height=2 * g.halfLength)
+    elif isinstance(g, coal.Sphere):
+        shape = trimesh.creation.icosphere(subdivisions=2, radius=g.radius)
+    else:
+        vertices, faces = load_mesh(obj.meshPath)
+        return vertices * np.asarray(obj.meshScale), faces
+    return shape.vertices, shape.faces
 
 
 def _link_colour(name: str) -> tuple[int, int, int]:
@@ -135,8 +145,9 @@ class _Scene:
         with contextlib.redirect_stdout(io.StringIO()):
             self.server = viser.ViserServer(host="127.0.0.1", port=_free_port())
         self.cell, self.plan = cell, plan
-        self.server.initial_camera.position = CAMERA_POSITION
-        self.server.initial_camera.look_at = CAMERA_LOOK_AT
+        table = np.array([np.mean(cell.scene.table_x), np.mean(cell.scene.table_y), cell.scene.table_top_z])
+        self.server.initial_camera.position = tuple(table + CAMERA_FROM_TABLE)
+        self.server.initial_camera.look_at = tuple(table + LOOK_FROM_TABLE)
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.serializer = self.server.get_scene_serializer()
         scene = self.server.scene

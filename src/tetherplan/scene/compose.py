@@ -1,0 +1,255 @@
+"""The cell's robot description: one URDF text built from the cell file at load time.
+
+Composed cells join each arm's own URDF (its links and joints prefixed ``left_``/``right_``) at
+a ``world`` link through a fixed ``{arm}_mount`` joint; a one-URDF cell's text is read as it
+is, a mount pose written into the joint the cell file names.  Then the cell file's joint limits
+replace the URDF's, the links it removes go (stock fingers its gripper boxes replace), every
+moving joint in neither arm (a head, a gripper's fingers) becomes a fixed joint at its
+``robot.fixed_joints_deg`` value, the gripper boxes (when the cell file gives them) hang from each
+flange, and every obstacle becomes a link fixed to the root: the collision model, the viewer and
+the MuJoCo replay all read the same bodies from the same text.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConfigError
+from .config import SceneConfig
+from .parts import ArmConfig, GripperBoxes, Obstacle
+
+WORLD = "world"
+
+
+def _fmt(values: "np.typing.ArrayLike") -> str:
+    return " ".join(f"{v:.6g}" for v in values)
+
+
+def _exact(values: "np.typing.ArrayLike") -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
+def _body(robot: ET.Element, name: str, shape: tuple[str, dict] | None = None, xyz: str = "0 0 0", rpy: str = "0 0 0") -> None:
+    """A link; with a ``shape`` (URDF geometry tag and attributes) its visual and collision at (xyz, rpy)."""
+    link = ET.SubElement(robot, "link", name=name)
+    if shape is None:
+        return
+    for tag in ("visual", "collision"):
+        el = ET.SubElement(link, tag)
+        ET.SubElement(el, "origin", xyz=xyz, rpy=rpy)
+        ET.SubElement(ET.SubElement(el, "geometry"), shape[0], **shape[1])
+
+
+def _fixed(robot: ET.Element, name: str, parent: str, child: str, xyz: str = "0 0 0", rpy: str = "0 0 0") -> None:
+    joint = ET.SubElement(robot, "joint", name=name, type="fixed")
+    ET.SubElement(joint, "origin", xyz=xyz, rpy=rpy)
+    ET.SubElement(joint, "parent", link=parent)
+    ET.SubElement(joint, "child", link=child)
+
+
+def _root_link(urdf: ET.Element) -> str:
+    children = {c.get("link") for c in urdf.findall("joint/child")}
+    roots = [link.get("name") for link in urdf.findall("link") if link.get("name") not in children]
+    return roots[0] if roots else ""
+
+
+def _copy_arm(robot: ET.Element, arm: ArmConfig) -> str:
+    """The arm's links and joints, prefixed, into ``robot``; returns its (prefixed) root link.
+    A ``world`` link the arm's URDF fixes itself to is dropped: the mount takes its place."""
+    try:
+        urdf = ET.parse(arm.urdf).getroot()
+    except ET.ParseError as exc:
+        raise ConfigError(f"{arm.urdf}: not a URDF: {exc}") from None
+    root = _root_link(urdf)
+    dropped = {WORLD} if root == WORLD else set()
+    for el in urdf:
+        if el.tag == "joint" and el.find("parent") is not None and el.find("parent").get("link") in dropped:
+            root = el.find("child").get("link")
+            continue
+        if el.tag not in ("link", "joint") or el.get("name") in dropped:
+            continue
+        el = ET.fromstring(ET.tostring(el))
+        el.set("name", arm.prefix + el.get("name"))
+        for ref in el.iter():
+            if ref.tag in ("parent", "child"):
+                ref.set("link", arm.prefix + ref.get("link"))
+        for vis in el.findall("visual"):
+            for mat in vis.findall("material"):
+                vis.remove(mat)  # material names clash between two copies of one arm
+        robot.append(el)
+    return arm.prefix + root
+
+
+def _mount_origin(T: np.ndarray) -> dict:
+    return {"xyz": _exact(T[:3, 3]), "rpy": _exact(pin.rpy.matrixToRpy(T[:3, :3]))}
+
+
+def _check_flange(robot: ET.Element, arm: ArmConfig, scene: SceneConfig) -> None:
+    if not any(link.get("name") == arm.flange for link in robot.findall("link")):
+        raise ConfigError(f"{scene.source}: robot.arms.{arm.name}.flange: the robot has no link {arm.flange!r}")
+
+
+def _add_gripper(robot: ET.Element, arm: str, flange: str, boxes: GripperBoxes, stroke: float) -> None:
+    _body(robot, f"{arm}_gripper_palm", ("box", {"size": _fmt(boxes.palm_size)}), xyz=_fmt(boxes.palm_xyz))
+    _fixed(robot, f"{arm}_gripper_palm_joint", flange, f"{arm}_gripper_palm")
+    for side, sign in (("a", 1.0), ("b", -1.0)):
+        y = sign * (stroke / 2 + boxes.finger_size[1] / 2)  # open: each finger half the stroke off the centre
+        name = f"{arm}_finger_{side}"
+        _body(robot, name, ("box", {"size": _fmt(boxes.finger_size)}))
+        _fixed(robot, f"{name}_joint", flange, name, xyz=_fmt((0, y, boxes.finger_z)))
+    _body(robot, f"{arm}_tcp")
+    _fixed(robot, f"{arm}_tcp_joint", flange, f"{arm}_tcp", xyz=_fmt((0, 0, boxes.tcp_z)))
+
+
+def _geometry(o: Obstacle) -> tuple[str, dict]:
+    if o.kind == "box":
+        return "box", {"size": _exact(o.size)}
+    if o.kind == "cylinder":
+        return "cylinder", {"radius": repr(o.size[0]), "length": repr(o.size[1])}
+    if o.kind == "sphere":
+        return "sphere", {"radius": repr(o.size[0])}
+    return "mesh", {"filename": str(o.mesh), "scale": _exact(o.scale)}
+
+
+def _add_obstacles(robot: ET.Element, scene: SceneConfig, root: str) -> None:
+    for o in scene.obstacles:
+        # The obstacle's link sits at the root; its geometry carries the pose (so the link has no joint to move).
+        _body(robot, o.name, _geometry(o), **_mount_origin(o.world_T_obstacle))
+        _fixed(robot, f"{o.name}_joint", root, o.name)
+
+
+def _check_names(robot: ET.Element, scene: SceneConfig) -> None:
+    """One link per name: an obstacle or a gripper box must not take a name the robot has."""
+    seen: set[str] = set()
+    for link in robot.findall("link"):
+        name = link.get("name")
+        if name in seen:
+            k = next((k for k, o in enumerate(scene.obstacles) if o.name == name), None)
+            key = f"obstacles.{k}.name" if k is not None else "gripper"
+            raise ConfigError(f"{scene.source}: {key}: the robot has another link named {name!r}")
+        seen.add(name)
+
+
+def _write_arm(joints: dict, arm: ArmConfig, source: str) -> None:
+    for name in arm.joints:
+        if name not in joints:
+            raise ConfigError(f"{source}: robot.arms.{arm.name}.joints: the URDF has no joint {name!r}")
+    if arm.mount_joint is not None and arm.urdf is None:
+        mount = joints.get(arm.mount_joint)
+        if mount is None or mount.get("type") != "fixed":
+            raise ConfigError(f"{source}: robot.arms.{arm.name}.mount_joint: the URDF has no fixed joint {arm.mount_joint!r}")
+        origin = mount.find("origin") if mount.find("origin") is not None else ET.SubElement(mount, "origin")
+        for key, value in _mount_origin(arm.world_T_mount).items():
+            origin.set(key, value)
+    if arm.lower is None:
+        return
+    for k, name in enumerate(arm.joints):
+        limit = joints[name].find("limit")
+        if limit is None:
+            limit = ET.SubElement(joints[name], "limit", effort="0", velocity="0")
+        limit.set("lower", repr(float(arm.lower[k])))
+        limit.set("upper", repr(float(arm.upper[k])))
+
+
+def _remove_links(robot: ET.Element, scene: SceneConfig) -> None:
+    """The links ``robot.remove_links`` names, everything hanging from them, and the joints to them."""
+    children: dict[str, list[str]] = {}
+    for joint in robot.findall("joint"):
+        children.setdefault(joint.find("parent").get("link"), []).append(joint.find("child").get("link"))
+    links = {link.get("name"): link for link in robot.findall("link")}
+    gone: set[str] = set()
+    for k, name in enumerate(scene.remove_links):
+        if name not in links:
+            raise ConfigError(f"{scene.source}: robot.remove_links.{k}: the URDF has no link {name!r}")
+        stack = [name]
+        while stack:
+            link = stack.pop()
+            gone.add(link)
+            stack.extend(children.get(link, []))
+    for el in list(robot):
+        if (el.tag == "link" and el.get("name") in gone) or (el.tag == "joint" and el.find("child").get("link") in gone):
+            robot.remove(el)
+
+
+def _origin(joint: ET.Element) -> np.ndarray:
+    origin = joint.find("origin")
+    xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+    rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = pin.rpy.rpyToMatrix(*rpy), xyz
+    return T
+
+
+def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
+    """Every moving joint in neither arm becomes a fixed one at ``robot.fixed_joints_deg`` (0 otherwise):
+    the planner's configuration is the two arms' joints."""
+    arm_joints = {name for arm in scene.arms.values() for name in arm.joints}
+    joints = {j.get("name"): j for j in robot.findall("joint")}
+    for name in scene.fixed_joints:
+        if name not in joints or joints[name].get("type") == "fixed":
+            raise ConfigError(f"{scene.source}: robot.fixed_joints_deg.{name}: the URDF has no such moving joint")
+        if name in arm_joints:
+            raise ConfigError(f"{scene.source}: robot.fixed_joints_deg.{name}: a joint of an arm cannot be fixed")
+    for name, joint in joints.items():
+        kind = joint.get("type")
+        if kind == "fixed" or name in arm_joints:
+            continue
+        if kind not in ("revolute", "continuous", "prismatic"):
+            raise ConfigError(f"{scene.source}: robot: joint {name!r} is {kind}; only revolute and prismatic joints can be held fixed")
+        axis_el = joint.find("axis")
+        axis = np.array([float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()])
+        axis /= np.linalg.norm(axis)
+        value = scene.fixed_joints.get(name, 0.0)
+        motion = np.eye(4)
+        if kind == "prismatic":
+            motion[:3, 3] = axis * value
+        else:
+            motion[:3, :3] = pin.AngleAxis(value, axis).matrix()
+        parent_T_child = _origin(joint) @ motion
+        for el in list(joint):
+            if el.tag in ("origin", "axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
+                joint.remove(el)
+        joint.set("type", "fixed")
+        joint.insert(0, ET.Element("origin", **_mount_origin(parent_T_child)))
+
+
+def _composed(scene: SceneConfig) -> ET.Element:
+    robot = ET.Element("robot", name=scene.source.stem)
+    _body(robot, WORLD)
+    _add_obstacles(robot, scene, WORLD)
+    for arm in scene.arms.values():
+        arm_root = _copy_arm(robot, arm)
+        _fixed(robot, arm.mount_joint, WORLD, arm_root, **_mount_origin(arm.world_T_mount))
+        _check_flange(robot, arm, scene)
+        if scene.gripper_boxes is not None:
+            _add_gripper(robot, arm.name, arm.flange, scene.gripper_boxes, scene.gripper_stroke)
+    _remove_links(robot, scene)
+    return robot
+
+
+def _one_urdf(scene: SceneConfig) -> ET.Element:
+    try:
+        robot = ET.parse(scene.urdf).getroot()
+    except ET.ParseError as exc:
+        raise ConfigError(f"{scene.urdf}: not a URDF: {exc}") from None
+    _remove_links(robot, scene)
+    _add_obstacles(robot, scene, _root_link(robot))
+    for arm in scene.arms.values():
+        _check_flange(robot, arm, scene)
+        if scene.gripper_boxes is not None:
+            _add_gripper(robot, arm.name, arm.flange, scene.gripper_boxes, scene.gripper_stroke)
+    return robot
+
+
+def cell_urdf(scene: SceneConfig) -> str:
+    """The robot description the whole cell is built from, as URDF text."""
+    robot = _composed(scene) if scene.urdf is None else _one_urdf(scene)
+    _check_names(robot, scene)
+    _fix_joints(robot, scene)
+    joints = {j.get("name"): j for j in robot.findall("joint")}
+    for arm in scene.arms.values():
+        _write_arm(joints, arm, str(scene.source))
+    return ET.tostring(robot, encoding="unicode")
