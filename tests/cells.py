@@ -23,6 +23,8 @@ def cell_data(source: Path = DEFAULT_CELL) -> dict:
         _absolute(arm, "urdf", base)
     for obstacle in data.get("obstacles", []):
         _absolute(obstacle, "file", base)
+    for key in ("poses", "grasps"):
+        _absolute(data, key, base)
     return data
 
 

@@ -68,11 +68,12 @@ def max_step_deg(b: np.ndarray) -> float:
 
 def accumulate(b: np.ndarray, region: AccumulationRegion, start=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     b = np.atleast_2d(np.asarray(b, dtype=float))
-    inside = (np.abs(wrap_deg(azimuth_deg(b) - region.theta_h_deg)) <= region.w_theta_deg) & (
+    pole = np.hypot(b[:, 0], b[:, 1]) <= 1e-9 * np.linalg.norm(b, axis=1)  # along the axis: no azimuth
+    inside = (pole | (np.abs(wrap_deg(azimuth_deg(b) - region.theta_h_deg)) <= region.w_theta_deg)) & (
         polar_deg(b) >= region.phi_h_deg - region.w_phi_deg
     )
     counts = inside[1:] | inside[:-1]
-    d_theta = np.where(counts, wrap_deg(np.diff(azimuth_deg(b))), 0.0)
+    d_theta = np.where(counts & ~pole[1:] & ~pole[:-1], wrap_deg(np.diff(azimuth_deg(b))), 0.0)
     d_phi = np.where(counts, np.diff(polar_deg(b)), 0.0)
     return start[0] + np.concatenate([[0.0], np.cumsum(d_theta)]), start[1] + np.concatenate([[0.0], np.cumsum(d_phi)])
 

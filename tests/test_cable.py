@@ -115,3 +115,28 @@ def test_thresholds_out_of_range_are_named_by_their_task_file_key(kwargs, key):
 
     with pytest.raises(ConfigError, match=key):
         CableConstraints(**kwargs)
+
+
+def _direction(theta_deg: float, phi_deg: float) -> np.ndarray:
+    t, p = np.radians(theta_deg), np.radians(phi_deg)
+    return np.array([np.sin(p) * np.cos(t), np.sin(p) * np.sin(t), np.cos(p)])
+
+
+@pytest.mark.parametrize("noise", [0.0, 1e-17, -3e-16])
+def test_a_cable_through_the_pole_adds_no_azimuth(noise):
+    """A cable along the tool's axis (the tool upright under the anchor) has no azimuth: atan2 of two
+    rounding errors gave any angle, and a step onto the axis added up to 180 deg of garbage to Γ (a
+    Baxter handover under the anchor: 42 deg, and check and the planner disagreed on it)."""
+    import reference
+    from tetherplan.cable.angles import accumulate
+
+    region = AccumulationRegion(theta_h_deg=-180.0, phi_h_deg=40.0, w_theta_deg=45.0, w_phi_deg=45.0)  # reaches the pole
+    pole = np.array([noise, -noise, 1.0])
+    b = np.array([_direction(-160.0, 2.0), _direction(-150.0, 1.0), pole, _direction(30.0, 1.0)])
+    a_theta, a_phi = accumulate(b, region)
+    assert a_theta[2] == pytest.approx(a_theta[1]) and a_theta[3] == pytest.approx(a_theta[2])  # to and from the axis
+    assert a_phi[2] == pytest.approx(a_phi[1] - 1.0) and a_phi[3] == pytest.approx(a_phi[2] + 1.0)
+    ref_theta, ref_phi = reference.accumulate(b, region)
+    np.testing.assert_allclose(a_theta, ref_theta, atol=1e-12)
+    np.testing.assert_allclose(a_phi, ref_phi, atol=1e-12)
+    assert region.contains(pole)

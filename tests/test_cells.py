@@ -288,7 +288,7 @@ def test_two_arms_with_the_same_joint_names_are_refused(tmp_path):
 
 
 def test_a_head_joint_in_no_arm_is_locked(tmp_path):
-    """A moving joint the arms do not own (a head pan) is held at robot.fixed_joints_deg."""
+    """A moving joint the arms do not own (a head pan) is held at robot.fixed_joints."""
 
     def add_head(text):
         head = (
@@ -299,11 +299,11 @@ def test_a_head_joint_in_no_arm_is_locked(tmp_path):
         return text.replace("</robot>", head)
 
     data = one_urdf_cell(tmp_path, add_head)
-    data["robot"]["fixed_joints_deg"] = {"head_pan": 30}
+    data["robot"]["fixed_joints"] = {"head_pan": 30}
     robot = tp.WorkCell(load_scene(write_cell(tmp_path, data))).robot
     assert robot.nq == 12 and "head_pan" not in robot.joint_names
-    data["robot"]["fixed_joints_deg"] = {"head_tilt": 30}
-    with pytest.raises(ConfigError, match=r"robot\.fixed_joints_deg\.head_tilt: the URDF has no such moving joint"):
+    data["robot"]["fixed_joints"] = {"head_tilt": 30}
+    with pytest.raises(ConfigError, match=r"robot\.fixed_joints\.head_tilt: the URDF has no such moving joint"):
         tp.WorkCell(load_scene(write_cell(tmp_path, data)))
 
 
@@ -358,5 +358,51 @@ def test_a_grasp_wider_than_the_stroke_is_refused(tmp_path, cell):
 
     data = cell_data()
     data["grasps"] = str(grasp_file(tmp_path, [Grasp(np.eye(4), 0.08)]))
-    with pytest.raises(ConfigError, match=r"grasps\.0\.width_m: 0\.08 m needs the jaws 0\.09 m apart; the gripper opens 0–0\.085 m"):
+    with pytest.raises(
+        ConfigError, match=r"grasps\.0\.width_m: 0\.08 m needs the jaws to close to it and open to 0\.09 m; the gripper spans 0–0\.085 m"
+    ):
         load_grasps(tp.WorkCell(load_scene(write_cell(tmp_path, data))))
+
+
+def test_a_one_urdf_cell_without_gripper_boxes_must_have_them_in_its_urdf(tmp_path):
+    from tetherplan.scene.compose import cell_urdf
+
+    data = one_urdf_cell(tmp_path, lambda t: t)
+    text = (
+        cell_urdf(load_scene())
+        .replace('name="left_finger_b"', 'name="left_claw_b"')
+        .replace('child link="left_finger_b"', 'child link="left_claw_b"')
+    )
+    (tmp_path / "dual.urdf").write_text(text)
+    with pytest.raises(ConfigError, match=r"gripper: the robot has no box link 'left_finger_b'"):
+        tp.WorkCell(load_scene(write_cell(tmp_path, data)))
+
+
+def test_a_plan_is_refused_in_a_cell_of_other_joints(tmp_path):
+    plan = tmp_path / "ur5.json"
+    cell_path = write_cell(tmp_path, ur5_cell(), "ur5.yaml")
+    task = tmp_path / "task.yaml"
+    task.write_text(yaml.safe_dump({**UR5_TASK, "scene": str(cell_path)}))
+    assert cli("plan", "--task", str(task), "--out", str(plan)).returncode == 0
+    baxter = str(load_scene().source.parent / "baxter.yaml")
+    one_line_error(cli("check", str(plan), "--cell", baxter), "made for 12 joints (left_shoulder_pan_joint …)", "has 14 (left_s0 …)")
+
+
+def test_baxter_plans_checks_and_exports(tmp_path):
+    """The shipped Baxter cell: its 7-joint arms on the numeric IK, one URDF with the head held and
+    the stock fingers replaced by boxes; benchmark 3 of its own poses plans and passes check; URScript
+    is refused for its arms."""
+    baxter = str(load_scene().source.parent / "baxter.yaml")
+    out = tmp_path / "baxter.json"
+    result = cli("plan", "--cell", baxter, "--goal", "3", "--out", str(out))
+    assert result.returncode == 0 and "success" in result.stdout, result.stdout + result.stderr
+    plan = json.loads(out.read_text())
+    assert len(plan["joint_names"]) == 14 and plan["joint_names"][7] == "right_s0"
+    assert len(plan["segments"][0]["waypoints"][0]["q_left"]) == 7
+    checked = cli("check", str(out))
+    assert checked.returncode == 0 and "0 findings" in checked.stdout, checked.stdout + checked.stderr
+    assert cli("export", str(out), "--format", "csv", "--out", str(tmp_path / "b.csv")).returncode == 0
+    header = (tmp_path / "b.csv").read_text().splitlines()[0].split(",")
+    assert header[1] == "left_s0" and len(header) == 1 + 14 + 2
+    one_line_error(cli("export", str(out), "--format", "urscript", "--out", str(tmp_path / "b.script")), "not a Universal Robots arm")
+    assert not list(tmp_path.glob("b*.script"))

@@ -15,17 +15,18 @@ robot:
       flange: right_hand_link
       ik: numeric
       home_deg: [-40, -50, 60, 110, -30, 60, 0]
-  fixed_joints_deg: {head_pan: 0}      # the head looks ahead; it is an obstacle, like the torso and pedestal
+  fixed_joints: {head_pan: 0}      # the head looks ahead; it is an obstacle, like the torso and pedestal
   # The stock electric grippers' links; the gripper section below models each as boxes.
   remove_links: [left_gripper_base_link, right_gripper_base_link]
 poses: baxter/poses.yaml                # start, goals and handovers of --goal N in this cell
 gripper:
   # Rethink's electric parallel gripper moves its fingers 2 x 20.8 mm (the URDF's finger joints). With
   # the stock fingers in the inner slots the jaws span 0-41.7 mm, which holds only the tool's 16 mm
-  # features; here the fingers sit in the outer slots of the finger holders, so the same travel spans
-  # 40-84 mm and holds its 33 mm and 56 mm features (with 5 mm of clearance each side).
-  stroke_m: 0.084
-  min_opening_m: 0.040
+  # features. Assumed here: the finger holders set one slot further out, so the same travel spans
+  # 30-72 mm between the jaws; that holds the tool's 33 mm and 56 mm features (the jaws open 5 mm
+  # beyond a feature each side before closing on it).
+  stroke_m: 0.072
+  min_opening_m: 0.030
   close_s: 0.5
   open_s: 0.5
   palm: {size_m: [0.08, 0.08, 0.07], xyz_m: [0.0, 0.0, 0.06]}          # the gripper body (a 4 cm radius cylinder in the URDF)

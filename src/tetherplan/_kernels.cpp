@@ -96,21 +96,27 @@ double max_step_deg(const double *b, size_t n) {
 
 // Eq. 3 as docs/method.md reads it: step j counts when b_{j-1} or b_j is inside the region
 // (Θ_H, φ_H, w_Θ, w_φ); outside, the accumulators keep their values (the sign memory).
+// A cable direction along the tool's axis (its horizontal part at most POLE of its length) has no
+// azimuth — atan2 of two rounding errors: it is in the region when the region reaches the pole, and a
+// step to or from it adds no azimuth change (only the polar one).
+constexpr double POLE = 1e-9;
+
 void accumulate_into(const double *b, size_t n, const double *region, double start_theta, double start_phi, double *a_theta,
                      double *a_phi) {
     double az_prev = 0.0, polar_prev = 0.0, sum_theta = 0.0, sum_phi = 0.0;
-    bool in_prev = false;
+    bool in_prev = false, pole_prev = false;
     for (size_t k = 0; k < n; ++k) {
         const double *x = b + 3 * k;
         const double az = std::atan2(x[1], x[0]) * DEG, polar = acos_deg(x[2]);
-        const bool inside = std::fabs(wrap_deg(az - region[0])) <= region[2] && polar >= region[1] - region[3];
+        const bool pole = std::hypot(x[0], x[1]) <= POLE * std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        const bool inside = (pole || std::fabs(wrap_deg(az - region[0])) <= region[2]) && polar >= region[1] - region[3];
         if (k > 0 && (inside || in_prev)) {
-            sum_theta += wrap_deg(az - az_prev);
+            if (!pole && !pole_prev) sum_theta += wrap_deg(az - az_prev);
             sum_phi += polar - polar_prev;
         }
         a_theta[k] = start_theta + sum_theta;
         a_phi[k] = start_phi + sum_phi;
-        az_prev = az, polar_prev = polar, in_prev = inside;
+        az_prev = az, polar_prev = polar, in_prev = inside, pole_prev = pole;
     }
 }
 

@@ -38,7 +38,7 @@ def _load_task(args: argparse.Namespace) -> Task:
     from .io.task_file import load_task, task_for_goals
 
     if args.task:
-        return load_task(args.task)
+        return load_task(args.task, args.scene)
     return task_for_goals(_goal_ids(args.goal if args.goal is not None else "3"), args.scene)
 
 
@@ -195,19 +195,35 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def _plan_cell(plan: Plan, scene: str | None, plan_path: str) -> WorkCell:
-    """The cell the plan was made in: ``--scene``, else the plan's recorded scene, else the default;
-    a scene whose files differ from the recorded digest is refused."""
+    """The cell the plan was made in: ``--cell``, else the plan's recorded cell file, else the default.
+    A cell of other joints is refused, and so is one whose files differ from the recorded digest —
+    unless the recorded file is gone (a plan of release 0.8, whose config/scene.yaml is now
+    config/cells/dual_ur3.yaml) and ``--cell`` names the one to use: then a warning."""
     from .scene.workcell import WorkCell
 
     recorded = plan.scene.get("path")
-    if scene is None and recorded and Path(recorded).is_file():
+    gone = bool(recorded) and not Path(recorded).is_file()
+    explicit = scene is not None
+    if scene is None and recorded and not gone:
         scene = recorded
     cell = WorkCell.from_file(scene)
+    names = plan.joint_names or ([] if not plan.segments else [None] * plan.segments[0].q.shape[1])
+    if names and (len(names) != cell.robot.nq or (plan.joint_names and plan.joint_names != cell.robot.joint_names)):
+        raise ConfigError(
+            f"{plan_path}: made for {len(names)} joints{f' ({names[0]} …)' if names[0] else ''}; the cell {cell.scene.source} has "
+            f"{cell.robot.nq} ({cell.robot.joint_names[0]} …): give the plan's cell with --cell"
+        )
     digest = plan.scene.get("digest")
     if digest and digest != cell.digest:
+        if gone and explicit:
+            print(
+                f"warning: {plan_path}: made in {recorded}, which no longer exists; using {cell.scene.source} (its joints match)",
+                file=sys.stderr,
+            )
+            return cell
+        advice = "it no longer exists: give the cell file to use with --cell" if gone else "give the plan's cell with --cell"
         raise ConfigError(
-            f"{plan_path}: made in the cell with digest {digest} ({recorded}), but {cell.scene.source} has digest {cell.digest}; "
-            "give the plan's scene with --scene"
+            f"{plan_path}: made in the cell with digest {digest} ({recorded}), but {cell.scene.source} has digest {cell.digest}; {advice}"
         )
     return cell
 
@@ -441,7 +457,7 @@ def _bench_report(args: argparse.Namespace, rows: list[dict], meta: dict) -> Non
     else:
         cell = meta.get("cell")
         tag = f"bench-{Path(cell).stem}" if cell else "bench"  # another cell's tables go beside the dual UR3's
-        report.update_marked(Path(args.report), report.markdown_report(rows, meta, command, paper=not cell), tag)
+        report.update_marked(Path(args.report), report.markdown_report(rows, meta, command, with_paper=not cell), tag)
     print(f"updated {args.report}")
 
 

@@ -23,12 +23,14 @@ UR_MODELS = ("ur3", "ur3e", "ur5", "ur5e", "ur7e", "ur8long", "ur10", "ur10e", "
 NUMERIC_IK = "numeric"
 MAX_JOINTS = 32  # of one arm (the kernels' chains take up to 64 joints, both arms)
 IK_SOLVERS = (*UR_MODELS, NUMERIC_IK)
-IK_SOLVER = "ur3"
+IK_SOLVER = NUMERIC_IK  # an arm whose cell file names no solver: the one that works for any chain
 IK_RESTARTS = 8  # numeric IK: starts besides the seed, fixed per arm and spread over the joint box
 
 # Arms of the benchmarks: pick with the left, place with the right (the paper's Figure 7).
 PICK_ARM = "left"
 PLACE_ARM = "right"
+ENDS = ("home", "hold")  # how a plan ends: the placing arm releases the tool and goes home, or holds it at the last goal
+END = "home"
 
 # The planner with the cable constraints (the paper's proposed planner) and without them.
 MODES = ("proposed", "unconstrained")

@@ -24,6 +24,7 @@ from ..scene.robot import RobotModel
 from ..scene.workcell import WorkCell
 
 ANGLE_TOL_DEG = 1e-6
+AXIS_SHARE = 1e-9  # a cable direction whose horizontal part is at most this share lies along the tool's axis
 POSE_TOL_M = 1e-6
 STEP_TOL = 1e-9
 TIME_TOL_S = 1e-6
@@ -44,10 +45,11 @@ def _theta_deg(R: np.ndarray, beta: np.ndarray) -> float:
     return math.degrees(math.atan2(float(np.linalg.norm(np.cross(alpha, beta))), float(alpha @ beta)))
 
 
-def _angles(b: np.ndarray) -> tuple[float, float]:
-    """(Θ, φ) of a direction in degrees."""
+def _angles(b: np.ndarray) -> tuple[float | None, float]:
+    """(Θ, φ) of a direction in degrees; Θ None along the axis (φ = 0 or 180), where it is undefined."""
     n = float(np.linalg.norm(b))
-    return math.degrees(math.atan2(b[1], b[0])), math.degrees(math.acos(max(-1.0, min(1.0, b[2] / n))))
+    azimuth = None if math.hypot(b[0], b[1]) <= AXIS_SHARE * n else math.degrees(math.atan2(b[1], b[0]))
+    return azimuth, math.degrees(math.acos(max(-1.0, min(1.0, b[2] / n))))
 
 
 def _wrap(x: float) -> float:
@@ -56,12 +58,14 @@ def _wrap(x: float) -> float:
 
 class _Region:
     def __init__(self, h: np.ndarray, w_theta: float, w_phi: float):
-        self.theta_h, self.phi_h = _angles(h)
+        n = float(np.linalg.norm(h))
+        # The centre's azimuth as atan2 gives it even along the axis (a hand on the tool's axis: any would do).
+        self.theta_h, self.phi_h = math.degrees(math.atan2(h[1], h[0])), math.degrees(math.acos(max(-1.0, min(1.0, h[2] / n))))
         self.w_theta, self.w_phi = w_theta, w_phi
 
-    def inside(self, angles: tuple[float, float]) -> bool:
+    def inside(self, angles: tuple[float | None, float]) -> bool:
         theta, phi = angles
-        return abs(_wrap(theta - self.theta_h)) <= self.w_theta and phi >= self.phi_h - self.w_phi
+        return (theta is None or abs(_wrap(theta - self.theta_h)) <= self.w_theta) and phi >= self.phi_h - self.w_phi
 
 
 class _Frames:
@@ -109,7 +113,7 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], sample
             if region is not None:
                 now = _angles(world_T_tool[:3, :3].T @ beta)
                 if last is not None and (region.inside(last) or region.inside(now)):
-                    acc[0] += _wrap(now[0] - last[0])
+                    acc[0] += 0.0 if now[0] is None or last[0] is None else _wrap(now[0] - last[0])
                     acc[1] += now[1] - last[1]
                 last = now
             gammas.append(abs(acc[0]) + abs(acc[1]))

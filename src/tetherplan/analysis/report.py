@@ -117,8 +117,8 @@ def _mean_of(rows: list[dict], key: str) -> dict[str, float]:
     return {a: float(np.mean([r[key.format(a)] for r in rows])) if rows else float("nan") for a in ("right", "left")}
 
 
-def markdown_report(rows: list[dict], meta: dict, command: str, paper: bool = True) -> str:
-    """The bench section; ``paper``: the paper's values beside (its benchmarks are the dual UR3's)."""
+def markdown_report(rows: list[dict], meta: dict, command: str, with_paper: bool = True) -> str:
+    """The bench section; ``with_paper``: the paper's values beside (its benchmarks are the dual UR3's)."""
     every = rows
     rows = primary(rows)
     st = _stats(rows)
@@ -139,7 +139,7 @@ def markdown_report(rows: list[dict], meta: dict, command: str, paper: bool = Tr
     ]
     for b in benches:
         p, u = st.get((b, "proposed")), st.get((b, "unconstrained"))
-        pp, pu = PAPER_TABLE1.get(b, (("", None), ("", None))) if paper else (("—", None), ("—", None))
+        pp, pu = PAPER_TABLE1.get(b, (("", None), ("", None))) if with_paper else (("—", None), ("—", None))
         cell = lambda s: "—" if s is None else f"{s['symbol']} | {s['success']:.0%} | {s['median']:.2f} | {s['p90']:.2f}"
         paper = lambda x: f"{x[0]} {{{x[1]:.2f}}}" if x[1] is not None else x[0]
         ratio = f"{p['median'] / u['median']:.2f}" if p and u else "—"
@@ -148,7 +148,7 @@ def markdown_report(rows: list[dict], meta: dict, command: str, paper: bool = Tr
     lines += ["| benchmark | mode | × | * | ×/* | ⊗ |", "| --- | --- | ---: | ---: | ---: | ---: |"]
     rates = lambda r: f"{r['bending']:.0%} | {r['entanglement']:.0%} | {r['bending+entanglement']:.0%} | {r['no_solution']:.0%}"
     lines += mode_rows(st, benches, modes_of(rows), lambda s: rates(s["rates"]))
-    lines += table2_markdown(st, benches, modes_of(rows), paper)
+    lines += table2_markdown(st, benches, modes_of(rows), with_paper)
     lines += search_markdown(st, benches, modes_of(rows))
     lines += trajectory_markdown(st, benches, modes_of(rows))
     lines += planner_section(every)
@@ -176,7 +176,7 @@ def modes_of(rows: list[dict]) -> list[str]:
     return list(dict.fromkeys(r["mode"] for r in rows))
 
 
-def table2_markdown(st: dict, benches: list[str], modes: list[str], paper: bool = True) -> list[str]:
+def table2_markdown(st: dict, benches: list[str], modes: list[str], with_paper: bool = True) -> list[str]:
     """Table 2: mean wrist load per arm, total (what a wrist sensor reads) and the cable's share."""
     lines = [
         "",
@@ -197,7 +197,7 @@ def table2_markdown(st: dict, benches: list[str], modes: list[str], paper: bool 
         for m in modes:
             s = st.get((b, m))
             cells.append("— | —" if s is None else f"{pair(s['torque'])} | {pair(s['cable'])}")
-        values = PAPER_TABLE2.get(b) if paper else None
+        values = PAPER_TABLE2.get(b) if with_paper else None
         pp = f"[{values[0][0]:.2f}, {values[0][1]:.2f}]" if values else "—"
         pu = f"[{values[1][0]:.2f}, {values[1][1]:.2f}]" if values else "—"
         lines.append(f"| {b.replace(',', '+')} | " + " | ".join(cells) + f" | {pp} | {pu} |")

@@ -31,6 +31,9 @@ def bending_angle(alpha: ArrayLike, beta: ArrayLike) -> float | np.ndarray:
     return float(theta) if np.ndim(theta) == 0 else theta
 
 
+POLE = 1e-9  # a direction whose horizontal part is at most this share of its length lies along the axis
+
+
 def polar_deg(b: ArrayLike) -> np.ndarray:
     """phi(b) = arccos(b_z) in [0, 180]."""
     return np.degrees(np.arccos(np.clip(np.asarray(b)[..., 2], -1.0, 1.0)))
@@ -115,7 +118,8 @@ class AccumulationRegion:
 
     def contains(self, b: ArrayLike) -> bool | np.ndarray:
         b = np.asarray(b, dtype=float)
-        inside = (np.abs(wrap_deg(azimuth_deg(b) - self.theta_h_deg)) <= self.w_theta_deg) & (
+        pole = np.hypot(b[..., 0], b[..., 1]) <= POLE * np.linalg.norm(b, axis=-1)  # along the axis: every azimuth
+        inside = (pole | (np.abs(wrap_deg(azimuth_deg(b) - self.theta_h_deg)) <= self.w_theta_deg)) & (
             polar_deg(b) >= self.phi_h_deg - self.w_phi_deg
         )
         return bool(inside) if inside.ndim == 0 else inside
@@ -125,7 +129,8 @@ def accumulate(cable_dirs: ArrayLike, region: AccumulationRegion, start: tuple[f
     """Signed accumulators (A_theta, A_phi) in degrees after each direction of a sequence.
 
     Step j counts when b_{j-1} or b_j is in the region; it adds the wrapped azimuth change to
-    A_theta and the polar change to A_phi.  Outside the region the accumulators keep their
+    A_theta and the polar change to A_phi.  A direction along the tool's axis (horizontal part at most
+    POLE of its length) has no azimuth: a step to or from it adds no azimuth change.  Outside the region the accumulators keep their
     values: that memory is what makes a cable that sweeps across the arm count.  Compiled:
     ``tetherplan.kernels.accumulate``.
     """

@@ -397,9 +397,24 @@ def read_plan(path: Path | str) -> Plan:
     for k, taken in arrays.items():
         data["segments"][k]["trajectory"].update(taken)
     try:
-        return Plan.from_json(data)
+        plan = Plan.from_json(data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    _check_widths(plan, path)
+    return plan
+
+
+def _check_widths(plan: Plan, path: Path) -> None:
+    """One joint count in every waypoint and sample, as many as ``joint_names``, both arms alike."""
+    widths = {seg.q.shape[1] for seg in plan.segments} | {seg.trajectory.q.shape[1] for seg in plan.segments if seg.trajectory is not None}
+    if plan.joint_names:
+        widths.add(len(plan.joint_names))
+    if len(widths) > 1:
+        raise ConfigError(
+            f"{path}: the segments, samples and joint_names hold {', '.join(map(str, sorted(widths)))} joints; a plan has one count"
+        )
+    if widths and next(iter(widths)) % 2:
+        raise ConfigError(f"{path}: {next(iter(widths))} joints: two arms of one count make an even number")
 
 
 def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:

@@ -31,6 +31,7 @@ TASK_SCHEMA = {
         "handovers": {"type": "array", "items": POSE_SCHEMA, "maxItems": 64},
         "pick_arm": _ARM,
         "place_arm": _ARM,
+        "end": {"enum": list(D.ENDS)},
         "constraints": {
             "type": "object",
             "properties": {"bending": _LIMIT, "accumulation": {**_LIMIT, "properties": {**_LIMIT["properties"], **_REGION}}},
@@ -72,6 +73,7 @@ class Task:
     handovers: list[np.ndarray]
     pick_arm: str = D.PICK_ARM
     place_arm: str = D.PLACE_ARM
+    end: str = D.END  # home: the placing arm releases the tool at the last goal and goes home; hold: it keeps holding it there
     constraints: CableConstraints = field(default_factory=CableConstraints)
     planner: str = D.PLANNER
     objective: str | None = None  # None: low_torque in proposed mode, shortest in unconstrained
@@ -111,12 +113,13 @@ def _constraints(data: dict, path: Path | str) -> CableConstraints:
         raise ConfigError(f"{path}: constraints.{exc}") from None
 
 
-def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -> Task:
-    """A task from its parsed YAML; ``path`` names it in errors, ``base_dir`` resolves ``scene``."""
+def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, cell: Path | str | None = None) -> Task:
+    """A task from its parsed YAML; ``path`` names it in errors, ``base_dir`` resolves ``scene``;
+    ``cell`` (a command line's ``--cell``) replaces the task's cell file."""
     validate(data, TASK_SCHEMA, path)
     planner = data.get("planner", {})
-    scene = None
-    if "scene" in data:
+    scene = Path(cell) if cell is not None else None
+    if scene is None and "scene" in data:
         scene = resolve_path(data["scene"], base_dir or Path.cwd(), "scene", path)
     handovers = data.get("handovers") or benchmark_poses(load_scene(scene).poses if scene else None)["handovers"]
     return Task(
@@ -127,6 +130,7 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -
         handovers=[pose_from_dict(h) for h in handovers],
         pick_arm=data.get("pick_arm", D.PICK_ARM),
         place_arm=data.get("place_arm", D.PLACE_ARM),
+        end=data.get("end", D.END),
         constraints=_constraints(data.get("constraints", {}), path),
         planner=planner.get("name", D.PLANNER),
         objective=planner.get("objective"),
@@ -139,10 +143,10 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None) -
     )
 
 
-def load_task(path: Path | str) -> Task:
-    """Read and validate a task file."""
+def load_task(path: Path | str, cell: Path | str | None = None) -> Task:
+    """Read and validate a task file (``cell``: plan it in this cell file instead of its own)."""
     path = Path(path)
-    return task_from_dict(read_yaml(path), path, path.resolve().parent)
+    return task_from_dict(read_yaml(path), path, path.resolve().parent, cell)
 
 
 def task_for_goals(goal_ids: list[int], scene: Path | str | None = None) -> Task:

@@ -1,8 +1,8 @@
 """Random tool re-posing tasks, for fuzzing the planner and for long runs.
 
-A task's start is drawn on the pick arm's side of the table and its goal on the place arm's, in the
-box the benchmark poses span widened by 5 cm (``START_BOX``, ``GOAL_BOX``: within both arms' reach
-over the table), each with a uniformly random orientation, kept only when the cable's bending at
+A task's start is drawn on the pick arm's side of the table and its goal on the place arm's: in the
+dual UR3, the boxes ``START_BOX`` and ``GOAL_BOX`` (within both arms' reach over the table); in a cell
+with its own benchmark poses, the span of its start and of its goals widened by ``MARGIN_M``; each with a uniformly random orientation, kept only when the cable's bending at
 the pose is under θ_t and its pay-out within the balancer's range — a pose the planner may still
 refuse for another reason (the tool or the cable meeting the cell, no grasp), which is what the
 fuzz is for.  The same seed gives the same tasks.
@@ -14,12 +14,15 @@ import numpy as np
 
 from .. import defaults as D
 from ..errors import ConfigError
+from ..io.task_file import benchmark_poses
+from ..scene.config import DEFAULT_CONFIG_DIR
 from ..scene.geometry import pose_from_dict
 from ..scene.workcell import WorkCell
 from .keyposes import pose_bending_deg
 
-START_BOX = ((0.20, 0.45), (0.05, 0.30), (1.15, 1.40))  # x, y, z ranges [m], world frame
+START_BOX = ((0.20, 0.45), (0.05, 0.30), (1.15, 1.40))  # the dual UR3's: x, y, z ranges [m], world frame
 GOAL_BOX = ((0.20, 0.45), (-0.30, -0.05), (1.15, 1.40))
+MARGIN_M = 0.1  # another cell's boxes: its benchmark start and goals' span widened by this
 MAX_DRAWS = 1000  # per pose: the bending limit leaves about half the orientations
 
 
@@ -53,14 +56,29 @@ def _draw_pose(cell: WorkCell, rng: np.random.Generator, box: tuple, max_theta_d
     )
 
 
+def boxes(cell: WorkCell) -> tuple[tuple, tuple]:
+    """Where starts and goals are drawn: the dual UR3's boxes, or the span of a cell's own benchmark
+    start and goals (its ``poses`` file) widened by MARGIN_M."""
+    if cell.scene.poses == DEFAULT_CONFIG_DIR / "goals.yaml":
+        return START_BOX, GOAL_BOX
+    poses = benchmark_poses(cell.scene.poses)
+
+    def span(items: list[dict]) -> tuple:
+        xyz = np.array([p["xyz"] for p in items], dtype=float)
+        return tuple((float(lo - MARGIN_M), float(hi + MARGIN_M)) for lo, hi in zip(xyz.min(axis=0), xyz.max(axis=0)))
+
+    return span([poses["start"]]), span(poses["goals"])
+
+
 def generate_tasks(cell: WorkCell, n: int, seed: int = 0, max_theta_deg: float = D.BENDING_MAX_DEG) -> list[dict]:
     """``n`` task-file dictionaries (one goal each), drawn with ``seed``."""
     rng = np.random.default_rng(seed)
+    start_box, goal_box = boxes(cell)
     return [
         {
             "name": f"gen{seed}_{k:04d}",
-            "start": _draw_pose(cell, rng, START_BOX, max_theta_deg),
-            "goals": [_draw_pose(cell, rng, GOAL_BOX, max_theta_deg)],
+            "start": _draw_pose(cell, rng, start_box, max_theta_deg),
+            "goals": [_draw_pose(cell, rng, goal_box, max_theta_deg)],
             "pick_arm": D.PICK_ARM,
             "place_arm": D.PLACE_ARM,
         }

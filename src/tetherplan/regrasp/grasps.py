@@ -101,7 +101,7 @@ def _tcp_frames(p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
 def _antipodal_pairs(
     vertices: np.ndarray, faces: np.ndarray, samples: int, shape: GripperShape, seed: int
 ) -> list[tuple[np.ndarray, np.ndarray, float]]:
-    stroke, narrowest = shape.stroke, max(MIN_WIDTH, shape.min_opening - 2 * JAW_CLEARANCE)
+    stroke, narrowest = shape.stroke, max(MIN_WIDTH, shape.min_opening)  # the jaws close to the width, no further than min_opening
     points, face = sample_surface_even(vertices, faces, samples, seed)
     normal, _ = face_normals(vertices, faces)
     inward = -normal[face]
@@ -191,9 +191,9 @@ def read_grasp_file(path: Path, shape: GripperShape) -> list[Grasp]:
         if not (np.allclose(R @ R.T, np.eye(3), atol=RIGID_TOL) and np.linalg.det(R) > 0 and np.allclose(T[3], [0, 0, 0, 1], atol=0)):
             raise ConfigError(f"{path}: grasps.{k}.tcp_T_tool: not a rigid transform (a rotation and a translation, last row 0 0 0 1)")
         opening = width + 2 * JAW_CLEARANCE
-        if not shape.min_opening <= opening <= shape.stroke:
+        if not (shape.min_opening <= width and opening <= shape.stroke):
             raise ConfigError(
-                f"{path}: grasps.{k}.width_m: {width:g} m needs the jaws {opening:g} m apart; the gripper opens "
+                f"{path}: grasps.{k}.width_m: {width:g} m needs the jaws to close to it and open to {opening:g} m; the gripper spans "
                 f"{shape.min_opening:g}–{shape.stroke:g} m"
             )
         grasps.append(Grasp(T, width))

@@ -25,7 +25,7 @@ from ..lru import PerOwner
 from ..memory import release_free_heap
 from ..motion.planners import planner_spec
 from ..scene.collision import CollisionQuery
-from ..scene.robot import ARMS
+from ..scene.robot import ARMS, other_arm
 from ..scene.workcell import WorkCell
 from ..trajectory.parameterize import Clock, SegmentTimer
 from .graph import RegraspGraph
@@ -99,20 +99,22 @@ class Planner:
         where = f"{self.task.path}: " if self.task.path else ""
         poses = [(KeyPose("start", "start", self.task.start), self.task.pick_arm)]
         poses += [(KeyPose(n, "goal", T), self.task.place_arm) for n, T in zip(self.task.goal_names, self.task.goals)]
-        for pose, arm in poses:
+        for k, (pose, arm) in enumerate(poses):
             theta = pose_bending_deg(self.cell, pose.world_T_tool)
             if self.constraints.bending and theta > self.constraints.bending_max_deg:
                 raise ConfigError(
                     f"{where}{pose.name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
                 )
-            self._check_reach(pose, where)
+            held = k == len(poses) - 1 and self.task.end == "hold"
+            self._check_reach(pose, where, self.task.place_arm if held else None)
             if not self.nodes_at(pose, arm):
                 raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
 
     # -- one leg -------------------------------------------------------------------------
-    def _check_reach(self, pose: KeyPose, where: str) -> None:
+    def _check_reach(self, pose: KeyPose, where: str, holder: str | None = None) -> None:
         """The balancer's cable reaching the pose, and the tool and the cable there clear of the cell
-        (the arms at home): else a refusal naming the extension needed or the bodies that meet."""
+        (the arms at home; but ``holder``, which ends the plan holding the tool there): else a
+        refusal naming the extension needed or the bodies that meet."""
         scene = self.cell.scene
         length = float(np.linalg.norm(self.cell.anchor - pose.world_T_tool[:3, 3]))
         if not scene.min_extension <= length <= scene.max_extension:
@@ -122,10 +124,13 @@ class Planner:
             )
         query = CollisionQuery(world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True, cable=self.constraints.cable_collision)
         hits = self.cell.prepare(query).touching(self.cell.robot.q_home, pose.world_T_tool)
+        owner = self.cell.collision.owner
+        hits = [pair for pair in hits if holder is None or all(owner.get(b) != holder for b in pair)]
+        at_home = "the arms at home" if holder is None else f"the {other_arm(holder)} arm at home"
         for thing in ("tool", "cable"):
             others = sorted({b for pair in hits if thing in pair for b in pair if b != thing})
             if others:
-                raise UnreachableError(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)} (the arms at home)")
+                raise UnreachableError(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)} ({at_home})")
 
     def _leg_graph(
         self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, deadline: float = math.inf
@@ -161,8 +166,10 @@ class Planner:
         load = wrist_load(self.cell, arm, pose.world_T_tool, grasps)
         return {g: float(x) for g, x in zip(gids, load.total_nm + load.cable_nm)}
 
-    def _plan_leg(self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, leg: int) -> list[str]:
-        """The key poses of the leg's chain, its motions appended to ``builder``."""
+    def _plan_leg(
+        self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, leg: int, hold: bool = False
+    ) -> list[str]:
+        """The key poses of the leg's chain, its motions appended to ``builder`` (``hold``: ending held at the goal)."""
         graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
         for element in sorted(self.banned[leg]):
             graph.remove(*element)
@@ -184,7 +191,7 @@ class Planner:
                 continue
             saved = builder.snapshot()
             try:
-                builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1)
+                builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1, hold)
                 self._time_leg(builder, saved.segments)
                 return [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
             except MotionFailure as failure:
@@ -259,11 +266,12 @@ class Planner:
         try:
             for i, (name, T) in enumerate(zip(self.task.goal_names, self.task.goals), 1):
                 goal = KeyPose(name, "goal", T)
-                names = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i, i)
+                hold = self.task.end == "hold" and i == len(self.task.goals)
+                names = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i, i, hold)
                 legs += [i] * (len(builder.elements) - len(legs))
                 chain += names if not chain else names[1:]
                 current, pick_arm = goal, None
-            chain.append("home")
+            chain.append("held" if self.task.end == "hold" else "home")
         except (NoSequence, PlanningTimeout) as exc:
             self.failures[f"search: {exc}"] += 1
             return self._plan_file([], "no_solution", time.perf_counter() - t0, seed, chain)

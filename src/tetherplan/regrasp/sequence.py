@@ -251,8 +251,9 @@ class SequenceBuilder:
         return Segment(seg.kind, arm, seg.holding, seg.tcp_T_tool, dict(seg.openings), path.with_q(Q), seg.region)
 
     # -- one leg -----------------------------------------------------------------------
-    def leg(self, nodes: list[Node], keys: list[tuple], goal_pose: int) -> None:
-        """Pick at the first node, hand over along the chain, place at the last node."""
+    def leg(self, nodes: list[Node], keys: list[tuple], goal_pose: int, hold: bool = False) -> None:
+        """Pick at the first node, hand over along the chain, place at the last node (``hold``: the
+        arm brings the tool there and keeps it, as for using it; otherwise it releases it and goes home)."""
         home = self.cell.robot.q_home
         first = nodes[0]
         arm = first.arm
@@ -265,7 +266,7 @@ class SequenceBuilder:
                 target = nb.q_pre if nb.pose == goal_pose else nb.q
                 self.move("transfer", na.arm, target, (ka, kb))
                 if nb.pose == goal_pose:
-                    self._place(nb, kb, home)
+                    self._place(nb, kb, home, hold)
             else:  # handover: nb's arm takes the tool from na's
                 giver, taker = na.arm, nb.arm
                 self.move("transit", taker, nb.q_pre, (ka, kb))
@@ -275,9 +276,11 @@ class SequenceBuilder:
                 self.straight("depart", giver, na.q_pre, (ka, kb), frozenset({giver}))
                 self.move("home", giver, self.cell.robot.arm_q(home, giver), (ka, kb))
 
-    def _place(self, node: Node, key: tuple, home: np.ndarray) -> None:
+    def _place(self, node: Node, key: tuple, home: np.ndarray, hold: bool) -> None:
         arm = node.arm
         self.straight("approach", arm, node.q, (key,))
+        if hold:
+            return
         self.release(arm)
         self.straight("depart", arm, node.q_pre, (key,), frozenset({arm}))
         self.move("home", arm, self.cell.robot.arm_q(home, arm), (key,))

@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from .. import kernels
 from ..defaults import GRAVITY_MS2
+from ..errors import ConfigError
 from ..lru import Lru
 from .config import SceneConfig
 from .meshes import load_mesh
@@ -37,6 +38,8 @@ from .robot import ARMS, RobotModel
 from .srdf import disabled_pairs
 
 FINGERS = ("finger_a", "finger_b")
+# example-robot-data's UR arms carry a 1 cm placeholder box inside wrist_3 (their ``ee_link``): not a body.
+PLACEHOLDER_LINKS = frozenset(f"{arm}_ee_link" for arm in ARMS)
 TOOL_PREFIX = "tool_"
 CABLE_PREFIX = "cable_"
 # Geometry pools (one per pair list) and finger placements (one per pair list and gripper
@@ -189,10 +192,23 @@ class CollisionChecker:
         self._pools, self._fingers = Lru(MAX_POOLS), Lru(MAX_POOLS)
         self.tree = kinematic_tree(self.model)
         self._object_joint, self._object_placements, self._boxes = local_boxes(self.geom)
+        self._check_gripper_boxes(scene)
         self.finger_geoms = {arm: {f: self.geom.getGeometryId(f"{arm}_{f}") for f in FINGERS} for arm in ARMS}
         self._finger_open = {
             arm: {f: self.geom.geometryObjects[g].placement.copy() for f, g in ids.items()} for arm, ids in self.finger_geoms.items()
         }
+
+    def _check_gripper_boxes(self, scene: SceneConfig) -> None:
+        """The palm and finger boxes the grasps and the opening are modelled by (the cell file's, or the URDF's)."""
+        for arm in ARMS:
+            for name in (f"{arm}_gripper_palm", *(f"{arm}_{f}" for f in FINGERS)):
+                if not self.geom.existGeometryName(name) or not isinstance(
+                    self.geom.geometryObjects[self.geom.getGeometryId(name)].geometry, coal.Box
+                ):
+                    raise ConfigError(
+                        f"{scene.source}: gripper: the robot has no box link {name!r}; give gripper.palm, gripper.finger and "
+                        "gripper.tcp_z_m, or a URDF with box links {arm}_gripper_palm, {arm}_finger_a and {arm}_finger_b"
+                    )
 
     # -- building the geometry model ---------------------------------------------------
     def _add(self, name: str, body: str, joint: int, frame: int, geometry: coal.CollisionGeometry, placement: pin.SE3) -> int:
@@ -205,8 +221,8 @@ class CollisionChecker:
         urdf_geom = self.robot.build_geometry()  # keep alive: geometryObjects are references into it
         for obj in urdf_geom.geometryObjects:
             link = self.robot.model.frames[obj.parentFrame].name
-            if link.endswith("ee_link"):
-                continue  # a 1 cm placeholder box inside wrist_3
+            if link in PLACEHOLDER_LINKS:
+                continue
             geometry = obj.geometry
             if isinstance(geometry, coal.BVHModelBase):
                 geometry = _hull(geometry)
@@ -271,7 +287,7 @@ class CollisionChecker:
         stroke = self.robot.scene.gripper_stroke
         placements = {}
         for arm, ids in self.finger_geoms.items():
-            opening = float(np.clip(query.openings.get(arm, stroke), 0.0, stroke))
+            opening = float(np.clip(query.openings.get(arm, stroke), self.robot.scene.gripper_min_opening, stroke))
             tool0 = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement
             for finger, gid in ids.items():
                 # Fingers sit at +-(stroke/2 + t/2) along y of the flange frame when open.

@@ -5,7 +5,7 @@ a ``world`` link through a fixed ``{arm}_mount`` joint; a one-URDF cell's text i
 is, a mount pose written into the joint the cell file names.  Then the cell file's joint limits
 replace the URDF's, the links it removes go (stock fingers its gripper boxes replace), every
 moving joint in neither arm (a head, a gripper's fingers) becomes a fixed joint at its
-``robot.fixed_joints_deg`` value, the gripper boxes (when the cell file gives them) hang from each
+``robot.fixed_joints`` value, the gripper boxes (when the cell file gives them) hang from each
 flange, and every obstacle becomes a link fixed to the root: the collision model, the viewer and
 the MuJoCo replay all read the same bodies from the same text.
 """
@@ -13,6 +13,7 @@ the MuJoCo replay all read the same bodies from the same text.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -22,6 +23,8 @@ from .config import SceneConfig
 from .parts import ArmConfig, GripperBoxes, Obstacle
 
 WORLD = "world"
+RESERVED = ("tool", "cable", "table")  # the collision model's bodies besides the robot's links
+RESERVED_PREFIXES = ("tool_", "cable_")
 
 
 def _fmt(values: "np.typing.ArrayLike") -> str:
@@ -50,6 +53,19 @@ def _fixed(robot: ET.Element, name: str, parent: str, child: str, xyz: str = "0 
     ET.SubElement(joint, "child", link=child)
 
 
+def _parse_urdf(path: Path) -> ET.Element:
+    """A URDF file's tree, its relative mesh paths made absolute (the text is parsed away from its folder)."""
+    try:
+        urdf = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ConfigError(f"{path}: not a URDF: {exc}") from None
+    for mesh in urdf.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name and "://" not in name and not Path(name).is_absolute():
+            mesh.set("filename", str((path.parent / name).resolve()))
+    return urdf
+
+
 def _root_link(urdf: ET.Element) -> str:
     children = {c.get("link") for c in urdf.findall("joint/child")}
     roots = [link.get("name") for link in urdf.findall("link") if link.get("name") not in children]
@@ -59,10 +75,7 @@ def _root_link(urdf: ET.Element) -> str:
 def _copy_arm(robot: ET.Element, arm: ArmConfig) -> str:
     """The arm's links and joints, prefixed, into ``robot``; returns its (prefixed) root link.
     A ``world`` link the arm's URDF fixes itself to is dropped: the mount takes its place."""
-    try:
-        urdf = ET.parse(arm.urdf).getroot()
-    except ET.ParseError as exc:
-        raise ConfigError(f"{arm.urdf}: not a URDF: {exc}") from None
+    urdf = _parse_urdf(arm.urdf)
     root = _root_link(urdf)
     dropped = {WORLD} if root == WORLD else set()
     for el in urdf:
@@ -121,19 +134,34 @@ def _add_obstacles(robot: ET.Element, scene: SceneConfig, root: str) -> None:
         _fixed(robot, f"{o.name}_joint", root, o.name)
 
 
+def _owner_key(scene: SceneConfig, name: str) -> str:
+    """The cell file key that put a link or joint of this name into the robot."""
+    for k, o in enumerate(scene.obstacles):
+        if name in (o.name, f"{o.name}_joint"):
+            return f"obstacles.{k}.name"
+    if any(name.startswith(f"{arm}_") and ("gripper" in name or "finger" in name or "tcp" in name) for arm in scene.arms):
+        return "gripper"
+    return "robot.urdf" if scene.urdf is not None else "robot.arms"
+
+
 def _check_names(robot: ET.Element, scene: SceneConfig) -> None:
-    """One link per name: an obstacle or a gripper box must not take a name the robot has."""
-    seen: set[str] = set()
-    for link in robot.findall("link"):
-        name = link.get("name")
-        if name in seen:
-            k = next((k for k, o in enumerate(scene.obstacles) if o.name == name), None)
-            key = f"obstacles.{k}.name" if k is not None else "gripper"
-            raise ConfigError(f"{scene.source}: {key}: the robot has another link named {name!r}")
-        seen.add(name)
+    """One link and one joint per name, and none a name the collision model keeps for its own bodies."""
+    for tag in ("link", "joint"):
+        seen: set[str] = set()
+        for el in robot.findall(tag):
+            name = el.get("name")
+            if name in seen:
+                raise ConfigError(f"{scene.source}: {_owner_key(scene, name)}: the robot has another {tag} named {name!r}")
+            if tag == "link" and (name in RESERVED or name.startswith(RESERVED_PREFIXES)):
+                raise ConfigError(
+                    f"{scene.source}: {_owner_key(scene, name)}: a link may not be named {name!r} (tool, cable, table and tool_/cable_ name the cell's own bodies)"
+                )
+            seen.add(name)
 
 
 def _write_arm(joints: dict, arm: ArmConfig, source: str) -> None:
+    """The arm's mount pose and joint limits (the cell file's) into the URDF's joints; a continuous
+    joint becomes a revolute one, within the cell file's limits or one turn each way."""
     for name in arm.joints:
         if name not in joints:
             raise ConfigError(f"{source}: robot.arms.{arm.name}.joints: the URDF has no joint {name!r}")
@@ -144,14 +172,19 @@ def _write_arm(joints: dict, arm: ArmConfig, source: str) -> None:
         origin = mount.find("origin") if mount.find("origin") is not None else ET.SubElement(mount, "origin")
         for key, value in _mount_origin(arm.world_T_mount).items():
             origin.set(key, value)
-    if arm.lower is None:
-        return
     for k, name in enumerate(arm.joints):
-        limit = joints[name].find("limit")
-        if limit is None:
-            limit = ET.SubElement(joints[name], "limit", effort="0", velocity="0")
-        limit.set("lower", repr(float(arm.lower[k])))
-        limit.set("upper", repr(float(arm.upper[k])))
+        joint = joints[name]
+        limit = joint.find("limit")
+        if joint.get("type") == "continuous":
+            joint.set("type", "revolute")
+            if limit is None:
+                limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
+            limit.set("lower", repr(-2 * np.pi)), limit.set("upper", repr(2 * np.pi))
+        if arm.lower is not None:
+            if limit is None:
+                limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
+            limit.set("lower", repr(float(arm.lower[k])))
+            limit.set("upper", repr(float(arm.upper[k])))
 
 
 def _remove_links(robot: ET.Element, scene: SceneConfig) -> None:
@@ -184,15 +217,15 @@ def _origin(joint: ET.Element) -> np.ndarray:
 
 
 def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
-    """Every moving joint in neither arm becomes a fixed one at ``robot.fixed_joints_deg`` (0 otherwise):
+    """Every moving joint in neither arm becomes a fixed one at ``robot.fixed_joints`` (0 otherwise):
     the planner's configuration is the two arms' joints."""
     arm_joints = {name for arm in scene.arms.values() for name in arm.joints}
     joints = {j.get("name"): j for j in robot.findall("joint")}
     for name in scene.fixed_joints:
         if name not in joints or joints[name].get("type") == "fixed":
-            raise ConfigError(f"{scene.source}: robot.fixed_joints_deg.{name}: the URDF has no such moving joint")
+            raise ConfigError(f"{scene.source}: robot.fixed_joints.{name}: the URDF has no such moving joint")
         if name in arm_joints:
-            raise ConfigError(f"{scene.source}: robot.fixed_joints_deg.{name}: a joint of an arm cannot be fixed")
+            raise ConfigError(f"{scene.source}: robot.fixed_joints.{name}: a joint of an arm cannot be fixed")
     for name, joint in joints.items():
         kind = joint.get("type")
         if kind == "fixed" or name in arm_joints:
@@ -202,12 +235,12 @@ def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
         axis_el = joint.find("axis")
         axis = np.array([float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()])
         axis /= np.linalg.norm(axis)
-        value = scene.fixed_joints.get(name, 0.0)
+        value = scene.fixed_joints.get(name, 0.0)  # metres for a prismatic joint, degrees otherwise
         motion = np.eye(4)
         if kind == "prismatic":
             motion[:3, 3] = axis * value
         else:
-            motion[:3, :3] = pin.AngleAxis(value, axis).matrix()
+            motion[:3, :3] = pin.AngleAxis(np.radians(value), axis).matrix()
         parent_T_child = _origin(joint) @ motion
         for el in list(joint):
             if el.tag in ("origin", "axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
@@ -231,10 +264,7 @@ def _composed(scene: SceneConfig) -> ET.Element:
 
 
 def _one_urdf(scene: SceneConfig) -> ET.Element:
-    try:
-        robot = ET.parse(scene.urdf).getroot()
-    except ET.ParseError as exc:
-        raise ConfigError(f"{scene.urdf}: not a URDF: {exc}") from None
+    robot = _parse_urdf(scene.urdf)
     _remove_links(robot, scene)
     _add_obstacles(robot, scene, _root_link(robot))
     for arm in scene.arms.values():
@@ -248,8 +278,8 @@ def cell_urdf(scene: SceneConfig) -> str:
     """The robot description the whole cell is built from, as URDF text."""
     robot = _composed(scene) if scene.urdf is None else _one_urdf(scene)
     _check_names(robot, scene)
-    _fix_joints(robot, scene)
     joints = {j.get("name"): j for j in robot.findall("joint")}
     for arm in scene.arms.values():
-        _write_arm(joints, arm, str(scene.source))
+        _write_arm(joints, arm, str(scene.source))  # before the other joints are fixed: a mount joint must be fixed already
+    _fix_joints(robot, scene)
     return ET.tostring(robot, encoding="unicode")

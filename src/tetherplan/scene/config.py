@@ -168,7 +168,9 @@ class SceneConfig:
     urdf: Path | None  # one URDF holding both arms; None: each arm's own, composed (ArmConfig.urdf)
     srdf: Path | None  # None: the disabled pairs are found by sampling (scene.srdf), and cached
     arms: dict[str, ArmConfig]
-    fixed_joints: dict[str, float]  # joints of the URDF in no arm, held at these values (rad; others at 0)
+    fixed_joints: dict[
+        str, float
+    ]  # joints of the URDF in no arm, held at these values (as written: deg revolute, m prismatic; others at 0)
     remove_links: tuple[str, ...]  # links left out of the URDF with their subtrees
     gripper_stroke: float
     gripper_min_opening: float  # m: the narrowest the jaws close (0: fully)
@@ -257,7 +259,7 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         urdf=resolve_file(robot["urdf"], base, "robot.urdf", path) if "urdf" in robot else None,
         srdf=resolve_file(robot["srdf"], base, "robot.srdf", path) if "srdf" in robot else None,
         arms=arms,
-        fixed_joints={k: math.radians(v) for k, v in robot.get("fixed_joints_deg", {}).items()},
+        fixed_joints={k: float(v) for k, v in robot.get("fixed_joints", {}).items()},
         remove_links=tuple(robot.get("remove_links", ())),
         gripper_stroke=float(data["gripper"]["stroke_m"]),
         gripper_min_opening=float(data["gripper"].get("min_opening_m", 0.0)),

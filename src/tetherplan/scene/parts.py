@@ -49,7 +49,7 @@ ROBOT_SCHEMA = strict_object(
         "urdf": STRING,
         "srdf": STRING,
         "arms": strict_object({"left": ARM_SCHEMA, "right": ARM_SCHEMA}),
-        "fixed_joints_deg": {"type": "object", "additionalProperties": NUM, "maxProperties": 256},
+        "fixed_joints": {"type": "object", "additionalProperties": NUM, "maxProperties": 256},
         "remove_links": {"type": "array", "items": STRING, "maxItems": 256, "uniqueItems": True},
     },
     required=["arms"],

@@ -89,23 +89,45 @@ class RobotModel:
             if j is None or self.model.joints[j].shortname() not in _REVOLUTE:
                 what = "no such joint" if j is None else f"a {self.model.joints[j].shortname()}, not a revolute joint"
                 raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: {name!r}: {what}")
-        if config.ik != NUMERIC_IK and config.base is None:
-            raise ConfigError(
-                f"{self.scene.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
-            )
-        if config.base is not None:
-            self._frame(arm, config.base, f"robot.arms.{arm}.base")
+        self._check_ik(arm)
         ids = tuple(self.model.getJointId(name) for name in config.joints)
         start = self.model.idx_qs[ids[0]]
         if [self.model.idx_qs[j] for j in ids] != list(range(start, start + len(ids))):
             raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: not one serial chain in the URDF's order (base to wrist)")
-        return ArmIndex(
+        index = ArmIndex(
             q_slice=slice(start, start + len(ids)),
             tcp_frame=self._frame(arm, f"{arm}_tcp", "gripper.tcp_z_m"),
             tool0_frame=self._frame(arm, config.flange, f"robot.arms.{arm}.flange"),
             wrist_joint=ids[-1],
             joint_ids=ids,
         )
+        # The kernels' chain ends at the last joint: a flange (and TCP) hanging from another joint would
+        # put the tool somewhere the planner does not compute.
+        for key, frame in ((f"robot.arms.{arm}.flange", index.tool0_frame), ("gripper.tcp_z_m", index.tcp_frame)):
+            parent = self.model.frames[frame].parentJoint
+            if parent != ids[-1]:
+                raise ConfigError(
+                    f"{self.scene.source}: {key}: {self.model.frames[frame].name!r} moves with joint {self.model.names[parent]!r}, "
+                    f"not with the arm's last joint {self.model.names[ids[-1]]!r}"
+                )
+        return index
+
+    def _check_ik(self, arm: str) -> None:
+        config = self.scene.arms[arm]
+        if config.ik == NUMERIC_IK:
+            return
+        if len(config.joints) != 6:
+            raise ConfigError(
+                f"{self.scene.source}: robot.arms.{arm}.ik: {config.ik} is a six-joint UR arm's closed form; this arm has "
+                f"{len(config.joints)} joints (use numeric)"
+            )
+        if config.base is None:
+            raise ConfigError(
+                f"{self.scene.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
+            )
+        base = self._frame(arm, config.base, f"robot.arms.{arm}.base")
+        if self.model.frames[base].parentJoint in {self.model.getJointId(j) for j in config.joints}:
+            raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.base: {config.base!r} moves with the arm; give the frame at its base")
 
     def _frame(self, arm: str, name: str, key: str) -> int:
         if not self.model.existFrame(name):

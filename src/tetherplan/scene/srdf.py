@@ -118,10 +118,13 @@ def srdf_text(name: str, rows: list[tuple[str, str, str]], header: str) -> str:
 
 
 def disabled_pairs(checker: CollisionChecker) -> set[frozenset]:
-    """The cell's SRDF pairs, or (no SRDF) the sampled ones, cached by the cell's digest."""
+    """The cell's SRDF pairs (those it may skip), or (no SRDF) the sampled ones, cached by the cell's digest."""
     scene = checker.robot.scene
     if scene.srdf is not None:
-        return read_disabled_pairs(scene.srdf)
+        # An SRDF written for other uses (MoveIt's Baxter file disables 53 pairs across the arms) keeps
+        # only the pairs this planner may skip: never across the arms or against an obstacle.
+        mounts = _mounts(checker, _parent_links(checker.robot.urdf_xml))
+        return {pair for pair in read_disabled_pairs(scene.srdf) if len(pair) == 2 and not _checked_always(checker, mounts, *sorted(pair))}
 
     def compute() -> dict[str, np.ndarray]:
         rows = sample_disabled_pairs(checker)

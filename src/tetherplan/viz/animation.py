@@ -24,6 +24,7 @@ import pinocchio as pin
 import trimesh
 
 from ..io.plan_file import Plan
+from ..scene.collision import PLACEHOLDER_LINKS
 from ..scene.geometry import pose_from_dict
 from ..scene.meshes import load_mesh
 from ..scene.workcell import WorkCell
@@ -158,11 +159,11 @@ class _Scene:
         self.links = []
         for k, obj in enumerate(self.geom.geometryObjects):
             name = robot.model.frames[obj.parentFrame].name
-            if name.endswith("ee_link"):
+            if name in PLACEHOLDER_LINKS:
                 continue
             verts, faces = _mesh_of(obj)
             colour = _link_colour(name)
-            self.links.append((k, scene.add_mesh_simple(f"/robot/{name}", verts, faces, color=colour)))
+            self.links.append((k, scene.add_mesh_simple(f"/robot/{obj.name}", verts, faces, color=colour)))
         s = cell.scene
         (x0, x1), (y0, y1) = s.table_x, s.table_y
         scene.add_box(
