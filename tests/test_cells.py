@@ -406,3 +406,60 @@ def test_baxter_plans_checks_and_exports(tmp_path):
     assert header[1] == "left_s0" and len(header) == 1 + 14 + 2
     one_line_error(cli("export", str(out), "--format", "urscript", "--out", str(tmp_path / "b.script")), "not a Universal Robots arm")
     assert not list(tmp_path.glob("b*.script"))
+
+
+# -- how a plan ends ---------------------------------------------------------------------------------
+
+NEXT_TO_THE_RIGHT_HOME = {"xyz": [0.198, -0.374, 1.279], "rpy_deg": [0, 0, 0]}  # its cable runs up through the right gripper at home
+
+
+def end_task(tmp_path, end):
+    task = tmp_path / f"{end}.yaml"
+    task.write_text(
+        yaml.safe_dump(
+            {"name": end, "start": {"xyz": [0.30, 0.15, 1.25], "rpy_deg": [0, 0, -90]}, "goals": [NEXT_TO_THE_RIGHT_HOME], "end": end}
+        )
+    )
+    return task
+
+
+def test_a_goal_whose_cable_crosses_the_placing_arms_home_is_held_there(tmp_path):
+    """end: home refuses the goal and names the cable and the gripper at home; end: hold plans it,
+    the right arm keeping the tool at the goal (its last segment the approach, holding), and check passes."""
+    one_line_error(
+        cli("plan", "--task", str(end_task(tmp_path, "home")), "--out", str(tmp_path / "home.json")),
+        "goal1: the cable there collides with right_gripper_palm (the arms at home)",
+    )
+    out = tmp_path / "hold.json"
+    result = cli("plan", "--task", str(end_task(tmp_path, "hold")), "--out", str(out))
+    assert result.returncode == 0 and "success" in result.stdout, result.stdout + result.stderr
+    plan = json.loads(out.read_text())
+    assert plan["key_poses"][-2:] == ["goal1", "held"]
+    last = plan["segments"][-1]
+    assert (last["kind"], last["arm"], last["holding"]) == ("approach", "right", "right")
+    pose = np.array(last["waypoints"][-1]["tool_pose"])
+    np.testing.assert_allclose(pose[:3, 3], NEXT_TO_THE_RIGHT_HOME["xyz"], atol=1e-9)
+    checked = cli("check", str(out))
+    assert checked.returncode == 0 and "0 findings" in checked.stdout, checked.stdout + checked.stderr
+
+
+def test_a_task_planned_in_another_cell_takes_that_cells_handovers(tmp_path):
+    from tetherplan.io.task_file import benchmark_poses, load_task
+    from tetherplan.scene.geometry import pose_from_dict
+
+    baxter = load_scene().source.parent / "baxter.yaml"
+    task_path = tmp_path / "t.yaml"
+    task_path.write_text(yaml.safe_dump({"name": "t", "start": {"xyz": [0.70, 0.25, 0.04]}, "goals": [{"xyz": [0.70, -0.25, 0.04]}]}))
+    own = benchmark_poses(load_scene(baxter).poses)["handovers"]
+    task = load_task(task_path, baxter)
+    assert task.scene == baxter and len(task.handovers) == len(own)
+    np.testing.assert_allclose(task.handovers[0], pose_from_dict(own[0]))
+
+
+def test_generated_tasks_of_another_cell_lie_in_its_benchmark_span(tmp_path):
+    from tetherplan.regrasp.generate import MARGIN_M, generate_tasks
+
+    cell = tp.WorkCell.from_file(load_scene().source.parent / "baxter.yaml")
+    tasks = generate_tasks(cell, 6, seed=1)
+    zs = [t["start"]["xyz"][2] for t in tasks] + [t["goals"][0]["xyz"][2] for t in tasks]
+    assert all(0.04 - MARGIN_M <= z <= 0.09 + MARGIN_M for z in zs)  # Baxter's poses: z 0.04-0.09 m, far below the UR3's 1.15-1.40
