@@ -463,3 +463,28 @@ def test_generated_tasks_of_another_cell_lie_in_its_benchmark_span(tmp_path):
     tasks = generate_tasks(cell, 6, seed=1)
     zs = [t["start"]["xyz"][2] for t in tasks] + [t["goals"][0]["xyz"][2] for t in tasks]
     assert all(0.04 - MARGIN_M <= z <= 0.09 + MARGIN_M for z in zs)  # Baxter's poses: z 0.04-0.09 m, far below the UR3's 1.15-1.40
+
+
+def test_an_arm_urdf_of_your_own_package_finds_its_meshes(tmp_path):
+    """An arm URDF in a ROS package layout (``package://my_arm/meshes/...``) and one with relative
+    mesh paths load with every collision mesh: the cell resolves them against the file's folders."""
+    import shutil
+
+    from tetherplan.scene.parts import package_share_dir
+
+    source = package_share_dir() / "example-robot-data" / "robots" / "ur_description"
+    package = tmp_path / "my_arm"
+    shutil.copytree(source / "meshes" / "ur5", package / "meshes" / "ur5")
+    text = (source / "urdf" / "ur5_robot.urdf").read_text()
+    (package / "urdf").mkdir()
+    (package / "urdf" / "ur5.urdf").write_text(text.replace("package://example-robot-data/robots/ur_description/", "package://my_arm/"))
+    (package / "urdf" / "ur5_relative.urdf").write_text(text.replace("package://example-robot-data/robots/ur_description/", "../"))
+    reference = tp.WorkCell(load_scene(write_cell(tmp_path, ur5_cell(), "stock.yaml")))
+    for name in ("ur5.urdf", "ur5_relative.urdf"):
+        data = ur5_cell()
+        for arm in data["robot"]["arms"].values():
+            arm["urdf"] = str(package / "urdf" / name)
+        cell = tp.WorkCell(load_scene(write_cell(tmp_path, data, f"{name}.yaml")))
+        meshes = [o.meshPath for o in cell.robot.build_geometry().geometryObjects if o.meshPath.endswith((".stl", ".dae"))]
+        assert meshes and all(str(package) in m for m in meshes)
+        assert len(cell.collision.geom.geometryObjects) == len(reference.collision.geom.geometryObjects)

@@ -54,14 +54,21 @@ def _fixed(robot: ET.Element, name: str, parent: str, child: str, xyz: str = "0 
 
 
 def _parse_urdf(path: Path) -> ET.Element:
-    """A URDF file's tree, its relative mesh paths made absolute (the text is parsed away from its folder)."""
+    """A URDF file's tree, its mesh paths made absolute (the text is parsed away from its folder):
+    relative ones against the file's folder, ``package://PKG/...`` against the folder named PKG that
+    holds the file (ROS's layout; example-robot-data's own URIs are left to its share directory)."""
     try:
         urdf = ET.parse(path).getroot()
     except ET.ParseError as exc:
         raise ConfigError(f"{path}: not a URDF: {exc}") from None
     for mesh in urdf.iter("mesh"):
         name = mesh.get("filename", "")
-        if name and "://" not in name and not Path(name).is_absolute():
+        if name.startswith("package://"):
+            package, _, rest = name[len("package://") :].partition("/")
+            root = next((d for d in path.resolve().parents if d.name == package), None)
+            if root is not None:
+                mesh.set("filename", str(root / rest))
+        elif name and "://" not in name and not Path(name).is_absolute():
             mesh.set("filename", str((path.parent / name).resolve()))
     return urdf
 
