@@ -3,7 +3,7 @@
 RRT-sized edges, the same grasp, in this installation and in another interpreter's.
 
     python scripts/bench_release.py --baseline /path/to/release-0.8/venv/bin/python
-        [--states 5000] [--edges 500] [--rounds 5] [--label "release 0.8.0"] [--report docs/performance.md]
+        [--states 5000] [--edges 500] [--rounds 5] [--plan-seeds 5] [--label "release 0.8.0"] [--report docs/performance.md]
 
 Each round runs a worker process in each interpreter in turn (alternating, so that a load change
 hits both); the figure of each is the median over the rounds of the per-call time.  It prints
@@ -30,9 +30,11 @@ from tetherplan.analysis.report import update_marked
 BENCHMARKS = ([1], [3], [4, 3], [5, 2])  # planned once in each install (seed 0): do the plans stay the same?
 
 
-def worker(states: int, edges: int, plans: bool) -> dict:
+def worker(states: int, edges: int, plans: bool, plan_seeds: int) -> dict:
     """Time the state check and the edge in this interpreter's tetherplan (its API since 0.8); with
-    ``plans``, also plan the BENCHMARKS and return their key poses and waypoint joints."""
+    ``plans``, also plan the BENCHMARKS and return their key poses and waypoint joints; with
+    ``plan_seeds``, the median planning time of each benchmark over that many seeds (proposed mode,
+    its databases built first)."""
     from tetherplan.cable.constraints import CableConstraints
     from tetherplan.motion.evaluators import HeldToolEvaluator
     from tetherplan.motion.planners import RRT_RANGE
@@ -58,7 +60,17 @@ def worker(states: int, edges: int, plans: bool) -> dict:
     edge_valid = [bool(ev.edge(a, b).valid) for a, b in zip(starts, ends)]
     t2 = time.perf_counter()
     out = {"state_us": 1e6 * (t1 - t0) / states, "edge_us": 1e6 * (t2 - t1) / edges, "valid": valid, "edge_valid": edge_valid}
-    return out | ({"plans": [plan_outline(cell, goals) for goals in BENCHMARKS]} if plans else {})
+    out |= {"plans": [plan_outline(cell, goals) for goals in BENCHMARKS]} if plans else {}
+    return out | ({"plan_s": [planning_median(cell, goals, plan_seeds) for goals in BENCHMARKS]} if plan_seeds else {})
+
+
+def planning_median(cell, goals: list[int], seeds: int) -> float:
+    from tetherplan.io.task_file import task_for_goals
+    from tetherplan.regrasp.planner import plan_task
+
+    task = task_for_goals(goals)
+    plan_task(task, "proposed", 0, None, cell)  # the databases, outside the clock
+    return float(np.median([plan_task(task, "proposed", seed, None, cell).planning_time_s for seed in range(seeds)]))
 
 
 def plan_outline(cell, goals: list[int]) -> dict:
@@ -78,13 +90,26 @@ def plans_agree(a: list[dict], b: list[dict]) -> str:
     return f"have the same key poses and waypoint counts, joints within {gap:.1e} rad"
 
 
-def run(python: str, states: int, edges: int, plans: bool) -> dict:
-    command = [python, __file__, "--worker", "--states", str(states), "--edges", str(edges)] + (["--plans"] if plans else [])
+def run(python: str, states: int, edges: int, plans: bool, plan_seeds: int) -> dict:
+    command = [python, __file__, "--worker", "--states", str(states), "--edges", str(edges), "--plan-seeds", str(plan_seeds)]
+    command += ["--plans"] if plans else []
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode:
         last = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
         sys.exit(f"bench_release: error: {python} exited {done.returncode}: {last}")
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def planning_table(results: dict, seeds: int, label: str) -> list[str]:
+    """Per benchmark, the median over the rounds of each install's median planning time over the seeds."""
+    if not seeds:
+        return []
+    rows = [f"Planning time (proposed, RRTConnect, seeds 0–{seeds - 1}, databases built first; median of the rounds' medians):", ""]
+    rows += [f"| benchmark | this one s | {label} s | ratio |", "| --- | ---: | ---: | ---: |"]
+    for k, goals in enumerate(BENCHMARKS):
+        this, base = (float(np.median([r["plan_s"][k] for r in results[key]])) for key in ("this", "baseline"))
+        rows.append(f"| {'+'.join(map(str, goals))} | {this:.3f} | {base:.3f} | {this / base:.2f}× |")
+    return [*rows, ""]
 
 
 def main() -> None:
@@ -97,12 +122,13 @@ def main() -> None:
     parser.add_argument("--report", type=Path, help="markdown file whose release section is rewritten")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--plans", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--plan-seeds", type=int, default=5, help="seeds each benchmark is planned with per round, timed (0: none)")
     args = parser.parse_args()
     for name in ("states", "edges", "rounds"):
         if getattr(args, name) < 1:
             parser.error(f"--{name}: must be at least 1")
     if args.worker:
-        print(json.dumps(worker(args.states, args.edges, args.plans)))
+        print(json.dumps(worker(args.states, args.edges, args.plans, args.plan_seeds)))
         return
     if not args.baseline:
         parser.error("--baseline: give the Python interpreter of the release to compare against")
@@ -110,13 +136,13 @@ def main() -> None:
     for k in range(args.rounds):  # alternating which goes first, so that neither always meets a warmer machine
         order = [("this", sys.executable), ("baseline", args.baseline)]
         for key, python in order if k % 2 == 0 else order[::-1]:
-            results[key].append(run(python, args.states, args.edges, plans=k == 0))
+            results[key].append(run(python, args.states, args.edges, k == 0, args.plan_seeds))
     med = {k: {m: float(np.median([r[m] for r in v])) for m in ("state_us", "edge_us")} for k, v in results.items()}
     a, b = results["this"][0], results["baseline"][0]
     same_states = sum(x == y for x, y in zip(a["valid"], b["valid"]))
     same_edges = sum(x == y for x, y in zip(a["edge_valid"], b["edge_valid"]))
     text = "\n".join([
-        f"Generated by `python scripts/bench_release.py --baseline PYTHON --states {args.states} --edges {args.edges} --rounds {args.rounds}"
+        f"Generated by `python scripts/bench_release.py --baseline PYTHON --states {args.states} --edges {args.edges} --rounds {args.rounds} --plan-seeds {args.plan_seeds}"
         f" --label '{args.label}'` on {datetime.date.today()}: {args.states} held-tool states (one `isValid` each) and {args.edges}"
         f" RRT-sized edges (one motion check each), the same in both installs, median of {args.rounds} alternating rounds, one core each.",
         "",
@@ -130,6 +156,7 @@ def main() -> None:
         f" The proposed plans of benchmarks {', '.join('+'.join(map(str, g)) for g in BENCHMARKS)} (seed 0)"
         f" {plans_agree(a['plans'], b['plans'])}.",
         "",
+        *planning_table(results, args.plan_seeds, args.label),
     ])  # fmt: skip
     print(text)
     if args.report:

@@ -68,7 +68,7 @@ def max_step_deg(b: np.ndarray) -> float:
 
 def accumulate(b: np.ndarray, region: AccumulationRegion, start=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     b = np.atleast_2d(np.asarray(b, dtype=float))
-    pole = np.hypot(b[:, 0], b[:, 1]) <= 1e-9 * np.linalg.norm(b, axis=1)  # along the axis: no azimuth
+    pole = np.hypot(b[:, 0], b[:, 1]) <= 1e-6 * np.linalg.norm(b, axis=1)  # along the axis: no azimuth
     inside = (pole | (np.abs(wrap_deg(azimuth_deg(b) - region.theta_h_deg)) <= region.w_theta_deg)) & (
         polar_deg(b) >= region.phi_h_deg - region.w_phi_deg
     )

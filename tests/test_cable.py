@@ -122,7 +122,7 @@ def _direction(theta_deg: float, phi_deg: float) -> np.ndarray:
     return np.array([np.sin(p) * np.cos(t), np.sin(p) * np.sin(t), np.cos(p)])
 
 
-@pytest.mark.parametrize("noise", [0.0, 1e-17, -3e-16])
+@pytest.mark.parametrize("noise", [0.0, 1e-17, -3e-16, 5e-9, -4e-7])  # rounding, and IK residuals of ~1e-10 over a short cable
 def test_a_cable_through_the_pole_adds_no_azimuth(noise):
     """A cable along the tool's axis (the tool upright under the anchor) has no azimuth: atan2 of two
     rounding errors gave any angle, and a step onto the axis added up to 180 deg of garbage to Γ (a
@@ -140,3 +140,9 @@ def test_a_cable_through_the_pole_adds_no_azimuth(noise):
     np.testing.assert_allclose(a_theta, ref_theta, atol=1e-12)
     np.testing.assert_allclose(a_phi, ref_phi, atol=1e-12)
     assert region.contains(pole)
+
+
+def test_a_hand_on_the_tools_axis_makes_a_region_of_every_azimuth():
+    on_axis = AccumulationRegion.from_hand([1e-12, -1e-12, 0.2])
+    assert on_axis.w_theta_deg == 180.0 and on_axis.contains(_direction(17.0, 10.0)) and on_axis.contains(_direction(-170.0, 10.0))
+    assert AccumulationRegion.from_hand([0.01, 0.0, 0.2]).w_theta_deg == 45.0

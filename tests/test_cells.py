@@ -488,3 +488,15 @@ def test_an_arm_urdf_of_your_own_package_finds_its_meshes(tmp_path):
         meshes = [o.meshPath for o in cell.robot.build_geometry().geometryObjects if o.meshPath.endswith((".stl", ".dae"))]
         assert meshes and all(str(package) in m for m in meshes)
         assert len(cell.collision.geom.geometryObjects) == len(reference.collision.geom.geometryObjects)
+
+
+def test_an_arm_urdf_with_a_missing_mesh_is_one_line_naming_it(tmp_path):
+    from tetherplan.scene.parts import package_share_dir
+
+    source = package_share_dir() / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur3_robot.urdf"
+    broken = tmp_path / "ur3_broken.urdf"
+    broken.write_text(source.read_text().replace("collision/shoulder.stl", "collision/no_such_shoulder.stl", 1))
+    data = cell_data()
+    at(data, ARM)["urdf"] = str(broken)
+    path = write_cell(tmp_path, data)
+    one_line_error(cli("scene", "--cell", str(path)), "a mesh of the robot cannot be read", "no_such_shoulder.stl")

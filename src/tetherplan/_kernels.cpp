@@ -97,9 +97,10 @@ double max_step_deg(const double *b, size_t n) {
 // Eq. 3 as docs/method.md reads it: step j counts when b_{j-1} or b_j is inside the region
 // (Θ_H, φ_H, w_Θ, w_φ); outside, the accumulators keep their values (the sign memory).
 // A cable direction along the tool's axis (its horizontal part at most POLE of its length) has no
-// azimuth — atan2 of two rounding errors: it is in the region when the region reaches the pole, and a
-// step to or from it adds no azimuth change (only the polar one).
-constexpr double POLE = 1e-9;
+// azimuth — atan2 of rounding and IK residuals (~1e-10 of a pose): it is in the region when the region
+// reaches the pole, and a step to or from it adds no azimuth change (only the polar one).  1e-6 keeps
+// the residuals' azimuth error under the auditor's agreement and costs at most 1e-6 rad of direction.
+constexpr double POLE = 1e-6;
 
 void accumulate_into(const double *b, size_t n, const double *region, double start_theta, double start_phi, double *a_theta,
                      double *a_phi) {

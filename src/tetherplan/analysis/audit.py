@@ -24,7 +24,7 @@ from ..scene.robot import RobotModel
 from ..scene.workcell import WorkCell
 
 ANGLE_TOL_DEG = 1e-6
-AXIS_SHARE = 1e-9  # a cable direction whose horizontal part is at most this share lies along the tool's axis
+AXIS_SHARE = 1e-6  # a direction whose horizontal part is at most this share of its length lies along the tool's axis
 POSE_TOL_M = 1e-6
 STEP_TOL = 1e-9
 TIME_TOL_S = 1e-6
@@ -59,9 +59,9 @@ def _wrap(x: float) -> float:
 class _Region:
     def __init__(self, h: np.ndarray, w_theta: float, w_phi: float):
         n = float(np.linalg.norm(h))
-        # The centre's azimuth as atan2 gives it even along the axis (a hand on the tool's axis: any would do).
         self.theta_h, self.phi_h = math.degrees(math.atan2(h[1], h[0])), math.degrees(math.acos(max(-1.0, min(1.0, h[2] / n))))
-        self.w_theta, self.w_phi = w_theta, w_phi
+        # A hand on the tool's axis has no azimuth: the region is then every azimuth of the cap around it.
+        self.w_theta, self.w_phi = (180.0 if math.hypot(h[0], h[1]) <= AXIS_SHARE * n else w_theta), w_phi
 
     def inside(self, angles: tuple[float | None, float]) -> bool:
         theta, phi = angles

@@ -118,12 +118,13 @@ def builtin_tasks(benchmarks: list[str], cell: str | None = None) -> list[SweepT
     return [SweepTask.of(b, task_for_goals([int(g) for g in b.split(",")], cell)) for b in benchmarks]
 
 
-def file_tasks(pattern: str) -> list[SweepTask]:
-    """The task files a glob matches, each validated; labelled by the task's name."""
+def file_tasks(pattern: str, cell: str | None = None) -> list[SweepTask]:
+    """The task files a glob matches, each validated (``cell``: planned in that cell file instead of
+    their own); labelled by the task's name."""
     paths = sorted(glob.glob(os.path.expanduser(pattern), recursive=True))
     if not paths:
         raise ConfigError(f"--tasks: {pattern!r} matches no file")
-    return [SweepTask.of(task.name, task) for task in map(load_task, paths)]
+    return [SweepTask.of(task.name, task) for task in (load_task(path, cell) for path in paths)]
 
 
 def check_labels(tasks: list[SweepTask]) -> None:

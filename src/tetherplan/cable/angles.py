@@ -31,7 +31,7 @@ def bending_angle(alpha: ArrayLike, beta: ArrayLike) -> float | np.ndarray:
     return float(theta) if np.ndim(theta) == 0 else theta
 
 
-POLE = 1e-9  # a direction whose horizontal part is at most this share of its length lies along the axis
+POLE = 1e-6  # a direction whose horizontal part is at most this share of its length lies along the axis
 
 
 def polar_deg(b: ArrayLike) -> np.ndarray:
@@ -73,9 +73,12 @@ class AccumulationRegion:
         w_phi_deg: float = REGION_POLAR_MARGIN_DEG,
         hand: str = "flange",
     ) -> AccumulationRegion:
-        """The region around the direction p_c -> hand point, in the tool frame."""
+        """The region around the direction p_c -> hand point, in the tool frame.  A hand on the tool's
+        axis has no azimuth: its region is the cap of every azimuth (w_Θ = 180)."""
         h = np.asarray(hand_dir_tool_frame, dtype=float)
         h = h / np.linalg.norm(h)
+        if np.hypot(h[0], h[1]) <= POLE:
+            w_theta_deg = 180.0
         return cls(float(azimuth_deg(h)), float(polar_deg(h)), w_theta_deg, w_phi_deg, hand)
 
     @classmethod

@@ -118,7 +118,7 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, c
     ``cell`` (a command line's ``--cell``) replaces the task's cell file."""
     validate(data, TASK_SCHEMA, path)
     planner = data.get("planner", {})
-    scene = Path(cell) if cell is not None else None
+    scene = Path(cell).resolve() if cell is not None else None
     if scene is None and "scene" in data:
         scene = resolve_path(data["scene"], base_dir or Path.cwd(), "scene", path)
     handovers = data.get("handovers") or benchmark_poses(load_scene(scene).poses if scene else None)["handovers"]

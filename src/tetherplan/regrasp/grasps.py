@@ -43,7 +43,10 @@ class GripperShape:
     finger: tuple  # (size (3,), z of centre) in the TCP frame
 
     def key(self) -> bytes:
-        return repr((round(self.stroke, 6), self.palm, self.finger) + ((round(self.min_opening, 6),) if self.min_opening else ())).encode()
+        # The jaws close to a grasp's width and no further than min_opening (a rule of this database's keys since then).
+        return repr(
+            (round(self.stroke, 6), self.palm, self.finger) + ((round(self.min_opening, 6), "width>=min") if self.min_opening else ())
+        ).encode()
 
 
 @dataclass(frozen=True, eq=False)

@@ -188,11 +188,12 @@ class CollisionChecker:
         self._add_table(scene)
         self._add_tool(scene)
         self._add_cable(scene)
-        self.disabled = disabled_pairs(self)
+
         self._pools, self._fingers = Lru(MAX_POOLS), Lru(MAX_POOLS)
         self.tree = kinematic_tree(self.model)
         self._object_joint, self._object_placements, self._boxes = local_boxes(self.geom)
         self._check_gripper_boxes(scene)
+        self.disabled = disabled_pairs(self)
         self.finger_geoms = {arm: {f: self.geom.getGeometryId(f"{arm}_{f}") for f in FINGERS} for arm in ARMS}
         self._finger_open = {
             arm: {f: self.geom.geometryObjects[g].placement.copy() for f, g in ids.items()} for arm, ids in self.finger_geoms.items()
@@ -207,7 +208,7 @@ class CollisionChecker:
                 ):
                     raise ConfigError(
                         f"{scene.source}: gripper: the robot has no box link {name!r}; give gripper.palm, gripper.finger and "
-                        "gripper.tcp_z_m, or a URDF with box links {arm}_gripper_palm, {arm}_finger_a and {arm}_finger_b"
+                        f"gripper.tcp_z_m, or a URDF with box links {arm}_gripper_palm, {arm}_finger_a and {arm}_finger_b"
                     )
 
     # -- building the geometry model ---------------------------------------------------

@@ -115,6 +115,8 @@ class RobotModel:
     def _check_ik(self, arm: str) -> None:
         config = self.scene.arms[arm]
         if config.ik == NUMERIC_IK:
+            if config.base is not None:
+                self._frame(arm, config.base, f"robot.arms.{arm}.base")
             return
         if len(config.joints) != 6:
             raise ConfigError(

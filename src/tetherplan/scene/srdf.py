@@ -29,7 +29,8 @@ SEED = 0
 
 def read_disabled_pairs(srdf_path: Path | str) -> set[frozenset]:
     root = ET.parse(srdf_path).getroot()
-    return {frozenset((d.get("link1"), d.get("link2"))) for d in root.iter("disable_collisions")}
+    pairs = {frozenset((d.get("link1"), d.get("link2"))) for d in root.iter("disable_collisions")}
+    return {pair for pair in pairs if None not in pair}  # an entry without both links disables nothing
 
 
 def _parent_links(urdf_xml: str) -> dict[str, str]:
