@@ -127,6 +127,8 @@ def main() -> None:
     for name in ("states", "edges", "rounds"):
         if getattr(args, name) < 1:
             parser.error(f"--{name}: must be at least 1")
+    if args.plan_seeds < 0:
+        parser.error("--plan-seeds: must be at least 0")
     if args.worker:
         print(json.dumps(worker(args.states, args.edges, args.plans, args.plan_seeds)))
         return

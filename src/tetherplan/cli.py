@@ -160,9 +160,11 @@ def _cmd_show(args: argparse.Namespace) -> int:
         raise ConfigError("show: a plan without segments (no_solution) has nothing to show")
     labels = [f"{p.mode} ({Path(name).name})" for p, name in zip(plans, args.plans)]
     cell = _plan_cell(plans[0], args.scene, args.plans[0])
-    first = plans[0].scene.get("digest")
+    first = plans[0].scene.get("digest") or cell.digest
     for plan, name in zip(plans[1:], args.plans[1:]):
-        if (plan.scene.get("digest") or first) != first or (plan.joint_names or cell.robot.joint_names) != cell.robot.joint_names:
+        joints = plan.joint_names or [None] * plan.segments[0].q.shape[1]
+        same_joints = joints == cell.robot.joint_names if plan.joint_names else len(joints) == cell.robot.nq
+        if (plan.scene.get("digest") or first) != first or not same_joints:
             raise ConfigError(
                 f"{name}: made in another cell than {args.plans[0]} ({plan.scene.get('path')}); show plans of one cell together"
             )
@@ -666,7 +668,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="run a sweep of benchmarks or task files over seeds, modes, planners and thresholds (Dask)")
     bench.add_argument("--benchmarks", default=None, help="e.g. 1,3,5+2 (default: 1 2 3 4 5 5+2 1+3 4+3, unless --tasks is given)")
     bench.add_argument("--tasks", default=None, help="a glob of task files to sweep, e.g. 'mytasks/*.yaml' (quoted)")
-    bench.add_argument("--cell", default=None, help="the numbered benchmarks of this cell file's poses (default: the dual UR3)")
+    bench.add_argument(
+        "--cell",
+        default=None,
+        help="plan in this cell file: its own numbered benchmarks (its poses), and --tasks files instead of their scene",
+    )
     seeds = bench.add_mutually_exclusive_group()
     seeds.add_argument("--seeds", type=int, default=None, help="seeds 0..N-1 (default 20; --quick 3)")
     seeds.add_argument("--seed-list", default=None, help="these seeds, e.g. 0,3,7 or 0-99 or 0-9,100")

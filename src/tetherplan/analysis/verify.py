@@ -45,6 +45,13 @@ def grasp_region(cell: WorkCell, seg: Segment, widths: tuple[float, float], hand
     return AccumulationRegion.for_grasp(seg.tcp_T_tool, cell.robot.tool0_T_tcp[seg.holding], widths, hand)
 
 
+def _same_region(a: AccumulationRegion, b: AccumulationRegion) -> bool:
+    """The same region; one of every azimuth (a hand on the tool's axis) has no centre azimuth to compare."""
+    every = a.w_theta_deg == b.w_theta_deg == 180.0
+    values = lambda r: [0.0 if every else r.theta_h_deg, r.phi_h_deg, r.w_theta_deg, r.w_phi_deg]
+    return bool(np.allclose(values(a), values(b), atol=1e-6)) and a.hand == b.hand
+
+
 def region_mismatches(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -> int:
     """Held segments whose recorded region is missing or differs from the grasp's own (format 2)."""
     if plan.format_version < 2:
@@ -55,15 +62,7 @@ def region_mismatches(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -
             continue
         expected = grasp_region(cell, seg, widths, "flange")
         got = seg.region
-        bad += (
-            got is None
-            or not np.allclose(
-                [got.theta_h_deg, got.phi_h_deg, got.w_theta_deg, got.w_phi_deg],
-                [expected.theta_h_deg, expected.phi_h_deg, expected.w_theta_deg, expected.w_phi_deg],
-                atol=1e-6,
-            )
-            or got.hand != expected.hand
-        )
+        bad += got is None or not _same_region(got, expected)
     return bad
 
 

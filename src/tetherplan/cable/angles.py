@@ -77,8 +77,8 @@ class AccumulationRegion:
         axis has no azimuth: its region is the cap of every azimuth (w_Θ = 180)."""
         h = np.asarray(hand_dir_tool_frame, dtype=float)
         h = h / np.linalg.norm(h)
-        if np.hypot(h[0], h[1]) <= POLE:
-            w_theta_deg = 180.0
+        if np.hypot(h[0], h[1]) <= POLE:  # its azimuth would be atan2 of rounding errors: record 0
+            return cls(0.0, float(polar_deg(h)), 180.0, w_phi_deg, hand)
         return cls(float(azimuth_deg(h)), float(polar_deg(h)), w_theta_deg, w_phi_deg, hand)
 
     @classmethod
