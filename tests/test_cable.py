@@ -144,5 +144,10 @@ def test_a_cable_through_the_pole_adds_no_azimuth(noise):
 
 def test_a_hand_on_the_tools_axis_makes_a_region_of_every_azimuth():
     on_axis = AccumulationRegion.from_hand([1e-12, -1e-12, 0.2])
-    assert on_axis.w_theta_deg == 180.0 and on_axis.theta_h_deg == 0.0 and on_axis.contains(_direction(17.0, 10.0)) and on_axis.contains(_direction(-170.0, 10.0))
+    assert (
+        on_axis.w_theta_deg == 180.0
+        and on_axis.theta_h_deg == 0.0
+        and on_axis.contains(_direction(17.0, 10.0))
+        and on_axis.contains(_direction(-170.0, 10.0))
+    )
     assert AccumulationRegion.from_hand([0.01, 0.0, 0.2]).w_theta_deg == 45.0
