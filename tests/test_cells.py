@@ -500,3 +500,20 @@ def test_an_arm_urdf_with_a_missing_mesh_is_one_line_naming_it(tmp_path):
     at(data, ARM)["urdf"] = str(broken)
     path = write_cell(tmp_path, data)
     one_line_error(cli("scene", "--cell", str(path)), "a mesh of the robot cannot be read", "no_such_shoulder.stl")
+
+
+def test_check_finds_a_plan_that_does_not_end_as_its_task_says(tmp_path):
+    """check recomputes where the tool ends and how: at the last goal, released with the placing arm
+    home (end: home) or still held (end: hold); a file whose task says otherwise has findings."""
+    out = tmp_path / "p.json"
+    assert cli("plan", "--goal", "1", "--out", str(out)).returncode == 0
+    data = json.loads(out.read_text())
+    held = {**data, "task": {**data["task"], "end": "hold"}}
+    moved = {**data, "task": {**data["task"], "goals": [{"xyz": [0.30, -0.10, 1.25], "rpy_deg": [0, 0, 0]}]}}
+    for name, text, needle in (
+        ("held.json", held, "end: the task says hold, but the last segment (home, right) holds no tool"),
+        ("moved.json", moved, "end: the tool ends [0.3, -0.15, 1.25] m, not at the last goal [0.3, -0.1, 1.25]"),
+    ):
+        (tmp_path / name).write_text(json.dumps(text))
+        result = cli("check", str(tmp_path / name))
+        assert result.returncode != 0 and needle in result.stdout, result.stdout + result.stderr

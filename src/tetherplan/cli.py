@@ -186,7 +186,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm")
     print(f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only")
     print(f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's")
-    print(f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds, timing)")
+    print(
+        f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds, timing, end)"
+    )
     for line in v.findings[:20]:
         print(f"  ! {line}")
     if len(v.findings) > 20:

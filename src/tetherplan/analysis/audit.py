@@ -20,12 +20,14 @@ from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, REGION_HALF_WIDTH_
 from ..io.plan_file import Plan, Segment
 from ..motion.evaluators import JOINT_STEP
 from ..scene.config import MotionLimits
+from ..scene.geometry import pose_from_dict
 from ..scene.robot import RobotModel
 from ..scene.workcell import WorkCell
 
 ANGLE_TOL_DEG = 1e-6
 AXIS_SHARE = 1e-6  # a direction whose horizontal part is at most this share of its length lies along the tool's axis
 POSE_TOL_M = 1e-6
+ROTATION_TOL = 1e-6  # of a rotation matrix entry
 STEP_TOL = 1e-9
 TIME_TOL_S = 1e-6
 RATE_TOL = 0.01  # the limits hold to 1 % by finite differences of the samples
@@ -148,6 +150,28 @@ def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
         out += _cable_findings(where, seg, st)
         out += _motion_findings(cell, where, seg, st, previous)
         previous = seg
+    return out + _end_findings(plan, states)
+
+
+def _end_findings(plan: Plan, states: list[CableState]) -> list[str]:
+    """The plan ends as its task says: the tool (recomputed from the joints) at the last goal, and
+    released there with the placing arm gone home (``end: home``), or still held there (``hold``)."""
+    goals = plan.task.get("goals") if isinstance(plan.task, dict) else None
+    if not plan.segments or not goals:
+        return []
+    goal = pose_from_dict(goals[-1])
+    final = states[-1].tool_pose[-1]
+    out = []
+    if np.abs(final[:3, 3] - goal[:3, 3]).max() > POSE_TOL_M or np.abs(final[:3, :3] - goal[:3, :3]).max() > ROTATION_TOL:
+        out.append(f"end: the tool ends {np.round(final[:3, 3], 4).tolist()} m, not at the last goal {np.round(goal[:3, 3], 4).tolist()}")
+    last = plan.segments[-1]
+    if plan.task.get("end", "home") == "hold":
+        if last.holding is None:
+            out.append(f"end: the task says hold, but the last segment ({last.kind}, {last.arm}) holds no tool")
+    elif last.holding is not None or last.kind != "home":
+        out.append(
+            f"end: the task says home, but the plan ends with a {last.kind} of the {last.arm} arm{' holding the tool' if last.holding else ''}"
+        )
     return out
 
 
