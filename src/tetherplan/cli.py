@@ -162,9 +162,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     cell = _plan_cell(plans[0], args.scene, args.plans[0])
     first = plans[0].scene.get("digest") or cell.digest
     for plan, name in zip(plans[1:], args.plans[1:]):
-        joints = plan.joint_names or [None] * plan.segments[0].q.shape[1]
-        same_joints = joints == cell.robot.joint_names if plan.joint_names else len(joints) == cell.robot.nq
-        if (plan.scene.get("digest") or first) != first or not same_joints:
+        if (plan.scene.get("digest") or first) != first or not _cell_joints(plan, cell):
             raise ConfigError(
                 f"{name}: made in another cell than {args.plans[0]} ({plan.scene.get('path')}); show plans of one cell together"
             )
@@ -199,6 +197,13 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _cell_joints(plan: Plan, cell: WorkCell) -> bool:
+    """The plan's joints are the cell's: by name, or (files without names) by count."""
+    if plan.joint_names:
+        return plan.joint_names == cell.robot.joint_names
+    return not plan.segments or plan.segments[0].q.shape[1] == cell.robot.nq
+
+
 def _plan_cell(plan: Plan, scene: str | None, plan_path: str) -> WorkCell:
     """The cell the plan was made in: ``--cell``, else the plan's recorded cell file, else the default.
     A cell of other joints is refused, and so is one whose files differ from the recorded digest —
@@ -212,10 +217,11 @@ def _plan_cell(plan: Plan, scene: str | None, plan_path: str) -> WorkCell:
     if scene is None and recorded and not gone:
         scene = recorded
     cell = WorkCell.from_file(scene)
-    names = plan.joint_names or ([] if not plan.segments else [None] * plan.segments[0].q.shape[1])
-    if names and (len(names) != cell.robot.nq or (plan.joint_names and plan.joint_names != cell.robot.joint_names)):
+    if not _cell_joints(plan, cell):
+        count = len(plan.joint_names) or plan.segments[0].q.shape[1]
+        first = f" ({plan.joint_names[0]} …)" if plan.joint_names else ""
         raise ConfigError(
-            f"{plan_path}: made for {len(names)} joints{f' ({names[0]} …)' if names[0] else ''}; the cell {cell.scene.source} has "
+            f"{plan_path}: made for {count} joints{first}; the cell {cell.scene.source} has "
             f"{cell.robot.nq} ({cell.robot.joint_names[0]} …): give the plan's cell with --cell"
         )
     digest = plan.scene.get("digest")
