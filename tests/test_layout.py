@@ -1,4 +1,4 @@
-"""The package's layering: data flows config → scene → cable → motion → trajectory → regrasp → plan → analysis → viz."""
+"""The package's layering: data flows config → scene → cable → motion → trajectory → regrasp → plan → analysis → viz → serve."""
 
 import ast
 import subprocess
@@ -34,8 +34,9 @@ STAGES = {
     "analysis": 6,
     "physics": 6,
     "viz": 7,
-    "cli": 8,
-    "__init__": 9,
+    "serve": 8,
+    "cli": 9,
+    "__init__": 10,
 }
 
 
@@ -64,7 +65,18 @@ def imported(name: str, path: Path):
 
 @pytest.mark.parametrize("name,path", list(modules()), ids=lambda x: str(x))
 def test_no_module_imports_from_a_later_stage(name, path):
-    if name.endswith("__init__") or name in ("scene", "cable", "motion", "trajectory", "regrasp", "io", "analysis", "physics", "viz"):
+    if name.endswith("__init__") or name in (
+        "scene",
+        "cable",
+        "motion",
+        "trajectory",
+        "regrasp",
+        "io",
+        "analysis",
+        "physics",
+        "viz",
+        "serve",
+    ):
         return
     for target, line in imported(name, path):
         assert stage(target) <= stage(name), f"{path.name}:{line} imports {target} (stage {stage(target)} > {stage(name)})"

@@ -9,7 +9,8 @@ from PIL import Image
 
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.regrasp.planner import plan_task
-from tetherplan.viz.animation import BLUE, RED, YELLOW, animate, cable_colour, frame_indices, timed_frames
+from tetherplan.viz.animation import animate, frame_indices, timed_frames
+from tetherplan.viz.cellview import BLUE, RED, YELLOW, cable_colour
 from tetherplan.viz.plots import plot_plans, plot_table1, plot_table2
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

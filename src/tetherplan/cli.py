@@ -171,29 +171,12 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from .analysis.verify import verify
+    from .analysis.verify import check_report
     from .io.plan_file import read_plan
 
     plan = read_plan(args.plan)
-    cell = _plan_cell(plan, args.scene, args.plan)
-    v = verify(cell, plan)
-    agrees = v.status == plan.status
-    samples = f" and {v.samples} trajectory samples" if v.samples else " (no trajectory: an untimed plan)"
-    print(f"{args.plan}: {v.waypoints} waypoints{samples} re-verified from the joints")
-    print(f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})")
-    print(f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm")
-    print(f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only")
-    print(f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's")
-    print(
-        f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds, timing, end)"
-    )
-    for line in v.findings[:20]:
-        print(f"  ! {line}")
-    if len(v.findings) > 20:
-        print(f"  ! … and {len(v.findings) - 20} more")
-    ok = agrees and v.passed and v.pose_error_m < 1e-6
-    if plan.mode == "proposed":
-        ok &= v.cable_collisions == 0
+    ok, lines = check_report(_plan_cell(plan, args.scene, args.plan), plan, args.plan)
+    print("\n".join(lines))
     return 0 if ok else 1
 
 
@@ -239,21 +222,8 @@ def _plan_cell(plan: Plan, scene: str | None, plan_path: str) -> WorkCell:
     return cell
 
 
-def _ur_arms(cell: WorkCell, arms: list[str]) -> None:
-    """URScript runs on a UR controller: refuse an arm the cell file names no UR model for."""
-    from .defaults import UR_MODELS
-
-    for arm in arms:
-        solver = cell.scene.arms[arm].ik
-        if solver not in UR_MODELS:
-            raise ConfigError(
-                f"--format urscript: the {arm} arm is not a Universal Robots arm ({cell.scene.source}: robot.arms.{arm}.ik is {solver!r}); "
-                "export csv or trajectory-json for it"
-            )
-
-
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .io.export import ARMS, PER_ARM, export
+    from .io.export import ARMS, PER_ARM, check_ur_arm, export
     from .io.files import write_atomic
     from .io.plan_file import read_plan
 
@@ -263,7 +233,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     plan = read_plan(args.plan)
     arms = [None] if args.format not in PER_ARM else (list(ARMS) if args.arm in (None, "both") else [args.arm])
     if args.format == "urscript":
-        _ur_arms(_plan_cell(plan, args.scene, args.plan), arms)
+        for arm in arms:
+            check_ur_arm(_plan_cell(plan, args.scene, args.plan), arm)
     texts = [(arm, export(plan, args.format, arm, Path(args.plan).name)) for arm in arms]  # all made before any is written
     for arm, text in texts:
         path = out if arm is None or len(arms) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")
@@ -277,7 +248,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     from .io.files import write_atomic
     from .io.plan_file import read_plan
-    from .physics.metrics import summary
+    from .physics.metrics import report_lines, summary
     from .physics.replay import simulate
 
     out = _output_file("--out", args.out)
@@ -288,7 +259,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     record = simulate(cell, plan)
     metrics = summary(cell, plan, record)
     write_atomic(out, json.dumps(metrics, indent=1))
-    _print_physics(metrics, out)
+    print("\n".join([*report_lines(metrics), f"metrics     → {out}"]))
     if args.plots:
         from .physics.metrics import static_on
         from .viz.plots import plot_physics
@@ -305,27 +276,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_physics(m: dict, out: Path) -> None:
-    s, w = m["summary"], m["wrists"]
-    print(f"replayed    {m['duration_s']:.1f} s of plan in {m['wall_s']:.1f} s ({m['real_time_factor']:.1f}× real time)")
-    for arm in ("left", "right"):
-        x = w[arm]
-        print(
-            f"{arm:<11} mean |τ| {x['mean_torque_nm']:.2f} N·m (static model {x['mean_static_torque_nm']:.2f}), max |F| {x['max_force_n']:.1f} N"
-        )
-    links = ", ".join(f"{k} {v:.1f} s" for k, v in s["contact_by_link"].items()) or "none"
-    print(
-        f"contacts    cable on the robot {s['contact_s']:.1f} s ({links}); on the tool {s['tool_contact_s']:.1f} s, the table {s['table_contact_s']:.1f} s"
-    )
-    worst = max(s["max_wrap_turns"].items(), key=lambda kv: kv[1], default=("none", 0.0))
-    found = ", ".join(f"{x['link']} {x['turns']:+.2f} at {x['t_s']:.1f} s" for x in s["wraps"]) or "none"
-    print(f"wraps       ≥ ½ turn: {found}; the most about one link {worst[1]:.2f} turns ({worst[0]})")
-    tension = s["tension_at_tool_n"]
-    print(
-        f"cable       tension at the tool {tension['min']:.1f}–{tension['max']:.1f} N (mean {tension['mean']:.1f}), "
-        f"{m['reel']['min_m']:.2f}–{m['reel']['max_m']:.2f} m paid out"
-    )
-    print(f"metrics     → {out}")
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from .serve.app import serve
+
+    return serve(args.scene, args.task, args.host, args.port)
 
 
 def _cmd_cache(args: argparse.Namespace) -> int:
@@ -740,6 +694,12 @@ def build_parser() -> argparse.ArgumentParser:
     tasks.add_argument("--out", default="tasks", help="directory for the task files (default tasks/)")
     tasks.add_argument("--cell", "--scene", dest="scene", default=None, help="cell file (default: config/cells/dual_ur3.yaml)")
     tasks.set_defaults(func=_cmd_tasks)
+    serve = sub.add_parser("serve", help="plan interactively in the browser: drag the start and goals, plan, play, compare, export")
+    serve.add_argument("--cell", "--scene", dest="scene", default=None, help="cell file (default: config/cells/dual_ur3.yaml)")
+    serve.add_argument("--task", default=None, help="the task each new tab starts from (default: the cell's benchmark 3)")
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    serve.add_argument("--port", type=int, default=8080, help="port (default 8080; the next free one when taken; 0: any)")
+    serve.set_defaults(func=_cmd_serve)
     cache = sub.add_parser("cache", help="the on-disk database cache: what is in it, and clearing it")
     cache.add_argument("action", choices=("info", "clear"))
     cache.add_argument("--stale", action="store_true", help="clear: only the entries no current code reads")

@@ -117,3 +117,26 @@ def _collisions(cell: WorkCell, plan: Plan, states: list, configurations: Callab
         cable += int(np.sum(free_body & ~free_all))
         resting = st.tool_pose[-1]
     return body, cable
+
+
+def check_report(cell: WorkCell, plan: Plan, name: str) -> tuple[bool, list[str]]:
+    """``tetherplan check``'s verdict on a plan and its report, a line each: whether it passes (the
+    label agrees, no finding, the tool where the file says, and a proposed plan's cable clear)."""
+    v = verify(cell, plan)
+    agrees = v.status == plan.status
+    samples = f" and {v.samples} trajectory samples" if v.samples else " (no trajectory: an untimed plan)"
+    lines = [
+        f"{name}: {v.waypoints} waypoints{samples} re-verified from the joints",
+        f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})",
+        f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm",
+        f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only",
+        f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's",
+        f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds, timing, end)",
+        *(f"  ! {line}" for line in v.findings[:20]),
+    ]
+    if len(v.findings) > 20:
+        lines.append(f"  ! … and {len(v.findings) - 20} more")
+    ok = agrees and v.passed and v.pose_error_m < 1e-6
+    if plan.mode == "proposed":
+        ok &= v.cable_collisions == 0
+    return ok, lines

@@ -10,11 +10,16 @@ import csv
 import io
 import json
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..defaults import UR_MODELS
 from ..errors import ConfigError
 from .plan_file import Plan
+
+if TYPE_CHECKING:
+    from ..scene.workcell import WorkCell
 
 FORMATS = ("csv", "trajectory-json", "urscript")
 PER_ARM = ("trajectory-json", "urscript")  # one file per arm: each arm has its own controller
@@ -135,3 +140,13 @@ def export(plan: Plan, fmt: str, arm: str | None = None, source: str = "plan.jso
     if arm not in ARMS:
         raise ConfigError(f"--arm: {fmt} is written per arm; name the arm (left or right)")
     return to_joint_trajectory(plan, arm) if fmt == "trajectory-json" else to_urscript(plan, arm, source)
+
+
+def check_ur_arm(cell: WorkCell, arm: str) -> None:
+    """URScript runs on a UR controller: refuse an arm the cell file names no UR model for."""
+    solver = cell.scene.arms[arm].ik
+    if solver not in UR_MODELS:
+        raise ConfigError(
+            f"--format urscript: the {arm} arm is not a Universal Robots arm ({cell.scene.source}: robot.arms.{arm}.ik is {solver!r}); "
+            "export csv or trajectory-json for it"
+        )

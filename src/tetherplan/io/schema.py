@@ -91,7 +91,11 @@ def read_text(path: Path | str, what: str = "file", limit: int = MAX_FILE_BYTES)
 def read_yaml(path: Path | str) -> dict:
     """Parse a YAML mapping, or raise ConfigError naming the file."""
     path = Path(path)
-    text = read_text(path, "YAML file")
+    return parse_yaml(read_text(path, "YAML file"), path)
+
+
+def parse_yaml(text: str, path: Path | str) -> dict:
+    """Parse YAML text as a mapping (``path`` names it in errors), or raise ConfigError."""
     try:
         data = yaml.load(text, Loader=_Loader)
     except RecursionError:

@@ -89,3 +89,27 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
         "bending": {"max_physics_deg": float(rec.bend_deg.max()), "max_straight_deg": plan.max_theta()},
         "reel": {"min_m": float(rec.reel_m.min()), "max_m": float(rec.reel_m.max())},
     }
+
+
+def report_lines(m: dict) -> list[str]:
+    """``tetherplan simulate``'s short report of a replay's metrics, a line each."""
+    s, w = m["summary"], m["wrists"]
+    lines = [f"replayed    {m['duration_s']:.1f} s of plan in {m['wall_s']:.1f} s ({m['real_time_factor']:.1f}× real time)"]
+    for arm in ARMS:
+        x = w[arm]
+        lines.append(
+            f"{arm:<11} mean |τ| {x['mean_torque_nm']:.2f} N·m (static model {x['mean_static_torque_nm']:.2f}), max |F| {x['max_force_n']:.1f} N"
+        )
+    links = ", ".join(f"{k} {v:.1f} s" for k, v in s["contact_by_link"].items()) or "none"
+    lines.append(
+        f"contacts    cable on the robot {s['contact_s']:.1f} s ({links}); on the tool {s['tool_contact_s']:.1f} s, the table {s['table_contact_s']:.1f} s"
+    )
+    worst = max(s["max_wrap_turns"].items(), key=lambda kv: kv[1], default=("none", 0.0))
+    found = ", ".join(f"{x['link']} {x['turns']:+.2f} at {x['t_s']:.1f} s" for x in s["wraps"]) or "none"
+    lines.append(f"wraps       ≥ ½ turn: {found}; the most about one link {worst[1]:.2f} turns ({worst[0]})")
+    tension = s["tension_at_tool_n"]
+    lines.append(
+        f"cable       tension at the tool {tension['min']:.1f}–{tension['max']:.1f} N (mean {tension['mean']:.1f}), "
+        f"{m['reel']['min_m']:.2f}–{m['reel']['max_m']:.2f} m paid out"
+    )
+    return lines

@@ -10,6 +10,7 @@ for ``SETTLE_S`` so the cable starts at rest, sagging.  One record per controlle
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -170,16 +171,24 @@ def link_segments(cm: CellModel, arm_joints: dict[str, list[str]]) -> tuple[list
     return names, np.array(pairs)
 
 
-def simulate(cell: WorkCell, plan: Plan) -> Record:
-    """Run the plan's trajectory with the cable and balancer in MuJoCo; one record per period."""
+def simulate(cell: WorkCell, plan: Plan, progress: Callable[[float], None] | None = None) -> Record:
+    """Run the plan's trajectory with the cable and balancer in MuJoCo; one record per period
+    (``progress``: told the fraction of the plan's time replayed, every simulated second)."""
     if not plan.timed:
         raise ConfigError(f"the plan has no trajectory (format {plan.format_version}): plan it again with this version to simulate it")
     line = timeline(plan)
-    return run(cell, plan.segments[0].tool_pose[0], plan.joint_names, line.t, line.q, _events(plan), line.period)
+    return run(cell, plan.segments[0].tool_pose[0], plan.joint_names, line.t, line.q, _events(plan), line.period, progress)
 
 
 def run(
-    cell: WorkCell, world_T_tool: np.ndarray, joint_names: list[str], t: np.ndarray, q: np.ndarray, events: list, period: float
+    cell: WorkCell,
+    world_T_tool: np.ndarray,
+    joint_names: list[str],
+    t: np.ndarray,
+    q: np.ndarray,
+    events: list,
+    period: float,
+    progress: Callable[[float], None] | None = None,
 ) -> Record:
     """Drive the arms along joints ``q`` (N, joints) at times ``t`` (from 0), the tool starting in its holder
     at ``world_T_tool``; ``events`` are (time, "grasp" | "release", arm) in time order."""
@@ -188,6 +197,7 @@ def run(
     dt = m.opt.timestep
     per_record = max(1, int(round(period / dt)))
     settle, steps = int(round(SETTLE_S / dt)), int(round(t[-1] / dt))
+    second = max(1, int(round(1.0 / dt)))
     times = np.arange(-settle, steps + 1) * dt
     Q = np.stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])], axis=1)
     V = np.vstack([np.diff(Q, axis=0) / dt, np.zeros((1, Q.shape[1]))])
@@ -209,6 +219,8 @@ def run(
         if k < settle:
             continue
         contacts.step()
+        if progress is not None and (k - settle) % second == 0:
+            progress((k - settle) / max(steps, 1))
         if (k - settle) % per_record == 0:
             worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, len(Q) - 1)]).max()))
             rec.take(float(now), sorted(grip.holders), contacts.take())

@@ -12,6 +12,7 @@ import dataclasses
 import math
 import time
 from collections import Counter, defaultdict
+from collections.abc import Callable
 
 import numpy as np
 
@@ -44,7 +45,15 @@ _LOADS = PerOwner(64)
 class Planner:
     """Plans one task in one mode (``proposed``: cable constraints on; ``unconstrained``: off)."""
 
-    def __init__(self, cell: WorkCell, task: Task, mode: str = "proposed", planner: str | None = None, objective: str | None = None):
+    def __init__(
+        self,
+        cell: WorkCell,
+        task: Task,
+        mode: str = "proposed",
+        planner: str | None = None,
+        objective: str | None = None,
+        progress: Callable[[str], None] | None = None,
+    ):
         if mode not in MODES:
             raise ConfigError(f"unknown mode {mode!r}: use one of {', '.join(MODES)}")
         self.cell, self.task, self.mode = cell, task, mode
@@ -69,6 +78,9 @@ class Planner:
         self.first_failure = ""
         self.timer = SegmentTimer(cell, self.constraints)
         self.clock = Clock()
+        # Told each stage as it starts ("databases", "leg 1/2: regrasp graph", "… motions", "… trajectories"),
+        # for a front end's progress bar.
+        self.progress = progress or (lambda stage: None)
 
     # -- key poses ---------------------------------------------------------------------
     def _pose_ok(self, pose: KeyPose) -> bool:
@@ -95,20 +107,30 @@ class Planner:
 
     def check_goals(self) -> None:
         """Reject a start or goal that no plan can use: the cable over the bending threshold at the
-        pose itself, the tool in the table, or no collision-free grasp of the arm that must take it."""
-        where = f"{self.task.path}: " if self.task.path else ""
+        pose itself, the tool or cable in the cell, or no collision-free grasp of the arm that must take it."""
         poses = [(KeyPose("start", "start", self.task.start), self.task.pick_arm)]
         poses += [(KeyPose(n, "goal", T), self.task.place_arm) for n, T in zip(self.task.goal_names, self.task.goals)]
         for k, (pose, arm) in enumerate(poses):
-            theta = pose_bending_deg(self.cell, pose.world_T_tool)
-            if self.constraints.bending and theta > self.constraints.bending_max_deg:
-                raise ConfigError(
-                    f"{where}{pose.name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
-                )
             held = k == len(poses) - 1 and self.task.end == "hold"
-            self._check_reach(pose, where, self.task.place_arm if held else None)
-            if not self.nodes_at(pose, arm):
-                raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
+            self.check_pose(pose, arm, self.task.place_arm if held else None)
+
+    def check_pose(self, pose: KeyPose, arm: str, holder: str | None = None) -> None:
+        """One start or goal: :meth:`check_clearance`, and a collision-free grasp of ``arm`` there."""
+        self.check_clearance(pose, holder)
+        if not self.nodes_at(pose, arm):
+            where = f"{self.task.path}: " if self.task.path else ""
+            raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
+
+    def check_clearance(self, pose: KeyPose, holder: str | None = None) -> None:
+        """A start or goal's bending, the balancer's reach and the tool and cable clear of the cell
+        (``holder``: the arm that ends the plan holding the tool there); else the one-line refusal."""
+        where = f"{self.task.path}: " if self.task.path else ""
+        theta = pose_bending_deg(self.cell, pose.world_T_tool)
+        if self.constraints.bending and theta > self.constraints.bending_max_deg:
+            raise ConfigError(
+                f"{where}{pose.name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
+            )
+        self._check_reach(pose, where, holder)
 
     # -- one leg -------------------------------------------------------------------------
     def _check_reach(self, pose: KeyPose, where: str, holder: str | None = None) -> None:
@@ -170,6 +192,8 @@ class Planner:
         self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, leg: int, hold: bool = False
     ) -> list[str]:
         """The key poses of the leg's chain, its motions appended to ``builder`` (``hold``: ending held at the goal)."""
+        legs = f"leg {leg}/{len(self.task.goals)}"
+        self.progress(f"{legs}: regrasp graph")
         graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
         for element in sorted(self.banned[leg]):
             graph.remove(*element)
@@ -191,7 +215,9 @@ class Planner:
                 continue
             saved = builder.snapshot()
             try:
+                self.progress(f"{legs}: motions")
                 builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1, hold)
+                self.progress(f"{legs}: trajectories")
                 self._time_leg(builder, saved.segments)
                 return [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
             except MotionFailure as failure:
@@ -257,6 +283,7 @@ class Planner:
         t0 = time.perf_counter()
         self.clock = Clock()
         self.timer.stats = dict.fromkeys(self.timer.stats, 0.0)
+        self.progress("databases")
         self.check_goals()
         settings = MotionSettings(self.planner, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
         builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, settings)

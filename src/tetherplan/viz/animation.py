@@ -18,24 +18,15 @@ import io
 import socket
 from dataclasses import dataclass
 
-import coal
 import numpy as np
-import pinocchio as pin
-import trimesh
 
 from ..io.plan_file import Plan
-from ..scene.collision import PLACEHOLDER_LINKS
 from ..scene.geometry import pose_from_dict
-from ..scene.meshes import load_mesh
 from ..scene.workcell import WorkCell
+from .cellview import BLUE, RED, CellView, cable_colour, camera_pose
 
-BLUE, YELLOW, RED = (40, 110, 230), (240, 190, 20), (220, 40, 40)
 MAX_FRAMES = 600
 FRAME_DT = 1.0 / 30.0
-# From the table top's centre: the camera in front of the robot, to its right, above the table,
-# looking at the space above it (the dual UR3's: from (1.45, -0.95, 1.85) at (0.3, 0, 1.3)).
-CAMERA_FROM_TABLE = np.array([1.0, -0.95, 0.82])
-LOOK_FROM_TABLE = np.array([-0.15, 0.0, 0.27])
 
 
 @dataclass
@@ -54,12 +45,6 @@ class Frame:
     theta_deg: float
     gamma_deg: float
     t: float | None  # on the plan's clock (None: an untimed plan)
-
-
-def cable_colour(theta: float, gamma: float, thresholds: dict, bent_fraction: float = 0.75) -> tuple[int, int, int]:
-    if theta > thresholds["bending_deg"] or gamma > thresholds["accumulation_deg"]:
-        return RED
-    return YELLOW if theta > bent_fraction * thresholds["bending_deg"] else BLUE
 
 
 def frame_indices(plan: Plan, max_frames: int = MAX_FRAMES) -> list[tuple[int, int]]:
@@ -105,32 +90,6 @@ def waypoint_frames(plan: Plan, max_frames: int = MAX_FRAMES) -> list[Frame]:
     ]
 
 
-def _wxyz(T: np.ndarray) -> tuple[float, float, float, float]:
-    q = pin.Quaternion(np.asarray(T[:3, :3]))
-    return (q.w, q.x, q.y, q.z)
-
-
-def _mesh_of(obj: pin.GeometryObject) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and faces of a URDF geometry object: its primitive, or its mesh file (any format trimesh reads)."""
-    g = obj.geometry
-    if isinstance(g, coal.Box):
-        shape = trimesh.creation.box(extents=2 * np.asarray(g.halfSide))
-    elif isinstance(g, coal.Cylinder):
-        shape = trimesh.creation.cylinder(radius=g.radius, height=2 * g.halfLength)
-    elif isinstance(g, coal.Sphere):
-        shape = trimesh.creation.icosphere(subdivisions=2, radius=g.radius)
-    else:
-        vertices, faces = load_mesh(obj.meshPath)
-        return vertices * np.asarray(obj.meshScale), faces
-    return shape.vertices, shape.faces
-
-
-def _link_colour(name: str) -> tuple[int, int, int]:
-    if name.startswith("frame"):
-        return (90, 90, 100)
-    return (60, 60, 60) if "finger" in name or "palm" in name else (170, 175, 185)
-
-
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -146,56 +105,22 @@ class _Scene:
         with contextlib.redirect_stdout(io.StringIO()):
             self.server = viser.ViserServer(host="127.0.0.1", port=_free_port())
         self.cell, self.plan = cell, plan
-        table = np.array([np.mean(cell.scene.table_x), np.mean(cell.scene.table_y), cell.scene.table_top_z])
-        self.server.initial_camera.position = tuple(table + CAMERA_FROM_TABLE)
-        self.server.initial_camera.look_at = tuple(table + LOOK_FROM_TABLE)
+        position, look_at = camera_pose(cell)
+        self.server.initial_camera.position, self.server.initial_camera.look_at = position, look_at
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.serializer = self.server.get_scene_serializer()
-        scene = self.server.scene
-        scene.set_up_direction("+z")
-        robot = cell.robot
-        self.geom = robot.build_geometry()
-        self.gdata = pin.GeometryData(self.geom)
-        self.links = []
-        for k, obj in enumerate(self.geom.geometryObjects):
-            name = robot.model.frames[obj.parentFrame].name
-            if name in PLACEHOLDER_LINKS:
-                continue
-            verts, faces = _mesh_of(obj)
-            colour = _link_colour(name)
-            self.links.append((k, scene.add_mesh_simple(f"/robot/{obj.name}", verts, faces, color=colour)))
-        s = cell.scene
-        (x0, x1), (y0, y1) = s.table_x, s.table_y
-        scene.add_box(
-            "/table",
-            dimensions=(x1 - x0, y1 - y0, s.table_thickness),
-            color=(150, 120, 90),
-            position=((x0 + x1) / 2, (y0 + y1) / 2, s.table_top_z - s.table_thickness / 2),
-        )
-        scene.add_box("/balancer", dimensions=(0.08, 0.08, 0.12), color=(130, 60, 160), position=tuple(cell.anchor + [0, 0, 0.06]))
-        tool = trimesh.load(s.tool_mesh, force="mesh")
-        self.tool = scene.add_mesh_simple("/tool", tool.vertices, tool.faces, color=(230, 120, 30))
+        self.view = CellView(self.server.scene, cell)
         task = plan.task
         ghosts = [("start", task.get("start"), RED)] + [(f"goal{i}", g, BLUE) for i, g in enumerate(task.get("goals", []), 1)]
         for name, pose, colour in ghosts:
             if pose:
-                T = pose_from_dict(pose)
-                scene.add_mesh_simple(
-                    f"/ghosts/{name}", tool.vertices, tool.faces, color=colour, opacity=0.35, position=tuple(T[:3, 3]), wxyz=_wxyz(T)
-                )
+                self.view.add_tool(f"/ghosts/{name}", colour, 0.35, pose_from_dict(pose))
 
     def show(self, q: np.ndarray, tool_pose: np.ndarray, colour: tuple[int, int, int], text: str, cable: np.ndarray | None = None) -> None:
-        scene, robot = self.server.scene, self.cell.robot
-        pin.updateGeometryPlacements(robot.model, robot.data, self.geom, self.gdata, q)
-        for k, handle in self.links:
-            M = self.gdata.oMg[k]
-            handle.position, handle.wxyz = tuple(M.translation), _wxyz(M.homogeneous)
-        self.tool.position, self.tool.wxyz = tuple(tool_pose[:3, 3]), _wxyz(tool_pose)
+        self.view.pose(q, tool_pose)
         points = np.array([tool_pose[:3, 3], self.cell.anchor]) if cable is None else np.vstack([cable, self.cell.anchor])
-        segments = np.stack([points[:-1], points[1:]], axis=1)
-        colours = np.tile(np.array(colour, dtype=np.uint8), (len(segments), 2, 1))
-        scene.add_line_segments("/cable", segments, colors=colours, thickness=0.008)
-        scene.add_label("/status", text, position=tuple(self.cell.anchor + [0.0, 0.0, 0.15]))
+        self.view.cable("/cable", points, colour)
+        self.server.scene.add_label("/status", text, position=tuple(self.cell.anchor + [0.0, 0.0, 0.15]))
 
     def close(self) -> None:
         with contextlib.redirect_stdout(io.StringIO()):

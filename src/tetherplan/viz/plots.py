@@ -58,7 +58,14 @@ def _mark_segments(axes: tuple, plan: Plan) -> None:
 
 def plot_cable(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dict:
     """θ and Γ along each plan on its own clock, with their thresholds and the segments marked."""
-    fig = Figure(figsize=(9, 5.5))
+    fig, series = cable_figure(cell, plans)
+    _save(fig, path)
+    return series
+
+
+def cable_figure(cell: WorkCell, plans: list[tuple[str, Plan]], size: tuple[float, float] = (9, 5.5)) -> tuple[Figure, dict]:
+    """The figure of :func:`plot_cable` and its series."""
+    fig = Figure(figsize=size)
     ax_t, ax_g = fig.subplots(2, 1, sharex=True)
     series = {}
     for label, plan in plans:
@@ -78,13 +85,19 @@ def plot_cable(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dic
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     ax_t.set_title(f"cable state: {first.task.get('name', '')}", pad=28)
-    _save(fig, path)
-    return series
+    return fig, series
 
 
 def plot_torque(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> dict:
     """The Figure 9 analogue: wrist load (cable tension and tool weight) on each wrist over time."""
-    fig = Figure(figsize=(9, 5.5))
+    fig, series = torque_figure(cell, plans)
+    _save(fig, path)
+    return series
+
+
+def torque_figure(cell: WorkCell, plans: list[tuple[str, Plan]], size: tuple[float, float] = (9, 5.5)) -> tuple[Figure, dict]:
+    """The figure of :func:`plot_torque` and its series."""
+    fig = Figure(figsize=size)
     axes = fig.subplots(2, 1, sharex=True)
     series = {}
     for label, plan in plans:
@@ -99,8 +112,7 @@ def plot_torque(cell: WorkCell, plans: list[tuple[str, Plan]], path: Path) -> di
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel(_time_label(plans[0][1]))
     axes[0].set_title("wrist load, cable tension + tool weight (cf. the paper's Figure 9)", pad=28)
-    _save(fig, path)
-    return series
+    return fig, series
 
 
 def plot_plans(cell: WorkCell, plans: list[tuple[str, Plan]], out_dir: Path) -> dict[str, dict]:

@@ -1,0 +1,132 @@
+"""The task a browser tab edits: poses and settings as the task file writes them, validated on the
+way in (an uploaded YAML) and on the way out (a plan, a saved file) by the task file's own schema.
+
+Poses are kept as the user sees them, ``xyz`` in metres and ``rpy_deg`` in degrees; a task file's
+``quat_wxyz`` pose is turned into roll-pitch-yaw on load.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from .. import defaults as D
+from ..errors import ConfigError
+from ..io.schema import MAX_FILE_BYTES, parse_yaml
+from ..io.task_file import Task, task_from_dict
+from ..scene.geometry import pose_from_dict
+
+MAX_GOALS = 32  # the task schema's
+GOAL_STEP_M = 0.05  # a new goal: the last one moved this far along -y, so it is visible beside it
+
+
+def rpy_pose(T: np.ndarray) -> dict:
+    """A 4x4 pose as the task file writes it: xyz (m), rpy_deg (URDF roll-pitch-yaw)."""
+    rpy = np.rad2deg(pin.rpy.matrixToRpy(np.asarray(T[:3, :3])))
+    return {"xyz": [round(float(v), 6) + 0.0 for v in T[:3, 3]], "rpy_deg": [round(float(v), 4) + 0.0 for v in rpy]}  # + 0.0: no -0.0
+
+
+@dataclass
+class Draft:
+    """One tab's task: the task file's mapping, plus the planning mode (a command-line choice)."""
+
+    data: dict
+    cell: Path
+    mode: str = "proposed"
+    name: str = field(default="task in the panel")  # how errors name it
+
+    @classmethod
+    def from_task(cls, task: Task, cell: Path) -> Draft:
+        data = copy.deepcopy(task.source)
+        data.pop("scene", None)  # the served cell is the tab's cell
+        data["start"] = rpy_pose(task.start)
+        data["goals"] = [rpy_pose(T) for T in task.goals]
+        data["handovers"] = [rpy_pose(T) for T in task.handovers]
+        return cls(data, cell)
+
+    @classmethod
+    def from_upload(cls, filename: str, content: bytes, cell: Path) -> Draft:
+        """A task YAML sent by the browser, validated as ``--task`` would; nothing touches the disk."""
+        name = Path(filename).name or "uploaded task"
+        if len(content) > MAX_FILE_BYTES:
+            raise ConfigError(f"{name}: {len(content)} bytes, larger than a task file can be ({MAX_FILE_BYTES} bytes)")
+        try:
+            text = content.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"{name}: not UTF-8 text (byte {exc.start})") from None
+        data = parse_yaml(text, name)
+        data.pop("scene", None)  # a path from the client never reaches the file system
+        return cls.from_task(task_from_dict(data, name, cell=cell), cell)
+
+    # -- poses ---------------------------------------------------------------------------
+    def pose_names(self) -> list[str]:
+        return ["start"] + [f"goal{i}" for i in range(1, len(self.data["goals"]) + 1)]
+
+    def pose(self, name: str) -> dict:
+        return self.data["start"] if name == "start" else self.data["goals"][self._goal_index(name)]
+
+    def world_T_tool(self, name: str) -> np.ndarray:
+        return pose_from_dict(self.pose(name))
+
+    def set_pose(self, name: str, xyz: tuple[float, ...], rpy_deg: tuple[float, ...]) -> None:
+        pose = {"xyz": [float(v) for v in xyz], "rpy_deg": [float(v) for v in rpy_deg]}
+        if not all(np.isfinite(pose["xyz"] + pose["rpy_deg"])):
+            raise ConfigError(f"{self.name}: {name}: a pose needs finite numbers")
+        if name == "start":
+            self.data["start"] = pose
+        else:
+            self.data["goals"][self._goal_index(name)] = pose
+
+    def add_goal(self) -> str:
+        goals = self.data["goals"]
+        if len(goals) >= MAX_GOALS:
+            raise ConfigError(f"{self.name}: goals: at most {MAX_GOALS}")
+        last = copy.deepcopy(goals[-1])
+        last["xyz"][1] -= GOAL_STEP_M
+        goals.append(last)
+        return f"goal{len(goals)}"
+
+    def remove_goal(self, name: str) -> None:
+        if len(self.data["goals"]) == 1:
+            raise ConfigError(f"{self.name}: goals: a task needs at least one goal")
+        del self.data["goals"][self._goal_index(name)]
+
+    def _goal_index(self, name: str) -> int:
+        k = int(name.removeprefix("goal")) - 1
+        if not name.startswith("goal") or not 0 <= k < len(self.data["goals"]):
+            raise ConfigError(f"{self.name}: no pose {name!r}")
+        return k
+
+    # -- settings ------------------------------------------------------------------------
+    def constraint(self, which: str, key: str, default: object) -> object:
+        return self.data.get("constraints", {}).get(which, {}).get(key, default)
+
+    def set_constraint(self, which: str, key: str, value: object) -> None:
+        self.data.setdefault("constraints", {}).setdefault(which, {})[key] = value
+
+    def planner_setting(self, key: str, default: object) -> object:
+        return self.data.get("planner", {}).get(key, default)
+
+    def set_planner_setting(self, key: str, value: object) -> None:
+        self.data.setdefault("planner", {})[key] = value
+
+    @property
+    def end(self) -> str:
+        return self.data.get("end", D.END)
+
+    # -- out -----------------------------------------------------------------------------
+    def task(self) -> Task:
+        """The validated task (ConfigError naming the key otherwise)."""
+        return task_from_dict(copy.deepcopy(self.data), self.name, cell=self.cell)
+
+    def yaml(self) -> str:
+        """The task file, validated first: what ``tetherplan plan --task`` reads back."""
+        self.task()
+        data = {"name": self.data["name"], "scene": str(self.cell), **{k: v for k, v in self.data.items() if k != "name"}}
+        header = "# saved by tetherplan serve; plan it with: tetherplan plan --task FILE\n"
+        return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)

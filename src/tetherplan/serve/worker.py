@@ -1,0 +1,206 @@
+"""Planning, checking and simulating for ``tetherplan serve`` in a separate process.
+
+The server stays live while a plan runs (the planner holds the GIL in its Python stages), a
+cancelled job is really stopped (the process is killed and a fresh one started), and a crash in a
+job cannot take the server down.  The process keeps its cells loaded, so a plan costs what
+``Planner.plan`` costs, not an interpreter start.
+
+Messages from the process: ``("progress", job, stage, fraction)``, ``("done", job, result)``,
+``("error", job, one-line message)``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import multiprocessing
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import TetherplanError
+
+PLAN_STAGES = ("regrasp graph", "motions", "trajectories")  # per leg, after "databases"
+
+
+def _stage_fraction(stage: str, legs: int) -> float:
+    """Where a planner stage sits in the whole plan, 0–1."""
+    if stage == "databases":
+        return 0.0
+    leg, _, name = stage.partition(": ")
+    k = int(leg.split()[1].split("/")[0]) - 1
+    return (1 + 3 * k + PLAN_STAGES.index(name)) / (1 + 3 * legs)
+
+
+class _Jobs:
+    """What the process can do, with its cells loaded once."""
+
+    def __init__(self) -> None:
+        self.cells: dict[str, object] = {}
+
+    def cell(self, path: str) -> object:
+        from ..scene.workcell import WorkCell
+
+        if path not in self.cells:
+            self.cells[path] = WorkCell.from_file(path)
+        return self.cells[path]
+
+    def warm(self, payload: dict, progress: Callable) -> dict:
+        """Load the cell and its grasp database before the first plan asks."""
+        from ..regrasp.grasps import load_grasps
+
+        load_grasps(self.cell(payload["cell"]))
+        return {}
+
+    def plan(self, payload: dict, progress: Callable) -> dict:
+        from ..analysis.wrist_torque import wrist_torques
+        from ..io.task_file import task_from_dict
+        from ..regrasp.planner import Planner
+
+        cell = self.cell(payload["cell"])
+        task = task_from_dict(payload["task"], payload["name"], cell=payload["cell"])
+        legs = len(task.goals)
+        planner = Planner(cell, task, payload["mode"], progress=lambda stage: progress(stage, _stage_fraction(stage, legs)))
+        plan = planner.plan()
+        out = {"plan": json.dumps(plan.to_json(), ensure_ascii=False)}
+        if plan.segments:
+            load = wrist_torques(cell, plan)
+            out["wrist"] = {"mean_nm": load.mean_nm}
+        return out
+
+    def check(self, payload: dict, progress: Callable) -> dict:
+        from ..analysis.verify import check_report
+
+        plan = _plan_of(payload["plan"])
+        ok, lines = check_report(self.cell(payload["cell"]), plan, payload["name"])
+        return {"ok": ok, "lines": lines}
+
+    def simulate(self, payload: dict, progress: Callable) -> dict:
+        from ..physics.metrics import report_lines, summary
+        from ..physics.replay import simulate
+
+        cell, plan = self.cell(payload["cell"]), _plan_of(payload["plan"])
+        record = simulate(cell, plan, lambda f: progress("replaying in MuJoCo", f))
+        metrics = summary(cell, plan, record)
+        return {"summary": metrics["summary"], "lines": report_lines(metrics)}
+
+
+def _plan_of(text: str) -> object:
+    from ..io.plan_file import Plan
+
+    return Plan.from_json(json.loads(text))
+
+
+def _serve_jobs(conn: object) -> None:
+    """The worker process's loop: one job at a time until the pipe closes."""
+    jobs = _Jobs()
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        job, kind, payload = message
+        send = lambda stage, fraction, job=job: conn.send(("progress", job, stage, float(fraction)))
+        try:
+            conn.send(("done", job, getattr(jobs, kind)(payload, send)))
+        except TetherplanError as exc:
+            conn.send(("error", job, str(exc)))
+        except Exception as exc:  # the panel shows it; the process lives on for the next job
+            conn.send(("error", job, f"{type(exc).__name__}: {exc}"))
+
+
+@dataclass
+class _Callbacks:
+    progress: Callable[[str, float], None]
+    done: Callable[[dict], None]
+    error: Callable[[str], None]
+
+
+class Worker:
+    """One job at a time in a child process; :meth:`cancel` kills it and starts a fresh one."""
+
+    def __init__(self, cell: Path):
+        self.cell = str(cell)
+        self._context = multiprocessing.get_context("spawn")  # no fork of a process with server threads
+        self._ids = itertools.count(1)
+        self._lock = threading.Lock()
+        self._current: tuple[int, _Callbacks] | None = None
+        self._closed = False
+        self._start()
+
+    def _start(self) -> None:
+        parent, child = self._context.Pipe()
+        self._process = self._context.Process(target=_serve_jobs, args=(child,), name="tetherplan-serve-worker", daemon=True)
+        self._process.start()
+        child.close()
+        self._conn = parent
+        threading.Thread(target=self._read, args=(parent, self._process), name="tetherplan-serve-reader", daemon=True).start()
+        self._conn.send((0, "warm", {"cell": self.cell}))
+
+    @property
+    def busy(self) -> bool:
+        return self._current is not None
+
+    def run(self, kind: str, payload: dict, progress: Callable, done: Callable, error: Callable) -> None:
+        """Start a job (``kind``: plan, check or simulate); its callbacks run on the reader thread."""
+        with self._lock:
+            if self._current is not None:
+                raise RuntimeError("the worker is busy")
+            job = next(self._ids)
+            self._current = (job, _Callbacks(progress, done, error))
+            self._conn.send((job, kind, {"cell": self.cell, **payload}))
+
+    def cancel(self) -> bool:
+        """Stop the running job (its callbacks are never called); False if none was running."""
+        with self._lock:
+            if self._current is None:
+                return False
+            self._current = None
+            self._restart()
+        return True
+
+    def close(self) -> None:
+        with self._lock:
+            self._closed, self._current = True, None
+            self._stop()
+
+    def _restart(self) -> None:
+        self._stop()
+        self._start()
+
+    def _stop(self) -> None:
+        self._conn.close()
+        self._process.kill()
+        self._process.join(timeout=10)
+
+    def _read(self, conn: object, process: object) -> None:
+        while True:
+            try:
+                kind, job, value, *rest = conn.recv()
+            except (EOFError, OSError):
+                break
+            with self._lock:
+                current = self._current if self._current and self._current[0] == job else None
+                if current is not None and kind != "progress":
+                    self._current = None
+            if current is None:
+                continue  # the warm-up, or a cancelled job's last words
+            callbacks = current[1]
+            if kind == "progress":
+                callbacks.progress(value, rest[0])
+            elif kind == "done":
+                callbacks.done(value)
+            else:
+                callbacks.error(value)
+        self._died(process)
+
+    def _died(self, process: object) -> None:
+        """The process ended: expected after cancel or close, else a crash the job's owner hears of."""
+        with self._lock:
+            if self._closed or process is not self._process:
+                return
+            current, self._current = self._current, None
+            self._restart()
+        if current is not None:
+            current[1].error(f"the planning process ended unexpectedly (exit code {process.exitcode}); a new one was started")

@@ -1,0 +1,316 @@
+"""``tetherplan serve``: the tab's task, the live readout, the worker process, and the page in a real browser."""
+
+import shutil
+import threading
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from tetherplan.cli import main
+from tetherplan.errors import ConfigError
+from tetherplan.io.task_file import load_task, task_for_goals
+from tetherplan.regrasp.keyposes import KeyPose
+from tetherplan.regrasp.planner import Planner
+from tetherplan.scene.config import DEFAULT_CELL
+from tetherplan.serve.draft import Draft
+from tetherplan.serve.readout import LatestWins, PoseReader
+from tetherplan.serve.worker import Worker, _stage_fraction
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+OVER_BENT = {"xyz": [0.3, -0.2, 1.1], "rpy_deg": [180.0, 0.0, 0.0]}  # the cable bends 163° there
+
+
+@pytest.fixture
+def draft():
+    return Draft.from_task(task_for_goals([3]), DEFAULT_CELL.resolve())
+
+
+# -- the tab's task -------------------------------------------------------------------------
+def test_a_saved_task_reads_back_as_the_same_task(tmp_path, draft):
+    draft.set_pose("goal1", (0.31, -0.2, 1.3), (90, 0, 10))
+    draft.add_goal()
+    draft.set_planner_setting("seed", 7)
+    path = tmp_path / "task.yaml"
+    path.write_text(draft.yaml())
+    task = load_task(path)
+    assert task.scene == DEFAULT_CELL.resolve() and task.seed == 7 and len(task.goals) == 2
+    assert np.allclose(task.goals[0], draft.world_T_tool("goal1"), atol=1e-9)
+    assert np.allclose(task.goals[1][:3, 3], [0.31, -0.25, 1.3])
+
+
+def test_an_uploaded_task_is_validated_and_never_names_a_file(draft):
+    good = draft.yaml().replace(f"scene: {DEFAULT_CELL.resolve()}", "scene: /etc/passwd").encode()
+    loaded = Draft.from_upload("mine.yaml", good, DEFAULT_CELL.resolve())  # the tab's cell, whatever the file says
+    assert loaded.cell == DEFAULT_CELL.resolve() and "scene" not in loaded.data
+    with pytest.raises(ConfigError, match=r"^mine\.yaml: planner\.seed"):
+        Draft.from_upload("mine.yaml", good.replace(b"name: goal3", b"name: goal3\nplanner: {seed: -1}"), DEFAULT_CELL)
+    with pytest.raises(ConfigError, match=r"^x\.yaml: not UTF-8"):
+        Draft.from_upload("../../x.yaml", b"\xff\xfe", DEFAULT_CELL)
+    with pytest.raises(ConfigError, match="malformed YAML"):
+        Draft.from_upload("y.yaml", b"start: [", DEFAULT_CELL)
+
+
+def test_goals_can_be_added_and_removed_within_the_schema(draft):
+    assert draft.add_goal() == "goal2" and draft.pose_names() == ["start", "goal1", "goal2"]
+    draft.remove_goal("goal1")
+    with pytest.raises(ConfigError, match="at least one goal"):
+        draft.remove_goal("goal1")
+    with pytest.raises(ConfigError, match="no pose 'goal9'"):
+        draft.set_pose("goal9", (0, 0, 1), (0, 0, 0))
+    with pytest.raises(ConfigError, match="finite"):
+        draft.set_pose("goal1", (np.nan, 0, 1), (0, 0, 0))
+
+
+# -- the live readout -----------------------------------------------------------------------
+def test_the_readout_says_what_the_planner_would(cell, draft):
+    reader = PoseReader(cell)
+    ok = reader.read(draft, "goal1")
+    planner = Planner(cell, draft.task(), "proposed")
+    goal = KeyPose("goal1", "goal", draft.world_T_tool("goal1"))
+    assert not ok.refusal and ok.grasps["right"] == len(planner.nodes_at(goal, "right")) > 0
+    draft.set_pose("goal1", OVER_BENT["xyz"], OVER_BENT["rpy_deg"])
+    bent = reader.read(draft, "goal1")
+    with pytest.raises(ConfigError) as refused:
+        Planner(cell, draft.task(), "proposed").check_goals()
+    assert bent.refusal == str(refused.value).removeprefix("task in the panel: ") and "bends 163.2 deg" in bent.refusal
+    draft.mode = "unconstrained"
+    assert reader.read(draft, "goal1").bending_max_deg is None  # the cable-blind planner would take it
+
+
+def test_latest_wins_drops_superseded_poses():
+    ran, gate = [], threading.Event()
+    runner = LatestWins("test")
+    runner.submit("goal1", lambda: (gate.wait(5), ran.append(0)))
+    time.sleep(0.1)
+    for k in range(1, 6):
+        runner.submit("goal1", lambda k=k: ran.append(k))
+    runner.submit("start", lambda: ran.append("start"))
+    gate.set()
+    for _ in range(100):
+        if runner.idle():
+            break
+        time.sleep(0.05)
+    runner.close()
+    assert ran == [0, 5, "start"]
+
+
+# -- the worker process ---------------------------------------------------------------------
+def wait(worker, kind, payload, timeout=120):
+    box, done = {}, threading.Event()
+    stages = []
+    worker.run(
+        kind,
+        payload,
+        lambda stage, f: stages.append((stage, f)),
+        lambda r: (box.update(result=r), done.set()),
+        lambda e: (box.update(error=e), done.set()),
+    )
+    assert done.wait(timeout), f"{kind} did not finish"
+    return box, stages
+
+
+def test_the_worker_plans_cancels_and_survives_failures(draft):
+    worker = Worker(DEFAULT_CELL.resolve())
+    try:
+        payload = {"task": draft.data, "name": draft.name, "mode": "proposed"}
+        box, stages = wait(worker, "plan", payload)
+        assert '"status": "success"' in box["result"]["plan"]
+        fractions = [f for _, f in stages]
+        assert stages[0][0] == "databases" and fractions == sorted(fractions) and fractions[-1] < 1
+        assert {s for s, _ in stages} >= {"leg 1/1: regrasp graph", "leg 1/1: motions", "leg 1/1: trajectories"}
+        bent = {**draft.data, "goals": [OVER_BENT]}
+        box, _ = wait(worker, "plan", {**payload, "task": bent})
+        assert "goal1: the cable bends 163.2 deg" in box["error"]
+        called = []
+        worker.run("simulate", {"plan": '{"not": "a plan"}'}, called.append, called.append, called.append)
+        assert worker.busy and worker.cancel() and not worker.busy
+        box, _ = wait(worker, "plan", payload)  # a fresh process takes the next job
+        assert "result" in box and not called
+    finally:
+        worker.close()
+
+
+def test_stage_fractions_rise_through_the_legs():
+    stages = ["databases"] + [f"leg {k}/2: {s}" for k in (1, 2) for s in ("regrasp graph", "motions", "trajectories")]
+    fractions = [_stage_fraction(s, 2) for s in stages]
+    assert fractions == sorted(fractions) and fractions[0] == 0 and fractions[-1] < 1
+
+
+# -- the command line -----------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--port", "70000"], "--port: 70000 is out of range"),
+        (["--cell", "nowhere.yaml"], "nowhere.yaml: file not found"),
+        (["--task", "nowhere.yaml"], "nowhere.yaml: file not found"),
+    ],
+)
+def test_serve_refuses_bad_arguments_in_one_line(capsys, argv, message):
+    assert main(["serve", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+# -- the page in a real browser -------------------------------------------------------------
+BROWSER_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
+browser_test = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
+
+
+@pytest.fixture(scope="module")
+def app():
+    from tetherplan.serve.app import App
+
+    server = App(port=0)
+    yield server
+    server.close()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    playwright = pytest.importorskip("playwright.sync_api")
+    with playwright.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
+        yield b
+        b.close()
+
+
+def open_page(browser, app):
+    page = browser.new_page(viewport={"width": 960, "height": 640}, accept_downloads=True)
+    page.goto(app.url)
+    page.wait_for_selector("text=grasps:", timeout=60000)
+    return page
+
+
+def vector_box(page, label, index, k):
+    """The k-th number box of the index-th vector field labelled ``label`` (start 0, goal1 1)."""
+    first = page.locator("label", has_text=label).nth(index).get_attribute("for")
+    row = page.locator(f"input[id='{first}']").locator("xpath=ancestor::div[contains(@class,'mantine-Flex-root')][1]")
+    return row.locator("input").nth(k)
+
+
+def session_of(app, before):
+    for _ in range(100):
+        new = set(app.sessions) - before
+        if new:
+            return app.sessions[new.pop()]
+        time.sleep(0.05)
+    raise AssertionError("no session for the page")
+
+
+def pixels(page, path):
+    page.screenshot(path=str(path))
+    return np.asarray(Image.open(path).convert("RGB"), dtype=int)
+
+
+def text_shows(page, text, timeout=30000):
+    page.wait_for_function("t => document.body.innerText.includes(t)", arg=text, polling=50, timeout=timeout)
+
+
+@browser_test
+def test_the_page_draws_the_cell_and_edits_a_goal(tmp_path, app, browser):
+    from test_viz import has_the_cell, scene_content
+
+    before = set(app.sessions)
+    page = open_page(browser, app)
+    session = session_of(app, before)
+    page.wait_for_timeout(1500)
+    content = scene_content(pixels(page, tmp_path / "page.png")[:, :640])
+    assert has_the_cell(content), content
+    x = vector_box(page, "xyz (m)", 1, 0)
+    x.fill("0.33")
+    x.press("Enter")
+    first = f"θ {app.reader.read(app.initial, 'goal1').theta_deg:.1f}°"
+    for _ in range(100):
+        if np.isclose(session.poses["goal1"]["gizmo"].position[0], 0.33):
+            break
+        time.sleep(0.05)
+    assert np.isclose(session.poses["goal1"]["gizmo"].position[0], 0.33)  # the gizmo followed the field
+    reading = app.reader.read(session.draft, "goal1")
+    text_shows(page, f"θ {reading.theta_deg:.1f}°")
+    assert first not in page.inner_text("body")
+    # An over-bent goal: the planner's refusal, in the panel.
+    for k, v in enumerate(OVER_BENT["xyz"]):
+        vector_box(page, "xyz (m)", 1, k).fill(str(v))
+    vector_box(page, "rpy (deg)", 1, 0).fill("180")
+    vector_box(page, "rpy (deg)", 1, 0).press("Enter")
+    text_shows(page, "refused: goal1: the cable bends 163.2 deg at the pose itself, over the 120 deg threshold")
+    # A second tab has its own task.
+    second = open_page(browser, app)
+    assert vector_box(second, "xyz (m)", 1, 0).input_value() == "0.25"
+    assert "refused" not in second.inner_text("body")
+    assert vector_box(page, "xyz (m)", 1, 0).input_value() == "0.3"
+    second.close()
+    page.close()
+
+
+@browser_test
+def test_plan_play_download_and_check(tmp_path, app, browser):
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Plan").click()
+    page.get_by_role("button", name="Plan", exact=True).click()
+    text_shows(page, "○ success", timeout=120000)
+    text_shows(page, "start → ")
+    page.wait_for_timeout(500)
+    a = pixels(page, tmp_path / "a.png")[:, :560]
+    page.wait_for_timeout(1500)
+    b = pixels(page, tmp_path / "b.png")[:, :560]
+    assert (np.abs(a - b).sum(axis=2) > 30).sum() > 200  # the arms moved between two instants
+    page.get_by_role("tab", name="Outputs").click()
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Plan file").click()
+    path = tmp_path / "plan.json"
+    download.value.save_as(path)
+    assert main(["check", str(path)]) == 0
+    page.close()
+
+
+def plan_with_time_limit(page, seconds, shows):
+    page.get_by_role("tab", name="Task").click()
+    box = page.locator(f"input[id='{page.locator('label', has_text='time limit (s)').get_attribute('for')}']")
+    box.fill(str(seconds))
+    box.press("Enter")
+    page.wait_for_timeout(300)
+    page.get_by_role("tab", name="Plan").click()
+    page.get_by_role("button", name="Plan", exact=True).click()
+    text_shows(page, shows, timeout=120000)
+
+
+@browser_test
+def test_a_failed_plan_is_a_message_and_the_server_lives_on(app, browser):
+    page = open_page(browser, app)
+    plan_with_time_limit(page, 0.1, "⊗ no_solution")
+    text_shows(page, "no plan:")
+    plan_with_time_limit(page, 60, "○ success")
+    page.close()
+
+
+@browser_test
+def test_ctrl_c_stops_the_server_and_its_workers(browser):
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import psutil
+
+    exe = Path(sys.executable).with_name("tetherplan")
+    proc = subprocess.Popen([str(exe), "serve", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert line.startswith("tetherplan serve: http://127.0.0.1:"), line
+        page = browser.new_page()
+        page.goto(line.split()[2])
+        page.wait_for_selector("text=grasps:", timeout=60000)
+        children = psutil.Process(proc.pid).children(recursive=True)
+        assert children  # the tab's worker process
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        page.close()
+    finally:
+        proc.kill()
+    assert proc.returncode == 0 and "stopping" in out and "Traceback" not in err, err
+    gone, alive = psutil.wait_procs(children, timeout=10)
+    assert not alive
