@@ -1,1 +1,1 @@
-"""Viewing plans: a self-contained HTML animation and PNG plots."""
+"""Viewing plans: the cell in a viser scene, a self-contained HTML animation and PNG plots."""
