@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import itertools
 import json
-import multiprocessing
+import socket
+import subprocess
+import sys
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
 from pathlib import Path
 
 from ..errors import TetherplanError
@@ -92,8 +95,8 @@ def _plan_of(text: str) -> object:
     return Plan.from_json(json.loads(text))
 
 
-def _serve_jobs(conn: object) -> None:
-    """The worker process's loop: one job at a time until the pipe closes."""
+def _serve_jobs(conn: Connection) -> None:
+    """The worker process's loop: one job at a time until the socket closes."""
     jobs = _Jobs()
     while True:
         try:
@@ -118,11 +121,14 @@ class _Callbacks:
 
 
 class Worker:
-    """One job at a time in a child process; :meth:`cancel` kills it and starts a fresh one."""
+    """One job at a time in a child process; :meth:`cancel` kills it and starts a fresh one.
+
+    The child is ``python -m tetherplan.serve.worker FD``, a fresh interpreter on one end of a socket
+    pair: unlike a multiprocessing child it never re-imports the parent's main script, so a
+    server started from any script (or a notebook) works the same as from the command line."""
 
     def __init__(self, cell: Path):
         self.cell = str(cell)
-        self._context = multiprocessing.get_context("spawn")  # no fork of a process with server threads
         self._ids = itertools.count(1)
         self._lock = threading.Lock()
         self._current: tuple[int, _Callbacks] | None = None
@@ -130,12 +136,14 @@ class Worker:
         self._start()
 
     def _start(self) -> None:
-        parent, child = self._context.Pipe()
-        self._process = self._context.Process(target=_serve_jobs, args=(child,), name="tetherplan-serve-worker", daemon=True)
-        self._process.start()
-        child.close()
-        self._conn = parent
-        threading.Thread(target=self._read, args=(parent, self._process), name="tetherplan-serve-reader", daemon=True).start()
+        ours, theirs = socket.socketpair()
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", __name__, str(theirs.fileno())], pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL
+        )
+        theirs.close()
+        self._conn = Connection(ours.detach())
+        self._alive = True
+        threading.Thread(target=self._read, args=(self._conn, self._process), name="tetherplan-serve-reader", daemon=True).start()
         self._conn.send((0, "warm", {"cell": self.cell}))
 
     @property
@@ -147,6 +155,8 @@ class Worker:
         with self._lock:
             if self._current is not None:
                 raise RuntimeError("the worker is busy")
+            if not self._alive:  # it died: a fresh one for this job (never a restart loop of a process that cannot start)
+                self._restart()
             job = next(self._ids)
             self._current = (job, _Callbacks(progress, done, error))
             self._conn.send((job, kind, {"cell": self.cell, **payload}))
@@ -172,9 +182,9 @@ class Worker:
     def _stop(self) -> None:
         self._conn.close()
         self._process.kill()
-        self._process.join(timeout=10)
+        self._process.wait(timeout=10)
 
-    def _read(self, conn: object, process: object) -> None:
+    def _read(self, conn: Connection, process: subprocess.Popen) -> None:
         while True:
             try:
                 kind, job, value, *rest = conn.recv()
@@ -195,12 +205,17 @@ class Worker:
                 callbacks.error(value)
         self._died(process)
 
-    def _died(self, process: object) -> None:
-        """The process ended: expected after cancel or close, else a crash the job's owner hears of."""
+    def _died(self, process: subprocess.Popen) -> None:
+        """The process ended: expected after cancel or close, else a crash the running job's owner hears of."""
         with self._lock:
             if self._closed or process is not self._process:
                 return
+            self._alive = False
             current, self._current = self._current, None
-            self._restart()
         if current is not None:
-            current[1].error(f"the planning process ended unexpectedly (exit code {process.exitcode}); a new one was started")
+            code = process.wait()
+            current[1].error(f"the planning process ended unexpectedly (exit code {code}); the next job starts a new one")
+
+
+if __name__ == "__main__":
+    _serve_jobs(Connection(int(sys.argv[1])))
