@@ -17,6 +17,7 @@ It starts the server of ``tetherplan serve`` in this process (on a free port), o
 from __future__ import annotations
 
 import argparse
+import copy
 import shutil
 import statistics
 import subprocess
@@ -128,6 +129,19 @@ def command_plan(seed: int, out: Path) -> float:
     return time.perf_counter() - t0
 
 
+def compute_alone(app: object, changes: int) -> list[float]:
+    """The readout's own computation for the same poses, no browser running: ``PoseReader.read``."""
+    draft = copy.deepcopy(app.initial)
+    T = draft.world_T_tool("goal1")
+    times = []
+    for k in range(changes):
+        draft.set_pose("goal1", (0.20 + 0.01 * (k % 12), *T[1:3, 3]), draft.pose("goal1")["rpy_deg"])
+        t0 = time.perf_counter()
+        app.reader.read(draft, "goal1")
+        times.append(time.perf_counter() - t0)
+    return times
+
+
 def _latency(what: str, times: list[float]) -> str:
     median = statistics.median(times)
     verdict = "met" if median <= LATENCY_TARGET_S else "MISSED"
@@ -148,6 +162,7 @@ def main() -> None:
 
     cell = WorkCell.from_file(None)
     app = App(port=0)
+    alone = compute_alone(app, args.changes)
     try:
         with sync_playwright() as p, tempfile.TemporaryDirectory() as tmp:
             browser = p.chromium.launch(executable_path=chromium, args=BROWSER_ARGS)
@@ -165,6 +180,8 @@ def main() -> None:
                 served.append(page_plan(page, seed))
                 command.append(command_plan(seed, Path(tmp) / f"plan{seed}.json"))
             if args.screenshot:
+                for close in page.locator(".mantine-Notification-closeButton").all():  # viser's software-WebGL notice
+                    close.click()
                 page.wait_for_timeout(4000)  # the plan plays a few seconds
                 page.screenshot(path=args.screenshot)
             browser.close()
@@ -172,6 +189,8 @@ def main() -> None:
         app.close()
     ps, pc = statistics.median(served), statistics.median(command)
     lines = [
+        f"the readout's computation alone, before any browser (θ, clearance and both arms' grasp counts, {len(alone)} poses): "
+        + _latency("PoseReader.read", alone),
         f"live readout after a pose change ({n} changes of goal 1's x), the server from the pose's arrival to its readout sent: "
         + _latency("θ and clearance", server_theta)
         + "; "

@@ -3,6 +3,7 @@
 import shutil
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from tetherplan.serve.readout import LatestWins, PoseReader
 from tetherplan.serve.worker import Worker, _stage_fraction
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+ROOT = Path(__file__).resolve().parents[1]
 OVER_BENT = {"xyz": [0.3, -0.2, 1.1], "rpy_deg": [180.0, 0.0, 0.0]}  # the cable bends 163° there
 
 
@@ -120,6 +122,8 @@ def test_the_worker_plans_cancels_and_survives_failures(draft):
         fractions = [f for _, f in stages]
         assert stages[0][0] == "databases" and fractions == sorted(fractions) and fractions[-1] < 1
         assert {s for s, _ in stages} >= {"leg 1/1: regrasp graph", "leg 1/1: motions", "leg 1/1: trajectories"}
+        checked, _ = wait(worker, "check", {"plan": box["result"]["plan"], "name": "plan.json"})
+        assert checked["result"]["ok"] and checked["result"]["lines"][0].startswith("plan.json: ")
         bent = {**draft.data, "goals": [OVER_BENT]}
         box, _ = wait(worker, "plan", {**payload, "task": bent})
         assert "goal1: the cable bends 163.2 deg" in box["error"]
@@ -128,6 +132,33 @@ def test_the_worker_plans_cancels_and_survives_failures(draft):
         assert worker.busy and worker.cancel() and not worker.busy
         box, _ = wait(worker, "plan", payload)  # a fresh process takes the next job
         assert "result" in box and not called
+    finally:
+        worker.close()
+
+
+def test_a_cancelled_or_dead_worker_is_replaced(draft):
+    worker = Worker(DEFAULT_CELL.resolve())
+    try:
+        payload = {"task": {**draft.data, "planner": {"time_limit_s": 30}}, "name": draft.name, "mode": "proposed"}
+        called, started, release = [], threading.Event(), threading.Event()
+        # The first progress report holds the reader until the job is cancelled: whatever the job says next is dropped.
+        worker.run("plan", payload, lambda *a: (started.set(), release.wait(10)), called.append, called.append)
+        assert started.wait(60)  # the plan is running in the child
+        old = worker._process
+        assert worker.cancel() and old.wait(10) is not None
+        release.set()
+        time.sleep(0.5)
+        assert not called
+        box, _ = wait(worker, "plan", payload)
+        assert "result" in box
+        worker._process.kill()  # a crash between jobs: the next job gets a new process
+        worker._process.wait(10)
+        time.sleep(0.2)
+        box, _ = wait(worker, "plan", payload)
+        assert "result" in box
+        done = threading.Event()
+        worker.run("plan", payload, lambda *a: worker._process.kill(), called.append, lambda e: (called.append(e), done.set()))
+        assert done.wait(60) and "ended unexpectedly" in called[-1]  # a crash during a job: its error
     finally:
         worker.close()
 
@@ -145,6 +176,7 @@ def test_stage_fractions_rise_through_the_legs():
         (["--port", "70000"], "--port: 70000 is out of range"),
         (["--cell", "nowhere.yaml"], "nowhere.yaml: file not found"),
         (["--task", "nowhere.yaml"], "nowhere.yaml: file not found"),
+        (["--host", "192.0.2.1"], "--host: cannot listen on 192.0.2.1"),
     ],
 )
 def test_serve_refuses_bad_arguments_in_one_line(capsys, argv, message):
@@ -237,12 +269,16 @@ def test_the_page_draws_the_cell_and_edits_a_goal(tmp_path, app, browser):
     vector_box(page, "rpy (deg)", 1, 0).fill("180")
     vector_box(page, "rpy (deg)", 1, 0).press("Enter")
     text_shows(page, "refused: goal1: the cable bends 163.2 deg at the pose itself, over the 120 deg threshold")
-    # A second tab has its own task.
+    # A second tab has its own task; closing it ends its worker process.
+    before = set(app.sessions)
     second = open_page(browser, app)
+    other = session_of(app, before)
     assert vector_box(second, "xyz (m)", 1, 0).input_value() == "0.25"
     assert "refused" not in second.inner_text("body")
     assert vector_box(page, "xyz (m)", 1, 0).input_value() == "0.3"
     second.close()
+    other.worker._process.wait(timeout=20)
+    assert other.closed and other not in app.sessions.values()
     page.close()
 
 
@@ -289,15 +325,17 @@ def test_a_failed_plan_is_a_message_and_the_server_lives_on(app, browser):
 
 @browser_test
 def test_ctrl_c_stops_the_server_and_its_workers(browser):
+    import os
     import signal
     import subprocess
     import sys
-    from pathlib import Path
 
     import psutil
 
     exe = Path(sys.executable).with_name("tetherplan")
-    proc = subprocess.Popen([str(exe), "serve", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [str(exe), "serve", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     try:
         line = proc.stdout.readline()
         assert line.startswith("tetherplan serve: http://127.0.0.1:"), line
@@ -306,7 +344,7 @@ def test_ctrl_c_stops_the_server_and_its_workers(browser):
         page.wait_for_selector("text=grasps:", timeout=60000)
         children = psutil.Process(proc.pid).children(recursive=True)
         assert children  # the tab's worker process
-        proc.send_signal(signal.SIGINT)
+        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to the whole foreground group
         out, err = proc.communicate(timeout=30)
         page.close()
     finally:
@@ -314,3 +352,51 @@ def test_ctrl_c_stops_the_server_and_its_workers(browser):
     assert proc.returncode == 0 and "stopping" in out and "Traceback" not in err, err
     gone, alive = psutil.wait_procs(children, timeout=10)
     assert not alive
+
+
+def test_a_task_the_panel_cannot_offer_is_refused_at_startup(tmp_path, capsys):
+    task = tmp_path / "prm.yaml"
+    task.write_text(
+        (ROOT / "config/tasks/goal3.yaml")
+        .read_text()
+        .replace("name: RRTConnect", "name: PRM")
+        .replace("scene: ../", f"scene: {ROOT}/config/")
+    )
+    assert main(["serve", "--task", str(task), "--port", "0"]) == 2
+    assert "planner.name: 'PRM' is not one the panel offers" in capsys.readouterr().err
+
+
+def test_a_task_file_serves_in_its_own_cell():
+    from tetherplan.serve.app import _cell_and_task
+
+    cell, task = _cell_and_task(None, str(ROOT / "config/cells/baxter/tasks/goal3.yaml"))
+    assert cell.scene.source.name == "baxter.yaml" and task.scene == cell.scene.source.resolve()
+
+
+@browser_test
+def test_task_files_pin_and_cancel_in_the_panel(tmp_path, app, browser):
+    page = open_page(browser, app)
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Save task YAML").click()
+    saved = tmp_path / "task.yaml"
+    download.value.save_as(saved)
+    assert load_task(saved).name == "goal3"  # what the page saves, --task reads
+    saved.write_text(saved.read_text().replace("xyz: [0.25, -0.2, 1.3]", "xyz: [0.27, -0.2, 1.3]"))
+    page.set_input_files("input[type=file]", str(saved))
+    text_shows(page, "loaded task.yaml")
+    page.wait_for_function("() => [...document.querySelectorAll('input')].some(i => i.value === '0.27')", timeout=20000)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nstart: {xyz: [0, 0, 1]}\ngoals: []\n")
+    page.set_input_files("input[type=file]", str(bad))
+    text_shows(page, "bad.yaml: goals: [] should be non-empty")
+    page.get_by_role("tab", name="Plan").click()
+    page.get_by_role("button", name="Plan", exact=True).click()
+    page.get_by_role("button", name="Cancel").click()
+    text_shows(page, "cancelled")
+    page.get_by_role("button", name="Plan", exact=True).click()
+    text_shows(page, "○ success", timeout=120000)
+    page.get_by_role("button", name="Pin for comparison").click()
+    text_shows(page, "pinned: the next plan")
+    page.get_by_role("button", name="Plan", exact=True).click()
+    text_shows(page, "pinned\n", timeout=120000)  # the result table's second column
+    page.close()

@@ -233,8 +233,9 @@ def _cmd_export(args: argparse.Namespace) -> int:
     plan = read_plan(args.plan)
     arms = [None] if args.format not in PER_ARM else (list(ARMS) if args.arm in (None, "both") else [args.arm])
     if args.format == "urscript":
+        cell = _plan_cell(plan, args.scene, args.plan)
         for arm in arms:
-            check_ur_arm(_plan_cell(plan, args.scene, args.plan), arm)
+            check_ur_arm(cell, arm)
     texts = [(arm, export(plan, args.format, arm, Path(args.plan).name)) for arm in arms]  # all made before any is written
     for arm, text in texts:
         path = out if arm is None or len(arms) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")

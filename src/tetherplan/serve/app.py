@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import signal
+import socket
 import sys
 import threading
 import warnings
@@ -25,12 +26,27 @@ LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 DEFAULT_GOAL = 3  # the paper's benchmark 3, when the cell has that many goals
 
 
-def _initial_task(cell: WorkCell, task_file: str | None) -> Task:
+def _cell_and_task(cell_file: str | None, task_file: str | None) -> tuple[WorkCell, Task]:
+    """The served cell (``--cell``, else the task file's own, else the default) and the first task
+    (``--task``, else the cell's benchmark 3)."""
+    if task_file and cell_file is None:
+        cell_file = load_task(task_file).scene
+    cell = WorkCell.from_file(cell_file)
     cell_path = cell.scene.source.resolve()
     if task_file:
-        return load_task(task_file, cell_path)
+        return cell, load_task(task_file, cell_path)
     goals = len(benchmark_poses(cell.scene.poses)["goals"])
-    return task_for_goals([DEFAULT_GOAL if goals >= DEFAULT_GOAL else 1], cell_path)
+    return cell, task_for_goals([DEFAULT_GOAL if goals >= DEFAULT_GOAL else 1], cell_path)
+
+
+def _check_host(host: str) -> None:
+    """viser tries port after port and then waits forever on an address this machine lacks: refuse it here."""
+    try:
+        infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)
+        with socket.socket(infos[0][0], socket.SOCK_STREAM) as probe:
+            probe.bind(infos[0][4])
+    except OSError as exc:
+        raise ConfigError(f"--host: cannot listen on {host} ({getattr(exc, 'strerror', None) or exc})") from None
 
 
 class App:
@@ -43,9 +59,10 @@ class App:
 
         if not 0 <= port <= 65535:
             raise ConfigError(f"--port: {port} is out of range [0, 65535]")
-        self.cell = WorkCell.from_file(cell_file)
+        _check_host(host)
+        self.cell, task = _cell_and_task(cell_file, task_file)
         self.cell_path = self.cell.scene.source.resolve()
-        self.initial = Draft.from_task(_initial_task(self.cell, task_file), self.cell_path)
+        self.initial = Draft.from_task(task, self.cell_path)
         self.initial.task()  # the first task validates in the served cell
         self.camera = camera_pose(self.cell)
         self.reader = PoseReader(self.cell)
@@ -58,9 +75,16 @@ class App:
 
         @self.server.on_client_connect
         def _connect(client: object) -> None:
-            session = Session(self, client)
+            try:
+                session = Session(self, client)
+            except Exception as exc:  # the tab shows nothing; the server and the other tabs go on
+                print(f"tetherplan serve: a tab could not open: {type(exc).__name__}: {exc}", file=sys.stderr)
+                return
             with self._lock:
                 self.sessions[client.client_id] = session
+            # viser runs connect and disconnect callbacks unordered: a tab gone while its panel was built is closed here.
+            if client.client_id not in self.server.get_clients():
+                _disconnect(client)
 
         @self.server.on_client_disconnect
         def _disconnect(client: object) -> None:

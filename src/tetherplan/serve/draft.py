@@ -8,6 +8,7 @@ Poses are kept as the user sees them, ``xyz`` in metres and ``rpy_deg`` in degre
 from __future__ import annotations
 
 import copy
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from .. import defaults as D
 from ..errors import ConfigError
 from ..io.schema import MAX_FILE_BYTES, parse_yaml
 from ..io.task_file import Task, task_from_dict
+from ..motion.planners import USABLE
 from ..scene.geometry import pose_from_dict
 
 MAX_GOALS = 32  # the task schema's
@@ -42,6 +44,10 @@ class Draft:
 
     @classmethod
     def from_task(cls, task: Task, cell: Path) -> Draft:
+        """The task as a tab edits it; a planner the panel cannot offer is refused in one line."""
+        if task.planner not in USABLE:
+            where = f"{task.path}: " if task.path else ""
+            raise ConfigError(f"{where}planner.name: {task.planner!r} is not one the panel offers ({', '.join(USABLE)})")
         data = copy.deepcopy(task.source)
         data.pop("scene", None)  # the served cell is the tab's cell
         data["start"] = rpy_pose(task.start)
@@ -101,6 +107,11 @@ class Draft:
         if not name.startswith("goal") or not 0 <= k < len(self.data["goals"]):
             raise ConfigError(f"{self.name}: no pose {name!r}")
         return k
+
+    def reading_key(self, name: str) -> str:
+        """What a pose's readout depends on: the pose, whether it is the last, the settings, the mode."""
+        settings = {k: v for k, v in self.data.items() if k not in ("start", "goals")}
+        return json.dumps([self.mode, self.pose(name), name == self.pose_names()[-1], settings], sort_keys=True)
 
     # -- settings ------------------------------------------------------------------------
     def constraint(self, which: str, key: str, default: object) -> object:

@@ -14,6 +14,7 @@ import json
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,7 +65,6 @@ class Session:
         self.lock = threading.RLock()
         self.closed = False
         self.draft: Draft = copy.deepcopy(app.initial)
-        self.worker = Worker(app.cell_path)  # a tab's own: two tabs plan at once without sharing a process
         self.tracks: dict[str, Track | None] = {"A": None, "B": None}
         self.texts: dict[str, str] = {}  # plan file text of A and B
         self.t, self.playing, self.speed, self._plot_at = 0.0, False, 1.0, 0.0
@@ -74,6 +74,7 @@ class Session:
         self.theta_s: deque[float] = deque(maxlen=1000)
         self.readout_s: deque[float] = deque(maxlen=1000)
         self.plots: tuple | None = None
+        self.job: object | None = None  # the running worker job's token
         self.wrist_a: dict = {}
         self.wrist_b: dict = {}
         client.camera.position, client.camera.look_at = app.camera
@@ -85,6 +86,7 @@ class Session:
         self.ghost_tool.visible = False
         self._build_panel()
         self._build_poses()
+        self.worker = Worker(app.cell_path)  # a tab's own, made last (nothing after it can fail): two tabs plan at once
         threading.Thread(target=self._play_loop, name="tetherplan-serve-player", daemon=True).start()
 
     # -- the panel ----------------------------------------------------------------------
@@ -175,8 +177,8 @@ class Session:
     # -- poses --------------------------------------------------------------------------
     def _build_poses(self) -> None:
         for name, handles in self.poses.items():
-            for h in handles.values():
-                h.remove()
+            handles["folder"].remove()  # with its fields; the gizmo with its tool and label
+            handles["gizmo"].remove()
             self.view.remove(f"/poses/{name}_cable")
         self.poses = {}
         gui, scene = self.client.gui, self.client.scene
@@ -198,8 +200,8 @@ class Session:
             gizmo = scene.add_transform_controls(f"/poses/{name}", scale=0.15, position=tuple(T[:3, 3]), wxyz=wxyz(T))
             mesh = self.view.tool_mesh
             handles["gizmo"] = gizmo
-            handles["tool"] = scene.add_mesh_simple(f"/poses/{name}/tool", mesh.vertices, mesh.faces, color=colour, opacity=0.45)
-            handles["label"] = scene.add_label(f"/poses/{name}/label", name)
+            scene.add_mesh_simple(f"/poses/{name}/tool", mesh.vertices, mesh.faces, color=colour, opacity=0.45)
+            scene.add_label(f"/poses/{name}/label", name)
             self.poses[name] = handles
             xyz.on_update(lambda e, name=name: self._typed(e, name))
             rpy.on_update(lambda e, name=name: self._typed(e, name))
@@ -216,7 +218,9 @@ class Session:
             except ConfigError as exc:
                 self.message.content = f"⚠ {exc}"
                 return
-        self._pose_changed(name, move_gizmo=True)
+            T = self.draft.world_T_tool(name)
+            h["gizmo"].position, h["gizmo"].wxyz = tuple(T[:3, 3]), wxyz(T)
+        self._pose_changed(name)
 
     def _dragged(self, name: str) -> None:
         with self.lock:
@@ -228,41 +232,39 @@ class Session:
             h["xyz"].value, h["rpy"].value = tuple(pose["xyz"]), tuple(pose["rpy_deg"])
         self._pose_changed(name)
 
-    def _pose_changed(self, name: str, move_gizmo: bool = False) -> None:
-        self._queue_readouts([name], move_gizmo)
+    def _pose_changed(self, name: str) -> None:
+        self._queue_readouts([name])
 
-    def _queue_readouts(self, names: list[str], move_gizmo: bool = False) -> None:
+    def _queue_readouts(self, names: list[str]) -> None:
         """Queue the poses' readouts off the UI thread (the newest of each only): every θ and
-        clearance first, with the moved gizmo and cable, then the grasp counts, which take ~100×
-        longer — so the text the user waits for goes out before the 3-D view has to redraw."""
+        clearance first, with the pose's cable, then the grasp counts, which take ~20× longer."""
         with self.lock:
             now = time.perf_counter()
             self.moved_at.update(dict.fromkeys(names, now))
         for grasps in (False, True):
             for name in names:
-                job = lambda name=name, grasps=grasps: self._read(name, grasps, move_gizmo and not grasps)
+                job = lambda name=name, grasps=grasps: self._read(name, grasps)
                 self.app.readouts.submit(f"{id(self)}:{name}:{'grasps' if grasps else 'theta'}", job)
 
-    def _read(self, name: str, grasps: bool, move_gizmo: bool) -> None:
+    def _read(self, name: str, grasps: bool) -> None:
         with self.lock:
             if self.closed or name not in self.poses:
                 return
             draft, moved = copy.deepcopy(self.draft), self.moved_at[name]
+            key = draft.reading_key(name)
         reading = self.app.reader.read(draft, name, grasps)
         with self.lock:
-            if name not in self.poses or (draft.data, draft.mode) != (self.draft.data, self.draft.mode):
-                return  # the task changed meanwhile: its newer readout is queued
+            # What the reading depends on changed meanwhile: the change queued this pose's readout again.
+            if self.closed or name not in self.poses or self.draft.reading_key(name) != key:
+                return
             self.poses[name]["readout"].content = _reading_text(reading)
             (self.readout_s if grasps else self.theta_s).append(time.perf_counter() - moved)
             if not grasps:
-                self._draw_pose(name, reading, move_gizmo)
+                self._draw_cable(name, reading)
 
-    def _draw_pose(self, name: str, reading: Reading, move_gizmo: bool) -> None:
-        """The pose's straight cable, coloured by θ against θ_t (and its gizmo, after a typed pose)."""
+    def _draw_cable(self, name: str, reading: Reading) -> None:
+        """The pose's straight cable, coloured by θ against θ_t."""
         T = self.draft.world_T_tool(name)
-        if move_gizmo:
-            gizmo = self.poses[name]["gizmo"]
-            gizmo.position, gizmo.wxyz = tuple(T[:3, 3]), wxyz(T)
         limit = np.inf if reading.bending_max_deg is None else reading.bending_max_deg
         colour = cable_colour(reading.theta_deg, 0.0, {"bending_deg": limit, "accumulation_deg": np.inf})
         self.view.cable(f"/poses/{name}_cable", np.array([T[:3, 3], self.cell.anchor]), colour)
@@ -332,14 +334,27 @@ class Session:
         self.end.value = d.end
 
     # -- jobs ---------------------------------------------------------------------------
-    def _job(self, kind: str, payload: dict, done: object, what: str) -> None:
+    def _job(self, kind: str, payload: dict, done: Callable[[dict], Callable[[], None]], what: str) -> None:
+        """Run a worker job; ``done`` turns its result into the panel's update (the slow part, outside
+        the lock) and returns what applies it (under the lock).  A job's callbacks carry its token:
+        once it is cancelled or over, whatever it still says is dropped."""
+        token = object()
         with self.lock:
-            if self.worker.busy:
+            if self.job is not None:
                 self.message.content = "⚠ a job is running: wait for it or Cancel it"
                 return
-            self.message.content = ""
+            self.job, self.message.content = token, ""
             self._busy(True, what)
-            self.worker.run(kind, payload, self._progress, lambda result: self._finished(done, result), self._failed)
+        try:
+            self.worker.run(
+                kind,
+                payload,
+                lambda stage, f: self._progress(token, stage, f),
+                lambda result: self._finished(token, done, result),
+                lambda message: self._failed(token, message),
+            )
+        except RuntimeError as exc:
+            self._failed(token, str(exc))
 
     def _busy(self, busy: bool, what: str = "") -> None:
         self.job_bar.visible = self.cancel.visible = busy
@@ -348,29 +363,44 @@ class Session:
         self.plan_button.disabled = busy
         self.outputs[-2].disabled = self.outputs[-1].disabled = busy or self.tracks["A"] is None
 
-    def _progress(self, stage: str, fraction: float) -> None:
-        self.job_bar.value = 100.0 * fraction
-        self.job_text.content = f"{stage} …"
-
-    def _finished(self, done: object, result: dict) -> None:
-        try:
-            done(result)
-        except Exception as exc:  # shown in the panel: the reader thread must live on
-            self.message.content = f"⚠ {type(exc).__name__}: {exc}"
-        finally:
-            with self.lock:
-                self._busy(False)
-
-    def _failed(self, message: str) -> None:
+    def _progress(self, token: object, stage: str, fraction: float) -> None:
         with self.lock:
+            if self.job is token:
+                self.job_bar.value = max(self.job_bar.value, 100.0 * fraction)  # a retried stage does not move it back
+                self.job_text.content = f"{stage} …"
+
+    def _finished(self, token: object, done: Callable[[dict], Callable[[], None]], result: dict) -> None:
+        try:
+            apply = done(result)
+        except Exception as exc:  # shown in the panel: the reader thread must live on
+            self._failed(token, f"{type(exc).__name__}: {exc}")
+            return
+        with self.lock:
+            if self.job is not token:
+                return
+            self.job = None
+            try:
+                apply()
+            except Exception as exc:
+                self.message.content = f"⚠ {type(exc).__name__}: {exc}"
             self._busy(False)
-            self.message.content = f"⚠ {message}"
+
+    def _failed(self, token: object, message: str) -> None:
+        with self.lock:
+            if self.job is token:
+                self.job = None
+                self._busy(False)
+                self.message.content = f"⚠ {message}"
 
     def _cancel(self, _: object) -> None:
-        if self.worker.cancel():
-            with self.lock:
-                self._busy(False)
-                self.message.content = "cancelled"
+        with self.lock:
+            if self.job is None:
+                return
+            self.job = None
+        self.worker.cancel()
+        with self.lock:
+            self._busy(False)
+            self.message.content = "cancelled"
 
     # -- planning -----------------------------------------------------------------------
     def _plan(self, _: object) -> None:
@@ -383,27 +413,35 @@ class Session:
             payload = {"task": copy.deepcopy(self.draft.data), "name": self.draft.name, "mode": self.draft.mode}
         self._job("plan", payload, self._planned, f"planning ({payload['mode']})")
 
-    def _planned(self, result: dict) -> None:
+    def _planned(self, result: dict) -> Callable[[], None]:
         text = result["plan"]
         plan = Plan.from_json(json.loads(text))
         track = Track.of(self.cell, plan) if plan.segments else None
         with self.lock:
-            self.texts["A"], self.tracks["A"] = text, track
-            self.wrist_a = result.get("wrist", {})
+            pinned = self.tracks["B"]
+        drawn = self._plots_of(track, pinned)
+
+        def apply() -> None:
+            self.texts["A"], self.tracks["A"], self.wrist_a = text, track, result.get("wrist", {})
             self.pin.disabled = track is None
             for button in self.outputs:
                 button.disabled = track is None
             self._urscript_allowed()
             self._show_result(plan)
-            self._new_plots()
+            self._set_plots(drawn)
+            self.report.content = ""
             self.t, self.playing = 0.0, track is not None
             self.play.label = "Pause" if self.playing else "Play"
-            self.play.label = "Pause" if self.playing else "Play"
             self.play.disabled = self.slider.disabled = track is None
-            if track is not None:
-                self.slider.max = max(track.duration_s, 0.01)
-                self.segments.content = "**segments**  \n" + "  \n".join(track.segments())
+            if track is None:
+                self.view.remove("/cable")
+                self.status.content = self.segments.content = ""
+                return
+            self.slider.max = max(track.duration_s, 0.01)
+            self.segments.content = "**segments**  \n" + "  \n".join(track.segments())
             self._show(0.0)
+
+        return apply
 
     def _urscript_allowed(self) -> None:
         try:
@@ -435,24 +473,30 @@ class Session:
             why = f"\n\nno plan: {plan.first_failure or given_up or 'nothing found in time'}"
         self.result.content = f"{head}\n{body}{why}"
 
-    def _new_plots(self) -> None:
-        shown = [(name, self.tracks[k].plan) for k, name in (("A", "latest"), ("B", "pinned")) if self.tracks[k] is not None]
-        if not shown:
-            self.plots = None
-            self.cable_plot.visible = self.torque_plot.visible = False
-            return
-        self.plots = plots(self.cell, shown)
-        self.cable_plot.visible = self.torque_plot.visible = True
+    def _plots_of(self, latest: Track | None, pinned: Track | None) -> tuple | None:
+        """The marked plots of the latest plan and the pinned one (drawn outside the lock: ~0.3 s)."""
+        shown = [(name, t.plan) for name, t in (("latest", latest), ("pinned", pinned)) if t is not None]
+        return plots(self.cell, shown) if shown else None
+
+    def _set_plots(self, drawn: tuple | None) -> None:
+        self.plots = drawn
+        self.cable_plot.visible = self.torque_plot.visible = drawn is not None
         self._plot_at = -1.0
 
     def _pin(self, _: object) -> None:
         with self.lock:
-            if self.tracks["A"] is None:
-                return
-            self.tracks["B"], self.texts["B"], self.wrist_b = self.tracks["A"], self.texts["A"], self.wrist_a
+            track = self.tracks["A"]
+        if track is None:
+            return
+        drawn = self._plots_of(track, track)
+        with self.lock:
+            if self.tracks["A"] is not track:
+                return  # a newer plan came meanwhile: pin again
+            self.tracks["B"], self.texts["B"], self.wrist_b = track, self.texts["A"], self.wrist_a
             self.ghost_tool.visible = True
-            self._show_result(self.tracks["A"].plan)
-            self._new_plots()
+            self._show_result(track.plan)
+            self._set_plots(drawn)
+            self._show(self.t)
             self.message.content = "pinned: the next plan is shown beside this one (green ghost)"
 
     # -- playback -----------------------------------------------------------------------
@@ -537,6 +581,13 @@ class Session:
         elif fmt == "csv":
             self._download(name, lambda: export(track.plan, fmt, None, "plan.json").encode())
         else:
+            if fmt == "urscript":
+                try:
+                    for arm in ARMS:
+                        check_ur_arm(self.cell, arm)
+                except ConfigError as exc:
+                    self.message.content = f"⚠ {exc}"
+                    return
             stem, suffix = name.rsplit(".", 1)
             for arm in ARMS:
                 self._download(f"{stem}_{arm}.{suffix}", lambda arm=arm: export(track.plan, fmt, arm, "plan.json").encode())
@@ -552,17 +603,17 @@ class Session:
         if text is not None:
             self._job("check", {"plan": text, "name": "plan.json"}, self._checked, "checking every waypoint and sample")
 
-    def _checked(self, result: dict) -> None:
+    def _checked(self, result: dict) -> Callable[[], None]:
         verdict = "✅ check passed" if result["ok"] else "❌ check disagrees"
-        self.report.content = f"{verdict}\n\n```\n" + "\n".join(result["lines"]) + "\n```"
+        return lambda: setattr(self.report, "content", f"{verdict}\n\n```\n" + "\n".join(result["lines"]) + "\n```")
 
     def _simulate(self, _: object) -> None:
         text = self.texts.get("A")
         if text is not None:
             self._job("simulate", {"plan": text}, self._simulated, "replaying in MuJoCo")
 
-    def _simulated(self, result: dict) -> None:
-        self.report.content = "**MuJoCo replay**\n\n```\n" + "\n".join(result["lines"]) + "\n```"
+    def _simulated(self, result: dict) -> Callable[[], None]:
+        return lambda: setattr(self.report, "content", "**MuJoCo replay**\n\n```\n" + "\n".join(result["lines"]) + "\n```")
 
     def close(self) -> None:
         with self.lock:

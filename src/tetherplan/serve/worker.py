@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import signal
 import socket
 import subprocess
 import sys
@@ -137,8 +138,12 @@ class Worker:
 
     def _start(self) -> None:
         ours, theirs = socket.socketpair()
+        # Its own session: a Ctrl-C in the terminal reaches the server, which ends its workers, not each worker.
         self._process = subprocess.Popen(
-            [sys.executable, "-m", __name__, str(theirs.fileno())], pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL
+            [sys.executable, "-m", __name__, str(theirs.fileno())],
+            pass_fds=(theirs.fileno(),),
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
         )
         theirs.close()
         self._conn = Connection(ours.detach())
@@ -153,13 +158,17 @@ class Worker:
     def run(self, kind: str, payload: dict, progress: Callable, done: Callable, error: Callable) -> None:
         """Start a job (``kind``: plan, check or simulate); its callbacks run on the reader thread."""
         with self._lock:
-            if self._current is not None:
-                raise RuntimeError("the worker is busy")
+            if self._current is not None or self._closed:
+                raise RuntimeError("the worker is busy" if not self._closed else "the worker is closed")
             if not self._alive:  # it died: a fresh one for this job (never a restart loop of a process that cannot start)
                 self._restart()
             job = next(self._ids)
             self._current = (job, _Callbacks(progress, done, error))
-            self._conn.send((job, kind, {"cell": self.cell, **payload}))
+            conn = self._conn
+        try:
+            conn.send((job, kind, {"cell": self.cell, **payload}))  # outside the lock: a big plan waits for a warming child
+        except (OSError, ValueError):  # the process died under us; the reader tells the job's owner
+            pass
 
     def cancel(self) -> bool:
         """Stop the running job (its callbacks are never called); False if none was running."""
@@ -180,30 +189,40 @@ class Worker:
         self._start()
 
     def _stop(self) -> None:
-        self._conn.close()
+        """Kill the process; its reader thread sees the socket close, closes its end and exits."""
         self._process.kill()
         self._process.wait(timeout=10)
 
     def _read(self, conn: Connection, process: subprocess.Popen) -> None:
-        while True:
-            try:
-                kind, job, value, *rest = conn.recv()
-            except (EOFError, OSError):
-                break
-            with self._lock:
-                current = self._current if self._current and self._current[0] == job else None
-                if current is not None and kind != "progress":
-                    self._current = None
-            if current is None:
-                continue  # the warm-up, or a cancelled job's last words
-            callbacks = current[1]
+        """The one owner of ``conn``: passes the process's messages to the current job's callbacks."""
+        try:
+            while True:
+                try:
+                    kind, job, value, *rest = conn.recv()
+                except (EOFError, OSError):
+                    break
+                with self._lock:
+                    current = self._current if self._current and self._current[0] == job else None
+                    if current is not None and kind != "progress":
+                        self._current = None
+                if current is None:
+                    continue  # the warm-up, or a cancelled job's last words
+                self._call(current[1], kind, value, rest)
+        finally:
+            conn.close()
+            self._died(process)
+
+    @staticmethod
+    def _call(callbacks: _Callbacks, kind: str, value: object, rest: list) -> None:
+        try:
             if kind == "progress":
                 callbacks.progress(value, rest[0])
             elif kind == "done":
                 callbacks.done(value)
             else:
                 callbacks.error(value)
-        self._died(process)
+        except Exception as exc:  # the owner's bug: said, and the reader goes on for the next job
+            print(f"tetherplan serve: a {kind} callback failed: {type(exc).__name__}: {exc}", file=sys.stderr)
 
     def _died(self, process: subprocess.Popen) -> None:
         """The process ended: expected after cancel or close, else a crash the running job's owner hears of."""
@@ -214,8 +233,11 @@ class Worker:
             current, self._current = self._current, None
         if current is not None:
             code = process.wait()
-            current[1].error(f"the planning process ended unexpectedly (exit code {code}); the next job starts a new one")
+            self._call(
+                current[1], "error", f"the planning process ended unexpectedly (exit code {code}); the next job starts a new one", []
+            )
 
 
 if __name__ == "__main__":
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the server ends its workers; a terminal's Ctrl-C is for the server
     _serve_jobs(Connection(int(sys.argv[1])))
