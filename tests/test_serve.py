@@ -324,7 +324,7 @@ def test_a_failed_plan_is_a_message_and_the_server_lives_on(app, browser):
 
 
 @browser_test
-def test_ctrl_c_stops_the_server_and_its_workers(browser):
+def test_ctrl_c_stops_the_server_and_its_workers(tmp_path, browser):
     import os
     import signal
     import subprocess
@@ -333,9 +333,10 @@ def test_ctrl_c_stops_the_server_and_its_workers(browser):
     import psutil
 
     exe = Path(sys.executable).with_name("tetherplan")
-    proc = subprocess.Popen(
-        [str(exe), "serve", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
+    task = tmp_path / "short.yaml"  # a time limit under any widget's old minimum: the panel still opens
+    task.write_text((ROOT / "config/tasks/goal3.yaml").read_text().replace("time_limit_s: 60", "time_limit_s: 0.05"))
+    argv = [str(exe), "serve", "--port", "0", "--cell", str(DEFAULT_CELL), "--task", str(task)]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         line = proc.stdout.readline()
         assert line.startswith("tetherplan serve: http://127.0.0.1:"), line

@@ -40,13 +40,23 @@ def _cell_and_task(cell_file: str | None, task_file: str | None) -> tuple[WorkCe
 
 
 def _check_host(host: str) -> None:
-    """viser tries port after port and then waits forever on an address this machine lacks: refuse it here."""
+    """viser tries port after port and then waits forever on an address this machine lacks: refuse
+    one none of whose addresses binds here ("" is every interface)."""
+    if not host:
+        return
     try:
         infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)
-        with socket.socket(infos[0][0], socket.SOCK_STREAM) as probe:
-            probe.bind(infos[0][4])
     except OSError as exc:
         raise ConfigError(f"--host: cannot listen on {host} ({getattr(exc, 'strerror', None) or exc})") from None
+    problem = ""
+    for family, kind, _, _, address in infos:
+        try:
+            with socket.socket(family, kind) as probe:
+                probe.bind(address)
+            return
+        except OSError as exc:
+            problem = getattr(exc, "strerror", None) or str(exc)
+    raise ConfigError(f"--host: cannot listen on {host} ({problem})")
 
 
 class App:
@@ -119,7 +129,8 @@ def serve(cell_file: str | None, task_file: str | None, host: str, port: int) ->
         print(f"note: port {port} is in use; serving on {app.port}", file=sys.stderr)
     print(f"tetherplan serve: {app.url}  (cell {app.cell_path.name}; Ctrl-C stops)", flush=True)
     stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())  # a service manager's stop: as Ctrl-C
+    for stopping in (signal.SIGTERM, signal.SIGHUP):  # a service manager's stop, a closed terminal: as Ctrl-C
+        signal.signal(stopping, lambda *_: stop.set())
     try:
         stop.wait()
     except KeyboardInterrupt:

@@ -123,15 +123,11 @@ class Session:
             )
             self.planner = gui.add_dropdown("planner", USABLE, initial_value=d.planner_setting("name", D.PLANNER))
             self.seed = gui.add_number("seed", int(d.planner_setting("seed", D.SEED)), min=0, max=D.MAX_SEED, step=1)
-            self.time_limit = gui.add_number(
-                "time limit (s)", float(d.planner_setting("time_limit_s", D.TASK_TIME_LIMIT_S)), min=0.1, step=1.0
-            )
-            self.theta_t = gui.add_number(
-                "θ_t (deg)", float(d.constraint("bending", "max_deg", D.BENDING_MAX_DEG)), min=1.0, max=180.0, step=1.0
-            )
-            self.gamma_t = gui.add_number(
-                "Γ_t (deg)", float(d.constraint("accumulation", "max_deg", D.ACCUMULATION_MAX_DEG)), min=1.0, step=1.0
-            )
+            # No ranges on these widgets (viser refuses an initial value outside them): the task file's
+            # checks judge the values, and a refused one is said in the panel.  The step sets the decimals kept.
+            self.time_limit = gui.add_number("time limit (s)", float(d.planner_setting("time_limit_s", D.TASK_TIME_LIMIT_S)), step=0.01)
+            self.theta_t = gui.add_number("θ_t (deg)", float(d.constraint("bending", "max_deg", D.BENDING_MAX_DEG)), step=0.1)
+            self.gamma_t = gui.add_number("Γ_t (deg)", float(d.constraint("accumulation", "max_deg", D.ACCUMULATION_MAX_DEG)), step=0.1)
             self.end = gui.add_dropdown("end", D.ENDS, initial_value=d.end)
         for handle in (self.mode, self.objective, self.planner, self.seed, self.time_limit, self.theta_t, self.gamma_t, self.end):
             handle.on_update(self._settings_changed)
@@ -353,8 +349,13 @@ class Session:
                 lambda result: self._finished(token, done, result),
                 lambda message: self._failed(token, message),
             )
-        except RuntimeError as exc:
-            self._failed(token, str(exc))
+        except Exception as exc:  # the worker could not be (re)started: said, and the tab is free again
+            self._failed(token, f"{type(exc).__name__}: {exc}")
+            return
+        with self.lock:
+            cancelled = self.job is not token  # Cancel came between the token and the worker's registration
+        if cancelled:
+            self.worker.cancel()
 
     def _busy(self, busy: bool, what: str = "") -> None:
         self.job_bar.visible = self.cancel.visible = busy
@@ -423,12 +424,13 @@ class Session:
 
         def apply() -> None:
             self.texts["A"], self.tracks["A"], self.wrist_a = text, track, result.get("wrist", {})
+            plotted = drawn if self.tracks["B"] is pinned else self._plots_of(track, self.tracks["B"])  # pinned meanwhile
             self.pin.disabled = track is None
             for button in self.outputs:
                 button.disabled = track is None
             self._urscript_allowed()
             self._show_result(plan)
-            self._set_plots(drawn)
+            self._set_plots(plotted)
             self.report.content = ""
             self.t, self.playing = 0.0, track is not None
             self.play.label = "Pause" if self.playing else "Play"
@@ -436,6 +438,7 @@ class Session:
             if track is None:
                 self.view.remove("/cable")
                 self.status.content = self.segments.content = ""
+                self._show(0.0)  # the arms home, the tool at the start
                 return
             self.slider.max = max(track.duration_s, 0.01)
             self.segments.content = "**segments**  \n" + "  \n".join(track.segments())

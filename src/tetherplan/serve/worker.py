@@ -167,7 +167,7 @@ class Worker:
             conn = self._conn
         try:
             conn.send((job, kind, {"cell": self.cell, **payload}))  # outside the lock: a big plan waits for a warming child
-        except (OSError, ValueError):  # the process died under us; the reader tells the job's owner
+        except Exception:  # the process died under us (a closed or broken socket): the reader tells the job's owner
             pass
 
     def cancel(self) -> bool:
