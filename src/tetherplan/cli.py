@@ -586,7 +586,10 @@ def _one_line_warning(message: Warning | str, category: type[Warning], *_: objec
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tetherplan", description="Tethered-tool manipulation planning on a dual-arm UR3.")
+    parser = _Parser(
+        prog="tetherplan",
+        description="Tethered-tool manipulation planning on dual-arm robots (a cell file: two UR3s by default, a Baxter, or your own).",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     plan = sub.add_parser("plan", help="plan a tool re-posing task and write the plan file")
     source = plan.add_mutually_exclusive_group()
