@@ -129,8 +129,9 @@ def serve(cell_file: str | None, task_file: str | None, host: str, port: int) ->
         print(f"note: port {port} is in use; serving on {app.port}", file=sys.stderr)
     print(f"tetherplan serve: {app.url}  (cell {app.cell_path.name}; Ctrl-C stops)", flush=True)
     stop = threading.Event()
-    for stopping in (signal.SIGTERM, signal.SIGHUP):  # a service manager's stop, a closed terminal: as Ctrl-C
-        signal.signal(stopping, lambda *_: stop.set())
+    if threading.current_thread() is threading.main_thread():  # only the main thread may set handlers
+        for stopping in (signal.SIGTERM, signal.SIGHUP):  # a service manager's stop, a closed terminal: as Ctrl-C
+            signal.signal(stopping, lambda *_: stop.set())
     try:
         stop.wait()
     except KeyboardInterrupt:
