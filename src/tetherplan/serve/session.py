@@ -114,7 +114,7 @@ class Session:
         self.save.on_click(lambda _: self._download("task.yaml", lambda: self.draft.yaml().encode()))
         self.poses_folder = gui.add_folder("Poses")
         self.add_goal = gui.add_button("Add goal", icon="plus")
-        self.add_goal.on_click(self._add_goal)
+        self.add_goal.on_click(lambda _: self._edit_goals(self.draft.add_goal))
         with gui.add_folder("Settings"):
             d = self.draft
             self.mode = gui.add_dropdown("mode", D.MODES, initial_value=d.mode)
@@ -191,7 +191,7 @@ class Session:
                 handles = {"folder": folder, "xyz": xyz, "rpy": rpy, "readout": readout}
                 if name != "start":
                     remove = gui.add_button(f"Remove {name}", icon="trash")
-                    remove.on_click(lambda _, name=name: self._remove_goal(name))
+                    remove.on_click(lambda _, name=name: self._edit_goals(lambda: self.draft.remove_goal(name)))
                     handles["remove"] = remove
             gizmo = scene.add_transform_controls(f"/poses/{name}", scale=0.15, position=tuple(T[:3, 3]), wxyz=wxyz(T))
             mesh = self.view.tool_mesh
@@ -209,10 +209,7 @@ class Session:
             return
         with self.lock:
             h = self.poses[name]
-            try:
-                self.draft.set_pose(name, h["xyz"].value, h["rpy"].value)
-            except ConfigError as exc:
-                self.message.content = f"⚠ {exc}"
+            if not self._said(lambda: self.draft.set_pose(name, h["xyz"].value, h["rpy"].value)):
                 return
             T = self.draft.world_T_tool(name)
             h["gizmo"].position, h["gizmo"].wxyz = tuple(T[:3, 3]), wxyz(T)
@@ -268,23 +265,20 @@ class Session:
     def _refresh_readouts(self) -> None:
         self._queue_readouts(list(self.poses))
 
-    def _add_goal(self, _: object) -> None:
+    def _edit_goals(self, change: Callable[[], object]) -> None:
+        """Add or remove a goal (``change``), and draw the poses again; a refusal is said in the panel."""
         with self.lock:
-            try:
-                self.draft.add_goal()
-            except ConfigError as exc:
-                self.message.content = f"⚠ {exc}"
-                return
-            self._build_poses()
+            if self._said(change):
+                self._build_poses()
 
-    def _remove_goal(self, name: str) -> None:
-        with self.lock:
-            try:
-                self.draft.remove_goal(name)
-            except ConfigError as exc:
-                self.message.content = f"⚠ {exc}"
-                return
-            self._build_poses()
+    def _said(self, action: Callable[[], object]) -> bool:
+        """Run ``action``; a refusal (one line) goes to the panel's message. Whether it ran."""
+        try:
+            action()
+        except TetherplanError as exc:
+            self.message.content = f"⚠ {exc}"
+            return False
+        return True
 
     # -- settings and task files --------------------------------------------------------
     def _settings_changed(self, event: object) -> None:
@@ -406,10 +400,7 @@ class Session:
     # -- planning -----------------------------------------------------------------------
     def _plan(self, _: object) -> None:
         with self.lock:
-            try:
-                self.draft.task()
-            except TetherplanError as exc:
-                self.message.content = f"⚠ {exc}"
+            if not self._said(self.draft.task):
                 return
             payload = {"task": copy.deepcopy(self.draft.data), "name": self.draft.name, "mode": self.draft.mode}
         self._job("plan", payload, self._planned, f"planning ({payload['mode']})")
@@ -584,13 +575,8 @@ class Session:
         elif fmt == "csv":
             self._download(name, lambda: export(track.plan, fmt, None, "plan.json").encode())
         else:
-            if fmt == "urscript":
-                try:
-                    for arm in ARMS:
-                        check_ur_arm(self.cell, arm)
-                except ConfigError as exc:
-                    self.message.content = f"⚠ {exc}"
-                    return
+            if fmt == "urscript" and not self._said(lambda: [check_ur_arm(self.cell, arm) for arm in ARMS]):
+                return
             stem, suffix = name.rsplit(".", 1)
             for arm in ARMS:
                 self._download(f"{stem}_{arm}.{suffix}", lambda arm=arm: export(track.plan, fmt, arm, "plan.json").encode())
