@@ -248,9 +248,14 @@ def test_the_page_draws_the_cell_and_edits_a_goal(tmp_path, app, browser):
     before = set(app.sessions)
     page = open_page(browser, app)
     session = session_of(app, before)
-    page.wait_for_timeout(1500)
-    content = scene_content(pixels(page, tmp_path / "page.png")[:, :640])
-    assert has_the_cell(content), content
+    # A software renderer under load draws the meshes over a few seconds: look up to ten times, a second apart.
+    contents = []
+    for k in range(10):
+        page.wait_for_timeout(1000)
+        contents.append(scene_content(pixels(page, tmp_path / f"page{k}.png")[:, :640]))
+        if has_the_cell(contents[-1]):
+            break
+    assert has_the_cell(contents[-1]), contents
     x = vector_box(page, "xyz (m)", 1, 0)
     x.fill("0.33")
     x.press("Enter")
