@@ -45,15 +45,15 @@ def down_pose(xyz) -> np.ndarray:
     return T
 
 
-# A held-tool transfer after a benchmark-3 plan: the right arm carries the tool from near the
-# handover towards goal 3 (the start moved 0.2 rad off the plan's in release 0.7, where the
-# widened cable obstacle touches the palm). The straight joint move sweeps the cable 125 deg
-# through the accumulation region at the wrist, and no one-corner move is valid; the constrained
-# planners find a way round it, the unconstrained do not.
+# A held-tool transfer of the cable-blind planner: the right arm carries the tool to goal 2 (benchmark 2,
+# unconstrained, seed 3; release 0.9's 2 cm clearance made the earlier benchmark-3 transfer's ends
+# touch the palm). The straight joint move sweeps the cable 129 deg through the accumulation region
+# at the wrist; the constrained planners find a way round it, the unconstrained one a corner move
+# that breaks both Γ_t and θ_t.
 TRANSFER_ARM = "right"
-TRANSFER_TCP_T_TOOL = np.array(
-    [[0.056641, 0.864171, 0.5, 0.001105], [0.997859, -0.065404, 0.0, 0.0], [0.032702, 0.498929, -0.866025, -0.00062], [0.0, 0.0, 0.0, 1.0]]
+TRANSFER_TCP_T_TOOL = np.array(  # benchmark 2's unconstrained plan, seed 3: the right arm carries the tool to goal 2
+    [[-0.5, 0.866025, 0.0, -0.065781], [0.0, 0.0, 1.0, 0.085], [0.866025, 0.5, 0.0, 0.108173], [0.0, 0.0, 0.0, 1.0]]
 )
-TRANSFER_OPENING = 0.0559
-TRANSFER_START = np.array([2.013, 0.0882, 1.8073, -2.1045, 1.0514, -0.0787])
-TRANSFER_GOAL = np.array([2.1038, -1.6072, 1.4013, -1.6087, 4.6085, 2.1435])
+TRANSFER_OPENING = 0.036
+TRANSFER_START = np.array([2.3921, -0.8446, 0.9046, -1.7142, 3.8034, 1.0016])
+TRANSFER_GOAL = np.array([2.8501, -0.2393, 2.0562, -2.5673, 2.7523, -2.2825])

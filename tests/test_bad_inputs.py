@@ -268,6 +268,15 @@ CASES = {
         "--set: unknown key 'constraints.bend.max_deg'",
     ),
     "cli: bench --set of a bad value": (bench_args("--set", "constraints.bending.max_deg=100,abc"), "'abc' is not of type 'number'"),
+    "cli: bench --set of a cell value out of range": (
+        bench_args("--set", "cable.mass_per_m_kg=0.09,20"),
+        "--set cable.mass_per_m_kg=20: ",
+    ),
+    "cli: bench --physics --set of a cable the replay cannot simulate": (
+        bench_args("--physics", "--set", "balancer.tension_n=2", "--set", "cable.radius_m=0.002", "--set", "cable.mass_per_m_kg=0.2"),
+        "--set balancer.tension_n=2 cable.radius_m=0.002 cable.mass_per_m_kg=0.2: ",
+    ),
+    "cli: bench --set of a cell string": (bench_args("--set", "tool.mesh=x.stl"), "--set: unknown key 'tool.mesh'"),
     "cli: bench --set of a mapping": (bench_args("--set", "constraints.bending.max_deg={}"), "'{}' is not a value"),
     "cli: bench --set without a value": (bench_args("--set", "constraints.bending.max_deg"), "is not KEY=VALUE"),
     "cli: bench --set of the seed": (bench_args("--set", "planner.seed=1,2"), "--set planner.seed: not set per sweep (use --seeds"),

@@ -48,7 +48,7 @@ def test_the_cable_obstacle_starts_at_the_strain_relief_sags_and_is_widened_by_t
     from tetherplan.scene.collision import CABLE_PREFIX, CollisionQuery
 
     scene = cell.scene
-    assert scene.cable_clearance == pytest.approx(0.01)
+    assert scene.cable_clearance == pytest.approx(0.02)
     bare = scene_with(tmp_path, lambda d: d["cable"].pop("clearance_m"))
     assert load_scene(bare).cable_clearance == scene.cable_clearance  # the default when left out
     capsules = [o.geometry for o in cell.collision.geom.geometryObjects if o.name.startswith(CABLE_PREFIX)]

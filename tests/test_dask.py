@@ -4,6 +4,7 @@ expands task files and threshold grids, and records a run that raises."""
 
 import json
 import os
+import pickle
 import signal
 import socket
 import subprocess
@@ -198,6 +199,26 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path):
     result = bench(*SWEEP, "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(out))
     assert result.returncode == 2 and not out.exists()
     assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "--scheduler: cannot reach" in result.stderr
+
+
+def test_a_grid_over_the_cells_cable_plans_and_replays_in_that_cell():
+    """--set cable.* / balancer.* / tool.*: each value is another cell (its own digest, cache and key) and
+    the task is untouched; the run's planner and its replay use the value."""
+    from tetherplan.analysis.runner import work_cell
+    from tetherplan.scene.collision import cable_sag
+
+    tasks = sweep.builtin_tasks(["1"])
+    grid = sweep.parse_grid(["cable.mass_per_m_kg=0.05,0.2", "balancer.tension_n=5"])
+    runs = sweep.expand(tasks, ["RRTConnect"], ["proposed"], [0], grid)
+    assert [r.label for r in runs] == ["1 cable.mass_per_m_kg=0.05 balancer.tension_n=5", "1 cable.mass_per_m_kg=0.2 balancer.tension_n=5"]
+    assert len({r.cell for r in runs}) == 2 and len({r.key for r in runs}) == 2
+    assert runs[0].task.build(runs[0].overrides).source == tasks[0].build().source  # the task file's keys as they were
+    light, heavy = (work_cell(r.scene, r.cell_overrides) for r in pickle.loads(pickle.dumps(runs)))  # as a worker gets them
+    assert (light.scene.cable_mass_per_m, heavy.scene.cable_mass_per_m, heavy.scene.tension) == (0.05, 0.2, 5)
+    assert len({light.digest, heavy.digest, work_cell(None).digest}) == 3
+    same = sweep.expand(tasks, ["RRTConnect"], ["proposed"], [0], sweep.parse_grid(["balancer.tension_n=5.0", "cable.mass_per_m_kg=0.05"]))
+    assert same[0].cell == runs[0].cell  # the values make the cell, not how they were written
+    assert cable_sag(light.scene) < cable_sag(heavy.scene)  # the planner's cable obstacle sags with the cable's weight
 
 
 def test_the_results_file_drops_a_line_cut_short(tmp_path):

@@ -40,7 +40,7 @@ def test_plugin_example_runs(capsys):
 def test_trajectory_and_physics_example_runs(capsys):
     exec(compile(examples()[3], "docs/api.md", "exec"), {})
     out = capsys.readouterr().out.splitlines()
-    assert out[0].endswith("samples") and out[1] == "True 0.0 []"  # a proposed plan: no contact, no wrap
+    assert out[0].endswith("samples") and out[1].startswith("0.0 [] {'near_tool_m': ")  # a proposed plan: no contact, no wrap
 
 
 def test_api_examples_import_only_the_public_package():

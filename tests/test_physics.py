@@ -118,12 +118,53 @@ def test_a_replay_follows_the_plan_and_matches_the_static_model(replay):
     for arm in ("left", "right"):
         w = m["wrists"][arm]
         assert w["mean_static_torque_nm"] > 0
-        assert w["mean_torque_nm"] == pytest.approx(w["mean_static_torque_nm"], rel=0.15)
+        assert w["mean_torque_nm"] == pytest.approx(w["mean_static_torque_nm"], rel=0.10)
     s = m["summary"]
     assert plan.task["name"] and 0.3 <= m["reel"]["min_m"] <= m["reel"]["max_m"] <= 1.3
     assert 5.0 < s["tension_at_tool_n"]["min"] <= s["tension_at_tool_n"]["mean"] <= s["tension_at_tool_n"]["max"] < 15.0
     assert s["contact_s"] == 0.0 and not s["wraps"]  # a proposed plan keeps the cable off the arms
     assert set(s) >= {"contact_s", "contact_by_link", "tool_contact_s", "max_wrap_turns", "tension_at_tool_n"}
+    gap = s["cable_gap_m"]  # the real cable stays within the clearance of the planner's line
+    assert gap["clearance_m"] == 0.02 and 0.0 < gap["rest"]["beyond_m"] < gap["moving"]["beyond_m"] < gap["clearance_m"]
+
+
+def _static_moments(cell, plan, arm, clamp=True):
+    """The static model's τ at the flange, in the flange frame, at the samples where ``arm`` alone holds the tool."""
+    from tetherplan.analysis.wrist_torque import _handover
+    from tetherplan.cable import wrist_load as W
+
+    times, moments = [], []
+    for seg in plan.segments:
+        if seg.holding != arm or _handover(seg):
+            continue
+        world_T_tcp = cell.robot.tcp_poses_batch(arm, cell.robot.arm_q(seg.trajectory.q, arm))
+        load = W.wrist_load(cell, arm, world_T_tcp @ seg.tcp_T_tool, seg.tcp_T_tool)
+        tau = load.moment_nm
+        if not clamp:
+            pull = W.cable_pull(
+                cell, (world_T_tcp @ seg.tcp_T_tool)[:, :3, 3] + cell.scene.cable_exempt * (world_T_tcp @ seg.tcp_T_tool)[:, :3, 2]
+            )
+            tau = tau - W.clamp_moment(cell, (world_T_tcp @ seg.tcp_T_tool)[:, :3, 2], pull)
+        world_R_flange = (world_T_tcp @ np.linalg.inv(cell.robot.tool0_T_tcp[arm]))[:, :3, :3]
+        times.append(seg.trajectory.t)
+        moments.append(np.einsum("nji,nj->ni", world_R_flange, tau))
+    return np.concatenate(times), np.concatenate(moments)
+
+
+def test_the_stiff_cables_clamp_moment_is_what_the_wrist_sensor_reads(cell, replay):
+    """Sample by sample, the flange sensor's torque vector (the sensor reads what the tool puts on the arm, with
+    MuJoCo's sign) is the static model's with the cable's moment at the strain relief, not without it."""
+    plan, record, _ = replay
+    for arm in ("left", "right"):
+        alone = np.array([h == [arm] for h in record.holding])
+        with_clamp, without = (_static_moments(cell, plan, arm, clamp) for clamp in (True, False))
+        k = np.clip(np.searchsorted(with_clamp[0], record.t[alone] - 1e-6), 0, len(with_clamp[0]) - 1)
+        same = np.abs(with_clamp[0][k] - record.t[alone]) < 1e-6  # records and samples share the controller clock
+        assert same.mean() > 0.95  # (but where a segment's motion ends and a gripper's action begins)
+        k, measured = k[same], record.torque[arm][alone][same]
+        gap = np.linalg.norm(measured + with_clamp[1][k], axis=1).mean()
+        gap_without = np.linalg.norm(measured + without[1][k], axis=1).mean()
+        assert gap < 0.1 and gap < 0.75 * gap_without, (arm, gap, gap_without)
 
 
 def test_cli_simulate_writes_metrics_and_refuses_bad_plans(replay, tmp_path):
@@ -202,14 +243,17 @@ def test_the_planners_cable_obstacle_follows_the_sag_the_simulation_shows(cell):
     T[:3, :3] = np.stack([x, np.cross(u, x), u], axis=1)  # the cable leaves along the chord: no bend at the tool
     down = np.array([0.0, 0.0, -1.0]) + u[2] * u
     down /= np.linalg.norm(down)
-    straight_model = WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=1e-9))  # the planner's sag then vanishes
+    # The planner's obstacle of release 0.8 (straight: its sag vanishes; 1 cm of clearance) and the same
+    # clearance with the sag: the 2 cm of today's clearance would keep the fingers off either way.
+    straight_model = WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=1e-9, cable_clearance=0.01))
+    sagging_model = WorkCell(dataclasses.replace(cell.scene, cable_clearance=0.01))
     hold = lambda c, Q: run(c, T, cell.robot.joint_names, np.array([0.0, 1.5]), np.stack([Q, Q]), [], 0.008)
     fingers = [f"right_finger_{s}" for s in "ab"]
     near = _closest_clear(straight_model, T, mid, u, down)
     sagging = hold(cell, near)
     assert sagging.contact_s[[sagging.links.index(f) for f in fingers]].max() > 1.0
     assert hold(WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=0.01)), near).any_contact_s == 0.0
-    assert hold(cell, _closest_clear(cell, T, mid, u, down)).any_contact_s == 0.0
+    assert hold(cell, _closest_clear(sagging_model, T, mid, u, down)).any_contact_s == 0.0
 
 
 def test_a_proposed_physics_bench_run_reports_its_candidates_and_the_accepted_replay():

@@ -10,7 +10,7 @@ from tetherplan.motion.planners import PLANNERS, USABLE, available_in_bindings
 from tetherplan.scene.geometry import invert
 
 ARM, OTHER = TRANSFER_ARM, "left"
-TCP_T_TOOL, Q_START, Q_GOAL = TRANSFER_TCP_T_TOOL, TRANSFER_START, TRANSFER_GOAL  # the straight move: Γ ≈ 125 deg
+TCP_T_TOOL, Q_START, Q_GOAL = TRANSFER_TCP_T_TOOL, TRANSFER_START, TRANSFER_GOAL  # the straight move: Γ ≈ 129 deg
 GAMMA_T = 45.0
 TIGHT = tp.CableConstraints(accumulation_max_deg=GAMMA_T)
 

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 import reference
 import tetherplan as tp
 from cells import cell_data
-from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL
+from conftest import TRANSFER_ARM, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL
 from tetherplan.analysis.audit import cable_states, timing_findings
 from tetherplan.analysis.verify import verify
 from tetherplan.cable.angles import AccumulationRegion
@@ -266,18 +266,35 @@ def test_the_polyline_with_stops_stays_on_the_polyline():
 
 
 # -- re-verification and repair ------------------------------------------------------------------
+# A benchmark-3 transfer of release 0.8 whose corners, rounded widely, cut into the cell; its ends
+# are clear of the cable obstacle with release 0.8's 1 cm of clearance, not with today's 2 cm.
+CORNER_TCP_T_TOOL = np.array(
+    [[0.056641, 0.864171, 0.5, 0.001105], [0.997859, -0.065404, 0.0, 0.0], [0.032702, 0.498929, -0.866025, -0.00062], [0.0, 0.0, 0.0, 1.0]]
+)
+CORNER_OPENING = 0.0559
+CORNER_START = np.array([2.013, 0.0882, 1.8073, -2.1045, 1.0514, -0.0787])
+CORNER_GOAL = np.array([2.1038, -1.6072, 1.4013, -1.6087, 4.6085, 2.1435])
+
+
 @pytest.fixture(scope="module")
-def transfer_segment(cell):
-    """The benchmark-3 held transfer as a plan segment (the other arm at home)."""
+def thin_cell(cell):
+    """The cell with release 0.8's cable clearance (1 cm)."""
+    return tp.WorkCell(dataclasses.replace(cell.scene, cable_clearance=0.01))
+
+
+@pytest.fixture(scope="module")
+def transfer_segment(thin_cell):
+    """That transfer as a plan segment (the other arm at home), in the thin cell."""
+    cell = thin_cell
     path = plan_transfer(
-        cell, TRANSFER_ARM, TRANSFER_TCP_T_TOOL, TRANSFER_START, TRANSFER_GOAL, cell.robot.arm_q(cell.robot.q_home, "left"),
-        opening=TRANSFER_OPENING, seed=0,
+        cell, "right", CORNER_TCP_T_TOOL, CORNER_START, CORNER_GOAL, cell.robot.arm_q(cell.robot.q_home, "left"),
+        opening=CORNER_OPENING, seed=0,
     )  # fmt: skip
     Q = np.tile(cell.robot.q_home, (len(path), 1))
-    Q[:, cell.robot.arms[TRANSFER_ARM].q_slice] = path.q
-    region = AccumulationRegion.for_grasp(TRANSFER_TCP_T_TOOL, cell.robot.tool0_T_tcp[TRANSFER_ARM], (45.0, 45.0))
-    openings = {"left": cell.scene.gripper_stroke, "right": TRANSFER_OPENING}
-    return Segment("transfer", TRANSFER_ARM, TRANSFER_ARM, TRANSFER_TCP_T_TOOL, openings, path.with_q(Q), region)
+    Q[:, cell.robot.arms["right"].q_slice] = path.q
+    region = AccumulationRegion.for_grasp(CORNER_TCP_T_TOOL, cell.robot.tool0_T_tcp["right"], (45.0, 45.0))
+    openings = {"left": cell.scene.gripper_stroke, "right": CORNER_OPENING}
+    return Segment("transfer", "right", "right", CORNER_TCP_T_TOOL, openings, path.with_q(Q), region)
 
 
 def _samples(cell, seg, deviation):
@@ -288,11 +305,11 @@ def _samples(cell, seg, deviation):
     return Q
 
 
-def test_a_rounded_corner_that_collides_is_repaired_by_a_closer_fit(cell, transfer_segment):
+def test_a_rounded_corner_that_collides_is_repaired_by_a_closer_fit(thin_cell, transfer_segment):
     """The benchmark-3 transfer: rounded by 0.3 rad its corners cut into the cell, while its polyline
     is free; the timer must fall back to a closer fit that passes — of the corners that went wrong
     only, the others keep the widest rounding."""
-    seg, free = transfer_segment, CableConstraints()
+    cell, seg, free = thin_cell, transfer_segment, CableConstraints()
     wide = check_samples(cell, free, seg, _samples(cell, seg, 0.3), seg.tool_pose[0], (0.0, 0.0))
     assert wide.colliding is not None, "the widely rounded path must collide for the case to mean anything"
     assert check_samples(cell, free, seg, _samples(cell, seg, 0.0), seg.tool_pose[0], (0.0, 0.0)).valid
@@ -304,10 +321,10 @@ def test_a_rounded_corner_that_collides_is_repaired_by_a_closer_fit(cell, transf
     assert clock.t == pytest.approx(traj.t[-1]) and clock.acc == traj.end_accumulators
 
 
-def test_no_trajectory_at_all_is_a_motion_failure_naming_the_segment(cell, transfer_segment):
+def test_no_trajectory_at_all_is_a_motion_failure_naming_the_segment(thin_cell, transfer_segment):
     constraints = CableConstraints(bending_max_deg=1.0)  # nothing passes: not even the polyline
     with pytest.raises(tp.MotionFailure) as failure:
-        SegmentTimer(cell, constraints).time_segments([transfer_segment], Clock(), elements=[("edge",)])
+        SegmentTimer(thin_cell, constraints).time_segments([transfer_segment], Clock(), elements=[("edge",)])
     assert failure.value.reason == "trajectory" and failure.value.element == ("edge",) and failure.value.kind == "transfer"
 
 
@@ -442,9 +459,9 @@ def test_cli_export_writes_one_file_per_arm_and_refuses_an_untimed_plan(timed_pl
 
 # -- what the samples found about the motions ------------------------------------------------------
 def test_a_motion_whose_samples_collide_between_waypoints_is_planned_again_finer(cell):
-    """Benchmark 2, shortest-chain objective, seed 9: a polyline steps over a thin collision at 0.05 rad that
+    """Benchmark 2, shortest-chain objective, seed 11: a polyline steps over a thin collision at 0.05 rad that
     its 8 ms samples find; the motion is planned again with edges checked 5x finer, and passes."""
-    plan = tp.plan_task(tp.task_for_goals([2]), "proposed", seed=9, cell=cell, objective="shortest")
+    plan = tp.plan_task(tp.task_for_goals([2]), "proposed", seed=11, cell=cell, objective="shortest")
     again = [s for s in plan.segments if "joint_step_rad" in s.path.stats]
     assert again and all(s.kind in ("transit", "home") for s in again)
     assert all(s.path.stats["joint_step_rad"] == pytest.approx(0.01) for s in again)

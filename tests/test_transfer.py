@@ -37,7 +37,7 @@ def test_straight_transfer_violates_accumulation(evaluator):
 def test_unconstrained_planner_winds_the_cable(cell, q_other, seed):
     path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, UNCONSTRAINED, seed=seed, opening=OPENING)
     assert isinstance(path, DensePath)
-    assert path.stats["search"] == "search"  # nothing to carry: Γ is off
+    assert path.stats["search"] in ("corner", "search")  # nothing to carry: Γ is off
     recomputed, _ = HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_other, PROPOSED, OPENING).path(path.q)
     assert recomputed.gamma_deg.max() > 90.0
 

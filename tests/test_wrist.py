@@ -50,7 +50,7 @@ def test_body_grasps_get_regions_where_the_wrist_is(cell, grasps):
 
 @settings(max_examples=30, deadline=None)
 @given(q=joint_vectors, k=st.integers(0, 10_000))
-def test_wrist_load_is_cable_tension_plus_weight_about_the_flange(cell, grasps, q, k):
+def test_wrist_load_is_cable_pull_clamp_moment_and_weight_about_the_flange(cell, grasps, q, k):
     grasp = grasps[k % len(grasps)]
     world_T_tcp = cell.robot.tcp_poses_batch("left", q[None])[0]
     world_T_tool = world_T_tcp @ grasp.tcp_T_tool
@@ -62,12 +62,29 @@ def test_wrist_load_is_cable_tension_plus_weight_about_the_flange(cell, grasps, 
     beta = chord / np.linalg.norm(chord)
     w = cell.scene.cable_mass_per_m * 9.81  # the cable's weight: tension lost on the rise, half the cross load at this end
     pull = (cell.scene.tension - w * chord[2]) * beta - w * np.linalg.norm(chord) / 2 * (np.array([0, 0, 1.0]) - beta[2] * beta)
-    tau_cable = np.cross(p_s - p_f, pull)
+    # The stiff cable's moment at the clamp: 2·sqrt(EI·T)·sin(psi/2) about z_t × pull
+    z_t, tension = world_T_tool[:3, 2], np.linalg.norm(pull)
+    psi = np.arccos(np.clip(z_t @ pull / tension, -1.0, 1.0))
+    axis = np.cross(z_t, pull) / np.linalg.norm(np.cross(z_t, pull))
+    clamp = 2 * np.sqrt(cell.scene.cable_bending_stiffness * tension) * np.sin(psi / 2) * axis
+    tau_cable = np.cross(p_s - p_f, pull) + clamp
     tau_weight = np.cross(p_m - p_f, cell.scene.tool_mass * GRAVITY)
     load = wrist_load(cell, "left", world_T_tool, grasp.tcp_T_tool)
     assert load.cable_nm[0] == pytest.approx(np.linalg.norm(tau_cable), abs=1e-12)
     assert load.total_nm[0] == pytest.approx(np.linalg.norm(tau_cable + tau_weight), abs=1e-12)
     np.testing.assert_allclose(load.force_n[0], pull + cell.scene.tool_mass * GRAVITY, atol=1e-12)
+
+
+def test_the_clamp_moment_grows_with_the_bend_and_is_largest_folded_back(cell):
+    from tetherplan.cable.wrist_load import clamp_moment
+
+    z = np.array([[0.0, 0.0, 1.0]] * 4)
+    pulls = 10.0 * np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [-1.0, 0.0, -1.0] / np.sqrt(2), [0.0, 0.0, -1.0]])
+    m = clamp_moment(cell, z, pulls)
+    top = 2 * np.sqrt(cell.scene.cable_bending_stiffness * 10.0)
+    np.testing.assert_allclose(np.linalg.norm(m, axis=1), top * np.sin(np.radians([0.0, 45.0, 67.5, 90.0])), atol=1e-12)
+    np.testing.assert_allclose(m[1] / np.linalg.norm(m[1]), [0.0, 1.0, 0.0])  # z_t turned towards the pull: about +y
+    assert abs(m[3] @ z[3]) < 1e-12  # folded back: across the strain relief
 
 
 def test_tool_centre_of_mass_is_inside_the_tool(cell):

@@ -53,7 +53,7 @@ balancer:
   tension_n: 10.0
 cable:
   radius_m: 0.004
-  clearance_m: 0.01
+  clearance_m: 0.02
   exempt_m: 0.03
   mass_per_m_kg: 0.09
   bending_stiffness_nm2: 0.005

@@ -54,7 +54,7 @@ balancer:
   tension_n: 10.0
 cable:
   radius_m: 0.004
-  clearance_m: 0.01                    # the planner keeps the arms this much further off the straight cable
+  clearance_m: 0.02                    # the planner keeps the arms this much further off the straight cable (the real one strays off it: tetherplan simulate's 'off line')
   exempt_m: 0.03                       # first few cm from the connection point touch the tool
   mass_per_m_kg: 0.09                  # tetherplan simulate: H05RR-F 3G1.0 power-tool cable, ~90 g/m
   bending_stiffness_nm2: 0.005         # EI; rubber-sheathed cables of this size: 1e-3 to 1e-2 N·m²

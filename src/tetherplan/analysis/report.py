@@ -182,9 +182,10 @@ def table2_markdown(st: dict, benches: list[str], modes: list[str], with_paper: 
         "",
         "### Table 2: mean wrist load [right, left] in N·m",
         "",
-        "Simulated static load at the holding arm's flange (`docs/method.md`): *total* = cable tension F = 10 N along β̂ "
-        "at the connection point plus the tool's weight at its centre of mass, what the paper's wrist force/torque sensor "
-        "reads; *cable* = the tension's share alone. Time-weighted over the time the arm holds the tool, mean over the "
+        "Simulated static load at the holding arm's flange (`docs/method.md`): *total* = the taut, heavy cable's pull "
+        "(10 N at the balancer) where it leaves the strain relief, the stiff cable's moment where the strain relief clamps "
+        "it, and the tool's weight at its centre of mass, what the paper's wrist force/torque sensor reads; *cable* = the "
+        "cable's share alone. Time-weighted over the time one arm alone holds the tool, mean over the "
         "solved seeds. `proposed` chooses grasps by the `low_torque` objective; `proposed-shortest` is the ablation with "
         "the constraints but random shortest chains, as the paper. The paper's values (real robot) beside.",
         "",
@@ -482,7 +483,8 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         "#### Table 2 from physics: mean wrist torque while one arm holds the tool [N·m]",
         "",
         "The force/torque sensor at each flange in MuJoCo (the tool's weight and the real cable's pull) beside the "
-        "static model's value on the same samples (the heavy cable's pull at the strain relief's end); ratio physics / static. "
+        "static model's value on the same samples (the heavy cable's pull at the strain relief's end and the stiff cable's moment "
+        "where the strain relief clamps it); ratio physics / static. "
         "Handovers, while both grippers hold the tool, are left out of both.",
         "",
         "| benchmark | mode | right: physics | static | ratio | left: physics | static | ratio |",

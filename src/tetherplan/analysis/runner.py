@@ -59,14 +59,16 @@ FIELDS = (
 _thread = threading.local()  # the work cells of this thread, by scene: the planner's state is not shared
 
 
-def work_cell(scene: str | None) -> WorkCell:
-    """This thread's work cell of ``scene`` (None: the default scene), built on first use."""
+def work_cell(scene: str | None, overrides: tuple = ()) -> WorkCell:
+    """This thread's work cell of ``scene`` (None: the default scene) with the cell values ``overrides``
+    set over its file's, built on first use."""
+    from ..scene.config import load_scene
     from ..scene.workcell import WorkCell
 
     cells = _thread.__dict__.setdefault("cells", {})
-    if scene not in cells:
-        cells[scene] = WorkCell.from_file(scene)
-    return cells[scene]
+    if (scene, overrides) not in cells:
+        cells[scene, overrides] = WorkCell(load_scene(scene, overrides))
+    return cells[scene, overrides]
 
 
 def prepare(runs: list[Run]) -> float:
@@ -76,7 +78,7 @@ def prepare(runs: list[Run]) -> float:
 
     t0 = time.perf_counter()
     for run in runs:
-        Planner(work_cell(run.scene), run.task.build(run.overrides), VARIANTS[run.mode][0]).build_database()
+        Planner(work_cell(run.scene, run.cell_overrides), run.task.build(run.overrides), VARIANTS[run.mode][0]).build_database()
     return time.perf_counter() - t0
 
 
@@ -105,7 +107,7 @@ def run_one(run: Run) -> dict:
     from .wrist_torque import wrist_torques
 
     task = run.task.build(run.overrides)
-    cell = work_cell(run.scene)
+    cell = work_cell(run.scene, run.cell_overrides)
     planner_mode, objective = VARIANTS[run.mode]
     replayed = None
     if run.mode == PHYSICS_CHECKED:

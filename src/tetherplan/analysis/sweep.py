@@ -3,8 +3,8 @@
 A sweep is every task × planner × mode × threshold combination × seed.  Each run carries its
 whole task (the parsed YAML, not a path), so a worker on another machine needs no copy of the
 task files (a task's own ``scene:`` is a path, which must exist on the workers), and a stable
-key: a digest of the task's content, of the scene's files, of the tetherplan version and of
-everything else the plan depends on.  Finished runs are appended to ``runs.jsonl``, one JSON line each, so a sweep that
+key: a digest of the task's content, of the scene's files and of the cell values a ``--set`` grid
+puts over them, of the tetherplan version and of everything else the plan depends on.  Finished runs are appended to ``runs.jsonl``, one JSON line each, so a sweep that
 is interrupted resumes (``--resume``) with the runs whose keys are not in the file yet.
 """
 
@@ -28,8 +28,8 @@ from ..errors import ConfigError
 from ..io.files import digest
 from ..io.options import items, unique
 from ..io.task_file import TASK_SCHEMA, Task, load_task, task_for_goals, task_from_dict
-from ..scene.config import load_scene, scene_digest
-from .runner import BENCHMARKS, MODES
+from ..scene.config import CELL_SETTABLE_SECTIONS, load_scene, scene_digest, settable_cell_keys
+from .runner import BENCHMARKS, MODES, PHYSICS_CHECKED
 
 RESULTS = "runs.jsonl"
 # Keys the sweep sets itself (--planners, --seeds, --time-limit) or that name the task; a --set of
@@ -60,9 +60,11 @@ class SweepTask:
         return cls(label, data, str(task.path), tuple(task.goal_names))
 
     def build(self, overrides: tuple = ()) -> Task:
+        """The task with the task file's keys of ``overrides`` set (the cell's are the cell's: :func:`cell_part`)."""
         data = copy.deepcopy(self.data)
         for key, value in overrides:
-            _set_dotted(data, key, value)
+            if not is_cell_key(key):
+                _set_dotted(data, key, value)
         task = task_from_dict(data, self.source)
         task.goal_names = list(self.goal_names)
         return task
@@ -106,6 +108,19 @@ class Run:
     @property
     def scene(self) -> str | None:
         return self.task.data.get("scene")
+
+    @property
+    def cell_overrides(self) -> tuple[tuple[str, object], ...]:
+        """The --set values that belong to the cell file (its cable, balancer and tool), not the task."""
+        return cell_part(self.overrides)
+
+
+def is_cell_key(key: str) -> bool:
+    return key.split(".")[0] in CELL_SETTABLE_SECTIONS
+
+
+def cell_part(overrides: tuple) -> tuple:
+    return tuple((k, v) for k, v in overrides if is_cell_key(k))
 
 
 @functools.cache
@@ -179,9 +194,12 @@ def _value(key: str, text: str) -> object:
 def _check_key(key: str) -> None:
     if key in _NOT_SETTABLE:
         raise ConfigError(f"--set {key}: not set per sweep ({_NOT_SETTABLE[key]})")
-    leaves = settable_keys()
-    if key not in leaves:
-        raise ConfigError(f"--set: unknown key {key!r}; settable: {', '.join(leaves)}")
+    if is_cell_key(key):
+        if key not in settable_cell_keys():
+            raise ConfigError(f"--set: unknown key {key!r}; settable in the cell: {', '.join(settable_cell_keys())}")
+    elif key not in settable_keys():
+        sections = "/".join(f"{s}." for s in CELL_SETTABLE_SECTIONS)
+        raise ConfigError(f"--set: unknown key {key!r}; settable: {', '.join(settable_keys())}, and the cell's {sections} numbers")
 
 
 def settable_keys(schema: dict = TASK_SCHEMA, prefix: str = "") -> list[str]:
@@ -220,9 +238,20 @@ def expand(
             task.build(overrides)
         except ConfigError as exc:
             raise ConfigError(f"--set {' '.join(f'{k}={v}' for k, v in overrides)} in task {task.label}: {exc}") from None
-    cells = {path: scene_digest(load_scene(path or None)) for path in sorted({t.data.get("scene") or "" for t in tasks})}
+    replayed = physics or PHYSICS_CHECKED in modes
+    cells = {}
+    for path, over in sorted({(t.data.get("scene") or "", cell_part(o)) for t in tasks for o in combos}, key=repr):
+        try:
+            scene = load_scene(path or None, over)
+            if replayed:  # a cable the replay cannot simulate is refused now, not after each run's planning
+                from ..physics.model import cable_arc
+
+                cable_arc(scene)
+        except ConfigError as exc:
+            raise ConfigError(f"--set {' '.join(f'{k}={v}' for k, v in over)}: {exc}" if over else str(exc)) from None
+        cells[path, over] = scene_digest(scene)
     return [
-        Run(task, planner, mode, seed, overrides, time_limit, physics, cells[task.data.get("scene") or ""])
+        Run(task, planner, mode, seed, overrides, time_limit, physics, cells[task.data.get("scene") or "", cell_part(overrides)])
         for task in tasks
         for overrides in combos
         for planner in planners
@@ -279,6 +308,7 @@ class ResultsFile:
         text = read_text(self.path, "results file", 2_000_000_000)
         rows: dict[str, dict] = {}
         meta: dict = {}
+        commands: list[str] = []  # every sweep that wrote here, resumed ones included, in order
         complete = text.rfind("\n") + 1
         for number, line in enumerate(text[:complete].splitlines(), 1):
             record = self._parse(line, number)
@@ -286,8 +316,12 @@ class ResultsFile:
                 continue
             if "meta" in record:
                 meta = record["meta"]
+                if meta.get("command") and meta["command"] not in commands:
+                    commands.append(meta["command"])
             else:
                 rows[record["key"]] = record
+        if len(commands) > 1:
+            meta = {**meta, "commands": commands}
         if text[complete:].strip():
             warnings.warn(f"{self.path}: its last line was cut short (a crash while writing it); that run is not counted", stacklevel=2)
             if repair:

@@ -10,11 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.wrist_torque import wrist_torques
+from ..defaults import GRAVITY_MS2
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
 from .model import ARMS
 from .replay import UPPER_FROM_M, Record
 from .wrapping import WRAP_TURNS
+
+NEAR_TOOL_M = 0.1  # along the chord: where the stiff cable still turns from the strain relief's axis
+MOVING_MPS = 0.01  # the connection point faster than this: the tool is being carried
 
 
 def static_on(cell: WorkCell, plan: Plan, t: np.ndarray) -> dict[str, np.ndarray]:
@@ -36,6 +40,42 @@ def _wrists(cell: WorkCell, plan: Plan, rec: Record) -> dict:
             "max_force_n": float(np.linalg.norm(rec.force[a], axis=1)[alone].max()) if alone.any() else 0.0,
         }
     return out
+
+
+def _gap(x: np.ndarray, anchor: np.ndarray, droop: float) -> tuple[float, float]:
+    """How far the cable vertices ``x`` (from the strain relief's end on, below the eyelet) lie from the
+    line the planner's obstacle follows (a taut string from x[0] to the anchor hanging ``droop``·cosα·s·(L − s)
+    off its chord, across it and downwards): the largest distance within NEAR_TOOL_M of the strain relief
+    along the chord, and beyond."""
+    chord = anchor - x[0]
+    length = float(np.linalg.norm(chord))
+    u = chord / length
+    down = np.array([0.0, 0.0, -1.0]) + u[2] * u  # straight down, less its share along the chord
+    down = down / max(float(np.linalg.norm(down)), 1e-12)
+    s = np.clip((x - x[0]) @ u, 0.0, length)
+    line = x[0] + s[:, None] * u + (droop * np.hypot(u[0], u[1]) * s * (length - s))[:, None] * down
+    gap = np.linalg.norm(x - line, axis=1)
+    near = s <= NEAR_TOOL_M
+    return float(gap[near].max(initial=0.0)), float(gap[~near].max(initial=0.0))
+
+
+def cable_gap(cell: WorkCell, rec: Record) -> dict:
+    """The simulated cable's largest distance [m] from the planner's sagging line, while the tool rests and
+    while it is carried, near the tool and beyond: what the obstacle's ``cable.clearance_m`` must cover."""
+    s = cell.scene
+    droop = s.cable_mass_per_m * GRAVITY_MS2 / (2.0 * s.tension)
+    tool = rec.nodes[:, 0]
+    speed = np.linalg.norm(np.gradient(tool, rec.t, axis=0), axis=1) if len(rec.t) > 1 else np.zeros(len(rec.t))
+    out = {"rest": [0.0, 0.0], "moving": [0.0, 0.0]}
+    for k, x in enumerate(rec.nodes):
+        below = x[1:][x[1:, 2] <= cell.anchor[2]]  # from the strain relief's end to the eyelet
+        if len(below) < 2:
+            continue
+        near, beyond = _gap(below, cell.anchor, droop)
+        worst = out["moving" if speed[k] > MOVING_MPS else "rest"]
+        worst[0], worst[1] = max(worst[0], near), max(worst[1], beyond)
+    gaps = {kind: {"near_tool_m": round(v[0], 4), "beyond_m": round(v[1], 4)} for kind, v in out.items()}
+    return {**gaps, "clearance_m": s.cable_clearance}
 
 
 def wraps(rec: Record) -> list[dict]:
@@ -74,6 +114,7 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
             "table_contact_s": round(rec.table_contact_s, 3),
             "max_wrap_turns": turns,
             "wraps": wraps(rec),
+            "cable_gap_m": cable_gap(cell, rec),
             "tension_at_tool_n": {
                 "min": float(rec.tension_n.min()),
                 "mean": float(rec.tension_n.mean()),
@@ -107,6 +148,12 @@ def report_lines(m: dict) -> list[str]:
     worst = max(s["max_wrap_turns"].items(), key=lambda kv: kv[1], default=("none", 0.0))
     found = ", ".join(f"{x['link']} {x['turns']:+.2f} at {x['t_s']:.1f} s" for x in s["wraps"]) or "none"
     lines.append(f"wraps       ≥ ½ turn: {found}; the most about one link {worst[1]:.2f} turns ({worst[0]})")
+    gap = s["cable_gap_m"]
+    lines.append(
+        f"off line    the cable from the planner's sagging line: at rest {100 * gap['rest']['near_tool_m']:.1f} cm near the tool, "
+        f"{100 * gap['rest']['beyond_m']:.1f} cm beyond; carried {100 * gap['moving']['near_tool_m']:.1f} / "
+        f"{100 * gap['moving']['beyond_m']:.1f} cm (clearance {100 * gap['clearance_m']:.1f} cm)"
+    )
     tension = s["tension_at_tool_n"]
     lines.append(
         f"cable       tension at the tool {tension['min']:.1f}–{tension['max']:.1f} N (mean {tension['mean']:.1f}), "

@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError
+from ..scene.config import SceneConfig
 from ..scene.meshes import load_mesh
 from ..scene.workcell import WorkCell
 
@@ -135,7 +136,7 @@ def _add_table(spec: mujoco.MjSpec, cell: WorkCell) -> None:
 
 def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> np.ndarray:
     """The tool and, inside it, the cable (a flex pins its vertices to the body that holds it)."""
-    arc = cable_arc(cell)
+    arc = cable_arc(cell.scene)
     spec.attach(_cable_fragment(cell, arc, world_T_tool), frame=spec.worldbody.add_frame(), prefix="tool/")
     tool = spec.body(TOOL)
     spec.add_mesh(name="tool_mesh", file=str(cell.scene.tool_mesh))
@@ -161,10 +162,10 @@ def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> 
     return arc
 
 
-def cable_arc(cell: WorkCell) -> np.ndarray:
+def cable_arc(s: SceneConfig) -> np.ndarray:
     """Arc lengths of the cable's vertices from the connection point: the strain relief's two ends, then
-    nodes spaced for stability at the tension and timestep, up to the reel's full length."""
-    s = cell.scene
+    nodes spaced for stability at the tension and timestep, up to the reel's full length (a cable
+    too many nodes would need is a ConfigError)."""
     wave = math.sqrt(s.tension / s.cable_mass_per_m) * TIMESTEP_S
     spacing = max(WAVE_MARGIN * wave, 2.5 * s.cable_radius)
     free = s.max_extension + STOP_RADIUS_M + EYELET_TUBE_M - s.cable_exempt  # the top stop sits above the ring at full extension

@@ -55,6 +55,7 @@ MOTION_SCHEMA = strict_object(
     required=[],
 )
 
+CELL_SETTABLE_SECTIONS = ("tool", "balancer", "cable")
 SCENE_SCHEMA = strict_object(
     {
         "robot": ROBOT_SCHEMA,
@@ -196,6 +197,7 @@ class SceneConfig:
     grasps: Path | None = None  # a file of tcp_T_tool grasps; None: sampled on the tool for the gripper
     gripper_boxes: GripperBoxes | None = None  # None: the URDF carries {arm}_gripper_palm, {arm}_finger_a/_b and {arm}_tcp
     obstacles: tuple[Obstacle, ...] = ()
+    overrides: tuple[tuple[str, float | int], ...] = ()  # (dotted key, value) set over the file's (a bench --set grid)
 
     @property
     def dof(self) -> int:
@@ -238,18 +240,46 @@ def _check_ranges(data: dict, path: Path) -> None:
 
 
 def scene_digest(scene: SceneConfig) -> str:
-    """A hash of every file the cell is built from (:meth:`SceneConfig.files`), for caches and plan files."""
+    """A hash of every file the cell is built from (:meth:`SceneConfig.files`) and of the values set
+    over them, for caches and plan files."""
     h = hashlib.sha256()
     for path in scene.files():
         h.update(Path(path).read_bytes())
+    if scene.overrides:  # the values, not how they were written: 5 and 5.0, in any order, are one cell
+        h.update(repr(sorted((k, float(v)) for k, v in scene.overrides)).encode())
     return h.hexdigest()[:16]
 
 
-def load_scene(path: Path | str | None = None) -> SceneConfig:
-    """Load and validate a cell file (default: the repository's dual UR3, ``config/cells/dual_ur3.yaml``)."""
+def settable_cell_keys() -> list[str]:
+    """The cell file's physical scalars a bench ``--set`` grid may vary: the tool's mass, the
+    balancer's pull and reach, the cable's size, weight, stiffness and damping."""
+    sections = SCENE_SCHEMA["properties"]
+    return [
+        f"{section}.{name}"
+        for section in CELL_SETTABLE_SECTIONS
+        for name, sub in sections[section]["properties"].items()
+        if sub.get("type") == "number"
+    ]
+
+
+def _set_over(data: dict, overrides: tuple, path: Path) -> None:
+    known = settable_cell_keys()
+    for key, value in overrides:
+        if key not in known:
+            raise ConfigError(f"{path}: {key}: not a cell value that can be set over the file; settable: {', '.join(known)}")
+        section, name = key.split(".")
+        data[section][name] = value
+
+
+def load_scene(path: Path | str | None = None, overrides: tuple = ()) -> SceneConfig:
+    """Load and validate a cell file (default: the repository's dual UR3, ``config/cells/dual_ur3.yaml``),
+    with ``overrides`` ((dotted key, value), of :func:`settable_cell_keys`) set over its values."""
     path = Path(path) if path is not None else DEFAULT_CELL
     data = read_yaml(path)
     validate(data, SCENE_SCHEMA, path)
+    if overrides:  # the file is checked as written, then with the values set over it
+        _set_over(data, tuple(overrides), path)
+        validate(data, SCENE_SCHEMA, path)
     _check_ranges(data, path)
     base = path.resolve().parent
     robot, tool, bal, table = data["robot"], data["tool"], data["balancer"], data["table"]
@@ -285,4 +315,5 @@ def load_scene(path: Path | str | None = None) -> SceneConfig:
         cable_mass_per_m=float(data["cable"].get("mass_per_m_kg", defaults.CABLE_MASS_PER_M_KG)),
         cable_bending_stiffness=float(data["cable"].get("bending_stiffness_nm2", defaults.CABLE_BENDING_STIFFNESS_NM2)),
         cable_damping=float(data["cable"].get("damping_s", defaults.CABLE_DAMPING_S)),
+        overrides=tuple(overrides),
     )

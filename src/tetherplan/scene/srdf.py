@@ -9,6 +9,7 @@ SRDF gets its pairs this way, sampled once and cached; ``scripts/gen_srdf.py`` w
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -131,5 +132,6 @@ def disabled_pairs(checker: CollisionChecker) -> set[frozenset]:
         rows = sample_disabled_pairs(checker)
         return {"pairs": np.array([(a, b) for a, b, _ in rows], dtype=str).reshape(-1, 2)}
 
-    data = cached_arrays("srdf", f"{scene_digest(scene)}:{SAMPLES}:{SEED}", compute)
+    # The link pairs depend on the cell's files, not on values a --set grid puts over them.
+    data = cached_arrays("srdf", f"{scene_digest(dataclasses.replace(scene, overrides=()))}:{SAMPLES}:{SEED}", compute)
     return {frozenset(map(str, row)) for row in data["pairs"]}
