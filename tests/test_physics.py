@@ -124,8 +124,9 @@ def test_a_replay_follows_the_plan_and_matches_the_static_model(replay):
     assert 5.0 < s["tension_at_tool_n"]["min"] <= s["tension_at_tool_n"]["mean"] <= s["tension_at_tool_n"]["max"] < 15.0
     assert s["contact_s"] == 0.0 and not s["wraps"]  # a proposed plan keeps the cable off the arms
     assert set(s) >= {"contact_s", "contact_by_link", "tool_contact_s", "max_wrap_turns", "tension_at_tool_n"}
-    gap = s["cable_gap_m"]  # the real cable stays within the clearance of the planner's line
-    assert gap["clearance_m"] == 0.02 and 0.0 < gap["rest"]["beyond_m"] < gap["moving"]["beyond_m"] < gap["clearance_m"]
+    gap = s["cable_gap_m"]  # on this plan the real cable stays within the clearance of the planner's line
+    strays = [gap[kind][part] for kind in ("rest", "moving") for part in ("near_tool_m", "beyond_m")]
+    assert gap["clearance_m"] == 0.02 and 0.0 < max(strays) < gap["clearance_m"]
 
 
 def _static_moments(cell, plan, arm, clamp=True):
@@ -165,6 +166,27 @@ def test_the_stiff_cables_clamp_moment_is_what_the_wrist_sensor_reads(cell, repl
         gap = np.linalg.norm(measured + with_clamp[1][k], axis=1).mean()
         gap_without = np.linalg.norm(measured + without[1][k], axis=1).mean()
         assert gap < 0.1 and gap < 0.75 * gap_without, (arm, gap, gap_without)
+
+
+def test_the_gap_to_the_planners_line_is_zero_on_it_and_the_offset_beside_it():
+    """A cable lying on the taut string's curve (the chord, sagging across it and downwards) is 0 off it;
+    moved 1 cm sideways beyond the tool's first 0.1 m, 1 cm off, and near the tool still 0."""
+    from tetherplan.physics.metrics import _gap
+
+    start, anchor, droop = np.array([0.3, -0.2, 1.0]), np.array([0.45, 0.0, 1.93]), 0.044
+    chord = anchor - start
+    length = np.linalg.norm(chord)
+    u = chord / length
+    down = np.array([0.0, 0.0, -1.0]) + u[2] * u
+    down /= np.linalg.norm(down)
+    s = np.linspace(0.0, length, 80)
+    on = start + s[:, None] * u + (droop * np.hypot(u[0], u[1]) * s * (length - s))[:, None] * down
+    near, beyond = _gap(on, anchor, droop)
+    assert near < 1e-9 and beyond < 2e-4  # (the closest point is taken along the chord, not the curve)
+    side = np.cross(u, down)
+    moved = on + np.where(s[:, None] > 0.1, 0.01 * side, 0.0)
+    near, beyond = _gap(moved, anchor, droop)
+    assert near < 1e-9 and beyond == pytest.approx(0.01, abs=3e-4)
 
 
 def test_cli_simulate_writes_metrics_and_refuses_bad_plans(replay, tmp_path):

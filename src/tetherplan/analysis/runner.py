@@ -56,6 +56,7 @@ FIELDS = (
     "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
+MAX_CELLS = 4  # work cells a worker thread keeps (~100 MB each with their planners' state)
 _thread = threading.local()  # the work cells of this thread, by scene: the planner's state is not shared
 
 
@@ -66,9 +67,12 @@ def work_cell(scene: str | None, overrides: tuple = ()) -> WorkCell:
     from ..scene.workcell import WorkCell
 
     cells = _thread.__dict__.setdefault("cells", {})
-    if (scene, overrides) not in cells:
-        cells[scene, overrides] = WorkCell(load_scene(scene, overrides))
-    return cells[scene, overrides]
+    key = (scene, overrides)
+    if key not in cells:
+        while len(cells) >= MAX_CELLS:  # a --set grid over the cell: the oldest goes (dicts keep insertion order)
+            cells.pop(next(iter(cells)))
+        cells[key] = WorkCell(load_scene(scene, overrides))
+    return cells[key]
 
 
 def prepare(runs: list[Run]) -> float:

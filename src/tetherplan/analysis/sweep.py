@@ -25,6 +25,7 @@ import yaml
 
 from ..defaults import MAX_SEED
 from ..errors import ConfigError
+from ..io.cache import code_digest
 from ..io.files import digest
 from ..io.options import items, unique
 from ..io.task_file import TASK_SCHEMA, Task, load_task, task_for_goals, task_from_dict
@@ -101,7 +102,8 @@ class Run:
             "time_limit": self.time_limit,
             "physics": self.physics,
             "cell": self.cell,
-            "version": _release(),  # another release may plan another plan
+            "version": _release(),  # another release may plan another plan,
+            "code": code_digest(),  # and so may another commit of the same release
         }
         return digest(json.dumps(what, sort_keys=True))
 
@@ -316,7 +318,7 @@ class ResultsFile:
                 continue
             if "meta" in record:
                 meta = record["meta"]
-                if meta.get("command") and meta["command"] not in commands:
+                if meta.get("command") and meta["command"] != (commands[-1] if commands else None):
                     commands.append(meta["command"])
             else:
                 rows[record["key"]] = record

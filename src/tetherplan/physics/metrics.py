@@ -22,7 +22,7 @@ MOVING_MPS = 0.01  # the connection point faster than this: the tool is being ca
 
 
 def static_on(cell: WorkCell, plan: Plan, t: np.ndarray) -> dict[str, np.ndarray]:
-    """The static model's wrist load (cable tension + tool weight) at the record times."""
+    """The static model's wrist load (the cable's pull and clamp moment, the tool's weight) at the record times."""
     report = wrist_torques(cell, plan)
     return {a: np.interp(t, report.time_s, report.torque_nm[a]) for a in ARMS}
 
@@ -68,7 +68,8 @@ def cable_gap(cell: WorkCell, rec: Record) -> dict:
     speed = np.linalg.norm(np.gradient(tool, rec.t, axis=0), axis=1) if len(rec.t) > 1 else np.zeros(len(rec.t))
     out = {"rest": [0.0, 0.0], "moving": [0.0, 0.0]}
     for k, x in enumerate(rec.nodes):
-        below = x[1:][x[1:, 2] <= cell.anchor[2]]  # from the strain relief's end to the eyelet
+        above = np.nonzero(x[1:, 2] > cell.anchor[2])[0]
+        below = x[1 : 1 + (above[0] if len(above) else len(x) - 1)]  # from the strain relief's end to the eyelet
         if len(below) < 2:
             continue
         near, beyond = _gap(below, cell.anchor, droop)

@@ -111,7 +111,7 @@ def torque_figure(cell: WorkCell, plans: list[tuple[str, Plan]], size: tuple[flo
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel(_time_label(plans[0][1]))
-    axes[0].set_title("wrist load, cable tension + tool weight (cf. the paper's Figure 9)", pad=28)
+    axes[0].set_title("wrist load, cable pull and clamp moment + tool weight (cf. the paper's Figure 9)", pad=28)
     return fig, series
 
 
