@@ -65,7 +65,15 @@ class _Jobs:
         cell = self.cell(payload["cell"])
         task = task_from_dict(payload["task"], payload["name"], cell=payload["cell"])
         legs = len(task.goals)
-        planner = Planner(cell, task, payload["mode"], progress=lambda stage: progress(stage, _stage_fraction(stage, legs)))
+        furthest = [0.0]
+
+        def report(stage: str) -> None:
+            # A chain given up at its trajectories sends the planner back to the next chain's motions:
+            # the bar holds where it got to, the stage says what runs now.
+            furthest[0] = max(furthest[0], _stage_fraction(stage, legs))
+            progress(stage, furthest[0])
+
+        planner = Planner(cell, task, payload["mode"], progress=report)
         plan = planner.plan()
         out = {"plan": json.dumps(plan.to_json(), ensure_ascii=False)}
         if plan.segments:
