@@ -139,13 +139,12 @@ def _static_moments(cell, plan, arm, clamp=True):
         if seg.holding != arm or _handover(seg):
             continue
         world_T_tcp = cell.robot.tcp_poses_batch(arm, cell.robot.arm_q(seg.trajectory.q, arm))
-        load = W.wrist_load(cell, arm, world_T_tcp @ seg.tcp_T_tool, seg.tcp_T_tool)
-        tau = load.moment_nm
+        world_T_tool = world_T_tcp @ seg.tcp_T_tool
+        tau = W.wrist_load(cell, arm, world_T_tool, seg.tcp_T_tool).moment_nm
         if not clamp:
-            pull = W.cable_pull(
-                cell, (world_T_tcp @ seg.tcp_T_tool)[:, :3, 3] + cell.scene.cable_exempt * (world_T_tcp @ seg.tcp_T_tool)[:, :3, 2]
-            )
-            tau = tau - W.clamp_moment(cell, (world_T_tcp @ seg.tcp_T_tool)[:, :3, 2], pull)
+            z_t = world_T_tool[:, :3, 2]
+            pull = W.cable_pull(cell, world_T_tool[:, :3, 3] + cell.scene.cable_exempt * z_t)
+            tau = tau - W.clamp_moment(cell, z_t, pull)
         world_R_flange = (world_T_tcp @ np.linalg.inv(cell.robot.tool0_T_tcp[arm]))[:, :3, :3]
         times.append(seg.trajectory.t)
         moments.append(np.einsum("nji,nj->ni", world_R_flange, tau))

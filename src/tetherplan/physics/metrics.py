@@ -63,19 +63,17 @@ def cable_gap(cell: WorkCell, rec: Record) -> dict:
     """The simulated cable's largest distance [m] from the planner's sagging line, while the tool rests and
     while it is carried, near the tool and beyond: what the obstacle's ``cable.clearance_m`` must cover."""
     s = cell.scene
+    # w / 2F written out here rather than taken from the planner's collision model, which this measures.
     droop = s.cable_mass_per_m * GRAVITY_MS2 / (2.0 * s.tension)
-    tool = rec.nodes[:, 0]
-    speed = np.linalg.norm(np.gradient(tool, rec.t, axis=0), axis=1) if len(rec.t) > 1 else np.zeros(len(rec.t))
-    out = {"rest": [0.0, 0.0], "moving": [0.0, 0.0]}
+    speed = np.linalg.norm(np.gradient(rec.nodes[:, 0], rec.t, axis=0), axis=1) if len(rec.t) > 1 else np.zeros(len(rec.t))
+    worst = np.zeros((2, 2))  # [resting, carried] x [near the tool, beyond]
     for k, x in enumerate(rec.nodes):
         above = np.nonzero(x[1:, 2] > cell.anchor[2])[0]
         below = x[1 : 1 + (above[0] if len(above) else len(x) - 1)]  # from the strain relief's end to the eyelet
-        if len(below) < 2:
-            continue
-        near, beyond = _gap(below, cell.anchor, droop)
-        worst = out["moving" if speed[k] > MOVING_MPS else "rest"]
-        worst[0], worst[1] = max(worst[0], near), max(worst[1], beyond)
-    gaps = {kind: {"near_tool_m": round(v[0], 4), "beyond_m": round(v[1], 4)} for kind, v in out.items()}
+        if len(below) >= 2:
+            moving = int(speed[k] > MOVING_MPS)
+            worst[moving] = np.maximum(worst[moving], _gap(below, cell.anchor, droop))
+    gaps = {kind: {"near_tool_m": round(float(v[0]), 4), "beyond_m": round(float(v[1]), 4)} for kind, v in zip(("rest", "moving"), worst)}
     return {**gaps, "clearance_m": s.cable_clearance}
 
 
