@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 import tetherplan as tp
 from conftest import HELD_TCP_T_TOOL
 from tetherplan.physics.metrics import summary
-from tetherplan.physics.model import EYELET_RADIUS_M, EYELET_TUBE_M
-from tetherplan.physics.replay import run, simulate
+from tetherplan.physics.model import EYELET_RADIUS_M, EYELET_TUBE_M, build
+from tetherplan.physics.replay import PROBE_M, Probe, link_kinds, run, simulate
 from tetherplan.physics.wrapping import linking_turns
 from tetherplan.scene.workcell import WorkCell
 
@@ -103,6 +103,60 @@ def test_two_turns_of_the_wrist_coil_the_cable_about_it(cell):
     assert rec.contact_s[rec.links.index("left_wrist_3_link")] > 0
 
 
+def _lay_cable(cm, points):
+    """Put the cable's free vertices on ``points`` (in order), the strain relief where the tool holds it."""
+    import mujoco
+
+    m, d = cm.model, cm.data
+    mujoco.mj_forward(m, d)
+    vertex = {int(b): v for v, b in enumerate(m.flex_vertbodyid)}
+    for body, p in zip(cm.free_bodies, points):
+        adr = m.jnt_qposadr[m.body_jntadr[body]]
+        d.qpos[adr : adr + 3] += p - d.flexvert_xpos[vertex[int(body)]]
+    mujoco.mj_forward(m, d)
+    return d.flexvert_xpos.copy()
+
+
+def _capsules_to_box(x, radius, box_size, world_T_box):
+    """Coal's distance from the cable's edges (capsules, the strain relief's left out) to a box."""
+    import coal
+
+    box, at = coal.Box(*box_size), coal.Transform3s(world_T_box[:3, :3], world_T_box[:3, 3])
+    best = np.inf
+    for p, q in zip(x[1:-1], x[2:]):
+        z = (q - p) / np.linalg.norm(q - p)
+        side = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+        side /= np.linalg.norm(side)
+        pose = coal.Transform3s(np.stack([side, np.cross(z, side), z], axis=1), (p + q) / 2)
+        result = coal.DistanceResult()
+        coal.distance(coal.Capsule(radius, float(np.linalg.norm(q - p))), pose, box, at, coal.DistanceRequest(), result)
+        best = min(best, result.min_distance)
+    return best
+
+
+@pytest.mark.parametrize("gap", [0.0, 0.02, 0.05, 0.15])
+def test_the_probe_reads_the_cables_distance_to_each_link(cell, gap):
+    """The cable laid along a finger box ``gap`` from its face: the probe reads what Coal computes from the
+    same vertices (to 0.1 mm), and nothing for a link beyond its reach."""
+    cm = build(cell, tp.task_for_goals([1]).start, cell.robot.joint_names)
+    links, kind = link_kinds(cm.model)
+    probe = Probe(cm, kind, len(links))
+    m, d = cm.model, cm.data
+    (g,) = [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body("left_finger_a").id]
+    R, c, half = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g].copy(), m.geom_size[g]
+    face = c + R[:, 1] * (half[1] + cell.scene.cable_radius + gap)
+    x = _lay_cable(cm, face + np.outer(np.linspace(-0.3, 0.3, len(cm.free_bodies)), R[:, 2]))
+    world_T_box = np.eye(4)
+    world_T_box[:3, :3], world_T_box[:3, 3] = R, c
+    expected = _capsules_to_box(x, cell.scene.cable_radius, 2 * half, world_T_box)
+    measured = probe.distances(d)[links.index("left_finger_a")]
+    assert expected == pytest.approx(min(gap, expected), abs=1e-9)  # the laid part is closest (the tool's edge may pass nearer)
+    if expected < PROBE_M:
+        assert measured == pytest.approx(expected, abs=1e-4)
+    else:
+        assert measured == np.inf
+
+
 @pytest.fixture(scope="module")
 def replay(cell):
     plan = tp.plan_task(tp.task_for_goals([1]), "proposed", seed=0, cell=cell)
@@ -124,6 +178,8 @@ def test_a_replay_follows_the_plan_and_matches_the_static_model(replay):
     assert 5.0 < s["tension_at_tool_n"]["min"] <= s["tension_at_tool_n"]["mean"] <= s["tension_at_tool_n"]["max"] < 15.0
     assert s["contact_s"] == 0.0 and not s["wraps"]  # a proposed plan keeps the cable off the arms
     assert set(s) >= {"contact_s", "contact_by_link", "tool_contact_s", "max_wrap_turns", "tension_at_tool_n"}
+    near = list(s["min_distance_by_link_m"].values())  # no contact, so every link the probe saw is some way off
+    assert s["probe_m"] == 0.1 and near == sorted(near) and all(0.0 < x < 0.1 for x in near)
     gap = s["cable_gap_m"]  # on this plan the real cable stays within the clearance of the planner's line
     strays = [gap[kind][part] for kind in ("rest", "moving") for part in ("near_tool_m", "beyond_m")]
     assert gap["clearance_m"] == 0.02 and 0.0 < max(strays) < gap["clearance_m"]
@@ -196,7 +252,7 @@ def test_cli_simulate_writes_metrics_and_refuses_bad_plans(replay, tmp_path):
     assert result.returncode == 0, result.stderr
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert set(metrics["wrists"]) == {"left", "right"} and (tmp_path / "plots" / "physics.png").is_file()
-    assert "wraps" in result.stdout and "tension at the tool" in result.stdout
+    assert "wraps" in result.stdout and "tension at the tool" in result.stdout and "the cable to the robot" in result.stdout
     result = run(str(tmp_path / "none.json"))
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1 and "file not found" in result.stderr
     data = json.loads(path.read_text())
@@ -272,9 +328,11 @@ def test_the_planners_cable_obstacle_follows_the_sag_the_simulation_shows(cell):
     fingers = [f"right_finger_{s}" for s in "ab"]
     near = _closest_clear(straight_model, T, mid, u, down)
     sagging = hold(cell, near)
-    assert sagging.contact_s[[sagging.links.index(f) for f in fingers]].max() > 1.0
+    index = [sagging.links.index(f) for f in fingers]
+    assert sagging.contact_s[index].max() > 1.0 and sagging.min_distance_m[index].min() <= 0.0
     assert hold(WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=0.01)), near).any_contact_s == 0.0
-    assert hold(cell, _closest_clear(sagging_model, T, mid, u, down)).any_contact_s == 0.0
+    clear = hold(cell, _closest_clear(sagging_model, T, mid, u, down))
+    assert clear.any_contact_s == 0.0 and 0.0 < clear.min_distance_m[index].min() < 0.03  # close by, as the planner allowed
 
 
 def test_a_proposed_physics_bench_run_reports_its_candidates_and_the_accepted_replay():

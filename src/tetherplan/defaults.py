@@ -62,6 +62,7 @@ GRAVITY_MS2 = 9.81  # standard gravity, for the cable's weight and the tool's
 # The physics replay reports contacts along the whole cable, and apart those from this far along it on:
 # release 0.8's replay simulated only the cable's last 0.3 m and drew the rest as a straight tendon.
 UPPER_CABLE_FROM_M = 0.3
+CABLE_PROBE_M = 0.1  # the physics replay measures the cable's distance to each robot link out to this
 # The straight cable model's obstacle is the cable widened by this much.  With 1 cm, a benchmark-3
 # plan's cable brushed the holding arm's upper arm mid-transfer in the MuJoCo replay (it swings off
 # its line while the tool is carried); with 2 cm none of 160 replayed plans touches the robot.  The

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import CABLE_PROBE_M as PROBE_M
 from ..defaults import UPPER_CABLE_FROM_M
 from ..io.files import write_atomic
 from ..io.plan_file import STATUSES, SYMBOLS
@@ -427,8 +428,23 @@ def _physics_stats(rows: list[dict]) -> dict:
             "planning": float(np.median([r["planning_time_s"] for r in rs])),
             "candidates": [r["phys_candidates"] for r in rs if "phys_candidates" in r],
             "check_s": float(np.median([r.get("phys_check_s", 0.0) for r in rs])),
+            "closest": _closest(rs),
         }
     return out
+
+
+def _closest(rows: list[dict]) -> dict | None:
+    """The cable's closest approach to the robot per plan (inf: no link within the replay's probe): median and
+    least over the plans, and the link closest most often; None for rows of a replay that did not measure it."""
+    if not all("phys_min_distance_m" in r for r in rows):
+        return None
+    d = [np.inf if r["phys_min_distance_m"] is None else r["phys_min_distance_m"] for r in rows]
+    links = Counter(r["phys_closest_link"] for r in rows if r["phys_closest_link"])
+    return {"median": float(np.median(d)), "least": min(d), "link": links.most_common(1)[0][0] if links else None}
+
+
+def _cm(x: float) -> str:
+    return f"{100 * x:.1f}" if np.isfinite(x) else f"> {100 * PROBE_M:.0f}"
 
 
 def physics_table(rows: list[dict]) -> str:
@@ -505,16 +521,21 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         f"first {UPPER_CABLE_FROM_M:g} m (where release 0.8's replay had a straight tendon) —, touches the tool, wraps a link "
         "at least ½ turn (Gauss linking integral with the link's segment), and is clean (neither contact nor wrap); "
         "mean contact time, the largest wrap, the links touched most (mean seconds a plan) and the replay's median "
-        "speed (simulated seconds per wall-clock second, one core).",
+        "speed (simulated seconds per wall-clock second, one core). Closest: the cable's least distance to any robot "
+        "link over a plan (negative: pressed into it), median and least over the plans, and the link that is closest "
+        f"most often; the replay measures it out to {100 * PROBE_M:.0f} cm.",
         "",
-        "| benchmark | mode | plans | contact | beyond 0.3 m | tool | wrap ≥ ½ | clean | contact s | max wrap | most touched | × real time |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
+        "| benchmark | mode | plans | contact | beyond 0.3 m | tool | wrap ≥ ½ | clean | contact s | max wrap | most touched "
+        "| closest cm: median | least | link | × real time |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- | ---: |",
     ]
     for (b, mode), x in st.items():
         top = ", ".join(f"{k} {v:.1f}" for k, v in list(x["links"].items())[:3]) or "—"
+        c = x["closest"]
+        closest = f"{_cm(c['median'])} | {_cm(c['least'])} | {c['link'] or '—'}" if c else "— | — | —"
         lines.append(
             f"| {name(b)} | {mode} | {x['n']} | {x['contact_share']:.0%} | {x['upper_share']:.0%} | {x['tool_share']:.0%} "
-            f"| {x['wrap_share']:.0%} | {x['clean_share']:.0%} | {x['contact_s']:.1f} | {x['wrap']:.2f} | {top} | {x['rtf']:.1f} |"
+            f"| {x['wrap_share']:.0%} | {x['clean_share']:.0%} | {x['contact_s']:.1f} | {x['wrap']:.2f} | {top} | {closest} | {x['rtf']:.1f} |"
         )
     lines += ["", *_physics_verdicts(st)]
     return "\n".join(lines) + "\n"

@@ -14,7 +14,7 @@ from ..defaults import GRAVITY_MS2
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
 from .model import ARMS
-from .replay import UPPER_FROM_M, Record
+from .replay import PROBE_M, UPPER_FROM_M, Record
 from .wrapping import WRAP_TURNS
 
 NEAR_TOOL_M = 0.1  # along the chord: where the stiff cable still turns from the strain relief's axis
@@ -103,12 +103,15 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     by_link = {link: round(float(s), 3) for link, s in zip(rec.links, rec.contact_s) if s > 0}
     upper = {link: round(float(s), 3) for link, s in zip(rec.links, rec.upper_contact_s) if s > 0}
     turns = {link: round(float(np.abs(rec.wraps[:, j]).max()), 3) for j, link in enumerate(rec.segments)} if len(rec.t) else {}
+    near = sorted((float(x), link) for link, x in zip(rec.links, rec.min_distance_m) if np.isfinite(x))
     return {
         "summary": {
             "contact_s": round(rec.any_contact_s, 3),
             "upper_contact_s": round(rec.any_upper_contact_s, 3),
             "contact_by_link": by_link,
             "upper_contact_by_link": upper,
+            "min_distance_by_link_m": {link: round(x, 4) for x, link in near},  # closest first; links never within probe_m left out
+            "probe_m": PROBE_M,
             "tool_contact_s": round(rec.tool_contact_s, 3),
             "table_contact_s": round(rec.table_contact_s, 3),
             "max_wrap_turns": turns,
@@ -144,6 +147,10 @@ def report_lines(m: dict) -> list[str]:
     lines.append(
         f"contacts    cable on the robot {s['contact_s']:.1f} s ({links}); on the tool {s['tool_contact_s']:.1f} s, the table {s['table_contact_s']:.1f} s"
     )
+    near = list(s["min_distance_by_link_m"].items())
+    closest = ", ".join(f"{k} {100 * v:.1f} cm" for k, v in near[:3]) or f"none within {100 * s['probe_m']:.0f} cm"
+    more = f" (+{len(near) - 3} more within {100 * s['probe_m']:.0f} cm)" if len(near) > 3 else ""
+    lines.append(f"closest     the cable to the robot: {closest}{more}")
     worst = max(s["max_wrap_turns"].items(), key=lambda kv: kv[1], default=("none", 0.0))
     found = ", ".join(f"{x['link']} {x['turns']:+.2f} at {x['t_s']:.1f} s" for x in s["wraps"]) or "none"
     lines.append(f"wraps       ≥ ½ turn: {found}; the most about one link {worst[1]:.2f} turns ({worst[0]})")

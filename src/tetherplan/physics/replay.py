@@ -1,5 +1,6 @@
 """Replay a timed plan in MuJoCo and record what a real cable does: wrist force/torque, contacts along
-the whole cable (every step), its bend at the strain relief, its wraps about each arm link, the reel.
+the whole cable (every step), its distance to each robot link, its bend at the strain relief, its wraps
+about each arm link, the reel.
 
 The arms follow the trajectory exactly (positions interpolated between the controller samples,
 velocities their finite differences); the tool is welded to its holder, a gripper or a goal;
@@ -9,6 +10,7 @@ for ``SETTLE_S`` so the cable starts at rest, sagging.  One record per controlle
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -16,6 +18,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ..defaults import CABLE_PROBE_M as PROBE_M
 from ..defaults import UPPER_CABLE_FROM_M as UPPER_FROM_M
 from ..errors import ConfigError
 from ..io.export import timeline
@@ -45,6 +48,7 @@ class Record:
     tension_n: np.ndarray | None = None  # (N,) the cable's tension at the tool: the second free edge's constraint force
     nodes: np.ndarray | None = None  # (N, vertices, 3) the cable's vertices
     contact_s: np.ndarray | None = None  # (links,) seconds each link touched the cable, counted every step
+    min_distance_m: np.ndarray | None = None  # (links,) the cable's closest approach to each link (< 0: into it); inf: never within PROBE_M
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     any_contact_s: float = 0.0  # seconds with any cable-robot contact
     any_upper_contact_s: float = 0.0  # seconds with any cable-robot contact beyond UPPER_FROM_M
@@ -91,41 +95,83 @@ def _events(plan: Plan) -> list[tuple[float, str, str]]:
     return [(s.trajectory.start, s.kind, s.arm) for s in plan.segments if s.kind in ("grasp", "release")]
 
 
+def cable_pairs(model: mujoco.MjModel, data: mujoco.MjData, kind: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The contacts of the cable beyond its strain relief (edge 0 is part of the tool) with the geoms that ``kind``
+    maps to a body index (>= 0): per contact that index, the cable's edge and the signed distance."""
+    if data.ncon == 0:
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0)
+    con = data.contact
+    flex, geom, elem = con.flex, con.geom, con.elem
+    first = flex[:, 0] >= 0  # the flex is the first party, the geom the second
+    other = np.where(first, geom[:, 1], geom[:, 0])
+    edge = np.where(first, elem[:, 0], elem[:, 1])
+    mine = (first | (flex[:, 1] >= 0)) & (other >= 0)
+    body, edge, dist = kind[other[mine]], edge[mine], con.dist[mine]
+    keep = (body >= 0) & (edge >= 1)
+    return body[keep], edge[keep], dist[keep]
+
+
+def link_kinds(model: mujoco.MjModel) -> tuple[list[str], np.ndarray]:
+    """The robot links (the URDF's bodies that have geoms) and, per geom, its link's index; then the tool's parts
+    (index ``len(links)``) and the table (``len(links) + 1``); -1 for the rest."""
+    bodies = [model.body(model.geom_bodyid[g]).name for g in range(model.ngeom)]
+    links = sorted({b for b in bodies if b != "world" and not b.startswith(FRAGMENT)})
+    index = {name: i for i, name in enumerate(links)}
+    kind = np.array([index.get(b, -1) for b in bodies])
+    kind[[g for g in range(model.ngeom) if model.geom(g).name.startswith("tool_part_")]] = len(links)
+    kind[model.geom("table").id] = len(links) + 1
+    return links, kind
+
+
+class Probe:
+    """The cable's distance to each robot link, out to PROBE_M: a copy of the model whose cable has that contact
+    margin, never stepped, so its contacts report the gap where the simulated model's (no margin: see
+    ``model._solid``) report only touching.  The margin goes on the flex, not the geoms: MuJoCo widens a flex
+    element's bounding box by the flex's margin only, so a geom's margin finds nothing beyond their boxes."""
+
+    def __init__(self, cm: CellModel, kind: np.ndarray, links: int):
+        self.model = copy.deepcopy(cm.model)
+        self.model.flex_margin[:] = PROBE_M
+        others = (kind < 0) | (kind >= links)  # the tool, the table, the eyelet: not measured, and not collided
+        self.model.geom_contype[others] = self.model.geom_conaffinity[others] = 0
+        self.data = mujoco.MjData(self.model)
+        self.kind, self.links = kind, links
+
+    def distances(self, data: mujoco.MjData) -> np.ndarray:
+        """(links,) the cable's distance to each link in the state ``data`` holds; inf beyond PROBE_M."""
+        self.data.qpos[:] = data.qpos
+        mujoco.mj_fwdPosition(self.model, self.data)
+        body, _, dist = cable_pairs(self.model, self.data, self.kind)
+        out = np.full(self.links, np.inf)
+        link = body < self.links
+        np.minimum.at(out, body[link], dist[link])
+        return out
+
+
 class _Contacts:
     """Cable contacts of every step: time per robot link (all of the cable, and beyond UPPER_FROM_M), with the
-    tool and the table."""
+    tool and the table; and the closest approach per link, from the probe at each record and from every
+    step's contacts where the cable sinks into a link."""
 
     def __init__(self, cm: CellModel, dt: float):
-        m = cm.model
-        bodies = [m.body(m.geom_bodyid[g]).name for g in range(m.ngeom)]
-        self.links = sorted({b for b in bodies if b != "world" and not b.startswith(FRAGMENT)})  # the URDF's links
-        index = {name: i for i, name in enumerate(self.links)}
+        self.links, self.kind = link_kinds(cm.model)
         n = len(self.links)
-        self.kind = np.array([index.get(b, -1) for b in bodies])  # >= 0: a robot link
-        self.kind[[g for g in range(m.ngeom) if m.geom(g).name.startswith("tool_part_")]] = n
-        self.kind[m.geom("table").id] = n + 1
         self.upper = cm.arc[:-1] + np.diff(cm.arc) / 2 >= UPPER_FROM_M  # per flex element (edge)
         self.cm, self.dt, self.n = cm, dt, n
+        self.probe = Probe(cm, self.kind, n)
         self.time = np.zeros(n + 2)
         self.upper_time = np.zeros(n)
+        self.least = np.full(n, np.inf)
         self.any_time = self.any_upper_time = 0.0
         self.period = np.zeros(n, bool)  # the links touched since the last record
 
     def step(self) -> None:
-        d = self.cm.data
-        if d.ncon == 0:
+        kind, edge, dist = cable_pairs(self.cm.model, self.cm.data, self.kind)
+        if len(kind) == 0:
             return
-        con = d.contact
-        flex, geom, elem, dist = con.flex, con.geom, con.elem, con.dist
-        first = flex[:, 0] >= 0  # the flex is the first party, the geom the second
-        other = np.where(first, geom[:, 1], geom[:, 0])
-        edge = np.where(first, elem[:, 0], elem[:, 1])
-        mine = (first | (flex[:, 1] >= 0)) & (other >= 0)
-        kind, edge, dist = self.kind[other[mine]], edge[mine], dist[mine]
-        keep = (kind >= 0) & (edge >= 1)  # the strain relief (edge 0) is part of the tool
-        kind, edge, dist = kind[keep], edge[keep], dist[keep]
         link = kind < self.n
         touching = dist <= 0.0
+        np.minimum.at(self.least, kind[touching & link], dist[touching & link])
         hit = np.zeros(self.n + 2, bool)
         hit[kind[touching]] = True
         upper = np.zeros(self.n, bool)
@@ -137,6 +183,7 @@ class _Contacts:
         self.period |= hit[: self.n]
 
     def take(self) -> list[str]:
+        self.least = np.minimum(self.least, self.probe.distances(self.cm.data))
         hit, self.period = self.period, np.zeros(self.n, bool)
         return [self.links[i] for i in np.nonzero(hit)[0]]
 
@@ -286,6 +333,7 @@ class _Recorder:
             tension_n=np.array([r["tension"] for r in rows]),
             nodes=np.array([r["nodes"] for r in rows]),
             contact_s=contacts.time[:n].copy(),
+            min_distance_m=contacts.least.copy(),
             upper_contact_s=contacts.upper_time.copy(),
             any_contact_s=contacts.any_time,
             any_upper_contact_s=contacts.any_upper_time,
