@@ -408,6 +408,82 @@ def test_baxter_plans_checks_and_exports(tmp_path):
     assert not list(tmp_path.glob("b*.script"))
 
 
+STOCK = load_scene().source.parent / "baxter_stock_grippers.yaml"
+
+
+def test_baxters_stock_fingers_slide_with_the_opening_and_plan(tmp_path):
+    """The URDF's own fingers (gripper.finger_joints): at every opening the paddle tips stand that far apart
+    across the flange's y, both fingers and tips may touch the tool they hold, the replay weighs none of the
+    gripper, and benchmark 1 plans and passes check."""
+    from tetherplan.physics.model import build
+    from tetherplan.scene.collision import CollisionQuery
+
+    cell = tp.WorkCell(load_scene(STOCK))
+    body = cell.collision.body
+    for arm, p in (("left", "l"), ("right", "r")):
+        assert cell.collision.finger_bodies[arm] == {f"{p}_gripper_{s}_finger{tip}" for s in "lr" for tip in ("", "_tip")}
+        flange = pin.SE3(cell.robot.model.frames[cell.robot.arms[arm].tool0_frame].placement)
+        at_stroke = cell.prepare(CollisionQuery(openings={arm: 0.0576})).geom
+        for opening in (0.016, 0.03, 0.0576):
+            geom = cell.prepare(CollisionQuery(openings={arm: opening})).geom
+            for g in (g for g in range(geom.ngeoms) if body.get(g) in cell.collision.finger_bodies[arm]):
+                moved = (flange.inverse() * geom.geometryObjects[g].placement).translation
+                opened = (flange.inverse() * at_stroke.geometryObjects[g].placement).translation
+                assert np.abs(moved - opened) == pytest.approx([0.0, (0.0576 - opening) / 2, 0.0], abs=1e-12)  # each half the change
+                if body[g].startswith("l_") and body[g].endswith("_tip"):  # the left arm's paddle tips: boxes
+                    assert abs(moved[1]) - geom.geometryObjects[g].geometry.halfSide[1] == pytest.approx(opening / 2, abs=1e-9)
+    cm = build(cell, tp.task_for_goals([1], STOCK).start, cell.robot.joint_names)
+    assert all(cm.model.body(f"l_gripper_{s}_finger").mass[0] < 1e-6 for s in "lr")
+    out = tmp_path / "stock.json"
+    result = cli("plan", "--cell", str(STOCK), "--goal", "1", "--out", str(out))
+    assert result.returncode == 0 and "success" in result.stdout, result.stdout + result.stderr
+    checked = cli("check", str(out))
+    assert checked.returncode == 0 and "0 findings" in checked.stdout, checked.stdout + checked.stderr
+
+
+FINGERS = ("gripper", "finger_joints", "left")
+BAD_FINGERS = {
+    "a finger joint the urdf lacks": (
+        lambda d: at(d, FINGERS).update(l_gripper_x_joint=1),
+        "gripper.finger_joints.left.l_gripper_x_joint: the URDF has no prismatic joint of that name",
+    ),
+    "a revolute finger joint": (
+        lambda d: at(d, FINGERS).update(left_w2=1),
+        "gripper.finger_joints.left.left_w2: the URDF has no prismatic joint",
+    ),
+    "the other arm's finger": (
+        lambda d: at(d, FINGERS).update(r_gripper_l_finger_joint=1),
+        "gripper.finger_joints.left.r_gripper_l_finger_joint: the joint does not hang from the left arm's flange 'left_hand_link'",
+    ),
+    "a stroke beyond the finger's travel": (
+        lambda d: d["gripper"].update(stroke_m=0.07),
+        "gripper.finger_joints.left.l_gripper_l_finger_joint: the gripper's range (gripper.min_opening_m to gripper.stroke_m) "
+        "puts the joint at 0.027 m, outside its limits 0–0.020833 m",
+    ),
+    "a gain of zero": (lambda d: at(d, FINGERS).update(l_gripper_l_finger_joint=0), "l_gripper_l_finger_joint: 0 does not move the jaws"),
+    "finger joints without their zero": (lambda d: d["gripper"].pop("zero_opening_m"), "gripper.zero_opening_m: give the jaws' gap"),
+    "a zero without finger joints": (
+        lambda d: d["gripper"].pop("finger_joints"),
+        "gripper.zero_opening_m: only with gripper.finger_joints",
+    ),
+    "finger joints without the grasps' boxes": (
+        lambda d: [d["gripper"].pop(k) for k in ("palm", "finger", "tcp_z_m")],
+        "gripper.palm: give palm, finger and tcp_z_m with gripper.finger_joints",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FINGERS))
+def test_bad_finger_joints_are_one_line_naming_the_key(tmp_path, case):
+    mutate, message = BAD_FINGERS[case]
+    data = cell_data(STOCK)
+    mutate(data)
+    path = write_cell(tmp_path, data)
+    with pytest.raises(ConfigError) as err:
+        tp.WorkCell(load_scene(path))
+    assert message in str(err.value) and str(path) in str(err.value)
+
+
 # -- how a plan ends ---------------------------------------------------------------------------------
 
 NEXT_TO_THE_RIGHT_HOME = {"xyz": [0.198, -0.374, 1.279], "rpy_deg": [0, 0, 0]}  # its cable runs up through the right gripper at home

@@ -161,7 +161,7 @@ def test_srdf_never_disables_a_cross_arm_pair(cell):
 def test_gripper_opening_moves_fingers(cell):
     closed = cell.prepare(CollisionQuery(openings={"left": 0.0}))
     opened = cell.prepare(CollisionQuery(openings={"left": 0.085}))
-    gid = cell.collision.finger_geoms["left"]["finger_a"]
+    gid = cell.collision.geom.getGeometryId("left_finger_a")
     dy = opened.geom.geometryObjects[gid].placement.translation - closed.geom.geometryObjects[gid].placement.translation
     assert np.linalg.norm(dy) == pytest.approx(0.085 / 2, abs=1e-9)
 

@@ -8,7 +8,7 @@ What is in it, and why:
   with a large armature so that contact and weld reactions cannot push them off it — a plan
   is a position trajectory, and a UR's position controller tracks it to well under a mrad.
   Robot links do not collide with one another (the planner has checked that); they collide
-  with the cable.  The gripper boxes are massless: like a sensor tared with its gripper, the
+  with the cable.  The gripper (every link below a flange) is massless: like a sensor tared with its gripper, the
   wrist readings then hold the tool and the cable only, as the static model does.
 - **Table** as a box, colliding with the cable.
 - **Tool**: a free body with the mesh's mass (``tool.mass_kg``) and its inertia as a solid of
@@ -100,9 +100,14 @@ def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
         _solid(g, ROBOT)
     for j in spec.joints:
         j.armature = ARMATURE
+    gripper = {name for arm in ARMS for name in cell.robot.below_flange(arm)}
     for b in spec.bodies:
-        if b.name.endswith(("gripper_palm", "finger_a", "finger_b")):
-            b.mass, b.inertia, b.explicitinertial = 1e-9, [1e-12] * 3, True
+        if b.name in gripper and (b.geoms or b.explicitinertial):  # a frame with neither (a TCP) has no mass anyway
+            b.mass, b.explicitinertial = 1e-9, True
+            if np.isnan(b.fullinertia[0]):
+                b.inertia = [1e-12] * 3
+            else:  # a URDF inertia with products: MuJoCo takes one form or the other
+                b.fullinertia = [1e-12] * 3 + [0.0] * 3
         elif b.name != "world":
             b.gravcomp = 1.0
     return spec

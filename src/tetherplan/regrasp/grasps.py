@@ -60,19 +60,23 @@ class Grasp:
 
 
 def gripper_shape(cell: WorkCell) -> GripperShape:
-    """Palm and finger boxes of the left gripper expressed in its TCP frame."""
-    robot, geom = cell.robot, cell.collision.geom
-    wrist_T_tcp = pin.SE3(robot.wrist_T_tcp["left"])
+    """Palm and finger boxes of the left gripper expressed in its TCP frame: the collision model's, or with
+    URDF fingers (``gripper.finger_joints``) the cell file's boxes, which then model the grasps alone."""
+    robot, geom, scene = cell.robot, cell.collision.geom, cell.scene
+    tcp_T_wrist = pin.SE3(robot.wrist_T_tcp["left"]).inverse()
+    rounded = lambda v: tuple(round(float(x), 6) for x in v)
 
     def box(name: str) -> tuple[tuple, tuple]:
         obj = geom.geometryObjects[geom.getGeometryId(name)]
-        tcp_T_box = wrist_T_tcp.inverse() * obj.placement
-        size = tuple(round(float(v), 6) for v in 2 * obj.geometry.halfSide)
-        return size, tuple(round(float(v), 6) for v in tcp_T_box.translation)
+        return rounded(2 * obj.geometry.halfSide), rounded((tcp_T_wrist * obj.placement).translation)
 
-    palm = box("left_gripper_palm")
-    finger_size, finger_centre = box("left_finger_a")
-    return GripperShape(cell.scene.gripper_stroke, cell.scene.gripper_min_opening, palm, (finger_size, finger_centre[2]))
+    if scene.finger_joints is None:
+        palm, (finger_size, finger_centre) = box("left_gripper_palm"), box("left_finger_a")
+    else:
+        boxes, tcp_T_flange = scene.gripper_boxes, tcp_T_wrist * robot.model.frames[robot.arms["left"].tool0_frame].placement
+        palm = rounded(boxes.palm_size), rounded(tcp_T_flange.act(np.asarray(boxes.palm_xyz, float)))
+        finger_size, finger_centre = rounded(boxes.finger_size), rounded(tcp_T_flange.act(np.array([0.0, 0.0, boxes.finger_z])))
+    return GripperShape(scene.gripper_stroke, scene.gripper_min_opening, palm, (finger_size, finger_centre[2]))
 
 
 def _gripper_boxes(shape: GripperShape, opening: float) -> list[tuple[coal.Box, np.ndarray]]:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import itertools
 import warnings
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 
 import coal
@@ -34,7 +35,7 @@ from ..errors import ConfigError
 from ..lru import Lru
 from .config import SceneConfig
 from .meshes import load_mesh
-from .robot import ARMS, RobotModel
+from .robot import ARMS, RobotModel, descends
 from .srdf import disabled_pairs
 
 FINGERS = ("finger_a", "finger_b")
@@ -192,12 +193,11 @@ class CollisionChecker:
         self._pools, self._fingers = Lru(MAX_POOLS), Lru(MAX_POOLS)
         self.tree = kinematic_tree(self.model)
         self._object_joint, self._object_placements, self._boxes = local_boxes(self.geom)
-        self._check_gripper_boxes(scene)
+        if scene.finger_joints is None:
+            self._check_gripper_boxes(scene)
         self.disabled = disabled_pairs(self)
-        self.finger_geoms = {arm: {f: self.geom.getGeometryId(f"{arm}_{f}") for f in FINGERS} for arm in ARMS}
-        self._finger_open = {
-            arm: {f: self.geom.geometryObjects[g].placement.copy() for f, g in ids.items()} for arm, ids in self.finger_geoms.items()
-        }
+        self._slides = self._box_slides() if scene.finger_joints is None else self._urdf_slides(scene)
+        self.finger_bodies = {arm: frozenset(self.body[s.gid] for s in slides) for arm, slides in self._slides.items()}
 
     def _check_gripper_boxes(self, scene: SceneConfig) -> None:
         """The palm and finger boxes the grasps and the opening are modelled by (the cell file's, or the URDF's)."""
@@ -210,6 +210,37 @@ class CollisionChecker:
                         f"{scene.source}: gripper: the robot has no box link {name!r}; give gripper.palm, gripper.finger and "
                         f"gripper.tcp_z_m, or a URDF with box links {arm}_gripper_palm, {arm}_finger_a and {arm}_finger_b"
                     )
+
+    def _box_slides(self) -> dict[str, list["_Slide"]]:
+        """The cell file's finger boxes: open at ±(stroke/2 + t/2) along the flange's y, each moving half the
+        change of opening."""
+        out = {}
+        for arm in ARMS:
+            tool0 = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement
+            out[arm] = []
+            for f in FINGERS:
+                gid = self.geom.getGeometryId(f"{arm}_{f}")
+                placement = self.geom.geometryObjects[gid].placement.copy()
+                sign = np.sign((tool0.inverse() * placement).translation[1])
+                out[arm].append(_Slide(gid, tool0, np.array([0.0, sign, 0.0]), 0.5, placement))
+        return out
+
+    def _urdf_slides(self, scene: SceneConfig) -> dict[str, list["_Slide"]]:
+        """The URDF's fingers (``gripper.finger_joints``): every geometry below a finger joint slides along the
+        joint's axis by its share of the change of opening (the joint is fixed open in the cell's URDF)."""
+        joints = {j.get("name"): j for j in ET.fromstring(self.robot.urdf_xml).findall("joint")}
+        frames = self.robot.model.frames
+        out = {}
+        for arm, gains in scene.finger_joints.gains.items():
+            norm = sum(k * k for _, k in gains)
+            out[arm] = []
+            for name, k in gains:
+                axis = np.array([float(v) for v in joints[name].find("axis").get("xyz", "1 0 0").split()])
+                frame = self.robot.model.getFrameId(name)
+                for gid, obj in enumerate(self.geom.geometryObjects):
+                    if gid in self.body and descends(frames, obj.parentFrame, frame):
+                        out[arm].append(_Slide(gid, frames[frame].placement, axis / np.linalg.norm(axis), k / norm, obj.placement.copy()))
+        return out
 
     # -- building the geometry model ---------------------------------------------------
     def _add(self, name: str, body: str, joint: int, frame: int, geometry: coal.CollisionGeometry, placement: pin.SE3) -> int:
@@ -271,12 +302,11 @@ class CollisionChecker:
         joint = objs[a].parentJoint
         return joint == objs[b].parentJoint and joint in self.robot.joint_arm
 
-    @staticmethod
-    def _tool_pair_allowed(kinds: set, query: CollisionQuery) -> bool:
+    def _tool_pair_allowed(self, kinds: set, query: CollisionQuery) -> bool:
         """The tool touches its cable and the fingers that hold it; nothing else is exempt."""
         if not query.has_tool or kinds == {"tool", "cable"} or ("cable" in kinds and not query.cable):
             return False
-        touching = {f"{arm}_{finger}" for arm in query.touching for finger in FINGERS}
+        touching = set().union(*(self.finger_bodies[arm] for arm in query.touching))
         return not ("tool" in kinds and kinds & touching)
 
     def pairs_for(self, query: CollisionQuery) -> list[tuple[int, int]]:
@@ -287,15 +317,12 @@ class CollisionChecker:
         """Each finger's placement in its joint's frame at the query's gripper openings."""
         stroke = self.robot.scene.gripper_stroke
         placements = {}
-        for arm, ids in self.finger_geoms.items():
+        for arm, slides in self._slides.items():
             opening = float(np.clip(query.openings.get(arm, stroke), self.robot.scene.gripper_min_opening, stroke))
-            tool0 = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement
-            for finger, gid in ids.items():
-                # Fingers sit at +-(stroke/2 + t/2) along y of the flange frame when open.
-                local = tool0.inverse() * self._finger_open[arm][finger]
-                sign = np.sign(local.translation[1])
-                local.translation = local.translation + np.array([0.0, sign * (opening - stroke) / 2, 0.0])
-                placements[gid] = tool0 * local
+            for s in slides:
+                local = s.frame.inverse() * s.open
+                local.translation = local.translation + s.axis * (s.per_opening * (opening - stroke))
+                placements[s.gid] = s.frame * local
         return placements
 
     def _pool(self, query: CollisionQuery) -> tuple["_Pool", "_Fingers"]:
@@ -325,6 +352,18 @@ class CollisionChecker:
 
     def prepare(self, query: CollisionQuery) -> "PreparedChecker":
         return PreparedChecker(self, query, *self._pool(query))
+
+
+@dataclass(frozen=True, eq=False)
+class _Slide:
+    """A finger geometry: it moves along ``axis`` of ``frame`` (its joint's frame in the parent joint) by
+    ``per_opening`` metres per metre of opening, from ``open`` (its placement at the open stroke)."""
+
+    gid: int
+    frame: pin.SE3
+    axis: np.ndarray
+    per_opening: float
+    open: pin.SE3
 
 
 def _chunks(Q: np.ndarray) -> list[tuple[int, int]]:

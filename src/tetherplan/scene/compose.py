@@ -112,7 +112,17 @@ def _check_flange(robot: ET.Element, arm: ArmConfig, scene: SceneConfig) -> None
         raise ConfigError(f"{scene.source}: robot.arms.{arm.name}.flange: the robot has no link {arm.flange!r}")
 
 
-def _add_gripper(robot: ET.Element, arm: str, flange: str, boxes: GripperBoxes, stroke: float) -> None:
+def _add_gripper(robot: ET.Element, arm: str, flange: str, scene: SceneConfig) -> None:
+    """The cell file's gripper boxes at the flange, open; with URDF fingers (``gripper.finger_joints``) only its TCP:
+    the URDF's own gripper links collide, and the boxes model the grasps alone."""
+    boxes, stroke = scene.gripper_boxes, scene.gripper_stroke
+    if scene.finger_joints is None:
+        _add_boxes(robot, arm, flange, boxes, stroke)
+    _body(robot, f"{arm}_tcp")
+    _fixed(robot, f"{arm}_tcp_joint", flange, f"{arm}_tcp", xyz=_fmt((0, 0, boxes.tcp_z)))
+
+
+def _add_boxes(robot: ET.Element, arm: str, flange: str, boxes: GripperBoxes, stroke: float) -> None:
     _body(robot, f"{arm}_gripper_palm", ("box", {"size": _fmt(boxes.palm_size)}), xyz=_fmt(boxes.palm_xyz))
     _fixed(robot, f"{arm}_gripper_palm_joint", flange, f"{arm}_gripper_palm")
     for side, sign in (("a", 1.0), ("b", -1.0)):
@@ -120,8 +130,6 @@ def _add_gripper(robot: ET.Element, arm: str, flange: str, boxes: GripperBoxes, 
         name = f"{arm}_finger_{side}"
         _body(robot, name, ("box", {"size": _fmt(boxes.finger_size)}))
         _fixed(robot, f"{name}_joint", flange, name, xyz=_fmt((0, y, boxes.finger_z)))
-    _body(robot, f"{arm}_tcp")
-    _fixed(robot, f"{arm}_tcp_joint", flange, f"{arm}_tcp", xyz=_fmt((0, 0, boxes.tcp_z)))
 
 
 def _geometry(o: Obstacle) -> tuple[str, dict]:
@@ -228,6 +236,7 @@ def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
     the planner's configuration is the two arms' joints."""
     arm_joints = {name for arm in scene.arms.values() for name in arm.joints}
     joints = {j.get("name"): j for j in robot.findall("joint")}
+    fingers = _finger_values(robot, joints, scene)
     for name in scene.fixed_joints:
         if name not in joints or joints[name].get("type") == "fixed":
             raise ConfigError(f"{scene.source}: robot.fixed_joints.{name}: the URDF has no such moving joint")
@@ -242,18 +251,61 @@ def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
         axis_el = joint.find("axis")
         axis = np.array([float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()])
         axis /= np.linalg.norm(axis)
-        value = scene.fixed_joints.get(name, 0.0)  # metres for a prismatic joint, degrees otherwise
+        value = fingers.get(name, scene.fixed_joints.get(name, 0.0))  # metres for a prismatic joint, degrees otherwise
         motion = np.eye(4)
         if kind == "prismatic":
             motion[:3, 3] = axis * value
         else:
             motion[:3, :3] = pin.AngleAxis(np.radians(value), axis).matrix()
         parent_T_child = _origin(joint) @ motion
+        # A finger keeps its axis (a fixed joint's is ignored by URDF readers): the collision model slides it along it.
+        dropped = ("origin", "limit", "dynamics", "mimic", "safety_controller", "calibration", *(() if name in fingers else ("axis",)))
         for el in list(joint):
-            if el.tag in ("origin", "axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
+            if el.tag in dropped:
                 joint.remove(el)
         joint.set("type", "fixed")
         joint.insert(0, ET.Element("origin", **_mount_origin(parent_T_child)))
+
+
+def _finger_values(robot: ET.Element, joints: dict[str, ET.Element], scene: SceneConfig) -> dict[str, float]:
+    """Each finger joint (``gripper.finger_joints``) at the open gripper, checked: a prismatic joint below its
+    arm's flange whose limits span the gripper's range."""
+    if scene.finger_joints is None:
+        return {}
+    parent_of = {j.find("child").get("link"): j.find("parent").get("link") for j in robot.findall("joint")}
+    out = {}
+    for arm, gains in scene.finger_joints.gains.items():
+        flange, prefix = scene.arms[arm].flange, scene.arms[arm].prefix
+        for name, _ in gains:
+            key = f"{scene.source}: gripper.finger_joints.{arm}.{name.removeprefix(prefix)}"
+            joint = joints.get(name)
+            if joint is None or joint.get("type") != "prismatic":
+                raise ConfigError(f"{key}: the URDF has no prismatic joint of that name")
+            if name in scene.fixed_joints:
+                raise ConfigError(f"{key}: also in robot.fixed_joints; a finger joint is set by the opening")
+            link = joint.find("parent").get("link")
+            while link != flange and link in parent_of:
+                link = parent_of[link]
+            if link != flange:
+                raise ConfigError(f"{key}: the joint does not hang from the {arm} arm's flange {flange!r}")
+            _check_finger_limits(
+                joint, key, [scene.finger_joints.values(arm, o)[name] for o in (scene.gripper_min_opening, scene.gripper_stroke)]
+            )
+        out.update(scene.finger_joints.values(arm, scene.gripper_stroke))
+    return out
+
+
+def _check_finger_limits(joint: ET.Element, key: str, values: list[float]) -> None:
+    limit = joint.find("limit")
+    if limit is None:
+        return
+    lower, upper = float(limit.get("lower", "0")), float(limit.get("upper", "0"))
+    for v in values:
+        if not lower - 1e-9 <= v <= upper + 1e-9:
+            raise ConfigError(
+                f"{key}: the gripper's range (gripper.min_opening_m to gripper.stroke_m) puts the joint at {v:.6g} m, "
+                f"outside its limits {lower:g}–{upper:g} m"
+            )
 
 
 def _composed(scene: SceneConfig) -> ET.Element:
@@ -265,7 +317,7 @@ def _composed(scene: SceneConfig) -> ET.Element:
         _fixed(robot, arm.mount_joint, WORLD, arm_root, **_mount_origin(arm.world_T_mount))
         _check_flange(robot, arm, scene)
         if scene.gripper_boxes is not None:
-            _add_gripper(robot, arm.name, arm.flange, scene.gripper_boxes, scene.gripper_stroke)
+            _add_gripper(robot, arm.name, arm.flange, scene)
     _remove_links(robot, scene)
     return robot
 
@@ -277,7 +329,7 @@ def _one_urdf(scene: SceneConfig) -> ET.Element:
     for arm in scene.arms.values():
         _check_flange(robot, arm, scene)
         if scene.gripper_boxes is not None:
-            _add_gripper(robot, arm.name, arm.flange, scene.gripper_boxes, scene.gripper_stroke)
+            _add_gripper(robot, arm.name, arm.flange, scene)
     return robot
 
 

@@ -19,12 +19,15 @@ from ..errors import ConfigError
 from ..io.schema import NUM, POSITIVE, RANGE, STRING, VEC3, read_yaml, resolve_path, strict_object, validate
 from .parts import (
     GRIPPER_BOXES,
+    GRIPPER_FINGER_JOINTS,
     OBSTACLE_SCHEMA,
     ROBOT_SCHEMA,
     ArmConfig,
+    FingerJoints,
     GripperBoxes,
     Obstacle,
     arms_from_dict,
+    finger_joints,
     gripper_boxes,
     obstacles_from_list,
     resolve_file,
@@ -66,6 +69,7 @@ SCENE_SCHEMA = strict_object(
                 "close_s": _DURATION,
                 "open_s": _DURATION,
                 **GRIPPER_BOXES,
+                **GRIPPER_FINGER_JOINTS,
             },
             required=["stroke_m"],
         ),
@@ -196,6 +200,7 @@ class SceneConfig:
     poses: Path = DEFAULT_CONFIG_DIR / "goals.yaml"  # the cell's benchmark poses: start, goals, handovers (--goal N)
     grasps: Path | None = None  # a file of tcp_T_tool grasps; None: sampled on the tool for the gripper
     gripper_boxes: GripperBoxes | None = None  # None: the URDF carries {arm}_gripper_palm, {arm}_finger_a/_b and {arm}_tcp
+    finger_joints: FingerJoints | None = None  # the URDF's fingers the opening moves (then the boxes' fingers are only the grasps' model)
     obstacles: tuple[Obstacle, ...] = ()
     overrides: tuple[tuple[str, float | int], ...] = ()  # (dotted key, value) set over the file's (a bench --set grid)
 
@@ -294,6 +299,7 @@ def load_scene(path: Path | str | None = None, overrides: tuple = ()) -> SceneCo
         gripper_stroke=float(data["gripper"]["stroke_m"]),
         gripper_min_opening=float(data["gripper"].get("min_opening_m", 0.0)),
         gripper_boxes=gripper_boxes(data["gripper"], path),
+        finger_joints=finger_joints(data["gripper"], arms, path),
         obstacles=obstacles_from_list(data.get("obstacles", []), base, path),
         poses=resolve_path(data["poses"], base, "poses", path) if "poses" in data else DEFAULT_CONFIG_DIR / "goals.yaml",
         grasps=resolve_path(data["grasps"], base, "grasps", path) if "grasps" in data else None,

@@ -60,6 +60,13 @@ GRIPPER_BOXES = {
     "finger": strict_object({"size_m": VEC3, "z_m": NUM}),
     "tcp_z_m": POSITIVE,
 }
+# The URDF's own fingers, moved by their prismatic joints: per joint, how much the jaws' gap grows per metre of it
+# (+1 or -1 for a finger that slides straight across the jaw), and the gap with every finger joint at 0.
+_FINGER_GAINS = {"type": "object", "additionalProperties": NUM, "minProperties": 1, "maxProperties": 4}
+GRIPPER_FINGER_JOINTS = {
+    "finger_joints": strict_object({"left": _FINGER_GAINS, "right": _FINGER_GAINS}, required=["left", "right"]),
+    "zero_opening_m": {"type": "number"},
+}
 OBSTACLE_TYPES = {"box": ("size_m",), "cylinder": ("radius_m", "length_m"), "sphere": ("radius_m",), "mesh": ("file",)}
 _SHAPE_KEYS = {
     "size_m": {**VEC3, "items": POSITIVE},
@@ -114,6 +121,21 @@ class GripperBoxes:
     finger_size: tuple[float, float, float]
     finger_z: float
     tcp_z: float
+
+
+@dataclass(frozen=True, eq=False)
+class FingerJoints:
+    """A URDF's finger joints (prismatic), per arm (name -> the jaws' gap per metre of the joint), and the gap
+    with every one at 0: the opening o puts joint i at k_i (o - zero_opening) / sum k^2 (the fingers share it)."""
+
+    gains: dict[str, tuple[tuple[str, float], ...]]
+    zero_opening: float
+
+    def values(self, arm: str, opening: float) -> dict[str, float]:
+        """Each of ``arm``'s finger joints at the jaws' gap ``opening`` [m]."""
+        gains = self.gains[arm]
+        norm = sum(k * k for _, k in gains)
+        return {name: k * (opening - self.zero_opening) / norm for name, k in gains}
 
 
 @dataclass(frozen=True, eq=False)
@@ -218,6 +240,30 @@ def gripper_boxes(gripper: dict, path: Path) -> GripperBoxes | None:
     return GripperBoxes(
         tuple(palm["size_m"]), tuple(palm["xyz_m"]), tuple(finger["size_m"]), float(finger["z_m"]), float(gripper["tcp_z_m"])
     )
+
+
+def finger_joints(gripper: dict, arms: dict[str, ArmConfig], path: Path) -> FingerJoints | None:
+    """The URDF fingers the opening drives (``gripper.finger_joints``), or None: the cell's boxes are the fingers."""
+    if "finger_joints" not in gripper:
+        if "zero_opening_m" in gripper:
+            raise ConfigError(f"{path}: gripper.zero_opening_m: only with gripper.finger_joints")
+        return None
+    if "zero_opening_m" not in gripper:
+        raise ConfigError(f"{path}: gripper.zero_opening_m: give the jaws' gap with the finger joints at 0 (with gripper.finger_joints)")
+    missing = [k for k in GRIPPER_BOX_KEYS if k not in gripper]
+    if missing:
+        raise ConfigError(
+            f"{path}: gripper.{missing[0]}: give palm, finger and tcp_z_m with gripper.finger_joints (the grasps are sampled for these boxes)"
+        )
+    gains = {}
+    for arm, given in gripper["finger_joints"].items():
+        for name, k in given.items():
+            if k == 0:
+                raise ConfigError(
+                    f"{path}: gripper.finger_joints.{arm}.{name}: 0 does not move the jaws; give the gap per metre (e.g. 1 or -1)"
+                )
+        gains[arm] = tuple((arms[arm].prefix + name, float(k)) for name, k in given.items())
+    return FingerJoints(gains, float(gripper["zero_opening_m"]))
 
 
 def _obstacle(k: int, data: dict, base_dir: Path, path: Path) -> Obstacle:

@@ -249,12 +249,29 @@ class RobotModel:
         """Which of the arm's joints turn (the others slide): a turn's 2π equivalents are the same pose."""
         return self.chains[arm].revolute
 
+    def below_flange(self, arm: str) -> list[str]:
+        """The links that hang rigidly from the arm's flange (the gripper's), by name."""
+        frames, flange = self.model.frames, self.arms[arm].tool0_frame
+        return [f.name for k, f in enumerate(frames) if f.type == pin.FrameType.BODY and k != flange and descends(frames, k, flange)]
+
     def tcp_poses_batch(self, arm: str, q_arm: np.ndarray) -> np.ndarray:
         """world_T_tcp (N,4,4) for N arm configurations (N,dof), compiled over the batch."""
         return self.chains[arm].fk(np.ascontiguousarray(np.atleast_2d(q_arm), dtype=float))
 
     def base_T_tool0(self, arm: str, world_T_tcp: np.ndarray) -> np.ndarray:
         return invert(self.world_T_base[arm]) @ world_T_tcp @ invert(self.tool0_T_tcp[arm])
+
+
+def descends(frames: pin.StdVec_Frame, frame: int, ancestor: int) -> bool:
+    """Whether Pinocchio frame ``frame`` is ``ancestor`` or hangs from it through fixed joints."""
+    for _ in range(len(frames)):
+        if frame == ancestor:
+            return True
+        parent = frames[frame].parentFrame
+        if parent == frame or frames[frame].type == pin.FrameType.JOINT:
+            return False
+        frame = parent
+    return False
 
 
 def serial_chain(model: pin.Model, joint_ids: list[int], last_T_x: np.ndarray) -> kernels.Chain:
