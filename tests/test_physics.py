@@ -149,12 +149,14 @@ def test_the_probe_reads_the_cables_distance_to_each_link(cell, gap):
     world_T_box = np.eye(4)
     world_T_box[:3, :3], world_T_box[:3, 3] = R, c
     expected = _capsules_to_box(x, cell.scene.cable_radius, 2 * half, world_T_box)
-    measured = probe.distances(d)[links.index("left_finger_a")]
-    assert expected == pytest.approx(min(gap, expected), abs=1e-9)  # the laid part is closest (the tool's edge may pass nearer)
+    every_edge = np.ones(len(x) - 1, bool)
+    measured, upper = (a[links.index("left_finger_a")] for a in probe.distances(d, every_edge))
+    assert expected <= gap + 1e-9  # the laid part is this close (the edge from the tool may pass nearer)
     if expected < PROBE_M:
-        assert measured == pytest.approx(expected, abs=1e-4)
+        assert measured == upper == pytest.approx(expected, abs=1e-4)
     else:
-        assert measured == np.inf
+        assert measured == upper == np.inf
+    assert probe.distances(d, ~every_edge)[1][links.index("left_finger_a")] == np.inf  # no edge asked for
 
 
 @pytest.fixture(scope="module")
@@ -180,6 +182,8 @@ def test_a_replay_follows_the_plan_and_matches_the_static_model(replay):
     assert set(s) >= {"contact_s", "contact_by_link", "tool_contact_s", "max_wrap_turns", "tension_at_tool_n"}
     near = list(s["min_distance_by_link_m"].values())  # no contact, so every link the probe saw is some way off
     assert s["probe_m"] == 0.1 and near == sorted(near) and all(0.0 < x < 0.1 for x in near)
+    upper = s["upper_min_distance_by_link_m"]  # the cable beyond 0.3 m passes no link nearer than all of it does
+    assert all(upper[link] >= s["min_distance_by_link_m"][link] for link in upper)
     gap = s["cable_gap_m"]  # on this plan the real cable stays within the clearance of the planner's line
     strays = [gap[kind][part] for kind in ("rest", "moving") for part in ("near_tool_m", "beyond_m")]
     assert gap["clearance_m"] == 0.02 and 0.0 < max(strays) < gap["clearance_m"]

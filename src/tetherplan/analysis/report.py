@@ -434,13 +434,21 @@ def _physics_stats(rows: list[dict]) -> dict:
 
 
 def _closest(rows: list[dict]) -> dict | None:
-    """The cable's closest approach to the robot per plan (inf: no link within the replay's probe): median and
-    least over the plans, and the link closest most often; None for rows of a replay that did not measure it."""
-    if not all("phys_min_distance_m" in r for r in rows):
+    """The cable's closest approach to the robot per plan (inf: no link within the replay's probe), all of it and
+    beyond its first 0.3 m: median and least over the plans, and the link closest most often; None for rows of
+    a replay that did not measure it."""
+    if not all("phys_upper_min_distance_m" in r for r in rows):
         return None
-    d = [np.inf if r["phys_min_distance_m"] is None else r["phys_min_distance_m"] for r in rows]
+    gaps = lambda key: [np.inf if r[key] is None else r[key] for r in rows]
+    d, upper = gaps("phys_min_distance_m"), gaps("phys_upper_min_distance_m")
     links = Counter(r["phys_closest_link"] for r in rows if r["phys_closest_link"])
-    return {"median": float(np.median(d)), "least": min(d), "link": links.most_common(1)[0][0] if links else None}
+    return {
+        "median": float(np.median(d)),
+        "least": min(d),
+        "link": links.most_common(1)[0][0] if links else None,
+        "upper_median": float(np.median(upper)),
+        "upper_least": min(upper),
+    }
 
 
 def _cm(x: float) -> str:
@@ -523,16 +531,21 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         "mean contact time, the largest wrap, the links touched most (mean seconds a plan) and the replay's median "
         "speed (simulated seconds per wall-clock second, one core). Closest: the cable's least distance to any robot "
         "link over a plan (negative: pressed into it), median and least over the plans, and the link that is closest "
-        f"most often; the replay measures it out to {100 * PROBE_M:.0f} cm.",
+        f"most often; the same for the cable beyond its first {UPPER_CABLE_FROM_M:g} m; the replay measures it out to "
+        f"{100 * PROBE_M:.0f} cm.",
         "",
         "| benchmark | mode | plans | contact | beyond 0.3 m | tool | wrap ≥ ½ | clean | contact s | max wrap | most touched "
-        "| closest cm: median | least | link | × real time |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- | ---: |",
+        f"| closest cm: median | least | link | beyond {UPPER_CABLE_FROM_M:g} m: median | least | × real time |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: |",
     ]
     for (b, mode), x in st.items():
         top = ", ".join(f"{k} {v:.1f}" for k, v in list(x["links"].items())[:3]) or "—"
         c = x["closest"]
-        closest = f"{_cm(c['median'])} | {_cm(c['least'])} | {c['link'] or '—'}" if c else "— | — | —"
+        closest = (
+            f"{_cm(c['median'])} | {_cm(c['least'])} | {c['link'] or '—'} | {_cm(c['upper_median'])} | {_cm(c['upper_least'])}"
+            if c
+            else "— | — | — | — | —"
+        )
         lines.append(
             f"| {name(b)} | {mode} | {x['n']} | {x['contact_share']:.0%} | {x['upper_share']:.0%} | {x['tool_share']:.0%} "
             f"| {x['wrap_share']:.0%} | {x['clean_share']:.0%} | {x['contact_s']:.1f} | {x['wrap']:.2f} | {top} | {closest} | {x['rtf']:.1f} |"

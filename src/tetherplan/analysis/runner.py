@@ -53,7 +53,7 @@ FIELDS = (
     "replanned_segments", "phys_torque_left_nm", "phys_torque_right_nm", "phys_static_torque_left_nm",
     "phys_static_torque_right_nm", "phys_contact_s", "phys_upper_contact_s", "phys_tool_contact_s", "phys_wrapped",
     "phys_max_wrap_turns", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n", "phys_candidates", "phys_check_s",
-    "phys_min_distance_m", "phys_closest_link", "task", "run_s", "retries", "error", "plan_digest", "key",
+    "phys_min_distance_m", "phys_closest_link", "phys_upper_min_distance_m", "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
 MAX_CELLS = 4  # work cells a worker thread keeps (~100 MB each with their planners' state)
@@ -182,6 +182,7 @@ def physics_row(cell: WorkCell, plan: Plan, metrics: dict | None = None) -> dict
         "phys_min_distance_m": next(iter(s["min_distance_by_link_m"].values()), None),
         "phys_closest_link": next(iter(s["min_distance_by_link_m"]), None),
         "phys_min_distance_links": s["min_distance_by_link_m"],
+        "phys_upper_min_distance_m": next(iter(s["upper_min_distance_by_link_m"].values()), None),
     }
     for arm, w in m["wrists"].items():
         row[f"phys_torque_{arm}_nm"] = w["mean_torque_nm"]

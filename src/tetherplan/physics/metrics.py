@@ -103,14 +103,15 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     by_link = {link: round(float(s), 3) for link, s in zip(rec.links, rec.contact_s) if s > 0}
     upper = {link: round(float(s), 3) for link, s in zip(rec.links, rec.upper_contact_s) if s > 0}
     turns = {link: round(float(np.abs(rec.wraps[:, j]).max()), 3) for j, link in enumerate(rec.segments)} if len(rec.t) else {}
-    near = sorted((float(x), link) for link, x in zip(rec.links, rec.min_distance_m) if np.isfinite(x))
+    near = lambda least: {link: round(x, 4) for x, link in sorted((float(x), link) for link, x in zip(rec.links, least) if np.isfinite(x))}
     return {
         "summary": {
             "contact_s": round(rec.any_contact_s, 3),
             "upper_contact_s": round(rec.any_upper_contact_s, 3),
             "contact_by_link": by_link,
             "upper_contact_by_link": upper,
-            "min_distance_by_link_m": {link: round(x, 4) for x, link in near},  # closest first; links never within probe_m left out
+            "min_distance_by_link_m": near(rec.min_distance_m),  # closest first; links never within probe_m left out
+            "upper_min_distance_by_link_m": near(rec.upper_min_distance_m),  # the same for the cable beyond upper_from_m
             "probe_m": PROBE_M,
             "tool_contact_s": round(rec.tool_contact_s, 3),
             "table_contact_s": round(rec.table_contact_s, 3),
@@ -147,10 +148,12 @@ def report_lines(m: dict) -> list[str]:
     lines.append(
         f"contacts    cable on the robot {s['contact_s']:.1f} s ({links}); on the tool {s['tool_contact_s']:.1f} s, the table {s['table_contact_s']:.1f} s"
     )
-    near = list(s["min_distance_by_link_m"].items())
-    closest = ", ".join(f"{k} {100 * v:.1f} cm" for k, v in near[:3]) or f"none within {100 * s['probe_m']:.0f} cm"
-    more = f" (+{len(near) - 3} more within {100 * s['probe_m']:.0f} cm)" if len(near) > 3 else ""
-    lines.append(f"closest     the cable to the robot: {closest}{more}")
+    near, upper = list(s["min_distance_by_link_m"].items()), list(s["upper_min_distance_by_link_m"].items())
+    reach = f"{100 * s['probe_m']:.0f} cm"
+    closest = ", ".join(f"{k} {100 * v:.1f} cm" for k, v in near[:3]) or f"none within {reach}"
+    more = f" (+{len(near) - 3} more within {reach})" if len(near) > 3 else ""
+    beyond = f"{upper[0][0]} {100 * upper[0][1]:.1f} cm" if upper else f"none within {reach}"
+    lines.append(f"closest     the cable to the robot: {closest}{more}; beyond its first {m['upper_from_m']:g} m: {beyond}")
     worst = max(s["max_wrap_turns"].items(), key=lambda kv: kv[1], default=("none", 0.0))
     found = ", ".join(f"{x['link']} {x['turns']:+.2f} at {x['t_s']:.1f} s" for x in s["wraps"]) or "none"
     lines.append(f"wraps       ≥ ½ turn: {found}; the most about one link {worst[1]:.2f} turns ({worst[0]})")

@@ -49,6 +49,7 @@ class Record:
     nodes: np.ndarray | None = None  # (N, vertices, 3) the cable's vertices
     contact_s: np.ndarray | None = None  # (links,) seconds each link touched the cable, counted every step
     min_distance_m: np.ndarray | None = None  # (links,) the cable's closest approach to each link (< 0: into it); inf: never within PROBE_M
+    upper_min_distance_m: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     any_contact_s: float = 0.0  # seconds with any cable-robot contact
     any_upper_contact_s: float = 0.0  # seconds with any cable-robot contact beyond UPPER_FROM_M
@@ -137,15 +138,21 @@ class Probe:
         self.data = mujoco.MjData(self.model)
         self.kind, self.links = kind, links
 
-    def distances(self, data: mujoco.MjData) -> np.ndarray:
-        """(links,) the cable's distance to each link in the state ``data`` holds; inf beyond PROBE_M."""
-        self.data.qpos[:] = data.qpos
-        mujoco.mj_fwdPosition(self.model, self.data)
-        body, _, dist = cable_pairs(self.model, self.data, self.kind)
-        out = np.full(self.links, np.inf)
+    def distances(self, data: mujoco.MjData, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(links,) the cable's distance to each link in the state ``data`` holds, and that of the cable's edges
+        where ``upper`` is set (per edge); inf beyond PROBE_M."""
+        m, d = self.model, self.data
+        d.qpos[:] = data.qpos
+        for stage in (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_flex, mujoco.mj_collision):  # the positions, no constraints
+            stage(m, d)
+        if d.warning[mujoco.mjtWarning.mjWARN_CONTACTFULL].number:
+            raise RuntimeError("the cable probe's contact buffer overflowed: its distances would be incomplete")
+        body, edge, dist = cable_pairs(m, d, self.kind)
         link = body < self.links
-        np.minimum.at(out, body[link], dist[link])
-        return out
+        out = np.full((2, self.links), np.inf)
+        np.minimum.at(out[0], body[link], dist[link])
+        np.minimum.at(out[1], body[link & upper[edge]], dist[link & upper[edge]])
+        return out[0], out[1]
 
 
 class _Contacts:
@@ -162,6 +169,7 @@ class _Contacts:
         self.time = np.zeros(n + 2)
         self.upper_time = np.zeros(n)
         self.least = np.full(n, np.inf)
+        self.upper_least = np.full(n, np.inf)
         self.any_time = self.any_upper_time = 0.0
         self.period = np.zeros(n, bool)  # the links touched since the last record
 
@@ -172,6 +180,7 @@ class _Contacts:
         link = kind < self.n
         touching = dist <= 0.0
         np.minimum.at(self.least, kind[touching & link], dist[touching & link])
+        np.minimum.at(self.upper_least, kind[touching & link & self.upper[edge]], dist[touching & link & self.upper[edge]])
         hit = np.zeros(self.n + 2, bool)
         hit[kind[touching]] = True
         upper = np.zeros(self.n, bool)
@@ -183,7 +192,8 @@ class _Contacts:
         self.period |= hit[: self.n]
 
     def take(self) -> list[str]:
-        self.least = np.minimum(self.least, self.probe.distances(self.cm.data))
+        least, upper_least = self.probe.distances(self.cm.data, self.upper)
+        self.least, self.upper_least = np.minimum(self.least, least), np.minimum(self.upper_least, upper_least)
         hit, self.period = self.period, np.zeros(self.n, bool)
         return [self.links[i] for i in np.nonzero(hit)[0]]
 
@@ -334,6 +344,7 @@ class _Recorder:
             nodes=np.array([r["nodes"] for r in rows]),
             contact_s=contacts.time[:n].copy(),
             min_distance_m=contacts.least.copy(),
+            upper_min_distance_m=contacts.upper_least.copy(),
             upper_contact_s=contacts.upper_time.copy(),
             any_contact_s=contacts.any_time,
             any_upper_contact_s=contacts.any_upper_time,
