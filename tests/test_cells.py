@@ -423,15 +423,17 @@ def test_baxters_stock_fingers_slide_with_the_opening_and_plan(tmp_path):
     for arm, p in (("left", "l"), ("right", "r")):
         assert cell.collision.finger_bodies[arm] == {f"{p}_gripper_{s}_finger{tip}" for s in "lr" for tip in ("", "_tip")}
         flange = pin.SE3(cell.robot.model.frames[cell.robot.arms[arm].tool0_frame].placement)
-        at_stroke = cell.prepare(CollisionQuery(openings={arm: 0.0576})).geom
-        for opening in (0.016, 0.03, 0.0576):
+        at_stroke = cell.prepare(CollisionQuery(openings={arm: 0.048})).geom
+        for opening in (0.016, 0.03, 0.048):
             geom = cell.prepare(CollisionQuery(openings={arm: opening})).geom
             for g in (g for g in range(geom.ngeoms) if body.get(g) in cell.collision.finger_bodies[arm]):
                 moved = (flange.inverse() * geom.geometryObjects[g].placement).translation
                 opened = (flange.inverse() * at_stroke.geometryObjects[g].placement).translation
-                assert np.abs(moved - opened) == pytest.approx([0.0, (0.0576 - opening) / 2, 0.0], abs=1e-12)  # each half the change
-                if body[g].startswith("l_") and body[g].endswith("_tip"):  # the left arm's paddle tips: boxes
-                    assert abs(moved[1]) - geom.geometryObjects[g].geometry.halfSide[1] == pytest.approx(opening / 2, abs=1e-9)
+                assert np.abs(moved - opened) == pytest.approx([0.0, (0.048 - opening) / 2, 0.0], abs=1e-12)  # each half the change
+                if body[g].endswith("_tip"):  # paddle tips (boxes) on the left, half-round ones (cylinders along z) on the right
+                    shape = geom.geometryObjects[g].geometry
+                    half = shape.halfSide[1] if arm == "left" else shape.radius
+                    assert abs(moved[1]) - half == pytest.approx(opening / 2, abs=1e-9)
     cm = build(cell, tp.task_for_goals([1], STOCK).start, cell.robot.joint_names)
     assert all(cm.model.body(f"l_gripper_{s}_finger").mass[0] < 1e-6 for s in "lr")
     out = tmp_path / "stock.json"
@@ -459,6 +461,10 @@ BAD_FINGERS = {
         lambda d: d["gripper"].update(stroke_m=0.07),
         "gripper.finger_joints.left.l_gripper_l_finger_joint: the gripper's range (gripper.min_opening_m to gripper.stroke_m) "
         "puts the joint at 0.027 m, outside its limits 0–0.020833 m",
+    ),
+    "a mimic finger left out": (
+        lambda d: (at(d, FINGERS).pop("l_gripper_r_finger_joint"), at(d, FINGERS).update(l_gripper_l_finger_joint=2)),
+        "gripper.finger_joints.left: 'l_gripper_r_finger_joint' mimics a finger joint; list it too",
     ),
     "a gain of zero": (lambda d: at(d, FINGERS).update(l_gripper_l_finger_joint=0), "l_gripper_l_finger_joint: 0 does not move the jaws"),
     "finger joints without their zero": (lambda d: d["gripper"].pop("zero_opening_m"), "gripper.zero_opening_m: give the jaws' gap"),

@@ -21,10 +21,11 @@ robot:
 poses: baxter/poses.yaml                # start, goals and handovers of --goal N in this cell
 gripper:
   # Rethink's electric parallel gripper moves its fingers 2 x 20.8 mm (the URDF's finger joints). The
-  # stock narrow fingers' paddle tips then span 16-57.6 mm (the URDF's geometry), which holds the tool's
-  # 16 mm and 33 mm features (baxter_stock_grippers.yaml plans with them). Assumed here: the finger
-  # holders set one slot further out, so the same travel spans 30-72 mm between the jaws; that holds
-  # the 56 mm features too (the jaws open 5 mm beyond a feature each side before closing on it).
+  # URDF's stock narrow fingers then span 16-57.6 mm (left, paddle tips) and 6.5-48 mm (right, half-round
+  # tips), which holds the tool's 16 mm and 33 mm features (baxter_stock_grippers.yaml plans with them).
+  # Assumed here: the finger holders set one slot further out, so the same travel spans 30-72 mm between
+  # the jaws; that holds the 56 mm features too (the jaws open 5 mm beyond a feature each side before
+  # closing on it).
   stroke_m: 0.072
   min_opening_m: 0.030
   close_s: 0.5

@@ -18,15 +18,16 @@ robot:
   fixed_joints: {head_pan: 0}      # the head looks ahead; it is an obstacle, like the torso and pedestal
 poses: baxter/poses.yaml                # start, goals and handovers of --goal N in this cell
 gripper:
-  # The finger joints move each finger 0-20.8 mm outwards (l_ along +y, r_ along -y): the paddle tips of the
-  # stock narrow fingers then stand 16-57.6 mm apart (the URDF's boxes), which holds the tool's 16 mm and
+  # The finger joints move each finger 0-20.8 mm outwards (l_ along +y, r_ along -y). The URDF's stock narrow
+  # fingers carry paddle tips on the left (boxes, 16 mm apart with the joints at 0) and half-round tips on the
+  # right (cylinders, 6.5 mm apart): one range for both, 16-48 mm between the jaws, holds the tool's 16 mm and
   # 33 mm features, not its 56 mm ones (the jaws open 5 mm beyond a feature each side before closing on it).
-  stroke_m: 0.0576
+  stroke_m: 0.048
   min_opening_m: 0.016
   finger_joints:                        # the jaws' gap grows by this much per metre of each joint
     left: {l_gripper_l_finger_joint: 1, l_gripper_r_finger_joint: -1}
     right: {r_gripper_l_finger_joint: 1, r_gripper_r_finger_joint: -1}
-  zero_opening_m: 0.016                 # the tips' gap with both joints at 0
+  zero_opening_m: {left: 0.016, right: 0.0065}   # the tips' gap with both joints at 0
   close_s: 0.5
   open_s: 0.5
   # The grasps are sampled for these boxes (the URDF's links are what collides): the gripper's body with the

@@ -236,11 +236,24 @@ class CollisionChecker:
             out[arm] = []
             for name, k in gains:
                 axis = np.array([float(v) for v in joints[name].find("axis").get("xyz", "1 0 0").split()])
-                frame = self.robot.model.getFrameId(name)
+                axis = axis / np.linalg.norm(axis)
+                frame = self.robot.model.getFrameId(name, pin.FrameType.FIXED_JOINT)
+                self._check_jaw_axis(scene, arm, name, frames[frame].placement.rotation @ axis)
                 for gid, obj in enumerate(self.geom.geometryObjects):
-                    if gid in self.body and descends(frames, obj.parentFrame, frame):
-                        out[arm].append(_Slide(gid, frames[frame].placement, axis / np.linalg.norm(axis), k / norm, obj.placement.copy()))
+                    if descends(frames, obj.parentFrame, frame):
+                        out[arm].append(_Slide(gid, frames[frame].placement, axis, k / norm, obj.placement.copy()))
         return out
+
+    def _check_jaw_axis(self, scene: SceneConfig, arm: str, name: str, direction: np.ndarray) -> None:
+        """The grasps are sampled for jaws that close along the flange's y: a finger must slide along it."""
+        flange = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement.rotation
+        along = flange.T @ direction
+        if abs(along[1]) < 1.0 - 1e-6:
+            raise ConfigError(
+                f"{scene.source}: gripper.finger_joints.{arm}.{name.removeprefix(scene.arms[arm].prefix)}: the finger slides along "
+                f"({along[0]:.3g}, {along[1]:.3g}, {along[2]:.3g}) in the flange frame; the grasps close along its y: "
+                f"name the gripper's own frame as robot.arms.{arm}.flange"
+            )
 
     # -- building the geometry model ---------------------------------------------------
     def _add(self, name: str, body: str, joint: int, frame: int, geometry: coal.CollisionGeometry, placement: pin.SE3) -> int:

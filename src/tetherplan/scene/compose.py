@@ -5,7 +5,8 @@ a ``world`` link through a fixed ``{arm}_mount`` joint; a one-URDF cell's text i
 is, a mount pose written into the joint the cell file names.  Then the cell file's joint limits
 replace the URDF's, the links it removes go (stock fingers its gripper boxes replace), every
 moving joint in neither arm (a head, a gripper's fingers) becomes a fixed joint at its
-``robot.fixed_joints`` value, the gripper boxes (when the cell file gives them) hang from each
+``robot.fixed_joints`` value (the fingers of ``gripper.finger_joints`` at the open stroke, keeping
+their axes for the collision model to slide them along), the gripper boxes (when the cell file gives them) hang from each
 flange, and every obstacle becomes a link fixed to the root: the collision model, the viewer and
 the MuJoCo replay all read the same bodies from the same text.
 """
@@ -96,6 +97,8 @@ def _copy_arm(robot: ET.Element, arm: ArmConfig) -> str:
         for ref in el.iter():
             if ref.tag in ("parent", "child"):
                 ref.set("link", arm.prefix + ref.get("link"))
+            elif ref.tag == "mimic":  # the copy's fingers follow their own copy
+                ref.set("joint", arm.prefix + ref.get("joint"))
         for vis in el.findall("visual"):
             for mat in vis.findall("material"):
                 vis.remove(mat)  # material names clash between two copies of one arm
@@ -272,7 +275,8 @@ def _finger_values(robot: ET.Element, joints: dict[str, ET.Element], scene: Scen
     arm's flange whose limits span the gripper's range."""
     if scene.finger_joints is None:
         return {}
-    parent_of = {j.find("child").get("link"): j.find("parent").get("link") for j in robot.findall("joint")}
+    by_child = {j.find("child").get("link"): j for j in robot.findall("joint")}
+    listed = {name: arm for arm, gains in scene.finger_joints.gains.items() for name, _ in gains}
     out = {}
     for arm, gains in scene.finger_joints.gains.items():
         flange, prefix = scene.arms[arm].flange, scene.arms[arm].prefix
@@ -283,16 +287,33 @@ def _finger_values(robot: ET.Element, joints: dict[str, ET.Element], scene: Scen
                 raise ConfigError(f"{key}: the URDF has no prismatic joint of that name")
             if name in scene.fixed_joints:
                 raise ConfigError(f"{key}: also in robot.fixed_joints; a finger joint is set by the opening")
-            link = joint.find("parent").get("link")
-            while link != flange and link in parent_of:
-                link = parent_of[link]
-            if link != flange:
-                raise ConfigError(f"{key}: the joint does not hang from the {arm} arm's flange {flange!r}")
-            _check_finger_limits(
-                joint, key, [scene.finger_joints.values(arm, o)[name] for o in (scene.gripper_min_opening, scene.gripper_stroke)]
-            )
+            _check_finger_place(joint, by_child, listed, flange, f"{key}: the joint", arm)
+            ends = (scene.gripper_min_opening, scene.gripper_stroke)
+            _check_finger_limits(joint, key, [scene.finger_joints.values(arm, o)[name] for o in ends])
+            if joint.find("axis") is None:  # URDF's default, written out: the collision model reads it
+                ET.SubElement(joint, "axis", xyz="1 0 0")
         out.update(scene.finger_joints.values(arm, scene.gripper_stroke))
+    for name, joint in joints.items():
+        mimic = joint.find("mimic")
+        if mimic is not None and mimic.get("joint") in listed and name not in listed:
+            arm = listed[mimic.get("joint")]
+            raise ConfigError(
+                f"{scene.source}: gripper.finger_joints.{arm}: {name.removeprefix(scene.arms[arm].prefix)!r} mimics a finger joint; "
+                "list it too, with its gain (the opening sets every finger joint)"
+            )
     return out
+
+
+def _check_finger_place(joint: ET.Element, by_child: dict, listed: dict, flange: str, what: str, arm: str) -> None:
+    """A finger joint hangs from its arm's flange through fixed joints and no other finger joint."""
+    link = joint.find("parent").get("link")
+    while link != flange and link in by_child:
+        above = by_child[link]
+        if above.get("name") in listed:
+            raise ConfigError(f"{what} hangs from finger joint {above.get('name')!r}; list the fingers' own joints, not nested ones")
+        link = above.find("parent").get("link")
+    if link != flange:
+        raise ConfigError(f"{what} does not hang from the {arm} arm's flange {flange!r}")
 
 
 def _check_finger_limits(joint: ET.Element, key: str, values: list[float]) -> None:

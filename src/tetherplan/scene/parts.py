@@ -65,7 +65,8 @@ GRIPPER_BOXES = {
 _FINGER_GAINS = {"type": "object", "additionalProperties": NUM, "minProperties": 1, "maxProperties": 4}
 GRIPPER_FINGER_JOINTS = {
     "finger_joints": strict_object({"left": _FINGER_GAINS, "right": _FINGER_GAINS}, required=["left", "right"]),
-    "zero_opening_m": {"type": "number"},
+    # one gap for both grippers, or one each (the two may carry different finger tips)
+    "zero_opening_m": {"oneOf": [NUM, strict_object({"left": NUM, "right": NUM}, required=["left", "right"])]},
 }
 OBSTACLE_TYPES = {"box": ("size_m",), "cylinder": ("radius_m", "length_m"), "sphere": ("radius_m",), "mesh": ("file",)}
 _SHAPE_KEYS = {
@@ -125,17 +126,17 @@ class GripperBoxes:
 
 @dataclass(frozen=True, eq=False)
 class FingerJoints:
-    """A URDF's finger joints (prismatic), per arm (name -> the jaws' gap per metre of the joint), and the gap
-    with every one at 0: the opening o puts joint i at k_i (o - zero_opening) / sum k^2 (the fingers share it)."""
+    """A URDF's finger joints (prismatic), per arm (name -> the jaws' gap per metre of the joint), and per arm the
+    gap with every one at 0: the opening o puts joint i at k_i (o - zero_opening) / sum k^2 (the fingers share it)."""
 
     gains: dict[str, tuple[tuple[str, float], ...]]
-    zero_opening: float
+    zero_opening: dict[str, float]
 
     def values(self, arm: str, opening: float) -> dict[str, float]:
         """Each of ``arm``'s finger joints at the jaws' gap ``opening`` [m]."""
         gains = self.gains[arm]
         norm = sum(k * k for _, k in gains)
-        return {name: k * (opening - self.zero_opening) / norm for name, k in gains}
+        return {name: k * (opening - self.zero_opening[arm]) / norm for name, k in gains}
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,7 +236,8 @@ def gripper_boxes(gripper: dict, path: Path) -> GripperBoxes | None:
         return None
     if len(given) < len(GRIPPER_BOX_KEYS):
         missing = next(k for k in GRIPPER_BOX_KEYS if k not in gripper)
-        raise ConfigError(f"{path}: gripper.{missing}: give palm, finger and tcp_z_m together (or none, when the URDF has the gripper)")
+        alone = "" if "finger_joints" in gripper else " (or none, when the URDF has the gripper)"
+        raise ConfigError(f"{path}: gripper.{missing}: give palm, finger and tcp_z_m together{alone}")
     palm, finger = gripper["palm"], gripper["finger"]
     return GripperBoxes(
         tuple(palm["size_m"]), tuple(palm["xyz_m"]), tuple(finger["size_m"]), float(finger["z_m"]), float(gripper["tcp_z_m"])
@@ -263,7 +265,8 @@ def finger_joints(gripper: dict, arms: dict[str, ArmConfig], path: Path) -> Fing
                     f"{path}: gripper.finger_joints.{arm}.{name}: 0 does not move the jaws; give the gap per metre (e.g. 1 or -1)"
                 )
         gains[arm] = tuple((arms[arm].prefix + name, float(k)) for name, k in given.items())
-    return FingerJoints(gains, float(gripper["zero_opening_m"]))
+    zero = gripper["zero_opening_m"]
+    return FingerJoints(gains, {arm: float(zero[arm] if isinstance(zero, dict) else zero) for arm in gains})
 
 
 def _obstacle(k: int, data: dict, base_dir: Path, path: Path) -> Obstacle:

@@ -3,7 +3,8 @@
 The text comes from :mod:`tetherplan.scene.compose` (arms composed or read, the cell file's
 mounts, limits, gripper boxes and obstacles written in).  Joints of the URDF in neither arm (a
 head, a gripper's prismatic fingers) are fixed there, so the planner's configuration is the two
-arms' joints, the left arm's first.
+arms' joints, the left arm's first (fingers named in ``gripper.finger_joints`` move in the collision
+model only).
 Meshes are ``package://`` URIs resolved in example-robot-data's installed share directory.
 """
 
