@@ -462,9 +462,18 @@ BAD_FINGERS = {
         "gripper.finger_joints.left.l_gripper_l_finger_joint: the gripper's range (gripper.min_opening_m to gripper.stroke_m) "
         "puts the joint at 0.027 m, outside its limits 0–0.020833 m",
     ),
+    "a zero opening that is a word": (
+        lambda d: d["gripper"].update(zero_opening_m="wide"),
+        "gripper.zero_opening_m: 'wide' is not of type",
+    ),
+    "a zero opening for one arm": (lambda d: d["gripper"].update(zero_opening_m={"left": 0.016}), "'right' is a required property"),
+    "a mimic gain against the urdf's multiplier": (
+        lambda d: at(d, FINGERS).update(l_gripper_r_finger_joint=-2),
+        "gripper.finger_joints.left.l_gripper_r_finger_joint: the URDF makes it follow 'l_gripper_l_finger_joint' × -1",
+    ),
     "a mimic finger left out": (
         lambda d: (at(d, FINGERS).pop("l_gripper_r_finger_joint"), at(d, FINGERS).update(l_gripper_l_finger_joint=2)),
-        "gripper.finger_joints.left: 'l_gripper_r_finger_joint' mimics a finger joint; list it too",
+        "gripper.finger_joints.left: 'l_gripper_r_finger_joint' mimics finger joint 'l_gripper_l_finger_joint'; list it too",
     ),
     "a gain of zero": (lambda d: at(d, FINGERS).update(l_gripper_l_finger_joint=0), "l_gripper_l_finger_joint: 0 does not move the jaws"),
     "finger joints without their zero": (lambda d: d["gripper"].pop("zero_opening_m"), "gripper.zero_opening_m: give the jaws' gap"),
@@ -477,6 +486,23 @@ BAD_FINGERS = {
         "gripper.palm: give palm, finger and tcp_z_m with gripper.finger_joints",
     ),
 }
+
+
+def test_a_finger_gain_that_closes_as_it_opens_is_refused(tmp_path):
+    """Baxter's fingers with symmetric travel (their limits then let a swapped sign through): the collision
+    model's own check names the finger that would close as the gripper opens."""
+    from tetherplan.scene.parts import package_share_dir
+
+    urdf = package_share_dir() / "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
+    symmetric = urdf.read_text().replace('lower="0.0" upper="0.020833"', 'lower="-0.020833" upper="0.020833"')
+    symmetric = symmetric.replace('lower="-0.020833" upper="0.0"', 'lower="-0.020833" upper="0.020833"')
+    (tmp_path / "baxter.urdf").write_text(symmetric)
+    data = cell_data(STOCK)
+    data["robot"]["urdf"] = str(tmp_path / "baxter.urdf")
+    at(data, FINGERS).update(l_gripper_l_finger_joint=-1, l_gripper_r_finger_joint=1)
+    with pytest.raises(ConfigError) as err:
+        tp.WorkCell(load_scene(write_cell(tmp_path, data)))
+    assert "gripper.finger_joints.left.l_gripper_l_finger_joint: a gain of -1 moves this finger towards the jaw's centre" in str(err.value)
 
 
 @pytest.mark.parametrize("case", sorted(BAD_FINGERS))

@@ -117,13 +117,17 @@ def _lay_cable(cm, points):
     return d.flexvert_xpos.copy()
 
 
-def _capsules_to_box(x, radius, box_size, world_T_box):
-    """Coal's distance from the cable's edges (capsules, the strain relief's left out) to a box."""
+def _capsules_to_box(x, radius, box_size, world_T_box, edges=None):
+    """Coal's distance from the cable's edges (capsules; the strain relief's, edge 0, left out; ``edges``: only
+    those set) to a box."""
     import coal
 
     box, at = coal.Box(*box_size), coal.Transform3s(world_T_box[:3, :3], world_T_box[:3, 3])
     best = np.inf
-    for p, q in zip(x[1:-1], x[2:]):
+    for e in range(1, len(x) - 1):
+        if edges is not None and not edges[e]:
+            continue
+        p, q = x[e], x[e + 1]
         z = (q - p) / np.linalg.norm(q - p)
         side = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
         side /= np.linalg.norm(side)
@@ -157,6 +161,10 @@ def test_the_probe_reads_the_cables_distance_to_each_link(cell, gap):
     else:
         assert measured == upper == np.inf
     assert probe.distances(d, ~every_edge)[1][links.index("left_finger_a")] == np.inf  # no edge asked for
+    beyond = cm.arc[:-1] + np.diff(cm.arc) / 2 >= 0.3  # the edges the replay's beyond-0.3 m figure takes
+    far = _capsules_to_box(x, cell.scene.cable_radius, 2 * half, world_T_box, beyond)
+    measured_far = probe.distances(d, beyond)[1][links.index("left_finger_a")]
+    assert measured_far == (pytest.approx(far, abs=1e-4) if far < PROBE_M else np.inf)
 
 
 @pytest.fixture(scope="module")

@@ -436,10 +436,10 @@ def _physics_stats(rows: list[dict]) -> dict:
 def _closest(rows: list[dict]) -> dict | None:
     """The cable's closest approach to the robot per plan (inf: no link within the replay's probe), all of it and
     beyond its first 0.3 m: median and least over the plans, and the link closest most often; None for rows of
-    a replay that did not measure it."""
-    if not all("phys_upper_min_distance_m" in r for r in rows):
+    a replay that did not measure it (nan beyond 0.3 m for rows from before that was measured)."""
+    if not all("phys_min_distance_m" in r for r in rows):
         return None
-    gaps = lambda key: [np.inf if r[key] is None else r[key] for r in rows]
+    gaps = lambda key: [np.inf if r.get(key, np.inf) is None else r.get(key, np.nan) for r in rows]
     d, upper = gaps("phys_min_distance_m"), gaps("phys_upper_min_distance_m")
     links = Counter(r["phys_closest_link"] for r in rows if r["phys_closest_link"])
     return {
@@ -447,11 +447,13 @@ def _closest(rows: list[dict]) -> dict | None:
         "least": min(d),
         "link": links.most_common(1)[0][0] if links else None,
         "upper_median": float(np.median(upper)),
-        "upper_least": min(upper),
+        "upper_least": float(np.min(upper)),
     }
 
 
 def _cm(x: float) -> str:
+    if np.isnan(x):
+        return "—"
     return f"{100 * x:.1f}" if np.isfinite(x) else f"> {100 * PROBE_M:.0f}"
 
 
@@ -534,8 +536,8 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         f"most often; the same for the cable beyond its first {UPPER_CABLE_FROM_M:g} m; the replay measures it out to "
         f"{100 * PROBE_M:.0f} cm.",
         "",
-        "| benchmark | mode | plans | contact | beyond 0.3 m | tool | wrap ≥ ½ | clean | contact s | max wrap | most touched "
-        f"| closest cm: median | least | link | beyond {UPPER_CABLE_FROM_M:g} m: median | least | × real time |",
+        f"| benchmark | mode | plans | contact | beyond {UPPER_CABLE_FROM_M:g} m | tool | wrap ≥ ½ | clean | contact s | max wrap "
+        f"| most touched | closest cm: median | least | link | closest beyond {UPPER_CABLE_FROM_M:g} m: median | least | × real time |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: |",
     ]
     for (b, mode), x in st.items():

@@ -238,22 +238,36 @@ class CollisionChecker:
                 axis = np.array([float(v) for v in joints[name].find("axis").get("xyz", "1 0 0").split()])
                 axis = axis / np.linalg.norm(axis)
                 frame = self.robot.model.getFrameId(name, pin.FrameType.FIXED_JOINT)
-                self._check_jaw_axis(scene, arm, name, frames[frame].placement.rotation @ axis)
-                for gid, obj in enumerate(self.geom.geometryObjects):
-                    if descends(frames, obj.parentFrame, frame):
-                        out[arm].append(_Slide(gid, frames[frame].placement, axis, k / norm, obj.placement.copy()))
+                slides = [
+                    _Slide(gid, frames[frame].placement, axis, k / norm, obj.placement.copy())
+                    for gid, obj in enumerate(self.geom.geometryObjects)
+                    if descends(frames, obj.parentFrame, frame)
+                ]
+                self._check_jaw_axis(scene, arm, name, k, slides)
+                out[arm] += slides
         return out
 
-    def _check_jaw_axis(self, scene: SceneConfig, arm: str, name: str, direction: np.ndarray) -> None:
-        """The grasps are sampled for jaws that close along the flange's y: a finger must slide along it."""
-        flange = self.robot.model.frames[self.robot.arms[arm].tool0_frame].placement.rotation
-        along = flange.T @ direction
+    def _check_jaw_axis(self, scene: SceneConfig, arm: str, name: str, gain: float, slides: list["_Slide"]) -> None:
+        """The grasps are sampled for jaws that close along the flange's y: a finger must slide along it, and
+        away from the jaw's centre as the opening grows."""
+        key = f"{scene.source}: gripper.finger_joints.{arm}.{name.removeprefix(scene.arms[arm].prefix)}"
+        flange = self.robot.model.frames[self.robot.arms[arm].tool0_frame]
+        if not slides:
+            raise ConfigError(f"{key}: no collision geometry hangs from the joint: it moves no finger")
+        joint = self.geom.geometryObjects[slides[0].gid].parentJoint
+        if joint != flange.parentJoint:
+            raise ConfigError(f"{key}: the finger and robot.arms.{arm}.flange hang from different joints of the arm")
+        along = flange.placement.rotation.T @ (slides[0].frame.rotation @ slides[0].axis)
         if abs(along[1]) < 1.0 - 1e-6:
             raise ConfigError(
-                f"{scene.source}: gripper.finger_joints.{arm}.{name.removeprefix(scene.arms[arm].prefix)}: the finger slides along "
-                f"({along[0]:.3g}, {along[1]:.3g}, {along[2]:.3g}) in the flange frame; the grasps close along its y: "
-                f"name the gripper's own frame as robot.arms.{arm}.flange"
+                f"{key}: the finger slides along ({along[0]:.3g}, {along[1]:.3g}, {along[2]:.3g}) in the flange frame; the grasps "
+                f"close along its y: name the gripper's own frame as robot.arms.{arm}.flange"
             )
+        # Which side of the jaw the finger is on: where it sits with its joint at 0 (held open in the model).
+        q_open = slides[0].per_opening * (scene.gripper_stroke - scene.finger_joints.zero_opening[arm])
+        side = np.mean([(flange.placement.inverse() * s.open).translation[1] for s in slides]) - along[1] * q_open
+        if np.sign(gain * along[1]) != np.sign(side):
+            raise ConfigError(f"{key}: a gain of {gain:g} moves this finger towards the jaw's centre as the gripper opens; flip its sign")
 
     # -- building the geometry model ---------------------------------------------------
     def _add(self, name: str, body: str, joint: int, frame: int, geometry: coal.CollisionGeometry, placement: pin.SE3) -> int:

@@ -98,7 +98,7 @@ def _copy_arm(robot: ET.Element, arm: ArmConfig) -> str:
             if ref.tag in ("parent", "child"):
                 ref.set("link", arm.prefix + ref.get("link"))
             elif ref.tag == "mimic":  # the copy's fingers follow their own copy
-                ref.set("joint", arm.prefix + ref.get("joint"))
+                ref.set("joint", arm.prefix + ref.get("joint", ""))
         for vis in el.findall("visual"):
             for mat in vis.findall("material"):
                 vis.remove(mat)  # material names clash between two copies of one arm
@@ -293,15 +293,32 @@ def _finger_values(robot: ET.Element, joints: dict[str, ET.Element], scene: Scen
             if joint.find("axis") is None:  # URDF's default, written out: the collision model reads it
                 ET.SubElement(joint, "axis", xyz="1 0 0")
         out.update(scene.finger_joints.values(arm, scene.gripper_stroke))
+    _check_mimics(joints, scene, listed)
+    return out
+
+
+def _check_mimics(joints: dict[str, ET.Element], scene: SceneConfig, listed: dict[str, str]) -> None:
+    """A joint the URDF makes follow a finger joint is a finger joint too, its gain the multiplier times the
+    leader's: the opening sets every finger, as the URDF couples them."""
+    gains = {name: k for arm_gains in scene.finger_joints.gains.values() for name, k in arm_gains}
     for name, joint in joints.items():
         mimic = joint.find("mimic")
-        if mimic is not None and mimic.get("joint") in listed and name not in listed:
-            arm = listed[mimic.get("joint")]
+        leader = mimic.get("joint") if mimic is not None else None
+        if leader not in listed:
+            continue
+        arm, prefix = listed[leader], scene.arms[listed[leader]].prefix
+        own, lead = name.removeprefix(prefix), leader.removeprefix(prefix)
+        if name not in listed:
             raise ConfigError(
-                f"{scene.source}: gripper.finger_joints.{arm}: {name.removeprefix(scene.arms[arm].prefix)!r} mimics a finger joint; "
-                "list it too, with its gain (the opening sets every finger joint)"
+                f"{scene.source}: gripper.finger_joints.{arm}: {own!r} mimics finger joint {lead!r}; list it too, with its gain "
+                "(a gripper whose fingers follow through a revolute linkage cannot be modelled here)"
             )
-    return out
+        multiplier, offset = float(mimic.get("multiplier", "1")), float(mimic.get("offset", "0"))
+        if offset != 0.0 or abs(gains[name] - multiplier * gains[leader]) > 1e-9:
+            raise ConfigError(
+                f"{scene.source}: gripper.finger_joints.{arm}.{own}: the URDF makes it follow {lead!r} × {multiplier:g} "
+                f"(offset {offset:g}); its gain must be {multiplier * gains[leader]:g} with no offset"
+            )
 
 
 def _check_finger_place(joint: ET.Element, by_child: dict, listed: dict, flange: str, what: str, arm: str) -> None:

@@ -66,7 +66,13 @@ _FINGER_GAINS = {"type": "object", "additionalProperties": NUM, "minProperties":
 GRIPPER_FINGER_JOINTS = {
     "finger_joints": strict_object({"left": _FINGER_GAINS, "right": _FINGER_GAINS}, required=["left", "right"]),
     # one gap for both grippers, or one each (the two may carry different finger tips)
-    "zero_opening_m": {"oneOf": [NUM, strict_object({"left": NUM, "right": NUM}, required=["left", "right"])]},
+    "zero_opening_m": {
+        "type": ["number", "object"],
+        "minimum": 0,
+        "properties": {"left": {**NUM, "minimum": 0}, "right": {**NUM, "minimum": 0}},
+        "required": ["left", "right"],
+        "additionalProperties": False,
+    },
 }
 OBSTACLE_TYPES = {"box": ("size_m",), "cylinder": ("radius_m", "length_m"), "sphere": ("radius_m",), "mesh": ("file",)}
 _SHAPE_KEYS = {
