@@ -138,7 +138,7 @@ def _capsules_to_box(x, radius, box_size, world_T_box, edges=None):
     return best
 
 
-@pytest.mark.parametrize("gap", [0.0, 0.02, 0.05, 0.15])
+@pytest.mark.parametrize("gap", [0.0, 0.02, 0.05, 0.09, 0.15])
 def test_the_probe_reads_the_cables_distance_to_each_link(cell, gap):
     """The cable laid along a finger box ``gap`` from its face: the probe reads what Coal computes from the
     same vertices (to 0.1 mm), and nothing for a link beyond its reach."""

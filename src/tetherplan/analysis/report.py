@@ -454,7 +454,10 @@ def _closest(rows: list[dict]) -> dict | None:
 def _cm(x: float) -> str:
     if np.isnan(x):
         return "—"
-    return f"{100 * x:.1f}" if np.isfinite(x) else f"> {100 * PROBE_M:.0f}"
+    if not np.isfinite(x):
+        return f"> {100 * PROBE_M:.0f}"
+    text = f"{100 * x:.1f}"
+    return "0.0" if text == "-0.0" else text  # a touch, not "-0.0"
 
 
 def physics_table(rows: list[dict]) -> str:

@@ -6,8 +6,8 @@ is, a mount pose written into the joint the cell file names.  Then the cell file
 replace the URDF's, the links it removes go (stock fingers its gripper boxes replace), every
 moving joint in neither arm (a head, a gripper's fingers) becomes a fixed joint at its
 ``robot.fixed_joints`` value (the fingers of ``gripper.finger_joints`` at the open stroke, keeping
-their axes for the collision model to slide them along), the gripper boxes (when the cell file gives them) hang from each
-flange, and every obstacle becomes a link fixed to the root: the collision model, the viewer and
+their axes for the collision model to slide them along), the gripper boxes (when the cell file gives them
+and names no finger joints; with finger joints only the TCP) hang from each flange, and every obstacle becomes a link fixed to the root: the collision model, the viewer and
 the MuJoCo replay all read the same bodies from the same text.
 """
 
@@ -304,6 +304,12 @@ def _check_mimics(joints: dict[str, ET.Element], scene: SceneConfig, listed: dic
     for name, joint in joints.items():
         mimic = joint.find("mimic")
         leader = mimic.get("joint") if mimic is not None else None
+        if name in listed and leader is not None and leader not in listed:
+            arm = listed[name]
+            raise ConfigError(
+                f"{scene.source}: gripper.finger_joints.{arm}.{name.removeprefix(scene.arms[arm].prefix)}: the URDF makes it follow "
+                f"{leader.removeprefix(scene.arms[arm].prefix)!r}; list that joint too (held still, it would break the coupling)"
+            )
         if leader not in listed:
             continue
         arm, prefix = listed[leader], scene.arms[listed[leader]].prefix
