@@ -439,8 +439,7 @@ def _closest(rows: list[dict]) -> dict | None:
     a replay that did not measure it (nan beyond 0.3 m for rows from before that was measured)."""
     if not all("phys_min_distance_m" in r for r in rows):
         return None
-    gaps = lambda key: [np.inf if r.get(key, np.inf) is None else r.get(key, np.nan) for r in rows]
-    d, upper = gaps("phys_min_distance_m"), gaps("phys_upper_min_distance_m")
+    d, upper = ([_gap(r, key) for r in rows] for key in ("phys_min_distance_m", "phys_upper_min_distance_m"))
     links = Counter(r["phys_closest_link"] for r in rows if r["phys_closest_link"])
     return {
         "median": float(np.median(d)),
@@ -449,6 +448,12 @@ def _closest(rows: list[dict]) -> dict | None:
         "upper_median": float(np.median(upper)),
         "upper_least": float(np.min(upper)),
     }
+
+
+def _gap(row: dict, key: str) -> float:
+    if key not in row:
+        return np.nan  # a row from before the replay measured it
+    return np.inf if row[key] is None else row[key]  # None: no link within the probe's reach
 
 
 def _cm(x: float) -> str:

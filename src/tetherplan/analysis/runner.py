@@ -181,7 +181,6 @@ def physics_row(cell: WorkCell, plan: Plan, metrics: dict | None = None) -> dict
         # The closest any link came (None: none within the probe's reach).
         "phys_min_distance_m": next(iter(s["min_distance_by_link_m"].values()), None),
         "phys_closest_link": next(iter(s["min_distance_by_link_m"]), None),
-        "phys_min_distance_links": s["min_distance_by_link_m"],
         "phys_upper_min_distance_m": next(iter(s["upper_min_distance_by_link_m"].values()), None),
     }
     for arm, w in m["wrists"].items():

@@ -149,9 +149,10 @@ class Probe:
             raise RuntimeError("the cable probe's contact buffer overflowed: its distances would be incomplete")
         body, edge, dist = cable_pairs(m, d, self.kind)
         link = body < self.links
+        far = link & upper[edge]
         out = np.full((2, self.links), np.inf)
         np.minimum.at(out[0], body[link], dist[link])
-        np.minimum.at(out[1], body[link & upper[edge]], dist[link & upper[edge]])
+        np.minimum.at(out[1], body[far], dist[far])
         return out[0], out[1]
 
 
@@ -177,14 +178,15 @@ class _Contacts:
         kind, edge, dist = cable_pairs(self.cm.model, self.cm.data, self.kind)
         if len(kind) == 0:
             return
-        link = kind < self.n
         touching = dist <= 0.0
-        np.minimum.at(self.least, kind[touching & link], dist[touching & link])
-        np.minimum.at(self.upper_least, kind[touching & link & self.upper[edge]], dist[touching & link & self.upper[edge]])
+        into = touching & (kind < self.n)  # the cable in a robot link
+        into_upper = into & self.upper[edge]
+        np.minimum.at(self.least, kind[into], dist[into])
+        np.minimum.at(self.upper_least, kind[into_upper], dist[into_upper])
         hit = np.zeros(self.n + 2, bool)
         hit[kind[touching]] = True
         upper = np.zeros(self.n, bool)
-        upper[kind[touching & link & self.upper[edge]]] = True
+        upper[kind[into_upper]] = True
         self.time += hit * self.dt
         self.upper_time += upper * self.dt
         self.any_time += self.dt * bool(hit[: self.n].any())

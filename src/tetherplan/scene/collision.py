@@ -265,16 +265,20 @@ class CollisionChecker:
             )
         # Which side of the jaw the finger is on: where it sits with its joint at 0 (held open in the model).
         q_open = slides[0].per_opening * (scene.gripper_stroke - scene.finger_joints.zero_opening[arm])
-        centres = []
-        for s in slides:  # each geometry's own centre (a mesh's origin may lie at its joint)
-            shape = self.geom.geometryObjects[s.gid].geometry
-            shape.computeLocalAABB()
-            centres.append((flange.placement.inverse() * s.open).act(np.asarray(shape.aabb_local.center()))[1])
-        side = float(np.mean(centres)) - along[1] * q_open
+        side = self._flange_y(flange.placement, slides) - along[1] * q_open
         if abs(side) < 1e-6:
             raise ConfigError(f"{key}: the finger's geometry is centred on the jaw's axis: which side it opens to cannot be told")
         if np.sign(gain * along[1]) != np.sign(side):
             raise ConfigError(f"{key}: a gain of {gain:g} moves this finger towards the jaw's centre as the gripper opens; flip its sign")
+
+    def _flange_y(self, flange: pin.SE3, slides: list["_Slide"]) -> float:
+        """The mean of the open finger geometries' centres (a mesh's origin may lie at its joint) along the flange's y."""
+        centres = []
+        for s in slides:
+            shape = self.geom.geometryObjects[s.gid].geometry
+            shape.computeLocalAABB()
+            centres.append((flange.inverse() * s.open).act(np.asarray(shape.aabb_local.center()))[1])
+        return float(np.mean(centres))
 
     # -- building the geometry model ---------------------------------------------------
     def _add(self, name: str, body: str, joint: int, frame: int, geometry: coal.CollisionGeometry, placement: pin.SE3) -> int:
