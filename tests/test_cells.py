@@ -471,6 +471,10 @@ BAD_FINGERS = {
         lambda d: at(d, FINGERS).update(l_gripper_r_finger_joint=-2),
         "gripper.finger_joints.left.l_gripper_r_finger_joint: the URDF makes it follow 'l_gripper_l_finger_joint' × -1",
     ),
+    "a mimic follower without its leader": (
+        lambda d: (at(d, FINGERS).pop("l_gripper_l_finger_joint"), at(d, FINGERS).update(l_gripper_r_finger_joint=-2)),
+        "gripper.finger_joints.left.l_gripper_r_finger_joint: the URDF makes it follow 'l_gripper_l_finger_joint'; list that joint too",
+    ),
     "a mimic finger left out": (
         lambda d: (at(d, FINGERS).pop("l_gripper_r_finger_joint"), at(d, FINGERS).update(l_gripper_l_finger_joint=2)),
         "gripper.finger_joints.left: 'l_gripper_r_finger_joint' mimics finger joint 'l_gripper_l_finger_joint'; list it too",
