@@ -11,6 +11,7 @@ import pinocchio as pin
 
 from tetherplan.cable.angles import MAX_STEP_DEG, AccumulationRegion, azimuth_deg, bending_angle, gamma, polar_deg, wrap_deg
 from tetherplan.scene.collision import without_warm_start
+from tetherplan.defaults import GRAVITY_MS2
 
 # Standard UR3 Denavit-Hartenberg parameters (frame ``base`` to ``tool0``): the oracle's own
 # kinematics, independent of the URDF chains the planner reads.
@@ -121,13 +122,32 @@ def held_edge(q1, q2, joint_step, world_T_base, tool0_T_tool, anchor, region, st
     return (Q, poses, theta, *accumulate(b, region, start))
 
 
+def hanging_payout(world_T_tool: np.ndarray, scene) -> tuple[np.ndarray, np.ndarray]:
+    """The pay-out along the hanging cable and its exit angle from straight down (deg), per pose: the strain
+    relief, the chord from its end, each of the stiff cable's two bends adding 2·λ·(1 − cos(angle/2)) with
+    λ = sqrt(EI/F), and the sag's arc length."""
+    lam = np.sqrt(scene.cable_bending_stiffness / scene.tension)
+    k = scene.cable_mass_per_m * GRAVITY_MS2 / (2.0 * scene.tension)
+    end = world_T_tool[:, :3, 3] + scene.cable_exempt * world_T_tool[:, :3, 2]
+    chord = scene.anchor - end
+    span = np.linalg.norm(chord, axis=1)
+    psi = bending_angle(world_T_tool[:, :3, 2], chord)
+    chi = bending_angle(np.broadcast_to([0.0, 0.0, 1.0], chord.shape), chord)
+    horizontal = np.hypot(chord[:, 0], chord[:, 1]) / span
+    bends = 2.0 * lam * ((1.0 - np.cos(np.radians(psi) / 2)) + (1.0 - np.cos(np.radians(chi) / 2)))
+    return scene.cable_exempt + span + bends + (k * horizontal) ** 2 * span**3 / 6.0, chi
+
+
 def pack(checker, Q: np.ndarray, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The collision model's joint vectors (columns, states in order) and cable-length verdicts."""
+    """The collision model's joint vectors (columns, states in order) and the balancer's verdicts."""
     scene = checker.robot.scene
     p = checker.parent
-    cq, length = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces, checker.sag)
+    cq, _ = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces, checker.sag)
     tool = np.hstack([world_T_tool[:, :3, 3], quat_xyzw(world_T_tool[:, :3, :3])])
-    ok = (length >= scene.min_extension) & (length <= scene.max_extension) if checker.query.has_tool else np.ones(len(Q), bool)
+    paid, chi = hanging_payout(world_T_tool, scene)
+    hangs = (paid >= scene.min_extension + scene.stop_margin) & (paid <= scene.max_extension - scene.stop_margin)
+    hangs &= (chi <= np.degrees(scene.max_exit_angle)) & (world_T_tool[:, 2, 3] < scene.anchor[2])
+    ok = hangs if checker.query.has_tool else np.ones(len(Q), bool)
     return np.ascontiguousarray(np.hstack([Q, tool, cq]).T), ok
 
 

@@ -209,13 +209,28 @@ CASES = {
     "task: start over-bent": (plan_task(setv("start", "rpy_deg", [180, 0, 0])), "start: the cable bends"),
     "task: goal out of the cable's reach": (
         plan_task(setv("goals", 0, "xyz", [0.45, 0.0, -2.97])),
-        "goal1: the cable would pay out 4.90 m there; the balancer's range is 0.3–1.3 m",
+        "goal1: the hanging cable would pay out 4.900 m there (4.900 m straight); the balancer allows 0.32–1.28 m",
+    ),
+    "task: goal above the balancer's eyelet": (
+        plan_task(setv("goals", 0, "xyz", [0.45, 0.3, 2.0])),
+        "goal1: the connection point would be 7.0 cm above the balancer's eyelet",
+    ),
+    "task: goal outside the eyelet's exit cone": (
+        plan_task(setv("goals", 0, "xyz", [0.45, 0.9, 1.6])),
+        "goal1: the cable would leave the balancer's eyelet 71.6 deg from straight down (balancer.max_exit_angle_deg: 60)",
+    ),
+    "scene: stop margin leaving no pay-out": (plan_scene(setv("balancer", "stop_margin_m", 0.5)), "balancer.stop_margin_m: 0.5 m inside"),
+    "scene: exit cone past horizontal": (plan_scene(setv("balancer", "max_exit_angle_deg", 95)), "balancer.max_exit_angle_deg"),
+    "scene: box housing without its size": (plan_scene(setv("balancer", "housing", {"type": "box"})), "balancer.housing.size_m"),
+    "scene: obstacle named as the housing": (
+        plan_scene(setv("obstacles", 0, "name", "balancer_housing")),
+        "obstacles.0.name: 'balancer_housing' is the balancer's housing",
     ),
     "task: goal with its cable through the frame": (
         plan_task(setv("goals", 0, "xyz", [-0.35, 0.0, 1.3])),
         "goal1: the cable there collides with frame_torso (the arms at home)",
     ),
-    "task: goal in the frame": (plan_task(setv("goals", 0, "xyz", [0.0, 0.0, 1.75])), "goal1: the tool there collides with frame_torso"),
+    "task: goal in the frame": (plan_task(setv("goals", 0, "xyz", [0.0, 0.0, 1.5])), "goal1: the tool there collides with frame_torso"),
     "task: start inside the table": (plan_task(setv("start", "xyz", [0.3, 0.15, 1.05])), "start: the tool there collides with table"),
     # scene files
     "scene: missing": (lambda tmp: ["scene", "--scene", str(tmp / "none.yaml")], "file not found"),

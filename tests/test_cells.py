@@ -117,8 +117,8 @@ def test_the_composed_dual_ur3_is_release_08s_one_urdf_model(cell):
     release 0.8 generated (its mounts as the cell file gives them)."""
     robot = cell.robot
     assert robot.nq == 12 and robot.joint_names[6] == "right_shoulder_pan_joint"
-    names = [o.name for o in robot.build_geometry().geometryObjects]
-    assert names[:3] == ["frame_post_0", "frame_torso_0", "left_base_link_0"] and len(names) == 24
+    names = [o.name for o in robot.build_geometry().geometryObjects]  # release 0.8's bodies and the balancer's housing
+    assert names[:4] == ["balancer_housing_0", "frame_post_0", "frame_torso_0", "left_base_link_0"] and len(names) == 25
     # The left mount: Rx(-135 deg) at (0, 0.2585, 1.6105), as release 0.8's urdf/dual_ur3.urdf wrote it.
     mount = robot.model.jointPlacements[1]
     base_to_shoulder = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.1519]))
@@ -264,6 +264,7 @@ def one_urdf_cell(tmp_path, mutate_urdf=None) -> dict:
     data = cell_data()
     data["robot"]["urdf"] = str(urdf)
     data.pop("obstacles")  # they are in the URDF already
+    data["robot"]["remove_links"] = ["balancer_housing"]  # so is the housing, which the cell adds again
     for arm, config in data["robot"]["arms"].items():
         config.pop("urdf")
         config.pop("mount")

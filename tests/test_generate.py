@@ -17,7 +17,9 @@ from tetherplan.scene.geometry import pose_from_dict
 
 REFUSALS = (
     r"the cable bends [\d.]+ deg at the pose itself, over the [\d.]+ deg threshold",
-    r"the cable would pay out [\d.]+ m there; the balancer's range is [\d.]+–[\d.]+ m",
+    r"the hanging cable would pay out [\d.]+ m there \([\d.]+ m straight\); the balancer allows [\d.]+–[\d.]+ m",
+    r"the cable would leave the balancer's eyelet [\d.]+ deg from straight down",
+    r"the connection point would be [\d.]+ cm above the balancer's eyelet",
     r"the (tool|cable) there collides with [\w, ]+ \(the arms at home\)",
     r"the (left|right) arm has no collision-free grasp there",
 )

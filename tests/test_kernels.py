@@ -214,7 +214,7 @@ def test_a_seven_dof_arm_is_densified_and_packed_in_its_robot(rng):
 
     chain = serial_chain(seven_dof_model(), list(range(1, 8)), np.eye(4))
     q_full = rng.uniform(-1.0, 1.0, 16)  # another arm's 7 joints first, then two fingers... any layout
-    params = np.array([0.05, 2.0, np.inf, np.inf, 0.03, 0.1, 0.0, 10.0, 0.0])
+    params = np.array([0.05, 2.0, np.inf, np.inf, 0.03, 0.1, 0.0, 10.0, 0.0, 0.0, -1.0])  # any pay-out, any exit angle
     held = kernels.HeldTool(q_full, 7, chain, np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 30.0, 30.0]), params, 4)
     q1, q2 = np.zeros(7), np.full(7, 0.4)
     Q, poses, theta, a_theta, a_phi, cable_ok, columns, lengths_ok = held.motion(q1, q2, np.zeros(2), True)

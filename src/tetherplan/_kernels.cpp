@@ -161,18 +161,42 @@ constexpr size_t MAX_Q = 64;  // joints of a collision model's configuration (bo
 
 struct CableLayout {
     double exempt, piece, min_len, max_len, sag;  // sag: w / 2F [1/m], the cable's weight over twice its tension
+    double stiff, cos_exit;                      // stiff: sqrt(EI / F) [m]; cos_exit: cos of the eyelet's widest exit angle
     size_t pieces, nq;                           // nq: the robot's configuration entries, ahead of the tool's
     size_t rows() const { return nq + 7 + 7 * pieces; }
 };
+
+// The cable paid out, connection point to eyelet, as it hangs (docs/method.md, "The balancer"): the
+// strain relief (``exempt``, straight), the chord from its end to the eyelet, what the stiff cable's two
+// bends add to it (2·stiff·(1 − cos(angle/2)) each, an elastica under tension: at the strain relief,
+// turning by ψ from z_t onto the chord, and at the eyelet, by the exit angle χ from straight down), and
+// the sag's (sag·cosα)²·span³/6.  ``cos_psi``: z_t · chord; ``cos_chi``: the chord's vertical share.
+double payout(double exempt, double span, double cos_psi, double cos_chi, double cos_a, double sag, double stiff) {
+    auto cos_half = [](double c) { return std::sqrt(std::max(0.0, (1.0 + c) / 2.0)); };
+    const double k = sag * cos_a;
+    return exempt + span + 2.0 * stiff * (2.0 - cos_half(cos_psi) - cos_half(cos_chi)) + k * k * span * span * span / 6.0;
+}
+
+// One pose's hanging cable: its pay-out and its exit angle from straight down at the eyelet (deg).
+void hang_one(const double *T, const double *anchor, double exempt, double sag, double stiff, double *paid, double *exit_deg) {
+    const double e0 = T[3] + exempt * T[2], e1 = T[7] + exempt * T[6], e2 = T[11] + exempt * T[10];
+    const double b0 = anchor[0] - e0, b1 = anchor[1] - e1, b2 = anchor[2] - e2;
+    const double span = std::sqrt(b0 * b0 + b1 * b1 + b2 * b2), norm = std::max(span, 1e-12);
+    const double cos_chi = b2 / norm, cos_a = std::sqrt(std::max(0.0, 1.0 - cos_chi * cos_chi));
+    const double cos_psi = (T[2] * b0 + T[6] * b1 + T[10] * b2) / norm;
+    *paid = payout(exempt, span, cos_psi, cos_chi, cos_a, sag, stiff);
+    *exit_deg = acos_deg(cos_chi);
+}
 
 // Column ``c`` (of ``n``) of the collision model's joint vectors: the robot's nq joints, the tool's free
 // flyer, and the cable pieces spread evenly over the cable from the strain relief's end (``exempt``
 // along z_t from the connection point, where the real cable leaves it) to the anchor.  The cable
 // sags below its chord, as a taut string of weight w per metre under tension F does: by
 // sag·cosα·s·(span − s) at s along it, in the vertical plane through the chord (cosα its horizontal
-// share); each piece runs between its ends on that curve.  Returns the straight length from the
-// connection point to the anchor (Eq. 1's segment).
-double pack_column(double *out, size_t n, size_t c, const double *q, const double *T, const double *anchor, const CableLayout &cl) {
+// share); each piece runs between its ends on that curve.  Returns whether the balancer allows the
+// pose: the hanging pay-out within [min_len, max_len] (the stops less their margin), the chord within
+// the exit cone (cos χ >= cos_exit) and the connection point below the eyelet.
+bool pack_column(double *out, size_t n, size_t c, const double *q, const double *T, const double *anchor, const CableLayout &cl) {
     auto at = [&](size_t row) -> double & { return out[row * n + c]; };
     const size_t nq = cl.nq;
     for (size_t i = 0; i < nq; ++i) at(i) = q[i];
@@ -180,8 +204,6 @@ double pack_column(double *out, size_t n, size_t c, const double *q, const doubl
     double quat[4];
     quat_one(T, 4, quat);
     for (size_t i = 0; i < 4; ++i) at(nq + 3 + i) = quat[i];
-    const double a0 = anchor[0] - T[3], a1 = anchor[1] - T[7], a2 = anchor[2] - T[11];
-    const double length = std::sqrt(a0 * a0 + a1 * a1 + a2 * a2);
     const double e0 = T[3] + cl.exempt * T[2], e1 = T[7] + cl.exempt * T[6], e2 = T[11] + cl.exempt * T[10];
     double b0 = anchor[0] - e0, b1 = anchor[1] - e1, b2 = anchor[2] - e2;
     const double span = std::sqrt(b0 * b0 + b1 * b1 + b2 * b2);
@@ -214,12 +236,14 @@ double pack_column(double *out, size_t n, size_t c, const double *q, const doubl
         const double pn = std::sqrt(px * px + py * py + pz * pz + pw * pw);
         at(r + 3) = px / pn, at(r + 4) = py / pn, at(r + 5) = pz / pn, at(r + 6) = pw / pn;
     }
-    return length;
+    const double cos_psi = T[2] * b0 + T[6] * b1 + T[10] * b2;
+    const double paid = payout(cl.exempt, span, cos_psi, b2, cos_a, cl.sag, cl.stiff);
+    return cl.min_len <= paid && paid <= cl.max_len && b2 >= cl.cos_exit && T[11] < anchor[2];
 }
 
 CableLayout layout(const double *params, size_t pieces, size_t nq) {
     if (nq > MAX_Q) throw nb::value_error("the robot has more joints than the kernels' buffers hold (64)");
-    return {params[4], params[5], params[6], params[7], params[8], pieces, nq};
+    return {params[4], params[5], params[6], params[7], params[8], params[9], params[10], pieces, nq};
 }
 
 // --- bounding the collision model over a batch of states ---------------------------------
@@ -670,6 +694,14 @@ class Chain {
 
 // --- the Python surface -----------------------------------------------------------------
 
+nb::tuple hang(Poses world_T_tool, Fixed<3> anchor, double exempt, double sag, double stiff) {
+    const size_t n = world_T_tool.shape(0);
+    auto paid = make<double>({n});
+    auto exit_deg = make<double>({n});
+    for (size_t k = 0; k < n; ++k) hang_one(world_T_tool.data() + 16 * k, anchor.data(), exempt, sag, stiff, paid.data() + k, exit_deg.data() + k);
+    return nb::make_tuple(paid, exit_deg);
+}
+
 nb::tuple cable(Poses world_T_tool, Fixed<3> anchor) {
     const size_t n = world_T_tool.shape(0);
     auto b = make<double>({n, 3});
@@ -766,18 +798,18 @@ Out<int64_t> bisection_order(size_t n) {
 }
 
 nb::tuple pack(Mat Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fixed<3> anchor, double exempt, double piece, size_t pieces,
-               double min_len, double max_len, double sag, bool has_tool) {
+               double min_len, double max_len, double sag, double stiff, double cos_exit, bool has_tool) {
     const size_t n = order.shape(0), m = poses.shape(0);
     if (m != 1 && m != Q.shape(0)) throw nb::value_error("pack: poses must be one, or one per state");
     for (size_t c = 0; c < n; ++c)
         if (order.data()[c] < 0 || static_cast<size_t>(order.data()[c]) >= Q.shape(0)) throw nb::value_error("pack: order out of range");
-    const CableLayout cl{exempt, piece, min_len, max_len, sag, pieces, Q.shape(1)};
+    const CableLayout cl{exempt, piece, min_len, max_len, sag, stiff, cos_exit, pieces, Q.shape(1)};
     auto out = make<double>({cl.rows(), n});
     auto ok = make<bool>({n});
     for (size_t c = 0; c < n; ++c) {
         const size_t k = static_cast<size_t>(order.data()[c]);
-        const double length = pack_column(out.data(), n, c, Q.data() + cl.nq * k, poses.data() + 16 * (m > 1 ? k : 0), anchor.data(), cl);
-        ok.data()[c] = !has_tool || (min_len <= length && length <= max_len);
+        const bool hangs = pack_column(out.data(), n, c, Q.data() + cl.nq * k, poses.data() + 16 * (m > 1 ? k : 0), anchor.data(), cl);
+        ok.data()[c] = !has_tool || hangs;
     }
     return nb::make_tuple(out, ok);
 }
@@ -810,13 +842,13 @@ class Configuration {
 // layout, and the bounds of the query's collision pairs), so that a check passes only the states.
 class HeldTool {
   public:
-    HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, Fixed<9> params, size_t pieces,
+    HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, Fixed<11> params, size_t pieces,
              const PairBounds *bounds)
         : config_(q_full, offset, chain.dof(), "HeldTool"), chain_(chain), layout_(layout(params.data(), pieces, q_full.shape(0))), bounds_(bounds) {
         if (bounds && bounds->rows() > layout_.rows()) throw nb::value_error("HeldTool: the bounds need more rows than a packed state has");
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
         std::copy(region.data(), region.data() + 4, region_);
-        std::copy(params.data(), params.data() + 9, params_);
+        std::copy(params.data(), params.data() + 11, params_);
     }
 
     Out<double> params() const {
@@ -873,8 +905,7 @@ class HeldTool {
         for (size_t c = 0; c < cols; ++c) {
             const size_t k = static_cast<size_t>(order[c]) + 1;
             config_.set(q, &Q[d * k]);
-            const double length = pack_column(out.data(), cols, c, q, &poses[16 * k], anchor_, layout_);
-            lengths_ok = lengths_ok && layout_.min_len <= length && length <= layout_.max_len;
+            lengths_ok = pack_column(out.data(), cols, c, q, &poses[16 * k], anchor_, layout_) && lengths_ok;
         }
         return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, cable_ok, out, lengths_ok);
     }
@@ -889,9 +920,9 @@ class HeldTool {
         config_.start(q);
         config_.set(q, q_arm.data());
         auto out = make<double>({layout_.rows(), 1});
-        const double length = pack_column(out.data(), 1, 0, q, pose, anchor_, layout_);
+        const bool hangs = pack_column(out.data(), 1, 0, q, pose, anchor_, layout_);
         nb::object active = bounds_ ? nb::cast(bounds_->overlapping_raw(out.data(), 1, 1)) : nb::none();
-        return nb::make_tuple(out, layout_.min_len <= length && length <= layout_.max_len && !(theta > params_[2]), active);
+        return nb::make_tuple(out, hangs && !(theta > params_[2]), active);
     }
 
   private:
@@ -899,14 +930,14 @@ class HeldTool {
     Chain chain_;
     CableLayout layout_;
     const PairBounds *bounds_;
-    double anchor_[3], region_[4], params_[9];
+    double anchor_[3], region_[4], params_[11];
 };
 
 // An arm moving without the tool (which rests, or is held by the other arm, at a pose that does
 // not change during the motion): an edge densified and packed in one call, as ``HeldTool``.
 class Transit {
   public:
-    Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, Fixed<9> params, size_t pieces, bool has_tool)
+    Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, Fixed<11> params, size_t pieces, bool has_tool)
         : config_(q_full, offset, dof, "Transit"), layout_(layout(params.data(), pieces, q_full.shape(0))), step_(params.data()[0]),
           has_tool_(has_tool) {
         if (!(step_ > 0.0)) throw nb::value_error("Transit: the joint step must be positive");
@@ -937,8 +968,8 @@ class Transit {
         for (size_t c = 0; c < n; ++c) {
             const size_t k = static_cast<size_t>(order[c]) + 1;
             config_.set(q, Q.data() + d * k);
-            const double length = pack_column(out.data(), n, c, q, tool_, anchor_, layout_);
-            lengths_ok = lengths_ok && (!has_tool_ || (layout_.min_len <= length && length <= layout_.max_len));
+            const bool hangs = pack_column(out.data(), n, c, q, tool_, anchor_, layout_);
+            lengths_ok = lengths_ok && (!has_tool_ || hangs);
         }
         return nb::make_tuple(Q, out, lengths_ok);
     }
@@ -1266,20 +1297,21 @@ NB_MODULE(_kernels, m) {
         .def_prop_ro("dof", &Chain::dof)
         .def_prop_ro("revolute", &Chain::revolute_joints, nb::rv_policy::move);
     m.def("cable", &cable, "world_T_tool"_a, "anchor"_a);
+    m.def("hang", &hang, "world_T_tool"_a, "anchor"_a, "exempt"_a, "sag"_a, "stiff"_a);
     m.def("max_step", &max_step, "b"_a);
     m.def("accumulate", &accumulate, "b"_a, "region"_a, "start_theta"_a, "start_phi"_a);
     m.def("quat_xyzw", &quat_xyzw, "R"_a);
     m.def("bisection_order", &bisection_order, "n"_a);
     m.def("ik_select", &ik_select, "raw"_a, "seeds"_a, "lower"_a, "upper"_a, "periodic"_a = nb::none(), "same"_a = 1e-9);
-    m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "sag"_a, "has_tool"_a);
+    m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "sag"_a, "stiff"_a, "cos_exit"_a, "has_tool"_a);
     nb::class_<HeldTool>(m, "HeldTool")
-        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, Fixed<9>, size_t, const PairBounds *>(), "q_full"_a, "offset"_a,
+        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, Fixed<11>, size_t, const PairBounds *>(), "q_full"_a, "offset"_a,
              "chain"_a, "anchor"_a, "region"_a, "params"_a, "pieces"_a, "bounds"_a = nb::none(), nb::keep_alive<1, 9>())
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
         .def("state", &HeldTool::state, "q"_a)
         .def_prop_ro("params", &HeldTool::params, nb::rv_policy::move);
     nb::class_<Transit>(m, "Transit")
-        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, Fixed<9>, size_t, bool>(), "q_full"_a, "offset"_a, "dof"_a,
+        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, Fixed<11>, size_t, bool>(), "q_full"_a, "offset"_a, "dof"_a,
              "world_T_tool"_a, "anchor"_a, "params"_a, "pieces"_a, "has_tool"_a)
         .def("motion", &Transit::motion, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);

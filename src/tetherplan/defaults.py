@@ -69,3 +69,17 @@ CABLE_PROBE_M = 0.1  # the physics replay measures the cable's distance to each 
 # replay's `cable_gap_m` reports how far the cable strays (up to ~3 cm at large θ: docs/method.md).
 CABLE_CLEARANCE_M = 0.02
 MAX_CABLE_CLEARANCE_M = 0.1
+
+# The balancer's body (``balancer.housing``): a cylinder standing on the eyelet, the size of a spring
+# balancer for 1.5-3 kg tools (Ø 140 mm, 250 mm tall); the arms and the tool keep out of it.
+HOUSING_RADIUS_M = 0.07
+HOUSING_HEIGHT_M = 0.25
+# The eyelet's guide lets the cable leave this far from straight down (``balancer.max_exit_angle_deg``);
+# further out it rubs the guide's rim and the housing's underside.
+MAX_EXIT_ANGLE_DEG = 60.0
+# The planner keeps the hanging cable's pay-out this far inside the reel's stops (``balancer.stop_margin_m``):
+# the replay's cable strays ~1 cm from the planner's pay-out at a large bend (docs/method.md).
+STOP_MARGIN_M = 0.02
+# The physics check rejects a replay whose cable tension at the tool passes this multiple of the balancer's:
+# a cable pulled onto a stop, snagged or squeezed (the proposed plans' replays stay within 1.1x).
+MAX_TENSION_RATIO = 1.5

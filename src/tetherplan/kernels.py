@@ -24,6 +24,12 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``cable(world_T_tool, anchor)``
     Cable directions b (N,3) in the tool frame, b = R_tᵀ β / |R_tᵀ β| with β = anchor − p_c, and
     bending angles θ = ∠(z_t, β) (N,) (Eq. 1-2).
+``hang(world_T_tool, anchor, exempt, sag, stiff)``
+    The hanging cable at each tool pose: its pay-out from the connection point to the eyelet (N,) —
+    the strain relief ``exempt``, the chord from its end to the anchor, 2·stiff·(1 − cos(ψ/2)) and
+    2·stiff·(1 − cos(χ/2)) for the stiff cable's bends at the strain relief (ψ from z_t onto the chord)
+    and at the eyelet (χ from straight down), and (sag·cosα)²·span³/6 for the sag — and χ (N,) in
+    degrees (docs/method.md, "The balancer").
 ``max_step(b)``
     The largest angle between consecutive directions of a sequence.
 ``accumulate(b, region, start_theta, start_phi)``
@@ -42,13 +48,14 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``bisection_order(n)``
     0..n-1, the last index first, then midpoints of ever finer halvings: a motion check stops at
     its first collision, and the midpoints (and RRT's new end state) find one sooner than a walk.
-``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, sag, has_tool)``
+``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, sag, stiff, cos_exit, has_tool)``
     The collision model's joint vectors (nq + 7 + 7·pieces, n) of states ``order`` of Q (·,nq)
     with tool poses (one per state, or one for all): the tool as a free flyer, the cable from the
     end of the strain relief (``exempt`` along z_t from the connection point) to the anchor,
     sagging by sag·cosα·s·(span − s) below its chord, covered by ``pieces`` overlapping capsules
-    of length ``piece``; and whether each cable length
-    (connection point to anchor) is in range.
+    of length ``piece``; and whether the balancer allows each pose: the hanging pay-out (``hang``)
+    within [min_len, max_len], the exit angle's cosine at least ``cos_exit``, the connection point
+    below the eyelet.
 ``PairBounds(joints, placements, axes, object_joint, object_placements, boxes, pairs)``
     A collision model's kinematic tree (per joint: revolute 0 or free flyer 1, parent, row of q;
     parent_T_joint; revolute axis), its objects (joint, placement, local AABB) and the pairs to
@@ -58,11 +65,12 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``HeldTool(q_full, offset, chain, anchor, region, params, pieces, bounds=None)``
     The tool held by one arm — its joints ``offset``… of the robot's configuration ``q_full``, its
     ``chain`` ending at the tool —, with what stays fixed while its motions are checked (``params`` =
-    joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, min/max length, sag: w / 2F).
+    joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, the pay-out's range, sag:
+    w / 2F, stiff: sqrt(EI / F), cos of the widest exit angle).
     ``motion(q1, q2, start, with_columns=True)``: a held-tool edge in one call — dense states
     (joint steps <= params[0], refined until consecutive cable directions turn <= params[1]),
     tool poses, θ, A_Θ, A_φ from ``start``, the cable verdict, and when it passes the states
-    after q1 packed in bisection order, whether their cable lengths are in range and the pairs
+    after q1 packed in bisection order, whether the balancer allows them (``pack``) and the pairs
     ``bounds`` lets through for them.  ``state(q)``: one state's packed column, whether its cable
     passes (length, θ) and its pairs.
 ``Transit(q_full, offset, dof, world_T_tool, anchor, params, pieces, has_tool)``
@@ -86,6 +94,7 @@ from ._kernels import (
     accumulate,
     bisection_order,
     cable,
+    hang,
     ik_select,
     max_step,
     pack,
@@ -102,6 +111,7 @@ __all__ = [
     "accumulate",
     "bisection_order",
     "cable",
+    "hang",
     "ik_select",
     "max_step",
     "pack",

@@ -134,10 +134,10 @@ class HeldToolEvaluator(_ArmMotion):
         made_for, kernel = self._kernel or (None, None)
         if made_for is None or made_for[0] != self.joint_step or made_for[1] is not self.constraints:
             c = self.constraints
-            exempt, piece, min_len, max_len, sag, pieces = self.checker.cable_params
+            layout, pieces = self.checker.cable_params
             params = np.array([
                 self.joint_step, MAX_STEP_DEG, c.bending_max_deg if c.bending else np.inf,
-                c.accumulation_max_deg if c.accumulation else np.inf, exempt, piece, min_len, max_len, sag,
+                c.accumulation_max_deg if c.accumulation else np.inf, *layout,
             ])  # fmt: skip
             offset = self.robot.arms[self.arm].q_slice.start
             kernel = kernels.HeldTool(
@@ -227,8 +227,8 @@ class TransitEvaluator(_ArmMotion):
         """The compiled edge (:class:`tetherplan.kernels.Transit`), built again for another joint step."""
         made_for, kernel = self._kernel or (None, None)
         if made_for != self.joint_step:
-            exempt, piece, min_len, max_len, sag, pieces = self.checker.cable_params
-            params = np.array([self.joint_step, 0.0, 0.0, 0.0, exempt, piece, min_len, max_len, sag])
+            layout, pieces = self.checker.cable_params
+            params = np.array([self.joint_step, 0.0, 0.0, 0.0, *layout])
             offset = self.robot.arms[self.arm].q_slice.start
             # The collision tool pose exactly as the checker computes it (the other arm is still).
             world_T_tool = np.ascontiguousarray(self.checker.tool_poses(self.q_full[None])[0], dtype=float)

@@ -28,13 +28,22 @@ MAX_CANDIDATES = 6
 MAX_SEEDS = 3
 
 
-def _first_event(rec: Record, metrics: dict) -> float:
+STOP_TOL_M = 0.002  # a pay-out this close to an extension: the cable is on that stop
+
+
+def _first_event(cell: WorkCell, rec: Record, metrics: dict) -> float:
     """When the replay first contradicts the planner: the start of the period in which the cable first
-    touched the robot (a record holds the contacts since the one before), or the start of the first wrap."""
+    touched the robot (a record holds the contacts since the one before), of the first wrap, the first record
+    on a stop or over the allowed tension, or the first with the housing touched."""
+    s = cell.scene
     touched = next((k for k, c in enumerate(rec.contacts) if c), None)
     times = [w["from_s"] for w in metrics["summary"]["wraps"]]
     if touched is not None:
         times.append(float(rec.t[max(touched - 1, 0)]))
+    stopped = (rec.reel_m >= s.max_extension - STOP_TOL_M) | (rec.reel_m <= s.min_extension + STOP_TOL_M)
+    for over in (stopped, rec.tension_n > s.max_tension_ratio * s.tension, np.array([bool(h) for h in rec.housing])):
+        if over.any():
+            times.append(float(rec.t[max(int(np.argmax(over)) - 1, 0)]))
     return min(times, default=float(rec.t[-1]))  # contact only after the last record: the plan's end
 
 
@@ -48,13 +57,24 @@ def _culprit(plan: Plan, elements: list[tuple[int, tuple]], t: float) -> tuple[i
     return None
 
 
-def _verdict(metrics: dict) -> str:
-    s = metrics["summary"]
+def _verdict(metrics: dict) -> tuple[str, str]:
+    """Why the replay rejects the plan, as (kind, details); ("", "") if it does not: the cable on the robot,
+    wrapped about a link, on a stop of the reel, pulled past the allowed tension, or the housing touched."""
+    s, b = metrics["summary"], metrics["balancer"]
     if s["contact_s"] > 0:
-        return "touches " + ", ".join(s["contact_by_link"])
+        return "the cable touches the robot", "touches " + ", ".join(s["contact_by_link"])
     if s["wraps"]:
-        return "wraps " + ", ".join(sorted({w["link"] for w in s["wraps"]}))
-    return ""
+        return "the cable wraps a link", "wraps " + ", ".join(sorted({w["link"] for w in s["wraps"]}))
+    on_stop = [k for k, v in b["stop_s"].items() if v > 0]
+    if on_stop:
+        names = " and ".join("shortest" if k == "min" else "longest" for k in on_stop)
+        return "the cable rests on a stop", f"rests on the reel's {names} stop"
+    if b["max_tension_ratio"] > b["allowed_tension_ratio"]:
+        ratio = f"pulls {b['max_tension_ratio']:.2f}× the balancer's tension (at most {b['allowed_tension_ratio']:g}×)"
+        return "the cable pulls past the allowed tension", ratio
+    if b["housing_touched"]:
+        return "the balancer's housing is touched", "the balancer's housing touched by " + ", ".join(b["housing_touched"])
+    return "", ""
 
 
 def _candidate(plan: Plan, metrics: dict, verdict: str) -> dict:
@@ -70,6 +90,7 @@ def _candidate(plan: Plan, metrics: dict, verdict: str) -> dict:
         "wraps": s["wraps"],
         "max_wrap_turns": max(s["max_wrap_turns"].values(), default=0.0),
         "tension_at_tool_n": s["tension_at_tool_n"],
+        "balancer": metrics["balancer"],
     }
 
 
@@ -105,13 +126,13 @@ def check(
             record = simulate(cell, plan)
             metrics = summary(cell, plan, record)
             replaying += time.perf_counter() - t0
-            verdict = _verdict(metrics)
+            kind, verdict = _verdict(metrics)
             candidates.append(_candidate(plan, metrics, verdict))
             last = (plan, metrics)
             if not verdict:
                 return _finish(p, plan, candidates, planning, replaying), metrics
-            p.failures["physics: the cable " + ("touches the robot" if metrics["summary"]["contact_s"] > 0 else "wraps a link")] += 1
-            culprit = _culprit(plan, p.segment_elements, _first_event(record, metrics))
+            p.failures[f"physics: {kind}"] += 1
+            culprit = _culprit(plan, p.segment_elements, _first_event(cell, record, metrics))
             if culprit is None:
                 break
             p.banned[culprit[0]].add(culprit[1])

@@ -14,7 +14,7 @@ from ..defaults import GRAVITY_MS2
 from ..io.plan_file import Plan
 from ..scene.workcell import WorkCell
 from .model import ARMS
-from .replay import PROBE_M, UPPER_FROM_M, Record
+from .replay import PROBE_M, UPPER_FROM_M, Record, eyelet_crossing
 from .wrapping import WRAP_TURNS
 
 NEAR_TOOL_M = 0.1  # along the chord: where the stiff cable still turns from the strain relief's axis
@@ -68,8 +68,7 @@ def cable_gap(cell: WorkCell, rec: Record) -> dict:
     speed = np.linalg.norm(np.gradient(rec.nodes[:, 0], rec.t, axis=0), axis=1) if len(rec.t) > 1 else np.zeros(len(rec.t))
     worst = np.zeros((2, 2))  # [resting, carried] x [near the tool, beyond]
     for k, x in enumerate(rec.nodes):
-        above = np.nonzero(x[1:, 2] > cell.anchor[2])[0]
-        below = x[1 : 1 + (above[0] if len(above) else len(x) - 1)]  # from the strain relief's end to the eyelet
+        below = x[1 : eyelet_crossing(x, cell.anchor)[0] + 1]  # from the strain relief's end to the eyelet
         if len(below) >= 2:
             moving = int(speed[k] > MOVING_MPS)
             worst[moving] = np.maximum(worst[moving], _gap(below, cell.anchor, droop))
@@ -132,6 +131,24 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
         "wrists": _wrists(cell, plan, rec),
         "bending": {"max_physics_deg": float(rec.bend_deg.max()), "max_straight_deg": plan.max_theta()},
         "reel": {"min_m": float(rec.reel_m.min()), "max_m": float(rec.reel_m.max())},
+        "balancer": balancer(cell, rec),
+    }
+
+
+def balancer(cell: WorkCell, rec: Record) -> dict:
+    """What the replay's balancer went through: time on each stop, the tension against the set one, the exit
+    angle, what touched the housing and how close each body came to it."""
+    s = cell.scene
+    return {
+        "stop_s": {k: round(v, 3) for k, v in rec.stop_s.items()},
+        "max_tension_ratio": round(float(rec.tension_n.max()) / s.tension, 3),
+        "allowed_tension_ratio": s.max_tension_ratio,
+        "max_exit_deg": round(float(rec.exit_deg.max()), 2),
+        "allowed_exit_deg": round(float(np.degrees(s.max_exit_angle)), 6),
+        "housing_contact_s": round(rec.housing_contact_s, 3),
+        "housing_touched": rec.housing_touched,
+        "housing_min_distance_m": {k: round(v, 4) for k, v in sorted(rec.housing_min_distance_m.items(), key=lambda kv: kv[1])},
+        "stops_m": [s.min_extension, s.max_extension],
     }
 
 
@@ -163,9 +180,16 @@ def report_lines(m: dict) -> list[str]:
         f"{100 * gap['rest']['beyond_m']:.1f} cm beyond; carried {100 * gap['moving']['near_tool_m']:.1f} / "
         f"{100 * gap['moving']['beyond_m']:.1f} cm (clearance {100 * gap['clearance_m']:.1f} cm)"
     )
-    tension = s["tension_at_tool_n"]
+    tension, b = s["tension_at_tool_n"], m["balancer"]
     lines.append(
-        f"cable       tension at the tool {tension['min']:.1f}–{tension['max']:.1f} N (mean {tension['mean']:.1f}), "
-        f"{m['reel']['min_m']:.2f}–{m['reel']['max_m']:.2f} m paid out"
+        f"cable       tension at the tool {tension['min']:.1f}–{tension['max']:.1f} N (mean {tension['mean']:.1f}, "
+        f"{b['max_tension_ratio']:.2f}× the balancer's), {m['reel']['min_m']:.3f}–{m['reel']['max_m']:.3f} m paid out"
+    )
+    touched = ", ".join(b["housing_touched"]) or "nothing"
+    nearest = next(iter(b["housing_min_distance_m"].items()), None)
+    near = f"; nearest {nearest[0]} {100 * nearest[1]:.1f} cm" if nearest else ""
+    lines.append(
+        f"balancer    on the stops {b['stop_s']['min']:.2f} s (shortest) / {b['stop_s']['max']:.2f} s (longest); leaves the eyelet "
+        f"at most {b['max_exit_deg']:.1f}° from straight down; housing touched by {touched} ({b['housing_contact_s']:.2f} s){near}"
     )
     return lines

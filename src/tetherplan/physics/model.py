@@ -25,7 +25,10 @@ What is in it, and why:
   into the reel; a constant force ``balancer.tension_n`` pulls its top end upwards, and the cable
   above the eyelet — wound on the drum in the real device — carries no weight.  So the paid-out
   length is whatever the cable below the eyelet takes, sag included.  Two stops on the cable
-  (spheres that cannot pass the ring) end it at ``min_extension_m`` and ``max_extension_m``.
+  (spheres that cannot pass the ring, on vertices placed for it) end it at exactly ``min_extension_m``
+  and ``max_extension_m``.  The housing (``balancer.housing``, a link of the URDF) is in the model
+  but solid to nothing: the reeled cable runs inside it.  The replay measures what touches it instead
+  (``replay.Probe``; the cable below the eyelet by its vertices).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..scene.config import SceneConfig
 from ..scene.meshes import load_mesh
+from ..scene.parts import HOUSING_NAME
 from ..scene.workcell import WorkCell
 
 MUJOCO_MESHES = (".stl", ".obj", ".msh")  # what MuJoCo reads itself
@@ -52,6 +56,7 @@ EYELET_RADIUS_M = 0.03  # the ring's centre line; its tube, EYELET_TUBE_M thick,
 EYELET_TUBE_M = 0.021
 EYELET_PIECES = 16
 STOP_RADIUS_M = 0.03  # a cable stop: too big for the ring's hole
+STOP_DROP_M = math.sqrt((STOP_RADIUS_M + EYELET_TUBE_M) ** 2 - EYELET_RADIUS_M**2)  # a resting stop's centre off the ring's plane
 DRAG_PER_S = 1.0  # air and internal friction: a free cable's swing decays in about a second (force -DRAG x mass x velocity)
 REEL_GUIDE_PER_S = 50.0  # the drum's guide: the reeled cable's sideways motion dies in 20 ms
 # Contacts with the cable: stiff on both parties (a light vertex under 10 N sinks centimetres into a default-soft contact).
@@ -60,8 +65,9 @@ CONTACT = f'solref="{SOLREF[0]} {SOLREF[1]}" solimp="{" ".join(map(str, SOLIMP))
 ARMS = ("left", "right")
 FRAGMENT = "tool/"  # the tool and its cable come in one fragment (a flex pins its vertices to its own body)
 TOOL = f"{FRAGMENT}body"
-# Collision bits: robot links, the table, the tool and the eyelet (1) meet the cable (2); the stops (4) meet only the eyelet.
-ROBOT, CABLE, STOP = 1, 2, 4
+# Collision bits: robot links, the table, the tool and the eyelet (1) meet the cable (2); the stops (4) meet only the eyelet;
+# the housing (8) meets nothing in the simulated model, and the links and the tool in the replay's probe.
+ROBOT, CABLE, STOP, HOUSING = 1, 2, 4, 8
 
 
 @dataclass(eq=False)
@@ -98,6 +104,8 @@ def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the rod's bending elasticity needs it
     for g in spec.geoms:
         _solid(g, ROBOT)
+    for g in spec.body(HOUSING_NAME).geoms:
+        g.contype = g.conaffinity = 0
     for j in spec.joints:
         j.armature = ARMATURE
     gripper = {name for arm in ARMS for name in cell.robot.below_flange(arm)}
@@ -158,29 +166,32 @@ def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> 
         )  # fmt: skip
         weld.active = body == "world"
     _add_eyelet(spec, cell)
-    # The stops: at the cable's top end (full extension) and below the ring, where a stop resting on the
-    # ring's hole leaves min_extension_m paid out (its centre this far below the anchor).
-    drop = math.sqrt((STOP_RADIUS_M + EYELET_TUBE_M) ** 2 - EYELET_RADIUS_M**2)
-    for k in (len(arc) - 1, int(np.argmin(np.abs(arc - (cell.scene.min_extension - drop))))):
-        stop = spec.body(f"tool/cable_{k}")
-        stop.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[STOP_RADIUS_M, 0, 0], density=0.0, contype=STOP, conaffinity=STOP, group=3)
+    # The stops: the cable's top end (full extension) and the vertex where a stop resting under the ring's
+    # hole leaves min_extension_m paid out (cable_arc places both).
+    for name, k in (("stop_max", len(arc) - 1), ("stop_min", int(np.argmin(np.abs(arc - (cell.scene.min_extension - STOP_DROP_M)))))):
+        spec.body(f"tool/cable_{k}").add_geom(
+            name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[STOP_RADIUS_M, 0, 0], density=0.0, contype=STOP, conaffinity=STOP, group=3
+        )
     return arc
 
 
 def cable_arc(s: SceneConfig) -> np.ndarray:
     """Arc lengths of the cable's vertices from the connection point: the strain relief's two ends, then
-    nodes spaced for stability at the tension and timestep, up to the reel's full length (a cable
-    too many nodes would need is a ConfigError)."""
+    nodes spaced for stability at the tension and timestep up to the reel's full length, with a vertex for
+    each stop where it leaves exactly the cell's extension paid out when it rests on the ring (a stop's
+    centre STOP_DROP_M below the eyelet for the shortest, above it for the longest).  A cable too many nodes
+    would need is a ConfigError."""
     wave = math.sqrt(s.tension / s.cable_mass_per_m) * TIMESTEP_S
     spacing = max(WAVE_MARGIN * wave, 2.5 * s.cable_radius)
-    free = s.max_extension + STOP_RADIUS_M + EYELET_TUBE_M - s.cable_exempt  # the top stop sits above the ring at full extension
-    nodes = math.ceil(free / spacing) + 1
+    short, full = s.min_extension - STOP_DROP_M, s.max_extension + STOP_DROP_M
+    first, second = (math.ceil((b - a) / spacing) for a, b in ((s.cable_exempt, short), (short, full)))
+    nodes = first + second + 1
     if nodes > MAX_NODES:
         raise ConfigError(
             f"{s.source}: cable.mass_per_m_kg: {s.cable_mass_per_m:g} kg/m at {s.tension:g} N needs {nodes} cable nodes "
-            f"over {free:g} m (at most {MAX_NODES}); a lighter cable or a higher tension is needed"
+            f"over {full - s.cable_exempt:g} m (at most {MAX_NODES}); a lighter cable or a higher tension is needed"
         )
-    return np.r_[0.0, s.cable_exempt + np.linspace(0.0, free, nodes)]
+    return np.r_[0.0, np.linspace(s.cable_exempt, short, max(first, 1) + 1), np.linspace(short, full, second + 1)[1:]]
 
 
 def _initial_cable(cell: WorkCell, world_T_tool: np.ndarray, arc: np.ndarray) -> np.ndarray:

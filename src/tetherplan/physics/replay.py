@@ -23,8 +23,10 @@ from ..defaults import UPPER_CABLE_FROM_M as UPPER_FROM_M
 from ..errors import ConfigError
 from ..io.export import timeline
 from ..io.plan_file import Plan
+from ..scene.config import SceneConfig
 from ..scene.workcell import WorkCell
-from .model import ARMS, DRAG_PER_S, FRAGMENT, REEL_GUIDE_PER_S, TOOL, CellModel, build
+from ..scene.parts import HOUSING_NAME
+from .model import ARMS, DRAG_PER_S, EYELET_RADIUS_M, EYELET_TUBE_M, FRAGMENT, HOUSING, REEL_GUIDE_PER_S, ROBOT, TOOL, CellModel, build
 from .wrapping import linking_turns
 
 SETTLE_S = 0.5
@@ -51,6 +53,12 @@ class Record:
     min_distance_m: np.ndarray | None = None  # (links,) the cable's closest approach to each link (< 0: into it); inf: never within PROBE_M
     upper_min_distance_m: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
+    exit_deg: np.ndarray | None = None  # (N,) the cable's angle from straight down where it leaves the eyelet
+    stop_s: dict = field(default_factory=dict)  # "min" / "max" -> seconds a stop rested on the eyelet, counted every step
+    housing_contact_s: float = 0.0  # seconds anything touched the balancer's housing (records: the probe's period)
+    housing: list = field(default_factory=list)  # (N,) what touched the housing at each record: robot links, "tool", "cable"
+    housing_touched: list = field(default_factory=list)  # all that touched it
+    housing_min_distance_m: dict = field(default_factory=dict)  # body -> its closest approach to the housing, within PROBE_M
     any_contact_s: float = 0.0  # seconds with any cable-robot contact
     any_upper_contact_s: float = 0.0  # seconds with any cable-robot contact beyond UPPER_FROM_M
     tool_contact_s: float = 0.0
@@ -131,11 +139,17 @@ class Probe:
     element's bounding box by the flex's margin only, so a geom's margin finds nothing beyond their boxes."""
 
     def __init__(self, cm: CellModel, kind: np.ndarray, links: int):
-        self.model = copy.deepcopy(cm.model)
-        self.model.flex_margin[:] = PROBE_M
+        self.model = m = copy.deepcopy(cm.model)
+        m.flex_margin[:] = PROBE_M
         others = (kind < 0) | (kind >= links)  # the tool, the table, the eyelet: not measured, and not collided
-        self.model.geom_contype[others] = self.model.geom_conaffinity[others] = 0
-        self.data = mujoco.MjData(self.model)
+        m.geom_contype[others] = m.geom_conaffinity[others] = 0
+        # The housing meets the robot's links and the tool's parts (not the cable: the reeled cable runs inside it).
+        self.housing = np.flatnonzero(m.geom_bodyid == m.body(HOUSING_NAME).id)
+        self.tool_parts = np.array([g for g in range(m.ngeom) if m.geom(g).name.startswith("tool_part_")])
+        m.geom_conaffinity[self.tool_parts] = HOUSING
+        m.geom_contype[self.housing], m.geom_conaffinity[self.housing] = HOUSING, HOUSING | ROBOT
+        m.geom_margin[self.housing] = PROBE_M
+        self.data = mujoco.MjData(m)
         self.kind, self.links = kind, links
 
     def distances(self, data: mujoco.MjData, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -155,6 +169,19 @@ class Probe:
         np.minimum.at(out[1], body[far], dist[far])
         return out[0], out[1]
 
+    def housing_distances(self) -> np.ndarray:
+        """(links + 1,) each robot link's and (last) the tool's distance to the balancer's housing in the state the
+        last :meth:`distances` placed; inf beyond PROBE_M."""
+        out = np.full(self.links + 1, np.inf)
+        con = self.data.contact
+        geom = con.geom[: self.data.ncon]
+        mine = np.isin(geom[:, 0], self.housing) ^ np.isin(geom[:, 1], self.housing)
+        other = np.where(np.isin(geom[mine, 0], self.housing), geom[mine, 1], geom[mine, 0])
+        body = np.where(np.isin(other, self.tool_parts), self.links, self.kind[other])
+        keep = (body >= 0) & (body <= self.links)
+        np.minimum.at(out, body[keep], con.dist[: self.data.ncon][mine][keep])
+        return out
+
 
 class _Contacts:
     """Cable contacts of every step: time per robot link (all of the cable, and beyond UPPER_FROM_M), with the
@@ -173,6 +200,8 @@ class _Contacts:
         self.upper_least = np.full(n, np.inf)
         self.any_time = self.any_upper_time = 0.0
         self.period = np.zeros(n, bool)  # the links touched since the last record
+        self.housing_least = np.full(n + 1, np.inf)  # per link and (last) the tool
+        self.housing_now: list[str] = []  # what the probe found touching the housing at the last record
 
     def step(self) -> None:
         kind, edge, dist = cable_pairs(self.cm.model, self.cm.data, self.kind)
@@ -196,8 +225,32 @@ class _Contacts:
     def take(self) -> list[str]:
         least, upper_least = self.probe.distances(self.cm.data, self.upper)
         self.least, self.upper_least = np.minimum(self.least, least), np.minimum(self.upper_least, upper_least)
+        housing = self.probe.housing_distances()
+        self.housing_least = np.minimum(self.housing_least, housing)
+        self.housing_now = [([*self.links, "tool"])[i] for i in np.flatnonzero(housing <= 0.0)]
         hit, self.period = self.period, np.zeros(self.n, bool)
         return [self.links[i] for i in np.nonzero(hit)[0]]
+
+
+class _Stops:
+    """Time each of the cable's stops rests on the eyelet, counted every step."""
+
+    def __init__(self, cm: CellModel):
+        m = cm.model
+        self.cm = cm
+        self.stops = {name: m.geom(f"stop_{name}").id for name in ("min", "max")}
+        self.eyelet = np.array([g for g in range(m.ngeom) if m.geom(g).name.startswith("eyelet_")])
+        self.time = dict.fromkeys(self.stops, 0.0)
+
+    def step(self, dt: float) -> None:
+        d = self.cm.data
+        if d.ncon == 0:
+            return
+        geom, dist = d.contact.geom, d.contact.dist
+        on_ring = np.isin(geom, self.eyelet).any(axis=1) & (dist <= 0.0)
+        for name, g in self.stops.items():
+            if (on_ring & (geom == g).any(axis=1)).any():
+                self.time[name] += dt
 
 
 class _Reel:
@@ -205,12 +258,13 @@ class _Reel:
     its weight and guides it (sideways damping); and the cable's drag in the air below it."""
 
     def __init__(self, cell: WorkCell, cm: CellModel):
-        self.cm, self.z = cm, cell.anchor[2]
+        self.cm, self.anchor = cm, cell.anchor
         self.vertices = np.isin(cm.model.flex_vertbodyid, cm.free_bodies)
 
     def step(self) -> None:
         m, d, cm = self.cm.model, self.cm.data, self.cm
-        reeled = d.flexvert_xpos[self.vertices, 2] > self.z
+        edge, _ = eyelet_crossing(d.flexvert_xpos, self.anchor)
+        reeled = (np.arange(len(self.vertices)) > edge)[self.vertices]  # past the eyelet, by arc length
         m.body_gravcomp[cm.free_bodies] = reeled
         rate = np.where(reeled, REEL_GUIDE_PER_S, DRAG_PER_S)[:, None] * np.array([1.0, 1.0, 0.0]) + np.array([0.0, 0.0, 1.0]) * DRAG_PER_S
         d.qfrc_applied[cm.free_dofs] = -(rate * cm.free_mass[:, None]) * d.qvel[cm.free_dofs]
@@ -262,7 +316,7 @@ def run(
     V = np.vstack([np.diff(Q, axis=0) / dt, np.zeros((1, Q.shape[1]))])
     d.qpos[cm.qpos] = Q[0]
     mujoco.mj_forward(m, d)
-    grip, reel = _Grip(cm), _Reel(cell, cm)
+    grip, reel, stops = _Grip(cm), _Reel(cell, cm), _Stops(cm)
     contacts, rec = _Contacts(cm, dt), _Recorder(cell, cm, joint_names)
     t0, e, worst = time.perf_counter(), 0, 0.0
     for k, now in enumerate(times):
@@ -278,12 +332,13 @@ def run(
         if k < settle:
             continue
         contacts.step()
+        stops.step(dt)
         if progress is not None and (k - settle) % second == 0:
             progress((k - settle) / max(steps, 1))
         if (k - settle) % per_record == 0:
             worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, len(Q) - 1)]).max()))
-            rec.take(float(now), sorted(grip.holders), contacts.take())
-    out = rec.record(contacts)
+            rec.take(float(now), sorted(grip.holders), contacts.take(), contacts.housing_now)
+    out = rec.record(contacts, stops, per_record * dt)
     out.wall_s, out.tracking_rad = time.perf_counter() - t0, worst
     return out
 
@@ -301,16 +356,18 @@ class _Recorder:
         rows = np.nonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self.cm.edges))[0]
         return float(abs(d.efc_force[rows[1]])) if len(rows) > 1 else 0.0  # the second free edge: the first also carries the clamp
 
-    def take(self, t: float, holding: list[str], touched: list[str]) -> None:
+    def take(self, t: float, holding: list[str], touched: list[str], housing: list[str]) -> None:
         d, cm = self.cm.data, self.cm
         nodes = d.flexvert_xpos.copy()
         z_t = d.xmat[self.tool].reshape(3, 3)[:, 2]
         first = nodes[2] - nodes[1]
         bend = float(np.degrees(np.arccos(np.clip(z_t @ first / np.linalg.norm(first), -1.0, 1.0))))
-        above = np.nonzero(nodes[:, 2] > self.cell.anchor[2])[0]
-        top = int(above[0]) if len(above) else len(nodes) - 1  # the first vertex past the eyelet
-        reel = cm.arc[top - 1] + (cm.arc[top] - cm.arc[top - 1]) * _crossing(nodes[top - 1, 2], nodes[top, 2], self.cell.anchor[2])
+        edge, along = eyelet_crossing(nodes, self.cell.anchor)
+        reel = cm.arc[edge] + along * (cm.arc[edge + 1] - cm.arc[edge])
+        top = edge + 1  # the first vertex past the eyelet
         lower = np.vstack([nodes[:top], self.cell.anchor])  # the cable below the eyelet, closed at the anchor
+        if in_housing(self.cell.scene, nodes[2:top]).any():  # past the strain relief, below the eyelet: inside the body
+            housing = [*housing, "cable"]
         ends = d.xpos[self.segment_bodies]
         length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
         wraps = np.where(length > MIN_SEGMENT_M, linking_turns(lower, ends), 0.0)
@@ -324,13 +381,16 @@ class _Recorder:
                 "bend": bend,
                 "wraps": wraps,
                 "reel": float(reel),
+                "exit": exit_angle_deg(lower, cm.arc[:top], reel),
+                "housing": housing,
                 "tension": self._tension(),
                 "nodes": nodes,
             }
         )
 
-    def record(self, contacts: _Contacts) -> Record:
+    def record(self, contacts: _Contacts, stops: _Stops, period: float) -> Record:
         rows, n = self.rows, contacts.n
+        housing = {(*contacts.links, "tool")[i]: float(x) for i, x in enumerate(contacts.housing_least) if np.isfinite(x)}
         return Record(
             t=np.array([r["t"] for r in rows]),
             links=contacts.links,
@@ -342,6 +402,12 @@ class _Recorder:
             bend_deg=np.array([r["bend"] for r in rows]),
             wraps=np.array([r["wraps"] for r in rows]),
             reel_m=np.array([r["reel"] for r in rows]),
+            exit_deg=np.array([r["exit"] for r in rows]),
+            stop_s=dict(stops.time),
+            housing_contact_s=period * sum(bool(r["housing"]) for r in rows),
+            housing=[r["housing"] for r in rows],
+            housing_touched=sorted({b for r in rows for b in r["housing"]}),
+            housing_min_distance_m=housing,
             tension_n=np.array([r["tension"] for r in rows]),
             nodes=np.array([r["nodes"] for r in rows]),
             contact_s=contacts.time[:n].copy(),
@@ -355,6 +421,44 @@ class _Recorder:
         )
 
 
-def _crossing(z0: float, z1: float, z: float) -> float:
-    """Where between two heights the plane at ``z`` lies, as a fraction."""
-    return float(np.clip((z - z0) / (z1 - z0), 0.0, 1.0)) if z1 != z0 else 0.0
+EYELET_HOLE_M = EYELET_RADIUS_M - EYELET_TUBE_M  # the ring's hole, about its centre line
+EXIT_ARC_M = 0.05  # the exit angle is the cable's direction over this much of it below the eyelet
+
+
+def eyelet_crossing(nodes: np.ndarray, anchor: np.ndarray) -> tuple[int, float]:
+    """Where the cable (vertices from the connection point to the reel) passes through the eyelet: the edge
+    and the fraction along it nearest the anchor.  Searched from the reel's end down: the first run of edges
+    within the ring's hole (the cable cannot come that near the anchor anywhere but through the ring), and
+    in it the nearest; the nearest edge of all if none is within the hole."""
+    p, q = nodes[:-1], nodes[1:]
+    u = q - p
+    t = np.clip(np.einsum("ij,ij->i", anchor - p, u) / np.maximum(np.einsum("ij,ij->i", u, u), 1e-18), 0.0, 1.0)
+    dist = np.linalg.norm(p + t[:, None] * u - anchor, axis=1)
+    near = dist <= EYELET_HOLE_M
+    if not near.any():
+        edge = int(np.argmin(dist))
+        return edge, float(t[edge])
+    last = int(np.flatnonzero(near)[-1])
+    first = last - int(np.argmin(near[last::-1])) + 1 if not near[: last + 1].all() else 0  # the run's lowest edge
+    edge = first + int(np.argmin(dist[first : last + 1]))
+    return edge, float(t[edge])
+
+
+def exit_angle_deg(lower: np.ndarray, arc: np.ndarray, reel: float) -> float:
+    """The angle from straight down of the cable below the eyelet (``lower``: its vertices, the anchor last;
+    ``arc``: the vertices' arc lengths), over its last EXIT_ARC_M."""
+    k = int(np.searchsorted(arc, reel - EXIT_ARC_M, side="right")) - 1
+    rise = lower[-1] - lower[max(min(k, len(lower) - 2), 0)]
+    return float(np.degrees(np.arccos(np.clip(rise[2] / max(float(np.linalg.norm(rise)), 1e-12), -1.0, 1.0))))
+
+
+def in_housing(scene: SceneConfig, x: np.ndarray) -> np.ndarray:
+    """Which points ``x`` (N,3) lie in the balancer's housing widened by the cable's radius, above its
+    underside by more than that radius (the cable enters the eyelet from below)."""
+    h, r = scene.housing, scene.cable_radius
+    local = x - h.world_T_obstacle[:3, 3]
+    height = h.size[2] if h.kind == "box" else h.size[1]
+    above = (local[:, 2] > -height / 2 + r) & (local[:, 2] < height / 2 + r)
+    if h.kind == "box":
+        return above & (np.abs(local[:, 0]) < h.size[0] / 2 + r) & (np.abs(local[:, 1]) < h.size[1] / 2 + r)
+    return above & (np.hypot(local[:, 0], local[:, 1]) < h.size[0] + r)

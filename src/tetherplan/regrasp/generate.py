@@ -3,7 +3,7 @@
 A task's start is drawn on the pick arm's side of the table and its goal on the place arm's: in the
 dual UR3, the boxes ``START_BOX`` and ``GOAL_BOX`` (within both arms' reach over the table); in a cell
 with its own benchmark poses, the span of its start and of its goals widened by ``MARGIN_M``; each with a uniformly random orientation, kept only when the cable's bending at
-the pose is under θ_t and its pay-out within the balancer's range — a pose the planner may still
+the pose is under θ_t and the balancer allows its cable (pay-out, exit cone) — a pose the planner may still
 refuse for another reason (the tool or the cable meeting the cell, no grasp), which is what the
 fuzz is for.  The same seed gives the same tasks.
 """
@@ -15,6 +15,7 @@ import numpy as np
 from .. import defaults as D
 from ..errors import ConfigError
 from ..io.task_file import benchmark_poses
+from ..scene.collision import balancer_refusal
 from ..scene.config import DEFAULT_CONFIG_DIR
 from ..scene.geometry import pose_from_dict
 from ..scene.workcell import WorkCell
@@ -47,12 +48,11 @@ def _draw_pose(cell: WorkCell, rng: np.random.Generator, box: tuple, max_theta_d
         ])  # fmt: skip
         pose = {"xyz": [round(float(v), 4) for v in xyz], "rpy_deg": _rpy_deg(R)}
         T = pose_from_dict(pose)  # the pose as the task file will give it, rounding included
-        reach = float(np.linalg.norm(cell.anchor - T[:3, 3]))
-        if pose_bending_deg(cell, T) <= max_theta_deg and scene.min_extension <= reach <= scene.max_extension:
+        if pose_bending_deg(cell, T) <= max_theta_deg and not balancer_refusal(scene, T):
             return pose
     raise ConfigError(
-        f"{scene.source}: no pose in the box {box} has the bending under {max_theta_deg:g} deg and the pay-out within "
-        f"balancer.min_extension_m–max_extension_m ({MAX_DRAWS} draws): this cell's balancer does not reach the generator's boxes"
+        f"{scene.source}: no pose in the box {box} has the bending under {max_theta_deg:g} deg and a cable the balancer allows "
+        f"(pay-out within its stops' margin, inside its exit cone) ({MAX_DRAWS} draws): this cell's balancer does not reach the generator's boxes"
     )
 
 

@@ -25,7 +25,7 @@ from ..io.task_file import Task
 from ..lru import PerOwner
 from ..memory import release_free_heap
 from ..motion.planners import planner_spec
-from ..scene.collision import CollisionQuery
+from ..scene.collision import CollisionQuery, balancer_refusal
 from ..scene.robot import ARMS, other_arm
 from ..scene.workcell import WorkCell
 from ..trajectory.parameterize import Clock, SegmentTimer
@@ -137,13 +137,9 @@ class Planner:
         """The balancer's cable reaching the pose, and the tool and the cable there clear of the cell
         (the arms at home; but ``holder``, which ends the plan holding the tool there): else a
         refusal naming the extension needed or the bodies that meet."""
-        scene = self.cell.scene
-        length = float(np.linalg.norm(self.cell.anchor - pose.world_T_tool[:3, 3]))
-        if not scene.min_extension <= length <= scene.max_extension:
-            raise UnreachableError(
-                f"{where}{pose.name}: the cable would pay out {length:.2f} m there; the balancer's range is "
-                f"{scene.min_extension:g}–{scene.max_extension:g} m"
-            )
+        refusal = balancer_refusal(self.cell.scene, pose.world_T_tool)
+        if refusal:
+            raise UnreachableError(f"{where}{pose.name}: {refusal}")
         query = CollisionQuery(world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True, cable=self.constraints.cable_collision)
         hits = self.cell.prepare(query).touching(self.cell.robot.q_home, pose.world_T_tool)
         owner = self.cell.collision.owner

@@ -35,6 +35,7 @@ from ..errors import ConfigError
 from ..lru import Lru
 from .config import SceneConfig
 from .meshes import load_mesh
+from .parts import HOUSING_NAME
 from .robot import ARMS, RobotModel, descends
 from .srdf import disabled_pairs
 
@@ -159,6 +160,44 @@ def _hull_of(vertices: np.ndarray) -> coal.ConvexBase:
     points = coal.StdVec_Vec3s()
     points.extend(list(np.asarray(vertices, dtype=float)))
     return coal.Convex.convexHull(points, False, "Qt")
+
+
+def cable_stiffness_length(scene: SceneConfig) -> float:
+    """sqrt(EI / F) [m]: the length over which the tensioned stiff cable turns from the strain relief's
+    direction (or the eyelet's) onto its line; its bends add 2·sqrt(EI/F)·(1 − cos(angle/2)) to the pay-out."""
+    return float(np.sqrt(scene.cable_bending_stiffness / scene.tension))
+
+
+def payout_range(scene: SceneConfig) -> tuple[float, float]:
+    """The hanging cable's pay-out the planner allows: the reel's stops less ``balancer.stop_margin_m``."""
+    return scene.min_extension + scene.stop_margin, scene.max_extension - scene.stop_margin
+
+
+def hanging(scene: SceneConfig, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pay-out (N,) [m] and the exit angle from straight down at the eyelet (N,) [deg] of the cable
+    hanging from tool poses (N,4,4), as the planner's validity kernels compute them."""
+    poses = np.ascontiguousarray(np.reshape(world_T_tool, (-1, 4, 4)), dtype=float)
+    return kernels.hang(poses, scene.anchor, scene.cable_exempt, cable_sag(scene), cable_stiffness_length(scene))
+
+
+def balancer_refusal(scene: SceneConfig, world_T_tool: np.ndarray) -> str:
+    """Why the balancer cannot hold the tool at this pose ("" if it can): the connection point at or above
+    the eyelet, the cable leaving the eyelet outside its exit cone, or the hanging pay-out past a stop's margin."""
+    rise = float(world_T_tool[2, 3] - scene.anchor[2])
+    if rise >= 0.0:
+        return f"the connection point would be {rise * 100:.1f} cm above the balancer's eyelet (the cable leaves it downwards)"
+    paid, exit_deg = (float(v[0]) for v in hanging(scene, world_T_tool))
+    limit = np.degrees(scene.max_exit_angle)
+    if exit_deg > limit:
+        return f"the cable would leave the balancer's eyelet {exit_deg:.1f} deg from straight down (balancer.max_exit_angle_deg: {limit:g})"
+    lo, hi = payout_range(scene)
+    if not lo <= paid <= hi:
+        straight = float(np.linalg.norm(scene.anchor - world_T_tool[:3, 3]))
+        return (
+            f"the hanging cable would pay out {paid:.3f} m there ({straight:.3f} m straight); the balancer allows {lo:.3g}–{hi:.3g} m "
+            f"(its stops at {scene.min_extension:g} and {scene.max_extension:g} m, balancer.stop_margin_m {scene.stop_margin:g} m inside)"
+        )
+    return ""
 
 
 def cable_sag(scene: SceneConfig) -> float:
@@ -341,8 +380,12 @@ class CollisionChecker:
         return joint == objs[b].parentJoint and joint in self.robot.joint_arm
 
     def _tool_pair_allowed(self, kinds: set, query: CollisionQuery) -> bool:
-        """The tool touches its cable and the fingers that hold it; nothing else is exempt."""
+        """The tool touches its cable and the fingers that hold it, and the cable the balancer's housing it runs
+        into at the eyelet (below it, the exit cone keeps the cable clear of the housing: ``kernels.pack``);
+        nothing else is exempt."""
         if not query.has_tool or kinds == {"tool", "cable"} or ("cable" in kinds and not query.cable):
+            return False
+        if kinds == {"cable", HOUSING_NAME}:
             return False
         touching = set().union(*(self.finger_bodies[arm] for arm in query.touching))
         return not ("tool" in kinds and kinds & touching)
@@ -457,9 +500,10 @@ class PreparedChecker:
         self._pool, self._fingers = pool, fingers
         scene = self.robot.scene
         self.anchor = scene.anchor
-        self.min_len, self.max_len = scene.min_extension, scene.max_extension
+        self.min_len, self.max_len = payout_range(scene)
         self.exempt = scene.cable_exempt
-        self.sag = cable_sag(scene)
+        self.sag, self.stiff = cable_sag(scene), cable_stiffness_length(scene)
+        self.cos_exit = float(np.cos(scene.max_exit_angle))
 
     @property
     def geom(self) -> pin.GeometryModel:
@@ -490,8 +534,9 @@ class PreparedChecker:
             order = np.arange(len(Q))
         p = self.parent
         return kernels.pack(
-            Q, poses, order, self.anchor, self.exempt, p.piece_length, p.n_pieces, self.min_len, self.max_len, self.sag, self.query.has_tool
-        )
+            Q, poses, order, self.anchor, self.exempt, p.piece_length, p.n_pieces, self.min_len, self.max_len, self.sag, self.stiff,
+            self.cos_exit, self.query.has_tool,
+        )  # fmt: skip
 
     def check(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> np.ndarray:
         """True where a configuration is free of collision (tool, cable and its length included).
@@ -557,9 +602,11 @@ class PreparedChecker:
         return self._fingers.bounds
 
     @property
-    def cable_params(self) -> tuple[float, float, float, float, float, int]:
-        """(exempt, piece length, min length, max length, sag, pieces): the cable's layout for the kernels."""
-        return self.exempt, self.parent.piece_length, self.min_len, self.max_len, self.sag, self.parent.n_pieces
+    def cable_params(self) -> tuple[list[float], int]:
+        """The cable's layout and the balancer's limits as the kernels' ``params[4:]`` read them — exempt, piece
+        length, the pay-out's range, sag, the stiff length, cos of the widest exit angle — and the pieces."""
+        layout = [self.exempt, self.parent.piece_length, self.min_len, self.max_len, self.sag, self.stiff, self.cos_exit]
+        return layout, self.parent.n_pieces
 
     def all_free(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> bool:
         """Whether every configuration is free; stops at the first collision (motion checks)."""

@@ -7,7 +7,7 @@ replace the URDF's, the links it removes go (stock fingers its gripper boxes rep
 moving joint in neither arm (a head, a gripper's fingers) becomes a fixed joint at its
 ``robot.fixed_joints`` value (the fingers of ``gripper.finger_joints`` at the open stroke, keeping
 their axes for the collision model to slide them along), the gripper boxes (when the cell file gives them
-and names no finger joints; with finger joints only the TCP) hang from each flange, and every obstacle becomes a link fixed to the root: the collision model, the viewer and
+and names no finger joints; with finger joints only the TCP) hang from each flange, and every obstacle and the balancer's housing becomes a link fixed to the root: the collision model, the viewer and
 the MuJoCo replay all read the same bodies from the same text.
 """
 
@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from ..errors import ConfigError
 from .config import SceneConfig
-from .parts import ArmConfig, GripperBoxes, Obstacle
+from .parts import HOUSING_NAME, ArmConfig, GripperBoxes, Obstacle
 
 WORLD = "world"
 RESERVED = ("tool", "cable", "table")  # the collision model's bodies besides the robot's links
@@ -146,7 +146,7 @@ def _geometry(o: Obstacle) -> tuple[str, dict]:
 
 
 def _add_obstacles(robot: ET.Element, scene: SceneConfig, root: str) -> None:
-    for o in scene.obstacles:
+    for o in (*scene.obstacles, scene.housing):
         # The obstacle's link sits at the root; its geometry carries the pose (so the link has no joint to move).
         _body(robot, o.name, _geometry(o), **_mount_origin(o.world_T_obstacle))
         _fixed(robot, f"{o.name}_joint", root, o.name)
@@ -157,6 +157,8 @@ def _owner_key(scene: SceneConfig, name: str) -> str:
     for k, o in enumerate(scene.obstacles):
         if name in (o.name, f"{o.name}_joint"):
             return f"obstacles.{k}.name"
+    if name in (HOUSING_NAME, f"{HOUSING_NAME}_joint"):
+        return "balancer.housing"
     if any(name.startswith(f"{arm}_") and ("gripper" in name or "finger" in name or "tcp" in name) for arm in scene.arms):
         return "gripper"
     return "robot.urdf" if scene.urdf is not None else "robot.arms"

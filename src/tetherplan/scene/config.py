@@ -20,6 +20,7 @@ from ..io.schema import NUM, POSITIVE, RANGE, STRING, VEC3, read_yaml, resolve_p
 from .parts import (
     GRIPPER_BOXES,
     GRIPPER_FINGER_JOINTS,
+    HOUSING_SCHEMA,
     OBSTACLE_SCHEMA,
     ROBOT_SCHEMA,
     ArmConfig,
@@ -29,6 +30,7 @@ from .parts import (
     arms_from_dict,
     finger_joints,
     gripper_boxes,
+    housing,
     obstacles_from_list,
     resolve_file,
 )
@@ -79,7 +81,19 @@ SCENE_SCHEMA = strict_object(
         "motion": MOTION_SCHEMA,
         "table": strict_object({"top_z_m": NUM, "x_m": RANGE, "y_m": RANGE, "thickness_m": POSITIVE}),
         "tool": strict_object({"mesh": STRING, "collision_parts": {"type": "array", "items": STRING, "minItems": 1}, "mass_kg": POSITIVE}),
-        "balancer": strict_object({"anchor_m": VEC3, "min_extension_m": POSITIVE, "max_extension_m": POSITIVE, "tension_n": POSITIVE}),
+        "balancer": strict_object(
+            {
+                "anchor_m": VEC3,
+                "min_extension_m": POSITIVE,
+                "max_extension_m": POSITIVE,
+                "tension_n": POSITIVE,
+                "stop_margin_m": {"type": "number", "minimum": 0},
+                "max_exit_angle_deg": {"type": "number", "exclusiveMinimum": 0, "maximum": 90},
+                "housing": HOUSING_SCHEMA,
+            },
+            required=["anchor_m", "min_extension_m", "max_extension_m", "tension_n"],
+        ),
+        "physics": strict_object({"max_tension_ratio": {"type": "number", "minimum": 1, "maximum": 100}}, required=[]),
         "cable": strict_object(
             {
                 "radius_m": POSITIVE,
@@ -187,16 +201,20 @@ class SceneConfig:
     tool_mesh: Path
     tool_parts: tuple[Path, ...]
     tool_mass: float
-    anchor: np.ndarray
-    min_extension: float
+    anchor: np.ndarray  # the eyelet, where the cable leaves the balancer
+    min_extension: float  # m: the reel's stops, as pay-out from the connection point along the hanging cable
     max_extension: float
     tension: float
+    housing: Obstacle  # the balancer's body above the eyelet
     cable_radius: float
     cable_exempt: float
     cable_clearance: float = defaults.CABLE_CLEARANCE_M  # widens the cable obstacle (planning and check), not the physics cable
     cable_mass_per_m: float = defaults.CABLE_MASS_PER_M_KG
     cable_bending_stiffness: float = defaults.CABLE_BENDING_STIFFNESS_NM2  # N·m² (EI)
     cable_damping: float = defaults.CABLE_DAMPING_S  # s: the bending's stiffness-proportional damping
+    stop_margin: float = defaults.STOP_MARGIN_M  # m: the planner keeps the pay-out this far inside the stops
+    max_exit_angle: float = math.radians(defaults.MAX_EXIT_ANGLE_DEG)  # rad: the cable's angle from straight down at the eyelet
+    max_tension_ratio: float = defaults.MAX_TENSION_RATIO  # the physics check: the replay's tension over the balancer's, at most
     poses: Path = DEFAULT_CONFIG_DIR / "goals.yaml"  # the cell's benchmark poses: start, goals, handovers (--goal N)
     grasps: Path | None = None  # a file of tcp_T_tool grasps; None: sampled on the tool for the gripper
     gripper_boxes: GripperBoxes | None = None  # None: the URDF carries {arm}_gripper_palm, {arm}_finger_a/_b and {arm}_tcp
@@ -228,6 +246,12 @@ def _check_ranges(data: dict, path: Path) -> None:
     bal = data["balancer"]
     if bal["min_extension_m"] >= bal["max_extension_m"]:
         raise ConfigError(f"{path}: balancer.min_extension_m: must be below balancer.max_extension_m")
+    margin = bal.get("stop_margin_m", defaults.STOP_MARGIN_M)
+    if 2 * margin >= bal["max_extension_m"] - bal["min_extension_m"]:
+        raise ConfigError(
+            f"{path}: balancer.stop_margin_m: {margin:g} m inside both stops leaves no pay-out between "
+            f"{bal['min_extension_m']:g} and {bal['max_extension_m']:g} m"
+        )
     exempt = data["cable"]["exempt_m"]
     if exempt >= bal["min_extension_m"]:
         raise ConfigError(f"{path}: cable.exempt_m: must be below balancer.min_extension_m")
@@ -315,6 +339,10 @@ def load_scene(path: Path | str | None = None, overrides: tuple = ()) -> SceneCo
         min_extension=float(bal["min_extension_m"]),
         max_extension=float(bal["max_extension_m"]),
         tension=float(bal["tension_n"]),
+        housing=housing(bal, path),
+        stop_margin=float(bal.get("stop_margin_m", defaults.STOP_MARGIN_M)),
+        max_exit_angle=math.radians(bal.get("max_exit_angle_deg", defaults.MAX_EXIT_ANGLE_DEG)),
+        max_tension_ratio=float(data.get("physics", {}).get("max_tension_ratio", defaults.MAX_TENSION_RATIO)),
         cable_radius=float(data["cable"]["radius_m"]),
         cable_exempt=float(data["cable"]["exempt_m"]),
         cable_clearance=float(data["cable"].get("clearance_m", defaults.CABLE_CLEARANCE_M)),

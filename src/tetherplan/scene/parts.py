@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import defaults
 from ..defaults import IK_SOLVER, IK_SOLVERS, MAX_JOINTS
 from ..errors import ConfigError
 from ..io.schema import NUM, POSE_SCHEMA, POSITIVE, STRING, VEC3, resolve_path, strict_object
@@ -82,6 +83,11 @@ _SHAPE_KEYS = {
     "file": STRING,
     "scale": {**VEC3, "items": POSITIVE},
 }
+HOUSING_TYPES = ("cylinder", "box")
+HOUSING_NAME = "balancer_housing"
+HOUSING_SCHEMA = strict_object(
+    {"type": {"enum": list(HOUSING_TYPES)}, **{k: _SHAPE_KEYS[k] for k in ("size_m", "radius_m", "length_m")}}, required=["type"]
+)
 OBSTACLE_SCHEMA = {
     "type": "array",
     "maxItems": 256,
@@ -296,10 +302,33 @@ def _obstacle(k: int, data: dict, base_dir: Path, path: Path) -> Obstacle:
     return Obstacle(data["name"], kind, pose_from_dict(data["pose"]), size, mesh, tuple(data.get("scale", (1.0, 1.0, 1.0))))
 
 
+def housing(balancer: dict, path: Path) -> Obstacle:
+    """The balancer's body: ``balancer.housing`` (default a cylinder of defaults.HOUSING_RADIUS_M and
+    HOUSING_HEIGHT_M), standing on the eyelet with its axis vertical, its underside at the anchor's height."""
+    data = balancer.get("housing", {"type": "cylinder"})
+    kind, where = data["type"], "balancer.housing"
+    needed = OBSTACLE_TYPES[kind]
+    for key in ("size_m", "radius_m", "length_m"):
+        if key in data and key not in needed:
+            raise ConfigError(f"{path}: {where}.{key}: a {kind} housing takes {', '.join(needed)}")
+    if kind == "box":
+        if "size_m" not in data:
+            raise ConfigError(f"{path}: {where}.size_m: a box housing needs its size")
+        size = tuple(float(v) for v in data["size_m"])
+    else:
+        size = (float(data.get("radius_m", defaults.HOUSING_RADIUS_M)), float(data.get("length_m", defaults.HOUSING_HEIGHT_M)))
+    height = size[2] if kind == "box" else size[1]
+    world_T_housing = np.eye(4)
+    world_T_housing[:3, 3] = np.asarray(balancer["anchor_m"], float) + [0.0, 0.0, height / 2]
+    return Obstacle(HOUSING_NAME, kind, world_T_housing, size)
+
+
 def obstacles_from_list(items: list, base_dir: Path, path: Path) -> tuple[Obstacle, ...]:
     obstacles = tuple(_obstacle(k, data, base_dir, path) for k, data in enumerate(items))
     names = [o.name for o in obstacles]
     for k, name in enumerate(names):
+        if name == HOUSING_NAME:
+            raise ConfigError(f"{path}: obstacles.{k}.name: {name!r} is the balancer's housing (balancer.housing)")
         if name in names[:k]:
             raise ConfigError(f"{path}: obstacles.{k}.name: {name!r} names two obstacles")
     return obstacles
