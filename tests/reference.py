@@ -10,8 +10,8 @@ import numpy as np
 import pinocchio as pin
 
 from tetherplan.cable.angles import MAX_STEP_DEG, AccumulationRegion, azimuth_deg, bending_angle, gamma, polar_deg, wrap_deg
-from tetherplan.scene.collision import without_warm_start
 from tetherplan.defaults import GRAVITY_MS2
+from tetherplan.scene.collision import without_warm_start
 
 # Standard UR3 Denavit-Hartenberg parameters (frame ``base`` to ``tool0``): the oracle's own
 # kinematics, independent of the URDF chains the planner reads.

@@ -24,8 +24,8 @@ from ..errors import ConfigError
 from ..io.export import timeline
 from ..io.plan_file import Plan
 from ..scene.config import SceneConfig
-from ..scene.workcell import WorkCell
 from ..scene.parts import HOUSING_NAME
+from ..scene.workcell import WorkCell
 from .model import ARMS, DRAG_PER_S, EYELET_RADIUS_M, EYELET_TUBE_M, FRAGMENT, HOUSING, REEL_GUIDE_PER_S, ROBOT, TOOL, CellModel, build
 from .wrapping import linking_turns
 
