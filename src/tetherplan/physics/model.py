@@ -104,8 +104,8 @@ def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the rod's bending elasticity needs it
     for g in spec.geoms:
         _solid(g, ROBOT)
-    for g in spec.body(HOUSING_NAME).geoms:
-        g.contype = g.conaffinity = 0
+    for g in spec.body(HOUSING_NAME).geoms:  # its own bit and no affinity: it meets nothing (and is not discarded as visual)
+        g.contype, g.conaffinity = HOUSING, 0
     for j in spec.joints:
         j.armature = ARMATURE
     gripper = {name for arm in ARMS for name in cell.robot.below_flange(arm)}

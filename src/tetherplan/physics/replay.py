@@ -149,6 +149,14 @@ class Probe:
         m.geom_conaffinity[self.tool_parts] = HOUSING
         m.geom_contype[self.housing], m.geom_conaffinity[self.housing] = HOUSING, HOUSING | ROBOT
         m.geom_margin[self.housing] = PROBE_M
+        # The tool hangs from the world, the housing is welded to it: MuJoCo's parent filter would skip the pair.
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+        for b in {*m.geom_bodyid[self.housing], *m.geom_bodyid[self.tool_parts]}:  # the broad phase reads bodies' bits
+            mine = m.geom_bodyid == b
+            m.body_contype[b], m.body_conaffinity[b] = (
+                np.bitwise_or.reduce(m.geom_contype[mine]),
+                np.bitwise_or.reduce(m.geom_conaffinity[mine]),
+            )
         self.data = mujoco.MjData(m)
         self.kind, self.links = kind, links
 

@@ -1,0 +1,108 @@
+"""The balancer as both models see it: the hanging cable's pay-out, the reel's stops, the eyelet's exit cone
+and the housing.  Each case is one the planner and the MuJoCo replay must agree on, built so that release
+0.8's straight-distance rule would have let it through."""
+
+import numpy as np
+import pytest
+import reference as ref
+
+import tetherplan as tp
+from tetherplan import kernels
+from tetherplan.physics.check import _verdict
+from tetherplan.physics.metrics import balancer
+from tetherplan.physics.model import STOP_DROP_M, cable_arc
+from tetherplan.physics.replay import eyelet_crossing, run
+from tetherplan.scene.collision import CollisionQuery, balancer_refusal, cable_sag, cable_stiffness_length, hanging
+
+
+def bent_pose(cell, distance, theta_deg, towards=(0.0, 0.6, -0.8)):
+    """The tool with its connection point ``distance`` straight from the anchor along ``towards`` (off the table),
+    z_t turned ``theta_deg`` off the cable's line."""
+    d = np.asarray(towards) / np.linalg.norm(towards)
+    c, s = np.cos(np.radians(theta_deg)), np.sin(np.radians(theta_deg))
+    z = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]) @ -d  # the line's direction turned about x
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = (1.0, 0.0, 0.0), np.cross(z, [1.0, 0.0, 0.0]), z, cell.anchor + distance * d
+    return T
+
+
+def held_still(cell, T, seconds=1.0):
+    """The replay of the tool resting at T (its holder's weld), the arms at home, and its balancer metrics."""
+    q = cell.robot.q_home
+    rec = run(cell, T, cell.robot.joint_names, np.array([0.0, seconds]), np.array([q, q]), [], 0.008)
+    return rec, {"summary": {"contact_s": 0.0, "wraps": []}, "balancer": balancer(cell, rec)}
+
+
+def test_the_hanging_pay_out_is_the_oracles_and_the_replays(cell, rng):
+    """kernels.hang against the NumPy reading on random poses, and against the replay's cable at rest, where the
+    planner's estimate must be the longer (it keeps the margin) and within 1.5 cm."""
+    s = cell.scene
+    T = np.stack([bent_pose(cell, rng.uniform(0.4, 1.2), rng.uniform(0, 150), (rng.normal(), rng.normal(), -2.0)) for _ in range(64)])
+    paid, exit_deg = kernels.hang(T, s.anchor, s.cable_exempt, cable_sag(s), cable_stiffness_length(s))
+    expected, chi = ref.hanging_payout(T, s)
+    np.testing.assert_allclose(paid, expected, atol=1e-12)
+    np.testing.assert_allclose(exit_deg, chi, atol=1e-9)
+    for distance, theta in ((1.0, 0.0), (1.0, 100.0), (1.2, 60.0)):
+        T = bent_pose(cell, distance, theta)
+        rec, _ = held_still(cell, T)
+        planner = float(hanging(s, T)[0][0])
+        assert 0.0 <= planner - rec.reel_m[-60:].mean() < 0.015, (distance, theta)
+        assert planner >= distance  # never shorter than the straight line from the connection point
+
+
+def test_a_cable_past_the_stop_is_refused_and_rests_on_the_replays_stop(cell):
+    """1.27 m straight (inside 0.3-1.3 m) but bent 100 deg at the tool: the hanging cable needs ~1.32 m."""
+    T = bent_pose(cell, 1.27, 100.0)
+    refusal = balancer_refusal(cell.scene, T)
+    assert refusal.startswith("the hanging cable would pay out 1.32") and "(1.270 m straight)" in refusal
+    query = CollisionQuery(world_T_tool=T, moving=frozenset(), tool_moves=True)
+    assert not cell.prepare(query).check(cell.robot.q_home[None], T[None])[0]
+    rec, metrics = held_still(cell, T)
+    b = metrics["balancer"]
+    assert b["stop_s"]["max"] > 0.9 and b["stop_s"]["min"] == 0.0
+    assert b["max_tension_ratio"] > 1.5
+    assert _verdict(metrics) == ("the cable rests on a stop", "rests on the reel's longest stop")
+    ok = bent_pose(cell, 1.2, 60.0)  # the same cable well inside: no stop, no refusal
+    assert balancer_refusal(cell.scene, ok) == "" and held_still(cell, ok)[1]["balancer"]["stop_s"] == {"min": 0.0, "max": 0.0}
+
+
+def test_the_replays_stops_sit_at_the_cells_extensions(cell):
+    arc = cable_arc(cell.scene)
+    assert np.isclose(arc, cell.scene.min_extension - STOP_DROP_M, atol=1e-12).any()
+    assert arc[-1] == pytest.approx(cell.scene.max_extension + STOP_DROP_M, abs=1e-12)
+    assert np.diff(arc).min() > 0.0
+
+
+def test_a_tool_raised_into_the_housing_is_refused_and_touches_it_in_the_replay(cell):
+    """The connection point 5 cm above the eyelet, the tool's body reaching back into the housing."""
+    T = np.eye(4)
+    T[:3, :3] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]  # z_t along +x: the body points at the housing
+    T[:3, 3] = cell.anchor + [0.20, 0.0, 0.05]
+    assert (
+        balancer_refusal(cell.scene, T)
+        == "the connection point would be 5.0 cm above the balancer's eyelet (the cable leaves it downwards)"
+    )
+    query = CollisionQuery(world_T_tool=T, moving=frozenset(), tool_moves=True, cable=False)
+    assert ("balancer_housing", "tool") in cell.prepare(query).touching(cell.robot.q_home, T)
+    _, metrics = held_still(cell, T, 0.3)
+    b = metrics["balancer"]
+    assert "tool" in b["housing_touched"] and b["housing_min_distance_m"]["tool"] < -0.05
+    assert b["housing_contact_s"] > 0.25
+
+
+def test_the_exit_cone_refuses_a_cable_leaving_the_eyelet_sideways(cell):
+    wide = bent_pose(cell, 0.8, 0.0, (0.0, 0.9, -0.3))  # 72 deg from straight down
+    assert balancer_refusal(cell.scene, wide).startswith("the cable would leave the balancer's eyelet 7")
+    narrow = bent_pose(cell, 0.8, 0.0, (0.0, 0.5, -0.9))
+    assert balancer_refusal(cell.scene, narrow) == ""
+
+
+def test_the_eyelet_is_found_along_the_cable_not_by_height():
+    """A cable whose first vertices rise above the anchor beside the housing, then come down and pass the eyelet."""
+    anchor = np.array([0.0, 0.0, 1.0])
+    beside = np.stack([np.full(20, 0.2), np.zeros(20), np.linspace(0.9, 1.1, 20)], axis=1)
+    over = np.stack([np.linspace(0.2, 0.0, 10), np.zeros(10), np.full(10, 0.95)], axis=1)
+    up = np.stack([np.zeros(40), np.zeros(40), np.linspace(0.96, 1.5, 40)], axis=1)
+    nodes = np.vstack([beside, over, up])
+    edge, along = eyelet_crossing(nodes, anchor)
+    assert edge >= 30 and nodes[edge, 2] <= 1.0 <= nodes[edge + 1, 2] and 0.0 <= along <= 1.0
