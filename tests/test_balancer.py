@@ -4,9 +4,8 @@ and the housing.  Each case is one the planner and the MuJoCo replay must agree 
 
 import numpy as np
 import pytest
-import reference as ref
 
-import tetherplan as tp
+import reference as ref
 from tetherplan import kernels
 from tetherplan.physics.check import _verdict
 from tetherplan.physics.metrics import balancer
