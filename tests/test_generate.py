@@ -17,9 +17,10 @@ from tetherplan.scene.geometry import pose_from_dict
 
 REFUSALS = (
     r"the cable bends [\d.]+ deg at the pose itself, over the [\d.]+ deg threshold",
-    r"the hanging cable would pay out [\d.]+ m there \([\d.]+ m straight\); the balancer allows [\d.]+–[\d.]+ m",
-    r"the cable would leave the balancer's eyelet [\d.]+ deg from straight down",
-    r"the connection point would be [\d.]+ cm above the balancer's eyelet",
+    r"the hanging cable would pay out [\d.]+ m there \([\d.]+ m straight\); the balancer allows [\d.]+–[\d.]+ m "
+    r"\(its stops at [\d.]+ and [\d.]+ m, balancer\.stop_margin_m [\d.]+ m inside\)",
+    r"the cable would leave the balancer's eyelet [\d.]+ deg from straight down \(balancer\.max_exit_angle_deg: [\d.]+\)",
+    r"the connection point would be [\d.]+ cm above the balancer's eyelet \(the cable leaves it downwards\)",
     r"the (tool|cable) there collides with [\w, ]+ \(the arms at home\)",
     r"the (left|right) arm has no collision-free grasp there",
 )

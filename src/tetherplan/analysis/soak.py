@@ -35,7 +35,9 @@ REFUSED = "refused"  # a task the planner refuses before searching (exit 2 at th
 # The closed list of refusals (docs/config.md, "Poses no plan can use"), by a phrase of each line.
 REFUSALS = {
     "bending at the pose": "the cable bends",
-    "pay-out out of range": "the cable would pay out",
+    "pay-out out of range": "the hanging cable would pay out",
+    "outside the exit cone": "the cable would leave the balancer's eyelet",
+    "above the eyelet": "above the balancer's eyelet",
     "tool collides": "the tool there collides with",
     "cable collides": "the cable there collides with",
     "no grasp": "has no collision-free grasp there",
