@@ -60,7 +60,7 @@ def test_a_cable_past_the_stop_is_refused_and_rests_on_the_replays_stop(cell):
     b = metrics["balancer"]
     assert b["stop_s"]["max"] > 0.9 and b["stop_s"]["min"] == 0.0
     assert b["max_tension_ratio"] > 1.5
-    assert _verdict(metrics) == ("the cable rests on a stop", "rests on the reel's longest stop")
+    assert _verdict(metrics) == ("the cable rests on a stop", "the cable rests on the reel's longest stop")
     ok = bent_pose(cell, 1.2, 60.0)  # the same cable well inside: no stop, no refusal
     assert balancer_refusal(cell.scene, ok) == "" and held_still(cell, ok)[1]["balancer"]["stop_s"] == {"min": 0.0, "max": 0.0}
 

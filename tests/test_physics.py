@@ -282,7 +282,7 @@ def test_the_physics_check_rejects_a_plan_whose_cable_touches_the_robot_and_plan
 
     plan = plan_checked(cell, tp.task_for_goals([3]), "unconstrained", seed=0, max_candidates=2)
     first, second = plan.physics["candidates"]
-    assert not first["accepted"] and first["rejected_for"].startswith("touches") and first["contact_s"] > 1.0
+    assert not first["accepted"] and first["rejected_for"].startswith("the cable touches") and first["contact_s"] > 1.0
     assert (first["key_poses"], first["contact_by_link"]) != (second["key_poses"], second["contact_by_link"])
     assert plan.physics["accepted"] == second["accepted"]
     assert sum(n for k, n in plan.failures.items() if k.startswith("physics:")) == 1 + (not second["accepted"])

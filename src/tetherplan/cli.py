@@ -118,7 +118,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _print_physics_check(physics: dict) -> None:
     for k, c in enumerate(physics["candidates"], 1):
-        verdict = "accepted" if c["accepted"] else f"rejected: the cable {c['rejected_for']}"
+        verdict = "accepted" if c["accepted"] else f"rejected: {c['rejected_for']}"
         print(f"physics {k:<3} seed {c['seed']}  {' → '.join(c['key_poses'])}: {verdict} (largest wrap {c['max_wrap_turns']:.2f} turns)")
     if not physics["accepted"]:
         print(f"physics     no candidate passed the replay ({len(physics['candidates'])} tried); the plan file holds the last")
@@ -614,7 +614,8 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument(
         "--physics-check",
         action="store_true",
-        help="replay each candidate in MuJoCo and plan again while the cable touches the robot or wraps a link",
+        help="replay each candidate in MuJoCo and plan again while the cable touches the robot, wraps a link, rests on a stop or "
+        "pulls past physics.max_tension_ratio, or anything touches the balancer's housing",
     )
     plan.add_argument("--html", default=None, help="also write a self-contained HTML animation")
     plan.add_argument("--plots", default=None, help="also write PNG plots (θ, Γ, torque) into this directory")

@@ -1,7 +1,8 @@
 """Physics in the loop: plan, replay the plan in MuJoCo, and plan again while the real cable disagrees.
 
 A candidate plan is rejected when its replay has the cable touching the robot or wrapping a link at
-least ``WRAP_TURNS``.  The first such event names the segment it happened in, and the regrasp-graph
+least ``WRAP_TURNS``, resting on a stop of the reel, pulling more than ``physics.max_tension_ratio`` times
+the balancer's tension, or anything touching the balancer's housing.  The first such event names the segment it happened in, and the regrasp-graph
 element that segment realises (a held-tool transfer, a transit to a grasp, ...) is taken out of that
 leg's graph: the planner then takes the next chain.  When no chain is left for a seed, the next seed
 starts with the full graph again.  A fixed number of candidates bounds the work — a count, not a
@@ -28,20 +29,17 @@ MAX_CANDIDATES = 6
 MAX_SEEDS = 3
 
 
-STOP_TOL_M = 0.002  # a pay-out this close to an extension: the cable is on that stop
-
-
 def _first_event(cell: WorkCell, rec: Record, metrics: dict) -> float:
     """When the replay first contradicts the planner: the start of the period in which the cable first
-    touched the robot (a record holds the contacts since the one before), of the first wrap, the first record
-    on a stop or over the allowed tension, or the first with the housing touched."""
+    touched the robot (a record holds the contacts since the one before), of the first wrap or over the
+    allowed tension, or with the housing touched; or the step a stop first rested on the eyelet."""
     s = cell.scene
     touched = next((k for k, c in enumerate(rec.contacts) if c), None)
     times = [w["from_s"] for w in metrics["summary"]["wraps"]]
     if touched is not None:
         times.append(float(rec.t[max(touched - 1, 0)]))
-    stopped = (rec.reel_m >= s.max_extension - STOP_TOL_M) | (rec.reel_m <= s.min_extension + STOP_TOL_M)
-    for over in (stopped, rec.tension_n > s.max_tension_ratio * s.tension, np.array([bool(h) for h in rec.housing])):
+    times += list(rec.stop_first_s.values())
+    for over in (rec.tension_n > s.max_tension_ratio * s.tension, np.array([bool(h) for h in rec.housing])):
         if over.any():
             times.append(float(rec.t[max(int(np.argmax(over)) - 1, 0)]))
     return min(times, default=float(rec.t[-1]))  # contact only after the last record: the plan's end
@@ -62,15 +60,15 @@ def _verdict(metrics: dict) -> tuple[str, str]:
     wrapped about a link, on a stop of the reel, pulled past the allowed tension, or the housing touched."""
     s, b = metrics["summary"], metrics["balancer"]
     if s["contact_s"] > 0:
-        return "the cable touches the robot", "touches " + ", ".join(s["contact_by_link"])
+        return "the cable touches the robot", "the cable touches " + ", ".join(s["contact_by_link"])
     if s["wraps"]:
-        return "the cable wraps a link", "wraps " + ", ".join(sorted({w["link"] for w in s["wraps"]}))
+        return "the cable wraps a link", "the cable wraps " + ", ".join(sorted({w["link"] for w in s["wraps"]}))
     on_stop = [k for k, v in b["stop_s"].items() if v > 0]
     if on_stop:
         names = " and ".join("shortest" if k == "min" else "longest" for k in on_stop)
-        return "the cable rests on a stop", f"rests on the reel's {names} stop"
+        return "the cable rests on a stop", f"the cable rests on the reel's {names} stop"
     if b["max_tension_ratio"] > b["allowed_tension_ratio"]:
-        ratio = f"pulls {b['max_tension_ratio']:.2f}× the balancer's tension (at most {b['allowed_tension_ratio']:g}×)"
+        ratio = f"the cable pulls {b['max_tension_ratio']:.2f}× the balancer's tension (at most {b['allowed_tension_ratio']:g}×)"
         return "the cable pulls past the allowed tension", ratio
     if b["housing_touched"]:
         return "the balancer's housing is touched", "the balancer's housing touched by " + ", ".join(b["housing_touched"])

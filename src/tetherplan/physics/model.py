@@ -184,14 +184,19 @@ def cable_arc(s: SceneConfig) -> np.ndarray:
     wave = math.sqrt(s.tension / s.cable_mass_per_m) * TIMESTEP_S
     spacing = max(WAVE_MARGIN * wave, 2.5 * s.cable_radius)
     short, full = s.min_extension - STOP_DROP_M, s.max_extension + STOP_DROP_M
-    first, second = (math.ceil((b - a) / spacing) for a, b in ((s.cable_exempt, short), (short, full)))
+    if short - s.cable_exempt < spacing:
+        raise ConfigError(
+            f"{s.source}: balancer.min_extension_m: the replay's shortest stop needs {s.cable_exempt + STOP_DROP_M + spacing:.3g} m "
+            f"(cable.exempt_m, the stop's {STOP_DROP_M:.3g} m below the eyelet and one node of {spacing:.3g} m)"
+        )
+    first, second = (max(1, math.floor((b - a) / spacing)) for a, b in ((s.cable_exempt, short), (short, full)))  # no edge under spacing
     nodes = first + second + 1
     if nodes > MAX_NODES:
         raise ConfigError(
             f"{s.source}: cable.mass_per_m_kg: {s.cable_mass_per_m:g} kg/m at {s.tension:g} N needs {nodes} cable nodes "
             f"over {full - s.cable_exempt:g} m (at most {MAX_NODES}); a lighter cable or a higher tension is needed"
         )
-    return np.r_[0.0, np.linspace(s.cable_exempt, short, max(first, 1) + 1), np.linspace(short, full, second + 1)[1:]]
+    return np.r_[0.0, np.linspace(s.cable_exempt, short, first + 1), np.linspace(short, full, second + 1)[1:]]
 
 
 def _initial_cable(cell: WorkCell, world_T_tool: np.ndarray, arc: np.ndarray) -> np.ndarray:

@@ -55,6 +55,7 @@ class Record:
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     exit_deg: np.ndarray | None = None  # (N,) the cable's angle from straight down where it leaves the eyelet
     stop_s: dict = field(default_factory=dict)  # "min" / "max" -> seconds a stop rested on the eyelet, counted every step
+    stop_first_s: dict = field(default_factory=dict)  # "min" / "max" -> when it first did (absent: never)
     housing_contact_s: float = 0.0  # seconds anything touched the balancer's housing (records: the probe's period)
     housing: list = field(default_factory=list)  # (N,) what touched the housing at each record: robot links, "tool", "cable"
     housing_touched: list = field(default_factory=list)  # all that touched it
@@ -249,8 +250,9 @@ class _Stops:
         self.stops = {name: m.geom(f"stop_{name}").id for name in ("min", "max")}
         self.eyelet = np.array([g for g in range(m.ngeom) if m.geom(g).name.startswith("eyelet_")])
         self.time = dict.fromkeys(self.stops, 0.0)
+        self.first: dict[str, float] = {}  # when each stop first rested on the eyelet
 
-    def step(self, dt: float) -> None:
+    def step(self, now: float, dt: float) -> None:
         d = self.cm.data
         if d.ncon == 0:
             return
@@ -259,6 +261,7 @@ class _Stops:
         for name, g in self.stops.items():
             if (on_ring & (geom == g).any(axis=1)).any():
                 self.time[name] += dt
+                self.first.setdefault(name, now)
 
 
 class _Reel:
@@ -340,7 +343,7 @@ def run(
         if k < settle:
             continue
         contacts.step()
-        stops.step(dt)
+        stops.step(float(now), dt)
         if progress is not None and (k - settle) % second == 0:
             progress((k - settle) / max(steps, 1))
         if (k - settle) % per_record == 0:
@@ -412,6 +415,7 @@ class _Recorder:
             reel_m=np.array([r["reel"] for r in rows]),
             exit_deg=np.array([r["exit"] for r in rows]),
             stop_s=dict(stops.time),
+            stop_first_s=dict(stops.first),
             housing_contact_s=period * sum(bool(r["housing"]) for r in rows),
             housing=[r["housing"] for r in rows],
             housing_touched=sorted({b for r in rows for b in r["housing"]}),
