@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 import reference as ref
+import tetherplan as tp
 from tetherplan import kernels
-from tetherplan.physics.check import _verdict
-from tetherplan.physics.metrics import balancer
+from tetherplan.physics.check import verdict
+from tetherplan.physics.metrics import balancer, summary
 from tetherplan.physics.model import STOP_DROP_M, cable_arc
-from tetherplan.physics.replay import eyelet_crossing, run
+from tetherplan.physics.replay import eyelet_crossing, run, simulate
 from tetherplan.scene.collision import CollisionQuery, balancer_refusal, cable_sag, cable_stiffness_length, hanging
 
 
@@ -29,7 +30,8 @@ def held_still(cell, T, seconds=1.0):
     """The replay of the tool resting at T (its holder's weld), the arms at home, and its balancer metrics."""
     q = cell.robot.q_home
     rec = run(cell, T, cell.robot.joint_names, np.array([0.0, seconds]), np.array([q, q]), [], 0.008)
-    return rec, {"summary": {"contact_s": 0.0, "wraps": []}, "balancer": balancer(cell, rec)}
+    accident = None if rec.accident is None else rec.accident.to_json()
+    return rec, {"summary": {"accident": accident, "contact_s": 0.0, "wraps": []}, "balancer": balancer(cell, rec)}
 
 
 def test_the_hanging_pay_out_is_the_oracles_and_the_replays(cell, rng):
@@ -58,9 +60,11 @@ def test_a_cable_past_the_stop_is_refused_and_rests_on_the_replays_stop(cell):
     assert not cell.prepare(query).check(cell.robot.q_home[None], T[None])[0]
     rec, metrics = held_still(cell, T)
     b = metrics["balancer"]
-    assert b["stop_s"]["max"] > 0.9 and b["stop_s"]["min"] == 0.0
-    assert b["max_tension_ratio"] > 1.5
-    assert _verdict(metrics) == ("the cable rests on a stop", "the cable rests on the reel's longest stop")
+    assert b["stop_s"]["max"] > 0.0 and b["stop_s"]["min"] == 0.0 and b["max_tension_ratio"] > 1.5
+    assert rec.accident.kind == "pulled onto the stop" and rec.accident.link == "reel" and rec.t[-1] < 0.1  # the replay ends there
+    assert verdict(metrics)[0] == "an accident: pulled onto the stop"
+    metrics["summary"]["accident"] = None  # the same replay, had it gone on: the stop is what the check names
+    assert verdict(metrics) == ("the cable rests on a stop", "the cable rests on the reel's longest stop")
     ok = bent_pose(cell, 1.2, 60.0)  # the same cable well inside: no stop, no refusal
     assert balancer_refusal(cell.scene, ok) == "" and held_still(cell, ok)[1]["balancer"]["stop_s"] == {"min": 0.0, "max": 0.0}
 
@@ -83,10 +87,10 @@ def test_a_tool_raised_into_the_housing_is_refused_and_touches_it_in_the_replay(
     )
     query = CollisionQuery(world_T_tool=T, moving=frozenset(), tool_moves=True, cable=False)
     assert ("balancer_housing", "tool") in cell.prepare(query).touching(cell.robot.q_home, T)
-    _, metrics = held_still(cell, T, 0.3)
+    rec, metrics = held_still(cell, T, 0.3)
     b = metrics["balancer"]
     assert "tool" in b["housing_touched"] and b["housing_min_distance_m"]["tool"] < -0.05
-    assert b["housing_contact_s"] > 0.25
+    assert b["housing_contact_s"] > 0.0 and rec.accident is not None  # the first record: here the cable is short of the stop too
 
 
 def test_the_exit_cone_refuses_a_cable_leaving_the_eyelet_sideways(cell):
@@ -105,3 +109,14 @@ def test_the_eyelet_is_found_along_the_cable_not_by_height():
     nodes = np.vstack([beside, over, up])
     edge, along = eyelet_crossing(nodes, anchor)
     assert edge >= 30 and nodes[edge, 2] <= 1.0 <= nodes[edge + 1, 2] and 0.0 <= along <= 1.0
+
+
+def test_a_squeeze_ends_the_replay_in_an_accident(cell):
+    """A cable-blind plan whose left gripper pins the cable: the replay stops at the squeeze instead of reading it as
+    torque, and the physics check names it."""
+    plan = tp.plan_task(tp.task_for_goals([2]), "unconstrained", seed=1, cell=cell)
+    m = summary(cell, plan, rec := simulate(cell, plan))
+    assert m["summary"]["accident"] == rec.accident.to_json() and rec.accident.kind == "squeeze", m["summary"]["accident"]
+    assert rec.t[-1] == pytest.approx(rec.accident.t_s) and rec.accident.t_s < plan.duration_s - 1.0  # it ended there
+    assert rec.accident.link.startswith("left_") and verdict(m)[0] == "an accident: squeeze"
+    assert max(w["mean_torque_nm"] for w in m["wrists"].values()) < cell.scene.protective_stop_torque_nm

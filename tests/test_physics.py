@@ -89,8 +89,15 @@ def test_a_tool_bent_to_150_degrees_has_its_cable_on_the_tool(cell):
 
 
 def test_two_turns_of_the_wrist_coil_the_cable_about_it(cell):
-    """Wrist 3 turned 720° while it holds the tool, the cable against the palm: ≥ 1.5 turns about that link."""
+    """Wrist 3 turned 720° while it holds the tool, the cable against the palm: ≥ 1.5 turns about that link, in a
+    replay whose arm never stops; with the cell's protective stop the coil ends in an accident first."""
     names, q0 = cell.robot.joint_names, cell.robot.q_home.copy()
+    stopped, cell = (
+        cell,
+        tp.WorkCell(
+            dataclasses.replace(cell.scene, protective_stop_force_n=np.inf, protective_stop_torque_nm=np.inf, max_tension_ratio=np.inf)
+        ),
+    )
     j = names.index("left_wrist_3_joint")
     q0[j] = 3.0 - 2 * np.pi
     T = cell.robot.tcp_poses_batch("left", cell.robot.arm_q(q0, "left")[None])[0] @ HELD_TCP_T_TOOL
@@ -100,7 +107,9 @@ def test_two_turns_of_the_wrist_coil_the_cable_about_it(cell):
     rec = run(cell, T, names, t, q, [(0.0, "grasp", "left")], 0.008)
     wrist = np.abs(rec.wraps[:, rec.segments.index("left_wrist_3_link")])
     assert wrist[-1] >= 1.5 and wrist[: len(wrist) // 8].max() < 0.5  # coiled by the turning, not from the start
-    assert rec.contact_s[rec.links.index("left_wrist_3_link")] > 0
+    assert rec.contact_s[rec.links.index("left_wrist_3_link")] > 0 and rec.accident is None
+    real = run(stopped, T, names, t, q, [(0.0, "grasp", "left")], 0.008)
+    assert real.accident is not None and real.accident.t_s < t[-1], real.accident
 
 
 def _lay_cable(cm, points):
@@ -282,7 +291,8 @@ def test_the_physics_check_rejects_a_plan_whose_cable_touches_the_robot_and_plan
 
     plan = plan_checked(cell, tp.task_for_goals([3]), "unconstrained", seed=0, max_candidates=2)
     first, second = plan.physics["candidates"]
-    assert not first["accepted"] and first["rejected_for"].startswith("the cable touches") and first["contact_s"] > 1.0
+    # Dragged until the left wrist's protective stop trips: an accident, with the cable on the robot before it.
+    assert not first["accepted"] and first["rejected_for"].startswith("an accident: protective stop") and first["contact_s"] > 1.0
     assert (first["key_poses"], first["contact_by_link"]) != (second["key_poses"], second["contact_by_link"])
     assert plan.physics["accepted"] == second["accepted"]
     assert sum(n for k, n in plan.failures.items() if k.startswith("physics:")) == 1 + (not second["accepted"])

@@ -83,3 +83,8 @@ STOP_MARGIN_M = 0.02
 # The physics check rejects a replay whose cable tension at the tool passes this multiple of the balancer's:
 # a cable pulled onto a stop, snagged or squeezed (the proposed plans' replays stay within 1.1x).
 MAX_TENSION_RATIO = 1.5
+# A replay ends in an accident where a real arm would have stopped itself (physics/accidents.py): a UR's
+# protective stop trips at 150 N of sensed force by default (its safety settings' normal-mode force limit),
+# and the UR3's wrist joints give 12 N·m at most.
+PROTECTIVE_STOP_FORCE_N = 150.0
+PROTECTIVE_STOP_TORQUE_NM = 12.0

@@ -421,7 +421,12 @@ def _physics_stats(rows: list[dict]) -> dict:
             "tool_share": share(lambda r: r["phys_tool_contact_s"] > 0),
             "contact_s": mean("phys_contact_s"),
             "wrap_share": share(lambda r: r["phys_wrapped"]),
-            "clean_share": share(lambda r: r["phys_contact_s"] == 0 and not r["phys_wrapped"]),
+            # Clean: what the physics check accepts (rows from before it judged the balancer: no contact and no wrap).
+            "clean_share": share(
+                lambda r: not r["phys_rejected_for"] if "phys_rejected_for" in r else r["phys_contact_s"] == 0 and not r["phys_wrapped"]
+            ),
+            "accident_share": share(lambda r: r.get("phys_accident")),
+            "balancer_share": share(lambda r: r.get("phys_stop_s", 0) > 0 or r.get("phys_housing_contact_s", 0) > 0),
             "wrap": max(r["phys_max_wrap_turns"] for r in rs),
             "links": dict(sorted(links.items(), key=lambda kv: -kv[1])),
             "rtf": float(np.median([r["phys_real_time_factor"] for r in rs])),
@@ -499,11 +504,20 @@ def _physics_verdicts(st: dict) -> list[str]:
             f"(re-planning and replays, median per benchmark): {min(extra, default=0):.1f}–{max(extra, default=0):.1f} s"
         ]
     return loop + [
-        f"- proposed plans free of cable–robot contact and of wraps ≥ ½ turn in ≥ 95 % of plans: {len(clean)} of "
-        f"{sum((b, 'proposed') in st for b in benches)} benchmarks",
+        f"- proposed plans clean (what the physics check accepts: no contact, no wrap ≥ ½ turn, no stop, tension, housing or "
+        f"accident) in ≥ 95 % of plans: {len(clean)} of {sum((b, 'proposed') in st for b in benches)} benchmarks",
+        f"- proposed plans with an accident or on a stop or the housing: {_shares(st, 'proposed', 'accident_share')} accidents, "
+        f"{_shares(st, 'proposed', 'balancer_share')} stop or housing",
+        f"- unconstrained plans ending in an accident: {_shares(st, 'unconstrained', 'accident_share')}",
         f"- physics wrist torque within 15 % of the static model's on proposed plans: {sum(close)} of {len(close)} benchmark-arm pairs",
         f"- proposed below unconstrained on both wrists (physics): {len(lower)} of {len(compared)} benchmarks",
     ]
+
+
+def _shares(st: dict, mode: str, key: str) -> str:
+    """A share over a mode's benchmarks, as 'lowest–highest per benchmark'."""
+    xs = [x[key] for (_, m), x in st.items() if m == mode]
+    return f"{min(xs):.0%}–{max(xs):.0%} per benchmark" if xs else "—"
 
 
 def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
@@ -519,16 +533,18 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         "The force/torque sensor at each flange in MuJoCo (the tool's weight and the real cable's pull) beside the "
         "static model's value on the same samples (the heavy cable's pull at the strain relief's end and the stiff cable's moment "
         "where the strain relief clamps it); ratio physics / static. "
-        "Handovers, while both grippers hold the tool, are left out of both.",
+        "Handovers, while both grippers hold the tool, are left out of both. ⊘: the share of replays that ended in an "
+        "accident (a squeeze or a protective stop, the cable pulled onto the reel's stop, the housing hit: `docs/method.md`); "
+        "their means cover the run up to it.",
         "",
-        "| benchmark | mode | right: physics | static | ratio | left: physics | static | ratio |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| benchmark | mode | ⊘ accident | right: physics | static | ratio | left: physics | static | ratio |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     ratio = lambda p, s: f"{p / s:.2f}" if s > 0 else "—"
     for (b, mode), x in st.items():
         t, s = x["torque"], x["static"]
         lines.append(
-            f"| {name(b)} | {mode} | {t['right']:.2f} | {s['right']:.2f} | {ratio(t['right'], s['right'])} "
+            f"| {name(b)} | {mode} | {x['accident_share']:.0%} | {t['right']:.2f} | {s['right']:.2f} | {ratio(t['right'], s['right'])} "
             f"| {t['left']:.2f} | {s['left']:.2f} | {ratio(t['left'], s['left'])} |"
         )
     lines += [

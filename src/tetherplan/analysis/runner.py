@@ -53,7 +53,8 @@ FIELDS = (
     "replanned_segments", "phys_torque_left_nm", "phys_torque_right_nm", "phys_static_torque_left_nm",
     "phys_static_torque_right_nm", "phys_contact_s", "phys_upper_contact_s", "phys_tool_contact_s", "phys_wrapped",
     "phys_max_wrap_turns", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n", "phys_candidates", "phys_check_s",
-    "phys_min_distance_m", "phys_closest_link", "phys_upper_min_distance_m", "task", "run_s", "retries", "error", "plan_digest", "key",
+    "phys_min_distance_m", "phys_closest_link", "phys_upper_min_distance_m", "phys_accident", "phys_rejected_for", "phys_stop_s",
+    "phys_max_tension_ratio", "phys_housing_contact_s", "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
 MAX_CELLS = 4  # work cells a worker thread keeps (~100 MB each with their planners' state)
@@ -162,12 +163,18 @@ def plan_digest(plan: Plan) -> str:
 def physics_row(cell: WorkCell, plan: Plan, metrics: dict | None = None) -> dict:
     """The MuJoCo replay of the plan (``bench --physics``; ``metrics``: one already made), flattened into
     bench-row fields."""
+    from ..physics.check import verdict
     from ..physics.metrics import summary
     from ..physics.replay import simulate
 
     m = metrics or summary(cell, plan, simulate(cell, plan))
-    s = m["summary"]
+    s, b = m["summary"], m["balancer"]
     row = {
+        "phys_accident": s["accident"]["kind"] if s["accident"] else None,
+        "phys_rejected_for": verdict(m)[1],  # what the physics check would say ("": nothing)
+        "phys_stop_s": sum(b["stop_s"].values()),
+        "phys_max_tension_ratio": b["max_tension_ratio"],
+        "phys_housing_contact_s": b["housing_contact_s"],
         "phys_contact_s": s["contact_s"],
         "phys_upper_contact_s": s["upper_contact_s"],
         "phys_tool_contact_s": s["tool_contact_s"],

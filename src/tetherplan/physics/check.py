@@ -38,7 +38,7 @@ def _first_event(cell: WorkCell, rec: Record, metrics: dict) -> float:
     times = [w["from_s"] for w in metrics["summary"]["wraps"]]
     if touched is not None:
         times.append(float(rec.t[max(touched - 1, 0)]))
-    times += list(rec.stop_first_s.values())
+    times += list(rec.stop_first_s.values()) + ([rec.accident.t_s] if rec.accident else [])
     for over in (rec.tension_n > s.max_tension_ratio * s.tension, np.array([bool(h) for h in rec.housing])):
         if over.any():
             times.append(float(rec.t[max(int(np.argmax(over)) - 1, 0)]))
@@ -55,10 +55,14 @@ def _culprit(plan: Plan, elements: list[tuple[int, tuple]], t: float) -> tuple[i
     return None
 
 
-def _verdict(metrics: dict) -> tuple[str, str]:
+def verdict(metrics: dict) -> tuple[str, str]:
     """Why the replay rejects the plan, as (kind, details); ("", "") if it does not: the cable on the robot,
-    wrapped about a link, on a stop of the reel, pulled past the allowed tension, or the housing touched."""
+    wrapped about a link, on a stop of the reel, pulled past the allowed tension, or the housing touched; first, an
+    accident (``physics.accidents``), which ended the replay."""
     s, b = metrics["summary"], metrics["balancer"]
+    if s["accident"]:
+        a = s["accident"]
+        return f"an accident: {a['kind']}", f"an accident: {a['kind']} at {a['t_s']:.2f} s ({a['link']})"
     if s["contact_s"] > 0:
         return "the cable touches the robot", "the cable touches " + ", ".join(s["contact_by_link"])
     if s["wraps"]:
@@ -75,13 +79,13 @@ def _verdict(metrics: dict) -> tuple[str, str]:
     return "", ""
 
 
-def _candidate(plan: Plan, metrics: dict, verdict: str) -> dict:
+def _candidate(plan: Plan, metrics: dict, rejected_for: str) -> dict:
     s = metrics["summary"]
     return {
         "seed": plan.seed,
         "key_poses": plan.key_poses,
-        "accepted": not verdict,
-        "rejected_for": verdict,
+        "accepted": not rejected_for,
+        "rejected_for": rejected_for,
         "contact_s": s["contact_s"],
         "contact_by_link": s["contact_by_link"],
         "tool_contact_s": s["tool_contact_s"],
@@ -124,10 +128,10 @@ def check(
             record = simulate(cell, plan)
             metrics = summary(cell, plan, record)
             replaying += time.perf_counter() - t0
-            kind, verdict = _verdict(metrics)
-            candidates.append(_candidate(plan, metrics, verdict))
+            kind, rejected_for = verdict(metrics)
+            candidates.append(_candidate(plan, metrics, rejected_for))
             last = (plan, metrics)
-            if not verdict:
+            if not rejected_for:
                 return _finish(p, plan, candidates, planning, replaying), metrics
             p.failures[f"physics: {kind}"] += 1
             culprit = _culprit(plan, p.segment_elements, _first_event(cell, record, metrics))

@@ -105,6 +105,7 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     near = lambda least: {link: round(x, 4) for x, link in sorted((float(x), link) for link, x in zip(rec.links, least) if np.isfinite(x))}
     return {
         "summary": {
+            "accident": None if rec.accident is None else rec.accident.to_json(),  # the replay ended there
             "contact_s": round(rec.any_contact_s, 3),
             "upper_contact_s": round(rec.any_upper_contact_s, 3),
             "contact_by_link": by_link,
@@ -156,6 +157,9 @@ def report_lines(m: dict) -> list[str]:
     """``tetherplan simulate``'s short report of a replay's metrics, a line each."""
     s, w = m["summary"], m["wrists"]
     lines = [f"replayed    {m['duration_s']:.1f} s of plan in {m['wall_s']:.1f} s ({m['real_time_factor']:.1f}× real time)"]
+    if s["accident"]:
+        a = s["accident"]
+        lines.append(f"ACCIDENT    {a['kind']} at {a['t_s']:.2f} s ({a['link']}): the replay ends there, and so do the means below")
     for arm in ARMS:
         x = w[arm]
         lines.append(

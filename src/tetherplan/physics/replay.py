@@ -26,6 +26,7 @@ from ..io.plan_file import Plan
 from ..scene.config import SceneConfig
 from ..scene.parts import HOUSING_NAME
 from ..scene.workcell import WorkCell
+from .accidents import Accident, Watch
 from .model import ARMS, DRAG_PER_S, EYELET_RADIUS_M, EYELET_TUBE_M, FRAGMENT, HOUSING, REEL_GUIDE_PER_S, ROBOT, TOOL, CellModel, build
 from .wrapping import linking_turns
 
@@ -54,6 +55,7 @@ class Record:
     upper_min_distance_m: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     exit_deg: np.ndarray | None = None  # (N,) the cable's angle from straight down where it leaves the eyelet
+    accident: Accident | None = None  # what ended the replay early (physics/accidents.py); None: it ran to the end
     stop_s: dict = field(default_factory=dict)  # "min" / "max" -> seconds a stop rested on the eyelet, counted every step
     stop_first_s: dict = field(default_factory=dict)  # "min" / "max" -> when it first did (absent: never)
     housing_contact_s: float = 0.0  # seconds anything touched the balancer's housing (records: the probe's period)
@@ -251,6 +253,7 @@ class _Stops:
         self.eyelet = np.array([g for g in range(m.ngeom) if m.geom(g).name.startswith("eyelet_")])
         self.time = dict.fromkeys(self.stops, 0.0)
         self.first: dict[str, float] = {}  # when each stop first rested on the eyelet
+        self.since_record = False  # a stop rested on it since the last record
 
     def step(self, now: float, dt: float) -> None:
         d = self.cm.data
@@ -262,6 +265,12 @@ class _Stops:
             if (on_ring & (geom == g).any(axis=1)).any():
                 self.time[name] += dt
                 self.first.setdefault(name, now)
+                self.since_record = True
+
+    def rested(self) -> bool:
+        """Whether a stop rested on the eyelet since the last call."""
+        rested, self.since_record = self.since_record, False
+        return rested
 
 
 class _Reel:
@@ -329,6 +338,7 @@ def run(
     mujoco.mj_forward(m, d)
     grip, reel, stops = _Grip(cm), _Reel(cell, cm), _Stops(cm)
     contacts, rec = _Contacts(cm, dt), _Recorder(cell, cm, joint_names)
+    watch, accident = Watch(cell, cm, contacts.links, contacts.kind), None
     t0, e, worst = time.perf_counter(), 0, 0.0
     for k, now in enumerate(times):
         while e < len(events) and events[e][0] <= now + 1e-9:
@@ -344,12 +354,17 @@ def run(
             continue
         contacts.step()
         stops.step(float(now), dt)
+        accident = watch.step(float(now))
         if progress is not None and (k - settle) % second == 0:
             progress((k - settle) / max(steps, 1))
-        if (k - settle) % per_record == 0:
+        if accident is not None or (k - settle) % per_record == 0:
             worst = max(worst, float(np.abs(d.qpos[cm.qpos] - Q[min(k + 1, len(Q) - 1)]).max()))
             rec.take(float(now), sorted(grip.holders), contacts.take(), contacts.housing_now)
+            accident = accident or watch.take(float(now), rec.rows[-1]["tension"], stops.rested(), rec.rows[-1]["housing"])
+        if accident is not None:
+            break  # the robot has stopped, or the cable has been pulled: what follows did not happen
     out = rec.record(contacts, stops, per_record * dt)
+    out.accident = accident
     out.wall_s, out.tracking_rad = time.perf_counter() - t0, worst
     return out
 

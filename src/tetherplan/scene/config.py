@@ -93,7 +93,14 @@ SCENE_SCHEMA = strict_object(
             },
             required=["anchor_m", "min_extension_m", "max_extension_m", "tension_n"],
         ),
-        "physics": strict_object({"max_tension_ratio": {"type": "number", "minimum": 1, "maximum": 100}}, required=[]),
+        "physics": strict_object(
+            {
+                "max_tension_ratio": {"type": "number", "minimum": 1, "maximum": 100},
+                "protective_stop_force_n": POSITIVE,
+                "protective_stop_torque_nm": POSITIVE,
+            },
+            required=[],
+        ),
         "cable": strict_object(
             {
                 "radius_m": POSITIVE,
@@ -215,6 +222,8 @@ class SceneConfig:
     stop_margin: float = defaults.STOP_MARGIN_M  # m: the planner keeps the pay-out this far inside the stops
     max_exit_angle: float = math.radians(defaults.MAX_EXIT_ANGLE_DEG)  # rad: the cable's angle from straight down at the eyelet
     max_tension_ratio: float = defaults.MAX_TENSION_RATIO  # the physics check: the replay's tension over the balancer's, at most
+    protective_stop_force_n: float = defaults.PROTECTIVE_STOP_FORCE_N  # the replay's accidents (physics/accidents.py)
+    protective_stop_torque_nm: float = defaults.PROTECTIVE_STOP_TORQUE_NM
     poses: Path = DEFAULT_CONFIG_DIR / "goals.yaml"  # the cell's benchmark poses: start, goals, handovers (--goal N)
     grasps: Path | None = None  # a file of tcp_T_tool grasps; None: sampled on the tool for the gripper
     gripper_boxes: GripperBoxes | None = None  # None: the URDF carries {arm}_gripper_palm, {arm}_finger_a/_b and {arm}_tcp
@@ -266,6 +275,15 @@ def _check_ranges(data: dict, path: Path) -> None:
         raise ConfigError(
             f"{path}: balancer.anchor_m: more than {MAX_ANCHOR_DISTANCE_M:g} m from the world origin; the cell spans a few metres"
         )
+
+
+def _physics_limits(physics: dict) -> dict:
+    """The cell file's ``physics`` section as SceneConfig fields, defaults for what it leaves out."""
+    return {
+        "max_tension_ratio": float(physics.get("max_tension_ratio", defaults.MAX_TENSION_RATIO)),
+        "protective_stop_force_n": float(physics.get("protective_stop_force_n", defaults.PROTECTIVE_STOP_FORCE_N)),
+        "protective_stop_torque_nm": float(physics.get("protective_stop_torque_nm", defaults.PROTECTIVE_STOP_TORQUE_NM)),
+    }
 
 
 def scene_digest(scene: SceneConfig) -> str:
@@ -342,7 +360,7 @@ def load_scene(path: Path | str | None = None, overrides: tuple = ()) -> SceneCo
         housing=housing(bal, path),
         stop_margin=float(bal.get("stop_margin_m", defaults.STOP_MARGIN_M)),
         max_exit_angle=math.radians(bal.get("max_exit_angle_deg", defaults.MAX_EXIT_ANGLE_DEG)),
-        max_tension_ratio=float(data.get("physics", {}).get("max_tension_ratio", defaults.MAX_TENSION_RATIO)),
+        **_physics_limits(data.get("physics", {})),
         cable_radius=float(data["cable"]["radius_m"]),
         cable_exempt=float(data["cable"]["exempt_m"]),
         cable_clearance=float(data["cable"].get("clearance_m", defaults.CABLE_CLEARANCE_M)),
