@@ -2,6 +2,7 @@
 and the housing.  Each case is one the planner and the MuJoCo replay must agree on, built so that release
 0.8's straight-distance rule would have let it through."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -10,9 +11,10 @@ import tetherplan as tp
 from tetherplan import kernels
 from tetherplan.physics.check import verdict
 from tetherplan.physics.metrics import balancer, summary
-from tetherplan.physics.model import STOP_DROP_M, cable_arc
-from tetherplan.physics.replay import eyelet_crossing, run, simulate
+from tetherplan.physics.model import STOP_DROP_M, build, cable_arc
+from tetherplan.physics.replay import Probe, _Jaws, eyelet_crossing, link_kinds, run, simulate
 from tetherplan.scene.collision import CollisionQuery, balancer_refusal, cable_sag, cable_stiffness_length, hanging
+from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
 
 
 def bent_pose(cell, distance, theta_deg, towards=(0.0, 0.6, -0.8)):
@@ -120,3 +122,28 @@ def test_a_squeeze_ends_the_replay_in_an_accident(cell):
     assert rec.t[-1] == pytest.approx(rec.accident.t_s) and rec.accident.t_s < plan.duration_s - 1.0  # it ended there
     assert rec.accident.link.startswith("left_") and verdict(m)[0] == "an accident: squeeze"
     assert max(w["mean_torque_nm"] for w in m["wrists"].values()) < cell.scene.protective_stop_torque_nm
+
+
+@pytest.mark.parametrize("cell_file", [None, "baxter_stock_grippers.yaml"])
+def test_the_replay_closes_the_fingers_at_the_plans_opening(cell, cell_file):
+    """Box fingers (the dual UR3) and a URDF's prismatic fingers (Baxter's stock grippers): the jaws' gap in MuJoCo
+    changes by exactly the change of opening, and the probe's copy follows."""
+    if cell_file:
+        cell = tp.WorkCell(load_scene(DEFAULT_CONFIG_DIR / "cells" / cell_file))
+    cm = build(cell, tp.task_for_goals([1], cell.scene.source if cell_file else None).start, cell.robot.joint_names)
+    copy = Probe(cm, link_kinds(cm.model)[1], len(link_kinds(cm.model)[0])).model
+    jaws = _Jaws(cell, cm, [cm.model, copy])
+    stroke = cell.scene.gripper_stroke
+
+    def gap(model):
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        a, b = (f.body for f in cm.fingers["left"][:2])
+        return float(np.linalg.norm(data.xpos[a] - data.xpos[b]))
+
+    jaws.set(np.array([stroke, stroke]))
+    open_gap = gap(cm.model)
+    opening = cell.scene.gripper_min_opening + 0.02
+    jaws.set(np.array([opening, stroke]))
+    assert open_gap - gap(cm.model) == pytest.approx(stroke - opening, abs=1e-9)
+    assert gap(copy) == pytest.approx(gap(cm.model), abs=1e-12)  # the probe copies the model: it is moved too

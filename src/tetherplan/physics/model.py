@@ -34,7 +34,8 @@ What is in it, and why:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -84,6 +85,7 @@ class CellModel:
     free_mass: np.ndarray  # (F,) their masses
     top: int  # body id of the cable's top vertex, pulled by the balancer
     edges: int  # the equality holding the cable's edges, a row per free edge in order (the strain relief has none)
+    fingers: dict = field(default_factory=dict)  # arm -> [FingerSlide]: the bodies its jaw opening moves
 
     def weld(self, name: str) -> int:
         return self.model.equality(name).id
@@ -258,6 +260,48 @@ def _add_eyelet(spec: mujoco.MjSpec, cell: WorkCell) -> None:
         )  # fmt: skip  # priority: its condim and friction, not the cable's, rule the contact
 
 
+@dataclass(frozen=True, eq=False)
+class FingerSlide:
+    """A finger's body: at jaw opening o its position in its parent is ``open_pos + per_opening · (o − stroke)``."""
+
+    body: int
+    open_pos: np.ndarray
+    per_opening: np.ndarray  # m of travel (in the parent's frame) per m of opening
+
+
+def _side(model: mujoco.MjModel, body: int) -> float:
+    """Which side of the flange's y a finger box is on (+1 or -1): where its geometry's centre sits."""
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, model.body_quat[body])
+    return float(np.sign(model.body_pos[body][1] + (R.reshape(3, 3) @ model.geom_pos[model.body_geomadr[body]])[1]))
+
+
+def finger_slides(cell: WorkCell, model: mujoco.MjModel) -> dict[str, list[FingerSlide]]:
+    """The bodies each arm's jaw opening moves, read from the cell file: its finger boxes (open at the stroke,
+    each moving half the change along the flange's y, towards the jaw's centre), or the URDF's finger links,
+    each sliding along its prismatic joint's axis by its share of the opening (``gripper.finger_joints``)."""
+    s = cell.scene
+    out: dict[str, list[FingerSlide]] = {}
+    if s.finger_joints is None:
+        for arm in ARMS:
+            bodies = [model.body(f"{arm}_finger_{side}").id for side in ("a", "b")]
+            out[arm] = [FingerSlide(b, model.body_pos[b].copy(), np.array([0.0, 0.5 * _side(model, b), 0.0])) for b in bodies]
+        return out
+    joints = {j.get("name"): j for j in ET.fromstring(cell.robot.urdf_xml).findall("joint")}
+    for arm, gains in s.finger_joints.gains.items():
+        norm = sum(k * k for _, k in gains)
+        out[arm] = []
+        for name, k in gains:
+            joint = joints[name]
+            axis = np.array([float(v) for v in (joint.find("axis").get("xyz", "1 0 0") if joint.find("axis") is not None else "1 0 0").split()])
+            body = model.body(joint.find("child").get("link")).id
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, model.body_quat[body])
+            step = R.reshape(3, 3) @ (axis / np.linalg.norm(axis)) * (k / norm)  # the joint's axis, in the parent's frame
+            out[arm].append(FingerSlide(body, model.body_pos[body].copy(), step))
+    return out
+
+
 def _add_wrist_sensors(spec: mujoco.MjSpec, cell: WorkCell) -> None:
     for arm in ARMS:
         flange = cell.robot.model.frames[cell.robot.arms[arm].tool0_frame].name
@@ -293,7 +337,7 @@ def build(cell: WorkCell, world_T_tool: np.ndarray, joint_names: list[str]) -> C
     dofs = model.body_dofadr[free][:, None] + np.arange(3)
     cm = CellModel(
         model, data, model.jnt_qposadr[joints], model.jnt_dofadr[joints], arc, free, dofs, model.body_mass[free].copy(), int(vert[-1]),
-        model.equality("tool/edges").id,
+        model.equality("tool/edges").id, finger_slides(cell, model),
     )  # fmt: skip
     _place_cable(cm, cell, world_T_tool)
     data.xfrc_applied[cm.top, 2] = cell.scene.tension

@@ -273,6 +273,26 @@ class _Stops:
         return rested
 
 
+class _Jaws:
+    """The fingers at the plan's jaw openings, in the simulated model and its probe (a finger's body moved in its parent)."""
+
+    def __init__(self, cell: WorkCell, cm: CellModel, models: list[mujoco.MjModel]):
+        s = cell.scene
+        self.cm, self.models, self.range = cm, models, (s.gripper_min_opening, s.gripper_stroke)
+        self.now: tuple | None = None
+
+    def set(self, openings: np.ndarray) -> None:
+        lo, hi = self.range
+        key = tuple(np.clip(openings, lo, hi).round(9))
+        if key == self.now:
+            return
+        self.now = key
+        for arm, opening in zip(ARMS, key):
+            for f in self.cm.fingers[arm]:
+                for m in self.models:
+                    m.body_pos[f.body] = f.open_pos + f.per_opening * (opening - hi)
+
+
 class _Reel:
     """What the balancer does to the cable above its eyelet (wound on the drum in the real device): carries
     its weight and guides it (sideways damping); and the cable's drag in the air below it."""
@@ -310,7 +330,7 @@ def simulate(cell: WorkCell, plan: Plan, progress: Callable[[float], None] | Non
     if not plan.timed:
         raise ConfigError(f"the plan has no trajectory (format {plan.format_version}): plan it again with this version to simulate it")
     line = timeline(plan)
-    return run(cell, plan.segments[0].tool_pose[0], plan.joint_names, line.t, line.q, _events(plan), line.period, progress)
+    return run(cell, plan.segments[0].tool_pose[0], plan.joint_names, line.t, line.q, _events(plan), line.period, progress, line.gripper)
 
 
 def run(
@@ -322,9 +342,11 @@ def run(
     events: list,
     period: float,
     progress: Callable[[float], None] | None = None,
+    openings: np.ndarray | None = None,
 ) -> Record:
     """Drive the arms along joints ``q`` (N, joints) at times ``t`` (from 0), the tool starting in its holder
-    at ``world_T_tool``; ``events`` are (time, "grasp" | "release", arm) in time order."""
+    at ``world_T_tool``; ``events`` are (time, "grasp" | "release", arm) in time order; ``openings`` (N, 2): the
+    left and right jaws' openings at each sample (None: both open)."""
     cm = build(cell, world_T_tool, joint_names)
     m, d = cm.model, cm.data
     dt = m.opt.timestep
@@ -339,6 +361,7 @@ def run(
     grip, reel, stops = _Grip(cm), _Reel(cell, cm), _Stops(cm)
     contacts, rec = _Contacts(cm, dt), _Recorder(cell, cm, joint_names)
     watch, accident = Watch(cell, cm, contacts.links, contacts.kind), None
+    jaws = _Jaws(cell, cm, [cm.model, contacts.probe.model])
     t0, e, worst = time.perf_counter(), 0, 0.0
     for k, now in enumerate(times):
         while e < len(events) and events[e][0] <= now + 1e-9:
@@ -346,6 +369,8 @@ def run(
             grip.grasp(arm) if kind == "grasp" else grip.release(arm)
             e += 1
         reel.step()
+        if openings is not None:
+            jaws.set(openings[max(int(np.searchsorted(t, now, side="right")) - 1, 0)])
         d.qpos[cm.qpos], d.qvel[cm.qvel] = Q[k], V[k]
         mujoco.mj_step(m, d)
         if not np.isfinite(d.qpos).all():
