@@ -228,7 +228,7 @@ CASES = {
     ),
     "task: goal with its cable through the frame": (
         plan_task(setv("goals", 0, "xyz", [-0.35, 0.0, 1.3])),
-        "goal1: the cable there collides with frame_torso (the arms at home)",
+        "goal1: the cable there collides with frame_torso (124 mm deep), the arms at home",
     ),
     "task: goal in the frame": (plan_task(setv("goals", 0, "xyz", [0.0, 0.0, 1.5])), "goal1: the tool there collides with frame_torso"),
     "task: start inside the table": (plan_task(setv("start", "xyz", [0.3, 0.15, 1.05])), "start: the tool there collides with table"),

@@ -541,7 +541,8 @@ def test_a_goal_whose_cable_crosses_the_placing_arms_home_is_held_there(tmp_path
     the right arm keeping the tool at the goal (its last segment the approach, holding), and check passes."""
     one_line_error(
         cli("plan", "--task", str(end_task(tmp_path, "home")), "--out", str(tmp_path / "home.json")),
-        "goal1: the cable there collides with right_finger_a, right_gripper_palm, right_wrist_3_link (the arms at home)",
+        # In contact only with the palm; the finger and wrist 3 are inside the cable's clearance, which the world may give.
+        "goal1: the cable there collides with right_gripper_palm (46 mm deep), the arms at home",
     )
     out = tmp_path / "hold.json"
     result = cli("plan", "--task", str(end_task(tmp_path, "hold")), "--out", str(out))

@@ -21,7 +21,7 @@ REFUSALS = (
     r"\(its stops at [\d.]+ and [\d.]+ m, balancer\.stop_margin_m [\d.]+ m inside\)",
     r"the cable would leave the balancer's eyelet [\d.]+ deg from straight down \(balancer\.max_exit_angle_deg: [\d.]+\)",
     r"the connection point would be [\d.]+ cm above the balancer's eyelet \(the cable leaves it downwards\)",
-    r"the (tool|cable) there collides with [\w, ]+ \(the arms at home\)",
+    r"the (tool|cable) there collides with [\w, ()]+, the arms at home",
     r"the (left|right) arm has no collision-free grasp there",
 )
 

@@ -140,15 +140,22 @@ class Planner:
         refusal = balancer_refusal(self.cell.scene, pose.world_T_tool)
         if refusal:
             raise UnreachableError(f"{where}{pose.name}: {refusal}")
-        query = CollisionQuery(world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True, cable=self.constraints.cable_collision)
+        # The world gives this state: only real contact refuses it, not a body inside the cable's clearance.
+        margins = self.cell.collision.cable_margins(pose.world_T_tool)
+        query = CollisionQuery(
+            world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True, cable=self.constraints.cable_collision,
+            relief=margins.relief,
+        )  # fmt: skip
         hits = self.cell.prepare(query).touching(self.cell.robot.q_home, pose.world_T_tool)
         owner = self.cell.collision.owner
         hits = [pair for pair in hits if holder is None or all(owner.get(b) != holder for b in pair)]
-        at_home = "the arms at home" if holder is None else f"the {other_arm(holder)} arm at home"
+        at_home = "the arms at home" if holder is None else f"the {other_arm(holder)} arm at home"  # the state the world gives
         for thing in ("tool", "cable"):
             others = sorted({b for pair in hits if thing in pair for b in pair if b != thing})
+            if thing == "cable":
+                others = [f"{b} ({-1000 * margins.contact[b]:.0f} mm deep)" if b in margins.contact else b for b in others]
             if others:
-                raise UnreachableError(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)} ({at_home})")
+                raise UnreachableError(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)}, {at_home}")
 
     def _leg_graph(
         self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, deadline: float = math.inf

@@ -20,6 +20,7 @@ tree has to be refitted for every state (that refit cost more than the narrow ph
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import warnings
 import xml.etree.ElementTree as ET
@@ -51,6 +52,9 @@ MAX_POOLS = 48
 CHUNK = 32  # states bounded together when a batch's per-state verdicts are wanted ...
 HEAD = 2  # columns of a motion check tried before the others
 CHUNK_JUMP = 0.05  # rad: ... unless a joint moves more than this between two of them (unrelated states)
+# A relieved pair (a state the world gives with a body inside the cable's clearance) is free down to this much
+# closer than it was there: the state itself stays valid through rounding.
+RELIEF_TOL_M = 1e-4
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,7 +65,9 @@ class CollisionQuery:
     (None there too: no tool in the cell).  ``tcp_T_tool``: the grasp.  ``openings``: jaw
     opening per arm in metres.  ``touching``: arms whose fingers may touch the tool (the
     holder, and an arm closing on it in a handover).  ``moving``: arms whose links can move;
-    pairs of bodies that are both static are not checked.
+    pairs of bodies that are both static are not checked.  ``relief``: (geometry, geometry, margin)
+    of cable pairs a state the world gives already has inside the cable's clearance
+    (:meth:`CollisionChecker.cable_margins`): each is in collision only below that margin.
     """
 
     holding: str | None = None
@@ -72,6 +78,7 @@ class CollisionQuery:
     moving: frozenset = frozenset(ARMS)
     cable: bool = True
     tool_moves: bool | None = None  # None: it moves when its holder does; True: poses come per state
+    relief: tuple = ()
 
     @property
     def has_tool(self) -> bool:
@@ -85,7 +92,7 @@ class CollisionQuery:
 
     def pair_key(self) -> tuple:
         """What the pair list depends on (not where the tool is, nor the gripper openings)."""
-        return (self.has_tool, self.tool_moving, self.touching, self.moving, self.cable)
+        return (self.has_tool, self.tool_moving, self.touching, self.moving, self.cable, self.relief)
 
     def opening_key(self) -> tuple:
         return tuple(sorted((k, round(float(v), 6)) for k, v in self.openings.items()))
@@ -229,7 +236,7 @@ class CollisionChecker:
         self._add_tool(scene)
         self._add_cable(scene)
 
-        self._pools, self._fingers = Lru(MAX_POOLS), Lru(MAX_POOLS)
+        self._pools, self._fingers, self._margins = Lru(MAX_POOLS), Lru(MAX_POOLS), Lru(MAX_POOLS)
         self.tree = kinematic_tree(self.model)
         self._object_joint, self._object_placements, self._boxes = local_boxes(self.geom)
         if scene.finger_joints is None:
@@ -420,7 +427,7 @@ class CollisionChecker:
         for a, b in pairs:
             geom.addCollisionPair(pin.CollisionPair(a, b))
         coal_pool = pin.GeometryPool(self.model, geom, 1)
-        without_warm_start(coal_pool.getGeometryData(0))
+        with_relief(without_warm_start(coal_pool.getGeometryData(0)), geom, query.relief)
         return _Pool(coal_pool, np.array(pairs, np.int64).reshape(-1, 2))
 
     def _new_fingers(self, query: CollisionQuery, pool: "_Pool") -> "_Fingers":
@@ -432,7 +439,62 @@ class CollisionChecker:
         return _Fingers(query.opening_key(), placements, bounds)
 
     def prepare(self, query: CollisionQuery) -> "PreparedChecker":
+        """The checker of one query.  A tool resting where the world put it (its start, a goal: the only places
+        it rests) brings the relief of its cable's margins there (:meth:`cable_margins`)."""
+        if query.cable and query.holding is None and query.world_T_tool is not None and query.tool_moves is None and not query.relief:
+            query = dataclasses.replace(query, relief=self.cable_margins(query.world_T_tool).relief)
         return PreparedChecker(self, query, *self._pool(query))
+
+    def cable_margins(self, world_T_tool: np.ndarray) -> "CableMargins":
+        """The cable of a tool resting at ``world_T_tool``, the arms at home (the state the world gives at a start
+        or a goal), against every body within ``cable.clearance_m`` of it (cached per pose)."""
+        T = np.ascontiguousarray(world_T_tool, dtype=float)
+        return self._margins.get(T.round(12).tobytes(), lambda: self._cable_margins(T))
+
+    def _cable_margins(self, world_T_tool: np.ndarray) -> "CableMargins":
+        query = CollisionQuery(world_T_tool=world_T_tool, moving=frozenset(), tool_moves=True)
+        checker = PreparedChecker(self, query, *self._pool(query))
+        Qx, _ = checker._batch(self.robot.q_home[None], world_T_tool[None])
+        geom = checker.geom
+        data, gdata = self.model.createData(), pin.GeometryData(geom)
+        pin.updateGeometryPlacements(self.model, data, geom, gdata, Qx[:, 0])
+        clearance = self.robot.scene.cable_clearance
+        relief, near, contact = [], {}, {}
+        for k, pair in enumerate(geom.collisionPairs):
+            a, b = pair.first, pair.second
+            if "cable" not in (self.body[a], self.body[b]):
+                continue
+            widened = pin.computeDistance(geom, gdata, k).min_distance  # to the cable widened by its clearance
+            if widened >= 0.0:
+                continue
+            other, gap = self.body[b] if self.body[a] == "cable" else self.body[a], widened + clearance
+            if gap > 0.0:
+                relief.append((a, b, widened - RELIEF_TOL_M))
+                near[other] = min(near.get(other, np.inf), gap)
+            else:
+                contact[other] = min(contact.get(other, 0.0), gap)
+        return CableMargins(tuple(relief), near, contact)
+
+
+@dataclass(frozen=True, eq=False)
+class CableMargins:
+    """A resting cable's bodies within its clearance, the arms at home: ``relief`` (geometry pairs and the margin
+    below which each is in collision: where it is now, less RELIEF_TOL_M), ``near`` (body -> the cable's true
+    distance, 0 < d < clearance) and ``contact`` (body -> its depth into the cable, <= 0)."""
+
+    relief: tuple
+    near: dict
+    contact: dict
+
+
+def with_relief(gdata: pin.GeometryData, geom: pin.GeometryModel, relief: tuple) -> pin.GeometryData:
+    """Each relieved pair collides only below its margin (Coal's security margin, negative: the clearance less what
+    the state the world gives already lacks of it)."""
+    index = {(p.first, p.second): k for k, p in enumerate(geom.collisionPairs)}
+    for a, b, margin in relief:
+        if (a, b) in index:  # a pair of two bodies the query holds still is not checked at all
+            gdata.collisionRequests[index[(a, b)]].security_margin = margin
+    return gdata
 
 
 @dataclass(frozen=True, eq=False)
@@ -553,7 +615,7 @@ class PreparedChecker:
         "frame_…", "tool" (any of its parts), "cable" (any of its pieces)."""
         Qx, _ = self._batch(np.asarray(q, float)[None], None if world_T_tool is None else np.asarray(world_T_tool, float)[None])
         geom = self.geom
-        data, gdata = self.parent.model.createData(), pin.GeometryData(geom)
+        data, gdata = self.parent.model.createData(), with_relief(pin.GeometryData(geom), geom, self.query.relief)
         pin.updateGeometryPlacements(self.parent.model, data, geom, gdata, Qx[:, 0])
         pin.computeCollisions(geom, gdata, False)
         body = self.parent.body
