@@ -108,6 +108,7 @@ def test_two_turns_of_the_wrist_coil_the_cable_about_it(cell):
     wrist = np.abs(rec.wraps[:, rec.segments.index("left_wrist_3_link")])
     assert wrist[-1] >= 1.5 and wrist[: len(wrist) // 8].max() < 0.5  # coiled by the turning, not from the start
     assert rec.contact_s[rec.links.index("left_wrist_3_link")] > 0 and rec.accident is None
+    assert abs(rec.twist_turns[-1]) >= 1.5  # z_t lies along wrist 3's axis: two turns of the tool about it go into the cable
     real = run(stopped, T, names, t, q, [(0.0, "grasp", "left")], 0.008)
     assert real.accident is not None and real.accident.t_s < t[-1], real.accident
 

@@ -54,7 +54,7 @@ FIELDS = (
     "phys_static_torque_right_nm", "phys_contact_s", "phys_upper_contact_s", "phys_tool_contact_s", "phys_wrapped",
     "phys_max_wrap_turns", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n", "phys_candidates", "phys_check_s",
     "phys_min_distance_m", "phys_closest_link", "phys_upper_min_distance_m", "phys_accident", "phys_rejected_for", "phys_stop_s",
-    "phys_max_tension_ratio", "phys_housing_contact_s", "task", "run_s", "retries", "error", "plan_digest", "key",
+    "phys_max_tension_ratio", "phys_housing_contact_s", "phys_max_twist_turns", "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
 MAX_CELLS = 4  # work cells a worker thread keeps (~100 MB each with their planners' state)
@@ -180,6 +180,7 @@ def physics_row(cell: WorkCell, plan: Plan, metrics: dict | None = None) -> dict
         "phys_tool_contact_s": s["tool_contact_s"],
         "phys_wrapped": bool(s["wraps"]),
         "phys_max_wrap_turns": max(s["max_wrap_turns"].values(), default=0.0),
+        "phys_max_twist_turns": s["max_twist_turns"],
         "phys_wall_s": m["wall_s"],
         "phys_real_time_factor": m["real_time_factor"],
         "phys_max_tension_n": s["tension_at_tool_n"]["max"],

@@ -116,6 +116,7 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
             "tool_contact_s": round(rec.tool_contact_s, 3),
             "table_contact_s": round(rec.table_contact_s, 3),
             "max_wrap_turns": turns,
+            "max_twist_turns": round(float(np.abs(rec.twist_turns).max()), 3) if len(rec.t) else 0.0,  # physics/twist.py
             "wraps": wraps(rec),
             "cable_gap_m": cable_gap(cell, rec),
             "tension_at_tool_n": {
@@ -178,6 +179,7 @@ def report_lines(m: dict) -> list[str]:
     worst = max(s["max_wrap_turns"].items(), key=lambda kv: kv[1], default=("none", 0.0))
     found = ", ".join(f"{x['link']} {x['turns']:+.2f} at {x['t_s']:.1f} s" for x in s["wraps"]) or "none"
     lines.append(f"wraps       ≥ ½ turn: {found}; the most about one link {worst[1]:.2f} turns ({worst[0]})")
+    lines.append(f"twist       the tool turned at most {s['max_twist_turns']:.2f} turns about its own axis (the cable's twist)")
     gap = s["cable_gap_m"]
     lines.append(
         f"off line    the cable from the planner's sagging line: at rest {100 * gap['rest']['near_tool_m']:.1f} cm near the tool, "

@@ -293,7 +293,9 @@ def finger_slides(cell: WorkCell, model: mujoco.MjModel) -> dict[str, list[Finge
         out[arm] = []
         for name, k in gains:
             joint = joints[name]
-            axis = np.array([float(v) for v in (joint.find("axis").get("xyz", "1 0 0") if joint.find("axis") is not None else "1 0 0").split()])
+            axis = np.array(
+                [float(v) for v in (joint.find("axis").get("xyz", "1 0 0") if joint.find("axis") is not None else "1 0 0").split()]
+            )
             body = model.body(joint.find("child").get("link")).id
             R = np.zeros(9)
             mujoco.mju_quat2Mat(R, model.body_quat[body])

@@ -28,6 +28,7 @@ from ..scene.parts import HOUSING_NAME
 from ..scene.workcell import WorkCell
 from .accidents import Accident, Watch
 from .model import ARMS, DRAG_PER_S, EYELET_RADIUS_M, EYELET_TUBE_M, FRAGMENT, HOUSING, REEL_GUIDE_PER_S, ROBOT, TOOL, CellModel, build
+from .twist import TwistMeter
 from .wrapping import linking_turns
 
 SETTLE_S = 0.5
@@ -56,6 +57,7 @@ class Record:
     upper_contact_s: np.ndarray | None = None  # (links,) the same for cable beyond UPPER_FROM_M
     exit_deg: np.ndarray | None = None  # (N,) the cable's angle from straight down where it leaves the eyelet
     accident: Accident | None = None  # what ended the replay early (physics/accidents.py); None: it ran to the end
+    twist_turns: np.ndarray | None = None  # (N,) the twist the cable carries since the start, in turns (physics/twist.py)
     stop_s: dict = field(default_factory=dict)  # "min" / "max" -> seconds a stop rested on the eyelet, counted every step
     stop_first_s: dict = field(default_factory=dict)  # "min" / "max" -> when it first did (absent: never)
     housing_contact_s: float = 0.0  # seconds anything touched the balancer's housing (records: the probe's period)
@@ -401,6 +403,7 @@ class _Recorder:
         self.tool = cm.model.body(TOOL).id
         arm_joints = {arm: joint_names[index.q_slice] for arm, index in cell.robot.arms.items()}
         self.segment_names, self.segment_bodies = link_segments(cm, arm_joints)
+        self.twist = TwistMeter()
 
     def _tension(self) -> float:
         d = self.cm.data
@@ -419,6 +422,7 @@ class _Recorder:
         lower = np.vstack([nodes[:top], self.cell.anchor])  # the cable below the eyelet, closed at the anchor
         if in_housing(self.cell.scene, nodes[2:top]).any():  # past the strain relief, below the eyelet: inside the body
             housing = [*housing, "cable"]
+        twist = self.twist.take(d.xmat[self.tool].reshape(3, 3))
         ends = d.xpos[self.segment_bodies]
         length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
         wraps = np.where(length > MIN_SEGMENT_M, linking_turns(lower, ends), 0.0)
@@ -433,6 +437,7 @@ class _Recorder:
                 "wraps": wraps,
                 "reel": float(reel),
                 "exit": exit_angle_deg(lower, cm.arc[:top], reel),
+                "twist": twist,
                 "housing": housing,
                 "tension": self._tension(),
                 "nodes": nodes,
@@ -454,6 +459,7 @@ class _Recorder:
             wraps=np.array([r["wraps"] for r in rows]),
             reel_m=np.array([r["reel"] for r in rows]),
             exit_deg=np.array([r["exit"] for r in rows]),
+            twist_turns=np.array([r["twist"] for r in rows]),
             stop_s=dict(stops.time),
             stop_first_s=dict(stops.first),
             housing_contact_s=period * sum(bool(r["housing"]) for r in rows),
