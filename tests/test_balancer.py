@@ -2,6 +2,8 @@
 and the housing.  Each case is one the planner and the MuJoCo replay must agree on, built so that release
 0.8's straight-distance rule would have let it through."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -147,3 +149,20 @@ def test_the_replay_closes_the_fingers_at_the_plans_opening(cell, cell_file):
     jaws.set(np.array([opening, stroke]))
     assert open_gap - gap(cm.model) == pytest.approx(stroke - opening, abs=1e-9)
     assert gap(copy) == pytest.approx(gap(cm.model), abs=1e-12)  # the probe copies the model: it is moved too
+
+
+def test_check_audits_the_balancer_with_its_own_reading(cell, rng):
+    """The auditor's pay-out agrees with the kernel's; a plan held against a shorter reel fails it, naming the pay-out."""
+    from tetherplan.analysis.audit import hanging_payout
+
+    s = cell.scene
+    T = np.stack([bent_pose(cell, rng.uniform(0.4, 1.2), rng.uniform(0, 150), (rng.normal(), rng.normal(), -2.0)) for _ in range(32)])
+    paid, exit_deg = hanging_payout(cell, T)
+    np.testing.assert_allclose(paid, hanging(s, T)[0], atol=1e-12)
+    np.testing.assert_allclose(exit_deg, hanging(s, T)[1], atol=1e-9)
+    plan = tp.plan_task(tp.task_for_goals([3]), "proposed", seed=0, cell=cell)
+    assert tp.verify(cell, plan).passed
+    most = max(float(hanging(s, seg.tool_pose)[0].max()) for seg in plan.segments)
+    short = tp.WorkCell(dataclasses.replace(s, max_extension=most + s.stop_margin - 0.01))
+    audit = tp.verify(short, plan)
+    assert any("the hanging cable pays out" in f and "the balancer allows" in f for f in audit.findings), audit.findings

@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..cable.angles import MAX_STEP_DEG
-from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
+from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, GRAVITY_MS2, REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..io.plan_file import Plan, Segment
 from ..motion.evaluators import JOINT_STEP
 from ..scene.config import MotionLimits
@@ -122,6 +122,41 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], sample
             poses.append(world_T_tool)
         resting = poses[-1]
         out.append(CableState(np.array(poses), np.array(thetas), np.array(gammas)))
+    return out
+
+
+def hanging_payout(cell: WorkCell, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The auditor's reading of the balancer (docs/method.md, "The balancer"), for poses (N,4,4): the pay-out
+    along the hanging cable and its angle from straight down at the eyelet [deg]."""
+    s = cell.scene
+    lam = math.sqrt(s.cable_bending_stiffness / s.tension)
+    k = s.cable_mass_per_m * GRAVITY_MS2 / (2.0 * s.tension)
+    z = world_T_tool[:, :3, 2]
+    chord = cell.anchor - (world_T_tool[:, :3, 3] + s.cable_exempt * z)
+    span = np.linalg.norm(chord, axis=1)
+    psi = np.arctan2(np.linalg.norm(np.cross(z, chord), axis=1), np.einsum("ij,ij->i", z, chord))
+    across = np.hypot(chord[:, 0], chord[:, 1])
+    chi = np.arctan2(across, chord[:, 2])
+    bends = 2.0 * lam * (2.0 - np.cos(psi / 2.0) - np.cos(chi / 2.0))
+    return s.cable_exempt + span + bends + (k * across / span) ** 2 * span**3 / 6.0, np.degrees(chi)
+
+
+def balancer_findings(cell: WorkCell, plan: Plan, states: list[CableState], unit: str = "waypoint") -> list[str]:
+    """Where the balancer could not hold the tool: the connection point at or above the eyelet, the cable outside
+    the exit cone, or its hanging pay-out past the stops' margin — the first of each segment."""
+    s, out = cell.scene, []
+    lo, hi, cone = s.min_extension + s.stop_margin, s.max_extension - s.stop_margin, math.degrees(s.max_exit_angle)
+    for k, (seg, st) in enumerate(zip(plan.segments, states)):
+        paid, exit_deg = hanging_payout(cell, st.tool_pose)
+        rise = st.tool_pose[:, 2, 3] - cell.anchor[2]
+        for bad, value, text in (
+            (rise >= 0.0, 100 * rise, "the connection point {:.1f} cm above the balancer's eyelet"),
+            (exit_deg > cone + ANGLE_TOL_DEG, exit_deg, f"the cable leaves the eyelet {{:.1f}} deg from straight down (at most {cone:g})"),
+            ((paid < lo - STEP_TOL) | (paid > hi + STEP_TOL), paid, f"the hanging cable pays out {{:.3f}} m (the balancer allows {lo:.3g}–{hi:.3g} m)"),
+        ):  # fmt: skip
+            if bad.any():
+                i = _first(bad)
+                out.append(f"segment {k} ({seg.kind}, {seg.arm}) {unit} {i}: {text.format(value[i])}")
     return out
 
 

@@ -19,7 +19,7 @@ from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..io.plan_file import Plan, Segment, label
 from ..scene.workcell import WorkCell
 from ..trajectory.reverify import segment_query
-from .audit import cable_states, findings, timing_findings
+from .audit import balancer_findings, cable_states, findings, timing_findings
 
 
 @dataclass(eq=False)
@@ -77,13 +77,13 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
         return Verification("no_solution", 0.0, 0.0, 0, 0, 0.0, 0)
     widths = widths or region_widths(plan)
     states = cable_states(cell, plan, widths)
-    problems = findings(cell, plan, states)
+    problems = findings(cell, plan, states) + balancer_findings(cell, plan, states)
     pose_error = max(float(np.abs(st.tool_pose[:, :3, 3] - s.tool_pose[:, :3, 3]).max()) for st, s in zip(states, plan.segments))
     collisions, cable_collisions = _collisions(cell, plan, states, lambda s: s.q)
     samples, all_states = 0, list(states)
     if plan.timed:
         timed_states = cable_states(cell, plan, widths, samples=True)
-        problems += timing_findings(cell, plan, timed_states)
+        problems += timing_findings(cell, plan, timed_states) + balancer_findings(cell, plan, timed_states, "sample")
         body, cable = _collisions(cell, plan, timed_states, lambda s: s.trajectory.q)
         collisions, cable_collisions = collisions + body, cable_collisions + cable
         samples, all_states = sum(len(s.trajectory) for s in plan.segments), all_states + timed_states
