@@ -14,11 +14,13 @@ import trimesh
 
 from ..scene.collision import PLACEHOLDER_LINKS
 from ..scene.meshes import load_mesh
+from ..scene.parts import HOUSING_NAME
 from ..scene.workcell import WorkCell
 
 BLUE, YELLOW, RED = (40, 110, 230), (240, 190, 20), (220, 40, 40)
 TOOL_COLOUR = (230, 120, 30)
 TABLE_COLOUR = (150, 120, 90)
+BALANCER_COLOUR = (130, 60, 160)  # its housing, a link of the cell (balancer.housing)
 # From the table top's centre: the camera in front of the robot, to its right, above the table,
 # looking at the space above it (the dual UR3's: from (1.45, -0.95, 1.85) at (0.3, 0, 1.3)).
 CAMERA_FROM_TABLE = np.array([1.0, -0.95, 0.82])
@@ -53,6 +55,8 @@ def mesh_of(obj: pin.GeometryObject) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _link_colour(name: str) -> tuple[int, int, int]:
+    if name == HOUSING_NAME:
+        return BALANCER_COLOUR
     if name.startswith("frame"):
         return (90, 90, 100)
     return (60, 60, 60) if "finger" in name or "palm" in name else (170, 175, 185)
@@ -90,7 +94,6 @@ class CellView:
             color=TABLE_COLOUR,
             position=((x0 + x1) / 2, (y0 + y1) / 2, s.table_top_z - s.table_thickness / 2),
         )
-        scene.add_box(f"{prefix}/balancer", dimensions=(0.08, 0.08, 0.12), color=(130, 60, 160), position=tuple(cell.anchor + [0, 0, 0.06]))
         self.tool_mesh = trimesh.load(s.tool_mesh, force="mesh")
         self.tool = self.add_tool(f"{prefix}/tool", TOOL_COLOUR)
 
