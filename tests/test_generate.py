@@ -22,6 +22,7 @@ REFUSALS = (
     r"the cable would leave the balancer's eyelet [\d.]+ deg from straight down \(balancer\.max_exit_angle_deg: [\d.]+\)",
     r"the connection point would be [\d.]+ cm above the balancer's eyelet \(the cable leaves it downwards\)",
     r"the (tool|cable) there collides with [\w, ()]+, the arms at home",
+    r"the cable there is within [\w., ]+ \(clearance [\d.]+ cm\), the (left |right )?arms? at home",
     r"the (left|right) arm has no collision-free grasp there",
 )
 

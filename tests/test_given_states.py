@@ -73,3 +73,12 @@ def test_a_body_inside_the_clearance_may_not_come_closer(cell):
 def test_a_start_with_its_cable_in_contact_is_refused_with_the_depth(cell, tmp_path):
     with pytest.raises(UnreachableError, match=r"start: the cable there collides with left_finger_a \(13 mm deep\), the arms at home"):
         tp.plan_task(tp.load_task(task_file(tmp_path, INTO)), "proposed", seed=0, cell=cell)
+
+
+def test_a_start_inside_the_clearance_of_a_body_that_stays_is_refused_saying_how_near(cell, tmp_path):
+    """The right arm does not move while the tool rests at the start (the left arm picks it): its palm 0.8 cm from
+    the cable stays there, so the start is refused, naming the distance and the clearance — not as a collision."""
+    start = {"xyz": [0.15, -0.30, 1.25], "rpy_deg": [0, 0, -90]}
+    message = r"start: the cable there is within 0\.8 cm of right_gripper_palm \(clearance 2 cm\), the arms at home"
+    with pytest.raises(UnreachableError, match=message):
+        tp.plan_task(tp.load_task(task_file(tmp_path, start)), "proposed", seed=0, cell=cell)

@@ -614,8 +614,8 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument(
         "--physics-check",
         action="store_true",
-        help="replay each candidate in MuJoCo and plan again while the cable touches the robot, wraps a link, rests on a stop or "
-        "pulls past physics.max_tension_ratio, or anything touches the balancer's housing",
+        help="replay each candidate in MuJoCo and plan again while the replay ends in an accident, or the cable touches the robot, "
+        "wraps a link, rests on a stop or pulls past physics.max_tension_ratio, or anything touches the balancer's housing",
     )
     plan.add_argument("--html", default=None, help="also write a self-contained HTML animation")
     plan.add_argument("--plots", default=None, help="also write PNG plots (θ, Γ, torque) into this directory")

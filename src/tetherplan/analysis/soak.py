@@ -40,6 +40,7 @@ REFUSALS = {
     "above the eyelet": "above the balancer's eyelet",
     "tool collides": "the tool there collides with",
     "cable collides": "the cable there collides with",
+    "cable too near a body that stays": "the cable there is within",
     "no grasp": "has no collision-free grasp there",
 }
 UNLISTED = "unlisted refusal"

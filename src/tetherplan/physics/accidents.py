@@ -72,15 +72,16 @@ class Watch:
         flex, geom = con.flex[: d.ncon], con.geom[: d.ncon]
         other = np.where(flex[:, 0] >= 0, geom[:, 1], geom[:, 0])
         mine = np.flatnonzero(((flex[:, 0] >= 0) | (flex[:, 1] >= 0)) & (other >= 0))
-        mine = mine[(self.kind[other[mine]] >= 0) & (self.kind[other[mine]] < len(self.links))]
+        pressed = self.kind[other[mine]]
+        mine = mine[(pressed >= 0) & (pressed != len(self.links))]  # links, obstacles and the table; not the tool
         if len(mine) == 0:
             return None
-        total = np.zeros(len(self.links))
+        total = np.zeros(len(self.links) + 2)
         for i in mine:
             mujoco.mj_contactForce(m, d, int(i), self._force)
             total[self.kind[other[i]]] += abs(self._force[0])  # the normal force, in the contact frame
         worst = int(np.argmax(total))
-        return self.links[worst] if total[worst] > self.force_limit else None
+        return [*self.links, "tool", "table"][worst] if total[worst] > self.force_limit else None
 
     def take(self, now: float, tension: float, on_stop: bool, housing: list[str]) -> Accident | None:
         """At a record: the cable pulled onto a stop, or the housing touched."""

@@ -1,6 +1,6 @@
 """Physics in the loop: plan, replay the plan in MuJoCo, and plan again while the real cable disagrees.
 
-A candidate plan is rejected when its replay has the cable touching the robot or wrapping a link at
+A candidate plan is rejected when its replay ends in an accident (``physics.accidents``), or has the cable touching the robot or wrapping a link at
 least ``WRAP_TURNS``, resting on a stop of the reel, pulling more than ``physics.max_tension_ratio`` times
 the balancer's tension, or anything touching the balancer's housing.  The first such event names the segment it happened in, and the regrasp-graph
 element that segment realises (a held-tool transfer, a transit to a grasp, ...) is taken out of that

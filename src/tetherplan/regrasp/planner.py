@@ -116,12 +116,12 @@ class Planner:
 
     def check_pose(self, pose: KeyPose, arm: str, holder: str | None = None) -> None:
         """One start or goal: :meth:`check_clearance`, and a collision-free grasp of ``arm`` there."""
-        self.check_clearance(pose, holder)
+        self.check_clearance(pose, holder, arm)
         if not self.nodes_at(pose, arm):
             where = f"{self.task.path}: " if self.task.path else ""
             raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
 
-    def check_clearance(self, pose: KeyPose, holder: str | None = None) -> None:
+    def check_clearance(self, pose: KeyPose, holder: str | None = None, mover: str | None = None) -> None:
         """A start or goal's bending, the balancer's reach and the tool and cable clear of the cell
         (``holder``: the arm that ends the plan holding the tool there); else the one-line refusal."""
         where = f"{self.task.path}: " if self.task.path else ""
@@ -130,10 +130,10 @@ class Planner:
             raise ConfigError(
                 f"{where}{pose.name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
             )
-        self._check_reach(pose, where, holder)
+        self._check_reach(pose, where, holder, mover)
 
     # -- one leg -------------------------------------------------------------------------
-    def _check_reach(self, pose: KeyPose, where: str, holder: str | None = None) -> None:
+    def _check_reach(self, pose: KeyPose, where: str, holder: str | None = None, mover: str | None = None) -> None:
         """The balancer's cable reaching the pose, and the tool and the cable there clear of the cell
         (the arms at home; but ``holder``, which ends the plan holding the tool there): else a
         refusal naming the extension needed or the bodies that meet."""
@@ -156,6 +156,14 @@ class Planner:
                 others = [f"{b} ({-1000 * margins.contact[b]:.0f} mm deep)" if b in margins.contact else b for b in others]
             if others:
                 raise UnreachableError(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)}, {at_home}")
+        # Inside the clearance, only the links of the arm that moves there (``mover``: picks or places) are let be:
+        # they move off the cable with the margin relieved; a fixed body or the other arm stays where it is.
+        stuck = {b: d for b, d in margins.near.items() if owner.get(b) is None or owner.get(b) not in (mover, holder)}
+        if self.constraints.cable_collision and mover is not None and stuck:
+            near = ", ".join(f"{100 * d:.1f} cm of {b}" for b, d in sorted(stuck.items(), key=lambda kv: kv[1]))
+            raise UnreachableError(
+                f"{where}{pose.name}: the cable there is within {near} (clearance {100 * self.cell.scene.cable_clearance:g} cm), {at_home}"
+            )
 
     def _leg_graph(
         self, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, deadline: float = math.inf
