@@ -75,7 +75,7 @@ def planner_edges(cell: WorkCell) -> list[tuple]:
     """The held-tool edges the planner checks while planning benchmarks 3 and 5+2 (seed 1)."""
     recorded, original = [], HeldToolEvaluator.edge
 
-    def edge(self, q1, q2, start=(0.0, 0.0), check_collision=True):
+    def edge(self, q1, q2, start=(0.0, 0.0, 0.0), check_collision=True):
         recorded.append((self, np.array(q1, float), np.array(q2, float), tuple(start)))
         return original(self, q1, q2, start, check_collision)
 
@@ -113,9 +113,9 @@ def agreement(cell: WorkCell, ev: HeldToolEvaluator, n_states: int, n_edges: int
     steps = rng.normal(size=(n_edges, 6))
     ends = np.clip(starts + RRT_RANGE * steps / np.linalg.norm(steps, axis=1, keepdims=True), lower, upper)
     edges_same, d_theta, d_gamma = 0, 0.0, 0.0
-    for q1, q2, start in zip(starts, ends, rng.uniform(-60, 60, (n_edges, 2))):
+    for q1, q2, start in zip(starts, ends, rng.uniform(-60, 60, (n_edges, 3))):
         ours = ev.edge(q1, q2, tuple(start))
-        (_, _, theta, a_theta, a_phi), valid, free = reference.edge(ev, q1, q2, tuple(start))
+        (_, _, theta, a_theta, a_phi, _), valid, free = reference.edge(ev, q1, q2, tuple(start))
         same_states = len(theta) == len(ours.path)
         edges_same += same_states and (ours.valid, ours.collision_free) == (valid, free)
         if same_states:

@@ -108,8 +108,16 @@ def cable_q(world_T_tool: np.ndarray, anchor, exempt: float, piece: float, piece
     return out.reshape(len(p_c), 7 * pieces), length
 
 
-def held_edge(q1, q2, joint_step, world_T_base, tool0_T_tool, anchor, region, start=(0.0, 0.0)):
-    """Dense states, poses, θ, A_Θ, A_φ of a held-tool edge (the evaluator's former NumPy path)."""
+def twist(world_T_tool: np.ndarray, start: float = 0.0) -> np.ndarray:
+    """The tool's net turn about z_t after each pose [deg]: the z component of Pinocchio's log3 between
+    consecutive frames, summed."""
+    R = np.asarray(world_T_tool)[:, :3, :3]
+    steps = [np.degrees(pin.log3(a.T @ b)[2]) for a, b in zip(R[:-1], R[1:])]
+    return start + np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def held_edge(q1, q2, joint_step, world_T_base, tool0_T_tool, anchor, region, start=(0.0, 0.0, 0.0)):
+    """Dense states, poses, θ, A_Θ, A_φ, twist of a held-tool edge (the evaluator's former NumPy path)."""
     n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / joint_step)))
     for _ in range(6):
         Q = q1 + np.linspace(0.0, 1.0, n + 1)[:, None] * (q2 - q1)
@@ -119,7 +127,7 @@ def held_edge(q1, q2, joint_step, world_T_base, tool0_T_tool, anchor, region, st
         if step <= MAX_STEP_DEG:
             break
         n = int(np.ceil(n * step / MAX_STEP_DEG * 1.1))
-    return (Q, poses, theta, *accumulate(b, region, start))
+    return (Q, poses, theta, *accumulate(b, region, start[:2]), twist(poses, start[2]))
 
 
 def hanging_payout(world_T_tool: np.ndarray, scene) -> tuple[np.ndarray, np.ndarray]:
@@ -182,19 +190,21 @@ def state_valid(ev, q_arm: np.ndarray) -> bool:
     return bool(free[0] and (not ev.constraints.bending or cable(poses, ev.anchor)[1][0] <= ev.constraints.bending_max_deg))
 
 
-def edge(ev, q1: np.ndarray, q2: np.ndarray, start=(0.0, 0.0)):
+def edge(ev, q1: np.ndarray, q2: np.ndarray, start=(0.0, 0.0, 0.0)):
     """A held-tool edge as the evaluator checked it before the kernels: NumPy densification and
     accumulation, states packed in NumPy and checked for collision in order (stopping at the first)."""
-    Q, poses, theta, a_theta, a_phi = held_edge(q1, q2, ev.joint_step, *frames(ev), ev.anchor, ev.region, start)
+    Q, poses, theta, a_theta, a_phi, tw = held_edge(q1, q2, ev.joint_step, *frames(ev), ev.anchor, ev.region, start)
     c = ev.constraints
-    valid = (not c.bending or theta.max() <= c.bending_max_deg) and (
-        not c.accumulation or gamma(a_theta, a_phi).max() <= c.accumulation_max_deg
+    valid = (
+        (not c.bending or theta.max() <= c.bending_max_deg)
+        and (not c.accumulation or gamma(a_theta, a_phi).max() <= c.accumulation_max_deg)
+        and (not c.twist or np.abs(tw).max() <= c.twist_max_deg)
     )
     free = None
     if valid:
         Qx, ok = pack(ev.checker, ev.full(Q[1:]), poses[1:])
         free = bool(ok.all()) and not np.any(pin.computeCollisionsInParallel(1, broad_phase(ev.checker), Qx, True, True))
-    return (Q, poses, theta, a_theta, a_phi), bool(valid) and free is not False, free
+    return (Q, poses, theta, a_theta, a_phi, tw), bool(valid) and free is not False, free
 
 
 def solve_ik(robot, arm: str, world_T_tcp: np.ndarray, seed: np.ndarray) -> np.ndarray:

@@ -91,17 +91,22 @@ def test_edges_give_the_reference_states_and_verdict(cell, evaluator):
     starts, ends = random_edges(cell, 300)
     rng = np.random.default_rng(5)
     verdicts = []
+    twisted = 0
     for q1, q2 in zip(starts, ends):
-        start = tuple(rng.uniform(-60, 60, 2))
+        # Γ anywhere in ±60°; the twist near its limit, so that some edges cross it
+        start = (*rng.uniform(-60, 60, 2), rng.uniform(-1, 1) * evaluator.constraints.twist_max_deg)
         edge = evaluator.edge(q1, q2, start)
-        (Q, poses, theta, a_theta, a_phi), valid, free = ref.edge(evaluator, q1, q2, start)
+        (Q, poses, theta, a_theta, a_phi, twist), valid, free = ref.edge(evaluator, q1, q2, start)
         np.testing.assert_allclose(edge.path.q, Q, atol=1e-12)
         np.testing.assert_allclose(edge.path.tool_pose, poses, atol=1e-12)
-        for ours, theirs in ((edge.path.theta_deg, theta), (edge.path.a_theta, a_theta), (edge.path.a_phi, a_phi)):
+        readings = ((edge.path.theta_deg, theta), (edge.path.a_theta, a_theta), (edge.path.a_phi, a_phi), (edge.path.twist_deg, twist))
+        for ours, theirs in readings:
             np.testing.assert_allclose(ours, theirs, atol=1e-9)
         assert (edge.valid, edge.collision_free) == (valid, free)
         verdicts.append((valid, free))
+        twisted += bool(np.abs(twist).max() > evaluator.constraints.twist_max_deg)
     assert {(True, True), (False, False), (False, None)} <= set(verdicts)  # free, colliding, cable-rejected edges
+    assert twisted > 0  # edges refused for their twist alone occur too
 
 
 def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator):
@@ -110,6 +115,7 @@ def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator
     assert len(finer.densify(q1[0], q2[0])[0]) > len(evaluator.densify(q1[0], q2[0])[0])
     relaxed = evaluator.relaxed()
     assert relaxed.kernel.params[3] == np.inf and evaluator.kernel.params[3] == evaluator.constraints.accumulation_max_deg
+    assert not relaxed.constraints.twist and evaluator.constraints.twist  # the twist is path-dependent as Γ is
 
 
 def test_transit_edges_match_the_former_numpy_edge(cell):
@@ -214,10 +220,10 @@ def test_a_seven_dof_arm_is_densified_and_packed_in_its_robot(rng):
 
     chain = serial_chain(seven_dof_model(), list(range(1, 8)), np.eye(4))
     q_full = rng.uniform(-1.0, 1.0, 16)  # another arm's 7 joints first, then two fingers... any layout
-    params = np.array([0.05, 2.0, np.inf, np.inf, 0.03, 0.1, 0.0, 10.0, 0.0, 0.0, -1.0])  # any pay-out, any exit angle
+    params = np.array([0.05, 2.0, np.inf, np.inf, 0.03, 0.1, 0.0, 10.0, 0.0, 0.0, -1.0, np.inf])  # any pay-out, exit angle and twist
     held = kernels.HeldTool(q_full, 7, chain, np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 30.0, 30.0]), params, 4)
     q1, q2 = np.zeros(7), np.full(7, 0.4)
-    Q, poses, theta, a_theta, a_phi, cable_ok, columns, lengths_ok = held.motion(q1, q2, np.zeros(2), True)
+    Q, poses, theta, a_theta, a_phi, twist, cable_ok, columns, lengths_ok = held.motion(q1, q2, np.zeros(3), True)
     assert Q.shape[1] == 7 and cable_ok and lengths_ok
     np.testing.assert_allclose(poses, chain.fk(Q), atol=0)
     assert columns.shape == (16 + 7 + 7 * 4, len(Q) - 1)

@@ -42,7 +42,7 @@ def test_the_bounds_let_through_every_pair_that_collides(cell, evaluator, packed
 
 def test_the_bounds_cull_most_pairs_of_a_short_motion(cell, evaluator):
     q1 = cell.robot.arm_q(cell.robot.q_home, "left")
-    _, _, _, _, _, cable_ok, columns, lengths_ok = evaluator.kernel.motion(q1, q1 + 0.2, np.zeros(2))
+    _, _, _, _, _, _, cable_ok, columns, lengths_ok = evaluator.kernel.motion(q1, q1 + 0.2, np.zeros(3))
     assert cable_ok and lengths_ok and columns.shape[1] > 2
     active = evaluator.checker.bounds.overlapping(columns)
     assert 0 < active.sum() < len(evaluator.checker.geom.collisionPairs) / 4

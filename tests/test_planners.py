@@ -56,7 +56,7 @@ def test_bidirectional_trees_get_a_plain_space_and_kpiece_a_projection(cell):
     q_left = cell.robot.arm_q(cell.robot.q_home, OTHER)
     evaluator = tp.HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_left, TIGHT, TRANSFER_OPENING)
     for name in ("RRTConnect", "BITstar", "KPIECE1", "BKPIECE1"):
-        problem = tp.setup_problem(evaluator, Q_START, Q_GOAL, (0.0, 0.0), 0, PLANNERS[name])
+        problem = tp.setup_problem(evaluator, Q_START, Q_GOAL, (0.0, 0.0, 0.0), 0, PLANNERS[name])
         assert problem.arm_space.metadata == (name == "KPIECE1")
         problem.planner.solve(0.2)  # runs: no "No projection evaluator specified", no unsupported space
 

@@ -311,14 +311,14 @@ def test_a_rounded_corner_that_collides_is_repaired_by_a_closer_fit(thin_cell, t
     is free; the timer must fall back to a closer fit that passes — of the corners that went wrong
     only, the others keep the widest rounding."""
     cell, seg, free = thin_cell, transfer_segment, CableConstraints()
-    wide = check_samples(cell, free, seg, _samples(cell, seg, 0.3), seg.tool_pose[0], (0.0, 0.0))
+    wide = check_samples(cell, free, seg, _samples(cell, seg, 0.3), seg.tool_pose[0], (0.0, 0.0, 0.0))
     assert wide.colliding is not None, "the widely rounded path must collide for the case to mean anything"
-    assert check_samples(cell, free, seg, _samples(cell, seg, 0.0), seg.tool_pose[0], (0.0, 0.0)).valid
+    assert check_samples(cell, free, seg, _samples(cell, seg, 0.0), seg.tool_pose[0], (0.0, 0.0, 0.0)).valid
     _, (traj,), clock = SegmentTimer(cell, free).time_segments([seg], Clock())
     corners = np.array(traj.stats["corner_deviations_rad"])
     assert traj.stats["attempts"] > 1 and corners.min() < DEVIATIONS[0] and traj.stats["deviation_rad"] == corners.max()
     assert (corners == DEVIATIONS[0]).any(), "only the corners that went wrong are rounded closer"
-    assert check_samples(cell, free, seg, traj.q, seg.tool_pose[0], (0.0, 0.0)).valid
+    assert check_samples(cell, free, seg, traj.q, seg.tool_pose[0], (0.0, 0.0, 0.0)).valid
     assert clock.t == pytest.approx(traj.t[-1]) and clock.acc == traj.end_accumulators
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL, down_pose
 from tetherplan import CableConstraints, DensePath, HeldToolEvaluator, MotionFailure, accumulation, plan_motion, plan_transfer
-from tetherplan.cable.angles import MAX_STEP_DEG, max_step_deg
+from tetherplan.cable.angles import MAX_STEP_DEG, max_step_deg, twist_deg
 from tetherplan.motion.planners import PLANNERS
 from tetherplan.motion.search import _corner_masks, corner_path, setup_problem
 
@@ -13,6 +13,9 @@ ARM, OTHER = TRANSFER_ARM, "left"
 TCP_T_TOOL, OPENING = TRANSFER_TCP_T_TOOL, TRANSFER_OPENING
 Q_START, Q_GOAL = TRANSFER_START, TRANSFER_GOAL
 PROPOSED = CableConstraints()
+# The paper's two constraints alone: this transfer's Γ-safe paths turn the tool 150-350° about its axis
+# (test_the_twist_limit_binds_on_this_transfer), so with the twist limit some seeds find none.
+PAPER = CableConstraints(twist=False)
 UNCONSTRAINED = PROPOSED.without_cable()
 
 
@@ -44,7 +47,7 @@ def test_unconstrained_planner_winds_the_cable(cell, q_other, seed):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_constrained_path_keeps_gamma_under_threshold(cell, q_other, evaluator, seed):
-    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=seed, time_limit=30, opening=OPENING)
+    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=seed, time_limit=30, opening=OPENING)
     assert path.stats["search"] in ("carried", "relaxed+revalidated")
     np.testing.assert_allclose(path.q[0], Q_START)
     np.testing.assert_allclose(path.q[-1], Q_GOAL, atol=1e-9)
@@ -58,9 +61,22 @@ def test_constrained_path_keeps_gamma_under_threshold(cell, q_other, evaluator, 
     assert np.all(evaluator.states_valid(path.q))
 
 
+def test_the_twist_limit_binds_on_this_transfer(cell, q_other, evaluator):
+    """Γ alone lets seed 0 turn the tool ~350° about its axis; with the twist limit the path keeps within 150°
+    (carried on a forward tree, or re-validated from the start), and the dense recomputation agrees."""
+    free = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=0, opening=OPENING)
+    assert np.abs(free.twist_deg).max() > 300.0
+    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=1, opening=OPENING)
+    assert path.stats["search"] in ("carried", "relaxed+revalidated")
+    assert np.abs(path.twist_deg).max() <= PROPOSED.twist_max_deg
+    recomputed, _ = evaluator.path(path.q)
+    np.testing.assert_allclose(recomputed.twist_deg, path.twist_deg, atol=1e-9)
+    np.testing.assert_allclose(twist_deg(path.tool_pose), path.twist_deg, atol=1e-9)
+
+
 def test_same_seed_same_path(cell, q_other):
-    a = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
-    b = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
+    a = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=3, opening=OPENING)
+    b = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=3, opening=OPENING)
     np.testing.assert_array_equal(a.q, b.q)
 
 
@@ -75,7 +91,7 @@ def _tree_path(data, v):
 
 @pytest.mark.parametrize("name", ["RRT", "KPIECE1"])
 def test_tree_metadata_matches_dense_recomputation(evaluator, name):
-    problem = setup_problem(evaluator, Q_START, Q_GOAL, (0.0, 0.0), 5, PLANNERS[name])
+    problem = setup_problem(evaluator, Q_START, Q_GOAL, (0.0, 0.0, 0.0), 5, PLANNERS[name])
     assert problem.arm_space.metadata
     problem.planner.solve(2.0)
     data = problem.tree()
@@ -86,7 +102,7 @@ def test_tree_metadata_matches_dense_recomputation(evaluator, name):
         states = [data.getVertex(k).getState() for k in chain]
         stored = space.meta(states[-1])
         if len(chain) == 1:
-            assert stored == (0.0, 0.0)
+            assert stored == (0.0, 0.0, 0.0)
             continue
         dense, _ = evaluator.path(np.array([space.joints(s) for s in states]))
         assert stored == pytest.approx(dense.end_accumulators, abs=1e-6)
@@ -161,11 +177,11 @@ def test_a_search_counts_the_corner_checks_it_made_first(cell, q_other, evaluato
 
     none_valid, tried = corner_path(evaluator, Q_START, Q_GOAL)
     assert none_valid is None and tried > 0
-    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING)
+    path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=0, opening=OPENING)
     assert path.stats["search"] in ("carried", "relaxed+revalidated")
     # The same search (same seed), with the corner step reporting 1000 checks instead.
     monkeypatch.setattr(search, "corner_path", lambda *args: (None, 1000))
-    again = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING)
+    again = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=0, opening=OPENING)
     np.testing.assert_array_equal(again.q, path.q)
     assert again.stats["edges"] - path.stats["edges"] == 1000 - tried
 

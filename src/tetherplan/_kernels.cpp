@@ -121,6 +121,27 @@ void accumulate_into(const double *b, size_t n, const double *region, double sta
     }
 }
 
+// The tool's net turn about its own axis z_t (deg) after each pose of a sequence, from ``start``: per step the
+// z component of the rotation vector of R_prevᵀ·R_now (the turn in the moving frame), exact for any step under
+// half a turn.  This is the twist the tool puts into its cable, whose far end the drum holds (docs/method.md).
+void spin_into(const double *poses, size_t n, double start, double *out) {
+    double sum = 0.0;
+    for (size_t k = 0; k < n; ++k) {
+        if (k > 0) {
+            const double *A = poses + 16 * (k - 1), *B = poses + 16 * k;
+            double D[3][3];
+            for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j) D[i][j] = A[i] * B[j] + A[4 + i] * B[4 + j] + A[8 + i] * B[8 + j];
+            // |axis| = 2 sin(angle): atan2 keeps small steps exact, where acos of the trace loses half the digits.
+            const double x = D[2][1] - D[1][2], y = D[0][2] - D[2][0], z = D[1][0] - D[0][1];
+            const double s = std::sqrt(x * x + y * y + z * z);
+            const double angle = std::atan2(0.5 * s, 0.5 * (D[0][0] + D[1][1] + D[2][2] - 1.0));
+            sum += (s > 1e-300 ? angle / s : 0.5) * z * DEG;
+        }
+        out[k] = start + sum;
+    }
+}
+
 // (x, y, z, w) of a rotation matrix (row-major, stride ``ld``), by the formula dividing by its largest component.
 void quat_one(const double *R, size_t ld, double *out) {
     auto r = [&](int i, int j) { return R[i * ld + j]; };
@@ -720,6 +741,13 @@ nb::tuple accumulate(Dirs b, Fixed<4> region, double start_theta, double start_p
     return nb::make_tuple(a_theta, a_phi);
 }
 
+Out<double> spin(Poses world_T_tool, double start) {
+    const size_t n = world_T_tool.shape(0);
+    auto out = make<double>({n});
+    spin_into(world_T_tool.data(), n, start, out.data());
+    return out;
+}
+
 Out<double> quat_xyzw(Rotations R) {
     const size_t n = R.shape(0);
     auto out = make<double>({n, 4});
@@ -842,13 +870,13 @@ class Configuration {
 // layout, and the bounds of the query's collision pairs), so that a check passes only the states.
 class HeldTool {
   public:
-    HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, Fixed<11> params, size_t pieces,
+    HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, Fixed<12> params, size_t pieces,
              const PairBounds *bounds)
         : config_(q_full, offset, chain.dof(), "HeldTool"), chain_(chain), layout_(layout(params.data(), pieces, q_full.shape(0))), bounds_(bounds) {
         if (bounds && bounds->rows() > layout_.rows()) throw nb::value_error("HeldTool: the bounds need more rows than a packed state has");
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
         std::copy(region.data(), region.data() + 4, region_);
-        std::copy(params.data(), params.data() + 11, params_);
+        std::copy(params.data(), params.data() + 12, params_);
     }
 
     Out<double> params() const {
@@ -859,10 +887,11 @@ class HeldTool {
 
     // The edge q1 -> q2: dense states (joint steps <= params[0], refined up to five times until
     // consecutive cable directions turn <= params[1]), tool poses, θ, the accumulators from
-    // ``start``, the cable verdict (θ <= params[2], Γ <= params[3]; infinite when off), and — when
+    // ``start`` = (A_Θ, A_φ, twist), the cable verdict (θ <= params[2], Γ <= params[3], |twist| <= params[11];
+    // infinite when off), and — when
     // the cable passes and ``with_columns`` — the states after q1 packed in bisection order and
     // whether their cable lengths are in range.
-    nb::tuple motion(Vec q1, Vec q2, Fixed<2> start, bool with_columns) const {
+    nb::tuple motion(Vec q1, Vec q2, Fixed<3> start, bool with_columns) const {
         config_.check(q1, "HeldTool.motion"), config_.check(q2, "HeldTool.motion");
         const size_t d = config_.dof();
         const double *p = params_, *a1 = q1.data(), *a2 = q2.data();
@@ -892,10 +921,13 @@ class HeldTool {
         std::copy(Q.begin(), Q.end(), Q_out.data());
         std::copy(poses.begin(), poses.end(), poses_out.data());
         std::copy(theta.begin(), theta.end(), theta_out.data());
+        auto twist = make<double>({m});
         accumulate_into(b.data(), m, region_, start.data()[0], start.data()[1], a_theta.data(), a_phi.data());
+        spin_into(poses.data(), m, start.data()[2], twist.data());
         bool cable_ok = true;
         for (size_t k = 0; k < m && cable_ok; ++k)
-            cable_ok = !(theta[k] > p[2] || std::fabs(a_theta.data()[k]) + std::fabs(a_phi.data()[k]) > p[3]);
+            cable_ok = !(theta[k] > p[2] || std::fabs(a_theta.data()[k]) + std::fabs(a_phi.data()[k]) > p[3] ||
+                         std::fabs(twist.data()[k]) > p[11]);
         const size_t cols = cable_ok && with_columns ? m - 1 : 0;
         auto out = make<double>({layout_.rows(), cols});
         bool lengths_ok = true;
@@ -907,7 +939,7 @@ class HeldTool {
             config_.set(q, &Q[d * k]);
             lengths_ok = pack_column(out.data(), cols, c, q, &poses[16 * k], anchor_, layout_) && lengths_ok;
         }
-        return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, cable_ok, out, lengths_ok);
+        return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, twist, cable_ok, out, lengths_ok);
     }
 
     // One state: its packed column, whether its cable passes (length in range, θ <= params[2]), and
@@ -930,14 +962,14 @@ class HeldTool {
     Chain chain_;
     CableLayout layout_;
     const PairBounds *bounds_;
-    double anchor_[3], region_[4], params_[11];
+    double anchor_[3], region_[4], params_[12];
 };
 
 // An arm moving without the tool (which rests, or is held by the other arm, at a pose that does
 // not change during the motion): an edge densified and packed in one call, as ``HeldTool``.
 class Transit {
   public:
-    Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, Fixed<11> params, size_t pieces, bool has_tool)
+    Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, Fixed<12> params, size_t pieces, bool has_tool)
         : config_(q_full, offset, dof, "Transit"), layout_(layout(params.data(), pieces, q_full.shape(0))), step_(params.data()[0]),
           has_tool_(has_tool) {
         if (!(step_ > 0.0)) throw nb::value_error("Transit: the joint step must be positive");
@@ -1300,18 +1332,19 @@ NB_MODULE(_kernels, m) {
     m.def("hang", &hang, "world_T_tool"_a, "anchor"_a, "exempt"_a, "sag"_a, "stiff"_a);
     m.def("max_step", &max_step, "b"_a);
     m.def("accumulate", &accumulate, "b"_a, "region"_a, "start_theta"_a, "start_phi"_a);
+    m.def("spin", &spin, "world_T_tool"_a, "start"_a = 0.0);
     m.def("quat_xyzw", &quat_xyzw, "R"_a);
     m.def("bisection_order", &bisection_order, "n"_a);
     m.def("ik_select", &ik_select, "raw"_a, "seeds"_a, "lower"_a, "upper"_a, "periodic"_a = nb::none(), "same"_a = 1e-9);
     m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "sag"_a, "stiff"_a, "cos_exit"_a, "has_tool"_a);
     nb::class_<HeldTool>(m, "HeldTool")
-        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, Fixed<11>, size_t, const PairBounds *>(), "q_full"_a, "offset"_a,
+        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, Fixed<12>, size_t, const PairBounds *>(), "q_full"_a, "offset"_a,
              "chain"_a, "anchor"_a, "region"_a, "params"_a, "pieces"_a, "bounds"_a = nb::none(), nb::keep_alive<1, 9>())
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
         .def("state", &HeldTool::state, "q"_a)
         .def_prop_ro("params", &HeldTool::params, nb::rv_policy::move);
     nb::class_<Transit>(m, "Transit")
-        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, Fixed<11>, size_t, bool>(), "q_full"_a, "offset"_a, "dof"_a,
+        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, Fixed<12>, size_t, bool>(), "q_full"_a, "offset"_a, "dof"_a,
              "world_T_tool"_a, "anchor"_a, "params"_a, "pieces"_a, "has_tool"_a)
         .def("motion", &Transit::motion, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);

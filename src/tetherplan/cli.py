@@ -55,7 +55,8 @@ def _print_summary(plan: Plan, out: Path | None) -> None:
     print(f"key poses   {chain}")
     print(
         f"result      {plan.symbol} {plan.status}   max θ {plan.max_theta():.1f}° (θ_t {th['bending_deg']:g}°)"
-        f"   max Γ {plan.max_gamma():.1f}° (Γ_t {th['accumulation_deg']:g}°)   planning {plan.planning_time_s:.2f} s"
+        f"   max Γ {plan.max_gamma():.1f}° (Γ_t {th['accumulation_deg']:g}°)"
+        f"   max twist {plan.max_twist():.0f}° (limit {th.get('twist_deg', float('nan')):g}°)   planning {plan.planning_time_s:.2f} s"
     )
     if plan.timed:
         timing = plan.timing

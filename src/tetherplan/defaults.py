@@ -7,6 +7,9 @@ BENDING_MAX_DEG = 120.0
 ACCUMULATION_MAX_DEG = 90.0
 REGION_HALF_WIDTH_DEG = 45.0  # w_Theta: azimuthal half-width of the accumulation region
 REGION_POLAR_MARGIN_DEG = 45.0  # w_phi: polar margin of the accumulation region
+# The tool's net turn about its own axis while carried (the twist it puts into its cable): a real cable throws a
+# loop at about half a turn; 150 deg keeps the replay's reading (it lags the planned poses) under it.
+TWIST_MAX_DEG = 150.0
 
 # Planning budgets.  The edge budget (motion-validator calls per motion search) is what ends
 # a search, so results do not depend on the machine's speed; the time limits are hard caps.

@@ -36,6 +36,9 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     Signed accumulators (A_Θ, A_φ) after each direction (Eq. 3 as docs/method.md reads it);
     ``region`` = (Θ_H, φ_H, w_Θ, w_φ).  Step j counts when b_{j-1} or b_j is inside; outside, the
     accumulators keep their values (the sign memory).
+``spin(world_T_tool, start=0.0)``
+    The tool's net turn about its own axis z_t after each pose (N,) in degrees, from ``start``: per step the
+    z component of the rotation vector of R_prevᵀ·R_now — the twist the tool puts into its cable.
 ``quat_xyzw(R)``
     Unit quaternions (N,4) of rotation matrices (N,3,3), by the formula dividing by the largest
     component (exact and stable for every rotation).
@@ -66,10 +69,10 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     The tool held by one arm — its joints ``offset``… of the robot's configuration ``q_full``, its
     ``chain`` ending at the tool —, with what stays fixed while its motions are checked (``params`` =
     joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, the pay-out's range, sag:
-    w / 2F, stiff: sqrt(EI / F), cos of the widest exit angle).
+    w / 2F, stiff: sqrt(EI / F), cos of the widest exit angle, the twist limit — infinite when off).
     ``motion(q1, q2, start, with_columns=True)``: a held-tool edge in one call — dense states
     (joint steps <= params[0], refined until consecutive cable directions turn <= params[1]),
-    tool poses, θ, A_Θ, A_φ from ``start``, the cable verdict, and when it passes the states
+    tool poses, θ, A_Θ, A_φ and the twist (``spin``) from ``start`` = (A_Θ, A_φ, twist), the cable verdict, and when it passes the states
     after q1 packed in bisection order, whether the balancer allows them (``pack``) and the pairs
     ``bounds`` lets through for them.  ``state(q)``: one state's packed column, whether its cable
     passes (length, θ) and its pairs.
@@ -99,6 +102,7 @@ from ._kernels import (
     max_step,
     pack,
     quat_xyzw,
+    spin,
     time_piece,
     topp,
 )
@@ -116,6 +120,7 @@ __all__ = [
     "max_step",
     "pack",
     "quat_xyzw",
+    "spin",
     "time_piece",
     "topp",
 ]

@@ -3,7 +3,8 @@
 The cable state is recomputed here with an implementation of its own, not the planner's
 (``tetherplan.cable.angles`` is vectorised numpy over the compiled URDF chains): tool poses
 from Pinocchio's frame placements, θ as atan2(|α×β|, α·β), and Eq. 3 stepped one waypoint at a
-time in scalar arithmetic, so a definition bug in one implementation shows as a disagreement.
+time in scalar arithmetic, the twist as the z component of Pinocchio's ``log3`` between consecutive
+tool frames, so a definition bug in one implementation shows as a disagreement.
 Every finding names its segment and waypoint.
 """
 
@@ -16,7 +17,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..cable.angles import MAX_STEP_DEG
-from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, GRAVITY_MS2, REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
+from ..defaults import (
+    ACCUMULATION_MAX_DEG,
+    BENDING_MAX_DEG,
+    GRAVITY_MS2,
+    REGION_HALF_WIDTH_DEG,
+    REGION_POLAR_MARGIN_DEG,
+    TWIST_MAX_DEG,
+)
 from ..io.plan_file import Plan, Segment
 from ..motion.evaluators import JOINT_STEP
 from ..scene.config import MotionLimits
@@ -40,6 +48,7 @@ class CableState:
     tool_pose: np.ndarray
     theta_deg: np.ndarray
     gamma_deg: np.ndarray
+    twist_deg: np.ndarray
 
 
 def _theta_deg(R: np.ndarray, beta: np.ndarray) -> float:
@@ -88,16 +97,18 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], sample
     joints and the grasps alone.
 
     Γ accumulates over consecutive segments held with the same grasp and restarts at zero when
-    the tool changes hands or is released.  The tool rests at the plan's first stored pose until
-    it is first grasped.  The region is centred on the flange (format 2) or the TCP (format 1).
+    the tool changes hands or is released; the twist accumulates over the whole plan (the cable keeps
+    it).  The tool rests at the plan's first stored pose until it is first grasped.  The region is
+    centred on the flange (format 2) or the TCP (format 1).
     """
     frames = _Frames(cell)
     hand_at_flange = plan.format_version >= 2
     resting = plan.segments[0].tool_pose[0]
     grip, region, acc, last = None, None, [0.0, 0.0], None
+    twist, frame = 0.0, resting[:3, :3]
     out = []
     for seg in plan.segments:
-        poses, thetas, gammas = [], [], []
+        poses, thetas, gammas, twists = [], [], [], []
         key = None if seg.holding is None else (seg.holding, np.round(seg.tcp_T_tool, 9).tobytes())
         if key != grip:
             grip, acc, last, region = key, [0.0, 0.0], None, None
@@ -119,9 +130,12 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], sample
                     acc[1] += now[1] - last[1]
                 last = now
             gammas.append(abs(acc[0]) + abs(acc[1]))
+            twist += math.degrees(float(pin.log3(frame.T @ world_T_tool[:3, :3])[2]))
+            frame = world_T_tool[:3, :3]
+            twists.append(twist)
             poses.append(world_T_tool)
         resting = poses[-1]
-        out.append(CableState(np.array(poses), np.array(thetas), np.array(gammas)))
+        out.append(CableState(np.array(poses), np.array(thetas), np.array(gammas), np.array(twists)))
     return out
 
 
@@ -163,10 +177,11 @@ def balancer_findings(cell: WorkCell, plan: Plan, states: list[CableState], unit
 def expected_thresholds(plan: Plan) -> dict:
     """The thresholds the plan's own task asks for (its constraints section, else the defaults)."""
     c = plan.task.get("constraints", {}) if isinstance(plan.task, dict) else {}
-    bend, acc = c.get("bending", {}), c.get("accumulation", {})
+    bend, acc, twist = c.get("bending", {}), c.get("accumulation", {}), c.get("twist", {})
     return {
         "bending_deg": float(bend.get("max_deg", BENDING_MAX_DEG)),
         "accumulation_deg": float(acc.get("max_deg", ACCUMULATION_MAX_DEG)),
+        "twist_deg": float(twist.get("max_deg", TWIST_MAX_DEG)),
         "region_half_width_deg": float(acc.get("region_half_width_deg", REGION_HALF_WIDTH_DEG)),
         "region_polar_margin_deg": float(acc.get("region_polar_margin_deg", REGION_POLAR_MARGIN_DEG)),
     }
@@ -185,7 +200,24 @@ def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
         out += _cable_findings(where, seg, st)
         out += _motion_findings(cell, where, seg, st, previous)
         previous = seg
-    return out + _end_findings(plan, states)
+    return out + twist_findings(plan, states) + _end_findings(plan, states)
+
+
+def twist_findings(plan: Plan, states: list[CableState], unit: str = "waypoint") -> list[str]:
+    """A proposed plan whose task limits the twist: the first state where the tool has turned further about its
+    own axis than the limit (the twist it leaves in the cable)."""
+    c = plan.task.get("constraints", {}) if isinstance(plan.task, dict) else {}
+    if plan.mode != "proposed" or not c.get("twist", {}).get("enabled", True):
+        return []
+    limit = expected_thresholds(plan)["twist_deg"]
+    for k, (seg, st) in enumerate(zip(plan.segments, states)):
+        over = np.abs(st.twist_deg) > limit + ANGLE_TOL_DEG
+        if over.any():
+            i = _first(over)
+            return [
+                f"segment {k} ({seg.kind}, {seg.arm}) {unit} {i}: the tool has turned {st.twist_deg[i]:.1f} deg about its axis (twist limit {limit:g})"
+            ]
+    return []
 
 
 def _end_findings(plan: Plan, states: list[CableState]) -> list[str]:
@@ -248,10 +280,10 @@ def timing_findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> lis
 
 
 class _SampleView:
-    """A segment's samples in the shape ``_cable_findings`` compares (stored θ, Γ, tool poses)."""
+    """A segment's samples in the shape ``_cable_findings`` compares (stored θ, Γ, twist, tool poses)."""
 
     def __init__(self, seg: Segment):
-        self.theta_deg, self.gamma_deg = seg.trajectory.theta_deg, seg.trajectory.gamma_deg
+        self.theta_deg, self.gamma_deg, self.twist_deg = seg.trajectory.theta_deg, seg.trajectory.gamma_deg, seg.trajectory.twist_deg
         self.tool_pose = None
 
 
@@ -318,8 +350,13 @@ def _first(mask: np.ndarray) -> int:
 
 def _cable_findings(where: str, seg: Segment, st: CableState, unit: str = "waypoint") -> list[str]:
     out = []
-    for name, stored, recomputed in (("theta_deg", seg.theta_deg, st.theta_deg), ("gamma_deg", seg.gamma_deg, st.gamma_deg)):
-        bad = np.abs(stored - recomputed) > ANGLE_TOL_DEG
+    readings = (
+        ("theta_deg", seg.theta_deg, st.theta_deg),
+        ("gamma_deg", seg.gamma_deg, st.gamma_deg),
+        ("twist_deg", seg.twist_deg, st.twist_deg),
+    )
+    for name, stored, recomputed in readings:
+        bad = np.abs(stored - recomputed) > ANGLE_TOL_DEG  # a file without the twist (NaN) has nothing to compare
         if bad.any():
             w = _first(bad)
             out.append(f"{where} {unit} {w}: stored {name} {stored[w]:.6g}, recomputed {recomputed[w]:.6g} ({int(bad.sum())} {unit}s)")

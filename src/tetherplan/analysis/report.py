@@ -428,6 +428,7 @@ def _physics_stats(rows: list[dict]) -> dict:
             "accident_share": share(lambda r: r.get("phys_accident")),
             "balancer_share": share(lambda r: r.get("phys_stop_s", 0) > 0 or r.get("phys_housing_contact_s", 0) > 0),
             "wrap": max(r["phys_max_wrap_turns"] for r in rs),
+            "twist": max((r["phys_max_twist_turns"] for r in rs if "phys_max_twist_turns" in r), default=np.nan),
             "links": dict(sorted(links.items(), key=lambda kv: -kv[1])),
             "rtf": float(np.median([r["phys_real_time_factor"] for r in rs])),
             "planning": float(np.median([r["planning_time_s"] for r in rs])),
@@ -508,6 +509,8 @@ def _physics_verdicts(st: dict) -> list[str]:
         f"accident) in ≥ 95 % of plans: {len(clean)} of {sum((b, 'proposed') in st for b in benches)} benchmarks",
         f"- proposed plans with an accident or on a stop or the housing: {_shares(st, 'proposed', 'accident_share')} accidents, "
         f"{_shares(st, 'proposed', 'balancer_share')} stop or housing",
+        f"- the largest twist of a proposed plan's cable (the tool's net turns about its axis, target < ½): "
+        f"{max((x['twist'] for (_, m), x in st.items() if m == 'proposed'), default=np.nan):.2f} turns",
         f"- unconstrained plans ending in an accident: {_shares(st, 'unconstrained', 'accident_share')}",
         f"- physics wrist torque within 15 % of the static model's on proposed plans: {sum(close)} of {len(close)} benchmark-arm pairs",
         f"- proposed below unconstrained on both wrists (physics): {len(lower)} of {len(compared)} benchmarks",
@@ -553,16 +556,16 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         "",
         "Share of plans in which the cable (beyond its strain relief) touches a robot link — anywhere, and beyond its "
         f"first {UPPER_CABLE_FROM_M:g} m (where release 0.8's replay had a straight tendon) —, touches the tool, wraps a link "
-        "at least ½ turn (Gauss linking integral with the link's segment), and is clean (neither contact nor wrap); "
-        "mean contact time, the largest wrap, the links touched most (mean seconds a plan) and the replay's median "
+        "at least ½ turn (Gauss linking integral with the link's segment), and is clean (what the physics check accepts); "
+        "mean contact time, the largest wrap and twist (the tool's net turns about its own axis), the links touched most (mean seconds a plan) and the replay's median "
         "speed (simulated seconds per wall-clock second, one core). Closest: the cable's least distance to any robot "
         "link over a plan (negative: pressed into it), median and least over the plans, and the link that is closest "
         f"most often; the same for the cable beyond its first {UPPER_CABLE_FROM_M:g} m; the replay measures it out to "
         f"{100 * PROBE_M:.0f} cm.",
         "",
         f"| benchmark | mode | plans | contact | beyond {UPPER_CABLE_FROM_M:g} m | tool | wrap ≥ ½ | clean | contact s | max wrap "
-        f"| most touched | closest cm: median | least | link | closest beyond {UPPER_CABLE_FROM_M:g} m: median | least | × real time |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: |",
+        f"| max twist | most touched | closest cm: median | least | link | closest beyond {UPPER_CABLE_FROM_M:g} m: median | least | × real time |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: |",
     ]
     for (b, mode), x in st.items():
         top = ", ".join(f"{k} {v:.1f}" for k, v in list(x["links"].items())[:3]) or "—"
@@ -574,7 +577,7 @@ def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
         )
         lines.append(
             f"| {name(b)} | {mode} | {x['n']} | {x['contact_share']:.0%} | {x['upper_share']:.0%} | {x['tool_share']:.0%} "
-            f"| {x['wrap_share']:.0%} | {x['clean_share']:.0%} | {x['contact_s']:.1f} | {x['wrap']:.2f} | {top} | {closest} | {x['rtf']:.1f} |"
+            f"| {x['wrap_share']:.0%} | {x['clean_share']:.0%} | {x['contact_s']:.1f} | {x['wrap']:.2f} | {x['twist']:.2f} | {top} | {closest} | {x['rtf']:.1f} |"
         )
     lines += ["", *_physics_verdicts(st)]
     return "\n".join(lines) + "\n"

@@ -54,7 +54,7 @@ FIELDS = (
     "phys_static_torque_right_nm", "phys_contact_s", "phys_upper_contact_s", "phys_tool_contact_s", "phys_wrapped",
     "phys_max_wrap_turns", "phys_wall_s", "phys_real_time_factor", "phys_max_tension_n", "phys_candidates", "phys_check_s",
     "phys_min_distance_m", "phys_closest_link", "phys_upper_min_distance_m", "phys_accident", "phys_rejected_for", "phys_stop_s",
-    "phys_max_tension_ratio", "phys_housing_contact_s", "phys_max_twist_turns", "task", "run_s", "retries", "error", "plan_digest", "key",
+    "phys_max_tension_ratio", "phys_housing_contact_s", "phys_max_twist_turns", "max_twist_deg", "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
 MAX_CELLS = 4  # work cells a worker thread keeps (~100 MB each with their planners' state)
@@ -123,7 +123,8 @@ def run_one(run: Run) -> dict:
         plan = plan_task(task, planner_mode, run.seed, run.time_limit, cell, run.planner, objective)
     row = {**_head(run), "objective": plan.objective, "status": plan.status, "planning_time_s": plan.planning_time_s}
     row["plan_digest"] = plan_digest(plan)
-    row.update(max_theta_deg=plan.max_theta(), max_gamma_deg=plan.max_gamma(), key_poses=max(len(plan.key_poses) - 1, 0))
+    row.update(max_theta_deg=plan.max_theta(), max_gamma_deg=plan.max_gamma(), max_twist_deg=plan.max_twist())
+    row.update(key_poses=max(len(plan.key_poses) - 1, 0))
     row.update(segments=len(plan.segments), waypoints=plan.waypoints(), **held_searches(plan))
     row["failures"] = plan.failures
     row.update(trajectory_stats(plan))

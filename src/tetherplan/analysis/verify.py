@@ -1,4 +1,4 @@
-"""Independent verification of a plan: tool poses, θ, Γ and collisions from the joints alone.
+"""Independent verification of a plan: tool poses, θ, Γ, twist and collisions from the joints alone.
 
 Used by ``tetherplan check`` and the bench.  Nothing the planner stored is trusted: tool
 poses come from forward kinematics and the grasps, θ and Γ are recomputed over every
@@ -19,7 +19,7 @@ from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..io.plan_file import Plan, Segment, label
 from ..scene.workcell import WorkCell
 from ..trajectory.reverify import segment_query
-from .audit import balancer_findings, cable_states, findings, timing_findings
+from .audit import balancer_findings, cable_states, findings, timing_findings, twist_findings
 
 
 @dataclass(eq=False)
@@ -34,6 +34,7 @@ class Verification:
     samples: int = 0  # trajectory samples re-verified (0: an untimed plan)
     region_mismatches: int = 0  # held segments whose recorded accumulation region is not the grasp's
     findings: list[str] = field(default_factory=list)  # every disagreement, with segment and waypoint
+    max_twist_deg: float = 0.0  # the tool's largest net turn about its axis, recomputed
 
     @property
     def passed(self) -> bool:
@@ -84,6 +85,7 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
     if plan.timed:
         timed_states = cable_states(cell, plan, widths, samples=True)
         problems += timing_findings(cell, plan, timed_states) + balancer_findings(cell, plan, timed_states, "sample")
+        problems += twist_findings(plan, timed_states, "sample")
         body, cable = _collisions(cell, plan, timed_states, lambda s: s.trajectory.q)
         collisions, cable_collisions = collisions + body, cable_collisions + cable
         samples, all_states = sum(len(s.trajectory) for s in plan.segments), all_states + timed_states
@@ -102,6 +104,7 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
         samples,
         region_mismatches(cell, plan, widths),
         problems,
+        max(float(np.abs(st.twist_deg).max()) for st in all_states),
     )
 
 
@@ -128,10 +131,11 @@ def check_report(cell: WorkCell, plan: Plan, name: str) -> tuple[bool, list[str]
     lines = [
         f"{name}: {v.waypoints} waypoints{samples} re-verified from the joints",
         f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})",
-        f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   tool pose error {v.pose_error_m * 1e3:.3g} mm",
+        f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   twist {v.max_twist_deg:.1f}°"
+        f"   tool pose error {v.pose_error_m * 1e3:.3g} mm",
         f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only",
         f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's",
-        f"audit       {len(v.findings)} findings (stored θ/Γ/poses, density, continuity, moving arm, grasps, limits, thresholds, timing, end)",
+        f"audit       {len(v.findings)} findings (stored θ/Γ/twist/poses, density, continuity, moving arm, grasps, limits, thresholds, timing, end)",
         *(f"  ! {line}" for line in v.findings[:20]),
     ]
     if len(v.findings) > 20:

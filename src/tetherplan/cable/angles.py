@@ -1,9 +1,10 @@
-"""The two cable constraints of the paper's Section 3, as vectorised numpy.
+"""The cable's angles: the paper's two constraints (Section 3) and the tool's twist, vectorised.
 
 Bending (Eq. 1-2): the angle between the connection point's normal z_t and the cable.
 Angle accumulation (Eq. 3): how far the cable direction, seen in the tool frame, has turned
 while inside the accumulation region around the hand (Figure 5).  The exact reading of
 Eq. 3 implemented here is written out in ``docs/method.md``.
+Twist: the tool's net turn about its own axis z_t while carried, which goes into the cable (``docs/method.md``).
 
 Directions are unit 3-vectors; angles are degrees at this module's surface.
 """
@@ -155,6 +156,12 @@ def gamma(a_theta: ArrayLike, a_phi: ArrayLike) -> np.ndarray:
 def accumulation(cable_dirs: ArrayLike, region: AccumulationRegion, start: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """Gamma in degrees after each of the N cable directions (N,3) in the tool frame."""
     return gamma(*accumulate(cable_dirs, region, start))
+
+
+def twist_deg(world_T_tool: np.ndarray, start: float = 0.0) -> np.ndarray:
+    """The tool's net turn about z_t (degrees) after each pose of a sequence (N,4,4), from ``start``: the
+    z component of the rotation vector between consecutive frames, summed (compiled: ``kernels.spin``)."""
+    return kernels.spin(np.ascontiguousarray(np.reshape(world_T_tool, (-1, 4, 4)), dtype=float), float(start))
 
 
 def max_step_deg(cable_dirs: ArrayLike) -> float:

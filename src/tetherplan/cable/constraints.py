@@ -1,4 +1,9 @@
-"""The thresholds of the two cable constraints, validated, and the unconstrained switch."""
+"""The thresholds of the cable constraints, validated, and the unconstrained switch.
+
+Bending (θ_t) and angle accumulation (Γ_t) are the paper's.  Twist is the balancer's: the drum holds the
+cable's far end, so every turn of the tool about its own axis z_t while it is carried goes into the cable, and a
+cable twisted half a turn or more throws a loop (``docs/method.md``, "Twist").
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
+from ..defaults import ACCUMULATION_MAX_DEG, BENDING_MAX_DEG, REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG, TWIST_MAX_DEG
 from ..errors import ConfigError
 
 # (field, the key a task file writes it under, exclusive low, inclusive high)
@@ -15,6 +20,7 @@ _RANGES = (
     ("accumulation_max_deg", "accumulation.max_deg", 0.0, math.inf),
     ("w_theta_deg", "accumulation.region_half_width_deg", 0.0, 180.0),
     ("w_phi_deg", "accumulation.region_polar_margin_deg", 0.0, 180.0),
+    ("twist_max_deg", "twist.max_deg", 0.0, math.inf),
 )
 
 
@@ -28,6 +34,8 @@ class CableConstraints:
     accumulation_max_deg: float = ACCUMULATION_MAX_DEG
     w_theta_deg: float = REGION_HALF_WIDTH_DEG
     w_phi_deg: float = REGION_POLAR_MARGIN_DEG
+    twist: bool = True
+    twist_max_deg: float = TWIST_MAX_DEG
     cable_collision: bool = True
 
     def __post_init__(self) -> None:
@@ -37,11 +45,18 @@ class CableConstraints:
                 raise ConfigError(f"{key}: {value} is out of range ({low:g}, {high:g}]")
 
     def without_cable(self) -> CableConstraints:
-        """The same thresholds with both constraints and the cable obstacle off."""
-        return dataclasses.replace(self, bending=False, accumulation=False, cable_collision=False)
+        """The same thresholds with every constraint and the cable obstacle off."""
+        return dataclasses.replace(self, bending=False, accumulation=False, twist=False, cable_collision=False)
 
     def without_accumulation(self) -> CableConstraints:
-        return dataclasses.replace(self, accumulation=False)
+        """The same thresholds without the two path-dependent constraints, Γ and twist (for trees that grow
+        from the goal, whose paths are re-evaluated from the start)."""
+        return dataclasses.replace(self, accumulation=False, twist=False)
+
+    @property
+    def path_dependent(self) -> bool:
+        """Whether an edge must be evaluated from its parent's accumulators (Γ's or the twist's)."""
+        return self.accumulation or self.twist
 
     @property
     def region_widths(self) -> tuple[float, float]:

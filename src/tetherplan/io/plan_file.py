@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cable.angles import AccumulationRegion
+from ..cable.angles import AccumulationRegion, twist_deg
 from ..defaults import MAX_JOINTS
 from ..errors import ConfigError
 from ..motion.path import DensePath
@@ -64,6 +64,10 @@ class Segment:
     def gamma_deg(self) -> np.ndarray:
         return self.path.gamma_deg
 
+    @property
+    def twist_deg(self) -> np.ndarray:
+        return self.path.twist_deg
+
     def to_json(self) -> dict:
         p = self.path
         return {
@@ -84,8 +88,9 @@ class Segment:
                     "gamma_deg": float(g),
                     "a_theta_deg": float(at),
                     "a_phi_deg": float(ap),
+                    "twist_deg": float(tw),
                 }
-                for q, T, th, g, at, ap in zip(p.q, p.tool_pose, p.theta_deg, p.gamma_deg, p.a_theta, p.a_phi)
+                for q, T, th, g, at, ap, tw in zip(p.q, p.tool_pose, p.theta_deg, p.gamma_deg, p.a_theta, p.a_phi, p.twist_deg)
             ],
         }
 
@@ -105,6 +110,8 @@ class Segment:
             theta_deg=np.array([w["theta_deg"] for w in wps]),
             a_theta=a_theta,
             a_phi=a_phi,
+            # Files before the twist was planned: NaN here, filled from the tool poses by Plan.from_json.
+            twist_deg=np.array([w.get("twist_deg", np.nan) for w in wps], dtype=float),
             stats=dict(data.get("motion", {})),
         )
         if not np.allclose(path.gamma_deg, gamma, atol=1e-9):
@@ -161,6 +168,10 @@ class Plan:
     def max_gamma(self) -> float:
         return max((float(a.max()) for s in self.segments for a in _both(s, "gamma_deg")), default=0.0)
 
+    def max_twist(self) -> float:
+        """The tool's largest net turn about z_t [deg] over the waypoints and the samples that record it."""
+        return max((float(np.nanmax(np.abs(a), initial=0.0)) for s in self.segments for a in _both(s, "twist_deg")), default=0.0)
+
     def to_json(self) -> dict:
         return {
             "format_version": FORMAT_VERSION,
@@ -194,7 +205,7 @@ class Plan:
             for key in ("joint_names", "limits", "duration_s"):
                 if key not in data:
                     raise ConfigError(f"{key}: a format 3 plan must have it")
-        return cls(
+        plan = cls(
             task=data["task"],
             mode=data["mode"],
             seed=data["seed"],
@@ -215,6 +226,20 @@ class Plan:
             physics=dict(data.get("physics", {})),
             format_version=int(data["format_version"]),
         )
+        plan.fill_twist()
+        return plan
+
+    def fill_twist(self) -> None:
+        """A file written before the twist was planned: its waypoints' twist from their tool poses, in order
+        from the plan's start (what the planner would have carried)."""
+        paths = [s.path for s in self.segments if len(s.q)]
+        if not paths or not any(np.isnan(p.twist_deg).any() for p in paths):
+            return
+        twist = twist_deg(np.concatenate([p.tool_pose for p in paths]))
+        k = 0
+        for p in paths:
+            p.twist_deg = twist[k : k + len(p)]
+            k += len(p)
 
 
 def _both(seg: Segment, attr: str) -> list[np.ndarray]:
@@ -234,6 +259,7 @@ _ROWS = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems
 # Per sample: one number, or one per joint (JOINTS: as many as the plan's joint_names; 12 in files before them).
 JOINTS = 0
 SAMPLE_ARRAYS = {"t": 1, "q": JOINTS, "qd": JOINTS, "qdd": JOINTS, "theta_deg": 1, "a_theta_deg": 1, "a_phi_deg": 1}
+OPTIONAL_SAMPLE_ARRAYS = {"twist_deg": 1}  # not in files written before the twist was planned
 UR3_PAIR_JOINTS = 12
 _NONNEG = {"type": "number", "minimum": 0}
 _POSITIVE_PER_JOINT = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 1, "maxItems": MAX_JOINTS}
@@ -251,6 +277,7 @@ TRAJECTORY_SCHEMA = {
         "theta_deg": _NUMBERS,
         "a_theta_deg": _NUMBERS,
         "a_phi_deg": _NUMBERS,
+        "twist_deg": _NUMBERS,
     },
     "additionalProperties": False,
 }
@@ -302,7 +329,7 @@ PLAN_SCHEMA = {
         "thresholds": {
             "type": "object",
             "required": ["bending_deg", "accumulation_deg"],
-            "properties": {"bending_deg": _NUMBER, "accumulation_deg": _NUMBER},
+            "properties": {"bending_deg": _NUMBER, "accumulation_deg": _NUMBER, "twist_deg": _NUMBER},
         },
         "key_poses": {"type": "array", "items": {"type": "string"}},
         "joint_names": {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2 * MAX_JOINTS},
@@ -367,6 +394,7 @@ PLAN_SCHEMA = {
                                 "gamma_deg": _NUMBER,
                                 "a_theta_deg": _NUMBER,
                                 "a_phi_deg": _NUMBER,
+                                "twist_deg": _NUMBER,
                             },
                         },
                     },
@@ -429,7 +457,8 @@ def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:
         if not isinstance(traj, dict) or not all(key in traj for key in SAMPLE_ARRAYS):
             continue  # the schema reports what is missing
         arrays = {}
-        for key, width in SAMPLE_ARRAYS.items():
+        present = {**SAMPLE_ARRAYS, **{key: w for key, w in OPTIONAL_SAMPLE_ARRAYS.items() if key in traj}}
+        for key, width in present.items():
             width = width or joints
             where = f"{path}: segments.{k}.trajectory.{key}"
             try:
@@ -443,6 +472,6 @@ def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:
             arrays[key] = a
         if len({len(a) for a in arrays.values()}) != 1:
             raise ConfigError(f"{path}: segments.{k}.trajectory: the sample arrays differ in length")
-        traj.update({key: [[0.0] * (w or joints)] if w != 1 else [0.0] for key, w in SAMPLE_ARRAYS.items()})
+        traj.update({key: [[0.0] * (w or joints)] if w != 1 else [0.0] for key, w in present.items()})
         taken[k] = arrays
     return taken

@@ -34,7 +34,11 @@ TASK_SCHEMA = {
         "end": {"enum": list(D.ENDS)},
         "constraints": {
             "type": "object",
-            "properties": {"bending": _LIMIT, "accumulation": {**_LIMIT, "properties": {**_LIMIT["properties"], **_REGION}}},
+            "properties": {
+                "bending": _LIMIT,
+                "accumulation": {**_LIMIT, "properties": {**_LIMIT["properties"], **_REGION}},
+                "twist": _LIMIT,
+            },
             "additionalProperties": False,
         },
         "planner": {
@@ -99,7 +103,7 @@ def benchmark_poses(path: Path | None = None) -> dict:
 
 
 def _constraints(data: dict, path: Path | str) -> CableConstraints:
-    bend, acc = data.get("bending", {}), data.get("accumulation", {})
+    bend, acc, twist = data.get("bending", {}), data.get("accumulation", {}), data.get("twist", {})
     try:
         return CableConstraints(
             bending=bend.get("enabled", True),
@@ -108,6 +112,8 @@ def _constraints(data: dict, path: Path | str) -> CableConstraints:
             accumulation_max_deg=float(acc.get("max_deg", D.ACCUMULATION_MAX_DEG)),
             w_theta_deg=float(acc.get("region_half_width_deg", D.REGION_HALF_WIDTH_DEG)),
             w_phi_deg=float(acc.get("region_polar_margin_deg", D.REGION_POLAR_MARGIN_DEG)),
+            twist=twist.get("enabled", True),
+            twist_max_deg=float(twist.get("max_deg", D.TWIST_MAX_DEG)),
         )
     except ConfigError as exc:
         raise ConfigError(f"{path}: constraints.{exc}") from None

@@ -1,8 +1,8 @@
 """Validity of one arm's motion, behind one interface: :class:`MotionEvaluator`.
 
 :class:`HeldToolEvaluator` checks a motion of the arm that holds the tool (collision,
-bending, accumulation); :class:`TransitEvaluator` one of an arm that does not (collision
-only; the tool rests or is held by the other, still arm, so θ and Γ stay what they were).
+bending, accumulation, twist); :class:`TransitEvaluator` one of an arm that does not (collision
+only; the tool rests or is held by the other, still arm, so θ, Γ and the twist stay what they were).
 Both map joint configurations of the moving arm to collision verdicts in one batched C++
 call per edge, and return every edge as a :class:`~tetherplan.motion.path.DensePath`.
 """
@@ -23,7 +23,8 @@ from ..scene.workcell import WorkCell
 from .path import DensePath, EdgeCheck
 
 JOINT_STEP = 0.05  # rad: the densest joint step between evaluated (and output) states
-Accumulators = tuple[float, float]
+Accumulators = tuple[float, float, float]  # (A_Θ, A_φ, twist) in degrees, carried from state to state
+NO_ACCUMULATION: Accumulators = (0.0, 0.0, 0.0)
 
 
 class MotionEvaluator(Protocol):
@@ -31,13 +32,13 @@ class MotionEvaluator(Protocol):
 
     arm: str
     robot: RobotModel
-    carries_accumulation: bool  # whether edges must be evaluated from their parent's (A_Θ, A_φ)
+    carries_accumulation: bool  # whether edges must be evaluated from their parent's (A_Θ, A_φ, twist)
 
     def states_valid(self, q_arm: np.ndarray) -> np.ndarray: ...
 
     def state_valid(self, q: np.ndarray) -> bool: ...
 
-    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck: ...
+    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION, check_collision: bool = True) -> EdgeCheck: ...
 
     def relaxed(self) -> MotionEvaluator: ...
 
@@ -61,7 +62,7 @@ class _ArmMotion:
     def full(self, q_arm: np.ndarray) -> np.ndarray:
         return self.robot.with_arm(self.q_full, self.arm, q_arm)
 
-    def path(self, waypoints: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = False) -> tuple[DensePath, bool]:
+    def path(self, waypoints: np.ndarray, start: Accumulators = NO_ACCUMULATION, check_collision: bool = False) -> tuple[DensePath, bool]:
         """Densify a coarse path (>= 2 waypoints) from ``start``: the dense path and its verdict."""
         edges, acc, valid = [], start, True
         for q1, q2 in zip(waypoints[:-1], waypoints[1:]):
@@ -105,18 +106,20 @@ class HeldToolEvaluator(_ArmMotion):
 
     @property
     def carries_accumulation(self) -> bool:
-        return self.constraints.accumulation
+        return self.constraints.path_dependent
 
     def relaxed(self) -> HeldToolEvaluator:
-        """The same evaluator without the accumulation constraint (for trees that grow from the goal)."""
+        """The same evaluator without the path-dependent constraints, Γ and twist (for trees that grow from the goal)."""
         clone = copy.copy(self)  # shares the prepared collision checker
         clone.constraints = self.constraints.without_accumulation()
         return clone
 
     def within_limits(self, path: DensePath) -> bool:
         c = self.constraints
-        return (not c.bending or path.theta_deg.max() <= c.bending_max_deg) and (
-            not c.accumulation or path.gamma_deg.max() <= c.accumulation_max_deg
+        return (
+            (not c.bending or path.theta_deg.max() <= c.bending_max_deg)
+            and (not c.accumulation or path.gamma_deg.max() <= c.accumulation_max_deg)
+            and (not c.twist or np.abs(path.twist_deg).max() <= c.twist_max_deg)
         )
 
     def tool_poses(self, q_arm: np.ndarray) -> np.ndarray:
@@ -137,7 +140,7 @@ class HeldToolEvaluator(_ArmMotion):
             layout, pieces = self.checker.cable_params
             params = np.array([
                 self.joint_step, MAX_STEP_DEG, c.bending_max_deg if c.bending else np.inf,
-                c.accumulation_max_deg if c.accumulation else np.inf, *layout,
+                c.accumulation_max_deg if c.accumulation else np.inf, *layout, c.twist_max_deg if c.twist else np.inf,
             ])  # fmt: skip
             offset = self.robot.arms[self.arm].q_slice.start
             kernel = kernels.HeldTool(
@@ -160,27 +163,27 @@ class HeldToolEvaluator(_ArmMotion):
         column, cable_ok, active = self.kernel.state(q)
         return cable_ok and self.checker.columns_free(column, active)
 
-    def densify(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0)) -> tuple[np.ndarray, ...]:
+    def densify(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION) -> tuple[np.ndarray, ...]:
         """States from q1 to q2 with joint steps <= ``joint_step`` and cable turns <= MAX_STEP_DEG.
 
-        Returns the states (M,6), their tool poses, bending angles and accumulators from ``start``.
+        Returns the states (M,6), their tool poses, bending angles, accumulators and twist from ``start``.
         """
-        return self._motion(q1, q2, start, with_columns=False)[:5]
+        return self._motion(q1, q2, start, with_columns=False)[:6]
 
     def _motion(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators, with_columns: bool = True) -> tuple:
         q1, q2, start = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float), np.asarray(start, dtype=float)
         return self.kernel.motion(q1, q2, start, with_columns)
 
-    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
-        """Evaluate the straight joint motion q1 -> q2 with accumulators carried in from q1.
+    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION, check_collision: bool = True) -> EdgeCheck:
+        """Evaluate the straight joint motion q1 -> q2 with accumulators and twist carried in from q1.
 
-        One compiled call densifies the edge, evaluates bending and accumulation and packs the
+        One compiled call densifies the edge, evaluates bending, accumulation and twist and packs the
         states; the collision batch (bisection order, first collision ends it) runs only for
         edges whose cable passes.
         """
-        Q, world_T_tool, theta, a_theta, a_phi, cable_ok, columns, lengths_ok = self._motion(q1, q2, start, check_collision)
+        Q, world_T_tool, theta, a_theta, a_phi, twist, cable_ok, columns, lengths_ok = self._motion(q1, q2, start, check_collision)
         free = (lengths_ok and self.checker.columns_free(columns)) if check_collision and cable_ok else None
-        return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi), cable_ok and free is not False, free)
+        return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi, twist), cable_ok and free is not False, free)
 
 
 class TransitEvaluator(_ArmMotion):
@@ -199,7 +202,7 @@ class TransitEvaluator(_ArmMotion):
         q_full: np.ndarray,
         query: CollisionQuery,
         tool_pose: np.ndarray,
-        accumulators: Accumulators = (0.0, 0.0),
+        accumulators: Accumulators = NO_ACCUMULATION,
     ):
         self.cell, self.arm, self.robot = cell, arm, cell.robot
         self.q_full = np.asarray(q_full, dtype=float).copy()
@@ -228,7 +231,7 @@ class TransitEvaluator(_ArmMotion):
         made_for, kernel = self._kernel or (None, None)
         if made_for != self.joint_step:
             layout, pieces = self.checker.cable_params
-            params = np.array([self.joint_step, 0.0, 0.0, 0.0, *layout])
+            params = np.array([self.joint_step, 0.0, 0.0, 0.0, *layout, 0.0])
             offset = self.robot.arms[self.arm].q_slice.start
             # The collision tool pose exactly as the checker computes it (the other arm is still).
             world_T_tool = np.ascontiguousarray(self.checker.tool_poses(self.q_full[None])[0], dtype=float)
@@ -237,7 +240,7 @@ class TransitEvaluator(_ArmMotion):
             self._kernel = (self.joint_step, kernel)
         return kernel
 
-    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = (0.0, 0.0), check_collision: bool = True) -> EdgeCheck:
+    def edge(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION, check_collision: bool = True) -> EdgeCheck:
         """The straight joint motion q1 -> q2: one compiled call densifies and packs it, then the
         collision batch (bisection order, first collision ends it)."""
         Q, columns, lengths_ok = self.kernel.motion(np.asarray(q1, float), np.asarray(q2, float))

@@ -1,11 +1,11 @@
 """OMPL plugins that make any OMPL geometric planner cable-aware.
 
 :class:`ArmSpace` is the moving arm's joints (weight 1), optionally compounded with a
-zero-weight 2-vector of metadata, the accumulators (A_Θ, A_φ) in degrees: weight zero keeps
-them out of distances, nearest neighbours and the goal test.  :class:`CableMotionValidator`
-integrates the accumulators along each edge from its parent state and writes the result into
-``s2``; forward-tree planners copy ``s2`` into their tree, so every tree state carries the
-accumulation of the path that created it.  Planners whose trees also grow from the goal, and
+zero-weight 3-vector of metadata, the accumulators (A_Θ, A_φ) and the tool's twist in degrees:
+weight zero keeps them out of distances, nearest neighbours and the goal test.
+:class:`CableMotionValidator` integrates them along each edge from its parent state and writes
+the result into ``s2``; forward-tree planners copy ``s2`` into their tree, so every tree state
+carries the accumulation and twist of the path that created it.  Planners whose trees also grow from the goal, and
 informed samplers (which need a plain real vector space), get the space without metadata;
 what they return is re-validated densely from the start (``tetherplan.motion.search``).
 OMPL's Python ``MotionValidator`` never fills ``lastValid``; none of the registry's planners
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from ompl import base as ob
 
-from .evaluators import Accumulators, MotionEvaluator
+from .evaluators import NO_ACCUMULATION, Accumulators, MotionEvaluator
 
 META_BOUND = 1e9
 
@@ -37,8 +37,8 @@ class ArmSpace:
         if not metadata:
             self.space = joints
             return
-        meta = ob.RealVectorStateSpace(2)
-        meta_bounds = ob.RealVectorBounds(2)
+        meta = ob.RealVectorStateSpace(len(NO_ACCUMULATION))
+        meta_bounds = ob.RealVectorBounds(len(NO_ACCUMULATION))
         meta_bounds.setLow(-META_BOUND)
         meta_bounds.setHigh(META_BOUND)
         meta.setBounds(meta_bounds)
@@ -55,11 +55,11 @@ class ArmSpace:
 
     def meta(self, state: ob.State) -> Accumulators:
         if not self.metadata:
-            return (0.0, 0.0)
+            return NO_ACCUMULATION
         m = state[1]
-        return (m[0], m[1])
+        return (m[0], m[1], m[2])
 
-    def set(self, state: ob.State, q: np.ndarray, meta: Accumulators = (0.0, 0.0)) -> None:
+    def set(self, state: ob.State, q: np.ndarray, meta: Accumulators = NO_ACCUMULATION) -> None:
         j = state[0] if self.metadata else state
         for k in range(self.dof):
             j[k] = float(q[k])
@@ -68,7 +68,7 @@ class ArmSpace:
     def set_meta(self, state: ob.State, meta: Accumulators) -> None:
         if self.metadata:
             m = state[1]
-            m[0], m[1] = float(meta[0]), float(meta[1])
+            m[0], m[1], m[2] = (float(a) for a in meta)
 
 
 class CableValidityChecker(ob.StateValidityChecker):
@@ -83,9 +83,9 @@ class CableValidityChecker(ob.StateValidityChecker):
 
 
 class CableMotionValidator(ob.MotionValidator):
-    """One edge: dense interpolation, one batched collision call, bending and accumulation.
+    """One edge: dense interpolation, one batched collision call, bending, accumulation and twist.
 
-    On success the accumulators at the end of the edge are written into ``s2`` (when the
+    On success the accumulators and twist at the end of the edge are written into ``s2`` (when the
     space carries them).  ``edges`` counts the calls: the search's deterministic budget.
     """
 

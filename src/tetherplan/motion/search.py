@@ -2,9 +2,9 @@
 through one corner of the joint box between start and goal, else an OMPL search.
 
 Every path this module returns has been evaluated densely from the start's accumulators and
-is within every enforced limit, whatever the planner: a forward tree carries Γ on its edges,
-anything else searches with Γ relaxed and its path is re-validated, falling back to a forward
-RRT that carries Γ (``tetherplan.motion.planners`` says which planner is which).
+is within every enforced limit, whatever the planner: a forward tree carries Γ and the twist on
+its edges, anything else searches with both relaxed and its path is re-validated, falling back to
+a forward RRT that carries them (``tetherplan.motion.planners`` says which planner is which).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from ..cable.constraints import CableConstraints
 from ..defaults import EDGE_BUDGET, MOTION_TIME_LIMIT_S, PLANNER
 from ..errors import MotionFailure
 from ..scene.workcell import WorkCell
-from .evaluators import Accumulators, HeldToolEvaluator, MotionEvaluator
+from .evaluators import NO_ACCUMULATION, Accumulators, HeldToolEvaluator, MotionEvaluator
 from .ompl_plugins import ArmSpace, CableMotionValidator, CableValidityChecker
 from .path import DensePath
 from .planners import FALLBACK, PlannerSpec, planner_spec
@@ -52,14 +52,15 @@ def plan_transfer(
     constraints: CableConstraints | None = None,
     seed: int = 0,
     time_limit: float = MOTION_TIME_LIMIT_S,
-    start_accumulators: Accumulators = (0.0, 0.0),
+    start_accumulators: Accumulators = NO_ACCUMULATION,
     opening: float = 0.0,
     edge_budget: int | None = EDGE_BUDGET,
     planner: str = PLANNER,
 ) -> DensePath:
     """Plan the held-tool motion of ``arm`` from ``q_start`` to ``q_goal``; the other arm at ``q_other``.
 
-    ``start_accumulators`` carries (A_Θ, A_φ) in from an earlier motion with the same grasp.
+    ``start_accumulators`` carries (A_Θ, A_φ) in from an earlier motion with the same grasp, and the twist from
+    the plan's earlier motions.
     The search ends after ``edge_budget`` motion checks (deterministic) or ``time_limit``
     seconds, whichever comes first; the straight move and the corner moves (at most 1 + 124
     edge checks) are tried before it and counted in ``stats["edges"]``, not in the budget.  Raises :class:`~tetherplan.errors.MotionFailure`.
@@ -73,7 +74,7 @@ def plan_motion(
     evaluator: MotionEvaluator,
     q_start: np.ndarray,
     q_goal: np.ndarray,
-    start_accumulators: Accumulators = (0.0, 0.0),
+    start_accumulators: Accumulators = NO_ACCUMULATION,
     seed: int = 0,
     time_limit: float = MOTION_TIME_LIMIT_S,
     edge_budget: int | None = EDGE_BUDGET,
@@ -118,7 +119,7 @@ def _corner_masks(dof: int) -> np.ndarray:
 
 
 def corner_path(
-    evaluator: MotionEvaluator, q_start: np.ndarray, q_goal: np.ndarray, start: Accumulators = (0.0, 0.0)
+    evaluator: MotionEvaluator, q_start: np.ndarray, q_goal: np.ndarray, start: Accumulators = NO_ACCUMULATION
 ) -> tuple[DensePath | None, int]:
     """The shortest valid path that moves some joints to their goal values first, then the rest.
 

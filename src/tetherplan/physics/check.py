@@ -2,7 +2,8 @@
 
 A candidate plan is rejected when its replay ends in an accident (``physics.accidents``), or has the cable touching the robot or wrapping a link at
 least ``WRAP_TURNS``, resting on a stop of the reel, pulling more than ``physics.max_tension_ratio`` times
-the balancer's tension, or anything touching the balancer's housing.  The first such event names the segment it happened in, and the regrasp-graph
+the balancer's tension, anything touching the balancer's housing, or the cable twisted ``TWIST_TURNS`` or more
+(the tool's net turns about its own axis, ``physics.twist``).  The first such event names the segment it happened in, and the regrasp-graph
 element that segment realises (a held-tool transfer, a transit to a grasp, ...) is taken out of that
 leg's graph: the planner then takes the next chain.  When no chain is left for a seed, the next seed
 starts with the full graph again.  A fixed number of candidates bounds the work — a count, not a
@@ -27,19 +28,21 @@ from .replay import Record, simulate
 
 MAX_CANDIDATES = 6
 MAX_SEEDS = 3
+TWIST_TURNS = 0.5  # a cable twisted half a turn throws a loop
 
 
 def _first_event(cell: WorkCell, rec: Record, metrics: dict) -> float:
     """When the replay first contradicts the planner: the start of the period in which the cable first
     touched the robot (a record holds the contacts since the one before), of the first wrap or over the
-    allowed tension, or with the housing touched; or the step a stop first rested on the eyelet."""
+    allowed tension, with the housing touched or twisted past TWIST_TURNS; or the step a stop first rested on the eyelet."""
     s = cell.scene
     touched = next((k for k, c in enumerate(rec.contacts) if c), None)
     times = [w["from_s"] for w in metrics["summary"]["wraps"]]
     if touched is not None:
         times.append(float(rec.t[max(touched - 1, 0)]))
     times += list(rec.stop_first_s.values()) + ([rec.accident.t_s] if rec.accident else [])
-    for over in (rec.tension_n > s.max_tension_ratio * s.tension, np.array([bool(h) for h in rec.housing])):
+    twisted = np.abs(rec.twist_turns) >= TWIST_TURNS
+    for over in (rec.tension_n > s.max_tension_ratio * s.tension, np.array([bool(h) for h in rec.housing]), twisted):
         if over.any():
             times.append(float(rec.t[max(int(np.argmax(over)) - 1, 0)]))
     return min(times, default=float(rec.t[-1]))  # contact only after the last record: the plan's end
@@ -57,7 +60,7 @@ def _culprit(plan: Plan, elements: list[tuple[int, tuple]], t: float) -> tuple[i
 
 def verdict(metrics: dict) -> tuple[str, str]:
     """Why the replay rejects the plan, as (kind, details); ("", "") if it does not: the cable on the robot,
-    wrapped about a link, on a stop of the reel, pulled past the allowed tension, or the housing touched; first, an
+    wrapped about a link, on a stop of the reel, pulled past the allowed tension, the housing touched, or the cable twisted half a turn; first, an
     accident (``physics.accidents``), which ended the replay."""
     s, b = metrics["summary"], metrics["balancer"]
     if s["accident"]:
@@ -76,6 +79,8 @@ def verdict(metrics: dict) -> tuple[str, str]:
         return "the cable pulls past the allowed tension", ratio
     if b["housing_touched"]:
         return "the balancer's housing is touched", "the balancer's housing touched by " + ", ".join(b["housing_touched"])
+    if s["max_twist_turns"] >= TWIST_TURNS:
+        return "the cable is twisted", f"the tool turns {s['max_twist_turns']:.2f} turns about its axis (under {TWIST_TURNS:g})"
     return "", ""
 
 

@@ -17,10 +17,10 @@ def spin_about_z(R_prev: np.ndarray, R_now: np.ndarray) -> float:
     """The rotation between two frames about the second's z axis [rad]: the z component of the rotation vector of
     R_prevᵀ·R_now (in the moving frame), exact for any step under half a turn."""
     D = R_prev.T @ R_now
-    angle = np.arccos(np.clip((np.trace(D) - 1.0) / 2.0, -1.0, 1.0))
     axis = np.array([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
-    s = np.linalg.norm(axis)
-    return float(angle * axis[2] / s) if s > 1e-15 else 0.0
+    s = float(np.linalg.norm(axis))  # 2 sin(angle): atan2 keeps the small steps of a 1 ms record exact
+    angle = np.arctan2(0.5 * s, 0.5 * (np.trace(D) - 1.0))
+    return float((angle / s if s > 0.0 else 0.5) * axis[2])
 
 
 class TwistMeter:

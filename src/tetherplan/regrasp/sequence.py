@@ -19,7 +19,7 @@ from ..cable.angles import AccumulationRegion, bending_angle
 from ..cable.constraints import CableConstraints
 from ..errors import MotionFailure, PlanningTimeout
 from ..io.plan_file import Segment
-from ..motion.evaluators import HeldToolEvaluator, MotionEvaluator, TransitEvaluator
+from ..motion.evaluators import NO_ACCUMULATION, Accumulators, HeldToolEvaluator, MotionEvaluator, TransitEvaluator
 from ..motion.path import DensePath
 from ..motion.search import STRAIGHT, plan_motion
 from ..scene.collision import CollisionQuery
@@ -48,15 +48,19 @@ class MotionSettings:
 
 @dataclass(eq=False)
 class CellState:
-    """Where everything is between two segments: joints, grippers, the tool and its Γ."""
+    """Where everything is between two segments: joints, grippers, the tool, its Γ and its cable's twist."""
 
     q: np.ndarray
     resting: np.ndarray  # world_T_tool while no arm holds it
     openings: dict
     holding: str | None = None
     grasp: Grasp | None = None
-    acc: tuple[float, float] = (0.0, 0.0)
+    acc: Accumulators = NO_ACCUMULATION
     segments: int = 0
+
+    def new_grasp(self) -> None:
+        """Γ starts again with a new grasp (its region is the hand's); the twist stays in the cable."""
+        self.acc = (0.0, 0.0, self.acc[2])
 
     def copy(self) -> CellState:
         return dataclasses.replace(self, q=self.q.copy(), openings=dict(self.openings))
@@ -203,7 +207,8 @@ class SequenceBuilder:
         s = self.state
         s.openings[arm] = grasp.width
         if s.holding is None:
-            s.holding, s.grasp, s.acc = arm, grasp, (0.0, 0.0)
+            s.holding, s.grasp = arm, grasp
+            s.new_grasp()
         self._still("grasp", arm)
 
     def release(self, arm: str, receiver: str | None = None, receiver_grasp: Grasp | None = None) -> None:
@@ -214,7 +219,8 @@ class SequenceBuilder:
             s.resting, s.grasp = pose, None
         else:
             s.grasp = receiver_grasp
-        s.holding, s.acc = receiver, (0.0, 0.0)
+        s.holding = receiver
+        s.new_grasp()
         s.openings[arm] = self.cell.scene.gripper_stroke
         self._still("release", arm)
 
@@ -230,7 +236,7 @@ class SequenceBuilder:
             return None
         robot, arm = self.cell.robot, seg.arm
         grasp = None if seg.holding is None else Grasp(seg.tcp_T_tool, 0.0)  # the width plays no part here
-        acc = (float(seg.path.a_theta[0]), float(seg.path.a_phi[0]))
+        acc = (float(seg.path.a_theta[0]), float(seg.path.a_phi[0]), float(seg.path.twist_deg[0]))
         state = CellState(seg.q[0].copy(), seg.tool_pose[0], dict(seg.openings), seg.holding, grasp, acc)
         evaluator = self._evaluator(arm, frozenset(), state).finer(FINER)
         try:

@@ -455,6 +455,10 @@ class Session:
             ("planner", lambda p, w: f"{p.planner}, {p.objective}"),
             ("max θ", lambda p, w: f"{p.max_theta():.1f}° (θ_t {p.thresholds['bending_deg']:g}°)" if p.segments else "–"),
             ("max Γ", lambda p, w: f"{p.max_gamma():.1f}° (Γ_t {p.thresholds['accumulation_deg']:g}°)" if p.segments else "–"),
+            (
+                "max twist",
+                lambda p, w: f"{p.max_twist():.0f}° (limit {p.thresholds.get('twist_deg', float('nan')):g}°)" if p.segments else "–",
+            ),
             ("planning time", lambda p, w: f"{p.planning_time_s:.2f} s"),
             ("executed duration", lambda p, w: f"{p.duration_s:.2f} s" if p.segments else "–"),
             *((f"mean wrist load {a}", lambda p, w, a=a: f"{w['mean_nm'][a]:.2f} N·m" if w else "–") for a in ARMS),

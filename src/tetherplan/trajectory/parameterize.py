@@ -26,6 +26,7 @@ from .. import kernels
 from ..cable.constraints import CableConstraints
 from ..errors import MotionFailure
 from ..io.plan_file import Segment
+from ..motion.evaluators import NO_ACCUMULATION, Accumulators
 from ..scene.config import MotionLimits
 from ..scene.workcell import WorkCell
 from . import jerk
@@ -56,11 +57,11 @@ JERK_TOL = 1e-3  # Ruckig's samples are exact; rounding them to 1e-9 rad adds a 
 
 @dataclass(frozen=True)
 class Clock:
-    """Where the timed plan stands between segments: its time, the tool's grasp and Γ so far."""
+    """Where the timed plan stands between segments: its time, the tool's grasp, Γ and the twist so far."""
 
     t: float = 0.0
     grip: tuple | None = None  # (holder, grasp) whose accumulation the next samples continue
-    acc: tuple[float, float] = (0.0, 0.0)
+    acc: Accumulators = NO_ACCUMULATION
 
 
 def _finite_difference_ratio(q: np.ndarray, period: float, limits: MotionLimits, with_jerk: bool = False) -> float:
@@ -128,7 +129,7 @@ def _nearest_corner(corners: np.ndarray, q: np.ndarray) -> int:
     return int(np.argmin(np.linalg.norm(corners[1:-1] - q, axis=1)))
 
 
-def _segment_key(seg: Segment, start: tuple[float, float]) -> bytes:
+def _segment_key(seg: Segment, start: Accumulators) -> bytes:
     """Everything a segment's trajectory depends on (the clock aside)."""
     grasp = b"" if seg.tcp_T_tool is None else np.asarray(seg.tcp_T_tool).tobytes()
     openings = repr(sorted(seg.openings.items())).encode()
@@ -163,7 +164,7 @@ class SegmentTimer:
         out, segments = [], list(segments)
         for k, seg in enumerate(segments):
             key = None if seg.holding is None else (seg.holding, np.round(seg.tcp_T_tool, 9).tobytes())
-            start = clock.acc if key == clock.grip else (0.0, 0.0)
+            start = clock.acc if key == clock.grip else (0.0, 0.0, clock.acc[2])  # the twist stays in the cable
             try:
                 traj = self._cached(seg, clock.t, start)
             except MotionFailure as failure:
@@ -179,7 +180,7 @@ class SegmentTimer:
             out.append(traj)
         return segments, out, clock
 
-    def _cached(self, seg: Segment, t_start: float, start: tuple[float, float]) -> Trajectory:
+    def _cached(self, seg: Segment, t_start: float, start: Accumulators) -> Trajectory:
         """``time_segment``, reusing the samples of an identical segment timed before (shifted in time)."""
         key = _segment_key(seg, start)
         if key not in self._done:
@@ -188,8 +189,8 @@ class SegmentTimer:
         done = self._done[key]
         return dataclasses.replace(done, t=rounded(done.t + t_start), stats=dict(done.stats))
 
-    def time_segment(self, seg: Segment, t_start: float, start: tuple[float, float]) -> Trajectory:
-        """One segment's trajectory from time ``t_start``, Γ carried in from ``start``."""
+    def time_segment(self, seg: Segment, t_start: float, start: Accumulators) -> Trajectory:
+        """One segment's trajectory from time ``t_start``, Γ and the twist carried in from ``start``."""
         limits = self.limits
         if seg.kind in ("grasp", "release"):
             hold = limits.close_s if seg.kind == "grasp" else limits.open_s
@@ -223,7 +224,7 @@ class SegmentTimer:
                         "corner_deviations_rad": deviation.tolist(),
                         "attempts": attempt,
                     }
-                    return Trajectory(rounded(t_start + t), Q, Qd, Qdd, check.theta_deg, check.a_theta, check.a_phi, stats)
+                    return Trajectory(rounded(t_start + t), Q, Qd, Qdd, check.theta_deg, check.a_theta, check.a_phi, check.twist_deg, stats)
                 problem = check.problem
                 if check.colliding is not None and on_polyline(q6[check.colliding], points):
                     break  # the polyline itself collides there: no closer fit can pass
@@ -244,10 +245,10 @@ class SegmentTimer:
             return "topp-ra"
         return "ruckig" if deviation == 0 else "topp-ra+ruckig"
 
-    def _still(self, seg: Segment, t: np.ndarray, start: tuple[float, float]) -> Trajectory:
+    def _still(self, seg: Segment, t: np.ndarray, start: Accumulators) -> Trajectory:
         n = len(t)
         Q = np.tile(seg.q[0], (n, 1))
         zeros = np.zeros_like(Q)
         theta = cable_along(self.cell, seg, Q[:1], seg.tool_pose[0], start)[2]
-        a_theta, a_phi = np.full(n, start[0]), np.full(n, start[1])
-        return Trajectory(rounded(t), Q, zeros, zeros.copy(), np.full(n, float(theta[0])), a_theta, a_phi, {"method": "gripper"})
+        a_theta, a_phi, twist = (np.full(n, float(a)) for a in start)
+        return Trajectory(rounded(t), Q, zeros, zeros.copy(), np.full(n, float(theta[0])), a_theta, a_phi, twist, {"method": "gripper"})

@@ -1,4 +1,4 @@
-"""Re-verification of a segment's timed samples: collisions, θ, Γ and density, as along any path.
+"""Re-verification of a segment's timed samples: collisions, θ, Γ, twist and density, as along any path.
 
 A trajectory strays from the densely validated polyline it was made from (corners are
 rounded), so its samples are checked themselves before a plan may hold them.  The collision
@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cable.angles import MAX_STEP_DEG, accumulate, cable_directions, gamma, max_step_deg
+from ..cable.angles import MAX_STEP_DEG, accumulate, cable_directions, gamma, max_step_deg, twist_deg
 from ..cable.constraints import CableConstraints
 from ..io.plan_file import Segment
-from ..motion.evaluators import JOINT_STEP
+from ..motion.evaluators import JOINT_STEP, Accumulators
 from ..scene.collision import CollisionQuery
 from ..scene.workcell import WorkCell
 
@@ -44,6 +44,7 @@ class SampleCheck:
     theta_deg: np.ndarray
     a_theta: np.ndarray
     a_phi: np.ndarray
+    twist_deg: np.ndarray
     problem: str | None
     colliding: int | None = None  # a sample in collision, when that is the problem
     at: int | None = None  # the sample where the problem shows (a collision: ``colliding``)
@@ -53,10 +54,8 @@ class SampleCheck:
         return self.problem is None
 
 
-def cable_along(
-    cell: WorkCell, seg: Segment, Q: np.ndarray, resting: np.ndarray, start: tuple[float, float]
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Tool poses, cable directions (tool frame), θ (deg) and the accumulators along states ``Q``."""
+def cable_along(cell: WorkCell, seg: Segment, Q: np.ndarray, resting: np.ndarray, start: Accumulators) -> tuple[np.ndarray, ...]:
+    """Tool poses, cable directions (tool frame), θ (deg), the accumulators and the twist along states ``Q``."""
     if seg.holding is None:
         world_T_tool = np.broadcast_to(resting, (len(Q), 4, 4))
     else:
@@ -67,18 +66,18 @@ def cable_along(
         b = np.broadcast_to(b, (len(Q), 3))
     else:
         b, theta = cable_directions(world_T_tool, cell.anchor)
+    n = len(Q)
     if seg.holding is None or seg.region is None:
-        n = len(Q)
-        return world_T_tool, b, np.broadcast_to(theta, n).copy(), np.full(n, start[0]), np.full(n, start[1])
-    a_theta, a_phi = accumulate(b, seg.region, start)
-    return world_T_tool, b, theta, a_theta, a_phi
+        return world_T_tool, b, np.broadcast_to(theta, n).copy(), *(np.full(n, float(a)) for a in start)
+    a_theta, a_phi = accumulate(b, seg.region, start[:2])
+    return world_T_tool, b, theta, a_theta, a_phi, twist_deg(world_T_tool, start[2])
 
 
 def check_samples(
-    cell: WorkCell, constraints: CableConstraints, seg: Segment, Q: np.ndarray, resting: np.ndarray, start: tuple[float, float]
+    cell: WorkCell, constraints: CableConstraints, seg: Segment, Q: np.ndarray, resting: np.ndarray, start: Accumulators
 ) -> SampleCheck:
-    """Check the states ``Q`` (N,12) of one segment in order, the accumulators carried from ``start``."""
-    world_T_tool, b, theta, a_theta, a_phi = cable_along(cell, seg, Q, resting, start)
+    """Check the states ``Q`` (N,12) of one segment in order, the accumulators and twist carried from ``start``."""
+    world_T_tool, b, theta, a_theta, a_phi, twist = cable_along(cell, seg, Q, resting, start)
     problem, colliding, at = None, None, None
     steps = np.abs(np.diff(Q, axis=0)).max(axis=1) if len(Q) > 1 else np.zeros(0)
     turn = max_step_deg(b) if seg.holding is not None else 0.0
@@ -95,12 +94,15 @@ def check_samples(
             f"accumulation {g.max():.1f} deg > {constraints.accumulation_max_deg:g} deg",
             int(np.argmax(g > constraints.accumulation_max_deg)),
         )
+    elif constraints.twist and np.abs(twist).max() > constraints.twist_max_deg:
+        problem = f"twist {np.abs(twist).max():.1f} deg > {constraints.twist_max_deg:g} deg"
+        at = int(np.argmax(np.abs(twist) > constraints.twist_max_deg))
     else:
         held = world_T_tool if seg.holding is not None else None
         colliding = at = cell.prepare(segment_query(seg, resting, constraints.cable_collision)).first_collision(Q, held)
         if colliding is not None:
             problem = f"collision at sample {colliding}"
-    return SampleCheck(theta, a_theta, a_phi, problem, colliding, at)
+    return SampleCheck(theta, a_theta, a_phi, twist, problem, colliding, at)
 
 
 def _first_turn_over(b: np.ndarray, limit: float) -> int:

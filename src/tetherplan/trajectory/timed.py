@@ -17,7 +17,8 @@ class Trajectory(Accumulated):
 
     ``q``, ``qd``, ``qdd`` are (N, 2·dof), left arm then right; ``t`` (N,) seconds from the start
     of the plan.  ``theta_deg``, ``a_theta``, ``a_phi`` are the cable's bending and the signed
-    accumulators at each sample, carried across samples (and segments) as along any path.
+    accumulators at each sample, ``twist_deg`` the tool's net turn about z_t, carried across samples
+    (and segments) as along any path.  A file written before the twist was planned has none: NaN.
     """
 
     t: np.ndarray
@@ -27,6 +28,7 @@ class Trajectory(Accumulated):
     theta_deg: np.ndarray
     a_theta: np.ndarray
     a_phi: np.ndarray
+    twist_deg: np.ndarray
     stats: dict = field(default_factory=dict)  # how it was made: method, deviation_rad, attempts, time_scale
 
     def __len__(self) -> int:
@@ -52,6 +54,7 @@ class Trajectory(Accumulated):
             "theta_deg": self.theta_deg.tolist(),
             "a_theta_deg": self.a_theta.tolist(),
             "a_phi_deg": self.a_phi.tolist(),
+            "twist_deg": self.twist_deg.tolist(),
         }
 
     @classmethod
@@ -68,6 +71,7 @@ class Trajectory(Accumulated):
             rows("theta_deg"),
             rows("a_theta_deg"),
             rows("a_phi_deg"),
+            rows("twist_deg") if "twist_deg" in data else np.full(len(data["t"]), np.nan),
             dict(data.get("stats", {})),
         )
 
