@@ -33,7 +33,7 @@ from pathlib import Path
 
 import yaml
 
-from tetherplan.analysis.report import update_marked
+from tetherplan.bench.report import update_marked
 from tetherplan.defaults import IK_SOLVERS
 from tetherplan.scene.config import DEFAULT_CELL
 

@@ -30,7 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from tetherplan.analysis.report import update_marked
+from tetherplan.bench.report import update_marked
 
 DASK = Path(sys.executable).parent / "dask"
 

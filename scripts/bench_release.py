@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tetherplan.analysis.report import update_marked
+from tetherplan.bench.report import update_marked
 
 BENCHMARKS = ([1], [3], [4, 3], [5, 2])  # planned once in each install (seed 0): do the plans stay the same?
 

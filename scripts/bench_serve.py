@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from tetherplan.analysis.report import update_marked
+from tetherplan.bench.report import update_marked
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.regrasp.keyposes import pose_bending_deg
 from tetherplan.scene.workcell import WorkCell

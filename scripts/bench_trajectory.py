@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tetherplan.analysis.report import update_marked
-from tetherplan.analysis.wrist_torque import constant_speed
+from tetherplan.audit.wrist_torque import constant_speed
+from tetherplan.bench.report import update_marked
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.regrasp.planner import plan_task
 from tetherplan.scene.workcell import WorkCell

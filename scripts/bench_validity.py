@@ -30,14 +30,14 @@ import numpy as np
 import pinocchio as pin
 
 from tetherplan import kernels
-from tetherplan.analysis.report import update_marked
+from tetherplan.bench.report import update_marked
 from tetherplan.cable.constraints import CableConstraints
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.motion import evaluators
 from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
 from tetherplan.regrasp.planner import plan_task
-from tetherplan.scene.collision import mesh_bvh
+from tetherplan.scene.coal_model import mesh_bvh
 from tetherplan.scene.geometry import invert, make_transform
 from tetherplan.scene.meshes import load_mesh
 from tetherplan.scene.workcell import WorkCell

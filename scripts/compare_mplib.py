@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tetherplan.analysis.report import update_marked
+from tetherplan.bench.report import update_marked
 from tetherplan.errors import MotionFailure
 from tetherplan.motion.evaluators import TransitEvaluator
 from tetherplan.motion.planners import RRT_RANGE

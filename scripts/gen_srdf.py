@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from tetherplan.errors import ConfigError
-from tetherplan.io.files import write_atomic
+from tetherplan.files.disk import write_atomic
 from tetherplan.scene.collision import CollisionChecker
 from tetherplan.scene.config import load_scene
 from tetherplan.scene.robot import RobotModel

@@ -12,7 +12,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from tetherplan.errors import ConfigError
-from tetherplan.io.files import write_atomic
+from tetherplan.files.disk import write_atomic
 from tetherplan.scene.compose import cell_urdf
 from tetherplan.scene.config import load_scene
 

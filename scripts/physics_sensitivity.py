@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tetherplan.analysis.report import update_marked
-from tetherplan.analysis.runner import BENCHMARKS
+from tetherplan.bench.report import update_marked
+from tetherplan.bench.sweep import BENCHMARKS
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.physics.metrics import summary
 from tetherplan.physics.replay import simulate

@@ -27,13 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from tetherplan.analysis.report import update_marked
-from tetherplan.analysis.runner import BENCHMARKS
-from tetherplan.analysis.soak import CHECK_FAILS, FAILURES_MISSING, MODES, PLANNERS, REFUSED, UNLISTED, growth, soak
+from tetherplan.bench.report import update_marked
+from tetherplan.bench.soak import CHECK_FAILS, FAILURES_MISSING, MODES, PLANNERS, REFUSED, UNLISTED, growth, soak
+from tetherplan.bench.sweep import BENCHMARKS
 from tetherplan.defaults import MAX_SEED
 from tetherplan.errors import ConfigError
-from tetherplan.io.options import items
 from tetherplan.motion.planners import planner_spec
+from tetherplan.options import items
 from tetherplan.scene.workcell import WorkCell
 
 RSS_BOUND_PCT = 5.0

@@ -11,7 +11,7 @@ import pinocchio as pin
 
 from tetherplan.cable.angles import MAX_STEP_DEG, AccumulationRegion, azimuth_deg, bending_angle, gamma, polar_deg, wrap_deg
 from tetherplan.defaults import GRAVITY_MS2
-from tetherplan.scene.collision import without_warm_start
+from tetherplan.scene.coal_model import without_warm_start
 
 # Standard UR3 Denavit-Hartenberg parameters (frame ``base`` to ``tool0``): the oracle's own
 # kinematics, independent of the URDF chains the planner reads.
@@ -326,8 +326,7 @@ class SpeedProfile:
 def time_piece(path, limits):
     """One rest-to-rest piece timed as ``kernels.time_piece`` times it: (t, q, qd, qdd) or None."""
     from tetherplan.trajectory import topp
-    from tetherplan.trajectory.parameterize import LIMIT_MARGIN, _finite_difference_ratio
-    from tetherplan.trajectory.timed import rounded
+    from tetherplan.trajectory.parameterize import LIMIT_MARGIN, _finite_difference_ratio, rounded
 
     if path.length <= 1e-12:
         return None

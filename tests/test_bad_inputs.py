@@ -66,7 +66,7 @@ def plan_task(mutate=None, text=None, raw=None):
 
 
 def plan_scene(mutate):
-    return lambda tmp: ["plan", "--goal", "1", "--scene", str(scene_file(tmp, mutate))]
+    return lambda tmp: ["plan", "--goal", "1", "--cell", str(scene_file(tmp, mutate))]
 
 
 def plan_args(*args):
@@ -233,7 +233,7 @@ CASES = {
     "task: goal in the frame": (plan_task(setv("goals", 0, "xyz", [0.0, 0.0, 1.5])), "goal1: the tool there collides with frame_torso"),
     "task: start inside the table": (plan_task(setv("start", "xyz", [0.3, 0.15, 1.05])), "start: the tool there collides with table"),
     # scene files
-    "scene: missing": (lambda tmp: ["scene", "--scene", str(tmp / "none.yaml")], "file not found"),
+    "scene: missing": (lambda tmp: ["scene", "--cell", str(tmp / "none.yaml")], "file not found"),
     "scene: unknown key": (plan_scene(setv("table", "colour", "oak")), "table: unknown key"),
     "scene: table x reversed": (plan_scene(setv("table", "x_m", [0.85, 0.05])), "table.x_m: the first value must be below"),
     "scene: min extension over max": (plan_scene(setv("balancer", "min_extension_m", 2.0)), "balancer.min_extension_m: must be below"),
@@ -424,7 +424,7 @@ def test_the_suite_covers_every_category():
 def test_cache_problems_are_recovered_from_with_a_warning(tmp_path, monkeypatch):
     import numpy as np
 
-    from tetherplan.io.cache import cached_arrays
+    from tetherplan.files.cache import cached_arrays
 
     blocker = tmp_path / "cache-is-a-file"
     blocker.write_text("")
@@ -446,7 +446,7 @@ def test_a_killed_writer_leaves_nothing_behind_the_next_write(tmp_path):
     import subprocess
     import sys
 
-    from tetherplan.io.files import write_atomic
+    from tetherplan.files.disk import write_atomic
 
     target = tmp_path / "plan.json"
     # A writer that creates its temporary file, then is killed before the rename.

@@ -15,7 +15,8 @@ from tetherplan.physics.check import verdict
 from tetherplan.physics.metrics import balancer, summary
 from tetherplan.physics.model import STOP_DROP_M, build, cable_arc
 from tetherplan.physics.replay import Probe, _Jaws, eyelet_crossing, link_kinds, run, simulate
-from tetherplan.scene.collision import CollisionQuery, balancer_refusal, cable_sag, cable_stiffness_length, hanging
+from tetherplan.scene.balancer import balancer_refusal, cable_sag, cable_stiffness_length, hanging
+from tetherplan.scene.collision import CollisionQuery
 from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
 
 
@@ -153,7 +154,7 @@ def test_the_replay_closes_the_fingers_at_the_plans_opening(cell, cell_file):
 
 def test_check_audits_the_balancer_with_its_own_reading(cell, rng):
     """The auditor's pay-out agrees with the kernel's; a plan held against a shorter reel fails it, naming the pay-out."""
-    from tetherplan.analysis.audit import hanging_payout
+    from tetherplan.audit.findings import hanging_payout
 
     s = cell.scene
     T = np.stack([bent_pose(cell, rng.uniform(0.4, 1.2), rng.uniform(0, 150), (rng.normal(), rng.normal(), -2.0)) for _ in range(32)])

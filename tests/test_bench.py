@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tetherplan.analysis import runner as bench
+from tetherplan.bench import runner as bench
 from tetherplan.errors import ConfigError
 
 

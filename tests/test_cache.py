@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from tetherplan.io import cache
+from tetherplan.files import cache
 
 
 def run(*args, **env):
@@ -65,7 +65,7 @@ def test_a_bad_cap_is_one_line_and_exit_2(tmp_path):
 
 def test_two_cold_processes_share_one_cache(tmp_path):
     """Two processes building the same entries at once: both get them, and one copy of each stays."""
-    code = "import numpy as np; from tetherplan.io.cache import cached_arrays; print(cached_arrays('nodes', 'k', lambda: {'x': np.arange(5)})['x'].sum())"
+    code = "import numpy as np; from tetherplan.files.cache import cached_arrays; print(cached_arrays('nodes', 'k', lambda: {'x': np.arange(5)})['x'].sum())"
     env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
     procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env) for _ in range(2)]
     assert [p.communicate()[0].strip() for p in procs] == ["10", "10"]

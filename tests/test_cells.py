@@ -248,7 +248,7 @@ def test_a_bad_cell_ends_the_cli_in_one_line(tmp_path):
     data = cell_data()
     at(data, ARM).update(home_deg=[0, 0, 0, 0, 0])
     path = write_cell(tmp_path, data)
-    one_line_error(cli("plan", "--goal", "3", "--scene", str(path), "--out", str(tmp_path / "p.json")), "robot.arms.left.home_deg")
+    one_line_error(cli("plan", "--goal", "3", "--cell", str(path), "--out", str(tmp_path / "p.json")), "robot.arms.left.home_deg")
     assert not (tmp_path / "p.json").exists()
 
 
@@ -571,7 +571,7 @@ def test_a_task_planned_in_another_cell_takes_that_cells_handovers(tmp_path):
 
 
 def test_generated_tasks_of_another_cell_lie_in_its_benchmark_span(tmp_path):
-    from tetherplan.regrasp.generate import MARGIN_M, generate_tasks
+    from tetherplan.bench.generate import MARGIN_M, generate_tasks
 
     cell = tp.WorkCell.from_file(load_scene().source.parent / "baxter.yaml")
     tasks = generate_tasks(cell, 6, seed=1)

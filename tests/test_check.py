@@ -110,7 +110,7 @@ def test_plan_checked_against_another_scene_is_refused(tmp_path, plan_file):
     data = cell_data()
     data["balancer"]["tension_n"] = 12.0
     scene = write_cell(tmp_path, data, "scene.yaml")
-    result = check(plan_file, "--scene", str(scene))
+    result = check(plan_file, "--cell", str(scene))
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "made in the cell with digest" in lines[0]
@@ -127,7 +127,7 @@ def test_held_segment_without_a_grasp_is_bad_input(tmp_path, plan_file):
 
 def test_auditor_recomputes_eq3_independently(cell):
     """The auditor's scalar Eq. 3 agrees with the planner's vectorised one on a plan that winds the cable."""
-    from tetherplan.analysis.audit import cable_states
+    from tetherplan.audit.findings import cable_states
 
     plan = tp.plan_task(tp.task_for_goals([3]), "unconstrained", seed=0, cell=cell)
     assert plan.max_gamma() > 90.0

@@ -93,8 +93,17 @@ def test_cli_reports_bad_scene_in_one_line(tmp_path, content):
     path = tmp_path / "scene.yaml"
     if content is not None:
         path.write_text(content)
-    result = cli("scene", "--scene", str(path))
+    result = cli("scene", "--cell", str(path))
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("tetherplan: error: ") and str(path) in lines[0]
     assert "Traceback" not in result.stderr
+
+
+def test_the_old_scene_option_still_names_the_cell_and_says_it_is_deprecated():
+    from tetherplan.scene.config import DEFAULT_CELL
+
+    result = cli("scene", "--scene", str(DEFAULT_CELL))
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.strip() == "tetherplan: warning: --scene is deprecated: use --cell"
+    assert result.stdout == cli("scene", "--cell", str(DEFAULT_CELL)).stdout

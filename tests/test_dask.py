@@ -14,7 +14,7 @@ import time
 import pytest
 import yaml
 
-from tetherplan.analysis import sweep
+from tetherplan.bench import sweep
 from tetherplan.errors import ConfigError
 from tetherplan.scene.config import DEFAULT_CONFIG_DIR
 
@@ -204,8 +204,8 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path):
 def test_a_grid_over_the_cells_cable_plans_and_replays_in_that_cell():
     """--set cable.* / balancer.* / tool.*: each value is another cell (its own digest, cache and key) and
     the task is untouched; the run's planner and its replay use the value."""
-    from tetherplan.analysis.runner import work_cell
-    from tetherplan.scene.collision import cable_sag
+    from tetherplan.bench.runner import work_cell
+    from tetherplan.scene.balancer import cable_sag
 
     tasks = sweep.builtin_tasks(["1"])
     grid = sweep.parse_grid(["cable.mass_per_m_kg=0.05,0.2", "balancer.tension_n=5"])

@@ -6,7 +6,7 @@ import pytest
 import trimesh
 
 from tetherplan.regrasp import grasps as G
-from tetherplan.scene.collision import mesh_bvh
+from tetherplan.scene.coal_model import mesh_bvh
 from tetherplan.scene.geometry import invert
 
 
@@ -67,7 +67,7 @@ def test_gripper_clear_of_tool_and_closing_geometry(cell, database, mesh):
 
 def test_cache_entries_are_read_only_by_the_code_that_wrote_them(tmp_path, monkeypatch):
     """A cache key names a database's inputs; the code computing it is added to every key."""
-    from tetherplan.io import cache
+    from tetherplan.files import cache
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     cache.cached_arrays("nodes", "k", lambda: {"x": np.arange(3)})

@@ -239,3 +239,21 @@ def test_a_seven_dof_arm_is_densified_and_packed_in_its_robot(rng):
     transit = kernels.Transit(q_full, 0, 7, np.eye(4), np.array([0.0, 0.0, 3.0]), params, 4, False)
     Q, columns, _ = transit.motion(q1, q2)
     assert Q.shape[1] == 7 and columns.shape[0] == 16 + 7 + 7 * 4
+
+
+def test_the_stub_names_what_the_extension_holds():
+    """src/tetherplan/_kernels.pyi (for editors and type checkers) lists every class and function of the compiled
+    module, each class's methods and properties included, and nothing else."""
+    import ast
+    from pathlib import Path
+
+    from tetherplan import _kernels
+
+    stub = ast.parse((Path(kernels.__file__).parent / "_kernels.pyi").read_text())
+    stubbed = {n.name: n for n in stub.body if isinstance(n, ast.ClassDef | ast.FunctionDef)}
+    public = {name for name in dir(_kernels) if not name.startswith("_")}
+    assert set(stubbed) == public
+    for name, node in stubbed.items():
+        if isinstance(node, ast.ClassDef):
+            members = {m.name for m in node.body if isinstance(m, ast.FunctionDef)} - {"__init__"}
+            assert members == {m for m in vars(getattr(_kernels, name)) if not m.startswith("_")}, name

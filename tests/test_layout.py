@@ -1,8 +1,11 @@
-"""The package's layering: data flows config → scene → cable → motion → trajectory → regrasp → plan → analysis → viz → serve."""
+"""The package's layering, as the README's "Layout" table states it: every import of every file read, none upward,
+no two files and no two packages importing each other."""
 
 import ast
+import re
 import subprocess
 import sys
+from collections import defaultdict
 from pathlib import Path
 
 import pytest
@@ -10,76 +13,149 @@ import pytest
 import tetherplan
 
 ROOT = Path(tetherplan.__file__).parent
-# Stage of each module (by dotted prefix, longest match wins); a module may import only from stages <= its own.
-STAGES = {
-    "errors": 0,
-    "defaults": 0,
-    "kernels": 0,
-    "lru": 0,
-    "memory": 0,
-    "_kernels": 0,
-    "io.schema": 0,
-    "io.files": 0,
-    "io.options": 0,
-    "io.cache": 0,
-    "scene": 1,
-    "cable": 2,
-    "io.task_file": 2,
-    "motion": 3,
-    "trajectory.timed": 3,
-    "io.plan_file": 3,
-    "trajectory": 4,
-    "regrasp": 5,
-    "io.export": 5,
-    "analysis": 6,
-    "physics": 6,
-    "viz": 7,
-    "serve": 8,
-    "cli": 9,
-    "__init__": 10,
-}
+README = Path(__file__).resolve().parents[1] / "README.md"
+COMPILED = {"_kernels"}  # extension modules: no source to read
 
 
-def stage(dotted: str) -> int:
-    keys = [k for k in STAGES if dotted == k or dotted.startswith(k + ".")]
-    return STAGES[max(keys, key=len)]
+def readme_layers(text: str) -> list[list[str]]:
+    """The README's layers, bottom first: per row of the table between the layer markers, its modules (the names
+    in backticks of its second column)."""
+    block = re.search(r"<!-- layers -->(.*?)<!-- /layers -->", text, re.S)
+    assert block, "README.md: the Layout section must hold its layer table between <!-- layers --> markers"
+    rows = [line.split("|") for line in block.group(1).strip().splitlines()[2:]]
+    return [re.findall(r"`([^`]+)`", row[2]) for row in rows]
 
 
-def modules():
-    for path in sorted(ROOT.rglob("*.py")):
-        rel = path.relative_to(ROOT).with_suffix("")
-        parts = [p for p in rel.parts if p != "__init__"] or ["__init__"]
-        yield ".".join(parts), path
+LAYERS = readme_layers(README.read_text())
 
 
-def imported(name: str, path: Path):
-    package = name.split(".")[:-1] if path.name != "__init__.py" else name.split(".")
-    if name == "__init__":
-        package = []
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.level:
-            base = package[: len(package) - node.level + 1]
-            target = ".".join([*base, *(node.module.split(".") if node.module else [])])
-            yield (target or node.names[0].name), node.lineno
+def module_files(root: Path = ROOT) -> dict[str, Path]:
+    """Every module of the package by dotted name ("" for the package itself)."""
+    out = {}
+    for path in sorted(root.rglob("*.py")):
+        parts = [p for p in path.relative_to(root).with_suffix("").parts if p != "__init__"]
+        out[".".join(parts)] = path
+    return out
 
 
-@pytest.mark.parametrize("name,path", list(modules()), ids=lambda x: str(x))
-def test_no_module_imports_from_a_later_stage(name, path):
-    if name.endswith("__init__") or name in (
-        "scene",
-        "cable",
-        "motion",
-        "trajectory",
-        "regrasp",
-        "io",
-        "analysis",
-        "physics",
-        "viz",
-        "serve",
-    ):
-        return
-    for target, line in imported(name, path):
-        assert stage(target) <= stage(name), f"{path.name}:{line} imports {target} (stage {stage(target)} > {stage(name)})"
+def imports(name: str, path: Path, known: set[str]):
+    """(module imported, line) for every import of the package in a file: absolute and relative, each name of a
+    ``from x import a, b`` (a name that is a module counts as that module), at the top, inside functions and under
+    TYPE_CHECKING alike."""
+    package = name.split(".") if path.name == "__init__.py" and name else name.split(".")[:-1]
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[: len(package) - node.level + 1]
+                module = ".".join([*base, *(node.module.split(".") if node.module else [])])
+            elif node.module == "tetherplan" or (node.module or "").startswith("tetherplan."):
+                module = node.module[len("tetherplan") + 1 :]
+            else:
+                continue
+            for alias in node.names:
+                full = f"{module}.{alias.name}" if module else alias.name
+                yield (full if full in known else module), node.lineno
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("tetherplan."):
+                    yield alias.name[len("tetherplan.") :], node.lineno
+
+
+def layer(module: str) -> int:
+    """The index of the module's layer: its own entry in the table, else its package's."""
+    for candidate in (module, module.split(".")[0]):
+        for k, names in enumerate(LAYERS):
+            if candidate in names or (candidate == "" and "__init__" in names):
+                return k
+    raise AssertionError(f"{module or '__init__'} is in no layer of README.md's Layout table: add it where it belongs")
+
+
+def scan(root: Path = ROOT) -> list[tuple[str, str, int]]:
+    """(importer, imported, line) for every import between the package's modules."""
+    files = module_files(root)
+    known = set(files) | COMPILED
+    edges = []
+    for name, path in files.items():
+        for target, line in imports(name, path, known):
+            assert target in known, f"{path}:{line} imports {target}, which is not a module of the package"
+            edges.append((name, target, line))
+    return edges
+
+
+def upward(edges) -> list[str]:
+    return [f"{a or '__init__'}:{line} imports {b} (layer {layer(b)} > {layer(a)})" for a, b, line in edges if layer(b) > layer(a)]
+
+
+def cycles(pairs) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan)."""
+    graph = defaultdict(set)
+    for a, b in pairs:
+        if a != b:
+            graph[a].add(b)
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v), on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while not component or component[-1] != v:
+                component.append(stack.pop())
+                on.discard(component[-1])
+            if len(component) > 1:
+                out.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def package(module: str) -> str:
+    return module.split(".")[0] if "." in module else module
+
+
+def test_the_readme_names_every_module_once():
+    names = [n for row in LAYERS for n in row]
+    assert len(names) == len(set(names)), "a module is in two layers of README.md's table"
+    for module in module_files():
+        layer(module)
+
+
+def test_no_module_imports_from_a_later_layer():
+    assert upward(scan()) == []
+
+
+def test_no_files_import_each_other():
+    assert cycles((a, b) for a, b, _ in scan()) == []
+
+
+def test_no_packages_import_each_other():
+    assert cycles((package(a), package(b)) for a, b, _ in scan()) == []
+
+
+def test_the_scan_catches_a_function_local_import_from_the_lowest_module_up_to_the_front_end(tmp_path):
+    """A copy of the package whose errors.py imports the serve app inside a function, absolutely, as a second name
+    of one statement: the scan finds the upward import and the cycle it closes."""
+    copy = tmp_path / "tetherplan"
+    for path in ROOT.rglob("*.py"):
+        target = copy / path.relative_to(ROOT)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(path.read_text())
+    errors = copy / "errors.py"
+    errors.write_text(errors.read_text() + "\n\ndef _sneak():\n    from tetherplan.serve import draft, app\n")
+    edges = scan(copy)
+    assert any(line.startswith("errors:") and "serve.app" in line for line in upward(edges))
+    assert any("errors" in c and "serve.app" in c for c in cycles((a, b) for a, b, _ in edges))
+    (copy / "stray.py").write_text("X = 1\n")
+    with pytest.raises(AssertionError, match="stray is in no layer"):
+        [layer(m) for m in module_files(copy)]
 
 
 def test_import_has_no_side_effects_on_ompl_or_matplotlib():

@@ -7,7 +7,9 @@ import pytest
 
 import reference as ref
 from tetherplan import kernels
-from tetherplan.scene.collision import CHUNK, CollisionQuery, _chunks, kinematic_tree, local_boxes
+from tetherplan.scene.batches import CHUNK, chunks
+from tetherplan.scene.coal_model import kinematic_tree, local_boxes
+from tetherplan.scene.collision import CollisionQuery
 
 
 @pytest.fixture(scope="module")
@@ -110,8 +112,8 @@ def test_first_collision_finds_a_colliding_state_or_none(cell, evaluator, packed
 
 def test_chunks_are_runs_of_close_states():
     Q = np.zeros((70, 12))
-    assert _chunks(Q) == [(0, CHUNK), (CHUNK, 2 * CHUNK), (2 * CHUNK, 70)]
+    assert chunks(Q) == [(0, CHUNK), (CHUNK, 2 * CHUNK), (2 * CHUNK, 70)]
     Q[5:] = 1.0  # a jump: the runs break there
-    assert _chunks(Q)[:2] == [(0, 5), (5, 5 + CHUNK)]
-    assert _chunks(np.random.default_rng(0).uniform(-3, 3, (4, 12))) == [(0, 1), (1, 2), (2, 3), (3, 4)]
-    assert _chunks(np.zeros((0, 12))) == []
+    assert chunks(Q)[:2] == [(0, 5), (5, 5 + CHUNK)]
+    assert chunks(np.random.default_rng(0).uniform(-3, 3, (4, 12))) == [(0, 1), (1, 2), (2, 3), (3, 4)]
+    assert chunks(np.zeros((0, 12))) == []

@@ -209,7 +209,7 @@ def test_a_replay_follows_the_plan_and_matches_the_static_model(replay):
 
 def _static_moments(cell, plan, arm, clamp=True):
     """The static model's τ at the flange, in the flange frame, at the samples where ``arm`` alone holds the tool."""
-    from tetherplan.analysis.wrist_torque import _handover
+    from tetherplan.audit.wrist_torque import _handover
     from tetherplan.cable import wrist_load as W
 
     times, moments = [], []
@@ -359,7 +359,7 @@ def test_the_planners_cable_obstacle_follows_the_sag_the_simulation_shows(cell):
 
 
 def test_a_proposed_physics_bench_run_reports_its_candidates_and_the_accepted_replay():
-    from tetherplan.analysis import runner, sweep
+    from tetherplan.bench import runner, sweep
 
     (run,) = sweep.expand(sweep.builtin_tasks(["1"]), ["RRTConnect"], [runner.PHYSICS_CHECKED], [0], [()], None, False)
     row = runner.run_one(run)

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from tetherplan.analysis.verify import verify
-from tetherplan.io.plan_file import PLAN_SCHEMA, label, read_plan, write_plan
+from tetherplan.audit.verify import verify
+from tetherplan.io.plan_file import PLAN_SCHEMA, plan_to_json, read_plan, write_plan
 from tetherplan.io.task_file import task_for_goals
+from tetherplan.model.plan import label
 from tetherplan.regrasp.planner import plan_task
 
 
@@ -67,7 +68,7 @@ def test_plan_file_round_trip(tmp_path, plan3):
 
 def test_same_seed_same_plan(cell, plan3):
     again = plan_task(task_for_goals([3]), "proposed", seed=0, cell=cell)
-    a, b = again.to_json(), plan3.to_json()
+    a, b = plan_to_json(again), plan_to_json(plan3)
     for data in (a, b):
         data.pop("planning_time_s"), data.pop("timing")  # wall-clock seconds
     assert a == b

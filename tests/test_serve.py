@@ -17,7 +17,7 @@ from tetherplan.regrasp.planner import Planner
 from tetherplan.scene.config import DEFAULT_CELL
 from tetherplan.serve.draft import Draft
 from tetherplan.serve.readout import LatestWins, PoseReader
-from tetherplan.serve.worker import Worker, _stage_fraction
+from tetherplan.serve.worker import Worker
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 ROOT = Path(__file__).resolve().parents[1]
@@ -163,10 +163,16 @@ def test_a_cancelled_or_dead_worker_is_replaced(draft):
         worker.close()
 
 
-def test_stage_fractions_rise_through_the_legs():
-    stages = ["databases"] + [f"leg {k}/2: {s}" for k in (1, 2) for s in ("regrasp graph", "motions", "trajectories")]
-    fractions = [_stage_fraction(s, 2) for s in stages]
-    assert fractions == sorted(fractions) and fractions[0] == 0 and fractions[-1] < 1
+def test_stage_fractions_rise_through_the_legs(cell):
+    """The planner's progress events: databases first, then each leg's stages, the fraction never falling."""
+    from tetherplan.io.task_file import task_for_goals
+    from tetherplan.regrasp.planner import Planner
+
+    events = []
+    Planner(cell, task_for_goals([5, 2]), progress=events.append).plan(0)
+    fractions = [e.fraction for e in events]
+    assert events[0].stage == "databases" and fractions[0] == 0 and fractions == sorted(fractions) and fractions[-1] < 1
+    assert {e.message for e in events} >= {"leg 1/2: regrasp graph", "leg 2/2: trajectories"}
 
 
 # -- the command line -----------------------------------------------------------------------

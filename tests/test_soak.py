@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from tetherplan.analysis.soak import CHECKED, FAILURES_LISTED, REFUSALS, REFUSED, growth, schedule, soak
+from tetherplan.bench.soak import CHECKED, FAILURES_LISTED, REFUSALS, REFUSED, growth, schedule, soak
 
 
 @pytest.mark.parametrize("generated", [1, 4, 7])  # 9, 12 and 15 tasks against 8 (mode, planner) pairs

@@ -19,12 +19,13 @@ import reference
 import tetherplan as tp
 from cells import cell_data
 from conftest import TRANSFER_ARM, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL
-from tetherplan.analysis.audit import cable_states, timing_findings
-from tetherplan.analysis.verify import verify
+from tetherplan.audit.findings import cable_states, timing_findings
+from tetherplan.audit.verify import verify
 from tetherplan.cable.angles import AccumulationRegion
 from tetherplan.cable.constraints import CableConstraints
 from tetherplan.io.export import export, timeline
-from tetherplan.io.plan_file import Segment
+from tetherplan.io.plan_file import plan_to_json
+from tetherplan.model.plan import Segment
 from tetherplan.motion.search import plan_transfer
 from tetherplan.scene.config import load_scene
 from tetherplan.trajectory.geometry import on_polyline, pieces
@@ -361,7 +362,7 @@ def test_a_timed_plan_round_trips_and_passes_check(cell, timed_plan, tmp_path):
 
 
 def _tampered(cell, plan, tmp_path, change):
-    data = json.loads(json.dumps(plan.to_json()))
+    data = json.loads(json.dumps(plan_to_json(plan)))
     change(data)
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(data))

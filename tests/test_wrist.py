@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 import tetherplan as tp
 from tetherplan.cable.angles import azimuth_deg, polar_deg
 from tetherplan.cable.wrist_load import GRAVITY, wrist_load
+from tetherplan.io.plan_file import plan_to_json
 from tetherplan.regrasp.grasps import load_grasps
 
 
@@ -148,7 +149,7 @@ def test_plan_file_records_regions_and_check_catches_a_tampered_one(tmp_path):
 
 def test_format_1_plan_files_still_read(tmp_path, cell):
     plan = tp.plan_task(tp.task_for_goals([1]), "proposed", seed=0, cell=cell)
-    data = plan.to_json()
+    data = plan_to_json(plan)
     data["format_version"] = 1
     for key in ("planner", "objective"):
         data.pop(key)

@@ -1,4 +1,4 @@
-"""tetherplan: manipulation planning of balancer-suspended tethered tools on a dual-arm UR3.
+"""tetherplan: manipulation planning of balancer-suspended tethered tools on any two serial arms a cell file describes.
 
 The public API.  Names load on first use, so ``import tetherplan`` stays cheap::
 
@@ -18,22 +18,22 @@ __version__ = "0.8.0"
 
 _EXPORTS = {
     # planning a task
-    "Task": "io.task_file",
+    "Task": "model.task",
     "load_task": "io.task_file",
     "task_for_goals": "io.task_file",
     "Planner": "regrasp.planner",
     "plan_task": "regrasp.planner",
-    "generate_tasks": "regrasp.generate",
+    "generate_tasks": "bench.generate",
     # the plan file and its audit
-    "Plan": "io.plan_file",
-    "Segment": "io.plan_file",
+    "Plan": "model.plan",
+    "Segment": "model.plan",
     "read_plan": "io.plan_file",
     "write_plan": "io.plan_file",
-    "verify": "analysis.verify",
-    "Verification": "analysis.verify",
-    "wrist_torques": "analysis.wrist_torque",
+    "verify": "audit.verify",
+    "Verification": "audit.verify",
+    "wrist_torques": "audit.wrist_torque",
     # trajectories, exports and the physics replay
-    "Trajectory": "trajectory.timed",
+    "Trajectory": "model.trajectory",
     "SegmentTimer": "trajectory.parameterize",
     "export": "io.export",
     "simulate": "physics.replay",
@@ -49,7 +49,7 @@ _EXPORTS = {
     "accumulation": "cable.angles",
     "bending_angle": "cable.angles",
     # one arm's motion and the OMPL plugins
-    "DensePath": "motion.path",
+    "DensePath": "model.path",
     "MotionEvaluator": "motion.evaluators",
     "HeldToolEvaluator": "motion.evaluators",
     "TransitEvaluator": "motion.evaluators",
@@ -86,26 +86,28 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
-    from .analysis.verify import Verification, verify
-    from .analysis.wrist_torque import wrist_torques
+    from .audit.verify import Verification, verify
+    from .audit.wrist_torque import wrist_torques
+    from .bench.generate import generate_tasks
     from .cable.angles import AccumulationRegion, accumulation, bending_angle
     from .cable.constraints import CableConstraints
     from .errors import ConfigError, MotionFailure, PlanningFailure, TetherplanError, UnreachableError
     from .io.export import export
-    from .io.plan_file import Plan, Segment, read_plan, write_plan
-    from .io.task_file import Task, load_task, task_for_goals
+    from .io.plan_file import read_plan, write_plan
+    from .io.task_file import load_task, task_for_goals
+    from .model.path import DensePath
+    from .model.plan import Plan, Segment
+    from .model.task import Task
+    from .model.trajectory import Trajectory
     from .motion.evaluators import HeldToolEvaluator, MotionEvaluator, TransitEvaluator
     from .motion.ompl_plugins import ArmSpace, CableMotionValidator, CableValidityChecker
-    from .motion.path import DensePath
     from .motion.planners import PLANNERS, PlannerSpec, planner_spec
     from .motion.search import plan_motion, plan_transfer, setup_problem
     from .physics.check import plan_checked
     from .physics.metrics import summary
     from .physics.replay import simulate
-    from .regrasp.generate import generate_tasks
     from .regrasp.planner import Planner, plan_task
     from .scene.collision import CollisionQuery
     from .scene.config import load_scene
     from .scene.workcell import WorkCell
     from .trajectory.parameterize import SegmentTimer
-    from .trajectory.timed import Trajectory

@@ -1,7 +1,8 @@
 """The compiled hot paths of state and motion validation and of time parameterization (C++).
 
 One implementation of each definition, used by the planner, ``tetherplan check`` and the tests
-(``src/tetherplan/_kernels.cpp``, built with nanobind when the package is installed).  NumPy
+(``src/tetherplan/_kernels.cpp`` over its parts in ``kernels_src/``, built with nanobind when the package is installed;
+``_kernels.pyi`` types it).  NumPy
 readings of the same definitions live in ``tests/reference.py`` as the oracle the kernels are
 tested against.  Why compiled: a held-tool edge has ~30 dense states, and in NumPy each of the
 ~200 array operations per edge costs more in dispatch and allocation than its arithmetic.

@@ -1,1 +1,1 @@
-"""Reading and writing: YAML schemas, task files, plan files, the on-disk cache, atomic writes."""
+"""Reading and writing the model: plan files, task files, exports for robot controllers."""

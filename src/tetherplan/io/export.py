@@ -16,7 +16,7 @@ import numpy as np
 
 from ..defaults import UR_MODELS
 from ..errors import ConfigError
-from .plan_file import Plan
+from ..model.plan import Plan
 
 if TYPE_CHECKING:
     from ..scene.workcell import WorkCell

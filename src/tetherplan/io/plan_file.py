@@ -1,9 +1,8 @@
-"""The plan: segments of dense waypoints, written to and read from JSON (``docs/plan-format.md``)."""
+"""The plan file: a :class:`~tetherplan.model.plan.Plan` written to and read from JSON (``docs/plan-format.md``)."""
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -11,244 +10,14 @@ import numpy as np
 from ..cable.angles import AccumulationRegion, twist_deg
 from ..defaults import MAX_JOINTS
 from ..errors import ConfigError
-from ..motion.path import DensePath
-from ..trajectory.timed import Trajectory
-from .files import write_atomic
-from .schema import read_text, validate
+from ..files.disk import write_atomic
+from ..files.schema import read_text, validate
+from ..model.path import DensePath
+from ..model.plan import FORMAT_VERSION, KINDS, STATUSES, Plan, Segment
+from ..model.trajectory import Trajectory
 
-FORMAT_VERSION = 3
 MAX_PLAN_BYTES = 500_000_000
 READABLE_VERSIONS = (1, 2, 3)
-STATUSES = ("success", "bending", "entanglement", "bending+entanglement", "no_solution")
-SYMBOLS = {"success": "○", "bending": "×", "entanglement": "*", "bending+entanglement": "×/*", "no_solution": "⊗"}
-KINDS = ("transit", "approach", "grasp", "depart", "transfer", "release", "home")
-
-
-def label(max_theta: float, max_gamma: float, thresholds: dict) -> str:
-    """The paper's Table 1 outcome of a plan from its worst θ and Γ."""
-    bent = max_theta > thresholds["bending_deg"] + 1e-9
-    tangled = max_gamma > thresholds["accumulation_deg"] + 1e-9
-    return {(False, False): "success", (True, False): "bending", (False, True): "entanglement"}.get((bent, tangled), "bending+entanglement")
-
-
-@dataclass(eq=False)
-class Segment:
-    """One motion of one arm (the other still), with the tool's state along it.
-
-    ``holding``: the arm whose grasp carries the tool (and its accumulation) during the
-    segment, None while it rests.  ``path.q`` is (M, 2·dof), left arm then right.
-    """
-
-    kind: str
-    arm: str
-    holding: str | None
-    tcp_T_tool: np.ndarray | None
-    openings: dict
-    path: DensePath
-    region: AccumulationRegion | None = None  # the accumulation region of the holder's grasp
-    trajectory: Trajectory | None = None  # the timed samples the robot runs (format 3)
-
-    @property
-    def q(self) -> np.ndarray:
-        return self.path.q
-
-    @property
-    def tool_pose(self) -> np.ndarray:
-        return self.path.tool_pose
-
-    @property
-    def theta_deg(self) -> np.ndarray:
-        return self.path.theta_deg
-
-    @property
-    def gamma_deg(self) -> np.ndarray:
-        return self.path.gamma_deg
-
-    @property
-    def twist_deg(self) -> np.ndarray:
-        return self.path.twist_deg
-
-    def to_json(self) -> dict:
-        p = self.path
-        return {
-            "kind": self.kind,
-            "arm": self.arm,
-            "holding": self.holding,
-            "tcp_T_tool": None if self.tcp_T_tool is None else np.asarray(self.tcp_T_tool).tolist(),
-            "openings": {k: float(v) for k, v in sorted(self.openings.items())},
-            **({"region": self.region.to_json()} if self.region is not None else {}),
-            "motion": {k: v for k, v in p.stats.items() if k in ("planner", "search", "edges", "joint_step_rad")},
-            **({"trajectory": self.trajectory.to_json()} if self.trajectory is not None else {}),
-            "waypoints": [
-                {
-                    "q_left": q[: len(q) // 2].tolist(),
-                    "q_right": q[len(q) // 2 :].tolist(),
-                    "tool_pose": T.tolist(),
-                    "theta_deg": float(th),
-                    "gamma_deg": float(g),
-                    "a_theta_deg": float(at),
-                    "a_phi_deg": float(ap),
-                    "twist_deg": float(tw),
-                }
-                for q, T, th, g, at, ap, tw in zip(p.q, p.tool_pose, p.theta_deg, p.gamma_deg, p.a_theta, p.a_phi, p.twist_deg)
-            ],
-        }
-
-    @classmethod
-    def from_json(cls, data: dict) -> Segment:
-        wps = data["waypoints"]
-        gamma = np.array([w["gamma_deg"] for w in wps])
-        # Format 1 stored Γ only: as (A_Θ, A_φ) = (Γ, 0) it reads back as the same Γ.
-        a_theta = np.array([w.get("a_theta_deg", w["gamma_deg"]) for w in wps])
-        a_phi = np.array([w.get("a_phi_deg", 0.0) for w in wps])
-        lengths = {(len(w["q_left"]), len(w["q_right"])) for w in wps}
-        if len(lengths) != 1 or len(set(lengths.pop())) != 1:
-            raise ConfigError(f"segment {data['kind']} ({data['arm']}): the waypoints' q_left and q_right differ in length")
-        path = DensePath(
-            q=np.array([w["q_left"] + w["q_right"] for w in wps], dtype=float),
-            tool_pose=np.array([w["tool_pose"] for w in wps]).reshape(-1, 4, 4),
-            theta_deg=np.array([w["theta_deg"] for w in wps]),
-            a_theta=a_theta,
-            a_phi=a_phi,
-            # Files before the twist was planned: NaN here, filled from the tool poses by Plan.from_json.
-            twist_deg=np.array([w.get("twist_deg", np.nan) for w in wps], dtype=float),
-            stats=dict(data.get("motion", {})),
-        )
-        if not np.allclose(path.gamma_deg, gamma, atol=1e-9):
-            raise ConfigError(f"segment {data['kind']} ({data['arm']}): gamma_deg disagrees with a_theta_deg and a_phi_deg")
-        tcp_T_tool = None if data["tcp_T_tool"] is None else np.array(data["tcp_T_tool"])
-        region = AccumulationRegion.from_json(data["region"]) if "region" in data else None
-        trajectory = Trajectory.from_json(data["trajectory"]) if "trajectory" in data else None
-        return cls(data["kind"], data["arm"], data["holding"], tcp_T_tool, dict(data.get("openings", {})), path, region, trajectory)
-
-
-@dataclass(eq=False)
-class Plan:
-    task: dict
-    mode: str
-    seed: int
-    status: str
-    planning_time_s: float
-    anchor: np.ndarray
-    thresholds: dict
-    segments: list[Segment] = field(default_factory=list)
-    key_poses: list[str] = field(default_factory=list)
-    planner: str = ""
-    objective: str = ""
-    scene: dict = field(default_factory=dict)  # {"path", "digest"} of the cell the plan was made in
-    failures: dict = field(default_factory=dict)  # why chains were given up on the way, "kind: reason" -> count
-    first_failure: str = ""  # the first motion that failed, with arm and segment kind
-    joint_names: list[str] = field(default_factory=list)  # the columns of every q, left arm first
-    limits: dict = field(default_factory=dict)  # the joint limits the trajectory keeps (MotionLimits.to_json)
-    timing: dict = field(default_factory=dict)  # seconds spent on parameterization and re-verification
-    physics: dict = field(default_factory=dict)  # the physics check's candidates (plan --physics-check), else empty
-    format_version: int = FORMAT_VERSION  # the version read; files are always written in the newest
-
-    @property
-    def symbol(self) -> str:
-        return SYMBOLS[self.status]
-
-    def waypoints(self) -> int:
-        return sum(len(s.q) for s in self.segments)
-
-    @property
-    def timed(self) -> bool:
-        """Whether every segment has its trajectory (format 3 plans with segments)."""
-        return bool(self.segments) and all(s.trajectory is not None for s in self.segments)
-
-    @property
-    def duration_s(self) -> float:
-        """How long the robot takes to run the plan (0 for an untimed plan)."""
-        return float(self.segments[-1].trajectory.t[-1]) if self.timed else 0.0
-
-    def max_theta(self) -> float:
-        """The worst bending over the waypoints and, where timed, the trajectory samples."""
-        return max((float(a.max()) for s in self.segments for a in _both(s, "theta_deg")), default=0.0)
-
-    def max_gamma(self) -> float:
-        return max((float(a.max()) for s in self.segments for a in _both(s, "gamma_deg")), default=0.0)
-
-    def max_twist(self) -> float:
-        """The tool's largest net turn about z_t [deg] over the waypoints and the samples that record it."""
-        return max((float(np.nanmax(np.abs(a), initial=0.0)) for s in self.segments for a in _both(s, "twist_deg")), default=0.0)
-
-    def to_json(self) -> dict:
-        return {
-            "format_version": FORMAT_VERSION,
-            "task": self.task,
-            "mode": self.mode,
-            "planner": self.planner,
-            "objective": self.objective,
-            "scene": self.scene,
-            "failures": self.failures,
-            "first_failure": self.first_failure,
-            "seed": self.seed,
-            "status": self.status,
-            "planning_time_s": round(float(self.planning_time_s), 6),
-            "anchor": np.asarray(self.anchor).tolist(),
-            "thresholds": self.thresholds,
-            "key_poses": self.key_poses,
-            "joint_names": self.joint_names,
-            "limits": self.limits,
-            "timing": self.timing,
-            **({"physics": dict(self.physics)} if self.physics else {}),
-            "duration_s": self.duration_s,
-            "segments": [s.to_json() for s in self.segments],
-        }
-
-    @classmethod
-    def from_json(cls, data: dict) -> Plan:
-        if int(data["format_version"]) >= 3:
-            untimed = [k for k, s in enumerate(data["segments"]) if "trajectory" not in s]
-            if untimed:
-                raise ConfigError(f"segments.{untimed[0]}: a format 3 plan holds a trajectory in every segment")
-            for key in ("joint_names", "limits", "duration_s"):
-                if key not in data:
-                    raise ConfigError(f"{key}: a format 3 plan must have it")
-        plan = cls(
-            task=data["task"],
-            mode=data["mode"],
-            seed=data["seed"],
-            status=data["status"],
-            planning_time_s=data["planning_time_s"],
-            anchor=np.array(data["anchor"]),
-            thresholds=data["thresholds"],
-            segments=[Segment.from_json(s) for s in data["segments"]],
-            key_poses=list(data.get("key_poses", [])),
-            planner=data.get("planner", ""),
-            objective=data.get("objective", ""),
-            scene=dict(data.get("scene", {})),
-            failures=dict(data.get("failures", {})),
-            first_failure=data.get("first_failure", ""),
-            joint_names=list(data.get("joint_names", [])),
-            limits=dict(data.get("limits", {})),
-            timing=dict(data.get("timing", {})),
-            physics=dict(data.get("physics", {})),
-            format_version=int(data["format_version"]),
-        )
-        plan.fill_twist()
-        return plan
-
-    def fill_twist(self) -> None:
-        """A file written before the twist was planned: its waypoints' twist from their tool poses, in order
-        from the plan's start (what the planner would have carried)."""
-        paths = [s.path for s in self.segments if len(s.q)]
-        if not paths or not any(np.isnan(p.twist_deg).any() for p in paths):
-            return
-        twist = twist_deg(np.concatenate([p.tool_pose for p in paths]))
-        k = 0
-        for p in paths:
-            p.twist_deg = twist[k : k + len(p)]
-            k += len(p)
-
-
-def _both(seg: Segment, attr: str) -> list[np.ndarray]:
-    arrays = [getattr(seg.path, attr)] if len(seg.q) else []
-    if seg.trajectory is not None and len(seg.trajectory):
-        arrays.append(getattr(seg.trajectory, attr))
-    return arrays
-
-
 _NUMBER = {"type": "number"}
 _MAT4 = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems": 4, "maxItems": 4}, "minItems": 4, "maxItems": 4}
 _ARM_Q = {"type": "array", "items": _NUMBER, "minItems": 1, "maxItems": MAX_JOINTS}
@@ -260,7 +29,7 @@ _ROWS = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems
 JOINTS = 0
 SAMPLE_ARRAYS = {"t": 1, "q": JOINTS, "qd": JOINTS, "qdd": JOINTS, "theta_deg": 1, "a_theta_deg": 1, "a_phi_deg": 1}
 OPTIONAL_SAMPLE_ARRAYS = {"twist_deg": 1}  # not in files written before the twist was planned
-UR3_PAIR_JOINTS = 12
+JOINTS_BEFORE_NAMES = 12  # files written before plans named their joints were all of the dual UR3's 12
 _NONNEG = {"type": "number", "minimum": 0}
 _POSITIVE_PER_JOINT = {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 1, "maxItems": MAX_JOINTS}
 TRAJECTORY_SCHEMA = {
@@ -405,9 +174,168 @@ PLAN_SCHEMA = {
 }
 
 
+def trajectory_to_json(traj: Trajectory) -> dict:
+    return {
+        "start_s": traj.start,
+        "duration_s": traj.duration,
+        "stats": traj.stats,
+        "t": traj.t.tolist(),
+        "q": traj.q.tolist(),
+        "qd": traj.qd.tolist(),
+        "qdd": traj.qdd.tolist(),
+        "theta_deg": traj.theta_deg.tolist(),
+        "a_theta_deg": traj.a_theta.tolist(),
+        "a_phi_deg": traj.a_phi.tolist(),
+        "twist_deg": traj.twist_deg.tolist(),
+    }
+
+
+def trajectory_from_json(data: dict) -> Trajectory:
+    def rows(key: str, per_joint: bool = False) -> np.ndarray:
+        a = np.asarray(data[key], dtype=float)  # read_plan has checked shapes and finiteness
+        return a.reshape(len(a), -1) if per_joint else a.reshape(-1)
+
+    return Trajectory(
+        rows("t"),
+        rows("q", True),
+        rows("qd", True),
+        rows("qdd", True),
+        rows("theta_deg"),
+        rows("a_theta_deg"),
+        rows("a_phi_deg"),
+        rows("twist_deg") if "twist_deg" in data else np.full(len(data["t"]), np.nan),
+        dict(data.get("stats", {})),
+    )
+
+
+def segment_to_json(seg: Segment) -> dict:
+    p = seg.path
+    return {
+        "kind": seg.kind,
+        "arm": seg.arm,
+        "holding": seg.holding,
+        "tcp_T_tool": None if seg.tcp_T_tool is None else np.asarray(seg.tcp_T_tool).tolist(),
+        "openings": {k: float(v) for k, v in sorted(seg.openings.items())},
+        **({"region": seg.region.to_json()} if seg.region is not None else {}),
+        "motion": {k: v for k, v in p.stats.items() if k in ("planner", "search", "edges", "joint_step_rad")},
+        **({"trajectory": trajectory_to_json(seg.trajectory)} if seg.trajectory is not None else {}),
+        "waypoints": [
+            {
+                "q_left": q[: len(q) // 2].tolist(),
+                "q_right": q[len(q) // 2 :].tolist(),
+                "tool_pose": T.tolist(),
+                "theta_deg": float(th),
+                "gamma_deg": float(g),
+                "a_theta_deg": float(at),
+                "a_phi_deg": float(ap),
+                "twist_deg": float(tw),
+            }
+            for q, T, th, g, at, ap, tw in zip(p.q, p.tool_pose, p.theta_deg, p.gamma_deg, p.a_theta, p.a_phi, p.twist_deg)
+        ],
+    }
+
+
+def segment_from_json(data: dict) -> Segment:
+    wps = data["waypoints"]
+    gamma = np.array([w["gamma_deg"] for w in wps])
+    # Format 1 stored Γ only: as (A_Θ, A_φ) = (Γ, 0) it reads back as the same Γ.
+    a_theta = np.array([w.get("a_theta_deg", w["gamma_deg"]) for w in wps])
+    a_phi = np.array([w.get("a_phi_deg", 0.0) for w in wps])
+    lengths = {(len(w["q_left"]), len(w["q_right"])) for w in wps}
+    if len(lengths) != 1 or len(set(lengths.pop())) != 1:
+        raise ConfigError(f"segment {data['kind']} ({data['arm']}): the waypoints' q_left and q_right differ in length")
+    path = DensePath(
+        q=np.array([w["q_left"] + w["q_right"] for w in wps], dtype=float),
+        tool_pose=np.array([w["tool_pose"] for w in wps]).reshape(-1, 4, 4),
+        theta_deg=np.array([w["theta_deg"] for w in wps]),
+        a_theta=a_theta,
+        a_phi=a_phi,
+        # Files before the twist was planned: NaN here, filled from the tool poses by plan_from_json.
+        twist_deg=np.array([w.get("twist_deg", np.nan) for w in wps], dtype=float),
+        stats=dict(data.get("motion", {})),
+    )
+    if not np.allclose(path.gamma_deg, gamma, atol=1e-9):
+        raise ConfigError(f"segment {data['kind']} ({data['arm']}): gamma_deg disagrees with a_theta_deg and a_phi_deg")
+    tcp_T_tool = None if data["tcp_T_tool"] is None else np.array(data["tcp_T_tool"])
+    region = AccumulationRegion.from_json(data["region"]) if "region" in data else None
+    trajectory = trajectory_from_json(data["trajectory"]) if "trajectory" in data else None
+    return Segment(data["kind"], data["arm"], data["holding"], tcp_T_tool, dict(data.get("openings", {})), path, region, trajectory)
+
+
+def plan_to_json(plan: Plan) -> dict:
+    return {
+        "format_version": FORMAT_VERSION,
+        "task": plan.task,
+        "mode": plan.mode,
+        "planner": plan.planner,
+        "objective": plan.objective,
+        "scene": plan.scene,
+        "failures": plan.failures,
+        "first_failure": plan.first_failure,
+        "seed": plan.seed,
+        "status": plan.status,
+        "planning_time_s": round(float(plan.planning_time_s), 6),
+        "anchor": np.asarray(plan.anchor).tolist(),
+        "thresholds": plan.thresholds,
+        "key_poses": plan.key_poses,
+        "joint_names": plan.joint_names,
+        "limits": plan.limits,
+        "timing": plan.timing,
+        **({"physics": dict(plan.physics)} if plan.physics else {}),
+        "duration_s": plan.duration_s,
+        "segments": [segment_to_json(s) for s in plan.segments],
+    }
+
+
+def plan_from_json(data: dict) -> Plan:
+    if int(data["format_version"]) >= 3:
+        untimed = [k for k, s in enumerate(data["segments"]) if "trajectory" not in s]
+        if untimed:
+            raise ConfigError(f"segments.{untimed[0]}: a format 3 plan holds a trajectory in every segment")
+        for key in ("joint_names", "limits", "duration_s"):
+            if key not in data:
+                raise ConfigError(f"{key}: a format 3 plan must have it")
+    plan = Plan(
+        task=data["task"],
+        mode=data["mode"],
+        seed=data["seed"],
+        status=data["status"],
+        planning_time_s=data["planning_time_s"],
+        anchor=np.array(data["anchor"]),
+        thresholds=data["thresholds"],
+        segments=[segment_from_json(s) for s in data["segments"]],
+        key_poses=list(data.get("key_poses", [])),
+        planner=data.get("planner", ""),
+        objective=data.get("objective", ""),
+        scene=dict(data.get("scene", {})),
+        failures=dict(data.get("failures", {})),
+        first_failure=data.get("first_failure", ""),
+        joint_names=list(data.get("joint_names", [])),
+        limits=dict(data.get("limits", {})),
+        timing=dict(data.get("timing", {})),
+        physics=dict(data.get("physics", {})),
+        format_version=int(data["format_version"]),
+    )
+    _fill_twist(plan)
+    return plan
+
+
+def _fill_twist(plan: Plan) -> None:
+    """A file written before the twist was planned: its waypoints' twist from their tool poses, in order
+    from the plan's start (what the planner would have carried)."""
+    paths = [s.path for s in plan.segments if len(s.q)]
+    if not paths or not any(np.isnan(p.twist_deg).any() for p in paths):
+        return
+    twist = twist_deg(np.concatenate([p.tool_pose for p in paths]))
+    k = 0
+    for p in paths:
+        p.twist_deg = twist[k : k + len(p)]
+        k += len(p)
+
+
 def write_plan(plan: Plan, path: Path | str) -> Path:
     """Write the plan file atomically (a temporary file beside it, then a rename)."""
-    return write_atomic(path, json.dumps(plan.to_json(), ensure_ascii=False))
+    return write_atomic(path, json.dumps(plan_to_json(plan), ensure_ascii=False))
 
 
 def read_plan(path: Path | str) -> Plan:
@@ -425,7 +353,7 @@ def read_plan(path: Path | str) -> Plan:
     for k, taken in arrays.items():
         data["segments"][k]["trajectory"].update(taken)
     try:
-        plan = Plan.from_json(data)
+        plan = plan_from_json(data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     _check_widths(plan, path)
@@ -450,7 +378,7 @@ def _take_sample_arrays(data: dict, path: Path) -> dict[int, dict]:
     schema accepts) and check them with numpy: numbers, finite, one row per sample."""
     taken = {}
     names = data.get("joint_names")
-    joints = len(names) if isinstance(names, list) and names else UR3_PAIR_JOINTS
+    joints = len(names) if isinstance(names, list) and names else JOINTS_BEFORE_NAMES
     segments = data.get("segments")
     for k, seg in enumerate(segments if isinstance(segments, list) else []):
         traj = seg.get("trajectory") if isinstance(seg, dict) else None

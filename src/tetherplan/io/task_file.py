@@ -6,17 +6,15 @@ benchmark poses in ``config/goals.yaml``.  Validation errors name the file and t
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
-
-import numpy as np
 
 from .. import defaults as D
 from ..cable.constraints import CableConstraints
 from ..errors import ConfigError
+from ..files.schema import POSE_SCHEMA, read_yaml, resolve_path, strict_object, validate
+from ..model.task import Task
 from ..scene.config import DEFAULT_CONFIG_DIR, load_scene
 from ..scene.geometry import pose_from_dict
-from .schema import POSE_SCHEMA, read_yaml, resolve_path, strict_object, validate
 
 _LIMIT = {"type": "object", "properties": {"enabled": {"type": "boolean"}, "max_deg": {"type": "number"}}, "additionalProperties": False}
 _REGION = {"region_half_width_deg": {"type": "number"}, "region_polar_margin_deg": {"type": "number"}}
@@ -64,34 +62,6 @@ GOALS_SCHEMA = strict_object(
         "handovers": {"type": "array", "items": POSE_SCHEMA, "minItems": 1},
     }
 )
-
-
-@dataclass(eq=False)
-class Task:
-    """A validated task; poses are world_T_tool 4x4 matrices."""
-
-    name: str
-    scene: Path | None
-    start: np.ndarray
-    goals: list[np.ndarray]
-    handovers: list[np.ndarray]
-    pick_arm: str = D.PICK_ARM
-    place_arm: str = D.PLACE_ARM
-    end: str = D.END  # home: the placing arm releases the tool at the last goal and goes home; hold: it keeps holding it there
-    constraints: CableConstraints = field(default_factory=CableConstraints)
-    planner: str = D.PLANNER
-    objective: str | None = None  # None: low_torque in proposed mode, shortest in unconstrained
-    time_limit_s: float = D.TASK_TIME_LIMIT_S
-    motion_time_limit_s: float = D.MOTION_TIME_LIMIT_S  # hard cap per motion; the edge budget normally ends it first
-    motion_edge_budget: int = D.EDGE_BUDGET
-    seed: int = D.SEED
-    source: dict = field(default_factory=dict)  # the task as written, echoed into plan files
-    path: Path | None = None  # the file it came from, for error messages
-    goal_names: list[str] = field(default_factory=list)
-
-    def __post_init__(self) -> None:
-        if not self.goal_names:
-            self.goal_names = [f"goal{i}" for i in range(1, len(self.goals) + 1)]
 
 
 def benchmark_poses(path: Path | None = None) -> dict:

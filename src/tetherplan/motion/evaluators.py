@@ -4,12 +4,13 @@
 bending, accumulation, twist); :class:`TransitEvaluator` one of an arm that does not (collision
 only; the tool rests or is held by the other, still arm, so θ, Γ and the twist stay what they were).
 Both map joint configurations of the moving arm to collision verdicts in one batched C++
-call per edge, and return every edge as a :class:`~tetherplan.motion.path.DensePath`.
+call per edge, and return every edge as a :class:`~tetherplan.model.path.DensePath`.
 """
 
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -17,14 +18,23 @@ import numpy as np
 from .. import kernels
 from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, bending_angle, cable_directions
 from ..cable.constraints import CableConstraints
+from ..model.path import DensePath
 from ..scene.collision import CollisionQuery
 from ..scene.robot import RobotModel, other_arm
 from ..scene.workcell import WorkCell
-from .path import DensePath, EdgeCheck
 
 JOINT_STEP = 0.05  # rad: the densest joint step between evaluated (and output) states
 Accumulators = tuple[float, float, float]  # (A_Θ, A_φ, twist) in degrees, carried from state to state
 NO_ACCUMULATION: Accumulators = (0.0, 0.0, 0.0)
+
+
+@dataclass(eq=False)
+class EdgeCheck:
+    """One straight joint motion, densely evaluated, and the verdict on it."""
+
+    path: DensePath
+    valid: bool
+    collision_free: bool | None  # None: not checked (the cable constraints failed first, or not asked)
 
 
 class MotionEvaluator(Protocol):

@@ -24,10 +24,10 @@ from ompl import util as ou
 from ..cable.constraints import CableConstraints
 from ..defaults import EDGE_BUDGET, MOTION_TIME_LIMIT_S, PLANNER
 from ..errors import MotionFailure
+from ..model.path import DensePath
 from ..scene.workcell import WorkCell
 from .evaluators import NO_ACCUMULATION, Accumulators, HeldToolEvaluator, MotionEvaluator
 from .ompl_plugins import ArmSpace, CableMotionValidator, CableValidityChecker
-from .path import DensePath
 from .planners import FALLBACK, PlannerSpec, planner_spec
 
 ROPE_DELTA = 1.0  # rad between the rope shortcutter's anchors (OMPL's default) ...

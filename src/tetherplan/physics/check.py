@@ -19,8 +19,9 @@ import time
 import numpy as np
 
 from ..defaults import MAX_SEED
-from ..io.plan_file import Plan
-from ..io.task_file import Task
+from ..model.plan import Plan
+from ..model.progress import ProgressCallback, ignore
+from ..model.task import Task
 from ..regrasp.planner import Planner
 from ..scene.workcell import WorkCell
 from .metrics import summary
@@ -117,9 +118,11 @@ def plan_checked(
 def check(
     cell: WorkCell, task: Task, mode: str = "proposed", seed: int | None = None, time_limit: float | None = None,
     planner: str | None = None, objective: str | None = None, max_candidates: int = MAX_CANDIDATES,
+    progress: ProgressCallback = ignore,
 ) -> tuple[Plan, dict | None]:  # fmt: skip
-    """``plan_checked``, and the replay metrics of the plan it returns (None if none was replayed)."""
-    p = Planner(cell, task, mode, planner, objective)
+    """``plan_checked``, and the replay metrics of the plan it returns (None if none was replayed); ``progress``
+    hears each candidate's planning."""
+    p = Planner(cell, task, mode, planner, objective, progress=progress)
     seed = task.seed if seed is None else seed
     candidates, planning, replaying, plan, metrics, last = [], 0.0, 0.0, None, None, None
     for s in range(seed, min(seed + MAX_SEEDS, MAX_SEED + 1)):

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis.wrist_torque import wrist_torques
+from ..audit.wrist_torque import wrist_torques
 from ..defaults import GRAVITY_MS2
-from ..io.plan_file import Plan
+from ..model.plan import Plan
 from ..scene.workcell import WorkCell
 from .model import ARMS
 from .replay import PROBE_M, UPPER_FROM_M, Record, eyelet_crossing

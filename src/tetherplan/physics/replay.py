@@ -22,7 +22,7 @@ from ..defaults import CABLE_PROBE_M as PROBE_M
 from ..defaults import UPPER_CABLE_FROM_M as UPPER_FROM_M
 from ..errors import ConfigError
 from ..io.export import timeline
-from ..io.plan_file import Plan
+from ..model.plan import Plan
 from ..scene.config import SceneConfig
 from ..scene.parts import HOUSING_NAME
 from ..scene.workcell import WorkCell

@@ -18,10 +18,10 @@ import pinocchio as pin
 from tqdm import tqdm
 
 from ..errors import ConfigError
-from ..io.cache import cached_arrays
-from ..io.files import digest
-from ..io.schema import read_yaml, strict_object, validate
-from ..scene.collision import mesh_bvh
+from ..files.cache import cached_arrays
+from ..files.disk import digest
+from ..files.schema import read_yaml, strict_object, validate
+from ..scene.coal_model import mesh_bvh
 from ..scene.geometry import invert, make_transform
 from ..scene.meshes import face_normals, load_mesh, ray_hits, sample_surface_even
 from ..scene.workcell import WorkCell

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cable.angles import bending_angle
-from ..io.cache import cached_arrays
-from ..io.files import digest
+from ..files.cache import cached_arrays
+from ..files.disk import digest
 from ..scene.collision import CollisionQuery
 from ..scene.ik import raw_ik_rows, same_rad, select_arrays, solve_ik_batch
 from ..scene.robot import RobotModel

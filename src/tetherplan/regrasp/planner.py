@@ -12,7 +12,6 @@ import dataclasses
 import math
 import time
 from collections import Counter, defaultdict
-from collections.abc import Callable
 
 import numpy as np
 
@@ -20,12 +19,14 @@ from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
 from ..defaults import LOW_TORQUE, MAX_SEED, MODES, OBJECTIVES, SHORTEST
 from ..errors import ConfigError, MotionFailure, NoSequence, PlanningTimeout, UnreachableError
-from ..io.plan_file import Plan, label
-from ..io.task_file import Task
 from ..lru import PerOwner
 from ..memory import release_free_heap
+from ..model.plan import Plan, label
+from ..model.progress import Progress, ProgressCallback, ignore
+from ..model.task import Task
 from ..motion.planners import planner_spec
-from ..scene.collision import CollisionQuery, balancer_refusal
+from ..scene.balancer import balancer_refusal
+from ..scene.collision import CollisionQuery
 from ..scene.robot import ARMS, other_arm
 from ..scene.workcell import WorkCell
 from ..trajectory.parameterize import Clock, SegmentTimer
@@ -40,6 +41,7 @@ from .sequence import MotionSettings, SequenceBuilder
 # the handovers, both arms), each a few hundred nodes' loads (~30 kB): a bench worker planning one
 # task over seeds needs them all, a process planning ever new tasks holds this many.
 _LOADS = PerOwner(64)
+PLAN_STAGES = ("regrasp graph", "motions", "trajectories")  # per leg, after "databases"
 
 
 class Planner:
@@ -52,7 +54,7 @@ class Planner:
         mode: str = "proposed",
         planner: str | None = None,
         objective: str | None = None,
-        progress: Callable[[str], None] | None = None,
+        progress: ProgressCallback | None = None,
     ):
         if mode not in MODES:
             raise ConfigError(f"unknown mode {mode!r}: use one of {', '.join(MODES)}")
@@ -78,9 +80,18 @@ class Planner:
         self.first_failure = ""
         self.timer = SegmentTimer(cell, self.constraints)
         self.clock = Clock()
-        # Told each stage as it starts ("databases", "leg 1/2: regrasp graph", "… motions", "… trajectories"),
-        # for a front end's progress bar.
-        self.progress = progress or (lambda stage: None)
+        # Told each stage as it starts (databases; per leg: regrasp graph, motions, trajectories), for a
+        # front end's progress bar.  A chain given up at its trajectories sends the planner back to the next
+        # chain's motions: the fraction reported never goes back.
+        self._progress, self._done = progress or ignore, 0.0
+
+    def _stage(self, stage: str, leg: int, index: int | None = None) -> None:
+        """Report a stage as it starts: ``databases`` first, then per leg its PLAN_STAGES, each an equal share."""
+        legs = len(self.task.goals)
+        k = PLAN_STAGES.index(stage) if index is None else index
+        fraction = 0.0 if stage == "databases" else (1 + len(PLAN_STAGES) * (leg - 1) + k) / (1 + len(PLAN_STAGES) * legs)
+        self._done = max(self._done, fraction)
+        self._progress(Progress(stage, self._done, stage if stage == "databases" else f"leg {leg}/{legs}: {stage}"))
 
     # -- key poses ---------------------------------------------------------------------
     def _pose_ok(self, pose: KeyPose) -> bool:
@@ -203,8 +214,7 @@ class Planner:
         self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, leg: int, hold: bool = False
     ) -> list[str]:
         """The key poses of the leg's chain, its motions appended to ``builder`` (``hold``: ending held at the goal)."""
-        legs = f"leg {leg}/{len(self.task.goals)}"
-        self.progress(f"{legs}: regrasp graph")
+        self._stage("regrasp graph", leg)
         graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
         for element in sorted(self.banned[leg]):
             graph.remove(*element)
@@ -226,9 +236,9 @@ class Planner:
                 continue
             saved = builder.snapshot()
             try:
-                self.progress(f"{legs}: motions")
+                self._stage("motions", leg)
                 builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1, hold)
-                self.progress(f"{legs}: trajectories")
+                self._stage("trajectories", leg)
                 self._time_leg(builder, saved.segments)
                 return [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
             except MotionFailure as failure:
@@ -294,7 +304,8 @@ class Planner:
         t0 = time.perf_counter()
         self.clock = Clock()
         self.timer.stats = dict.fromkeys(self.timer.stats, 0.0)
-        self.progress("databases")
+        self._done = 0.0
+        self._stage("databases", 0, 0)
         self.check_goals()
         settings = MotionSettings(self.planner, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
         builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, settings)

@@ -18,9 +18,9 @@ import numpy as np
 from ..cable.angles import AccumulationRegion, bending_angle
 from ..cable.constraints import CableConstraints
 from ..errors import MotionFailure, PlanningTimeout
-from ..io.plan_file import Segment
+from ..model.path import DensePath
+from ..model.plan import Segment
 from ..motion.evaluators import NO_ACCUMULATION, Accumulators, HeldToolEvaluator, MotionEvaluator, TransitEvaluator
-from ..motion.path import DensePath
 from ..motion.search import STRAIGHT, plan_motion
 from ..scene.collision import CollisionQuery
 from ..scene.ik import solve_ik

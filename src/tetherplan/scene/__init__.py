@@ -1,1 +1,2 @@
-"""The work cell: scene file, Pinocchio model of the dual UR3, IK (closed form for UR arms, numeric for others), Coal collision."""
+"""The work cell: the cell file, the URDF it composes, the Pinocchio model of its two arms, IK (closed form for UR arms,
+numeric for any chain), the balancer, Coal collision."""

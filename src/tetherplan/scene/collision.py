@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 
@@ -31,9 +30,11 @@ import numpy as np
 import pinocchio as pin
 
 from .. import kernels
-from ..defaults import GRAVITY_MS2
 from ..errors import ConfigError
 from ..lru import Lru
+from .balancer import cable_sag, cable_stiffness_length, payout_range
+from .batches import CHUNK, CableMargins, Fingers, Pool, Slide, chunks, with_relief
+from .coal_model import hull, hull_of, kinematic_tree, local_boxes, without_warm_start
 from .config import SceneConfig
 from .meshes import load_mesh
 from .parts import HOUSING_NAME
@@ -49,9 +50,7 @@ CABLE_PREFIX = "cable_"
 # openings) kept per checker, least recently used dropped: a process that plans again (a bench
 # worker, a service) keeps those of its last few plans.
 MAX_POOLS = 48
-CHUNK = 32  # states bounded together when a batch's per-state verdicts are wanted ...
 HEAD = 2  # columns of a motion check tried before the others
-CHUNK_JUMP = 0.05  # rad: ... unless a joint moves more than this between two of them (unrelated states)
 # A relieved pair (a state the world gives with a body inside the cable's clearance) is free down to this much
 # closer than it was there: the state itself stays valid through rounding.
 RELIEF_TOL_M = 1e-4
@@ -98,121 +97,6 @@ class CollisionQuery:
         return tuple(sorted((k, round(float(v), 6)) for k, v in self.openings.items()))
 
 
-def mesh_bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
-    """The triangle mesh as a Coal BVH (exact, slower than a hull; for offline checks)."""
-    bvh = coal.BVHModelOBBRSS()
-    verts = coal.StdVec_Vec3s()
-    verts.extend(list(np.asarray(vertices, dtype=float)))
-    tris = coal.StdVec_Triangle()
-    tris.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in faces])
-    bvh.beginModel(len(faces), len(vertices))
-    bvh.addSubModel(verts, tris)
-    bvh.endModel()
-    return bvh
-
-
-_REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
-
-
-def kinematic_tree(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The model's joints as :class:`tetherplan.kernels.PairBounds` reads them: (kind, parent,
-    row of q) per joint, parent_T_joint placements and revolute axes."""
-    rows, placements, axes = [], [], []
-    for i in range(1, model.njoints):
-        joint, name = model.joints[i], model.joints[i].shortname()
-        if name == "JointModelFreeFlyer":
-            kind, axis = 1, (0.0, 0.0, 0.0)
-        elif name in _REVOLUTE_AXES or name == "JointModelRevoluteUnaligned":
-            kind, axis = 0, _REVOLUTE_AXES.get(name) or tuple(np.asarray(joint.extract().axis, float))
-        else:
-            raise ValueError(f"collision model: joint {model.names[i]!r} is a {name}, not a revolute joint or a free flyer")
-        rows.append((kind, model.parents[i] - 1, joint.idx_q))
-        placements.append(model.jointPlacements[i].homogeneous)
-        axes.append(axis)
-    return np.array(rows, np.int64), np.ascontiguousarray(placements, float), np.array(axes, float)
-
-
-def local_boxes(geom: pin.GeometryModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per object: its joint (-1: fixed in the world), its placement in that joint's frame and
-    its local AABB (min and max corners, in its own frame)."""
-    joints, placements, boxes = [], [], []
-    for obj in geom.geometryObjects:
-        obj.geometry.computeLocalAABB()
-        box = obj.geometry.aabb_local
-        boxes.append((np.asarray(box.min_), np.asarray(box.max_)))
-        placements.append(obj.placement.homogeneous)
-        joints.append(obj.parentJoint - 1)
-    return np.array(joints, np.int64), np.ascontiguousarray(placements, float), np.ascontiguousarray(boxes, float)
-
-
-def without_warm_start(data: pin.GeometryData) -> pin.GeometryData:
-    """Every pair's GJK starts from the same guess, not from its last call's result: a verdict
-    is then a function of the state alone, whatever was checked before it in the process (with
-    warm starts, ~3 in 100 000 random states near contact come out differently after different
-    histories)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # the flag is deprecated, and still on by default
-        for request in data.collisionRequests:
-            request.enable_cached_gjk_guess = False
-            request.gjk_initial_guess = coal.GJKInitialGuess.BoundingVolumeGuess
-    return data
-
-
-def _hull(geometry: coal.BVHModelBase) -> coal.ConvexBase:
-    geometry.buildConvexHull(True, "Qt")
-    return geometry.convex
-
-
-def _hull_of(vertices: np.ndarray) -> coal.ConvexBase:
-    points = coal.StdVec_Vec3s()
-    points.extend(list(np.asarray(vertices, dtype=float)))
-    return coal.Convex.convexHull(points, False, "Qt")
-
-
-def cable_stiffness_length(scene: SceneConfig) -> float:
-    """sqrt(EI / F) [m]: the length over which the tensioned stiff cable turns from the strain relief's
-    direction (or the eyelet's) onto its line; its bends add 2·sqrt(EI/F)·(1 − cos(angle/2)) to the pay-out."""
-    return float(np.sqrt(scene.cable_bending_stiffness / scene.tension))
-
-
-def payout_range(scene: SceneConfig) -> tuple[float, float]:
-    """The hanging cable's pay-out the planner allows: the reel's stops less ``balancer.stop_margin_m``."""
-    return scene.min_extension + scene.stop_margin, scene.max_extension - scene.stop_margin
-
-
-def hanging(scene: SceneConfig, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The pay-out (N,) [m] and the exit angle from straight down at the eyelet (N,) [deg] of the cable
-    hanging from tool poses (N,4,4), as the planner's validity kernels compute them."""
-    poses = np.ascontiguousarray(np.reshape(world_T_tool, (-1, 4, 4)), dtype=float)
-    return kernels.hang(poses, scene.anchor, scene.cable_exempt, cable_sag(scene), cable_stiffness_length(scene))
-
-
-def balancer_refusal(scene: SceneConfig, world_T_tool: np.ndarray) -> str:
-    """Why the balancer cannot hold the tool at this pose ("" if it can): the connection point at or above
-    the eyelet, the cable leaving the eyelet outside its exit cone, or the hanging pay-out past a stop's margin."""
-    rise = float(world_T_tool[2, 3] - scene.anchor[2])
-    if rise >= 0.0:
-        return f"the connection point would be {rise * 100:.1f} cm above the balancer's eyelet (the cable leaves it downwards)"
-    paid, exit_deg = (float(v[0]) for v in hanging(scene, world_T_tool))
-    limit = np.degrees(scene.max_exit_angle)
-    if exit_deg > limit:
-        return f"the cable would leave the balancer's eyelet {exit_deg:.1f} deg from straight down (balancer.max_exit_angle_deg: {limit:g})"
-    lo, hi = payout_range(scene)
-    if not lo <= paid <= hi:
-        straight = float(np.linalg.norm(scene.anchor - world_T_tool[:3, 3]))
-        return (
-            f"the hanging cable would pay out {paid:.3f} m there ({straight:.3f} m straight); the balancer allows {lo:.3g}–{hi:.3g} m "
-            f"(its stops at {scene.min_extension:g} and {scene.max_extension:g} m, balancer.stop_margin_m {scene.stop_margin:g} m inside)"
-        )
-    return ""
-
-
-def cable_sag(scene: SceneConfig) -> float:
-    """w / 2F [1/m]: a taut cable of weight w per metre under tension F hangs sag·cosα·s·(L − s) below
-    its chord of length L at s along it (cosα the chord's horizontal share); the obstacle follows it."""
-    return scene.cable_mass_per_m * GRAVITY_MS2 / (2.0 * scene.tension)
-
-
 class CollisionChecker:
     """The work cell's geometry; :meth:`prepare` specialises it for one query."""
 
@@ -257,7 +141,7 @@ class CollisionChecker:
                         f"gripper.tcp_z_m, or a URDF with box links {arm}_gripper_palm, {arm}_finger_a and {arm}_finger_b"
                     )
 
-    def _box_slides(self) -> dict[str, list["_Slide"]]:
+    def _box_slides(self) -> dict[str, list["Slide"]]:
         """The cell file's finger boxes: open at ±(stroke/2 + t/2) along the flange's y, each moving half the
         change of opening."""
         out = {}
@@ -268,10 +152,10 @@ class CollisionChecker:
                 gid = self.geom.getGeometryId(f"{arm}_{f}")
                 placement = self.geom.geometryObjects[gid].placement.copy()
                 sign = np.sign((tool0.inverse() * placement).translation[1])
-                out[arm].append(_Slide(gid, tool0, np.array([0.0, sign, 0.0]), 0.5, placement))
+                out[arm].append(Slide(gid, tool0, np.array([0.0, sign, 0.0]), 0.5, placement))
         return out
 
-    def _urdf_slides(self, scene: SceneConfig) -> dict[str, list["_Slide"]]:
+    def _urdf_slides(self, scene: SceneConfig) -> dict[str, list["Slide"]]:
         """The URDF's fingers (``gripper.finger_joints``): every geometry below a finger joint slides along the
         joint's axis by its share of the change of opening (the joint is fixed open in the cell's URDF)."""
         joints = {j.get("name"): j for j in ET.fromstring(self.robot.urdf_xml).findall("joint")}
@@ -285,7 +169,7 @@ class CollisionChecker:
                 axis = axis / np.linalg.norm(axis)
                 frame = self.robot.model.getFrameId(name, pin.FrameType.FIXED_JOINT)
                 slides = [
-                    _Slide(gid, frames[frame].placement, axis, k / norm, obj.placement.copy())
+                    Slide(gid, frames[frame].placement, axis, k / norm, obj.placement.copy())
                     for gid, obj in enumerate(self.geom.geometryObjects)
                     if descends(frames, obj.parentFrame, frame)
                 ]
@@ -293,7 +177,7 @@ class CollisionChecker:
                 out[arm] += slides
         return out
 
-    def _check_jaw_axis(self, scene: SceneConfig, arm: str, name: str, gain: float, slides: list["_Slide"]) -> None:
+    def _check_jaw_axis(self, scene: SceneConfig, arm: str, name: str, gain: float, slides: list["Slide"]) -> None:
         """The grasps are sampled for jaws that close along the flange's y: a finger must slide along it, and
         away from the jaw's centre as the opening grows."""
         key = f"{scene.source}: gripper.finger_joints.{arm}.{name.removeprefix(scene.arms[arm].prefix)}"
@@ -317,7 +201,7 @@ class CollisionChecker:
         if np.sign(gain * along[1]) != np.sign(side):
             raise ConfigError(f"{key}: a gain of {gain:g} moves this finger towards the jaw's centre as the gripper opens; flip its sign")
 
-    def _flange_y(self, flange: pin.SE3, slides: list["_Slide"]) -> float:
+    def _flange_y(self, flange: pin.SE3, slides: list["Slide"]) -> float:
         """The mean of the open finger geometries' centres (a mesh's origin may lie at its joint) along the flange's y."""
         centres = []
         for s in slides:
@@ -341,7 +225,7 @@ class CollisionChecker:
                 continue
             geometry = obj.geometry
             if isinstance(geometry, coal.BVHModelBase):
-                geometry = _hull(geometry)
+                geometry = hull(geometry)
             self._add(link, link, obj.parentJoint, obj.parentFrame, geometry, obj.placement)
             if obj.parentJoint in self.robot.joint_arm:
                 self.owner[link] = self.robot.joint_arm[obj.parentJoint]
@@ -356,7 +240,7 @@ class CollisionChecker:
         for path in scene.tool_parts:
             name = TOOL_PREFIX + path.stem.removeprefix("tool_")
             vertices, _ = load_mesh(path)
-            self.tool_geoms.append(self._add(name, "tool", self.tool_joint, 0, _hull_of(vertices), pin.SE3.Identity()))
+            self.tool_geoms.append(self._add(name, "tool", self.tool_joint, 0, hull_of(vertices), pin.SE3.Identity()))
 
     def _add_cable(self, scene: SceneConfig) -> None:
         self.cable_geoms = []
@@ -413,7 +297,7 @@ class CollisionChecker:
                 placements[s.gid] = s.frame * local
         return placements
 
-    def _pool(self, query: CollisionQuery) -> tuple["_Pool", "_Fingers"]:
+    def _pool(self, query: CollisionQuery) -> tuple["Pool", "Fingers"]:
         """The query's geometry pool (one per pair list: building one costs ~4 ms) and its fingers
         (one per pair list and gripper openings), built once and reused."""
         pair_key, opening_key = query.pair_key(), query.opening_key()
@@ -421,22 +305,22 @@ class CollisionChecker:
         fingers = self._fingers.get((pair_key, opening_key), lambda: self._new_fingers(query, pool))
         return pool, fingers
 
-    def _new_pool(self, query: CollisionQuery) -> "_Pool":
+    def _new_pool(self, query: CollisionQuery) -> "Pool":
         geom = self.geom.copy()
         pairs = self.pairs_for(query)
         for a, b in pairs:
             geom.addCollisionPair(pin.CollisionPair(a, b))
         coal_pool = pin.GeometryPool(self.model, geom, 1)
         with_relief(without_warm_start(coal_pool.getGeometryData(0)), geom, query.relief)
-        return _Pool(coal_pool, np.array(pairs, np.int64).reshape(-1, 2))
+        return Pool(coal_pool, np.array(pairs, np.int64).reshape(-1, 2))
 
-    def _new_fingers(self, query: CollisionQuery, pool: "_Pool") -> "_Fingers":
+    def _new_fingers(self, query: CollisionQuery, pool: "Pool") -> "Fingers":
         placements = self.finger_placements(query)
         object_placements = self._object_placements.copy()
         for gid, placement in placements.items():
             object_placements[gid] = placement.homogeneous
         bounds = kernels.PairBounds(*self.tree, self._object_joint, object_placements, self._boxes, pool.pairs)
-        return _Fingers(query.opening_key(), placements, bounds)
+        return Fingers(query.opening_key(), placements, bounds)
 
     def prepare(self, query: CollisionQuery) -> "PreparedChecker":
         """The checker of one query.  A tool resting where the world put it (its start, a goal: the only places
@@ -476,86 +360,10 @@ class CollisionChecker:
         return CableMargins(tuple(relief), near, contact)
 
 
-@dataclass(frozen=True, eq=False)
-class CableMargins:
-    """A resting cable's bodies within its clearance, the arms at home: ``relief`` (geometry pairs and the margin
-    below which each is in collision: where it is now, less RELIEF_TOL_M), ``near`` (body -> the cable's true
-    distance, 0 < d < clearance) and ``contact`` (body -> its depth into the cable, <= 0)."""
-
-    relief: tuple
-    near: dict
-    contact: dict
-
-
-def with_relief(gdata: pin.GeometryData, geom: pin.GeometryModel, relief: tuple) -> pin.GeometryData:
-    """Each relieved pair collides only below its margin (Coal's security margin, negative: the clearance less what
-    the state the world gives already lacks of it)."""
-    index = {(p.first, p.second): k for k, p in enumerate(geom.collisionPairs)}
-    for a, b, margin in relief:
-        if (a, b) in index:  # a pair of two bodies the query holds still is not checked at all
-            gdata.collisionRequests[index[(a, b)]].security_margin = margin
-    return gdata
-
-
-@dataclass(frozen=True, eq=False)
-class _Slide:
-    """A finger geometry: it moves along ``axis`` of ``frame`` (its joint's frame in the parent joint) by
-    ``per_opening`` metres per metre of opening, from ``open`` (its placement at the open stroke)."""
-
-    gid: int
-    frame: pin.SE3
-    axis: np.ndarray
-    per_opening: float
-    open: pin.SE3
-
-
-def _chunks(Q: np.ndarray) -> list[tuple[int, int]]:
-    """Runs of at most CHUNK consecutive states, broken where a joint jumps by more than
-    CHUNK_JUMP: a run's bound is the union of its states' boxes, tight only if they are close."""
-    n = len(Q)
-    jumps = np.flatnonzero(np.abs(np.diff(Q, axis=0)).max(axis=1, initial=0.0) > CHUNK_JUMP) + 1 if n > 1 else np.zeros(0, int)
-    bounds = [0, *jumps.tolist(), n]
-    return [(k, min(k + CHUNK, b)) for a, b in zip(bounds[:-1], bounds[1:]) for k in range(a, b, CHUNK)]
-
-
-@dataclass(frozen=True, eq=False)
-class _Fingers:
-    """The finger placements of one set of gripper openings, and the pair bounds they imply."""
-
-    key: tuple
-    placements: dict
-    bounds: kernels.PairBounds
-
-
-@dataclass(eq=False)
-class _Pool:
-    """One pair list's Coal pool; its geometry model's fingers are moved to each batch's openings."""
-
-    pool: pin.GeometryPool
-    pairs: np.ndarray  # (P,2) geometry indices, first < second
-    placed: tuple | None = None  # the openings its fingers are at
-
-    @property
-    def geom(self) -> pin.GeometryModel:
-        return self.pool.getGeometryModel(0)
-
-    def collide(self, fingers: _Fingers, columns: np.ndarray, stop: bool, active: np.ndarray | None = None) -> np.ndarray:
-        """Per packed state, whether it collides; with ``stop``, the states after the first
-        collision are not evaluated (reported free).  ``active``: the pairs that may collide in
-        these columns, when the caller has bounded them already."""
-        geom = self.geom
-        if self.placed != fingers.key:
-            for gid, placement in fingers.placements.items():
-                geom.geometryObjects[gid].placement = placement
-            self.placed = fingers.key
-        self.pool.getGeometryData(0).setActiveCollisionPairs(geom, fingers.bounds.overlapping(columns) if active is None else active)
-        return np.asarray(pin.computeCollisionsInParallel(1, self.pool, columns, True, stop), dtype=bool)
-
-
 class PreparedChecker:
     """Batch collision check for one query: ``check(Q)`` with Q of shape (N,12)."""
 
-    def __init__(self, parent: CollisionChecker, query: CollisionQuery, pool: _Pool, fingers: _Fingers):
+    def __init__(self, parent: CollisionChecker, query: CollisionQuery, pool: Pool, fingers: Fingers):
         self.parent = parent
         self.robot = parent.robot
         self.query = query
@@ -607,7 +415,7 @@ class PreparedChecker:
         they come per state); otherwise they follow from the query and Q.
         """
         Qx, length_ok = self._batch(Q, world_T_tool)
-        collide = [self._pool.collide(self._fingers, Qx[:, a:b], False) for a, b in _chunks(np.atleast_2d(Q))]
+        collide = [self._pool.collide(self._fingers, Qx[:, a:b], False) for a, b in chunks(np.atleast_2d(Q))]
         return ~np.concatenate(collide or [np.zeros(0, bool)]) & length_ok
 
     def touching(self, q: np.ndarray, world_T_tool: np.ndarray | None = None) -> list[tuple[str, str]]:
@@ -634,7 +442,7 @@ class PreparedChecker:
         Qx, length_ok = self._batch(Q, world_T_tool)
         if not length_ok.all():
             return int(np.flatnonzero(~length_ok)[0])
-        runs = _chunks(np.atleast_2d(Q))
+        runs = chunks(np.atleast_2d(Q))
         for r in kernels.bisection_order(len(runs)):
             a, b = runs[r]
             hit = self._pool.collide(self._fingers, Qx[:, a:b], True)

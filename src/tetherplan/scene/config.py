@@ -16,7 +16,7 @@ import numpy as np
 from .. import defaults
 from ..defaults import MAX_JOINTS
 from ..errors import ConfigError
-from ..io.schema import NUM, POSITIVE, RANGE, STRING, VEC3, read_yaml, resolve_path, strict_object, validate
+from ..files.schema import NUM, POSITIVE, RANGE, STRING, VEC3, read_yaml, resolve_path, strict_object, validate
 from .parts import (
     GRIPPER_BOXES,
     GRIPPER_FINGER_JOINTS,
@@ -119,9 +119,9 @@ SCENE_SCHEMA = strict_object(
 
 @dataclass(frozen=True, eq=False)
 class MotionLimits:
-    """What a trajectory may ask of each arm's six joints, ``speed_scale`` already applied.
+    """What a trajectory may ask of each arm's joints, ``speed_scale`` already applied.
 
-    Radians and seconds.  The same limits hold for both arms (the cell has two UR3s).
+    Radians and seconds, one entry per joint of an arm; the same limits hold for both arms.
     """
 
     velocity: np.ndarray  # rad/s

@@ -22,7 +22,7 @@ import numpy as np
 from .. import defaults
 from ..defaults import IK_SOLVER, IK_SOLVERS, MAX_JOINTS
 from ..errors import ConfigError
-from ..io.schema import NUM, POSE_SCHEMA, POSITIVE, STRING, VEC3, resolve_path, strict_object
+from ..files.schema import NUM, POSE_SCHEMA, POSITIVE, STRING, VEC3, resolve_path, strict_object
 from .geometry import pose_from_dict
 
 ARMS = ("left", "right")
@@ -174,7 +174,7 @@ def package_share_dir() -> Path:
 
 def resolve_file(ref: str, base_dir: Path, key: str, source: Path | str) -> Path:
     """A file of the cell: ``package://example-robot-data/...`` from the installed robots, anything
-    else as :func:`tetherplan.io.schema.resolve_path` resolves it."""
+    else as :func:`tetherplan.files.schema.resolve_path` resolves it."""
     prefix = "package://example-robot-data/"
     if ref.startswith(prefix):
         path = package_share_dir() / "example-robot-data" / ref[len(prefix) :]

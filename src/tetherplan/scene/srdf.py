@@ -13,16 +13,26 @@ import dataclasses
 import itertools
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from ..io.cache import cached_arrays
+from ..files.cache import cached_arrays
 from .config import scene_digest
+from .robot import RobotModel
 
-if TYPE_CHECKING:
-    from .collision import CollisionChecker
+
+class CollisionModel(Protocol):
+    """What the disabled pairs are worked out from: the collision checker's model (``scene.collision``, which asks
+    for them while it is built, so this module cannot import it)."""
+
+    robot: RobotModel
+    model: pin.Model  # the collision model's kinematic tree (the tool and cable as free flyers)
+    geom: pin.GeometryModel
+    body: dict[int, str]  # geometry index -> the link (or scene body) it belongs to
+    owner: dict[str, str]  # link -> the arm it moves with
+
 
 SAMPLES = 10000  # MoveIt's setup assistant's default
 SEED = 0
@@ -39,7 +49,7 @@ def _parent_links(urdf_xml: str) -> dict[str, str]:
     return {j.find("child").get("link"): j.find("parent").get("link") for j in root.findall("joint")}
 
 
-def _mounts(checker: CollisionChecker, parents: dict[str, str]) -> dict[str, set[str]]:
+def _mounts(checker: CollisionModel, parents: dict[str, str]) -> dict[str, set[str]]:
     """Per arm, the fixed links its first joint hangs from (its base, a shared torso): the only
     fixed links a pair with that arm's moving links may be disabled against."""
     joints = {j.get("name"): j.find("parent").get("link") for j in ET.fromstring(checker.robot.urdf_xml).findall("joint")}
@@ -53,7 +63,7 @@ def _mounts(checker: CollisionChecker, parents: dict[str, str]) -> dict[str, set
     return out
 
 
-def _checked_always(checker: CollisionChecker, mounts: dict[str, set[str]], a: str, b: str) -> bool:
+def _checked_always(checker: CollisionModel, mounts: dict[str, set[str]], a: str, b: str) -> bool:
     """Pairs never disabled: across the arms, and an arm against a fixed body not its own mount."""
     owner_a, owner_b = checker.owner.get(a), checker.owner.get(b)
     if owner_a is not None and owner_b is not None:
@@ -62,7 +72,7 @@ def _checked_always(checker: CollisionChecker, mounts: dict[str, set[str]], a: s
     return arm is None or fixed not in mounts[arm]
 
 
-def _adjacent(checker: CollisionChecker, parents: dict[str, str], ga: int, gb: int) -> bool:
+def _adjacent(checker: CollisionModel, parents: dict[str, str], ga: int, gb: int) -> bool:
     objs, model = checker.geom.geometryObjects, checker.model
     ja, jb = objs[ga].parentJoint, objs[gb].parentJoint
     a, b = checker.body[ga], checker.body[gb]
@@ -71,7 +81,7 @@ def _adjacent(checker: CollisionChecker, parents: dict[str, str], ga: int, gb: i
     return parents.get(a) == b or parents.get(b) == a
 
 
-def _collision_counts(checker: CollisionChecker, pairs: list[tuple[int, int]], samples: int, seed: int) -> np.ndarray:
+def _collision_counts(checker: CollisionModel, pairs: list[tuple[int, int]], samples: int, seed: int) -> np.ndarray:
     model, geom = checker.model, checker.geom.copy()
     for a, b in pairs:
         geom.addCollisionPair(pin.CollisionPair(a, b))
@@ -89,7 +99,7 @@ def _collision_counts(checker: CollisionChecker, pairs: list[tuple[int, int]], s
     return hits
 
 
-def sample_disabled_pairs(checker: CollisionChecker, samples: int = SAMPLES, seed: int = SEED) -> list[tuple[str, str, str]]:
+def sample_disabled_pairs(checker: CollisionModel, samples: int = SAMPLES, seed: int = SEED) -> list[tuple[str, str, str]]:
     """(link1, link2, reason) of every pair that need not be checked."""
     parents = _parent_links(checker.robot.urdf_xml)
     mounts = _mounts(checker, parents)
@@ -119,7 +129,7 @@ def srdf_text(name: str, rows: list[tuple[str, str, str]], header: str) -> str:
     return "\n".join(['<?xml version="1.0"?>', header, f'<robot name="{name}">', *lines, "</robot>", ""])
 
 
-def disabled_pairs(checker: CollisionChecker) -> set[frozenset]:
+def disabled_pairs(checker: CollisionModel) -> set[frozenset]:
     """The cell's SRDF pairs (those it may skip), or (no SRDF) the sampled ones, cached by the cell's digest."""
     scene = checker.robot.scene
     if scene.srdf is not None:

@@ -16,7 +16,8 @@ import threading
 import warnings
 
 from ..errors import ConfigError
-from ..io.task_file import Task, benchmark_poses, load_task, task_for_goals
+from ..io.task_file import benchmark_poses, load_task, task_for_goals
+from ..model.task import Task
 from ..scene.workcell import WorkCell
 from ..viz.cellview import camera_pose
 from .draft import Draft

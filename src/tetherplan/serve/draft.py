@@ -18,8 +18,9 @@ import yaml
 
 from .. import defaults as D
 from ..errors import ConfigError
-from ..io.schema import MAX_FILE_BYTES, parse_yaml
-from ..io.task_file import Task, task_from_dict
+from ..files.schema import MAX_FILE_BYTES, parse_yaml
+from ..io.task_file import task_from_dict
+from ..model.task import Task
 from ..motion.planners import USABLE
 from ..scene.geometry import pose_from_dict
 

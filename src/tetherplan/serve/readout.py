@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..errors import TetherplanError
-from ..io.task_file import Task
+from ..model.task import Task
 from ..regrasp.grasps import load_grasps
 from ..regrasp.keyposes import KeyPose, arm_nodes, pose_bending_deg
 from ..regrasp.planner import Planner

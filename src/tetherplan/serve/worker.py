@@ -25,83 +25,53 @@ from pathlib import Path
 
 from ..errors import TetherplanError
 
-PLAN_STAGES = ("regrasp graph", "motions", "trajectories")  # per leg, after "databases"
-
-
-def _stage_fraction(stage: str, legs: int) -> float:
-    """Where a planner stage sits in the whole plan, 0–1."""
-    if stage == "databases":
-        return 0.0
-    leg, _, name = stage.partition(": ")
-    k = int(leg.split()[1].split("/")[0]) - 1
-    return (1 + 3 * k + PLAN_STAGES.index(name)) / (1 + 3 * legs)
-
 
 class _Jobs:
-    """What the process can do, with its cells loaded once."""
-
-    def __init__(self) -> None:
-        self.cells: dict[str, object] = {}
-
-    def cell(self, path: str) -> object:
-        from ..scene.workcell import WorkCell
-
-        if path not in self.cells:
-            self.cells[path] = WorkCell.from_file(path)
-        return self.cells[path]
+    """What the process can do, its cells loaded once (``service.cells.CELLS``)."""
 
     def warm(self, payload: dict, progress: Callable) -> dict:
         """Load the cell and its grasp database before the first plan asks."""
         from ..regrasp.grasps import load_grasps
+        from ..service.cells import CELLS
 
-        load_grasps(self.cell(payload["cell"]))
+        load_grasps(CELLS.get(payload["cell"]))
         return {}
 
     def plan(self, payload: dict, progress: Callable) -> dict:
-        from ..analysis.wrist_torque import wrist_torques
+        from ..io.plan_file import plan_to_json
         from ..io.task_file import task_from_dict
-        from ..regrasp.planner import Planner
+        from ..service import pipeline
+        from ..service.cells import CELLS
 
-        cell = self.cell(payload["cell"])
+        cell = CELLS.get(payload["cell"])
         task = task_from_dict(payload["task"], payload["name"], cell=payload["cell"])
-        legs = len(task.goals)
-        furthest = [0.0]
-
-        def report(stage: str) -> None:
-            # A chain given up at its trajectories sends the planner back to the next chain's motions:
-            # the bar holds where it got to, the stage says what runs now.
-            furthest[0] = max(furthest[0], _stage_fraction(stage, legs))
-            progress(stage, furthest[0])
-
-        planner = Planner(cell, task, payload["mode"], progress=report)
-        plan = planner.plan()
-        out = {"plan": json.dumps(plan.to_json(), ensure_ascii=False)}
+        plan = pipeline.plan(cell, task, payload["mode"], progress=lambda e: progress(e.message, e.fraction)).plan
+        out = {"plan": json.dumps(plan_to_json(plan), ensure_ascii=False)}
         if plan.segments:
-            load = wrist_torques(cell, plan)
-            out["wrist"] = {"mean_nm": load.mean_nm}
+            out["wrist"] = {"mean_nm": pipeline.wrist_load(cell, plan).mean_nm}
         return out
 
     def check(self, payload: dict, progress: Callable) -> dict:
-        from ..analysis.verify import check_report
+        from ..service import pipeline
+        from ..service.cells import CELLS
 
-        plan = _plan_of(payload["plan"])
-        ok, lines = check_report(self.cell(payload["cell"]), plan, payload["name"])
+        ok, lines = pipeline.check(CELLS.get(payload["cell"]), _plan_of(payload["plan"]), payload["name"])
         return {"ok": ok, "lines": lines}
 
     def simulate(self, payload: dict, progress: Callable) -> dict:
-        from ..physics.metrics import report_lines, summary
-        from ..physics.replay import simulate
+        from ..physics.metrics import report_lines
+        from ..service import pipeline
+        from ..service.cells import CELLS
 
-        cell, plan = self.cell(payload["cell"]), _plan_of(payload["plan"])
-        record = simulate(cell, plan, lambda f: progress("replaying in MuJoCo", f))
-        metrics = summary(cell, plan, record)
+        cell = CELLS.get(payload["cell"])
+        _, metrics = pipeline.replay(cell, _plan_of(payload["plan"]), lambda e: progress(e.message, e.fraction))
         return {"summary": metrics["summary"], "lines": report_lines(metrics)}
 
 
 def _plan_of(text: str) -> object:
-    from ..io.plan_file import Plan
+    from ..io.plan_file import plan_from_json
 
-    return Plan.from_json(json.loads(text))
+    return plan_from_json(json.loads(text))
 
 
 def _serve_jobs(conn: Connection) -> None:

@@ -25,14 +25,14 @@ import numpy as np
 from .. import kernels
 from ..cable.constraints import CableConstraints
 from ..errors import MotionFailure
-from ..io.plan_file import Segment
+from ..model.plan import Segment
+from ..model.trajectory import Trajectory
 from ..motion.evaluators import NO_ACCUMULATION, Accumulators
 from ..scene.config import MotionLimits
 from ..scene.workcell import WorkCell
 from . import jerk
 from .geometry import BlendedPath, on_polyline, pieces, vertices
 from .reverify import cable_along, check_samples
-from .timed import Trajectory, rounded
 
 # Corner deviations tried in turn (rad, in the arm's joint space); 0 is the polyline, stopping at corners.
 # A sample that breaks a rule (collision, θ, Γ, a joint or cable step) moves only the corner nearest
@@ -53,6 +53,11 @@ GRID = np.array([GRID_STEP, MIN_GRID, MAX_GRID, ARC_GRID], dtype=float)
 Timed = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # t, q, qd, qdd of one arm
 LIMIT_MARGIN = 1e-3
 JERK_TOL = 1e-3  # Ruckig's samples are exact; rounding them to 1e-9 rad adds a little finite-difference jerk  # slow-down beyond the exact ratio, so the rounded samples stay inside
+DIGITS = 9  # samples are rounded when made, so what is verified is what the file holds
+
+
+def rounded(x: np.ndarray) -> np.ndarray:
+    return np.round(np.asarray(x, dtype=float), DIGITS)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..cable.angles import MAX_STEP_DEG, accumulate, cable_directions, gamma, max_step_deg, twist_deg
 from ..cable.constraints import CableConstraints
-from ..io.plan_file import Segment
+from ..model.plan import Segment
 from ..motion.evaluators import JOINT_STEP, Accumulators
 from ..scene.collision import CollisionQuery
 from ..scene.workcell import WorkCell

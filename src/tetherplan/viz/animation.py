@@ -1,6 +1,6 @@
 """A self-contained HTML animation of a plan (viser's scene serializer), no display needed.
 
-The file embeds the scene (both UR3 arms with their meshes, grippers, frame, table, balancer,
+The file embeds the scene (both arms with their meshes, grippers, frame, table, balancer,
 tool) and its frames, with the cable drawn from the connection point to the anchor and
 coloured by its state as in the paper's Figure 1: blue free, yellow bent (θ above
 ``bent_fraction`` of θ_t), red when θ_t or Γ_t is exceeded.  The start pose is a red ghost,
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.plan_file import Plan
+from ..model.plan import Plan
 from ..scene.geometry import pose_from_dict
 from ..scene.workcell import WorkCell
 from .cellview import BLUE, RED, CellView, cable_colour, camera_pose

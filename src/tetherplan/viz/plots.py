@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..analysis.wrist_torque import JOINT_SPEED, wrist_torques
-from ..io.files import write_atomic
-from ..io.plan_file import Plan
+from ..audit.wrist_torque import JOINT_SPEED, wrist_torques
+from ..files.disk import write_atomic
+from ..model.plan import Plan
 from ..scene.workcell import WorkCell
 
 if TYPE_CHECKING:

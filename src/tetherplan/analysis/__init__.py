@@ -1,1 +1,0 @@
-"""After planning: independent verification, the benchmark runner, reports, OMPL logs."""

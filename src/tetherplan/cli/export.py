@@ -1,0 +1,32 @@
+"""``tetherplan export``: a plan in a robot controller's format."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ..errors import ConfigError
+from .common import output_file
+
+if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
+    pass
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..files.disk import write_atomic
+    from ..io.plan_file import read_plan
+    from ..service import pipeline
+    from ..service.cells import CELLS
+
+    out = output_file("--out", args.out)
+    if args.format == "csv" and args.arm not in (None, "both"):
+        raise ConfigError("--arm: a CSV holds both arms; leave --arm out")
+    plan = read_plan(args.plan)
+    cell = CELLS.of_plan(plan, args.cell, args.plan) if args.format == "urscript" else None
+    texts = pipeline.export(cell, plan, args.format, args.arm, Path(args.plan).name)
+    for arm, text in texts:
+        path = out if arm is None or len(texts) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")
+        write_atomic(path, text)
+        print(f"wrote {path} ({args.format}{'' if arm is None else ', ' + arm + ' arm'}, {plan.duration_s:.2f} s)")
+    return 0

@@ -1,0 +1,32 @@
+"""``tetherplan scene``: a cell file checked and described."""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
+    pass
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..scene.collision import CollisionQuery
+    from ..service.cells import CELLS
+
+    cell = CELLS.get(args.cell)
+    robot, scene = cell.robot, cell.scene
+    for arm, config in scene.arms.items():
+        tcp = robot.tcp_pose(robot.q_home, arm)[:3, 3]
+        print(
+            f"{arm:<6} {len(config.joints)} joints ({config.joints[0]} … {config.joints[-1]}), IK {config.ik}, home TCP at {[round(float(v), 3) for v in tcp]} m"
+        )
+    srdf = scene.srdf or "sampled (no robot.srdf)"
+    print(
+        f"bodies {len(set(cell.collision.body.values()))} ({len(scene.obstacles)} obstacles), {len(cell.collision.disabled)} pairs disabled ({srdf})"
+    )
+    hits = cell.prepare(CollisionQuery(cable=False)).touching(robot.q_home)
+    if hits:
+        print(f"{scene.source}: valid; home configuration IN COLLISION: {', '.join(f'{a} with {b}' for a, b in hits)}")
+        return 1
+    print(f"{scene.source}: valid; home configuration collision-free")
+    return 0

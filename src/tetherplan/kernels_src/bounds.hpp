@@ -1,0 +1,222 @@
+// Bounding the collision model over a batch of states: the broad phase before Coal's narrow phase.
+//
+// Part of the compiled kernels: _kernels.cpp includes every part into one translation unit, so the compiler
+// sees each hot path whole (no call crosses a file boundary at run time).  Documented in tetherplan/kernels.py.
+
+#pragma once
+
+#include "common.hpp"
+
+namespace tetherplan {
+
+// --- bounding the collision model over a batch of states ---------------------------------
+
+struct Rigid {
+    double R[9], p[3];  // world_T_x, R row-major
+};
+
+Rigid compose(const Rigid &a, const Rigid &b) {
+    Rigid c;
+    for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) c.R[3 * r + k] = a.R[3 * r] * b.R[k] + a.R[3 * r + 1] * b.R[3 + k] + a.R[3 * r + 2] * b.R[6 + k];
+        c.p[r] = a.R[3 * r] * b.p[0] + a.R[3 * r + 1] * b.p[1] + a.R[3 * r + 2] * b.p[2] + a.p[r];
+    }
+    return c;
+}
+
+Rigid from_matrix(const double *T) {
+    Rigid x;
+    for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) x.R[3 * r + k] = T[4 * r + k];
+        x.p[r] = T[4 * r + 3];
+    }
+    return x;
+}
+
+// A revolute joint's motion: angle q about the unit axis u (Rodrigues).
+Rigid revolute(const double *u, double q) {
+    const double c = std::cos(q), s = std::sin(q), v = 1.0 - c;
+    Rigid x{{c + u[0] * u[0] * v, u[0] * u[1] * v - u[2] * s, u[0] * u[2] * v + u[1] * s,
+             u[1] * u[0] * v + u[2] * s, c + u[1] * u[1] * v, u[1] * u[2] * v - u[0] * s,
+             u[2] * u[0] * v - u[1] * s, u[2] * u[1] * v + u[0] * s, c + u[2] * u[2] * v},
+            {0.0, 0.0, 0.0}};
+    return x;
+}
+
+// A free flyer's motion from (x, y, z, qx, qy, qz, qw), the quaternion normalized first.
+Rigid free_flyer(const double *q, size_t stride) {
+    double x = q[3 * stride], y = q[4 * stride], z = q[5 * stride], w = q[6 * stride];
+    const double n = std::sqrt(x * x + y * y + z * z + w * w);
+    x /= n, y /= n, z /= n, w /= n;
+    Rigid f{{1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+             2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+             2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)},
+            {q[0], q[stride], q[2 * stride]}};
+    return f;
+}
+
+constexpr double AABB_INFLATION = 1e-9;  // m: rounding may only ever add a pair, never drop one
+
+// x · Rot(axis, q) for a principal axis (0, 1, 2 = x, y, z): two of x's columns turn.
+Rigid turn_about(const Rigid &x, int axis, double q) {
+    const double c = std::cos(q), s = std::sin(q);
+    const int i = axis == 0 ? 1 : (axis == 1 ? 2 : 0), k = axis == 0 ? 2 : (axis == 1 ? 0 : 1);  // (i, k, axis) is cyclic
+    Rigid y = x;
+    for (int r = 0; r < 3; ++r) {
+        const double a = x.R[3 * r + i], b = x.R[3 * r + k];
+        y.R[3 * r + i] = c * a + s * b, y.R[3 * r + k] = -s * a + c * b;
+    }
+    return y;
+}
+
+bool is_identity(const Rigid &x) {
+    static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    return std::equal(x.R, x.R + 9, I) && x.p[0] == 0.0 && x.p[1] == 0.0 && x.p[2] == 0.0;
+}
+
+// Which of a collision model's pairs can collide in a batch of states, decided before Coal's
+// narrow phase sees them: the pairs whose world AABBs (the AABB of each object's rotated local
+// AABB, the box a broad phase tests) overlap in at least one state.  Built once per geometry
+// (tetherplan/scene/collision.py); ``overlapping`` is called per batch.
+class PairBounds {
+  public:
+    PairBounds(In<int64_t, nb::shape<-1, 3>> joints, Poses placements, Dirs axes, In<int64_t, nb::ndim<1>> object_joint,
+               Poses object_placements, Fixed<-1, 2, 3> boxes, In<int64_t, nb::shape<-1, 2>> pairs)
+        : nj_(joints.shape(0)), no_(object_joint.shape(0)), rows_(0) {
+        if (placements.shape(0) != nj_ || axes.shape(0) != nj_) throw nb::value_error("PairBounds: one placement and axis per joint");
+        if (object_placements.shape(0) != no_ || boxes.shape(0) != no_) throw nb::value_error("PairBounds: one placement and box per object");
+        const int64_t *J = joints.data();
+        for (size_t j = 0; j < nj_; ++j) {
+            const int64_t kind = J[3 * j], parent = J[3 * j + 1], row = J[3 * j + 2];
+            if (kind < 0 || kind > 1 || parent >= static_cast<int64_t>(j) || parent < -1 || row < 0)
+                throw nb::value_error("PairBounds: joints must be (revolute 0 | free flyer 1, earlier parent or -1, row of q >= 0)");
+            kind_.push_back(static_cast<int>(kind)), parent_.push_back(parent), row_.push_back(static_cast<size_t>(row));
+            rows_ = std::max(rows_, static_cast<size_t>(row) + (kind == 1 ? 7 : 1));
+            joint_placement_.push_back(from_matrix(placements.data() + 16 * j));
+            const double *u = axes.data() + 3 * j;
+            axis_.insert(axis_.end(), u, u + 3);
+            int principal = -1;
+            for (int r = 0; r < 3; ++r)
+                if (u[r] == 1.0 && u[(r + 1) % 3] == 0.0 && u[(r + 2) % 3] == 0.0) principal = r;
+            principal_.push_back(principal);
+            placed_identity_.push_back(is_identity(joint_placement_.back()));
+        }
+        for (size_t o = 0; o < no_; ++o) {
+            const int64_t jo = object_joint.data()[o];
+            if (jo < -1 || jo >= static_cast<int64_t>(nj_)) throw nb::value_error("PairBounds: object joint out of range");
+            object_joint_.push_back(jo);
+            object_placement_.push_back(from_matrix(object_placements.data() + 16 * o));
+            object_identity_.push_back(is_identity(object_placement_.back()));
+            const double *box = boxes.data() + 6 * o;
+            for (int r = 0; r < 3; ++r) centre_.push_back(0.5 * (box[r] + box[3 + r])), half_.push_back(0.5 * (box[3 + r] - box[r]));
+        }
+        for (size_t k = 0; k < 2 * pairs.shape(0); ++k) {
+            const int64_t g = pairs.data()[k];
+            if (g < 0 || static_cast<size_t>(g) >= no_) throw nb::value_error("PairBounds: pair out of range");
+            pairs_.push_back(static_cast<size_t>(g));
+        }
+    }
+
+    size_t rows() const { return rows_; }
+
+    // (objects, objects) booleans, [a, b] for each listed pair (a, b): may they collide in a state?
+    // ... over columns [first, first + count) of the packed states (all from ``first`` by default).
+    Out<bool> overlapping(Mat columns, size_t first, std::optional<size_t> count) const {
+        if (columns.shape(0) < rows_) throw nb::value_error("PairBounds.overlapping: columns have fewer rows than the model's q");
+        const size_t total = columns.shape(1);
+        if (first > total || (count && *count > total - first)) throw nb::value_error("PairBounds.overlapping: columns out of range");
+        return overlapping_raw(columns.data() + first, total, count ? *count : total - first);
+    }
+
+    // The same for n columns starting at ``cols``, consecutive rows ``stride`` apart (rows() or more
+    // rows), which the caller vouches for.
+    Out<bool> overlapping_raw(const double *cols, size_t stride, size_t n) const {
+        const std::vector<char> still = still_joints(cols, stride, n);
+        std::vector<double> lo(3 * no_ * n), hi(3 * no_ * n);  // per state, per object
+        std::vector<double> ulo(3 * no_, INF), uhi(3 * no_, -INF);  // their union over the states
+        std::vector<char> fixed(no_);
+        std::vector<Rigid> world(nj_);
+        for (size_t c = 0; c < n; ++c) {
+            place_joints(cols + c, stride, still, c > 0, world);
+            for (size_t o = 0; o < no_; ++o) {
+                const int64_t jo = object_joint_[o];
+                fixed[o] = jo < 0 || still[static_cast<size_t>(jo)];
+                if (c > 0 && fixed[o]) continue;
+                double *l = &lo[3 * (no_ * c + o)], *h = &hi[3 * (no_ * c + o)];
+                if (jo >= 0 && object_identity_[o])
+                    box_of(world[static_cast<size_t>(jo)], o, l, h);
+                else
+                    box_of(jo < 0 ? object_placement_[o] : compose(world[static_cast<size_t>(jo)], object_placement_[o]), o, l, h);
+                for (int r = 0; r < 3; ++r) ulo[3 * o + r] = std::min(ulo[3 * o + r], l[r]), uhi[3 * o + r] = std::max(uhi[3 * o + r], h[r]);
+            }
+        }
+        auto out = make<bool>({no_, no_});
+        std::fill(out.data(), out.data() + no_ * no_, false);
+        for (size_t k = 0; k + 1 < pairs_.size(); k += 2) {
+            const size_t a = pairs_[k], b = pairs_[k + 1];
+            if (n == 0 || apart(&ulo[3 * a], &uhi[3 * a], &ulo[3 * b], &uhi[3 * b])) continue;  // most pairs end here
+            bool overlap = false;
+            for (size_t c = 0; c < n && !overlap; ++c) {
+                const size_t ca = fixed[a] ? 0 : c, cb = fixed[b] ? 0 : c;
+                overlap = !apart(&lo[3 * (no_ * ca + a)], &hi[3 * (no_ * ca + a)], &lo[3 * (no_ * cb + b)], &hi[3 * (no_ * cb + b)]);
+                if (fixed[a] && fixed[b]) break;
+            }
+            out.data()[a * no_ + b] = overlap;
+        }
+        return out;
+    }
+
+  private:
+    size_t nj_, no_, rows_;
+    std::vector<int> kind_;
+    std::vector<int64_t> parent_, object_joint_;
+    std::vector<size_t> row_, pairs_;
+    std::vector<Rigid> joint_placement_, object_placement_;
+    std::vector<double> axis_, centre_, half_;
+    std::vector<int> principal_;  // 0, 1, 2: the revolute axis is x, y or z; -1 otherwise
+    std::vector<char> placed_identity_, object_identity_;
+
+    // Joints whose world pose is the same in every state: every joint from the world to it has the
+    // same q in all columns (the arm that does not move, a tool at rest).
+    std::vector<char> still_joints(const double *cols, size_t stride, size_t n) const {
+        std::vector<char> still(nj_, 1);
+        for (size_t j = 0; j < nj_; ++j) {
+            bool same = parent_[j] < 0 || still[static_cast<size_t>(parent_[j])];
+            for (size_t d = 0; d < (kind_[j] == 1 ? 7u : 1u) && same; ++d) {
+                const double *q = cols + (row_[j] + d) * stride;
+                for (size_t c = 1; c < n && same; ++c) same = q[c] == q[0];
+            }
+            still[j] = same;
+        }
+        return still;
+    }
+
+    void place_joints(const double *col, size_t stride, const std::vector<char> &still, bool skip_still, std::vector<Rigid> &world) const {
+        for (size_t j = 0; j < nj_; ++j) {
+            if (skip_still && still[j]) continue;
+            const double *q = col + row_[j] * stride;
+            const Rigid placed = parent_[j] < 0 ? joint_placement_[j] : compose(world[static_cast<size_t>(parent_[j])], joint_placement_[j]);
+            if (kind_[j] == 1)
+                world[j] = parent_[j] < 0 && placed_identity_[j] ? free_flyer(q, stride) : compose(placed, free_flyer(q, stride));
+            else
+                world[j] = principal_[j] >= 0 ? turn_about(placed, principal_[j], q[0]) : compose(placed, revolute(&axis_[3 * j], q[0]));
+        }
+    }
+
+    // The AABB of object o's box placed at T: centre ± |R|·h.
+    void box_of(const Rigid &T, size_t o, double *lo, double *hi) const {
+        const double *centre = &centre_[3 * o], *half = &half_[3 * o];
+        for (int r = 0; r < 3; ++r) {
+            const double *R = T.R + 3 * r;
+            const double m = R[0] * centre[0] + R[1] * centre[1] + R[2] * centre[2] + T.p[r];
+            const double e = std::fabs(R[0]) * half[0] + std::fabs(R[1]) * half[1] + std::fabs(R[2]) * half[2];
+            lo[r] = m - e - AABB_INFLATION, hi[r] = m + e + AABB_INFLATION;
+        }
+    }
+
+    static bool apart(const double *lo_a, const double *hi_a, const double *lo_b, const double *hi_b) {
+        return lo_a[0] > hi_b[0] || lo_b[0] > hi_a[0] || lo_a[1] > hi_b[1] || lo_b[1] > hi_a[1] || lo_a[2] > hi_b[2] || lo_b[2] > hi_a[2];
+    }
+};
+
+}  // namespace tetherplan

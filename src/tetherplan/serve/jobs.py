@@ -1,0 +1,185 @@
+"""The tab's jobs in its worker process: plan, check and simulate, their progress, results and Cancel.
+
+A part of :class:`~tetherplan.serve.session.Session`, which holds the state these methods use."""
+
+from __future__ import annotations
+
+import copy
+import json
+from collections.abc import Callable
+
+from ..errors import ConfigError
+from ..io.export import check_ur_arm
+from ..io.plan_file import plan_from_json
+from ..model.plan import Plan
+from ..scene.robot import ARMS
+from .playback import Track
+
+
+class JobsPart:
+    """The tab's jobs in its worker process."""
+
+    # -- jobs ---------------------------------------------------------------------------
+    def _job(self, kind: str, payload: dict, done: Callable[[dict], Callable[[], None]], what: str) -> None:
+        """Run a worker job; ``done`` turns its result into the panel's update (the slow part, outside
+        the lock) and returns what applies it (under the lock).  A job's callbacks carry its token:
+        once it is cancelled or over, whatever it still says is dropped."""
+        token = object()
+        with self.lock:
+            if self.job is not None:
+                self.message.content = "⚠ a job is running: wait for it or Cancel it"
+                return
+            self.job, self.message.content = token, ""
+            self._busy(True, what)
+        try:
+            self.worker.run(
+                kind,
+                payload,
+                lambda stage, f: self._progress(token, stage, f),
+                lambda result: self._finished(token, done, result),
+                lambda message: self._failed(token, message),
+            )
+        except Exception as exc:  # the worker could not be (re)started: said, and the tab is free again
+            self._failed(token, f"{type(exc).__name__}: {exc}")
+            return
+        with self.lock:
+            cancelled = self.job is not token  # Cancel came between the token and the worker's registration
+        if cancelled:
+            self.worker.cancel()
+
+    def _busy(self, busy: bool, what: str = "") -> None:
+        self.job_bar.visible = self.cancel.visible = busy
+        self.job_bar.value = 0.0
+        self.job_text.content = what
+        self.plan_button.disabled = busy
+        self.outputs[-2].disabled = self.outputs[-1].disabled = busy or self.tracks["A"] is None
+
+    def _progress(self, token: object, stage: str, fraction: float) -> None:
+        with self.lock:
+            if self.job is token:
+                self.job_bar.value = max(self.job_bar.value, 100.0 * fraction)  # a retried stage does not move it back
+                self.job_text.content = f"{stage} …"
+
+    def _finished(self, token: object, done: Callable[[dict], Callable[[], None]], result: dict) -> None:
+        try:
+            apply = done(result)
+        except Exception as exc:  # shown in the panel: the reader thread must live on
+            self._failed(token, f"{type(exc).__name__}: {exc}")
+            return
+        with self.lock:
+            if self.job is not token:
+                return
+            self.job = None
+            try:
+                apply()
+            except Exception as exc:
+                self.message.content = f"⚠ {type(exc).__name__}: {exc}"
+            self._busy(False)
+
+    def _failed(self, token: object, message: str) -> None:
+        with self.lock:
+            if self.job is token:
+                self.job = None
+                self._busy(False)
+                self.message.content = f"⚠ {message}"
+
+    def _cancel(self, _: object) -> None:
+        with self.lock:
+            if self.job is None:
+                return
+            self.job = None
+        self.worker.cancel()
+        with self.lock:
+            self._busy(False)
+            self.message.content = "cancelled"
+
+    # -- planning -----------------------------------------------------------------------
+    def _plan(self, _: object) -> None:
+        with self.lock:
+            if not self._said(self.draft.task):
+                return
+            payload = {"task": copy.deepcopy(self.draft.data), "name": self.draft.name, "mode": self.draft.mode}
+        self._job("plan", payload, self._planned, f"planning ({payload['mode']})")
+
+    def _planned(self, result: dict) -> Callable[[], None]:
+        text = result["plan"]
+        plan = plan_from_json(json.loads(text))
+        track = Track.of(self.cell, plan) if plan.segments else None
+        with self.lock:
+            pinned = self.tracks["B"]
+        drawn = self._plots_of(track, pinned)
+
+        def apply() -> None:
+            self.texts["A"], self.tracks["A"], self.wrist_a = text, track, result.get("wrist", {})
+            plotted = drawn if self.tracks["B"] is pinned else self._plots_of(track, self.tracks["B"])  # pinned meanwhile
+            self.pin.disabled = track is None
+            for button in self.outputs:
+                button.disabled = track is None
+            self._urscript_allowed()
+            self._show_result(plan)
+            self._set_plots(plotted)
+            self.report.content = ""
+            self.t, self.playing = 0.0, track is not None
+            self.play.label = "Pause" if self.playing else "Play"
+            self.play.disabled = self.slider.disabled = track is None
+            if track is None:
+                self.view.remove("/cable")
+                self.status.content = self.segments.content = ""
+                self._show(0.0)  # the arms home, the tool at the start
+                return
+            self.slider.max = max(track.duration_s, 0.01)
+            self.segments.content = "**segments**  \n" + "  \n".join(track.segments())
+            self._show(0.0)
+
+        return apply
+
+    def _urscript_allowed(self) -> None:
+        try:
+            for arm in ARMS:
+                check_ur_arm(self.cell, arm)
+        except ConfigError as exc:
+            self.outputs[3].disabled, self.outputs[3].hint = True, str(exc)
+
+    def _show_result(self, plan: Plan) -> None:
+        columns = [("latest", plan, self.wrist_a)]
+        if self.tracks["B"] is not None:
+            columns.append(("pinned", self.tracks["B"].plan, self.wrist_b))
+        head = "| | " + " | ".join(name for name, _, _ in columns) + " |\n|---|" + "---|" * len(columns)
+        rows = [
+            ("result", lambda p, w: f"{p.symbol} {p.status}"),
+            ("mode · seed", lambda p, w: f"{p.mode} · {p.seed}"),
+            ("planner", lambda p, w: f"{p.planner}, {p.objective}"),
+            ("max θ", lambda p, w: f"{p.max_theta():.1f}° (θ_t {p.thresholds['bending_deg']:g}°)" if p.segments else "–"),
+            ("max Γ", lambda p, w: f"{p.max_gamma():.1f}° (Γ_t {p.thresholds['accumulation_deg']:g}°)" if p.segments else "–"),
+            (
+                "max twist",
+                lambda p, w: f"{p.max_twist():.0f}° (limit {p.thresholds.get('twist_deg', float('nan')):g}°)" if p.segments else "–",
+            ),
+            ("planning time", lambda p, w: f"{p.planning_time_s:.2f} s"),
+            ("executed duration", lambda p, w: f"{p.duration_s:.2f} s" if p.segments else "–"),
+            *((f"mean wrist load {a}", lambda p, w, a=a: f"{w['mean_nm'][a]:.2f} N·m" if w else "–") for a in ARMS),
+            ("key poses", lambda p, w: " → ".join(p.key_poses) or "(none)"),
+        ]
+        body = "\n".join(f"| {label} | " + " | ".join(cell(p, w) for _, p, w in columns) + " |" for label, cell in rows)
+        why = ""
+        if not plan.segments:
+            given_up = ", ".join(f"{n}× {k}" for k, n in plan.failures.items())
+            why = f"\n\nno plan: {plan.first_failure or given_up or 'nothing found in time'}"
+        self.result.content = f"{head}\n{body}{why}"
+
+    def _check(self, _: object) -> None:
+        text = self.texts.get("A")
+        if text is not None:
+            self._job("check", {"plan": text, "name": "plan.json"}, self._checked, "checking every waypoint and sample")
+
+    def _checked(self, result: dict) -> Callable[[], None]:
+        verdict = "✅ check passed" if result["ok"] else "❌ check disagrees"
+        return lambda: setattr(self.report, "content", f"{verdict}\n\n```\n" + "\n".join(result["lines"]) + "\n```")
+
+    def _simulate(self, _: object) -> None:
+        text = self.texts.get("A")
+        if text is not None:
+            self._job("simulate", {"plan": text}, self._simulated, "replaying in MuJoCo")
+
+    def _simulated(self, result: dict) -> Callable[[], None]:
+        return lambda: setattr(self.report, "content", "**MuJoCo replay**\n\n```\n" + "\n".join(result["lines"]) + "\n```")

@@ -1,0 +1,70 @@
+"""What a user does with a task and a plan, once: plan it (with physics in the loop if asked), check it, replay it,
+export it, and read its wrist load.  The CLI, ``serve``'s worker and the bench call these; none of them plans,
+checks or replays otherwise."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..audit.verify import Verification, check_report, verify
+from ..audit.wrist_torque import TorqueReport, wrist_torques
+from ..io.export import ARMS, PER_ARM, check_ur_arm
+from ..io.export import export as export_text
+from ..model.plan import Plan
+from ..model.progress import Progress, ProgressCallback, ignore
+from ..model.task import Task
+from ..physics.check import check as physics_checked
+from ..physics.metrics import summary
+from ..physics.replay import Record, simulate
+from ..regrasp.planner import Planner
+from ..scene.workcell import WorkCell
+
+
+@dataclass(eq=False)
+class Planned:
+    """A plan and, when physics checked it, the replay's metrics of the candidate it returns (None: not replayed)."""
+
+    plan: Plan
+    replay: dict | None = None
+
+
+def plan(
+    cell: WorkCell, task: Task, mode: str = "proposed", seed: int | None = None, time_limit: float | None = None,
+    planner: str | None = None, objective: str | None = None, physics_check: bool = False,
+    progress: ProgressCallback = ignore,
+) -> Planned:  # fmt: skip
+    """Plan the task in the cell (``physics_check``: each candidate replayed until one passes, ``physics.check``)."""
+    if physics_check:
+        return Planned(*physics_checked(cell, task, mode, seed, time_limit, planner, objective, progress=progress))
+    return Planned(Planner(cell, task, mode, planner, objective, progress=progress).plan(seed, time_limit))
+
+
+def wrist_load(cell: WorkCell, plan: Plan) -> TorqueReport:
+    """Table 2's static wrist load of a plan, per arm (``audit.wrist_torque``)."""
+    return wrist_torques(cell, plan)
+
+
+def audit(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None) -> Verification:
+    """The independent audit's figures (``audit.verify``): what ``check`` reports as lines."""
+    return verify(cell, plan, widths)
+
+
+def check(cell: WorkCell, plan: Plan, name: str) -> tuple[bool, list[str]]:
+    """``tetherplan check``: whether the plan passes the independent audit, and its report, a line each."""
+    return check_report(cell, plan, name)
+
+
+def replay(cell: WorkCell, plan: Plan, progress: ProgressCallback = ignore) -> tuple[Record, dict]:
+    """The plan replayed in MuJoCo: its record and the metrics of it (``physics.metrics.summary``)."""
+    record = simulate(cell, plan, lambda f: progress(Progress("replay", f, "replaying in MuJoCo")))
+    return record, summary(cell, plan, record)
+
+
+def export(cell: WorkCell | None, plan: Plan, fmt: str, arm: str | None, source: str) -> list[tuple[str | None, str]]:
+    """The plan in a controller's format, (arm, text) per file: one for a format of both arms, one per arm asked
+    (``arm`` None or ``both``: each) for a per-arm format.  URScript needs the cell, to refuse an arm that is no UR."""
+    arms = [None] if fmt not in PER_ARM else (list(ARMS) if arm in (None, "both") else [arm])
+    if fmt == "urscript":
+        for a in arms:
+            check_ur_arm(cell, a)
+    return [(a, export_text(plan, fmt, a, source)) for a in arms]  # all made before any is written
