@@ -3,13 +3,15 @@
 Run it on the code before a change with ``--write DIR`` and on the code after it with ``--against DIR``: each
 plan is made through the public API (``tetherplan.plan_task``, ``tetherplan.write_plan``) and compared as its
 file, waypoint for waypoint and sample for sample, with the wall-clock fields (``planning_time_s``, ``timing``)
-left out.  Exit code 1 names every plan that differs and the first key where it does.
+left out and the files it names taken from the checkout's root on (the same cell file in two checkouts is one
+cell).  Exit code 1 names every plan that differs and the first key where it does.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -19,6 +21,16 @@ import tetherplan as tp
 BENCHMARKS = ("1", "2", "3", "4", "5", "5,2", "1,3", "4,3")
 CELLS = ("config/cells/dual_ur3.yaml", "config/cells/baxter.yaml", "config/cells/baxter_stock_grippers.yaml")
 WALL_CLOCK = ("planning_time_s", "timing")
+CHECKOUT_FILE = re.compile(r"^/.*?/(config|urdf)/")  # an absolute path into a checkout's config/ or urdf/
+
+
+def relocated(value):
+    """The JSON value with every absolute path into a checkout's config/ or urdf/ made relative to the checkout."""
+    if isinstance(value, dict):
+        return {k: relocated(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [relocated(v) for v in value]
+    return CHECKOUT_FILE.sub(r"\1/", value) if isinstance(value, str) else value
 
 
 def plan_file(cell: str, benchmark: str, seed: int) -> dict:
@@ -26,7 +38,7 @@ def plan_file(cell: str, benchmark: str, seed: int) -> dict:
     plan = tp.plan_task(task, mode="proposed", seed=seed)
     with tempfile.TemporaryDirectory() as tmp:
         data = json.loads(tp.write_plan(plan, Path(tmp) / "plan.json").read_text())
-    return {k: v for k, v in data.items() if k not in WALL_CLOCK}
+    return relocated({k: v for k, v in data.items() if k not in WALL_CLOCK})
 
 
 def first_difference(a, b, where: str = "") -> str | None:
@@ -67,7 +79,7 @@ def main() -> int:
                     args.write.mkdir(parents=True, exist_ok=True)
                     (args.write / name).write_text(json.dumps(data))
                     continue
-                where = first_difference(json.loads((args.against / name).read_text()), data)
+                where = first_difference(relocated(json.loads((args.against / name).read_text())), data)
                 if where:
                     differ.append(f"{name}: differs at {where}")
     if args.write:

@@ -12,9 +12,11 @@ import reference as ref
 import tetherplan as tp
 from tetherplan import kernels
 from tetherplan.physics.check import verdict
+from tetherplan.physics.eyelet import eyelet_crossing
 from tetherplan.physics.metrics import balancer, summary
 from tetherplan.physics.model import STOP_DROP_M, build, cable_arc
-from tetherplan.physics.replay import Probe, _Jaws, eyelet_crossing, link_kinds, run, simulate
+from tetherplan.physics.probe import Probe, link_kinds
+from tetherplan.physics.replay import _Jaws, run, simulate
 from tetherplan.scene.balancer import balancer_refusal, cable_sag, cable_stiffness_length, hanging
 from tetherplan.scene.collision import CollisionQuery
 from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene

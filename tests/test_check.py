@@ -135,3 +135,32 @@ def test_auditor_recomputes_eq3_independently(cell):
     for seg, st in zip(plan.segments, states):
         np.testing.assert_allclose(st.gamma_deg, seg.gamma_deg, atol=1e-6)
         np.testing.assert_allclose(st.theta_deg, seg.theta_deg, atol=1e-6)
+
+
+def test_a_plan_file_from_before_the_twist_reads_checks_and_writes_back(tmp_path, cell):
+    """A proposed plan made without the twist limit (it turns the tool past 150°), its file stripped to release 0.8's
+    form (no twist anywhere): it reads with the waypoints' twist filled from their tool poses, passes check (its
+    task set no twist limit), and is written back without the samples' unknown twist."""
+    import dataclasses
+
+    task = tp.task_for_goals([2])
+    task.constraints = dataclasses.replace(task.constraints, twist=False)
+    plan = next(p for s in range(6) if (p := tp.plan_task(task, "proposed", seed=s, cell=cell)).max_twist() > 150)
+    from tetherplan.io.plan_file import plan_to_json
+
+    data = plan_to_json(plan)
+    data["thresholds"].pop("twist_deg", None)
+    for seg in data["segments"]:
+        seg["trajectory"].pop("twist_deg")
+        for w in seg["waypoints"]:
+            w.pop("twist_deg")
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(data))
+    read = tp.read_plan(old)
+    np.testing.assert_allclose(
+        np.concatenate([s.twist_deg for s in read.segments]), np.concatenate([s.twist_deg for s in plan.segments]), atol=1e-9
+    )
+    assert check(old).returncode == 0
+    again = tp.write_plan(read, tmp_path / "again.json")
+    assert "twist_deg" not in json.loads(again.read_text())["segments"][0]["trajectory"]
+    assert tp.read_plan(again).max_twist() == pytest.approx(plan.max_twist())

@@ -12,8 +12,10 @@ import pytest
 
 import tetherplan
 
-ROOT = Path(tetherplan.__file__).parent
-README = Path(__file__).resolve().parents[1] / "README.md"
+REPO = Path(__file__).resolve().parents[1]
+# The sources beside this test (the installed copy when the tests run from a wheel's unpacked tree).
+ROOT = REPO / "src" / "tetherplan" if (REPO / "src" / "tetherplan").is_dir() else Path(tetherplan.__file__).parent
+README = REPO / "README.md"
 COMPILED = {"_kernels"}  # extension modules: no source to read
 
 
@@ -57,8 +59,25 @@ def imports(name: str, path: Path, known: set[str]):
                 yield (full if full in known else module), node.lineno
         elif isinstance(node, ast.Import):
             for alias in node.names:
-                if alias.name.startswith("tetherplan."):
-                    yield alias.name[len("tetherplan.") :], node.lineno
+                if alias.name == "tetherplan" or alias.name.startswith("tetherplan."):
+                    yield alias.name[len("tetherplan.") :], node.lineno  # "": the package, i.e. its public API
+        elif isinstance(node, ast.Call) and _dynamic_import(node):
+            yield node.args[0].value[len("tetherplan.") :], node.lineno
+
+
+def _dynamic_import(call: ast.Call) -> bool:
+    """``importlib.import_module("tetherplan.x")`` or ``__import__("tetherplan.x")`` with the name written out."""
+    func = call.func
+    named = (isinstance(func, ast.Attribute) and func.attr == "import_module") or (
+        isinstance(func, ast.Name) and func.id in ("import_module", "__import__")
+    )
+    first = call.args[0] if call.args else None
+    return (
+        named
+        and isinstance(first, ast.Constant)
+        and isinstance(first.value, str)
+        and (first.value == "tetherplan" or first.value.startswith("tetherplan."))
+    )
 
 
 def layer(module: str) -> int:
@@ -83,7 +102,11 @@ def scan(root: Path = ROOT) -> list[tuple[str, str, int]]:
 
 
 def upward(edges) -> list[str]:
-    return [f"{a or '__init__'}:{line} imports {b} (layer {layer(b)} > {layer(a)})" for a, b, line in edges if layer(b) > layer(a)]
+    return [
+        f"{a or '__init__'}:{line} imports {b or 'tetherplan (the package)'} (layer {layer(b)} > {layer(a)})"
+        for a, b, line in edges
+        if layer(b) > layer(a)
+    ]
 
 
 def cycles(pairs) -> list[list[str]]:
@@ -150,8 +173,16 @@ def test_the_scan_catches_a_function_local_import_from_the_lowest_module_up_to_t
         target.write_text(path.read_text())
     errors = copy / "errors.py"
     errors.write_text(errors.read_text() + "\n\ndef _sneak():\n    from tetherplan.serve import draft, app\n")
+    defaults = copy / "defaults.py"
+    defaults.write_text(defaults.read_text() + "\n\ndef _api():\n    import tetherplan\n\n    return tetherplan\n")
+    lru = copy / "lru.py"
+    lru.write_text(
+        lru.read_text() + "\n\ndef _viewer():\n    import importlib\n\n    return importlib.import_module('tetherplan.viz.plots')\n"
+    )
     edges = scan(copy)
     assert any(line.startswith("errors:") and "serve.app" in line for line in upward(edges))
+    assert any(line.startswith("defaults:") and "the package" in line for line in upward(edges))  # the package itself
+    assert any(line.startswith("lru:") and "viz.plots" in line for line in upward(edges))
     assert any("errors" in c and "serve.app" in c for c in cycles((a, b) for a, b, _ in edges))
     (copy / "stray.py").write_text("X = 1\n")
     with pytest.raises(AssertionError, match="stray is in no layer"):

@@ -13,9 +13,11 @@ from hypothesis import strategies as st
 
 import tetherplan as tp
 from conftest import HELD_TCP_T_TOOL
+from tetherplan.defaults import CABLE_PROBE_M as PROBE_M
 from tetherplan.physics.metrics import summary
 from tetherplan.physics.model import EYELET_RADIUS_M, EYELET_TUBE_M, build
-from tetherplan.physics.replay import PROBE_M, Probe, link_kinds, run, simulate
+from tetherplan.physics.probe import Probe, link_kinds
+from tetherplan.physics.replay import run, simulate
 from tetherplan.physics.wrapping import linking_turns
 from tetherplan.scene.workcell import WorkCell
 

@@ -181,7 +181,7 @@ def expected_thresholds(plan: Plan) -> dict:
     return {
         "bending_deg": float(bend.get("max_deg", BENDING_MAX_DEG)),
         "accumulation_deg": float(acc.get("max_deg", ACCUMULATION_MAX_DEG)),
-        "twist_deg": float(twist.get("max_deg", TWIST_MAX_DEG)),
+        **({"twist_deg": float(twist.get("max_deg", TWIST_MAX_DEG))} if twist.get("enabled", True) else {}),
         "region_half_width_deg": float(acc.get("region_half_width_deg", REGION_HALF_WIDTH_DEG)),
         "region_polar_margin_deg": float(acc.get("region_polar_margin_deg", REGION_POLAR_MARGIN_DEG)),
     }
@@ -204,12 +204,11 @@ def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
 
 
 def twist_findings(plan: Plan, states: list[CableState], unit: str = "waypoint") -> list[str]:
-    """A proposed plan whose task limits the twist: the first state where the tool has turned further about its
-    own axis than the limit (the twist it leaves in the cable)."""
-    c = plan.task.get("constraints", {}) if isinstance(plan.task, dict) else {}
-    if plan.mode != "proposed" or not c.get("twist", {}).get("enabled", True):
+    """A proposed plan made with a twist limit (its thresholds name one; files from before the twist was planned
+    have none): the first state where the tool has turned further about its own axis than the limit."""
+    if plan.mode != "proposed" or "twist_deg" not in plan.thresholds:
         return []
-    limit = expected_thresholds(plan)["twist_deg"]
+    limit = float(plan.thresholds["twist_deg"])
     for k, (seg, st) in enumerate(zip(plan.segments, states)):
         over = np.abs(st.twist_deg) > limit + ANGLE_TOL_DEG
         if over.any():

@@ -148,6 +148,7 @@ def markdown_report(rows: list[dict], meta: dict, command: str, with_paper: bool
     lines += ["| benchmark | mode | × | * | ×/* | ⊗ |", "| --- | --- | ---: | ---: | ---: | ---: |"]
     rates = lambda r: f"{r['bending']:.0%} | {r['entanglement']:.0%} | {r['bending+entanglement']:.0%} | {r['no_solution']:.0%}"
     lines += mode_rows(st, benches, modes_of(rows), lambda s: rates(s["rates"]))
+    lines += twist_markdown(rows, benches, modes_of(rows))
     lines += table2_markdown(st, benches, modes_of(rows), with_paper)
     lines += search_markdown(st, benches, modes_of(rows))
     lines += trajectory_markdown(st, benches, modes_of(rows))
@@ -170,6 +171,26 @@ def mode_rows(
             if s and keep(s):
                 rows.append(f"| {b.replace(',', '+')} | {mode} | {cells(s)} |")
     return rows
+
+
+def twist_markdown(rows: list[dict], benches: list[str], modes: list[str]) -> list[str]:
+    """The tool's largest net turn about its own axis over each plan (the twist it leaves in the cable), in turns:
+    median and largest over the plans of a benchmark and mode (rows from before the twist was measured: none)."""
+    turns: dict = {}
+    for r in rows:
+        if r.get("max_twist_deg") is not None and r["status"] != "no_solution":
+            turns.setdefault((r["benchmark"], r["mode"]), []).append(r["max_twist_deg"] / 360.0)
+    if not turns:
+        return []
+    lines = [
+        "",
+        "The tool's twist: its largest net turn about its own axis over a plan (the twist it leaves in the cable; "
+        "the proposed planner keeps it within `constraints.twist.max_deg`, 150° = 0.42 turns), in turns.",
+        "",
+    ]
+    lines += ["| benchmark | mode | median | largest |", "| --- | --- | ---: | ---: |"]
+    st = {k: {"median": float(np.median(v)), "largest": max(v)} for k, v in turns.items()}
+    return lines + mode_rows(st, benches, modes, lambda x: f"{x['median']:.2f} | {x['largest']:.2f}")
 
 
 def modes_of(rows: list[dict]) -> list[str]:

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from ..defaults import MAX_SEED
 from ..errors import ConfigError
+from ..model.plan import twist_limit_text
 from .common import check_bent_fraction, load_task, output_dir, output_file, positive, render
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
@@ -23,7 +24,8 @@ def _print_summary(plan: Plan, out: Path | None) -> None:
     print(
         f"result      {plan.symbol} {plan.status}   max θ {plan.max_theta():.1f}° (θ_t {th['bending_deg']:g}°)"
         f"   max Γ {plan.max_gamma():.1f}° (Γ_t {th['accumulation_deg']:g}°)"
-        f"   max twist {plan.max_twist():.0f}° (limit {th.get('twist_deg', float('nan')):g}°)   planning {plan.planning_time_s:.2f} s"
+        f"   max twist {plan.max_twist():.0f}° ({twist_limit_text(th)})"
+        f"   planning {plan.planning_time_s:.2f} s"
     )
     if plan.timed:
         timing = plan.timing

@@ -186,7 +186,8 @@ def trajectory_to_json(traj: Trajectory) -> dict:
         "theta_deg": traj.theta_deg.tolist(),
         "a_theta_deg": traj.a_theta.tolist(),
         "a_phi_deg": traj.a_phi.tolist(),
-        "twist_deg": traj.twist_deg.tolist(),
+        # A plan read from a file written before the twist was planned has none at its samples: left out again.
+        **({} if np.isnan(traj.twist_deg).any() else {"twist_deg": traj.twist_deg.tolist()}),
     }
 
 
@@ -335,7 +336,7 @@ def _fill_twist(plan: Plan) -> None:
 
 def write_plan(plan: Plan, path: Path | str) -> Path:
     """Write the plan file atomically (a temporary file beside it, then a rename)."""
-    return write_atomic(path, json.dumps(plan_to_json(plan), ensure_ascii=False))
+    return write_atomic(path, json.dumps(plan_to_json(plan), ensure_ascii=False, allow_nan=False))
 
 
 def read_plan(path: Path | str) -> Plan:

@@ -27,6 +27,11 @@ def label(max_theta: float, max_gamma: float, thresholds: dict) -> str:
     return {(False, False): "success", (True, False): "bending", (False, True): "entanglement"}.get((bent, tangled), "bending+entanglement")
 
 
+def twist_limit_text(thresholds: dict) -> str:
+    """How a plan's twist was limited, for a summary line: "limit 150°", or "not limited"."""
+    return f"limit {thresholds['twist_deg']:g}°" if "twist_deg" in thresholds else "not limited"
+
+
 @dataclass(eq=False)
 class Segment:
     """One motion of one arm (the other still), with the tool's state along it.

@@ -10,11 +10,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..audit.wrist_torque import wrist_torques
+from ..defaults import CABLE_PROBE_M as PROBE_M
 from ..defaults import GRAVITY_MS2
 from ..model.plan import Plan
 from ..scene.workcell import WorkCell
+from .eyelet import eyelet_crossing
 from .model import ARMS
-from .replay import PROBE_M, UPPER_FROM_M, Record, eyelet_crossing
+from .replay import UPPER_FROM_M, Record
 from .wrapping import WRAP_TURNS
 
 NEAR_TOOL_M = 0.1  # along the chord: where the stiff cable still turns from the strain relief's axis

@@ -28,7 +28,7 @@ What is in it, and why:
   (spheres that cannot pass the ring, on vertices placed for it) end it at exactly ``min_extension_m``
   and ``max_extension_m``.  The housing (``balancer.housing``, a link of the URDF) is in the model
   but solid to nothing: the reeled cable runs inside it.  The replay measures what touches it instead
-  (``replay.Probe``; the cable below the eyelet by its vertices).
+  (``probe.Probe``; the cable below the eyelet by its vertices).
 """
 
 from __future__ import annotations

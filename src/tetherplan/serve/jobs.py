@@ -11,7 +11,7 @@ from collections.abc import Callable
 from ..errors import ConfigError
 from ..io.export import check_ur_arm
 from ..io.plan_file import plan_from_json
-from ..model.plan import Plan
+from ..model.plan import Plan, twist_limit_text
 from ..scene.robot import ARMS
 from .playback import Track
 
@@ -153,7 +153,7 @@ class JobsPart:
             ("max Γ", lambda p, w: f"{p.max_gamma():.1f}° (Γ_t {p.thresholds['accumulation_deg']:g}°)" if p.segments else "–"),
             (
                 "max twist",
-                lambda p, w: f"{p.max_twist():.0f}° (limit {p.thresholds.get('twist_deg', float('nan')):g}°)" if p.segments else "–",
+                lambda p, w: f"{p.max_twist():.0f}° ({twist_limit_text(p.thresholds)})" if p.segments else "–",
             ),
             ("planning time", lambda p, w: f"{p.planning_time_s:.2f} s"),
             ("executed duration", lambda p, w: f"{p.duration_s:.2f} s" if p.segments else "–"),

@@ -16,8 +16,9 @@ MAX_CELLS = 4  # ~100 MB each with their planners' state
 
 
 class Cells:
-    """Work cells by the content of their files: a cell file edited on disk is another cell, the same file under
-    another name the same one."""
+    """Work cells by their cell file and its content: a cell file edited on disk is another cell.  The path is part
+    of the key because a cell file names its URDF, SRDF, poses and meshes relative to itself: two files of the same
+    bytes in two directories are two cells."""
 
     def __init__(self, size: int = MAX_CELLS):
         self._cells = Lru(size)
@@ -29,10 +30,10 @@ class Cells:
             content = hashlib.sha256(source.read_bytes()).hexdigest()
         except OSError:
             return WorkCell(load_scene(source, overrides))  # which says what is wrong with the file
-        cell = self._cells.get((content, overrides), lambda: WorkCell(load_scene(source, overrides)))
+        cell = self._cells.get((source.resolve(), content, overrides), lambda: WorkCell(load_scene(source, overrides)))
         if cell.digest != scene_digest(cell.scene):  # a file the cell file names (URDF, mesh) changed: build again
             self._cells = Lru(self._cells.size)
-            cell = self._cells.get((content, overrides), lambda: WorkCell(load_scene(source, overrides)))
+            cell = self._cells.get((source.resolve(), content, overrides), lambda: WorkCell(load_scene(source, overrides)))
         return cell
 
     def of_plan(self, plan: Plan, path: str | None, plan_path: str) -> WorkCell:

@@ -1,0 +1,29 @@
+"""The application service: the process's work cells, by their cell file and its content."""
+
+import shutil
+from pathlib import Path
+
+from tetherplan.scene.config import DEFAULT_CONFIG_DIR
+from tetherplan.service.cells import Cells
+
+REPO_FILES = ("config", "urdf")
+
+
+def _checkout(root: Path) -> Path:
+    """A copy of the repository's cell files (the dual UR3's names its SRDF and poses relative to itself)."""
+    for name in REPO_FILES:
+        shutil.copytree(DEFAULT_CONFIG_DIR.parent / name, root / name)
+    return root / "config" / "cells" / "dual_ur3.yaml"
+
+
+def test_one_cell_per_file_and_content(tmp_path):
+    cells = Cells()
+    a, b = _checkout(tmp_path / "a"), _checkout(tmp_path / "b")
+    assert a.read_bytes() == b.read_bytes()
+    first = cells.get(a)
+    assert cells.get(a) is first  # parsed and built once
+    other = cells.get(b)  # the same bytes, another directory: its own files
+    assert other is not first and other.scene.source.resolve() == b.resolve()
+    a.write_text(a.read_text().replace("tension_n: 10.0", "tension_n: 12.0"))
+    edited = cells.get(a)
+    assert edited is not first and edited.scene.tension == 12.0 and edited.digest != first.digest
