@@ -25,8 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-from tetherplan.bench.report import update_marked
-
 BENCHMARKS = ([1], [3], [4, 3], [5, 2])  # planned once in each install (seed 0): do the plans stay the same?
 
 
@@ -162,6 +160,8 @@ def main() -> None:
     ])  # fmt: skip
     print(text)
     if args.report:
+        from tetherplan.bench.report import update_marked  # here: the baseline's worker may be a release without it
+
         update_marked(args.report, text, "release-" + re.sub(r"[^a-z0-9]+", "-", args.label.lower()).strip("-"))
 
 
