@@ -15,7 +15,7 @@
 #include "kernels_src/validity.hpp"
 #include "kernels_src/timing.hpp"
 
-using namespace tetherplan;
+
 
 NB_MODULE(_kernels, m) {
     m.doc() = "Compiled hot paths of tetherplan (see tetherplan.kernels).";

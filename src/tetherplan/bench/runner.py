@@ -50,23 +50,16 @@ FIELDS = (
     "phys_max_tension_ratio", "phys_housing_contact_s", "phys_max_twist_turns", "max_twist_deg", "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
-MAX_CELLS = 4  # work cells a worker thread keeps (~100 MB each with their planners' state)
 _thread = threading.local()  # the work cells of this thread, by scene: the planner's state is not shared
 
 
 def work_cell(scene: str | None, overrides: tuple = ()) -> WorkCell:
     """This thread's work cell of ``scene`` (None: the default scene) with the cell values ``overrides``
-    set over its file's, built on first use."""
-    from ..scene.config import load_scene
-    from ..scene.workcell import WorkCell
+    set over its file's, built on first use.  A thread of its own because a work cell's planners are not
+    shared between threads; a ``--set`` grid over the cell keeps the latest few (``service.cells.MAX_CELLS``)."""
+    from ..service.cells import Cells
 
-    cells = _thread.__dict__.setdefault("cells", {})
-    key = (scene, overrides)
-    if key not in cells:
-        while len(cells) >= MAX_CELLS:  # a --set grid over the cell: the oldest goes (dicts keep insertion order)
-            cells.pop(next(iter(cells)))
-        cells[key] = WorkCell(load_scene(scene, overrides))
-    return cells[key]
+    return _thread.__dict__.setdefault("cells", Cells()).get(scene, overrides)
 
 
 def prepare(runs: list[Run]) -> float:

@@ -7,7 +7,7 @@
 
 #include "common.hpp"
 
-namespace tetherplan {
+namespace {  // internal linkage: the compiler may inline and drop what one translation unit uses
 
 // --- bounding the collision model over a batch of states ---------------------------------
 
@@ -219,4 +219,4 @@ class PairBounds {
     }
 };
 
-}  // namespace tetherplan
+}  // namespace

@@ -8,7 +8,7 @@
 
 #include "common.hpp"
 
-namespace tetherplan {
+namespace {  // internal linkage: the compiler may inline and drop what one translation unit uses
 
 // Python's float modulo: the result takes the divisor's sign.
 double wrap_deg(double angle) {
@@ -261,4 +261,4 @@ Out<double> quat_xyzw(Rotations R) {
     return out;
 }
 
-}  // namespace tetherplan
+}  // namespace

@@ -7,7 +7,7 @@
 
 #include "common.hpp"
 
-namespace tetherplan {
+namespace {  // internal linkage: the compiler may inline and drop what one translation unit uses
 
 // --- one arm's kinematics -----------------------------------------------------------------
 
@@ -309,4 +309,4 @@ nb::tuple ik_select(In<double, nb::ndim<3>> raw, Mat seeds, Vec lower, Vec upper
     return nb::make_tuple(out, count);
 }
 
-}  // namespace tetherplan
+}  // namespace

@@ -23,7 +23,7 @@
 namespace nb = nanobind;
 using namespace nb::literals;
 
-namespace tetherplan {
+namespace {  // internal linkage: the compiler may inline and drop what one translation unit uses
 
 // Inputs with their shapes fixed where the definitions fix them: nanobind refuses (TypeError)
 // anything else, so no kernel reads past a buffer.
@@ -56,4 +56,4 @@ Out<T> make(std::initializer_list<size_t> shape) {
 
 double acos_deg(double c) { return std::acos(std::clamp(c, -1.0, 1.0)) * DEG; }  // NaN stays NaN, as np.clip
 
-}  // namespace tetherplan
+}  // namespace

@@ -7,7 +7,7 @@
 
 #include "common.hpp"
 
-namespace tetherplan {
+namespace {  // internal linkage: the compiler may inline and drop what one translation unit uses
 
 // --- TOPP-RA (tetherplan/trajectory/topp.py documents the formulation) --------------------
 
@@ -305,4 +305,4 @@ std::optional<nb::tuple> time_piece(Mat corners, Vec deviations, Vec v, Vec a, d
     return std::nullopt;
 }
 
-}  // namespace tetherplan
+}  // namespace

@@ -7,7 +7,7 @@
 
 #include "common.hpp"
 
-namespace tetherplan {
+namespace {  // internal linkage: the compiler may inline and drop what one translation unit uses
 
 Out<int64_t> bisection_order(size_t n) {
     auto out = make<int64_t>({n});
@@ -205,4 +205,4 @@ class Transit {
     double tool_[16], anchor_[3];
 };
 
-}  // namespace tetherplan
+}  // namespace
