@@ -27,3 +27,15 @@ def test_one_cell_per_file_and_content(tmp_path):
     a.write_text(a.read_text().replace("tension_n: 10.0", "tension_n: 12.0"))
     edited = cells.get(a)
     assert edited is not first and edited.scene.tension == 12.0 and edited.digest != first.digest
+
+
+def test_a_file_the_cell_names_edited_builds_the_cell_again(tmp_path):
+    """The cell file unchanged, its SRDF edited on disk: the cell is built again, its digest the new files'."""
+    cells = Cells()
+    path = _checkout(tmp_path)
+    first = cells.get(path)
+    srdf = tmp_path / "urdf" / "dual_ur3.srdf"
+    srdf.write_text(srdf.read_text() + "\n<!-- edited -->\n")
+    again = cells.get(path)
+    assert again is not first and again.digest != first.digest
+    assert cells.get(path) is again

@@ -204,11 +204,18 @@ def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
 
 
 def twist_findings(plan: Plan, states: list[CableState], unit: str = "waypoint") -> list[str]:
-    """A proposed plan made with a twist limit (its thresholds name one; files from before the twist was planned
-    have none): the first state where the tool has turned further about its own axis than the limit."""
-    if plan.mode != "proposed" or "twist_deg" not in plan.thresholds:
+    """A proposed plan made with a twist limit: the first state where the tool has turned further about its own axis
+    than the limit.  The limit is the file's, else — for a file that records the twist of its samples — the task's: only
+    a file from before the twist was planned (no twist recorded) has none."""
+    if plan.mode != "proposed":
         return []
-    limit = float(plan.thresholds["twist_deg"])
+    limit = plan.thresholds.get("twist_deg")
+    recorded = any(s.trajectory is not None and not np.isnan(s.trajectory.twist_deg).any() for s in plan.segments)
+    if limit is None and recorded:
+        limit = expected_thresholds(plan).get("twist_deg")
+    if limit is None:
+        return []
+    limit = float(limit)
     for k, (seg, st) in enumerate(zip(plan.segments, states)):
         over = np.abs(st.twist_deg) > limit + ANGLE_TOL_DEG
         if over.any():

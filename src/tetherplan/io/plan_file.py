@@ -336,7 +336,7 @@ def _fill_twist(plan: Plan) -> None:
 
 def write_plan(plan: Plan, path: Path | str) -> Path:
     """Write the plan file atomically (a temporary file beside it, then a rename)."""
-    return write_atomic(path, json.dumps(plan_to_json(plan), ensure_ascii=False, allow_nan=False))
+    return write_atomic(path, json.dumps(plan_to_json(plan), ensure_ascii=False))
 
 
 def read_plan(path: Path | str) -> Plan:

@@ -335,7 +335,7 @@ class Planner:
         return {
             "bending_deg": c.bending_max_deg,
             "accumulation_deg": c.accumulation_max_deg,
-            **({"twist_deg": c.twist_max_deg} if c.twist else {}),  # absent: the twist was not limited
+            **({"twist_deg": c.twist_max_deg} if self.constraints.twist else {}),  # absent: the twist was not limited
             "region_half_width_deg": c.w_theta_deg,
             "region_polar_margin_deg": c.w_phi_deg,
         }

@@ -30,10 +30,10 @@ class Cells:
             content = hashlib.sha256(source.read_bytes()).hexdigest()
         except OSError:
             return WorkCell(load_scene(source, overrides))  # which says what is wrong with the file
-        cell = self._cells.get((source.resolve(), content, overrides), lambda: WorkCell(load_scene(source, overrides)))
+        cell = self._cells.get((source.resolve(), content, overrides), lambda: _built(source, overrides))
         if cell.digest != scene_digest(cell.scene):  # a file the cell file names (URDF, mesh) changed: build again
             self._cells = Lru(self._cells.size)
-            cell = self._cells.get((source.resolve(), content, overrides), lambda: WorkCell(load_scene(source, overrides)))
+            cell = self._cells.get((source.resolve(), content, overrides), lambda: _built(source, overrides))
         return cell
 
     def of_plan(self, plan: Plan, path: str | None, plan_path: str) -> WorkCell:
@@ -69,6 +69,13 @@ class Cells:
         return cell
 
 
+def _built(source: Path, overrides: tuple) -> WorkCell:
+    """A new work cell, its digest read now: the files as they are when it is built (the digest is read lazily)."""
+    cell = WorkCell(load_scene(source, overrides))
+    cell.digest  # noqa: B018
+    return cell
+
+
 def same_joints(plan: Plan, cell: WorkCell) -> bool:
     """The plan's joints are the cell's: by name, or (files without names) by count."""
     if plan.joint_names:
@@ -76,4 +83,4 @@ def same_joints(plan: Plan, cell: WorkCell) -> bool:
     return not plan.segments or plan.segments[0].q.shape[1] == cell.robot.nq
 
 
-CELLS = Cells()  # the process's
+CELLS = Cells()  # the process's (one thread's: a bench thread keeps a Cells of its own)
