@@ -14,7 +14,7 @@ import yaml
 
 import tetherplan as tp
 from cells import cell_data, write_cell
-from tetherplan.errors import ConfigError, UnreachableError
+from tetherplan.errors import ConfigError, PoseCollision
 from tetherplan.scene.config import load_scene
 
 UR5 = "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
@@ -141,10 +141,10 @@ def test_an_obstacle_blocks_the_arms_the_tool_and_the_cable(tmp_path, cell):
     pillar = {"name": "pillar", "type": "cylinder", "radius_m": 0.03, "length_m": 0.2, "pose": {"xyz": [0.35, -0.10, 1.61]}}
     obstructed = tp.WorkCell(load_scene(write_cell(tmp_path, with_obstacles(ball, pillar))))
     assert {"ball", "pillar"} <= set(obstructed.collision.body.values()) and obstructed.collision.owner.get("pillar") is None
-    with pytest.raises(UnreachableError, match=r"start: the tool there collides with ball"):
+    with pytest.raises(PoseCollision, match=r"start: the tool there collides with ball"):
         tp.plan_task(tp.task_for_goals([1]), "proposed", 0, None, obstructed)
     moved = tp.WorkCell(load_scene(write_cell(tmp_path, with_obstacles(pillar), "pillar.yaml")))
-    with pytest.raises(UnreachableError, match=r"goal3: the cable there collides with pillar"):
+    with pytest.raises(PoseCollision, match=r"goal3: the cable there collides with pillar"):
         tp.plan_task(tp.task_for_goals([3]), "proposed", 0, None, moved)
     # An arm at home inside an obstacle: the arm's link and the obstacle are named.
     post = {

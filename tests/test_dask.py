@@ -179,7 +179,7 @@ def test_task_files_a_threshold_grid_and_a_run_that_raises(tmp_path):
         "near constraints.bending.max_deg=120",
     ]
     far_rows, near_rows = rows[:2], rows[2:]
-    assert all(r["status"] == "error" and "UnreachableError" in r["error"] for r in far_rows)
+    assert all(r["status"] == "error" and "NoGrasp" in r["error"] for r in far_rows)
     assert "2 of 4 runs raised (status error)" in result.stdout
     for row, limit in zip(near_rows, (110, 120)):
         assert row["overrides"] == {"constraints.bending.max_deg": limit} and row["status"] == "success"

@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 
 import tetherplan as tp
-from tetherplan.errors import UnreachableError
+from tetherplan.errors import PoseCollision
 from tetherplan.scene.collision import CollisionQuery
 from tetherplan.scene.geometry import pose_from_dict
 
@@ -71,7 +71,7 @@ def test_a_body_inside_the_clearance_may_not_come_closer(cell):
 
 
 def test_a_start_with_its_cable_in_contact_is_refused_with_the_depth(cell, tmp_path):
-    with pytest.raises(UnreachableError, match=r"start: the cable there collides with left_finger_a \(13 mm deep\), the arms at home"):
+    with pytest.raises(PoseCollision, match=r"start: the cable there collides with left_finger_a \(13 mm deep\), the arms at home"):
         tp.plan_task(tp.load_task(task_file(tmp_path, INTO)), "proposed", seed=0, cell=cell)
 
 
@@ -80,5 +80,5 @@ def test_a_start_inside_the_clearance_of_a_body_that_stays_is_refused_saying_how
     the cable stays there, so the start is refused, naming the distance and the clearance — not as a collision."""
     start = {"xyz": [0.15, -0.30, 1.25], "rpy_deg": [0, 0, -90]}
     message = r"start: the cable there is within 0\.8 cm of right_gripper_palm \(clearance 2 cm\), the arms at home"
-    with pytest.raises(UnreachableError, match=message):
+    with pytest.raises(PoseCollision, match=message):
         tp.plan_task(tp.load_task(task_file(tmp_path, start)), "proposed", seed=0, cell=cell)

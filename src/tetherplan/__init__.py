@@ -66,6 +66,9 @@ _EXPORTS = {
     "TetherplanError": "errors",
     "ConfigError": "errors",
     "UnreachableError": "errors",
+    "BalancerLimit": "errors",
+    "PoseCollision": "errors",
+    "NoGrasp": "errors",
     "PlanningFailure": "errors",
     "MotionFailure": "errors",
 }
@@ -91,7 +94,16 @@ if TYPE_CHECKING:
     from .bench.generate import generate_tasks
     from .cable.angles import AccumulationRegion, accumulation, bending_angle
     from .cable.constraints import CableConstraints
-    from .errors import ConfigError, MotionFailure, PlanningFailure, TetherplanError, UnreachableError
+    from .errors import (
+        BalancerLimit,
+        ConfigError,
+        MotionFailure,
+        NoGrasp,
+        PlanningFailure,
+        PoseCollision,
+        TetherplanError,
+        UnreachableError,
+    )
     from .io.export import export
     from .io.plan_file import read_plan, write_plan
     from .io.task_file import load_task, task_for_goals

@@ -8,7 +8,10 @@ traceback.
 class                  exit code  raised for
 =====================  =========  ====================================================
 ``ConfigError``        2          a file, key, value or argument that cannot be used
-``UnreachableError``   2          a requested pose no arm can take (a kind of bad input)
+``UnreachableError``   2          a requested pose no plan can use (a kind of bad input):
+``BalancerLimit``      2            the balancer cannot hold the tool there (pay-out, exit cone, eyelet)
+``PoseCollision``      2            the tool or its cable there meets the cell, or lies inside its clearance
+``NoGrasp``            2            the arm that must take the tool there has no collision-free grasp
 ``PlanningFailure``    1          a well-posed query without a solution
 ``MotionFailure``      1          one arm's motion that could not be planned
 ``NoSequence``         1          no chain of key poses is left in the regrasp graph
@@ -30,7 +33,21 @@ class ConfigError(TetherplanError):
 
 
 class UnreachableError(ConfigError):
-    """A requested pose has no collision-free IK solution."""
+    """A requested start or goal that no plan can use; the subclasses say why."""
+
+
+class BalancerLimit(UnreachableError):
+    """The balancer cannot hold the tool at the pose: the hanging cable past a stop's margin, outside the exit
+    cone, or the connection point above the eyelet."""
+
+
+class PoseCollision(UnreachableError):
+    """The tool or its cable at the pose meets the cell (the depth named), or the cable lies within its clearance
+    of a body that stays."""
+
+
+class NoGrasp(UnreachableError):
+    """The arm that must take the tool at the pose has no collision-free grasp there."""
 
 
 class PlanningFailure(TetherplanError):

@@ -18,7 +18,7 @@ import numpy as np
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
 from ..defaults import LOW_TORQUE, MAX_SEED, MODES, OBJECTIVES, SHORTEST
-from ..errors import ConfigError, MotionFailure, NoSequence, PlanningTimeout, UnreachableError
+from ..errors import BalancerLimit, ConfigError, MotionFailure, NoGrasp, NoSequence, PlanningTimeout, PoseCollision
 from ..lru import PerOwner
 from ..memory import release_free_heap
 from ..model.plan import Plan, label
@@ -130,7 +130,7 @@ class Planner:
         self.check_clearance(pose, holder, arm)
         if not self.nodes_at(pose, arm):
             where = f"{self.task.path}: " if self.task.path else ""
-            raise UnreachableError(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
+            raise NoGrasp(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
 
     def check_clearance(self, pose: KeyPose, holder: str | None = None, mover: str | None = None) -> None:
         """A start or goal's bending, the balancer's reach and the tool and cable clear of the cell
@@ -150,7 +150,7 @@ class Planner:
         refusal naming the extension needed or the bodies that meet."""
         refusal = balancer_refusal(self.cell.scene, pose.world_T_tool)
         if refusal:
-            raise UnreachableError(f"{where}{pose.name}: {refusal}")
+            raise BalancerLimit(f"{where}{pose.name}: {refusal}")
         # The world gives this state: only real contact refuses it, not a body inside the cable's clearance.
         margins = self.cell.collision.cable_margins(pose.world_T_tool)
         query = CollisionQuery(
@@ -166,13 +166,13 @@ class Planner:
             if thing == "cable":
                 others = [f"{b} ({-1000 * margins.contact[b]:.0f} mm deep)" if b in margins.contact else b for b in others]
             if others:
-                raise UnreachableError(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)}, {at_home}")
+                raise PoseCollision(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)}, {at_home}")
         # Inside the clearance, only the links of the arm that moves there (``mover``: picks or places) are let be:
         # they move off the cable with the margin relieved; a fixed body or the other arm stays where it is.
         stuck = {b: d for b, d in margins.near.items() if owner.get(b) is None or owner.get(b) not in (mover, holder)}
         if self.constraints.cable_collision and mover is not None and stuck:
             near = ", ".join(f"{100 * d:.1f} cm of {b}" for b, d in sorted(stuck.items(), key=lambda kv: kv[1]))
-            raise UnreachableError(
+            raise PoseCollision(
                 f"{where}{pose.name}: the cable there is within {near} (clearance {100 * self.cell.scene.cable_clearance:g} cm), {at_home}"
             )
 
