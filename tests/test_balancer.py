@@ -169,3 +169,15 @@ def test_check_audits_the_balancer_with_its_own_reading(cell, rng):
     short = tp.WorkCell(dataclasses.replace(s, max_extension=most + s.stop_margin - 0.01))
     audit = tp.verify(short, plan)
     assert any("the hanging cable pays out" in f and "the balancer allows" in f for f in audit.findings), audit.findings
+
+
+def test_the_physics_check_rejects_a_cable_twisted_half_a_turn(cell):
+    """A tool at rest well inside the balancer's limits passes the check; the same replay read with the tool turned
+    0.6 turns about its axis is rejected for the twist, and 0.4 turns is not."""
+    rec, metrics = held_still(cell, bent_pose(cell, 1.2, 60.0))
+    metrics["summary"]["max_twist_turns"] = float(np.abs(rec.twist_turns).max())
+    assert metrics["summary"]["max_twist_turns"] < 0.01 and verdict(metrics) == ("", "")
+    metrics["summary"]["max_twist_turns"] = 0.6
+    assert verdict(metrics) == ("the cable is twisted", "the tool turns 0.60 turns about its axis (under 0.5)")
+    metrics["summary"]["max_twist_turns"] = 0.4
+    assert verdict(metrics) == ("", "")

@@ -164,3 +164,21 @@ def test_a_plan_file_from_before_the_twist_reads_checks_and_writes_back(tmp_path
     again = tp.write_plan(read, tmp_path / "again.json")
     assert "twist_deg" not in json.loads(again.read_text())["segments"][0]["trajectory"]
     assert tp.read_plan(again).max_twist() == pytest.approx(plan.max_twist())
+
+
+def test_a_plan_past_its_twist_limit_fails_check(tmp_path, cell):
+    """A proposed plan made with the twist limit off (it turns the tool past 150°), its file saying it was limited to
+    150°: check finds the state where the tool has turned past the limit."""
+    import dataclasses
+
+    from tetherplan.io.plan_file import plan_to_json
+
+    task = tp.task_for_goals([2])
+    task.constraints = dataclasses.replace(task.constraints, twist=False)
+    plan = next(p for s in range(6) if (p := tp.plan_task(task, "proposed", seed=s, cell=cell)).max_twist() > 150)
+    data = plan_to_json(plan)
+    data["thresholds"]["twist_deg"] = 150.0
+    path = tmp_path / "limited.json"
+    path.write_text(json.dumps(data))
+    result = check(path)
+    assert result.returncode == 1 and "about its axis (twist limit 150)" in result.stdout

@@ -30,10 +30,11 @@ class Cells:
             content = hashlib.sha256(source.read_bytes()).hexdigest()
         except OSError:
             return WorkCell(load_scene(source, overrides))  # which says what is wrong with the file
-        cell = self._cells.get((source.resolve(), content, overrides), lambda: _built(source, overrides))
+        key, build = (source.resolve(), content, overrides), lambda: _built(source, overrides)
+        cell = self._cells.get(key, build)
         if cell.digest != scene_digest(cell.scene):  # a file the cell file names (URDF, mesh) changed: build again
             self._cells = Lru(self._cells.size)
-            cell = self._cells.get((source.resolve(), content, overrides), lambda: _built(source, overrides))
+            cell = self._cells.get(key, build)
         return cell
 
     def of_plan(self, plan: Plan, path: str | None, plan_path: str) -> WorkCell:
