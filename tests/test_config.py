@@ -28,7 +28,7 @@ def test_default_scene_loads():
 
 
 CASES = {
-    "unknown key": (lambda d: d["table"].update(colour="red"), "table: unknown key ('colour' was unexpected)"),
+    "unknown key": (lambda d: d["table"].update(colour="red"), "table: unknown key 'colour'"),
     "wrong type": (lambda d: d["table"].update(top_z_m="high"), "table.top_z_m: 'high' is not of type 'number'"),
     "non-finite": (lambda d: d["balancer"].update(tension_n=float("inf")), "balancer.tension_n: inf is not a finite number"),
     "missing key": (lambda d: d.pop("cable"), "'cable' is a required property"),
@@ -36,7 +36,7 @@ CASES = {
     "bad range": (lambda d: d["balancer"].update(min_extension_m=2.0), "balancer.min_extension_m: must be below"),
     "home outside limits": (
         lambda d: d["robot"]["arms"]["left"].update(home_deg=[400, 0, 0, 0, 0, 0]),
-        "robot.arms.left.home_deg: outside",
+        "robot.arms.left.home_deg: shoulder_pan_joint at 400 deg is past its upper limit 25 deg",
     ),
     "clearance too wide": (lambda d: d["cable"].update(clearance_m=0.5), "cable.clearance_m: 0.5 is greater than the maximum of 0.1"),
 }
@@ -79,6 +79,58 @@ def test_bad_scene_is_named(tmp_path, case):
         load_scene(path)
     assert message in str(err.value)
     assert str(path) in str(err.value)
+
+
+def _drop_wrist_3(data):
+    for arm in data["robot"]["arms"].values():
+        arm["joints"] = arm["joints"][:5]
+        arm["home_deg"], arm["ik"] = arm["home_deg"][:5], "numeric"
+        arm["joint_limits_deg"] = {k: v[:5] for k, v in arm["joint_limits_deg"].items()}
+    data["motion"] = {**data["motion"], "velocity_deg_s": data["motion"]["velocity_deg_s"][:5],
+                      "acceleration_deg_s2": data["motion"]["acceleration_deg_s2"][:5]}  # fmt: skip
+
+
+def _fixed_as_arm_joint(data):
+    arm = data["robot"]["arms"]["left"]
+    arm["joints"] = [*arm["joints"][:5], "wrist_3_link-tool0_fixed_joint"]
+
+
+TRAPS = {
+    "an arm's base sunk into the table": (
+        lambda d: d["table"].update(top_z_m=1.65, thickness_m=0.1),
+        "robot.arms.left.mount: left_base_link is",  # the mount at z 1.61: the base's hull 4 cm below the top
+        "cm into table",
+    ),
+    "an arm missing its last joint": (_drop_wrist_3, "robot.arms.left.joints: 'wrist_3_joint' moves 'tool0' but is not listed", ""),
+    "a fixed joint listed as an arm joint": (
+        _fixed_as_arm_joint,
+        "robot.arms.left.joints: 'wrist_3_link-tool0_fixed_joint' is a fixed joint in the URDF",
+        "",
+    ),
+    "a misspelt key": (
+        lambda d: d["robot"]["arms"]["left"].update(homedeg=d["robot"]["arms"]["left"].pop("home_deg")),
+        "robot.arms.left: unknown key 'homedeg' (did you mean 'home_deg'?)",
+        "",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(TRAPS))
+def test_scene_refuses_a_cell_mistake_by_name(tmp_path, case):
+    """Mistakes release 0.8's ``scene`` called valid: exit code 2, one line naming the key and what is wrong."""
+    mutate, message, rest = TRAPS[case]
+    run = cli("scene", "--cell", str(scene_with(tmp_path, mutate)))
+    assert run.returncode == 2 and run.stderr.count("\n") == 1 and message in run.stderr and rest in run.stderr, run.stderr
+
+
+def test_scene_exits_1_for_a_home_in_collision_without_calling_the_cell_valid(tmp_path):
+    run = cli(
+        "scene",
+        "--cell",
+        str(scene_with(tmp_path, lambda d: d["robot"]["arms"]["left"].update(home_deg=[-65, -146, -140, -7, -130, -123]))),
+    )
+    assert run.returncode == 1 and "home configuration collides: frame_torso with left_gripper_palm" in run.stdout
+    assert "valid" not in run.stdout.splitlines()[-1]
 
 
 def test_malformed_yaml(tmp_path):

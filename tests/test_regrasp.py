@@ -134,11 +134,11 @@ def test_an_unreachable_handover_is_refused_with_the_failure_the_leg_would_meet(
     from tetherplan.errors import MotionFailure
     from tetherplan.io.task_file import task_for_goals
     from tetherplan.regrasp.planner import Planner
-    from tetherplan.regrasp.sequence import MotionSettings, SequenceBuilder
+    from tetherplan.regrasp.sequence import MotionSettings, SequenceBuilder, start_state
 
     planner = Planner(cell, task_for_goals([2]), "proposed")
     settings = MotionSettings(planner.planner, 0, float("inf"), 10.0, planner.task.motion_edge_budget)
-    builder = SequenceBuilder(cell, planner.grasps, planner.constraints, planner.task.start, settings)
+    builder = SequenceBuilder(cell, planner.grasps, planner.constraints, settings, start_state(cell, cell.robot.q_home, planner.task.start))
     start, goal = KeyPose("start", "start", planner.task.start), KeyPose("goal", "goal", planner.task.goals[0])
     graph, poses = planner._leg_graph(start, goal, None, 7919)
     seen = {"blocked": 0, "invalid_goal": 0, None: 0}

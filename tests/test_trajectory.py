@@ -449,7 +449,9 @@ def test_cli_export_writes_one_file_per_arm_and_refuses_an_untimed_plan(timed_pl
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "robot_left.script").is_file() and (tmp_path / "robot_right.script").is_file()
     result = run("--format", "trajectory-json", "--arm", "right", "--out", str(tmp_path / "right.json"))
-    assert result.returncode == 0 and json.loads((tmp_path / "right.json").read_text())["joint_names"][0] == "right_shoulder_pan_joint"
+    assert (
+        result.returncode == 0 and json.loads((tmp_path / "right.json").read_text())["joint_names"][0] == "shoulder_pan_joint"
+    )  # the controller's own name
     data = json.loads(plan.read_text())
     data["format_version"] = 2
     for seg in data["segments"]:

@@ -34,6 +34,7 @@ PICK_ARM = "left"
 PLACE_ARM = "right"
 ENDS = ("home", "hold")  # how a plan ends: the placing arm releases the tool and goes home, or holds it at the last goal
 END = "home"
+END_AT_ARMS = "arms"  # a task's ``end: {arms_deg: …}``: the tool released at the last goal, the arms sent to the joints given
 
 # The planner with the cable constraints (the paper's proposed planner) and without them.
 MODES = ("proposed", "unconstrained")

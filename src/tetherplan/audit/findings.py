@@ -39,6 +39,10 @@ ROTATION_TOL = 1e-6  # of a rotation matrix entry
 STEP_TOL = 1e-9
 TIME_TOL_S = 1e-6
 RATE_TOL = 0.01  # the limits hold to 1 % by finite differences of the samples
+START_TOL_RAD = 1e-6  # a plan starts at the joints its task gives (a plan's file rounds nothing)
+# A tool that starts in a hand sits in the database grasp nearest to where the task's joints and start pose put it:
+# the task file's promise (docs/config.md, "Start and end states"), checked here on its own terms.
+HELD_TOL_M, HELD_TOL_DEG = 0.005, 5.0
 
 
 @dataclass(eq=False)
@@ -105,7 +109,8 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], sample
     hand_at_flange = plan.format_version >= 2
     resting = plan.segments[0].tool_pose[0]
     grip, region, acc, last = None, None, [0.0, 0.0], None
-    twist, frame = 0.0, resting[:3, :3]
+    start = plan.task.get("start", {}) if isinstance(plan.task, dict) else {}
+    twist, frame = float(start.get("twist_deg", 0.0)), resting[:3, :3]  # the cable's twist as the task says it starts
     out = []
     for seg in plan.segments:
         poses, thetas, gammas, twists = [], [], [], []
@@ -200,7 +205,7 @@ def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
         out += _cable_findings(where, seg, st)
         out += _motion_findings(cell, where, seg, st, previous)
         previous = seg
-    return out + twist_findings(plan, states) + _end_findings(plan, states)
+    return out + twist_findings(plan, states) + _start_findings(cell, plan, states) + _end_findings(cell, plan, states)
 
 
 def twist_findings(plan: Plan, states: list[CableState], unit: str = "waypoint") -> list[str]:
@@ -226,9 +231,47 @@ def twist_findings(plan: Plan, states: list[CableState], unit: str = "waypoint")
     return []
 
 
-def _end_findings(plan: Plan, states: list[CableState]) -> list[str]:
+def _task_q(robot: RobotModel, arms_deg: dict) -> np.ndarray:
+    """The configuration a task's ``arms_deg`` names (an arm it does not name at the cell's home), in rad."""
+    q = robot.q_home.copy()
+    for arm, values in arms_deg.items():
+        q[robot.arms[arm].q_slice] = np.radians(np.asarray(values, dtype=float))
+    return q
+
+
+def _start_findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
+    """The plan starts where its task says the robot is: the first waypoint and the first timed sample at the task's
+    ``arms_deg`` (else home), the tool in the hand ``start.held_by`` names (else in none) at the start pose."""
+    if not plan.segments or not isinstance(plan.task, dict) or "start" not in plan.task:
+        return []
+    task, first, out = plan.task, plan.segments[0], []
+    expected = _task_q(cell.robot, task.get("arms_deg", {}))
+    given = "arms_deg" if "arms_deg" in task else "home"
+    for what, q in (("waypoint", first.q[0]), ("sample", None if first.trajectory is None else first.trajectory.q[0])):
+        if q is not None and np.abs(q - expected).max() > START_TOL_RAD:
+            out.append(f"start: the first {what} is {np.abs(q - expected).max():.3g} rad from the task's {given} joints")
+    held_by = task["start"].get("held_by")
+    if first.holding != held_by:
+        out.append(f"start: the task's tool starts {f'in the {held_by} hand' if held_by else 'at rest'}, the plan's first segment "
+                   f"{f'has it in the {first.holding} hand' if first.holding else 'holds no tool'}")  # fmt: skip
+    tolerance = (HELD_TOL_M, HELD_TOL_DEG) if held_by else (POSE_TOL_M, math.degrees(ROTATION_TOL))
+    gap_m, gap_deg = _pose_gap(
+        states[0].tool_pose[0], pose_from_dict({k: v for k, v in task["start"].items() if k not in ("held_by", "twist_deg")})
+    )
+    if gap_m > tolerance[0] or gap_deg > tolerance[1]:
+        out.append(f"start: the tool starts {1000 * gap_m:.2f} mm and {gap_deg:.2f} deg from the task's start pose")
+    return out
+
+
+def _pose_gap(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Distance [m] and rotation angle [deg] between two poses."""
+    return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), math.degrees(float(np.linalg.norm(pin.log3(a[:3, :3].T @ b[:3, :3]))))
+
+
+def _end_findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
     """The plan ends as its task says: the tool (recomputed from the joints) at the last goal, and
-    released there with the placing arm gone home (``end: home``), or still held there (``hold``)."""
+    released there with the placing arm gone home (``end: home``), still held there (``hold``), or released
+    with the arms at the joints the task gives (``end: {arms_deg}``)."""
     goals = plan.task.get("goals") if isinstance(plan.task, dict) else None
     if not plan.segments or not goals:
         return []
@@ -237,8 +280,12 @@ def _end_findings(plan: Plan, states: list[CableState]) -> list[str]:
     out = []
     if np.abs(final[:3, 3] - goal[:3, 3]).max() > POSE_TOL_M or np.abs(final[:3, :3] - goal[:3, :3]).max() > ROTATION_TOL:
         out.append(f"end: the tool ends {np.round(final[:3, 3], 4).tolist()} m, not at the last goal {np.round(goal[:3, 3], 4).tolist()}")
-    last = plan.segments[-1]
-    if plan.task.get("end", "home") == "hold":
+    last, end = plan.segments[-1], plan.task.get("end", "home")
+    if isinstance(end, dict):
+        gap = float(np.abs(last.q[-1] - _task_q(cell.robot, end["arms_deg"])).max())
+        if last.holding is not None or gap > START_TOL_RAD:
+            out.append(f"end: the task's arms_deg, but the plan ends {gap:.3g} rad from them{' holding the tool' if last.holding else ''}")
+    elif end == "hold":
         if last.holding is None:
             out.append(f"end: the task says hold, but the last segment ({last.kind}, {last.arm}) holds no tool")
     elif last.holding is not None or last.kind != "home":

@@ -27,7 +27,7 @@ class Verification:
     status: str
     max_theta_deg: float
     max_gamma_deg: float
-    collisions: int  # waypoints and samples where arms, grippers, frame, table or tool collide
+    collisions: int  # waypoints and samples where arms, grippers, obstacles, table or tool collide
     cable_collisions: int  # waypoints and samples where only the cable touches something
     pose_error_m: float  # largest gap between stored and recomputed tool positions
     waypoints: int
@@ -133,7 +133,7 @@ def check_report(cell: WorkCell, plan: Plan, name: str) -> tuple[bool, list[str]
         f"label       {plan.symbol if agrees else '!'} {v.status} (file says {plan.status}: {'agrees' if agrees else 'DISAGREES'})",
         f"worst       θ {v.max_theta_deg:.2f}°   Γ {v.max_gamma_deg:.2f}°   twist {v.max_twist_deg:.1f}°"
         f"   tool pose error {v.pose_error_m * 1e3:.3g} mm",
-        f"collisions  {v.collisions} waypoints (arms, grippers, frame, table, tool), {v.cable_collisions} with the cable only",
+        f"collisions  {v.collisions} waypoints (arms, grippers, obstacles, table, tool), {v.cable_collisions} with the cable only",
         f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's",
         f"audit       {len(v.findings)} findings (stored θ/Γ/twist/poses, density, continuity, moving arm, grasps, limits, thresholds, timing, end)",
         *(f"  ! {line}" for line in v.findings[:20]),

@@ -25,8 +25,13 @@ def goal_ids(text: str) -> list[int]:
 
 
 def load_task(args: argparse.Namespace) -> Task:
-    from ..io.task_file import load_task, task_for_goals
+    from ..io.task_file import load_task, task_after, task_for_goals
 
+    if getattr(args, "after", None):
+        from ..io.plan_file import read_plan
+
+        goals = None if args.task else goal_ids(args.goal if args.goal is not None else "3")
+        return task_after(read_plan(args.after), args.after, goals, args.task, args.cell)
     if args.task:
         return load_task(args.task, args.cell)
     return task_for_goals(goal_ids(args.goal if args.goal is not None else "3"), args.cell)

@@ -20,13 +20,13 @@ def run(args: argparse.Namespace) -> int:
     from ..service.cells import CELLS
 
     out = output_file("--out", args.out)
-    if args.format == "csv" and args.arm not in (None, "both"):
-        raise ConfigError("--arm: a CSV holds both arms; leave --arm out")
+    if args.format in ("csv", "mcap", "urdf") and args.arm not in (None, "both"):
+        raise ConfigError(f"--arm: {'a CSV' if args.format == 'csv' else 'the ' + args.format} holds both arms; leave --arm out")
     plan = read_plan(args.plan)
-    cell = CELLS.of_plan(plan, args.cell, args.plan) if args.format == "urscript" else None
-    texts = pipeline.export(cell, plan, args.format, args.arm, Path(args.plan).name)
-    for arm, text in texts:
-        path = out if arm is None or len(texts) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")
-        write_atomic(path, text)
+    cell = CELLS.of_plan(plan, args.cell, args.plan)
+    files = pipeline.export(cell, plan, args.format, args.arm, Path(args.plan).name)
+    for arm, content in files:
+        path = out if arm is None or len(files) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")
+        write_atomic(path, content)
         print(f"wrote {path} ({args.format}{'' if arm is None else ', ' + arm + ' arm'}, {plan.duration_s:.2f} s)")
     return 0

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 from ..errors import TetherplanError
 from .bench import run as run_bench
 from .cache import run as run_cache
+from .cell import run as run_cell
 from .check import run as run_check
 from .export import run as run_export
 from .plan import run as run_plan
@@ -54,6 +55,12 @@ def build_parser() -> argparse.ArgumentParser:
     source = plan.add_mutually_exclusive_group()
     source.add_argument("--goal", default=None, help="default goal pose number(s) in order, e.g. 3 or 5,2 (default 3)")
     source.add_argument("--task", help="a task YAML file instead of --goal")
+    plan.add_argument(
+        "--after",
+        default=None,
+        metavar="PLAN",
+        help="start where this plan file ended: its last joints, its tool (held, if it ended holding it) and its cable's twist",
+    )
     plan.add_argument("--cell", default=None, help="cell file (default: the task's, else config/cells/dual_ur3.yaml)")
     plan.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)
     plan.add_argument("--unconstrained", action="store_true", help="the paper's original planner: no cable constraints")
@@ -138,7 +145,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.set_defaults(func=run_bench)
     export = sub.add_parser("export", help="write a plan's trajectory as CSV, JointTrajectory JSON or URScript")
     export.add_argument("plan")
-    export.add_argument("--format", required=True, choices=("csv", "trajectory-json", "urscript"))
+    export.add_argument(
+        "--format",
+        required=True,
+        choices=("csv", "trajectory-json", "urscript", "mcap", "urdf"),
+        help="csv: both arms; trajectory-json, urscript: per arm, the controller's joint names; mcap: a ROS 2 recording "
+        "(joint states, tf, markers, trajectories, robot description); urdf: the composed cell",
+    )
     export.add_argument("--out", required=True, help="file to write; per-arm formats for both arms add _left/_right to its name")
     export.add_argument("--arm", choices=("left", "right", "both"), default=None, help="per-arm formats: one arm or both (default both)")
     export.add_argument("--cell", default=None, help="urscript: the cell file (default: the plan's own)")
@@ -152,6 +165,17 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--cell", default=None, help="cell file (default: the plan's own)")
     simulate.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)
     simulate.set_defaults(func=run_simulate)
+    cell = sub.add_parser("cell", help="write a first cell file from an arm's URDF (cell init)")
+    cell.add_argument("action", choices=("init",))
+    cell.add_argument("--urdf", required=True, help="the arm's URDF (a file, or package://example-robot-data/...)")
+    cell.add_argument("--flange", required=True, help="the link the gripper hangs from (a Panda's panda_hand, a UR's tool0)")
+    cell.add_argument("--out", required=True, help="the cell file to write; NAME_poses.yaml and NAME.srdf are written beside it")
+    cell.add_argument("--second-urdf", default=None, help="the right arm's URDF, if it is another arm (with --second-flange)")
+    cell.add_argument("--second-flange", default=None, help="the right arm's flange link")
+    cell.add_argument("--spacing", type=float, default=0.7, help="metres between the two bases along y (default 0.7)")
+    cell.add_argument("--mount-height", type=float, default=0.8, help="the bases' height above the floor in metres (default 0.8)")
+    cell.add_argument("--ik", default="numeric", help="the arms' IK: numeric (default) or a UR model (ur5, ...) for UR arms")
+    cell.set_defaults(func=run_cell)
     scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
     scene.add_argument("--cell", default=None, help="cell file (default: config/cells/dual_ur3.yaml)")
     scene.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)

@@ -50,6 +50,15 @@ def _print_wrist_load(cell: WorkCell, plan: Plan) -> None:
     print(f"wrist load  mean while holding: {arms}   objective {plan.objective}")
 
 
+def check_same_cell(source: str, cell: WorkCell) -> None:
+    """A plan continues one planned in the same cell, its files as they were: else its joints mean something else."""
+    from ..io.plan_file import read_plan
+
+    digest = read_plan(source).scene.get("digest")
+    if digest and digest != cell.digest:
+        raise ConfigError(f"--after: {source} was planned in a cell whose files differ from {cell.scene.source} (digest {digest[:12]}…)")
+
+
 def run(args: argparse.Namespace) -> int:
     from ..io.plan_file import write_plan
     from ..service import pipeline
@@ -66,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
     output_dir("--plots", args.plots)
     task = load_task(args)
     cell = CELLS.get(args.cell or task.scene)
+    if args.after:
+        check_same_cell(args.after, cell)
     mode = "unconstrained" if args.unconstrained else "proposed"
     plan = pipeline.plan(cell, task, mode, args.seed, args.time_limit, args.planner, args.objective, args.physics_check).plan
     write_plan(plan, out)

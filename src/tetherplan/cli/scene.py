@@ -25,8 +25,11 @@ def run(args: argparse.Namespace) -> int:
         f"bodies {len(set(cell.collision.body.values()))} ({len(scene.obstacles)} obstacles), {len(cell.collision.disabled)} pairs disabled ({srdf})"
     )
     hits = cell.prepare(CollisionQuery(cable=False)).touching(robot.q_home)
-    if hits:
-        print(f"{scene.source}: valid; home configuration IN COLLISION: {', '.join(f'{a} with {b}' for a, b in hits)}")
+    if hits:  # exit code 1 (docs/config.md, "Checking a cell"): the file reads, its home does not work
+        print(
+            f"{scene.source}: the file reads, but its home configuration collides: {', '.join(f'{a} with {b}' for a, b in hits)} "
+            "(change robot.arms.*.home_deg)"
+        )
         return 1
     print(f"{scene.source}: valid; home configuration collision-free")
     return 0

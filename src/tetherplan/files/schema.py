@@ -6,6 +6,7 @@ file and the dotted key (``scene.yaml: table.top_z_m: 'high' is not of type 'num
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from importlib import resources
@@ -110,18 +111,34 @@ def parse_yaml(text: str, path: Path | str) -> dict:
 
 
 def validate(data: dict, schema: dict, path: Path | str) -> None:
-    """Schema check plus finiteness; the first problem is raised with its dotted key."""
-    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(data), key=lambda e: list(e.path))
+    """Schema check plus finiteness; the first problem is raised with its dotted key.  An unknown key comes
+    before the required key it may be a misspelling of, and names the nearest known key."""
+    errors = [_deepest(e) for e in jsonschema.Draft202012Validator(schema).iter_errors(data)]
+    errors.sort(key=lambda e: (list(e.absolute_path), e.validator != "additionalProperties"))
     if errors:
         err = errors[0]
-        key = ".".join(str(p) for p in err.path) or "<top level>"
-        message = err.message
-        if err.validator == "additionalProperties":
-            message = message.replace("Additional properties are not allowed", "unknown key")
+        key = ".".join(str(p) for p in err.absolute_path) or "<top level>"
+        message = _unknown_keys(err) if err.validator == "additionalProperties" else err.message
         if len(message) > MAX_MESSAGE_CHARS:
             message = message[: MAX_MESSAGE_CHARS - 1] + "…"
         raise ConfigError(f"{path}: {key}: {message}")
     _check_finite(data, path, ())
+
+
+def _deepest(err: jsonschema.ValidationError) -> jsonschema.ValidationError:
+    """Of a value that fits none of a ``oneOf``'s shapes, the problem with the shape it came nearest
+    (``end: homee`` reads "'homee' is not one of ['home', 'hold']", not "is not valid under any of the given schemas")."""
+    return jsonschema.exceptions.best_match([err]) if err.context else err
+
+
+def _unknown_keys(err: jsonschema.ValidationError) -> str:
+    known = sorted(err.schema.get("properties", {}))
+    extra = sorted(set(err.instance) - set(known))
+    parts = []
+    for name in extra:
+        near = difflib.get_close_matches(str(name), known, n=1, cutoff=0.6)
+        parts.append(f"{name!r}" + (f" (did you mean {near[0]!r}?)" if near else ""))
+    return f"unknown key {', '.join(parts)}; known: {', '.join(known)}"
 
 
 def _check_finite(node: object, path: Path | str, keys: tuple) -> None:

@@ -1,7 +1,11 @@
-"""A timed plan in the formats robots and simulators read: CSV, JointTrajectory JSON, URScript.
+"""A timed plan in the formats robots and simulators read: CSV, JointTrajectory JSON, URScript
+(``tetherplan.io.ros2_bag`` writes the ROS 2 recording).
 
-All three hold one set-point per controller period, on the plan's clock from 0; the samples a
+All hold one set-point per controller period, on the plan's clock from 0; the samples a
 segment shares with the next (where one motion stops and the next starts) appear once.
+The CSV holds both arms and names the cell's joints (a composed cell's prefixed ``left_``/``right_``,
+so that the two arms' columns differ); the per-arm formats name each arm's joints as its own URDF, and
+so its controller, does.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from ..model.plan import Plan
 if TYPE_CHECKING:
     from ..scene.workcell import WorkCell
 
-FORMATS = ("csv", "trajectory-json", "urscript")
+FORMATS = ("csv", "trajectory-json", "urscript", "mcap", "urdf")  # the last two: tetherplan.service.pipeline.export
 PER_ARM = ("trajectory-json", "urscript")  # one file per arm: each arm has its own controller
 ARMS = ("left", "right")
 SERVOJ_LOOKAHEAD_S = 0.1  # URScript servoj's default look-ahead and gain
@@ -34,7 +38,7 @@ class Timeline:
     """The plan's samples as one series: time, positions, velocities, accelerations, jaw openings."""
 
     t: np.ndarray  # (N,)
-    q: np.ndarray  # (N, 12)
+    q: np.ndarray  # (N, 2·dof), left arm first
     qd: np.ndarray
     qdd: np.ndarray
     gripper: np.ndarray  # (N, 2) commanded jaw opening (m), left and right
@@ -78,8 +82,14 @@ def to_csv(plan: Plan) -> str:
     return out.getvalue()
 
 
-def to_joint_trajectory(plan: Plan, arm: str) -> str:
-    """One arm's trajectory shaped like ROS 2 ``trajectory_msgs/msg/JointTrajectory``."""
+def controller_names(cell: WorkCell) -> dict[str, list[str]]:
+    """Each arm's joints as its controller names them (its own URDF's names)."""
+    return {arm: list(cell.scene.arms[arm].own_joints) for arm in ARMS}
+
+
+def to_joint_trajectory(plan: Plan, arm: str, names: list[str] | None = None) -> str:
+    """One arm's trajectory shaped like ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (``names``: the arm's joints
+    as its controller names them; default the plan's)."""
     line = timeline(plan)
     cols = arm_columns(line, arm)
     points = []
@@ -94,7 +104,8 @@ def to_joint_trajectory(plan: Plan, arm: str) -> str:
                 "time_from_start": {"sec": sec, "nanosec": int(round((t - sec) * 1e9))},
             }
         )
-    message = {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}, "joint_names": line.joint_names[cols], "points": points}
+    names = line.joint_names[cols] if names is None else list(names)
+    message = {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}, "joint_names": names, "points": points}
     return json.dumps(message)
 
 
@@ -131,15 +142,20 @@ def _ur_list(q: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:.9f}" for x in q) + "]"
 
 
-def export(plan: Plan, fmt: str, arm: str | None = None, source: str = "plan.json") -> str:
-    """The text of one export: ``csv`` (both arms), or ``trajectory-json``/``urscript`` of one arm."""
+def export(plan: Plan, fmt: str, arm: str | None = None, source: str = "plan.json", names: dict[str, list[str]] | None = None) -> str:
+    """The text of one export: ``csv`` (both arms), or ``trajectory-json``/``urscript`` of one arm (``names``:
+    :func:`controller_names` of the plan's cell; default the plan's joint names)."""
     if fmt == "csv":
         return to_csv(plan)
     if fmt not in PER_ARM:
         raise ConfigError(f"--format: unknown format {fmt!r}; known: {', '.join(FORMATS)}")
     if arm not in ARMS:
         raise ConfigError(f"--arm: {fmt} is written per arm; name the arm (left or right)")
-    return to_joint_trajectory(plan, arm) if fmt == "trajectory-json" else to_urscript(plan, arm, source)
+    return (
+        to_joint_trajectory(plan, arm, None if names is None else names[arm])
+        if fmt == "trajectory-json"
+        else to_urscript(plan, arm, source)
+    )
 
 
 def check_ur_arm(cell: WorkCell, arm: str) -> None:

@@ -8,10 +8,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
+
 from .. import defaults as D
 from ..cable.constraints import CableConstraints
 from ..errors import ConfigError
 from ..files.schema import POSE_SCHEMA, read_yaml, resolve_path, strict_object, validate
+from ..model.plan import Plan
 from ..model.task import Task
 from ..scene.config import DEFAULT_CONFIG_DIR, load_scene
 from ..scene.geometry import pose_from_dict
@@ -19,17 +23,30 @@ from ..scene.geometry import pose_from_dict
 _LIMIT = {"type": "object", "properties": {"enabled": {"type": "boolean"}, "max_deg": {"type": "number"}}, "additionalProperties": False}
 _REGION = {"region_half_width_deg": {"type": "number"}, "region_polar_margin_deg": {"type": "number"}}
 _ARM = {"enum": ["left", "right"]}
+_JOINTS = {"type": "array", "items": {"type": "number"}, "minItems": 1}
+ARMS_DEG_SCHEMA = {"type": "object", "properties": {"left": _JOINTS, "right": _JOINTS}, "additionalProperties": False, "minProperties": 1}
+# The start: a pose, and (optionally) the hand that holds the tool there and the twist its cable already carries.
+START_SCHEMA = {
+    **POSE_SCHEMA,
+    "properties": {**POSE_SCHEMA["properties"], "held_by": _ARM, "twist_deg": {"type": "number"}},
+}
 TASK_SCHEMA = {
     "type": "object",
     "properties": {
         "name": {"type": "string"},
         "scene": {"type": "string"},
-        "start": POSE_SCHEMA,
+        "start": START_SCHEMA,
+        "arms_deg": ARMS_DEG_SCHEMA,
         "goals": {"type": "array", "items": POSE_SCHEMA, "minItems": 1, "maxItems": 32},
         "handovers": {"type": "array", "items": POSE_SCHEMA, "maxItems": 64},
         "pick_arm": _ARM,
         "place_arm": _ARM,
-        "end": {"enum": list(D.ENDS)},
+        "end": {
+            "oneOf": [
+                {"enum": list(D.ENDS)},
+                {"type": "object", "properties": {"arms_deg": ARMS_DEG_SCHEMA}, "required": ["arms_deg"], "additionalProperties": False},
+            ]
+        },
         "constraints": {
             "type": "object",
             "properties": {
@@ -98,15 +115,19 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, c
     if scene is None and "scene" in data:
         scene = resolve_path(data["scene"], base_dir or Path.cwd(), "scene", path)
     handovers = data.get("handovers") or benchmark_poses(load_scene(scene).poses if scene else None)["handovers"]
+    start, end = data["start"], data.get("end", D.END)
+    held_by = start.get("held_by")
+    if held_by is not None and data.get("pick_arm", held_by) != held_by:
+        raise ConfigError(f"{path}: pick_arm: the tool starts held by the {held_by} arm (start.held_by), so that arm carries it first")
     return Task(
         name=data["name"],
         scene=scene,
-        start=pose_from_dict(data["start"]),
+        start=pose_from_dict({k: v for k, v in start.items() if k not in ("held_by", "twist_deg")}),
         goals=[pose_from_dict(g) for g in data["goals"]],
         handovers=[pose_from_dict(h) for h in handovers],
-        pick_arm=data.get("pick_arm", D.PICK_ARM),
+        pick_arm=held_by or data.get("pick_arm", D.PICK_ARM),
         place_arm=data.get("place_arm", D.PLACE_ARM),
-        end=data.get("end", D.END),
+        end=D.END_AT_ARMS if isinstance(end, dict) else end,
         constraints=_constraints(data.get("constraints", {}), path),
         planner=planner.get("name", D.PLANNER),
         objective=planner.get("objective"),
@@ -116,7 +137,16 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, c
         seed=int(planner.get("seed", D.SEED)),
         source=data,
         path=Path(path),
+        start_arms=_radians(data.get("arms_deg", {})),
+        held_by=held_by,
+        start_twist_deg=float(start.get("twist_deg", 0.0)),
+        end_arms=_radians(end["arms_deg"]) if isinstance(end, dict) else {},
     )
+
+
+def _radians(arms_deg: dict) -> dict:
+    """Joint values per arm as the planner takes them (rad); the cell checks their count and limits."""
+    return {arm: np.radians(np.asarray(values, dtype=float)) for arm, values in arms_deg.items()}
 
 
 def load_task(path: Path | str, cell: Path | str | None = None) -> Task:
@@ -145,3 +175,46 @@ def task_for_goals(goal_ids: list[int], scene: Path | str | None = None) -> Task
     task = task_from_dict(data, source)
     task.goal_names = [f"goal{g}" for g in goal_ids]
     return task
+
+
+def task_after(
+    plan: Plan, source: Path | str, goal_ids: list[int] | None = None, task_path: Path | str | None = None, cell: Path | str | None = None
+) -> Task:
+    """The task that starts where ``plan`` (read from ``source``) ended: its last joints, its tool where it left it (in
+    the hand that holds it, if it ended ``hold``) and the twist its cable carries; to the cell's benchmark goals
+    ``goal_ids`` or to the goals of the task file ``task_path`` (its settings too; else the plan's task's)."""
+    if plan.status != "success" or not plan.segments:
+        raise ConfigError(f"--after: {source} is not a plan that succeeded ({plan.status}): it has no end to start from")
+    cell = Path(cell).resolve() if cell is not None else Path(plan.scene["path"]) if plan.scene.get("path") else None
+    last = plan.segments[-1]
+    world_T_tool, q = last.tool_pose[-1], last.q[-1]
+    half = len(q) // 2
+    start = {"xyz": world_T_tool[:3, 3].tolist(), "quat_wxyz": _quat_wxyz(world_T_tool[:3, :3])}
+    if last.holding is not None:
+        start["held_by"] = last.holding
+    twist = float(last.twist_deg[-1])
+    if np.isfinite(twist) and twist:
+        start["twist_deg"] = twist
+    if task_path is not None:
+        data = dict(read_yaml(task_path))
+        base = Path(task_path).resolve().parent
+    else:
+        previous = plan.task if isinstance(plan.task, dict) else {}
+        data = {k: previous[k] for k in ("constraints", "planner", "place_arm") if k in previous}
+        data.update(task_for_goals(goal_ids or [3], cell).source)
+        base = None
+    data.pop("pick_arm", None)  # the arm that holds the tool carries it first; else either may pick it up
+    data.update(
+        name=f"{data.get('name', 'task')} after {Path(source).name}",
+        start=start,
+        arms_deg={"left": np.degrees(q[:half]).tolist(), "right": np.degrees(q[half:]).tolist()},
+    )
+    task = task_from_dict(data, source if task_path is None else task_path, base, cell)
+    if task_path is None:
+        task.goal_names = [f"goal{g}" for g in goal_ids or [3]]
+    return task
+
+
+def _quat_wxyz(R: np.ndarray) -> list[float]:
+    x, y, z, w = pin.Quaternion(R).coeffs()
+    return [float(w), float(x), float(y), float(z)]

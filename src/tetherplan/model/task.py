@@ -25,7 +25,8 @@ class Task:
     handovers: list[np.ndarray]
     pick_arm: str = D.PICK_ARM
     place_arm: str = D.PLACE_ARM
-    end: str = D.END  # home: the placing arm releases the tool at the last goal and goes home; hold: it keeps holding it there
+    end: str = D.END  # home: the placing arm releases the tool at the last goal and goes home; hold: it keeps holding it there;
+    # arms: the arms end at ``end_arms``
     constraints: CableConstraints = field(default_factory=CableConstraints)
     planner: str = D.PLANNER
     objective: str | None = None  # None: low_torque in proposed mode, shortest in unconstrained
@@ -36,6 +37,12 @@ class Task:
     source: dict = field(default_factory=dict)  # the task as written, echoed into plan files
     path: Path | None = None  # the file it came from, for error messages
     goal_names: list[str] = field(default_factory=list)
+    # Where the robot is when the task starts: per arm, its joints in rad (an arm not named starts at the cell's home);
+    # the arm whose gripper holds the tool at ``start`` (None: it rests there); the cable's twist carried in [deg].
+    start_arms: dict[str, np.ndarray] = field(default_factory=dict)
+    held_by: str | None = None
+    start_twist_deg: float = 0.0
+    end_arms: dict[str, np.ndarray] = field(default_factory=dict)  # with ``end: arms``: per arm, its last joints (rad)
 
     def __post_init__(self) -> None:
         if not self.goal_names:

@@ -72,7 +72,7 @@ class ArmSpace:
 
 
 class CableValidityChecker(ob.StateValidityChecker):
-    """One state: collision (arms, grippers, frame, table, tool, cable) and bending."""
+    """One state: collision (arms, grippers, obstacles, table, tool, cable) and bending."""
 
     def __init__(self, si: ob.SpaceInformation, arm_space: ArmSpace, evaluator: MotionEvaluator):
         super().__init__(si)

@@ -32,9 +32,10 @@ from ..scene.workcell import WorkCell
 from ..trajectory.parameterize import Clock, SegmentTimer
 from .graph import RegraspGraph
 from .grasps import load_grasps
-from .keyposes import KeyPose, cached_arm_nodes, pose_bending_deg
+from .keyposes import KeyPose, Node, cached_arm_nodes, pose_bending_deg
 from .objective import LowTorqueObjective
-from .sequence import MotionSettings, SequenceBuilder
+from .sequence import MotionSettings, SequenceBuilder, start_state
+from .start import Ends, task_ends
 
 # The static wrist load of a pose's nodes depends on the cell, the arm, the pose and the grasps only;
 # every plan of a process asks for the same ones again.  A plan asks for ~20 (its start and goals,
@@ -70,6 +71,7 @@ class Planner:
             raise ConfigError(f"{where}{exc}") from None
         self.constraints: CableConstraints = task.constraints if mode == "proposed" else task.constraints.without_cable()
         self.grasps = load_grasps(cell)
+        self.ends: Ends = task_ends(cell, task, self.grasps)
         self._nodes: dict = {}
         self._loads: dict = {}
         self.failures: Counter = Counter()  # why chains were given up, "kind: reason" -> count
@@ -100,6 +102,8 @@ class Planner:
 
     def nodes_at(self, pose: KeyPose, arm: str) -> dict:
         key = (pose.name, arm)
+        if key not in self._nodes and pose.kind == "start" and self.ends.held_by is not None:
+            self._nodes[key] = self._held_nodes(arm)
         if key not in self._nodes:
             ok = self._pose_ok(pose)
             self._nodes[key] = cached_arm_nodes(self.cell, self.grasps, pose, arm, self.constraints.cable_collision) if ok else {}
@@ -107,10 +111,18 @@ class Planner:
 
     def key_poses(self) -> list[KeyPose]:
         return [
-            KeyPose("start", "start", self.task.start),
+            KeyPose("start", "start", self.ends.world_T_tool),
             *(KeyPose(n, "goal", T) for n, T in zip(self.task.goal_names, self.task.goals)),
             *(KeyPose(f"handover{k}", "handover", T) for k, T in enumerate(self.task.handovers, 1)),
         ]
+
+    def _held_nodes(self, arm: str) -> dict:
+        """The start's nodes when a hand holds the tool there: that hand's one grasp, where its joints are (it departs
+        from there, so its pre-pose is the same); the other hand cannot pick a tool held."""
+        if arm != self.ends.held_by:
+            return {}
+        q = self.cell.robot.arm_q(self.ends.q_start, arm).copy()
+        return {self.ends.grasp: Node(arm, self.ends.grasp, 0, q, q)}
 
     def build_database(self) -> int:
         """Compute (or load) the nodes of every key pose for both arms; returns their count."""
@@ -119,32 +131,55 @@ class Planner:
     def check_goals(self) -> None:
         """Reject a start or goal that no plan can use: the cable over the bending threshold at the
         pose itself, the tool or cable in the cell, or no collision-free grasp of the arm that must take it."""
-        poses = [(KeyPose("start", "start", self.task.start), self.task.pick_arm)]
-        poses += [(KeyPose(n, "goal", T), self.task.place_arm) for n, T in zip(self.task.goal_names, self.task.goals)]
+        self.check_start()
+        poses = [(KeyPose(n, "goal", T), self.task.place_arm) for n, T in zip(self.task.goal_names, self.task.goals)]
         for k, (pose, arm) in enumerate(poses):
             held = k == len(poses) - 1 and self.task.end == "hold"
             self.check_pose(pose, arm, self.task.place_arm if held else None)
 
-    def check_pose(self, pose: KeyPose, arm: str, holder: str | None = None) -> None:
+    def check_start(self) -> None:
+        """The start the world gives: the arms at their start joints touching nothing (the tool held by the hand that
+        holds it), and the tool and cable there as :meth:`check_pose` checks them, beside the arms as they are."""
+        ends, where = self.ends, f"{self.task.path}: " if self.task.path else ""
+        pose = KeyPose("start", "start", ends.world_T_tool)
+        held = ends.held(self.grasps)
+        stroke = self.cell.scene.gripper_stroke
+        query = CollisionQuery(
+            holding=ends.held_by, tcp_T_tool=None if held is None else held[1].tcp_T_tool,
+            openings={a: (held[1].width if held and a == ends.held_by else stroke) for a in ARMS},
+            touching=frozenset({ends.held_by}) if held else frozenset(), cable=False,
+        )  # fmt: skip
+        hits = [pair for pair in self.cell.prepare(query).touching(ends.q_start) if "tool" not in pair]
+        if hits:
+            what = "arms_deg" if self.task.start_arms else "home"
+            raise PoseCollision(f"{where}start: the robot at its {what} joints collides: {', '.join(f'{a} with {b}' for a, b in hits)}")
+        if held is None:
+            self.check_pose(pose, self.task.pick_arm, q=ends.q_start)
+        else:
+            self.check_clearance(pose, ends.held_by, q=ends.q_start)
+
+    def check_pose(self, pose: KeyPose, arm: str, holder: str | None = None, q: np.ndarray | None = None) -> None:
         """One start or goal: :meth:`check_clearance`, and a collision-free grasp of ``arm`` there."""
-        self.check_clearance(pose, holder, arm)
+        self.check_clearance(pose, holder, arm, q)
         if not self.nodes_at(pose, arm):
             where = f"{self.task.path}: " if self.task.path else ""
             raise NoGrasp(f"{where}{pose.name}: the {arm} arm has no collision-free grasp there")
 
-    def check_clearance(self, pose: KeyPose, holder: str | None = None, mover: str | None = None) -> None:
+    def check_clearance(self, pose: KeyPose, holder: str | None = None, mover: str | None = None, q: np.ndarray | None = None) -> None:
         """A start or goal's bending, the balancer's reach and the tool and cable clear of the cell
-        (``holder``: the arm that ends the plan holding the tool there); else the one-line refusal."""
+        (``holder``: the arm that holds the tool there; ``q``: the arms, default home); else the one-line refusal."""
         where = f"{self.task.path}: " if self.task.path else ""
         theta = pose_bending_deg(self.cell, pose.world_T_tool)
         if self.constraints.bending and theta > self.constraints.bending_max_deg:
             raise ConfigError(
                 f"{where}{pose.name}: the cable bends {theta:.1f} deg at the pose itself, over the {self.constraints.bending_max_deg:g} deg threshold"
             )
-        self._check_reach(pose, where, holder, mover)
+        self._check_reach(pose, where, holder, mover, q)
 
     # -- one leg -------------------------------------------------------------------------
-    def _check_reach(self, pose: KeyPose, where: str, holder: str | None = None, mover: str | None = None) -> None:
+    def _check_reach(
+        self, pose: KeyPose, where: str, holder: str | None = None, mover: str | None = None, q: np.ndarray | None = None
+    ) -> None:
         """The balancer's cable reaching the pose, and the tool and the cable there clear of the cell
         (the arms at home; but ``holder``, which ends the plan holding the tool there): else a
         refusal naming the extension needed or the bodies that meet."""
@@ -152,15 +187,18 @@ class Planner:
         if refusal:
             raise BalancerLimit(f"{where}{pose.name}: {refusal}")
         # The world gives this state: only real contact refuses it, not a body inside the cable's clearance.
-        margins = self.cell.collision.cable_margins(pose.world_T_tool)
+        at = self.cell.robot.q_home if q is None else q
+        margins = self.cell.collision.cable_margins(pose.world_T_tool, at)
         query = CollisionQuery(
             world_T_tool=pose.world_T_tool, moving=frozenset(), tool_moves=True, cable=self.constraints.cable_collision,
             relief=margins.relief,
         )  # fmt: skip
-        hits = self.cell.prepare(query).touching(self.cell.robot.q_home, pose.world_T_tool)
+        hits = self.cell.prepare(query).touching(at, pose.world_T_tool)
         owner = self.cell.collision.owner
         hits = [pair for pair in hits if holder is None or all(owner.get(b) != holder for b in pair)]
         at_home = "the arms at home" if holder is None else f"the {other_arm(holder)} arm at home"  # the state the world gives
+        if q is not None and not np.array_equal(q, self.cell.robot.q_home):
+            at_home = "the arms at their start joints"
         for thing in ("tool", "cable"):
             others = sorted({b for pair in hits if thing in pair for b in pair if b != thing})
             if thing == "cable":
@@ -211,9 +249,18 @@ class Planner:
         return {g: float(x) for g, x in zip(gids, load.total_nm + load.cable_nm)}
 
     def _plan_leg(
-        self, builder: SequenceBuilder, start: KeyPose, goal: KeyPose, pick_arm: str | None, seed: int, leg: int, hold: bool = False
+        self,
+        builder: SequenceBuilder,
+        start: KeyPose,
+        goal: KeyPose,
+        pick_arm: str | None,
+        seed: int,
+        leg: int,
+        hold: bool = False,
+        end: np.ndarray | None = None,
     ) -> list[str]:
-        """The key poses of the leg's chain, its motions appended to ``builder`` (``hold``: ending held at the goal)."""
+        """The key poses of the leg's chain, its motions appended to ``builder`` (``hold``: ending held at the goal;
+        ``end``: the arms' last joints, the task's last leg)."""
         self._stage("regrasp graph", leg)
         graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
         for element in sorted(self.banned[leg]):
@@ -237,7 +284,7 @@ class Planner:
             saved = builder.snapshot()
             try:
                 self._stage("motions", leg)
-                builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1, hold)
+                builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1, hold, end)
                 self._stage("trajectories", leg)
                 self._time_leg(builder, saved.segments)
                 return [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
@@ -302,25 +349,28 @@ class Planner:
             raise ConfigError(f"seed: {seed} is out of range [0, {MAX_SEED}]")
         time_limit = self.task.time_limit_s if time_limit is None else time_limit
         t0 = time.perf_counter()
-        self.clock = Clock()
+        self.clock = Clock(acc=(0.0, 0.0, self.task.start_twist_deg))  # the twist the task's cable starts with
         self.timer.stats = dict.fromkeys(self.timer.stats, 0.0)
         self._done = 0.0
         self._stage("databases", 0, 0)
         self.check_goals()
         settings = MotionSettings(self.planner, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
-        builder = SequenceBuilder(self.cell, self.grasps, self.constraints, self.task.start, settings)
+        ends = self.ends
+        start = start_state(self.cell, ends.q_start, ends.world_T_tool, ends.held(self.grasps), self.task.start_twist_deg)
+        builder = SequenceBuilder(self.cell, self.grasps, self.constraints, settings, start)
         chain: list[str] = []
         legs: list[int] = []
-        current, pick_arm = KeyPose("start", "start", self.task.start), self.task.pick_arm
+        current, pick_arm = KeyPose("start", "start", ends.world_T_tool), self.task.pick_arm
         try:
             for i, (name, T) in enumerate(zip(self.task.goal_names, self.task.goals), 1):
                 goal = KeyPose(name, "goal", T)
-                hold = self.task.end == "hold" and i == len(self.task.goals)
-                names = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i, i, hold)
+                last = i == len(self.task.goals)
+                hold = self.task.end == "hold" and last
+                names = self._plan_leg(builder, current, goal, pick_arm, seed + 7919 * i, i, hold, ends.q_end if last else None)
                 legs += [i] * (len(builder.elements) - len(legs))
                 chain += names if not chain else names[1:]
                 current, pick_arm = goal, None
-            chain.append("held" if self.task.end == "hold" else "home")
+            chain.append({"hold": "held", "home": "home"}.get(self.task.end, "end"))
         except (NoSequence, PlanningTimeout) as exc:
             self.failures[f"search: {exc}"] += 1
             return self._plan_file([], "no_solution", time.perf_counter() - t0, seed, chain)

@@ -66,15 +66,30 @@ class CellState:
         return dataclasses.replace(self, q=self.q.copy(), openings=dict(self.openings))
 
 
+def start_state(
+    cell: WorkCell, q: np.ndarray, world_T_tool: np.ndarray, held: tuple[str, Grasp] | None = None, twist_deg: float = 0.0
+) -> CellState:
+    """The cell at a task's start: the arms at ``q``, the tool at ``world_T_tool``, resting there or in the hand
+    ``held`` names (arm, grasp) with its jaws closed on it; the cable carrying ``twist_deg`` already."""
+    stroke = cell.scene.gripper_stroke
+    openings = {"left": stroke, "right": stroke}
+    arm, grasp = held if held else (None, None)
+    if arm is not None:
+        openings[arm] = grasp.width
+    return CellState(np.array(q, dtype=float), np.asarray(world_T_tool, dtype=float), openings, arm, grasp, (0.0, 0.0, float(twist_deg)))
+
+
 class SequenceBuilder:
     """Adds segments to a plan while tracking the cell's state."""
 
-    def __init__(
-        self, cell: WorkCell, grasps: list[Grasp], constraints: CableConstraints, world_T_tool: np.ndarray, settings: MotionSettings
-    ):
+    def __init__(self, cell: WorkCell, grasps: list[Grasp], constraints: CableConstraints, settings: MotionSettings, start: CellState):
+        """``start``: the cell as the task starts (:func:`start_state`)."""
         self.cell, self.grasps, self.constraints, self.settings = cell, grasps, constraints, settings
-        stroke = cell.scene.gripper_stroke
-        self.state = CellState(cell.robot.q_home.copy(), np.asarray(world_T_tool, dtype=float), {"left": stroke, "right": stroke})
+        self.state = start.copy()
+        # The tool rests at its start where the world put it, beside the arms as they are: the cable's margins there.
+        self._given = (
+            {} if start.holding else {start.resting.round(12).tobytes(): cell.collision.cable_margins(start.resting, start.q).relief}
+        )
         self.segments: list[Segment] = []
         self.elements: list[tuple] = []  # the regrasp-graph element of each segment (() for gripper actions)
         self.motions = 0
@@ -109,6 +124,7 @@ class SequenceBuilder:
             touching=touching | ({s.holding} if s.holding else frozenset()),
             moving=frozenset({arm}),
             cable=self.constraints.cable_collision,
+            relief=() if s.holding or not self.constraints.cable_collision else self._given.get(s.resting.round(12).tobytes(), ()),
         )
         return TransitEvaluator(self.cell, arm, s.q, query, self._tool_pose(s), s.acc)
 
@@ -257,22 +273,24 @@ class SequenceBuilder:
         return Segment(seg.kind, arm, seg.holding, seg.tcp_T_tool, dict(seg.openings), path.with_q(Q), seg.region)
 
     # -- one leg -----------------------------------------------------------------------
-    def leg(self, nodes: list[Node], keys: list[tuple], goal_pose: int, hold: bool = False) -> None:
-        """Pick at the first node, hand over along the chain, place at the last node (``hold``: the
-        arm brings the tool there and keeps it, as for using it; otherwise it releases it and goes home)."""
+    def leg(self, nodes: list[Node], keys: list[tuple], goal_pose: int, hold: bool = False, end: np.ndarray | None = None) -> None:
+        """Pick at the first node (unless its arm holds the tool already), hand over along the chain, place at the last
+        node (``hold``: the arm brings the tool there and keeps it, as for using it; otherwise it releases it and goes
+        home, or with ``end`` (the plan's last leg) both arms go to those joints)."""
         home = self.cell.robot.q_home
         first = nodes[0]
         arm = first.arm
-        self.move("transit", arm, first.q_pre, (keys[0],))
-        self.straight("approach", arm, first.q, (keys[0],), frozenset({arm}))
-        self.grip(arm, self.grasps[first.grasp])
-        self.straight("depart", arm, first.q_pre, (keys[0],), frozenset({arm}))
+        if self.state.holding != arm:
+            self.move("transit", arm, first.q_pre, (keys[0],))
+            self.straight("approach", arm, first.q, (keys[0],), frozenset({arm}))
+            self.grip(arm, self.grasps[first.grasp])
+            self.straight("depart", arm, first.q_pre, (keys[0],), frozenset({arm}))
         for (na, ka), (nb, kb) in zip(zip(nodes, keys), zip(nodes[1:], keys[1:])):
             if na.arm == nb.arm:  # transfer between key poses
                 target = nb.q_pre if nb.pose == goal_pose else nb.q
                 self.move("transfer", na.arm, target, (ka, kb))
                 if nb.pose == goal_pose:
-                    self._place(nb, kb, home, hold)
+                    self._place(nb, kb, home if end is None else end, hold)
             else:  # handover: nb's arm takes the tool from na's
                 giver, taker = na.arm, nb.arm
                 self.move("transit", taker, nb.q_pre, (ka, kb))
@@ -289,4 +307,13 @@ class SequenceBuilder:
             return
         self.release(arm)
         self.straight("depart", arm, node.q_pre, (key,), frozenset({arm}))
-        self.move("home", arm, self.cell.robot.arm_q(home, arm), (key,))
+        self.move(self._kind_to(arm, home), arm, self.cell.robot.arm_q(home, arm), (key,))
+        # An arm that has not moved since the start is where the robot was: the end sends it where the task ends too.
+        idle = other_arm(arm)
+        if not np.allclose(self.cell.robot.arm_q(self.state.q, idle), self.cell.robot.arm_q(home, idle), rtol=0.0, atol=1e-9):
+            self.move(self._kind_to(idle, home), idle, self.cell.robot.arm_q(home, idle), (key,))
+
+    def _kind_to(self, arm: str, q: np.ndarray) -> str:
+        """``home`` for a motion to the cell's home, else ``transit``."""
+        robot = self.cell.robot
+        return "home" if np.allclose(robot.arm_q(q, arm), robot.arm_q(robot.q_home, arm), rtol=0.0, atol=1e-9) else "transit"

@@ -1,4 +1,4 @@
-"""Coal collision checking of the work cell: both arms, grippers, frame, table, tool and cable.
+"""Coal collision checking of the work cell: both arms, grippers, the cell's obstacles, table, tool and cable.
 
 One geometry model holds everything.  Arm links are the convex hulls of example-robot-data's
 collision meshes (conservative, and GJK on hulls is what makes batches fast); the table is a
@@ -97,6 +97,9 @@ class CollisionQuery:
         return tuple(sorted((k, round(float(v), 6)) for k, v in self.openings.items()))
 
 
+SUNK_TOL_M = 0.005  # a fixed link this far into the table or an obstacle is no mount on it but a mistake
+
+
 class CollisionChecker:
     """The work cell's geometry; :meth:`prepare` specialises it for one query."""
 
@@ -117,6 +120,7 @@ class CollisionChecker:
         self.owner = {}  # link -> the arm it moves with (links fixed in the world: none)
         self._add_robot_links()
         self._add_table(scene)
+        self._check_fixed_links(scene)
         self._add_tool(scene)
         self._add_cable(scene)
 
@@ -235,6 +239,32 @@ class CollisionChecker:
         centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2, scene.table_top_z - t / 2])
         self._add("table", "table", 0, 0, coal.Box(x1 - x0, y1 - y0, t), pin.SE3(np.eye(3), centre))
 
+    def _check_fixed_links(self, scene: SceneConfig) -> None:
+        """A link no arm moves (a base, a pedestal) is never checked while planning, since nothing moves it: one sunk
+        into the table or an obstacle is a mistake in the cell file, refused here by name."""
+        fixed = {"table", *(o.name for o in scene.obstacles)}
+        q = pin.neutral(self.model)
+        q[: self.robot.nq] = self.robot.q_home
+        data, gdata = self.model.createData(), pin.GeometryData(self.geom)
+        pin.updateGeometryPlacements(self.model, data, self.geom, gdata, q)
+        bodies = {k: self.body[k] for k in range(len(self.geom.geometryObjects))}
+        links = [k for k, b in bodies.items() if b not in fixed and b != HOUSING_NAME and b not in self.owner]
+        for a in links:
+            for b in (k for k, name in bodies.items() if name in fixed):
+                ga, gb = self.geom.geometryObjects[a].geometry, self.geom.geometryObjects[b].geometry
+                ta, tb = (coal.Transform3s(gdata.oMg[k].rotation, gdata.oMg[k].translation) for k in (a, b))
+                depth = -coal.distance(ga, ta, gb, tb, coal.DistanceRequest(), coal.DistanceResult())
+                if depth > SUNK_TOL_M:
+                    raise ConfigError(
+                        f"{scene.source}: {self._key_of(bodies[a])}: {bodies[a]} is {100 * depth:.1f} cm into {bodies[b]} "
+                        f"(a link no arm moves may touch a body, not sink into it)"
+                    )
+
+    def _key_of(self, link: str) -> str:
+        """The cell file's key that places a link no arm moves: its arm's mount, else the robot's URDF."""
+        arm = next((a for a in ARMS if link.startswith(f"{a}_") and self.robot.scene.arms[a].world_T_mount is not None), None)
+        return f"robot.arms.{arm}.mount" if arm else "robot.urdf"
+
     def _add_tool(self, scene: SceneConfig) -> None:
         self.tool_geoms = []
         for path in scene.tool_parts:
@@ -329,16 +359,17 @@ class CollisionChecker:
             query = dataclasses.replace(query, relief=self.cable_margins(query.world_T_tool).relief)
         return PreparedChecker(self, query, *self._pool(query))
 
-    def cable_margins(self, world_T_tool: np.ndarray) -> "CableMargins":
-        """The cable of a tool resting at ``world_T_tool``, the arms at home (the state the world gives at a start
-        or a goal), against every body within ``cable.clearance_m`` of it (cached per pose)."""
+    def cable_margins(self, world_T_tool: np.ndarray, q: np.ndarray | None = None) -> "CableMargins":
+        """The cable of a tool resting at ``world_T_tool``, the arms at ``q`` (default home: the state the world gives
+        at a start or a goal), against every body within ``cable.clearance_m`` of it (cached per pose and q)."""
         T = np.ascontiguousarray(world_T_tool, dtype=float)
-        return self._margins.get(T.round(12).tobytes(), lambda: self._cable_margins(T))
+        q = self.robot.q_home if q is None else np.asarray(q, dtype=float)
+        return self._margins.get(T.round(12).tobytes() + q.round(12).tobytes(), lambda: self._cable_margins(T, q))
 
-    def _cable_margins(self, world_T_tool: np.ndarray) -> "CableMargins":
+    def _cable_margins(self, world_T_tool: np.ndarray, q: np.ndarray) -> "CableMargins":
         query = CollisionQuery(world_T_tool=world_T_tool, moving=frozenset(), tool_moves=True)
         checker = PreparedChecker(self, query, *self._pool(query))
-        Qx, _ = checker._batch(self.robot.q_home[None], world_T_tool[None])
+        Qx, _ = checker._batch(q[None], world_T_tool[None])
         geom = checker.geom
         data, gdata = self.model.createData(), pin.GeometryData(geom)
         pin.updateGeometryPlacements(self.model, data, geom, gdata, Qx[:, 0])

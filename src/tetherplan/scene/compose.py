@@ -28,6 +28,9 @@ RESERVED = ("tool", "cable", "table")  # the collision model's bodies besides th
 RESERVED_PREFIXES = ("tool_", "cable_")
 
 
+MOVING = ("revolute", "continuous", "prismatic")
+
+
 def _fmt(values: "np.typing.ArrayLike") -> str:
     return " ".join(f"{v:.6g}" for v in values)
 
@@ -236,6 +239,30 @@ def _origin(joint: ET.Element) -> np.ndarray:
     return T
 
 
+def _check_chains(robot: ET.Element, scene: SceneConfig) -> None:
+    """Each arm's listed joints are the moving joints between the URDF's root and its flange: a fixed joint listed
+    cannot move, and a moving one left out would be frozen at 0 unnoticed (unless ``robot.fixed_joints`` holds it)."""
+    joints = {j.get("name"): j for j in robot.findall("joint")}
+    by_child = {j.find("child").get("link"): j for j in joints.values() if j.find("child") is not None}
+    for arm in scene.arms.values():
+        key = f"{scene.source}: robot.arms.{arm.name}.joints"
+        for name in arm.joints:
+            if name in joints and joints[name].get("type") == "fixed":
+                raise ConfigError(f"{key}: {name.removeprefix(arm.prefix)!r} is a fixed joint in the URDF; list the arm's moving joints")
+        link, seen = arm.flange, set()
+        while link in by_child and link not in seen:
+            seen.add(link)
+            joint = by_child[link]
+            name = joint.get("name")
+            if joint.get("type") in MOVING and name not in arm.joints and name not in scene.fixed_joints:
+                own = name.removeprefix(arm.prefix)
+                raise ConfigError(
+                    f"{key}: {own!r} moves {arm.flange.removeprefix(arm.prefix)!r} but is not listed; "
+                    f"list it, or hold it still with robot.fixed_joints.{name}"
+                )
+            link = joint.find("parent").get("link")
+
+
 def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
     """Every moving joint in neither arm becomes a fixed one at ``robot.fixed_joints`` (0 otherwise):
     the planner's configuration is the two arms' joints."""
@@ -386,5 +413,6 @@ def cell_urdf(scene: SceneConfig) -> str:
     joints = {j.get("name"): j for j in robot.findall("joint")}
     for arm in scene.arms.values():
         _write_arm(joints, arm, str(scene.source))  # before the other joints are fixed: a mount joint must be fixed already
+    _check_chains(robot, scene)
     _fix_joints(robot, scene)
     return ET.tostring(robot, encoding="unicode")

@@ -118,6 +118,12 @@ class ArmConfig:
     urdf: Path | None = None  # composed: the arm's own URDF
     mount_joint: str | None = None  # the fixed joint the mount pose is written into
     world_T_mount: np.ndarray | None = None
+    controller_joints: tuple[str, ...] = ()  # the joints as the arm's own URDF (and so its controller) names them
+
+    @property
+    def own_joints(self) -> tuple[str, ...]:
+        """The names a controller of this arm takes: its own URDF's (a composed arm's without the prefix)."""
+        return self.controller_joints or self.joints
 
     @property
     def prefix(self) -> str:
@@ -193,6 +199,14 @@ def _values(data: dict, key: str, count: int, where: str, path: Path) -> np.ndar
     return np.deg2rad(np.asarray(values, dtype=float))
 
 
+def check_limits(names: "list[str] | tuple[str, ...]", q: np.ndarray, lower: np.ndarray, upper: np.ndarray, where: str) -> None:
+    """A ConfigError prefixed ``where`` naming the first joint of ``q`` (rad) past its limit, its value and the limit."""
+    for name, x, lo, hi in zip(names, q, lower, upper):
+        if not lo - 1e-12 <= x <= hi + 1e-12:
+            side, limit = ("lower", lo) if x < lo else ("upper", hi)
+            raise ConfigError(f"{where}: {name} at {np.degrees(x):.6g} deg is past its {side} limit {np.degrees(limit):.6g} deg")
+
+
 def _arm(arm: str, data: dict, composed: bool, base_dir: Path, path: Path) -> ArmConfig:
     where = f"robot.arms.{arm}"
     if composed != ("urdf" in data):
@@ -210,8 +224,8 @@ def _arm(arm: str, data: dict, composed: bool, base_dir: Path, path: Path) -> Ar
     if lower is not None and np.any(lower >= upper):
         raise ConfigError(f"{path}: {where}.joint_limits_deg: every lower limit must be below its upper limit")
     home = _values(data, "home_deg", n, where, path)
-    if lower is not None and np.any((home < lower) | (home > upper)):
-        raise ConfigError(f"{path}: {where}.home_deg: outside the joint limits")
+    if lower is not None:
+        check_limits(data["joints"], home, lower, upper, f"{path}: {where}.home_deg")
     return ArmConfig(
         name=arm,
         joints=tuple(prefix + j for j in data["joints"]),
@@ -224,6 +238,7 @@ def _arm(arm: str, data: dict, composed: bool, base_dir: Path, path: Path) -> Ar
         urdf=resolve_file(data["urdf"], base_dir, f"{where}.urdf", path) if composed else None,
         mount_joint=COMPOSED_MOUNT.format(arm=arm) if composed else data.get("mount_joint"),
         world_T_mount=pose_from_dict(data["mount"]) if "mount" in data else None,
+        controller_joints=tuple(data["joints"]),
     )
 
 

@@ -23,7 +23,7 @@ from ..errors import ConfigError
 from .compose import cell_urdf
 from .config import SceneConfig
 from .geometry import invert
-from .parts import ARMS, package_share_dir
+from .parts import ARMS, check_limits, package_share_dir
 
 
 def other_arm(arm: str) -> str:
@@ -147,10 +147,24 @@ class RobotModel:
 
     def _check_home(self) -> None:
         for arm in ARMS:
-            lower, upper = self.limits(arm)
-            home = self.scene.arms[arm].home
-            if np.any((home < lower - 1e-12) | (home > upper + 1e-12)):
-                raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.home_deg: outside the joint limits")
+            self.check_arm_q(arm, self.scene.arms[arm].home, f"{self.scene.source}: robot.arms.{arm}.home_deg")
+
+    def check_arm_q(self, arm: str, q_arm: np.ndarray, where: str) -> np.ndarray:
+        """``q_arm`` (rad) as one configuration of ``arm``: its joint count and limits, else a ConfigError
+        prefixed ``where`` that names the joint, the value and the limit (degrees)."""
+        q_arm = np.asarray(q_arm, dtype=float)
+        names = self.scene.arms[arm].joints
+        if q_arm.shape != (len(names),):
+            raise ConfigError(f"{where}: {q_arm.size} values for the {arm} arm's {len(names)} joints ({', '.join(names)})")
+        check_limits(names, q_arm, *self.limits(arm), where)
+        return q_arm
+
+    def configuration(self, arms: dict[str, np.ndarray], where: str) -> np.ndarray:
+        """The full configuration of the arms given (rad, by arm), an arm not given at home; each checked."""
+        q = self.q_home.copy()
+        for arm, q_arm in arms.items():
+            q[self.arms[arm].q_slice] = self.check_arm_q(arm, q_arm, f"{where}.{arm}")
+        return q
 
     def build_geometry(self, kind: pin.GeometryType = pin.GeometryType.COLLISION) -> pin.GeometryModel:
         # The cached loader reads a mesh the two arms share once (half the build time).

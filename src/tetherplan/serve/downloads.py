@@ -5,7 +5,7 @@ A part of :class:`~tetherplan.serve.session.Session`, which holds the state thes
 from __future__ import annotations
 
 from ..errors import TetherplanError
-from ..io.export import check_ur_arm, export
+from ..io.export import check_ur_arm, controller_names, export
 from ..scene.robot import ARMS
 
 
@@ -36,8 +36,9 @@ class DownloadsPart:
             if fmt == "urscript" and not self._said(lambda: [check_ur_arm(self.cell, arm) for arm in ARMS]):
                 return
             stem, suffix = name.rsplit(".", 1)
+            names = controller_names(self.cell)
             for arm in ARMS:
-                self._download(f"{stem}_{arm}.{suffix}", lambda arm=arm: export(track.plan, fmt, arm, "plan.json").encode())
+                self._download(f"{stem}_{arm}.{suffix}", lambda arm=arm: export(track.plan, fmt, arm, "plan.json", names).encode())
 
     def _html(self) -> bytes:
         from ..viz.animation import animate

@@ -4,12 +4,14 @@ checks or replays otherwise."""
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 
 from ..audit.verify import Verification, check_report, verify
 from ..audit.wrist_torque import TorqueReport, wrist_torques
-from ..io.export import ARMS, PER_ARM, check_ur_arm
+from ..io.export import ARMS, PER_ARM, check_ur_arm, controller_names
 from ..io.export import export as export_text
+from ..io.ros2_bag import write_recording
 from ..model.plan import Plan
 from ..model.progress import Progress, ProgressCallback, ignore
 from ..model.task import Task
@@ -60,11 +62,19 @@ def replay(cell: WorkCell, plan: Plan, progress: ProgressCallback = ignore) -> t
     return record, summary(cell, plan, record)
 
 
-def export(cell: WorkCell | None, plan: Plan, fmt: str, arm: str | None, source: str) -> list[tuple[str | None, str]]:
-    """The plan in a controller's format, (arm, text) per file: one for a format of both arms, one per arm asked
-    (``arm`` None or ``both``: each) for a per-arm format.  URScript needs the cell, to refuse an arm that is no UR."""
+def export(cell: WorkCell, plan: Plan, fmt: str, arm: str | None, source: str) -> list[tuple[str | None, str | bytes]]:
+    """The plan in a controller's format, (arm, content) per file: one for a format of both arms (``csv``, the ROS 2
+    recording ``mcap``, the cell's ``urdf``), one per arm asked (``arm`` None or ``both``: each) for a per-arm format.
+    The per-arm formats name each arm's joints as its controller does; URScript refuses an arm that is no UR."""
+    if fmt == "urdf":
+        return [(None, cell.robot.urdf_xml)]
+    if fmt == "mcap":
+        stream = io.BytesIO()
+        write_recording(cell, plan, stream, controller_names(cell), cell.scene.tool_mesh.resolve().as_uri())
+        return [(None, stream.getvalue())]
     arms = [None] if fmt not in PER_ARM else (list(ARMS) if arm in (None, "both") else [arm])
     if fmt == "urscript":
         for a in arms:
             check_ur_arm(cell, a)
-    return [(a, export_text(plan, fmt, a, source)) for a in arms]  # all made before any is written
+    names = controller_names(cell)
+    return [(a, export_text(plan, fmt, a, source, names)) for a in arms]  # all made before any is written

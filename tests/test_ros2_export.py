@@ -1,0 +1,106 @@
+"""Exports a ROS 2 user opens as they are: the recording (MCAP, ROS 2 encoding) read back with the mcap reader and its
+ROS 2 decoder, the per-arm trajectories in the controller's own joint names, the composed URDF."""
+
+import json
+import subprocess
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+import tetherplan as tp
+from tetherplan.io.export import timeline
+from tetherplan.io.plan_file import write_plan
+from tetherplan.service import pipeline
+
+
+@pytest.fixture(scope="module")
+def timed(cell, tmp_path_factory):
+    plan = tp.plan_task(tp.task_for_goals([1]), "proposed", seed=0, cell=cell)
+    return plan, write_plan(plan, tmp_path_factory.mktemp("ros2") / "plan.json")
+
+
+@pytest.fixture(scope="module")
+def recording(cell, timed, tmp_path_factory):
+    (_, content), = pipeline.export(cell, timed[0], "mcap", None, "plan.json")  # fmt: skip
+    path = tmp_path_factory.mktemp("mcap") / "plan.mcap"
+    path.write_bytes(content)
+    by_topic = {}
+    with path.open("rb") as stream:
+        for schema, channel, message, decoded in make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            by_topic.setdefault(channel.topic, []).append(Read(schema, message.log_time, decoded))
+    return by_topic
+
+
+@dataclass
+class Read:
+    schema: object
+    log_time_ns: int
+    ros_msg: object
+
+
+def test_the_recording_holds_a_joint_state_per_controller_period(timed, recording):
+    plan, _ = timed
+    line = timeline(plan)
+    states = recording["/joint_states"]
+    assert len(states) >= 0.9 * len(line.t) and len(states) == len(line.t)
+    assert states[0].schema.name == "sensor_msgs/msg/JointState" and list(states[0].ros_msg.name) == plan.joint_names
+    positions = np.array([m.ros_msg.position for m in states])
+    stamps = np.array([m.ros_msg.header.stamp.sec + 1e-9 * m.ros_msg.header.stamp.nanosec for m in states])
+    assert np.allclose(positions, line.q, atol=1e-12) and np.allclose(stamps, line.t, atol=1e-9)
+    assert [m.log_time_ns for m in states] == sorted(m.log_time_ns for m in states)
+
+
+def test_the_recording_puts_the_tool_where_the_joints_do(cell, timed, recording):
+    """The tool frame on /tf against the plan's own waypoint poses, recomputed: at the first and the last sample."""
+    plan, _ = timed
+    tf = recording["/tf"]
+    assert tf[0].schema.name == "tf2_msgs/msg/TFMessage" and len(tf) == len(recording["/joint_states"])
+    for message, T in ((tf[0], plan.segments[0].tool_pose[0]), (tf[-1], plan.segments[-1].tool_pose[-1])):
+        tool = next(t for t in message.ros_msg.transforms if t.child_frame_id == "tool")
+        p, r = tool.transform.translation, tool.transform.rotation
+        assert np.allclose([p.x, p.y, p.z], T[:3, 3], atol=1e-9)
+        R = pin.Quaternion(r.w, r.x, r.y, r.z).toRotationMatrix()
+        assert np.allclose(R, T[:3, :3], atol=1e-9)
+    assert sum(t.child_frame_id.startswith("cable_") for t in tf[0].ros_msg.transforms) == 8
+    anchor = recording["/tf_static"][0].ros_msg.transforms[0].transform.translation
+    assert np.allclose([anchor.x, anchor.y, anchor.z], cell.anchor)
+
+
+def test_the_recording_carries_markers_trajectories_and_the_robot(cell, timed, recording):
+    plan, _ = timed
+    markers = recording["/tetherplan/markers"]
+    assert markers[0].schema.name == "visualization_msgs/msg/MarkerArray"
+    assert {m.ns for m in markers[0].ros_msg.markers} == {"goals"} and len(markers) == len(recording["/joint_states"]) + 1
+    cable = next(m for m in markers[1].ros_msg.markers if m.ns == "cable")
+    assert len(cable.points) == 2 and cable.color.g > 0.5  # the start: the cable far below θ_t, green
+    assert recording["/robot_description"][0].ros_msg.data == cell.robot.urdf_xml
+    left = recording["/left/joint_trajectory"][0].ros_msg
+    assert list(left.joint_names) == list(cell.scene.arms["left"].own_joints) == ["shoulder_pan_joint", "shoulder_lift_joint",
+                                                                                 "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+                                                                                 "wrist_3_joint"]  # fmt: skip
+    assert np.allclose([p.positions for p in left.points], timeline(plan).q[:, :6], atol=1e-12)
+
+
+def test_the_recording_is_the_same_bytes_every_time(cell, timed):
+    first = pipeline.export(cell, timed[0], "mcap", None, "plan.json")[0][1]
+    assert pipeline.export(cell, timed[0], "mcap", None, "plan.json")[0][1] == first
+
+
+def test_trajectory_json_names_the_joints_as_the_controller_does(timed, tmp_path):
+    _, path = timed
+    out = tmp_path / "arm.json"
+    run = subprocess.run([sys.executable, "-m", "tetherplan.cli", "export", str(path), "--format", "trajectory-json", "--out", str(out)],
+                         capture_output=True, text=True)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    for arm in ("left", "right"):
+        names = json.loads((tmp_path / f"arm_{arm}.json").read_text())["joint_names"]
+        assert names[0] == "shoulder_pan_joint" and not any(n.startswith(arm) for n in names)
+    urdf = tmp_path / "cell.urdf"
+    run = subprocess.run([sys.executable, "-m", "tetherplan.cli", "export", str(path), "--format", "urdf", "--out", str(urdf)],
+                         capture_output=True, text=True)  # fmt: skip
+    assert run.returncode == 0 and pin.buildModelFromXML(urdf.read_text()).nq == 12
