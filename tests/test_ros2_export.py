@@ -25,12 +25,17 @@ def timed(cell, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def recording(cell, timed, tmp_path_factory):
+def recording_path(cell, timed, tmp_path_factory):
     (_, content), = pipeline.export(cell, timed[0], "mcap", None, "plan.json")  # fmt: skip
     path = tmp_path_factory.mktemp("mcap") / "plan.mcap"
     path.write_bytes(content)
+    return path
+
+
+@pytest.fixture(scope="module")
+def recording(recording_path):
     by_topic = {}
-    with path.open("rb") as stream:
+    with recording_path.open("rb") as stream:
         for schema, channel, message, decoded in make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
             by_topic.setdefault(channel.topic, []).append(Read(schema, message.log_time, decoded))
     return by_topic
@@ -67,8 +72,24 @@ def test_the_recording_puts_the_tool_where_the_joints_do(cell, timed, recording)
         R = pin.Quaternion(r.w, r.x, r.y, r.z).toRotationMatrix()
         assert np.allclose(R, T[:3, :3], atol=1e-9)
     assert sum(t.child_frame_id.startswith("cable_") for t in tf[0].ros_msg.transforms) == 8
-    anchor = recording["/tf_static"][0].ros_msg.transforms[0].transform.translation
-    assert np.allclose([anchor.x, anchor.y, anchor.z], cell.anchor)
+    static = {t.child_frame_id: t.transform.translation for t in recording["/tf_static"][0].ros_msg.transforms}
+    anchor = static["balancer_anchor"]
+    assert np.allclose([anchor.x, anchor.y, anchor.z], cell.anchor) and "left_base_link" in static
+    # The links the arms move, by forward kinematics: the left flange where Pinocchio puts it at the last sample.
+    flange = next(t for t in tf[-1].ros_msg.transforms if t.child_frame_id == "left_tool0").transform.translation
+    data = cell.robot.model.createData()
+    pin.framesForwardKinematics(cell.robot.model, data, timeline(plan).q[-1])
+    expected = data.oMf[cell.robot.model.getFrameId("left_tool0")].translation
+    assert np.allclose([flange.x, flange.y, flange.z], expected, atol=1e-9)
+
+
+def test_the_latched_topics_are_offered_transient_local(recording_path):
+    with recording_path.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    qos = {c.topic: c.metadata["offered_qos_profiles"] for c in summary.channels.values()}
+    assert "durability: 1" in qos["/tf_static"] and "durability: 1" in qos["/robot_description"]
+    assert "durability: 2" in qos["/joint_states"] and all("reliability: 1" in v for v in qos.values())
+    assert summary.statistics.message_count > 0
 
 
 def test_the_recording_carries_markers_trajectories_and_the_robot(cell, timed, recording):
@@ -78,7 +99,8 @@ def test_the_recording_carries_markers_trajectories_and_the_robot(cell, timed, r
     assert {m.ns for m in markers[0].ros_msg.markers} == {"goals"} and len(markers) == len(recording["/joint_states"]) + 1
     cable = next(m for m in markers[1].ros_msg.markers if m.ns == "cable")
     assert len(cable.points) == 2 and cable.color.g > 0.5  # the start: the cable far below θ_t, green
-    assert recording["/robot_description"][0].ros_msg.data == cell.robot.urdf_xml
+    urdf = recording["/robot_description"][0].ros_msg.data
+    assert pin.buildModelFromXML(urdf).nq == cell.robot.nq and 'filename="file:///' in urdf and 'filename="/' not in urdf
     left = recording["/left/joint_trajectory"][0].ros_msg
     assert list(left.joint_names) == list(cell.scene.arms["left"].own_joints) == ["shoulder_pan_joint", "shoulder_lift_joint",
                                                                                  "elbow_joint", "wrist_1_joint", "wrist_2_joint",

@@ -65,6 +65,40 @@ def test_goals_can_be_added_and_removed_within_the_schema(draft):
         draft.set_pose("goal1", (np.nan, 0, 1), (0, 0, 0))
 
 
+def test_a_new_goal_is_one_the_planner_accepts(draft):
+    refused = []
+
+    def accepted(d, name):
+        refused.append(d.pose(name)["xyz"])
+        return len(refused) > 2  # the first two steps refused: the third is taken
+
+    assert draft.add_goal(accepted) == "goal2"
+    assert draft.pose("goal2")["xyz"] == [0.3, -0.2, 1.3]  # goal1 moved +5 cm in x, the third step
+    assert draft.add_goal(lambda d, name: False) == "goal3" and draft.pose("goal3")["xyz"][1] == pytest.approx(-0.25)
+
+
+def test_the_tab_types_start_joints_and_continues_from_a_plan(cell, draft):
+    draft.set_start_arm("left", "-145, -146, -140, -7, -130, -123", 6)
+    assert draft.task().start_arms["left"] == pytest.approx(np.radians([-145, -146, -140, -7, -130, -123]))
+    with pytest.raises(ConfigError, match=r"arms_deg\.left: 'a, b' is not comma-separated numbers"):
+        draft.set_start_arm("left", "a, b", 6)
+    with pytest.raises(ConfigError, match=r"arms_deg\.left: 2 values for the arm's 6 joints"):
+        draft.set_start_arm("left", "1, 2", 6)
+    draft.set_start_arm("left", "", 6)
+    assert "arms_deg" not in draft.data
+    draft.data["end"] = "hold"
+    plan = Planner(cell, draft.task()).plan(seed=0)
+    assert plan.status == "success"
+    draft.continue_from(plan)
+    task = draft.task()
+    assert (
+        task.held_by == plan.segments[-1].holding
+        and np.abs(np.concatenate([task.start_arms["left"], task.start_arms["right"]]) - plan.segments[-1].q[-1]).max() < 1e-9
+    )
+    draft.set_pose("start", draft.pose("start")["xyz"], draft.pose("start")["rpy_deg"])
+    assert draft.task().held_by == task.held_by  # the hand stays with a start that moves
+
+
 # -- the live readout -----------------------------------------------------------------------
 def test_the_readout_says_what_the_planner_would(cell, draft):
     reader = PoseReader(cell)
@@ -79,6 +113,30 @@ def test_the_readout_says_what_the_planner_would(cell, draft):
     assert bent.refusal == str(refused.value).removeprefix("task in the panel: ") and "bends 163.2 deg" in bent.refusal
     draft.mode = "unconstrained"
     assert reader.read(draft, "goal1").bending_max_deg is None  # the cable-blind planner would take it
+    draft.mode = "proposed"
+    draft.set_pose("goal1", (0.3, -0.2, 1.04), (0, 0, 0))  # the tool into the table
+    sunk = reader.read(draft, "goal1")
+    assert "collides with table" in sunk.refusal and sunk.bodies == ("table",) and not sunk.balancer
+    draft.set_pose("goal1", (0.45, 0.0, 2.3), (180, 0, 0))  # above the balancer's eyelet, the cable side down
+    assert reader.read(draft, "goal1").balancer
+
+
+def test_the_view_marks_the_bodies_a_refusal_names(cell):
+    import viser
+
+    from tetherplan.viz.cellview import MARKED_COLOUR, CellView
+
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        view = CellView(server.scene, cell)
+        view.mark({"table", "left_forearm_link"})
+        colours = {name: tuple(h.color) for (_, h), name in zip(view.links, view._link_names)}
+        assert colours["left_forearm_link"] == MARKED_COLOUR and tuple(view.table.color) == MARKED_COLOUR
+        assert colours["right_forearm_link"] != MARKED_COLOUR
+        view.mark(set())
+        assert tuple(view.table.color) != MARKED_COLOUR
+    finally:
+        server.stop()
 
 
 def test_latest_wins_drops_superseded_poses():
@@ -323,6 +381,24 @@ def plan_with_time_limit(page, seconds, shows):
     page.get_by_role("tab", name="Plan").click()
     page.get_by_role("button", name="Plan", exact=True).click()
     text_shows(page, shows, timeout=120000)
+
+
+@browser_test
+def test_a_bad_number_is_refused_by_the_server_and_the_field_restored(app, browser):
+    page = open_page(browser, app)
+    box = page.locator(f"input[id='{page.locator('label', has_text='time limit (s)').get_attribute('for')}']")
+    box.fill("-5")
+    box.press("Enter")
+    text_shows(page, "time limit (s): -5 is out of range (0, ∞]; kept the last value")
+    page.wait_for_function(f"() => document.getElementById('{box.get_attribute('id')}').value === '60'", timeout=20000)
+    # viser's text fields carry ids of their own, not their labels': the left arm's is the one showing its home.
+    joints = page.locator("input").nth(
+        page.evaluate("() => [...document.querySelectorAll('input')].findIndex(e => e.value.startsWith('-155, -146'))")
+    )
+    joints.fill("1, 2")
+    joints.press("Enter")
+    text_shows(page, "arms_deg.left: 2 values for the arm's 6 joints")
+    page.close()
 
 
 @browser_test

@@ -150,3 +150,79 @@ def test_a_written_task_reads_back_with_its_start_state(tmp_path):
     assert t.held_by == "left" and t.pick_arm == "left" and t.start_twist_deg == 30.0
     with pytest.raises(ConfigError, match="pick_arm: the tool starts held by the left arm"):
         task_from_dict({"name": "t", "start": {**START, "held_by": "left"}, "goals": [GOAL3], "pick_arm": "right"}, path)
+
+
+def test_a_held_start_goes_on_with_its_winding_and_check_recomputes_it(cell, held, tmp_path):
+    """Γ in the grasp that goes on: the task's start.winding_deg is where Eq. 3 resumes, for the planner and the auditor."""
+    first = read_plan(held)
+    after = task_after(first, held, goal_ids=[1])
+    after.source["start"]["winding_deg"] = [20.0, -10.0]
+    after.start_winding_deg = (20.0, -10.0)
+    plan = tp.plan_task(after, "proposed", seed=0, cell=cell)
+    assert plan.status == "success" and plan.segments[0].gamma_deg[0] == pytest.approx(30.0)
+    assert plan.segments[0].trajectory.gamma_deg[0] == pytest.approx(30.0)
+    assert tp.verify(cell, plan).passed
+    told = dict(plan.task, start=dict(plan.task["start"], winding_deg=[0.0, 0.0]))
+    findings = tp.verify(cell, dataclasses.replace(plan, task=told)).findings
+    assert any("stored gamma_deg 30" in f for f in findings), findings
+    with pytest.raises(ConfigError, match="start.winding_deg: only a tool that starts in a hand"):
+        task(tmp_path, start={**START, "winding_deg": [1, 2]})
+
+
+def test_an_end_home_check_needs_both_arms_home(cell, tmp_path):
+    """The left arm starts 10 degrees off home: the plan ends with both arms home, and one whose last waypoint leaves
+    the left arm where it started fails check."""
+    left = [h + 10 * (k == 0) for k, h in enumerate(HOME_LEFT)]
+    plan = tp.plan_task(task(tmp_path, arms_deg={"left": left}), "proposed", seed=0, cell=cell)
+    assert plan.status == "success" and np.abs(plan.segments[-1].q[-1] - cell.robot.q_home).max() < 1e-9
+    last = plan.segments[-1]
+    q = last.q.copy()
+    q[-1, 0] = np.radians(left[0])
+    cut = dataclasses.replace(plan, segments=[*plan.segments[:-1], dataclasses.replace(last, path=last.path.with_q(q))])
+    assert any("end: the task says home, but the arms end 0.175 rad from it" in f for f in tp.verify(cell, cut).findings)
+
+
+@pytest.mark.parametrize(
+    "keys, message",
+    [
+        ({"end": {"arms_deg": {"left": [-65, -146, -140, -7, -130, -123]}}}, "end.arms_deg: the robot there collides: frame_torso with"),
+        ({"start": {**START, "twist_deg": 400}}, "start.twist_deg: 400 deg is past the twist limit 150 deg already"),
+    ],
+    ids=["end collides", "twist past the limit"],
+)
+def test_an_end_or_start_no_plan_can_keep_is_refused_before_planning(cell, tmp_path, keys, message):
+    with pytest.raises(ConfigError) as caught:
+        tp.Planner(cell, task(tmp_path, **keys)).check_goals()
+    assert message in str(caught.value)
+
+
+def test_after_a_plan_that_left_the_tool_resting_keeps_the_task_files_pick_arm(cell, held, tmp_path):
+    rested = tp.plan_task(task(tmp_path), "proposed", seed=0, cell=cell)
+    path = write_plan(rested, tmp_path / "rested.json")
+    other = tmp_path / "other.yaml"
+    back = {"name": "back", "start": START, "goals": [GOAL1], "pick_arm": "right", "place_arm": "left"}
+    other.write_text(yaml.safe_dump(json.loads(json.dumps(back))))
+    assert task_after(read_plan(path), path, task_path=other).pick_arm == "right"
+    assert task_after(read_plan(held), held, task_path=other).pick_arm == read_plan(held).segments[-1].holding
+
+
+def test_the_docs_example_of_a_start_held_plans(cell, tmp_path):
+    """docs/config.md's "Start and end states" example, as written there."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs/config.md").read_text()
+    block = text.split("### Start and end states", 1)[1].split("```yaml", 1)[1].split("```", 1)[0]
+    path = tmp_path / "example.yaml"
+    path.write_text("name: example\n" + block)
+    plan = tp.plan_task(tp.load_task(path), "proposed", seed=0, cell=cell)
+    assert plan.status == "success" and plan.segments[0].holding == "right" and tp.verify(cell, plan).passed
+
+
+def test_the_replay_starts_a_held_tool_in_its_hand(held):
+    """A plan that starts with the tool in a hand has no grasp segment: the replay grasps it before it settles."""
+    from tetherplan.physics.replay import _events
+
+    plan = tp.plan_task(task_after(read_plan(held), held, goal_ids=[1]), "proposed", seed=0)
+    events = _events(plan)
+    assert events[0] == (-np.inf, "grasp", plan.segments[0].holding) and events[1][1] == "release"
+    assert _events(read_plan(held))[0][0] >= 0.0  # a tool that starts resting is grasped where the plan grasps it

@@ -43,7 +43,11 @@ class BalancerLimit(UnreachableError):
 
 class PoseCollision(UnreachableError):
     """The tool or its cable at the pose meets the cell (the depth named), or the cable lies within its clearance
-    of a body that stays."""
+    of a body that stays; ``bodies``: the cell's bodies it names (links, ``table``, obstacles), for a viewer to mark."""
+
+    def __init__(self, message: str, bodies: tuple[str, ...] = ()):
+        super().__init__(message)
+        self.bodies = tuple(bodies)
 
 
 class NoGrasp(UnreachableError):

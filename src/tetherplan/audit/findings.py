@@ -111,6 +111,10 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], sample
     grip, region, acc, last = None, None, [0.0, 0.0], None
     start = plan.task.get("start", {}) if isinstance(plan.task, dict) else {}
     twist, frame = float(start.get("twist_deg", 0.0)), resting[:3, :3]  # the cable's twist as the task says it starts
+    first = plan.segments[0]
+    if first.holding is not None and first.holding == start.get("held_by"):
+        # A start held: Eq. 3 goes on in that grasp from the sums the task gives.
+        grip, acc = (first.holding, np.round(first.tcp_T_tool, 9).tobytes()), [float(v) for v in start.get("winding_deg", (0.0, 0.0))]
     out = []
     for seg in plan.segments:
         poses, thetas, gammas, twists = [], [], [], []
@@ -255,9 +259,8 @@ def _start_findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> lis
         out.append(f"start: the task's tool starts {f'in the {held_by} hand' if held_by else 'at rest'}, the plan's first segment "
                    f"{f'has it in the {first.holding} hand' if first.holding else 'holds no tool'}")  # fmt: skip
     tolerance = (HELD_TOL_M, HELD_TOL_DEG) if held_by else (POSE_TOL_M, math.degrees(ROTATION_TOL))
-    gap_m, gap_deg = _pose_gap(
-        states[0].tool_pose[0], pose_from_dict({k: v for k, v in task["start"].items() if k not in ("held_by", "twist_deg")})
-    )
+    given = pose_from_dict({k: v for k, v in task["start"].items() if k in ("xyz", "rpy_deg", "quat_wxyz")})
+    gap_m, gap_deg = _pose_gap(states[0].tool_pose[0], given)
     if gap_m > tolerance[0] or gap_deg > tolerance[1]:
         out.append(f"start: the tool starts {1000 * gap_m:.2f} mm and {gap_deg:.2f} deg from the task's start pose")
     return out
@@ -292,6 +295,8 @@ def _end_findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[
         out.append(
             f"end: the task says home, but the plan ends with a {last.kind} of the {last.arm} arm{' holding the tool' if last.holding else ''}"
         )
+    elif np.abs(last.q[-1] - cell.robot.q_home).max() > START_TOL_RAD:
+        out.append(f"end: the task says home, but the arms end {np.abs(last.q[-1] - cell.robot.q_home).max():.3g} rad from it")
     return out
 
 

@@ -23,8 +23,11 @@ def run(args: argparse.Namespace) -> int:
     if args.format in ("csv", "mcap", "urdf") and args.arm not in (None, "both"):
         raise ConfigError(f"--arm: {'a CSV' if args.format == 'csv' else 'the ' + args.format} holds both arms; leave --arm out")
     plan = read_plan(args.plan)
-    cell = CELLS.of_plan(plan, args.cell, args.plan)
-    files = pipeline.export(cell, plan, args.format, args.arm, Path(args.plan).name)
+    if args.names != "controller" and args.format != "trajectory-json":
+        raise ConfigError("--names: only trajectory-json names its joints either way")
+    needs_cell = args.format in pipeline.NEEDS_CELL or (args.format == "trajectory-json" and args.names == "controller")
+    cell = CELLS.of_plan(plan, args.cell, args.plan) if needs_cell else None
+    files = pipeline.export(cell, plan, args.format, args.arm, Path(args.plan).name, args.names)
     for arm, content in files:
         path = out if arm is None or len(files) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")
         write_atomic(path, content)

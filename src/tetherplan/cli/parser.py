@@ -154,7 +154,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     export.add_argument("--out", required=True, help="file to write; per-arm formats for both arms add _left/_right to its name")
     export.add_argument("--arm", choices=("left", "right", "both"), default=None, help="per-arm formats: one arm or both (default both)")
-    export.add_argument("--cell", default=None, help="urscript: the cell file (default: the plan's own)")
+    export.add_argument(
+        "--names",
+        choices=("controller", "cell"),
+        default="controller",
+        help="trajectory-json: each arm's joints as its controller names them (its own URDF's, default) or as the cell does "
+        "(left_/right_ prefixed, for drivers run with a tf prefix)",
+    )
+    export.add_argument("--cell", default=None, help="urscript, mcap, urdf, trajectory-json: the cell file (default: the plan's own)")
     export.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)
     export.set_defaults(func=run_export)
     simulate = sub.add_parser("simulate", help="replay a timed plan in MuJoCo with a real cable on the balancer")

@@ -126,9 +126,12 @@ def validate(data: dict, schema: dict, path: Path | str) -> None:
 
 
 def _deepest(err: jsonschema.ValidationError) -> jsonschema.ValidationError:
-    """Of a value that fits none of a ``oneOf``'s shapes, the problem with the shape it came nearest
-    (``end: homee`` reads "'homee' is not one of ['home', 'hold']", not "is not valid under any of the given schemas")."""
-    return jsonschema.exceptions.best_match([err]) if err.context else err
+    """Of a value that fits none of an ``anyOf``/``oneOf``'s shapes, the problem with the shape of its own type, where
+    one is (so a pose's misspelt key is named), else the best match jsonschema finds."""
+    if not err.context:
+        return err
+    typed = [e for e in err.context if e.validator != "type" and "type" in e.schema]
+    return jsonschema.exceptions.best_match(typed or err.context)
 
 
 def _unknown_keys(err: jsonschema.ValidationError) -> str:

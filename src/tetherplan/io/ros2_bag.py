@@ -2,14 +2,15 @@
 
 Foxglove opens it as it is; ``ros2 bag play plan.mcap`` republishes it (ROS 2 Jazzy's message types).  Topics:
 
-- ``/robot_description`` (``std_msgs/msg/String``): the cell's composed URDF, once at the start, as
-  robot_state_publisher takes it; its joint names are the cell's.
+- ``/robot_description`` (``std_msgs/msg/String``, transient-local as robot_state_publisher offers it): the cell's
+  composed URDF (meshes as ``file://`` URIs), once at the start; its joint and link names are the cell's.
 - ``/joint_states`` (``sensor_msgs/msg/JointState``): both arms' joints by those names, one message per controller
   period; ``/left/joint_trajectory`` and ``/right/joint_trajectory`` (``trajectory_msgs/msg/JointTrajectory``): each
   arm's whole trajectory in its controller's own joint names, once at the start.
-- ``/tf`` (``tf2_msgs/msg/TFMessage``): the tool (``tool``, at the cable's connection point) and the cable's pieces
-  (``cable_0`` … along the straight line to the anchor, z along the cable) per period; ``/tf_static``: the balancer's
-  anchor.
+- ``/tf`` (``tf2_msgs/msg/TFMessage``): every link the arms move (from ``world``, by forward kinematics, as
+  robot_state_publisher would send them), the tool (``tool``, at the cable's connection point) and the cable's pieces
+  (``cable_0`` … along the straight line to the anchor, z along the cable), per period; ``/tf_static``
+  (transient-local): the links no arm moves and the balancer's anchor.
 - ``/tetherplan/markers`` (``visualization_msgs/msg/MarkerArray``): the cable as a line coloured by θ against θ_t
   (green, amber past ¾, red at the threshold) and the tool's mesh, per period; the goals, once.
 
@@ -18,7 +19,9 @@ Times run on the plan's clock from 0 (the recording starts at the epoch): the sa
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
@@ -143,10 +146,28 @@ def _cable_frames(world_T_tool: np.ndarray, anchor: np.ndarray) -> list[np.ndarr
     return out
 
 
+def _qos(durability: int) -> str:
+    """A channel's ``offered_qos_profiles`` as rosbag2 records it (reliable; 1 transient-local, 2 volatile): ``ros2 bag
+    play`` offers each topic with it, so a latched topic reaches the subscribers that ask for transient-local."""
+    forever = "{sec: 2147483647, nsec: 4294967295}"
+    return (
+        f"- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n  deadline: {forever}\n  lifespan: {forever}\n"
+        f"  liveliness: 1\n  liveliness_lease_duration: {forever}\n  avoid_ros_namespace_conventions: false\n"
+    )
+
+
+LATCHED = ("/robot_description", "/tf_static")
+
+
 class _Recording:
     def __init__(self, stream: BinaryIO):
         self.writer = Writer(stream)
         self.schemas = {name: self.writer.register_msgdef(name, definition(name)) for name in DATATYPES}
+        # mcap_ros2 registers a channel with no metadata on its first message: each is registered here first, with
+        # the QoS rosbag2 needs (the writer's own McapWriter and channel table; mcap-ros2-support 0.5 – 0.6).
+        for topic, datatype in TOPICS.items():
+            metadata = {"offered_qos_profiles": _qos(1 if topic in LATCHED else 2)}
+            self.writer._channel_ids[topic] = self.writer._writer.register_channel(topic, "cdr", self.schemas[datatype].id, metadata)
 
     def write(self, topic: str, message: dict, t: float) -> None:
         ns = int(round(t * 1e9))
@@ -160,10 +181,12 @@ def write_recording(cell: WorkCell, plan: Plan, stream: BinaryIO, controller_nam
     limit = float(plan.thresholds.get("bending_deg", 180.0))
     anchor = np.asarray(cell.anchor, dtype=float)
     rec = _Recording(stream)
-    rec.write("/robot_description", {"data": cell.robot.urdf_xml}, 0.0)
+    rec.write("/robot_description", {"data": file_uris(cell.robot.urdf_xml)}, 0.0)
     at_anchor = np.eye(4)
     at_anchor[:3, 3] = anchor
-    rec.write("/tf_static", {"transforms": [_transform(0.0, "balancer_anchor", at_anchor)]}, 0.0)
+    links = _Links(cell)
+    fixed = [_transform(0.0, name, T) for name, T in links.fixed()]
+    rec.write("/tf_static", {"transforms": [*fixed, _transform(0.0, "balancer_anchor", at_anchor)]}, 0.0)
     _write_trajectories(rec, line, plan, controller_names)
     goals = plan.task.get("goals", []) if isinstance(plan.task, dict) else []
     goal_markers = [
@@ -178,13 +201,51 @@ def write_recording(cell: WorkCell, plan: Plan, stream: BinaryIO, controller_nam
         rec.write(
             "/joint_states", {"header": _header(t, ""), "name": names, "position": q.tolist(), "velocity": qd.tolist(), "effort": []}, t
         )
-        frames = [_transform(t, "tool", T), *(_transform(t, f"cable_{k}", F) for k, F in enumerate(_cable_frames(T, anchor)))]
+        frames = [*(_transform(t, name, L) for name, L in links.moving(q)), _transform(t, "tool", T)]
+        frames += [_transform(t, f"cable_{k}", F) for k, F in enumerate(_cable_frames(T, anchor))]
         rec.write("/tf", {"transforms": frames}, t)
         cable = _marker(t, "cable", "LINE_STRIP", np.eye(4), (CABLE_WIDTH_M, 0, 0), _colour(float(theta), limit),
                         points=[_point(T[:3, 3]), _point(anchor)], text=f"θ {theta:.1f}°")  # fmt: skip
         tool = _marker(t, "tool", "MESH_RESOURCE", T, (1, 1, 1), {"r": 0.55, "g": 0.55, "b": 0.6, "a": 1.0}, mesh_resource=mesh_uri)
         rec.write("/tetherplan/markers", {"markers": [cable, tool]}, t)
     rec.writer.finish()
+
+
+class _Links:
+    """The robot's links as tf frames from ``world``: those the arms move, and those they do not."""
+
+    def __init__(self, cell: WorkCell):
+        robot = cell.robot
+        self.model, self.data = robot.model, robot.model.createData()
+        moving = set(robot.joint_arm)
+        bodies = [k for k, f in enumerate(self.model.frames) if f.type == pin.FrameType.BODY and f.name != WORLD]
+        self.moves = [k for k in bodies if self._moved(self.model.frames[k].parentJoint, moving)]
+        self.still = [k for k in bodies if k not in self.moves]
+        pin.framesForwardKinematics(self.model, self.data, robot.q_home)
+
+    def _moved(self, joint: int, moving: set[int]) -> bool:
+        while joint > 0:
+            if joint in moving:
+                return True
+            joint = self.model.parents[joint]
+        return False
+
+    def fixed(self) -> list[tuple[str, np.ndarray]]:
+        return [(self.model.frames[k].name, self.data.oMf[k].homogeneous) for k in self.still]
+
+    def moving(self, q: np.ndarray) -> list[tuple[str, np.ndarray]]:
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return [(self.model.frames[k].name, self.data.oMf[k].homogeneous) for k in self.moves]
+
+
+def file_uris(urdf_xml: str) -> str:
+    """The URDF with each mesh at an absolute path named by a ``file://`` URI (what RViz's and Foxglove's loaders read)."""
+    root = ET.fromstring(urdf_xml)
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name.startswith("/"):
+            mesh.set("filename", Path(name).as_uri())
+    return ET.tostring(root, encoding="unicode")
 
 
 def _axis_arrow() -> np.ndarray:

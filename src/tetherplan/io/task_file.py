@@ -25,10 +25,17 @@ _REGION = {"region_half_width_deg": {"type": "number"}, "region_polar_margin_deg
 _ARM = {"enum": ["left", "right"]}
 _JOINTS = {"type": "array", "items": {"type": "number"}, "minItems": 1}
 ARMS_DEG_SCHEMA = {"type": "object", "properties": {"left": _JOINTS, "right": _JOINTS}, "additionalProperties": False, "minProperties": 1}
-# The start: a pose, and (optionally) the hand that holds the tool there and the twist its cable already carries.
+# The start: a pose, and (optionally) the hand that holds the tool there, the twist its cable already carries and, held,
+# the signed sums (A_Θ, A_φ) of Eq. 3 it has gathered in that grasp.
+START_STATE_KEYS = ("held_by", "twist_deg", "winding_deg")
 START_SCHEMA = {
     **POSE_SCHEMA,
-    "properties": {**POSE_SCHEMA["properties"], "held_by": _ARM, "twist_deg": {"type": "number"}},
+    "properties": {
+        **POSE_SCHEMA["properties"],
+        "held_by": _ARM,
+        "twist_deg": {"type": "number"},
+        "winding_deg": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+    },
 }
 TASK_SCHEMA = {
     "type": "object",
@@ -41,11 +48,10 @@ TASK_SCHEMA = {
         "handovers": {"type": "array", "items": POSE_SCHEMA, "maxItems": 64},
         "pick_arm": _ARM,
         "place_arm": _ARM,
-        "end": {
-            "oneOf": [
-                {"enum": list(D.ENDS)},
-                {"type": "object", "properties": {"arms_deg": ARMS_DEG_SCHEMA}, "required": ["arms_deg"], "additionalProperties": False},
-            ]
+        "end": {  # a word, or the joints to end at: if/else, so that an error names what the value came nearest to
+            "if": {"type": "object"},
+            "then": {"properties": {"arms_deg": ARMS_DEG_SCHEMA}, "required": ["arms_deg"], "additionalProperties": False},
+            "else": {"enum": list(D.ENDS)},
         },
         "constraints": {
             "type": "object",
@@ -117,12 +123,14 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, c
     handovers = data.get("handovers") or benchmark_poses(load_scene(scene).poses if scene else None)["handovers"]
     start, end = data["start"], data.get("end", D.END)
     held_by = start.get("held_by")
+    if "winding_deg" in start and held_by is None:
+        raise ConfigError(f"{path}: start.winding_deg: only a tool that starts in a hand carries winding (give start.held_by)")
     if held_by is not None and data.get("pick_arm", held_by) != held_by:
         raise ConfigError(f"{path}: pick_arm: the tool starts held by the {held_by} arm (start.held_by), so that arm carries it first")
     return Task(
         name=data["name"],
         scene=scene,
-        start=pose_from_dict({k: v for k, v in start.items() if k not in ("held_by", "twist_deg")}),
+        start=pose_from_dict({k: v for k, v in start.items() if k not in START_STATE_KEYS}),
         goals=[pose_from_dict(g) for g in data["goals"]],
         handovers=[pose_from_dict(h) for h in handovers],
         pick_arm=held_by or data.get("pick_arm", D.PICK_ARM),
@@ -140,6 +148,7 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, c
         start_arms=_radians(data.get("arms_deg", {})),
         held_by=held_by,
         start_twist_deg=float(start.get("twist_deg", 0.0)),
+        start_winding_deg=tuple(float(v) for v in start.get("winding_deg", (0.0, 0.0))),
         end_arms=_radians(end["arms_deg"]) if isinstance(end, dict) else {},
     )
 
@@ -192,6 +201,7 @@ def task_after(
     start = {"xyz": world_T_tool[:3, 3].tolist(), "quat_wxyz": _quat_wxyz(world_T_tool[:3, :3])}
     if last.holding is not None:
         start["held_by"] = last.holding
+        start["winding_deg"] = [float(last.path.a_theta[-1]), float(last.path.a_phi[-1])]  # the grasp goes on: so does Γ
     twist = float(last.twist_deg[-1])
     if np.isfinite(twist) and twist:
         start["twist_deg"] = twist
@@ -203,7 +213,8 @@ def task_after(
         data = {k: previous[k] for k in ("constraints", "planner", "place_arm") if k in previous}
         data.update(task_for_goals(goal_ids or [3], cell).source)
         base = None
-    data.pop("pick_arm", None)  # the arm that holds the tool carries it first; else either may pick it up
+    if last.holding is not None:
+        data.pop("pick_arm", None)  # the arm that holds the tool carries it first
     data.update(
         name=f"{data.get('name', 'task')} after {Path(source).name}",
         start=start,

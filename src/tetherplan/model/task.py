@@ -42,6 +42,7 @@ class Task:
     start_arms: dict[str, np.ndarray] = field(default_factory=dict)
     held_by: str | None = None
     start_twist_deg: float = 0.0
+    start_winding_deg: tuple[float, float] = (0.0, 0.0)  # a held start's signed sums (A_Θ, A_φ) of Eq. 3 so far, in that grasp
     end_arms: dict[str, np.ndarray] = field(default_factory=dict)  # with ``end: arms``: per arm, its last joints (rad)
 
     def __post_init__(self) -> None:

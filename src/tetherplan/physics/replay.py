@@ -10,6 +10,7 @@ for ``SETTLE_S`` so the cable starts at rest, sagging.  One record per controlle
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -104,7 +105,11 @@ class _Grip:
 
 
 def _events(plan: Plan) -> list[tuple[float, str, str]]:
-    return [(s.trajectory.start, s.kind, s.arm) for s in plan.segments if s.kind in ("grasp", "release")]
+    """The plan's grasps and releases; a plan that starts with the tool in a hand (``start.held_by``) grasps it
+    before the replay settles, where the hand holds it."""
+    first = plan.segments[0]
+    held = [(-math.inf, "grasp", first.holding)] if first.holding is not None else []
+    return held + [(s.trajectory.start, s.kind, s.arm) for s in plan.segments if s.kind in ("grasp", "release")]
 
 
 class _Contacts:
@@ -243,7 +248,11 @@ def simulate(cell: WorkCell, plan: Plan, progress: Callable[[float], None] | Non
     if not plan.timed:
         raise ConfigError(f"the plan has no trajectory (format {plan.format_version}): plan it again with this version to simulate it")
     line = timeline(plan)
-    return run(cell, plan.segments[0].tool_pose[0], plan.joint_names, line.t, line.q, _events(plan), line.period, progress, line.gripper)
+    start = plan.task.get("start", {}) if isinstance(plan.task, dict) else {}
+    twist = float(start.get("twist_deg", 0.0))  # what a plan that continues another starts with
+    return run(
+        cell, plan.segments[0].tool_pose[0], plan.joint_names, line.t, line.q, _events(plan), line.period, progress, line.gripper, twist
+    )
 
 
 def run(
@@ -256,10 +265,12 @@ def run(
     period: float,
     progress: Callable[[float], None] | None = None,
     openings: np.ndarray | None = None,
+    twist_deg: float = 0.0,
 ) -> Record:
     """Drive the arms along joints ``q`` (N, joints) at times ``t`` (from 0), the tool starting in its holder
     at ``world_T_tool``; ``events`` are (time, "grasp" | "release", arm) in time order; ``openings`` (N, 2): the
-    left and right jaws' openings at each sample (None: both open)."""
+    left and right jaws' openings at each sample (None: both open); ``twist_deg``: the twist the cable carries at
+    the start (the replay's cable starts untwisted; the count it reports starts here)."""
     cm = build(cell, world_T_tool, joint_names)
     m, d = cm.model, cm.data
     dt = m.opt.timestep
@@ -272,7 +283,7 @@ def run(
     d.qpos[cm.qpos] = Q[0]
     mujoco.mj_forward(m, d)
     grip, reel, stops = _Grip(cm), _Reel(cell, cm), _Stops(cm)
-    contacts, rec = _Contacts(cm, dt), _Recorder(cell, cm, joint_names)
+    contacts, rec = _Contacts(cm, dt), _Recorder(cell, cm, joint_names, twist_deg)
     watch, accident = Watch(cell, cm, contacts.links, contacts.kind), None
     jaws = _Jaws(cell, cm, [cm.model, contacts.probe.model])
     t0, e, worst = time.perf_counter(), 0, 0.0
@@ -308,13 +319,13 @@ def run(
 
 
 class _Recorder:
-    def __init__(self, cell: WorkCell, cm: CellModel, joint_names: list[str]):
+    def __init__(self, cell: WorkCell, cm: CellModel, joint_names: list[str], twist_deg: float = 0.0):
         self.cell, self.cm = cell, cm
         self.rows: list[dict] = []
         self.tool = cm.model.body(TOOL).id
         arm_joints = {arm: joint_names[index.q_slice] for arm, index in cell.robot.arms.items()}
         self.segment_names, self.segment_bodies = link_segments(cm, arm_joints)
-        self.twist = TwistMeter()
+        self.twist = TwistMeter(math.radians(twist_deg))
 
     def _tension(self) -> float:
         d = self.cm.data

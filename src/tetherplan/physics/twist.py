@@ -24,11 +24,11 @@ def spin_about_z(R_prev: np.ndarray, R_now: np.ndarray) -> float:
 
 
 class TwistMeter:
-    """The tool's turns about z_t since the first record (one call per record)."""
+    """The tool's turns about z_t since the first record (one call per record), from ``start`` rad."""
 
-    def __init__(self) -> None:
+    def __init__(self, start: float = 0.0) -> None:
         self.R: np.ndarray | None = None
-        self.total = 0.0
+        self.total = float(start)
 
     def take(self, R_tool: np.ndarray) -> float:
         if self.R is not None:

@@ -137,6 +137,11 @@ class Planner:
             held = k == len(poses) - 1 and self.task.end == "hold"
             self.check_pose(pose, arm, self.task.place_arm if held else None)
 
+    def _start_accumulators(self) -> tuple[float, float, float]:
+        """(A_Θ, A_φ, twist) at the start [deg]: a held start's winding in its grasp, and the cable's twist."""
+        a_theta, a_phi = self.task.start_winding_deg if self.ends.held_by is not None else (0.0, 0.0)
+        return (float(a_theta), float(a_phi), float(self.task.start_twist_deg))
+
     def check_start(self) -> None:
         """The start the world gives: the arms at their start joints touching nothing (the tool held by the hand that
         holds it), and the tool and cable there as :meth:`check_pose` checks them, beside the arms as they are."""
@@ -152,11 +157,28 @@ class Planner:
         hits = [pair for pair in self.cell.prepare(query).touching(ends.q_start) if "tool" not in pair]
         if hits:
             what = "arms_deg" if self.task.start_arms else "home"
-            raise PoseCollision(f"{where}start: the robot at its {what} joints collides: {', '.join(f'{a} with {b}' for a, b in hits)}")
+            bodies = tuple(sorted({b for pair in hits for b in pair}))
+            raise PoseCollision(
+                f"{where}start: the robot at its {what} joints collides: {', '.join(f'{a} with {b}' for a, b in hits)}", bodies
+            )
         if held is None:
             self.check_pose(pose, self.task.pick_arm, q=ends.q_start)
         else:
             self.check_clearance(pose, ends.held_by, q=ends.q_start)
+        c, twist = self.constraints, self.task.start_twist_deg
+        if c.twist and abs(twist) > c.twist_max_deg:
+            raise ConfigError(f"{where}start.twist_deg: {twist:g} deg is past the twist limit {c.twist_max_deg:g} deg already")
+        self._check_end(where)
+
+    def _check_end(self, where: str) -> None:
+        """``end: {arms_deg}``: the robot there, the tool released at the last goal, touching nothing."""
+        if self.ends.q_end is None:
+            return
+        query = CollisionQuery(world_T_tool=self.task.goals[-1], moving=frozenset(ARMS), cable=False)
+        hits = self.cell.prepare(query).touching(self.ends.q_end, self.task.goals[-1])
+        if hits:
+            bodies = tuple(sorted({b for pair in hits for b in pair}))
+            raise PoseCollision(f"{where}end.arms_deg: the robot there collides: {', '.join(f'{a} with {b}' for a, b in hits)}", bodies)
 
     def check_pose(self, pose: KeyPose, arm: str, holder: str | None = None, q: np.ndarray | None = None) -> None:
         """One start or goal: :meth:`check_clearance`, and a collision-free grasp of ``arm`` there."""
@@ -204,14 +226,16 @@ class Planner:
             if thing == "cable":
                 others = [f"{b} ({-1000 * margins.contact[b]:.0f} mm deep)" if b in margins.contact else b for b in others]
             if others:
-                raise PoseCollision(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)}, {at_home}")
+                bodies = tuple(sorted({b for pair in hits if thing in pair for b in pair if b != thing}))
+                raise PoseCollision(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)}, {at_home}", bodies)
         # Inside the clearance, only the links of the arm that moves there (``mover``: picks or places) are let be:
         # they move off the cable with the margin relieved; a fixed body or the other arm stays where it is.
         stuck = {b: d for b, d in margins.near.items() if owner.get(b) is None or owner.get(b) not in (mover, holder)}
         if self.constraints.cable_collision and mover is not None and stuck:
             near = ", ".join(f"{100 * d:.1f} cm of {b}" for b, d in sorted(stuck.items(), key=lambda kv: kv[1]))
             raise PoseCollision(
-                f"{where}{pose.name}: the cable there is within {near} (clearance {100 * self.cell.scene.cable_clearance:g} cm), {at_home}"
+                f"{where}{pose.name}: the cable there is within {near} (clearance {100 * self.cell.scene.cable_clearance:g} cm), {at_home}",
+                tuple(sorted(stuck)),
             )
 
     def _leg_graph(
@@ -349,14 +373,17 @@ class Planner:
             raise ConfigError(f"seed: {seed} is out of range [0, {MAX_SEED}]")
         time_limit = self.task.time_limit_s if time_limit is None else time_limit
         t0 = time.perf_counter()
-        self.clock = Clock(acc=(0.0, 0.0, self.task.start_twist_deg))  # the twist the task's cable starts with
+        held = self.ends.held(self.grasps)
+        # The timed samples go on from the start's accumulators: Γ in the hand that holds the tool, the twist in any case.
+        grip = None if held is None else (held[0], np.round(held[1].tcp_T_tool, 9).tobytes())
+        self.clock = Clock(grip=grip, acc=self._start_accumulators())
         self.timer.stats = dict.fromkeys(self.timer.stats, 0.0)
         self._done = 0.0
         self._stage("databases", 0, 0)
         self.check_goals()
         settings = MotionSettings(self.planner, seed, t0 + time_limit, self.task.motion_time_limit_s, self.task.motion_edge_budget)
         ends = self.ends
-        start = start_state(self.cell, ends.q_start, ends.world_T_tool, ends.held(self.grasps), self.task.start_twist_deg)
+        start = start_state(self.cell, ends.q_start, ends.world_T_tool, ends.held(self.grasps), self._start_accumulators())
         builder = SequenceBuilder(self.cell, self.grasps, self.constraints, settings, start)
         chain: list[str] = []
         legs: list[int] = []

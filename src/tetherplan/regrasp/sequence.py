@@ -67,16 +67,16 @@ class CellState:
 
 
 def start_state(
-    cell: WorkCell, q: np.ndarray, world_T_tool: np.ndarray, held: tuple[str, Grasp] | None = None, twist_deg: float = 0.0
+    cell: WorkCell, q: np.ndarray, world_T_tool: np.ndarray, held: tuple[str, Grasp] | None = None, acc: Accumulators = NO_ACCUMULATION
 ) -> CellState:
     """The cell at a task's start: the arms at ``q``, the tool at ``world_T_tool``, resting there or in the hand
-    ``held`` names (arm, grasp) with its jaws closed on it; the cable carrying ``twist_deg`` already."""
+    ``held`` names (arm, grasp) with its jaws closed on it; the accumulators (A_Θ, A_φ, twist) it carries already."""
     stroke = cell.scene.gripper_stroke
     openings = {"left": stroke, "right": stroke}
     arm, grasp = held if held else (None, None)
     if arm is not None:
         openings[arm] = grasp.width
-    return CellState(np.array(q, dtype=float), np.asarray(world_T_tool, dtype=float), openings, arm, grasp, (0.0, 0.0, float(twist_deg)))
+    return CellState(np.array(q, dtype=float), np.asarray(world_T_tool, dtype=float), openings, arm, grasp, tuple(map(float, acc)))
 
 
 class SequenceBuilder:

@@ -63,8 +63,9 @@ def held_grasp(cell: WorkCell, grasps: list[Grasp], arm: str, q: np.ndarray, wor
     cos = (np.einsum("nij,ij->n", table[:, :3, :3], tcp_T_tool[:3, :3]) - 1.0) / 2.0
     angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
     score = offset / GRASP_TOL_M + angle / GRASP_TOL_DEG
-    best = int(np.argmin(score))
-    if offset[best] > GRASP_TOL_M or angle[best] > GRASP_TOL_DEG:
+    inside = (offset <= GRASP_TOL_M) & (angle <= GRASP_TOL_DEG)
+    best = int(np.argmin(np.where(inside, score, np.inf))) if inside.any() else int(np.argmin(score))
+    if not inside[best]:
         raise NoGrasp(
             f"{where}: the {arm} gripper at these joints holds the tool {1000 * offset[best]:.1f} mm and {angle[best]:.1f} deg from "
             f"the nearest grasp of the cell's database (grasp {best}; at most {1000 * GRASP_TOL_M:g} mm and {GRASP_TOL_DEG:g} deg)"

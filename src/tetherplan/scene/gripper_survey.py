@@ -129,10 +129,15 @@ def _fingers(model: pin.Model, data: pin.Data, f: int, fingers: list[int], per_b
         raise ConfigError(f"--flange: {source}: the fingers are not on both sides of the flange's y axis")
     inner_pos = min(c[1] - s[1] / 2 for c, s in outer[0])
     inner_neg = max(c[1] + s[1] / 2 for c, s in outer[1])
-    zero = max(0.0, inner_pos - inner_neg)
-    norm = float(len(gains))  # every gain is ±1: Σk² is the count
-    stroke = zero + min(hi * norm for _, hi in limits.values())
-    least = zero + max(max(lo, 0.0) * norm for lo, _ in limits.values())
+    zero = max(0.0, float(inner_pos - inner_neg))
+    # An opening o puts joint i at k_i (o - zero) / Σk² (every gain ±1: Σk² is the count), so joint i allows
+    # openings from zero + n·min(k_i·lo, k_i·hi) to zero + n·max(k_i·lo, k_i·hi); the jaws have what all allow.
+    n = float(len(gains))
+    spans = [sorted((gains[name] * lo, gains[name] * hi)) for name, (lo, hi) in limits.items()]
+    stroke = zero + n * min(hi for _, hi in spans)
+    least = max(zero + n * max(lo for lo, _ in spans), zero)
+    if stroke <= least:
+        raise ConfigError(f"--flange: {source}: the finger joints' limits leave the jaws no range to open over")
     centre, size = next(iter(boxes.values()))
     notes.append(
         f"fingers: {', '.join(f'{n} (gain {k:+d})' for n, k in gains.items())}; the jaws' gap {1000 * zero:.1f} mm with them at 0, "
@@ -143,14 +148,14 @@ def _fingers(model: pin.Model, data: pin.Data, f: int, fingers: list[int], per_b
         tcp = float(centre[2] + size[2] / 4)
         notes.append(f"TCP: no frame named *tcp* below the flange; set {1000 * tcp:.0f} mm out, a quarter of the finger from its middle")
     out = {
-        "stroke_m": round(stroke, 4),
+        "stroke_m": round(float(stroke), 4),
         "finger": {"size_m": _round(size), "z_m": round(float(centre[2]), 4)},
-        "tcp_z_m": round(tcp, 4),
+        "tcp_z_m": round(float(tcp), 4),
         "finger_joints": gains,
         "zero_opening_m": round(zero, 4),
     }
     if least > 0.0:
-        out["min_opening_m"] = round(least, 4)
+        out["min_opening_m"] = round(float(least), 4)
     return out
 
 

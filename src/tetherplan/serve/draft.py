@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,12 +21,16 @@ from .. import defaults as D
 from ..errors import ConfigError
 from ..files.schema import MAX_FILE_BYTES, parse_yaml
 from ..io.task_file import task_from_dict
+from ..model.plan import Plan
 from ..model.task import Task
 from ..motion.planners import USABLE
 from ..scene.geometry import pose_from_dict
 
 MAX_GOALS = 32  # the task schema's
-GOAL_STEP_M = 0.05  # a new goal: the last one moved this far along -y, so it is visible beside it
+MAX_COORD_M = 100.0  # the task schema's bound on a coordinate
+# A new goal: the last one moved by the first of these the planner accepts (-y first, so it is seen beside it).
+GOAL_STEPS = ((0.0, -0.05, 0.0), (0.0, 0.05, 0.0), (0.05, 0.0, 0.0), (-0.05, 0.0, 0.0), (0.0, -0.1, 0.0), (0.0, 0.0, 0.05),
+              (0.0, 0.1, 0.0), (0.0, 0.0, -0.05))  # fmt: skip
 
 
 def rpy_pose(T: np.ndarray) -> dict:
@@ -51,7 +56,8 @@ class Draft:
             raise ConfigError(f"{where}planner.name: {task.planner!r} is not one the panel offers ({', '.join(USABLE)})")
         data = copy.deepcopy(task.source)
         data.pop("scene", None)  # the served cell is the tab's cell
-        data["start"] = rpy_pose(task.start)
+        kept = {k: v for k, v in data["start"].items() if k in ("held_by", "twist_deg")}
+        data["start"] = {**rpy_pose(task.start), **kept}
         data["goals"] = [rpy_pose(T) for T in task.goals]
         data["handovers"] = [rpy_pose(T) for T in task.handovers]
         return cls(data, cell)
@@ -84,19 +90,69 @@ class Draft:
         pose = {"xyz": [float(v) for v in xyz], "rpy_deg": [float(v) for v in rpy_deg]}
         if not all(np.isfinite(pose["xyz"] + pose["rpy_deg"])):
             raise ConfigError(f"{self.name}: {name}: a pose needs finite numbers")
+        far = [v for v in pose["xyz"] if abs(v) > MAX_COORD_M]
+        if far:
+            raise ConfigError(f"{self.name}: {name}.xyz: {far[0]:g} m is outside the cell (at most {MAX_COORD_M:g} m from its origin)")
+        turned = [v for v in pose["rpy_deg"] if abs(v) > 360.0]
+        if turned:
+            raise ConfigError(f"{self.name}: {name}.rpy_deg: {turned[0]:g} deg is past a full turn")
         if name == "start":
-            self.data["start"] = pose
+            # The hand and twist of a start held stay with it as it moves (the grasp is then the nearest to the new pose).
+            keep = {k: v for k, v in self.data["start"].items() if k in ("held_by", "twist_deg")}
+            self.data["start"] = {**pose, **keep}
         else:
             self.data["goals"][self._goal_index(name)] = pose
 
-    def add_goal(self) -> str:
+    def add_goal(self, accepted: Callable[[Draft, str], bool] | None = None) -> str:
+        """A goal beside the last one: the first of :data:`GOAL_STEPS` from it that ``accepted`` (the planner's pose
+        checks) takes, else the first step (the readout then says why it is refused)."""
         goals = self.data["goals"]
         if len(goals) >= MAX_GOALS:
             raise ConfigError(f"{self.name}: goals: at most {MAX_GOALS}")
-        last = copy.deepcopy(goals[-1])
-        last["xyz"][1] -= GOAL_STEP_M
-        goals.append(last)
-        return f"goal{len(goals)}"
+        last, name = goals[-1], f"goal{len(goals) + 1}"
+        candidates = [{**copy.deepcopy(last), "xyz": [round(a + b, 6) + 0.0 for a, b in zip(last["xyz"], step)]} for step in GOAL_STEPS]
+        for goal in candidates:
+            goals.append(goal)
+            if accepted is None or accepted(self, name):
+                return name
+            goals.pop()
+        goals.append(candidates[0])
+        return name
+
+    # -- where the robot starts ----------------------------------------------------------
+    def start_arms(self) -> dict[str, list[float]]:
+        """The task's ``arms_deg`` (an arm not in it starts at home)."""
+        return {arm: list(v) for arm, v in self.data.get("arms_deg", {}).items()}
+
+    def set_start_arm(self, arm: str, text: str, dof: int) -> None:
+        """An arm's start joints typed as comma-separated degrees; empty: home."""
+        arms = self.data.setdefault("arms_deg", {})
+        if not text.strip():
+            arms.pop(arm, None)
+        else:
+            try:
+                values = [float(v) for v in text.replace(";", ",").split(",")]
+            except ValueError:
+                raise ConfigError(f"{self.name}: arms_deg.{arm}: {text!r} is not comma-separated numbers (degrees)") from None
+            if len(values) != dof or not np.all(np.isfinite(values)):
+                raise ConfigError(f"{self.name}: arms_deg.{arm}: {len(values)} values for the arm's {dof} joints")
+            arms[arm] = values
+        if not arms:
+            self.data.pop("arms_deg")
+
+    def continue_from(self, plan: Plan) -> None:
+        """Start where ``plan`` ended: its last joints, the tool where it left it (in the hand that holds it), its twist."""
+        last = plan.segments[-1]
+        q, half = last.q[-1], len(last.q[-1]) // 2
+        start = rpy_pose(last.tool_pose[-1])
+        if last.holding is not None:
+            start["held_by"] = last.holding
+        twist = float(last.twist_deg[-1])
+        if np.isfinite(twist) and twist:
+            start["twist_deg"] = round(twist, 6)
+        self.data["start"] = start
+        self.data["arms_deg"] = {"left": np.degrees(q[:half]).tolist(), "right": np.degrees(q[half:]).tolist()}
+        self.data.pop("pick_arm", None)
 
     def remove_goal(self, name: str) -> None:
         if len(self.data["goals"]) == 1:

@@ -113,6 +113,7 @@ class JobsPart:
             self.texts["A"], self.tracks["A"], self.wrist_a = text, track, result.get("wrist", {})
             plotted = drawn if self.tracks["B"] is pinned else self._plots_of(track, self.tracks["B"])  # pinned meanwhile
             self.pin.disabled = track is None
+            self.continue_button.disabled = track is None or plan.status != "success"
             for button in self.outputs:
                 button.disabled = track is None
             self._urscript_allowed()
@@ -125,7 +126,7 @@ class JobsPart:
             if track is None:
                 self.view.remove("/cable")
                 self.status.content = self.segments.content = ""
-                self._show(0.0)  # the arms home, the tool at the start
+                self._show(0.0)  # the arms and the tool where the task starts
                 return
             self.slider.max = max(track.duration_s, 0.01)
             self.segments.content = "**segments**  \n" + "  \n".join(track.segments())
@@ -139,6 +140,7 @@ class JobsPart:
                 check_ur_arm(self.cell, arm)
         except ConfigError as exc:
             self.outputs[3].disabled, self.outputs[3].hint = True, str(exc)
+            self.output_note.content = f"URScript is off: {exc}"
 
     def _show_result(self, plan: Plan) -> None:
         columns = [("latest", plan, self.wrist_a)]

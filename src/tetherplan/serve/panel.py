@@ -4,11 +4,14 @@ A part of :class:`~tetherplan.serve.session.Session`, which holds the state thes
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from .. import defaults as D
-from ..errors import TetherplanError
+from ..errors import ConfigError, TetherplanError
 from ..motion.planners import USABLE
+from ..scene.robot import ARMS
 from .draft import Draft
 
 SPEEDS = ("0.25", "0.5", "1", "2", "4")
@@ -43,7 +46,17 @@ class PanelPart:
         self.save.on_click(lambda _: self._download("task.yaml", lambda: self.draft.yaml().encode()))
         self.poses_folder = gui.add_folder("Poses")
         self.add_goal = gui.add_button("Add goal", icon="plus")
-        self.add_goal.on_click(lambda _: self._edit_goals(self.draft.add_goal))
+        self.add_goal.on_click(lambda _: self._edit_goals(lambda: self.draft.add_goal(self._accepted)))
+        with gui.add_folder("Start joints (deg)"):
+            home = {arm: np.degrees(self.cell.robot.arm_q(self.cell.robot.q_home, arm)) for arm in ARMS}
+            self.start_joints = {}
+            for arm in ARMS:
+                given = self.draft.start_arms().get(arm)
+                text = ", ".join(f"{v:.6g}" for v in (home[arm] if given is None else given))
+                self.start_joints[arm] = gui.add_text(f"{arm} arm", text, hint="comma-separated degrees; empty: home")
+                self.start_joints[arm].on_update(lambda e, arm=arm: self._start_joints_typed(e, arm))
+            self.continue_button = gui.add_button("Start from the last plan's end", icon="player-track-next", disabled=True)
+            self.continue_button.on_click(self._continue)
         with gui.add_folder("Settings"):
             d = self.draft
             self.mode = gui.add_dropdown("mode", D.MODES, initial_value=d.mode)
@@ -97,6 +110,8 @@ class PanelPart:
         simulate = gui.add_button("Simulate (MuJoCo)", icon="atom", disabled=True, hint="replays the whole cable; tens of seconds")
         simulate.on_click(self._simulate)
         self.outputs += [html, check, simulate]
+        # viser 1.1's buttons show no hint: why a button is off is said here.
+        self.output_note = gui.add_markdown("")
         self.report = gui.add_markdown("")
 
     # -- settings and task files --------------------------------------------------------
@@ -104,6 +119,9 @@ class PanelPart:
         if event.client is None:
             return
         with self.lock:
+            if not self._said(self._check_numbers):
+                self._sync_settings()  # the field shows the value kept
+                return
             d = self.draft
             d.mode = self.mode.value
             if self.objective.value == OBJECTIVE_DEFAULT:
@@ -118,6 +136,68 @@ class PanelPart:
             d.data["end"] = self.end.value
         self._refresh_readouts()
 
+    def _check_numbers(self) -> None:
+        """The number fields as the task file will judge them: a value out of range or not a number is refused by the
+        server, whatever the browser sent (viser's fields pass on what a user types, mangled or not)."""
+        for label, value, low, high, integer in (
+            ("seed", self.seed.value, 0, D.MAX_SEED, True),
+            ("time limit (s)", self.time_limit.value, 0.0, None, False),
+            ("θ_t (deg)", self.theta_t.value, 0.0, 180.0, False),
+            ("Γ_t (deg)", self.gamma_t.value, 0.0, None, False),
+        ):
+            number = float(value) if isinstance(value, (int, float)) else float("nan")
+            if not np.isfinite(number) or (integer and number != int(number)):
+                raise ConfigError(f"{label}: {value!r} is not {'a whole number' if integer else 'a number'}; kept the last value")
+            if number < low or (not integer and number == low) or (high is not None and number > high):
+                bounds = f"[{low}, {high}]" if integer else f"({low:g}, {'∞' if high is None else f'{high:g}'}]"
+                raise ConfigError(f"{label}: {number:g} is out of range {bounds}; kept the last value")
+
+    def _accepted(self, draft: Draft, name: str) -> bool:
+        """Whether the planner would take pose ``name`` of ``draft`` (its readout refuses nothing)."""
+        return not self.app.reader.read(draft, name).refusal
+
+    def _start_joints_typed(self, event: object, arm: str) -> None:
+        if event.client is None:
+            return
+        with self.lock:
+            dof = len(self.cell.scene.arms[arm].joints)
+            text = self.start_joints[arm].value
+            if not self._said(lambda: self._set_start_arm(arm, text, dof)):
+                self._sync_start_joints()
+                return
+        self._show(self.t)
+        self._refresh_readouts()
+
+    def _set_start_arm(self, arm: str, text: str, dof: int) -> None:
+        """The typed joints, kept only if the cell takes them (count, limits)."""
+        before = copy.deepcopy(self.draft.data)
+        self.draft.set_start_arm(arm, text, dof)
+        try:
+            self.cell.robot.configuration(self.draft.task().start_arms, f"{self.draft.name}: arms_deg")
+        except TetherplanError:
+            self.draft.data = before
+            raise
+
+    def _sync_start_joints(self) -> None:
+        robot = self.cell.robot
+        for arm in ARMS:
+            given = self.draft.start_arms().get(arm)
+            values = np.degrees(robot.arm_q(robot.q_home, arm)) if given is None else given
+            self.start_joints[arm].value = ", ".join(f"{v:.6g}" for v in values)
+
+    def _continue(self, _: object) -> None:
+        """The next task starts where the shown plan ended."""
+        with self.lock:
+            track = self.tracks["A"]
+            if track is None or track.plan.status != "success":
+                return
+            self.draft.continue_from(track.plan)
+            self._sync_start_joints()
+            self._build_poses()
+        self.message.content = "the start is the last plan's end" + (
+            f" (the tool in the {track.plan.segments[-1].holding} hand)" if track.plan.segments[-1].holding else ""
+        )
+
     def _load(self, _: object) -> None:
         upload = self.upload.value
         try:
@@ -129,6 +209,7 @@ class PanelPart:
             draft.mode = self.draft.mode
             self.draft = draft
             self._sync_settings()
+            self._sync_start_joints()
             self._build_poses()
         self.message.content = f"loaded {upload.name}"
 

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from ..errors import TetherplanError
 from ..viz.cellview import cable_colour, wxyz
 from .playback import Track, plots
 
@@ -80,10 +81,18 @@ class PlayerPart:
                     self._show(self.t)
             last = now
 
+    def _start_q(self) -> np.ndarray:
+        """The arms where the task starts (its ``arms_deg``; home where it names none or a value the cell refuses)."""
+        robot = self.cell.robot
+        try:
+            return robot.configuration({a: np.radians(v) for a, v in self.draft.start_arms().items()}, "arms_deg")
+        except TetherplanError:
+            return robot.q_home
+
     def _show(self, t: float) -> None:
         track = self.tracks["A"]
         if track is None:
-            self.view.pose(self.cell.robot.q_home, self.draft.world_T_tool("start"))
+            self.view.pose(self._start_q(), self.draft.world_T_tool("start"))
             return
         f = track.at(t)
         plan = track.plan

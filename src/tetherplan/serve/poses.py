@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from ..errors import TetherplanError
 from ..scene.robot import ARMS
-from ..viz.cellview import BLUE, RED, cable_colour, wxyz
+from ..viz.cellview import BLUE, MARKED_COLOUR, RED, cable_colour, wxyz
 from .draft import rpy_pose
 from .readout import Reading
 
@@ -121,14 +121,18 @@ class PosesPart:
                 return
             self.poses[name]["readout"].content = _reading_text(reading)
             (self.readout_s if grasps else self.theta_s).append(time.perf_counter() - moved)
+            self.marked[name] = frozenset(reading.bodies)
+            self.view.mark(frozenset().union(*(self.marked.get(n, frozenset()) for n in self.poses)))
             if not grasps:
                 self._draw_cable(name, reading)
 
     def _draw_cable(self, name: str, reading: Reading) -> None:
-        """The pose's straight cable, coloured by θ against θ_t."""
+        """The pose's straight cable, coloured by θ against θ_t; red where the balancer refuses the pose."""
         T = self.draft.world_T_tool(name)
         limit = np.inf if reading.bending_max_deg is None else reading.bending_max_deg
         colour = cable_colour(reading.theta_deg, 0.0, {"bending_deg": limit, "accumulation_deg": np.inf})
+        if reading.balancer:
+            colour = MARKED_COLOUR
         self.view.cable(f"/poses/{name}_cable", np.array([T[:3, 3], self.cell.anchor]), colour)
 
     def _refresh_readouts(self) -> None:

@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..errors import TetherplanError
+from ..errors import BalancerLimit, TetherplanError
 from ..model.task import Task
 from ..regrasp.grasps import load_grasps
 from ..regrasp.keyposes import KeyPose, arm_nodes, pose_bending_deg
@@ -35,6 +35,8 @@ class Reading:
     grasps: dict[str, int] | None  # arm -> collision-free grasps at the pose (the other arm at home); None: not counted
     arm: str  # the arm that must grasp the tool there (pick arm at the start, place arm at a goal)
     elapsed_s: float
+    bodies: tuple[str, ...] = ()  # the bodies the refusal names (the view marks them)
+    balancer: bool = False  # refused for the balancer's limits (the view marks the cable)
 
 
 class PoseReader:
@@ -60,18 +62,24 @@ class PoseReader:
         arm = task.pick_arm if start else task.place_arm
         last = name == draft.pose_names()[-1]
         holder = task.place_arm if last and task.end == "hold" and not start else None
-        refusal = ""
+        refusal, bodies, balancer = "", (), False
         try:
-            planner.check_clearance(pose, holder)
+            if start and (task.held_by or task.start_arms):
+                # The robot is where the task says (and may hold the tool): the start is checked as planning will.
+                Planner(self.cell, draft.task(), draft.mode).check_start()
+            else:
+                planner.check_clearance(pose, holder)
         except TetherplanError as exc:
             refusal = str(exc).removeprefix(f"{draft.name}: ")
+            bodies, balancer = getattr(exc, "bodies", ()), isinstance(exc, BalancerLimit)
         counts = None
         if grasps:
             bent = c.bending and theta > c.bending_max_deg
             counts = {a: 0 if bent else len(arm_nodes(self.cell, self.grasps, 0, pose, a, c.cable_collision)) for a in ARMS}
             if not refusal and not counts[arm]:
                 refusal = f"{name}: the {arm} arm has no collision-free grasp there"
-        return Reading(name, theta, c.bending_max_deg if c.bending else None, refusal, counts, arm, time.perf_counter() - t0)
+        limit = c.bending_max_deg if c.bending else None
+        return Reading(name, theta, limit, refusal, counts, arm, time.perf_counter() - t0, bodies, balancer)
 
     def _planner(self, draft: Draft) -> tuple[Task, Planner]:
         """The draft's task and a planner for it, validated once per change of its settings."""

@@ -52,6 +52,7 @@ class Session(PanelPart, PosesPart, JobsPart, PlayerPart, DownloadsPart):
         self.t, self.playing, self.speed, self._plot_at = 0.0, False, 1.0, 0.0
         self.poses: dict[str, dict] = {}  # pose name -> its GUI and scene handles
         self.moved_at: dict[str, float] = {}  # pose name -> when it last moved (perf_counter)
+        self.marked: dict[str, frozenset] = {}  # pose name -> the bodies its refusal names (drawn red)
         # From a pose's move to its θ (and clearance) sent, and to its grasp counts sent: scripts/bench_serve.py reads them.
         self.theta_s: deque[float] = deque(maxlen=1000)
         self.readout_s: deque[float] = deque(maxlen=1000)

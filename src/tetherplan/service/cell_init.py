@@ -36,7 +36,7 @@ from ..regrasp.keyposes import KeyPose
 from ..regrasp.planner import Planner
 from ..scene.collision import CollisionChecker, CollisionQuery
 from ..scene.config import load_scene
-from ..scene.gripper_survey import survey
+from ..scene.gripper_survey import Survey, survey
 from ..scene.ik import solve_ik
 from ..scene.parts import ARMS, package_share_dir, resolve_file
 from ..scene.robot import RobotModel
@@ -81,6 +81,7 @@ class _Arm:
 
 def _read_arm(ref: str, flange: str, key: str) -> tuple[_Arm, pin.Model, pin.GeometryModel]:
     path = resolve_file(ref, Path.cwd(), key, "cell init")
+    ref = ref if ref.startswith("package://") else str(path)  # the cell file is written elsewhere: no relative path
     try:
         model = pin.buildModelFromUrdf(str(path))
         geom = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION, package_dirs=[str(package_share_dir())])
@@ -105,16 +106,24 @@ def _chain(model: pin.Model, joint: int, path: Path) -> list[str]:
     """The moving joints from the root to ``joint``, base first; each must be a revolute joint with limits."""
     out = []
     while joint > 0:
-        kind = model.joints[joint].shortname()
-        if not kind.startswith("JointModelR") or kind.startswith("JointModelRUB"):
+        kind, name = model.joints[joint].shortname(), model.names[joint]
+        if not kind.startswith("JointModelR") or "Unbounded" in kind or kind.startswith("JointModelRUB"):
             raise ConfigError(
-                f"--flange: {path}: joint {model.names[joint]!r} between the root and the flange is a {kind}; an arm's joints are revolute with limits"
+                f"--flange: {path}: joint {name!r} between the root and the flange is a {kind}; an arm's joints are revolute with limits"
             )
-        out.append(model.names[joint])
+        q = model.idx_qs[joint]
+        if not model.lowerPositionLimit[q] < model.upperPositionLimit[q]:
+            raise ConfigError(f"--flange: {path}: joint {name!r} has no position limits in the URDF; an arm's joints need them")
+        out.append(name)
         joint = model.parents[joint]
     if not out:
         raise ConfigError(f"--flange: {path}: no joint moves the flange")
     return out[::-1]
+
+
+def _slower(arms: dict[str, _Arm]) -> list[float]:
+    """Joint by joint, the lower of the two arms' velocity limits [deg/s]."""
+    return [min(a, b) for a, b in zip(arms["left"].velocity_deg_s, arms["right"].velocity_deg_s)]
 
 
 def _arm_entry(arm: _Arm, y: float, layout: Layout, home: np.ndarray, flange: str) -> dict:
@@ -148,7 +157,7 @@ def _cell_data(arms: dict[str, _Arm], flanges: dict[str, str], layout: Layout, g
         },
         "poses": "POSES",
         "gripper": gripper,
-        "motion": {"velocity_deg_s": [round(v, 2) for v in arms["left"].velocity_deg_s]},
+        "motion": {"velocity_deg_s": [round(v, 2) for v in _slower(arms)]},  # one set for both arms: the slower's
         "table": {
             "top_z_m": round(top, 4),
             "x_m": [x0, round(x0 + reach, 3)],
@@ -293,44 +302,52 @@ def init_cell(urdf: str, flange: str, out: Path, layout: Layout, second: tuple[s
     out = Path(out)
     if out.suffix not in (".yaml", ".yml"):
         raise ConfigError(f"--out: {out} is not a .yaml file")
-    notes: list[str] = []
+    arms, flanges, gripper = _read_arms(urdf, flange, second)
+    notes = [*gripper.notes, *_layout_notes(arms, layout)]
+    provisional = {arm: np.clip((a.lower + a.upper) / 2, a.lower, a.upper) for arm, a in arms.items()}
+    with tempfile.TemporaryDirectory(prefix="tetherplan-init-") as tmp:
+        folder, name = Path(tmp), out.stem
+        data = _cell_data(arms, flanges, layout, gripper.gripper, provisional)
+        _sample_srdf(folder, name, data)
+        homes = _homes(WorkCell.from_file(_write_cell(folder, name, data, None)), notes)
+        data = _cell_data(arms, flanges, layout, gripper.gripper, homes)
+        cell_path = _write_cell(folder, name, data, None)
+        poses = _search_poses(WorkCell.from_file(cell_path), cell_path, arms["left"].reach_m, notes)
+        _write_cell(folder, name, data, poses)
+        return _put_in_place(folder, name, out, notes)
+
+
+def _sample_srdf(folder: Path, name: str, data: dict) -> None:
+    """The link pairs that need no check, sampled once (they do not depend on the home) and written as the cell's SRDF."""
+    (folder / f"{name}.srdf").write_text(srdf_text(name, [], "<!-- none yet -->"))
+    rows = sample_disabled_pairs(CollisionChecker(RobotModel(load_scene(_write_cell(folder, name, data, None)))))
+    (folder / f"{name}.srdf").write_text(srdf_text(name, rows, "<!-- Written by tetherplan cell init (sampled link pairs). -->"))
+
+
+def _read_arms(urdf: str, flange: str, second: tuple[str, str] | None) -> tuple[dict[str, _Arm], dict[str, str], Survey]:
+    """Both arms (the second a copy of the first unless given) and their one gripper."""
     left, model, geom = _read_arm(urdf, flange, "--urdf")
-    right, _, _ = _read_arm(*second, "--second-urdf") if second else (left, None, None)
+    right, model_r, geom_r = _read_arm(*second, "--second-urdf") if second else (left, model, geom)
     if len(left.joints) != len(right.joints):
         raise ConfigError(
             f"--second-urdf: its arm has {len(right.joints)} joints, the first {len(left.joints)}; both arms need the same count"
         )
     gripper = survey(model, geom, flange, str(left.path))
-    notes += gripper.notes
-    notes.append(f"arm: {len(left.joints)} joints ({left.joints[0]} … {left.joints[-1]}), reach ~{left.reach_m:.2f} m, IK {layout.ik}")
-    notes.append(
-        f"motion: the URDF's velocity limits ({', '.join(f'{v:.0f}' for v in left.velocity_deg_s)} deg/s); the acceleration "
+    if second and survey(model_r, geom_r, second[1], str(right.path)).gripper != gripper.gripper:
+        raise ConfigError("--second-urdf: its gripper differs from the first arm's; a cell has one gripper (give both arms the same)")
+    return {"left": left, "right": right}, {"left": flange, "right": second[1] if second else flange}, gripper
+
+
+def _layout_notes(arms: dict[str, _Arm], layout: Layout) -> list[str]:
+    left = arms["left"]
+    return [
+        f"arm: {len(left.joints)} joints ({left.joints[0]} … {left.joints[-1]}), reach ~{left.reach_m:.2f} m, IK {layout.ik}",
+        f"motion: the URDF's velocity limits ({', '.join(f'{v:.0f}' for v in _slower(arms))} deg/s); the acceleration "
         f"({np.degrees(D.ACCELERATION_RAD_S2):.0f} deg/s²) and the controller period ({1000 * D.CONTROLLER_PERIOD_S:g} ms) are defaults: "
-        "a URDF holds neither, set them to the controller's"
-    )
-    notes.append(
+        "a URDF holds neither, set them to the controller's",
         f"layout: the bases {layout.spacing_m:g} m apart at {layout.mount_height_m:g} m, a table 2 cm below them in front, the balancer "
-        f"{ANCHOR_ABOVE_TABLE_M:g} m above it: move them to the real cell"
-    )
-    arms = {"left": left, "right": right}
-    flanges = {"left": flange, "right": second[1] if second else flange}
-    provisional = {arm: np.clip((a.lower + a.upper) / 2, a.lower, a.upper) for arm, a in arms.items()}
-    with tempfile.TemporaryDirectory(prefix="tetherplan-init-") as tmp:
-        folder = Path(tmp)
-        name = out.stem
-        data = _cell_data(arms, flanges, layout, gripper.gripper, provisional)
-        (folder / f"{name}.srdf").write_text(srdf_text(name, [], "<!-- placeholder -->"))
-        scene = load_scene(_write_cell(folder, name, data, None))
-        rows = sample_disabled_pairs(CollisionChecker(RobotModel(scene)))
-        (folder / f"{name}.srdf").write_text(srdf_text(name, rows, "<!-- Written by tetherplan cell init (sampled link pairs). -->"))
-        cell = WorkCell.from_file(_write_cell(folder, name, data, None))
-        homes = _homes(cell, notes)
-        data = _cell_data(arms, flanges, layout, gripper.gripper, homes)
-        cell_path = _write_cell(folder, name, data, None)
-        cell = WorkCell.from_file(cell_path)
-        poses = _search_poses(cell, cell_path, left.reach_m, notes)
-        cell_path = _write_cell(folder, name, data, poses)
-        return _put_in_place(folder, name, out, notes)
+        f"{ANCHOR_ABOVE_TABLE_M:g} m above it: move them to the real cell",
+    ]
 
 
 def _search_poses(cell: WorkCell, cell_path: Path, reach: float, notes: list[str]) -> dict:

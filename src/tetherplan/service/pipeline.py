@@ -11,7 +11,7 @@ from ..audit.verify import Verification, check_report, verify
 from ..audit.wrist_torque import TorqueReport, wrist_torques
 from ..io.export import ARMS, PER_ARM, check_ur_arm, controller_names
 from ..io.export import export as export_text
-from ..io.ros2_bag import write_recording
+from ..io.ros2_bag import file_uris, write_recording
 from ..model.plan import Plan
 from ..model.progress import Progress, ProgressCallback, ignore
 from ..model.task import Task
@@ -62,12 +62,18 @@ def replay(cell: WorkCell, plan: Plan, progress: ProgressCallback = ignore) -> t
     return record, summary(cell, plan, record)
 
 
-def export(cell: WorkCell, plan: Plan, fmt: str, arm: str | None, source: str) -> list[tuple[str | None, str | bytes]]:
+NEEDS_CELL = ("urscript", "mcap", "urdf")  # the formats made from the cell too; trajectory-json: in the controllers' names
+
+
+def export(
+    cell: WorkCell | None, plan: Plan, fmt: str, arm: str | None, source: str, names: str = "controller"
+) -> list[tuple[str | None, str | bytes]]:
     """The plan in a controller's format, (arm, content) per file: one for a format of both arms (``csv``, the ROS 2
     recording ``mcap``, the cell's ``urdf``), one per arm asked (``arm`` None or ``both``: each) for a per-arm format.
-    The per-arm formats name each arm's joints as its controller does; URScript refuses an arm that is no UR."""
+    ``names``: ``controller`` (each arm's joints as its own URDF names them; needs the cell) or ``cell`` (the plan's
+    names) for trajectory-json.  URScript refuses an arm that is no UR."""
     if fmt == "urdf":
-        return [(None, cell.robot.urdf_xml)]
+        return [(None, file_uris(cell.robot.urdf_xml))]
     if fmt == "mcap":
         stream = io.BytesIO()
         write_recording(cell, plan, stream, controller_names(cell), cell.scene.tool_mesh.resolve().as_uri())
@@ -76,5 +82,5 @@ def export(cell: WorkCell, plan: Plan, fmt: str, arm: str | None, source: str) -
     if fmt == "urscript":
         for a in arms:
             check_ur_arm(cell, a)
-    names = controller_names(cell)
-    return [(a, export_text(plan, fmt, a, source, names)) for a in arms]  # all made before any is written
+    joint_names = controller_names(cell) if fmt == "trajectory-json" and names == "controller" else None
+    return [(a, export_text(plan, fmt, a, source, joint_names)) for a in arms]  # all made before any is written

@@ -20,6 +20,7 @@ from ..scene.workcell import WorkCell
 BLUE, YELLOW, RED = (40, 110, 230), (240, 190, 20), (220, 40, 40)
 TOOL_COLOUR = (230, 120, 30)
 TABLE_COLOUR = (150, 120, 90)
+MARKED_COLOUR = (220, 30, 30)  # a body a refused pose meets
 BALANCER_COLOUR = (130, 60, 160)  # its housing, a link of the cell (balancer.housing)
 # From the table top's centre: the camera in front of the robot, to its right, above the table,
 # looking at the space above it (the dual UR3's: from (1.45, -0.95, 1.85) at (0.3, 0, 1.3)).
@@ -79,16 +80,17 @@ class CellView:
         robot = cell.robot
         self.geom = robot.build_geometry()
         self.gdata = pin.GeometryData(self.geom)
-        self.links = []
+        self.links, self._link_names, self._marked = [], [], frozenset()
         for k, obj in enumerate(self.geom.geometryObjects):
             name = robot.model.frames[obj.parentFrame].name
             if name in PLACEHOLDER_LINKS:
                 continue
             verts, faces = mesh_of(obj)
             self.links.append((k, scene.add_mesh_simple(f"{prefix}/robot/{obj.name}", verts, faces, color=_link_colour(name))))
+            self._link_names.append(name)
         s = cell.scene
         (x0, x1), (y0, y1) = s.table_x, s.table_y
-        scene.add_box(
+        self.table = scene.add_box(
             f"{prefix}/table",
             dimensions=(x1 - x0, y1 - y0, s.table_thickness),
             color=TABLE_COLOUR,
@@ -113,6 +115,16 @@ class CellView:
             M = self.gdata.oMg[k]
             handle.position, handle.wxyz = tuple(M.translation), wxyz(M.homogeneous)
         self.tool.position, self.tool.wxyz = tuple(world_T_tool[:3, 3]), wxyz(world_T_tool)
+
+    def mark(self, bodies: "set[str] | frozenset[str]") -> None:
+        """Draw the named bodies (links, obstacles, ``table``) in red, every other in its own colour."""
+        bodies = frozenset(bodies)
+        if bodies == self._marked:
+            return
+        for (_, handle), name in zip(self.links, self._link_names):
+            handle.color = MARKED_COLOUR if name in bodies else _link_colour(name)
+        self.table.color = MARKED_COLOUR if "table" in bodies else TABLE_COLOUR
+        self._marked = bodies
 
     def cable(self, name: str, points: np.ndarray, colour: tuple[int, int, int], thickness: float = 0.008) -> None:
         """A polyline (the cable from the tool to the anchor) in one colour; drawn again, it moves
