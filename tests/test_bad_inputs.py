@@ -373,7 +373,7 @@ CASES = {
         "file not found",
     ),
     "export: unknown format": (export("excel"), "invalid choice: 'excel'"),
-    "export: --arm with a CSV": (export("csv", "--arm", "left"), "--arm: a CSV holds both arms"),
+    "export: --arm with the mcap": (export("mcap", "--arm", "left"), "--arm: the mcap holds both arms"),
     "export: --out a directory": (lambda tmp: ["export", str(tmp), "--format", "csv", "--out", str(tmp)], "--out:"),
     "export: a plan without segments": (export(mutate=lambda d: d.update(segments=[], status="no_solution")), "no_solution"),
     # physics replays

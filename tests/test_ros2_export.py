@@ -126,3 +126,25 @@ def test_trajectory_json_names_the_joints_as_the_controller_does(timed, tmp_path
     run = subprocess.run([sys.executable, "-m", "tetherplan.cli", "export", str(path), "--format", "urdf", "--out", str(urdf)],
                          capture_output=True, text=True)  # fmt: skip
     assert run.returncode == 0 and pin.buildModelFromXML(urdf.read_text()).nq == 12
+
+
+def test_a_one_arm_csv_and_a_cell_key_give_the_controllers_names(cell, timed, tmp_path):
+    import csv
+    import io
+
+    from cells import cell_data, write_cell
+
+    plan, path = timed
+    (_, text), = pipeline.export(cell, plan, "csv", "right", "plan.json")  # fmt: skip
+    rows = list(csv.reader(io.StringIO(text)))
+    assert rows[0] == ["t", "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+                       "wrist_3_joint", "gripper_m"]  # fmt: skip
+    assert np.allclose(np.array(rows[1:], dtype=float)[:, 1:7], timeline(plan).q[:, 6:], atol=1e-9)
+    data = cell_data()
+    data["robot"]["arms"]["right"]["controller_joints"] = [f"r{k}" for k in range(1, 7)]
+    renamed = tp.WorkCell.from_file(write_cell(tmp_path, data))
+    message = json.loads(pipeline.export(renamed, plan, "trajectory-json", "right", "plan.json")[0][1])
+    assert message["joint_names"] == [f"r{k}" for k in range(1, 7)]
+    data["robot"]["arms"]["right"]["controller_joints"] = ["r1"]
+    with pytest.raises(tp.ConfigError, match=r"robot\.arms\.right\.controller_joints: 1 names for the arm's 6 joints"):
+        tp.WorkCell.from_file(write_cell(tmp_path, data, "bad.yaml"))

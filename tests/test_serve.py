@@ -1,5 +1,6 @@
 """``tetherplan serve``: the tab's task, the live readout, the worker process, and the page in a real browser."""
 
+import json
 import shutil
 import threading
 import time
@@ -176,7 +177,7 @@ def test_the_worker_plans_cancels_and_survives_failures(draft):
     try:
         payload = {"task": draft.data, "name": draft.name, "mode": "proposed"}
         box, stages = wait(worker, "plan", payload)
-        assert '"status": "success"' in box["result"]["plan"]
+        assert json.loads(box["result"]["plan"])["status"] == "success"
         fractions = [f for _, f in stages]
         assert stages[0][0] == "databases" and fractions == sorted(fractions) and fractions[-1] < 1
         assert {s for s, _ in stages} >= {"leg 1/1: regrasp graph", "leg 1/1: motions", "leg 1/1: trajectories"}

@@ -20,12 +20,13 @@ def run(args: argparse.Namespace) -> int:
     from ..service.cells import CELLS
 
     out = output_file("--out", args.out)
-    if args.format in ("csv", "mcap", "urdf") and args.arm not in (None, "both"):
-        raise ConfigError(f"--arm: {'a CSV' if args.format == 'csv' else 'the ' + args.format} holds both arms; leave --arm out")
+    if args.format in ("mcap", "urdf") and args.arm not in (None, "both"):
+        raise ConfigError(f"--arm: the {args.format} holds both arms; leave --arm out")
+    one_arm_csv = args.format == "csv" and args.arm in ("left", "right")
+    if args.names != "controller" and not (args.format == "trajectory-json" or one_arm_csv):
+        raise ConfigError("--names: only trajectory-json and a one-arm CSV (--arm left|right) name their joints either way")
     plan = read_plan(args.plan)
-    if args.names != "controller" and args.format != "trajectory-json":
-        raise ConfigError("--names: only trajectory-json names its joints either way")
-    needs_cell = args.format in pipeline.NEEDS_CELL or (args.format == "trajectory-json" and args.names == "controller")
+    needs_cell = args.format in pipeline.NEEDS_CELL or (args.names == "controller" and (args.format == "trajectory-json" or one_arm_csv))
     cell = CELLS.of_plan(plan, args.cell, args.plan) if needs_cell else None
     files = pipeline.export(cell, plan, args.format, args.arm, Path(args.plan).name, args.names)
     for arm, content in files:

@@ -153,7 +153,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(joint states, tf, markers, trajectories, robot description); urdf: the composed cell",
     )
     export.add_argument("--out", required=True, help="file to write; per-arm formats for both arms add _left/_right to its name")
-    export.add_argument("--arm", choices=("left", "right", "both"), default=None, help="per-arm formats: one arm or both (default both)")
+    export.add_argument(
+        "--arm",
+        choices=("left", "right", "both"),
+        default=None,
+        help="per-arm formats: one arm or both (default both); csv: one arm in its controller's names (default: both arms in one file)",
+    )
     export.add_argument(
         "--names",
         choices=("controller", "cell"),

@@ -71,13 +71,19 @@ def arm_columns(line: Timeline, arm: str) -> slice:
     return slice(0, half) if arm == "left" else slice(half, 2 * half)
 
 
-def to_csv(plan: Plan) -> str:
-    """``t`` then the joint positions (rad) and both jaw openings (m), one row per period."""
+def to_csv(plan: Plan, arm: str | None = None, names: list[str] | None = None) -> str:
+    """``t`` then the joint positions (rad) and the jaw openings (m), one row per period: both arms (the plan's
+    joint names), or one ``arm`` (its joints named ``names``, default the plan's) and its jaws as ``gripper_m``."""
     line = timeline(plan)
     out = io.StringIO(newline="")
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["t", *line.joint_names, "gripper_left_m", "gripper_right_m"])
-    for t, q, g in zip(line.t, line.q, line.gripper):
+    if arm is None:
+        cols, jaws, header = slice(None), [0, 1], [*line.joint_names, "gripper_left_m", "gripper_right_m"]
+    else:
+        cols, jaws = arm_columns(line, arm), [ARMS.index(arm)]
+        header = [*(line.joint_names[arm_columns(line, arm)] if names is None else names), "gripper_m"]
+    writer.writerow(["t", *header])
+    for t, q, g in zip(line.t, line.q[:, cols], line.gripper[:, jaws]):
         writer.writerow([f"{t:.6f}", *(f"{x:.9f}" for x in q), *(f"{x:.6f}" for x in g)])
     return out.getvalue()
 
@@ -143,10 +149,10 @@ def _ur_list(q: np.ndarray) -> str:
 
 
 def export(plan: Plan, fmt: str, arm: str | None = None, source: str = "plan.json", names: dict[str, list[str]] | None = None) -> str:
-    """The text of one export: ``csv`` (both arms), or ``trajectory-json``/``urscript`` of one arm (``names``:
+    """The text of one export: ``csv`` (both arms, or one), or ``trajectory-json``/``urscript`` of one arm (``names``:
     :func:`controller_names` of the plan's cell; default the plan's joint names)."""
     if fmt == "csv":
-        return to_csv(plan)
+        return to_csv(plan, arm, None if names is None or arm is None else names[arm])
     if fmt not in PER_ARM:
         raise ConfigError(f"--format: unknown format {fmt!r}; known: {', '.join(FORMATS)}")
     if arm not in ARMS:

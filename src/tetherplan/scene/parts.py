@@ -42,6 +42,7 @@ ARM_SCHEMA = strict_object(
         "joint_limits_deg": strict_object({"lower": _VALUES, "upper": _VALUES}),
         "home_deg": _VALUES,
         "ik": {"enum": list(IK_SOLVERS)},
+        "controller_joints": _NAMES,
     },
     required=["joints", "flange", "home_deg"],
 )
@@ -118,11 +119,12 @@ class ArmConfig:
     urdf: Path | None = None  # composed: the arm's own URDF
     mount_joint: str | None = None  # the fixed joint the mount pose is written into
     world_T_mount: np.ndarray | None = None
-    controller_joints: tuple[str, ...] = ()  # the joints as the arm's own URDF (and so its controller) names them
+    controller_joints: tuple[str, ...] = ()  # the joints as the arm's controller names them (default: its own URDF's names)
 
     @property
     def own_joints(self) -> tuple[str, ...]:
-        """The names a controller of this arm takes: its own URDF's (a composed arm's without the prefix)."""
+        """The names a controller of this arm takes: the cell file's ``controller_joints``, else its own URDF's (a composed
+        arm's without the prefix)."""
         return self.controller_joints or self.joints
 
     @property
@@ -207,6 +209,14 @@ def check_limits(names: "list[str] | tuple[str, ...]", q: np.ndarray, lower: np.
             raise ConfigError(f"{where}: {name} at {np.degrees(x):.6g} deg is past its {side} limit {np.degrees(limit):.6g} deg")
 
 
+def _controller_joints(data: dict, where: str, path: Path) -> tuple[str, ...]:
+    """The names the arm's controller takes for its joints: ``controller_joints`` where they differ, else the URDF's."""
+    names = tuple(data.get("controller_joints", data["joints"]))
+    if len(names) != len(data["joints"]):
+        raise ConfigError(f"{path}: {where}.controller_joints: {len(names)} names for the arm's {len(data['joints'])} joints")
+    return names
+
+
 def _arm(arm: str, data: dict, composed: bool, base_dir: Path, path: Path) -> ArmConfig:
     where = f"robot.arms.{arm}"
     if composed != ("urdf" in data):
@@ -238,7 +248,7 @@ def _arm(arm: str, data: dict, composed: bool, base_dir: Path, path: Path) -> Ar
         urdf=resolve_file(data["urdf"], base_dir, f"{where}.urdf", path) if composed else None,
         mount_joint=COMPOSED_MOUNT.format(arm=arm) if composed else data.get("mount_joint"),
         world_T_mount=pose_from_dict(data["mount"]) if "mount" in data else None,
-        controller_joints=tuple(data["joints"]),
+        controller_joints=_controller_joints(data, where, path),
     )
 
 

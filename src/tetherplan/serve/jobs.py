@@ -5,8 +5,9 @@ A part of :class:`~tetherplan.serve.session.Session`, which holds the state thes
 from __future__ import annotations
 
 import copy
-import json
 from collections.abc import Callable
+
+import orjson
 
 from ..errors import ConfigError
 from ..io.export import check_ur_arm
@@ -103,7 +104,7 @@ class JobsPart:
 
     def _planned(self, result: dict) -> Callable[[], None]:
         text = result["plan"]
-        plan = plan_from_json(json.loads(text))
+        plan = plan_from_json(orjson.loads(text))
         track = Track.of(self.cell, plan) if plan.segments else None
         with self.lock:
             pinned = self.tracks["B"]

@@ -12,7 +12,6 @@ Messages from the process: ``("progress", job, stage, fraction)``, ``("done", jo
 from __future__ import annotations
 
 import itertools
-import json
 import signal
 import socket
 import subprocess
@@ -38,7 +37,7 @@ class _Jobs:
         return {}
 
     def plan(self, payload: dict, progress: Callable) -> dict:
-        from ..io.plan_file import plan_to_json
+        from ..io.plan_file import plan_text
         from ..io.task_file import task_from_dict
         from ..service import pipeline
         from ..service.cells import CELLS
@@ -46,7 +45,7 @@ class _Jobs:
         cell = CELLS.get(payload["cell"])
         task = task_from_dict(payload["task"], payload["name"], cell=payload["cell"])
         plan = pipeline.plan(cell, task, payload["mode"], progress=lambda e: progress(e.message, e.fraction)).plan
-        out = {"plan": json.dumps(plan_to_json(plan), ensure_ascii=False)}
+        out = {"plan": plan_text(plan)}
         if plan.segments:
             out["wrist"] = {"mean_nm": pipeline.wrist_load(cell, plan).mean_nm}
         return out
@@ -69,9 +68,11 @@ class _Jobs:
 
 
 def _plan_of(text: str) -> object:
+    import orjson
+
     from ..io.plan_file import plan_from_json
 
-    return plan_from_json(json.loads(text))
+    return plan_from_json(orjson.loads(text))
 
 
 def _serve_jobs(conn: Connection) -> None:

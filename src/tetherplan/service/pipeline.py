@@ -70,17 +70,18 @@ def export(
 ) -> list[tuple[str | None, str | bytes]]:
     """The plan in a controller's format, (arm, content) per file: one for a format of both arms (``csv``, the ROS 2
     recording ``mcap``, the cell's ``urdf``), one per arm asked (``arm`` None or ``both``: each) for a per-arm format.
-    ``names``: ``controller`` (each arm's joints as its own URDF names them; needs the cell) or ``cell`` (the plan's
-    names) for trajectory-json.  URScript refuses an arm that is no UR."""
+    ``names``: ``controller`` (each arm's joints as its controller names them; needs the cell) or ``cell`` (the plan's
+    names) for trajectory-json and a one-arm CSV (``arm`` left or right).  URScript refuses an arm that is no UR."""
     if fmt == "urdf":
         return [(None, file_uris(cell.robot.urdf_xml))]
     if fmt == "mcap":
         stream = io.BytesIO()
         write_recording(cell, plan, stream, controller_names(cell), cell.scene.tool_mesh.resolve().as_uri())
         return [(None, stream.getvalue())]
-    arms = [None] if fmt not in PER_ARM else (list(ARMS) if arm in (None, "both") else [arm])
+    per_arm = fmt in PER_ARM or (fmt == "csv" and arm not in (None, "both"))  # a CSV is both arms unless one is named
+    arms = [None] if not per_arm else (list(ARMS) if arm in (None, "both") else [arm])
     if fmt == "urscript":
         for a in arms:
             check_ur_arm(cell, a)
-    joint_names = controller_names(cell) if fmt == "trajectory-json" and names == "controller" else None
+    joint_names = controller_names(cell) if fmt in ("trajectory-json", "csv") and names == "controller" and per_arm else None
     return [(a, export_text(plan, fmt, a, source, joint_names)) for a in arms]  # all made before any is written
