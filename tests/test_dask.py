@@ -130,7 +130,8 @@ def test_a_worker_killed_mid_sweep_loses_no_run(cluster, local_plans, tmp_path):
 def test_an_interrupted_sweep_resumes_without_redoing_runs(local_plans, tmp_path):
     out = tmp_path / "out"
     results = out / "runs.jsonl"
-    args = [*SWEEP, "--seeds", "6", "--jobs", "2", "--out", str(out)]  # 12 runs
+    # 30 runs: a loaded machine must not finish them all between the second row and the Ctrl-C.
+    args = [*SWEEP, "--seeds", "15", "--jobs", "2", "--out", str(out)]
     proc = subprocess.Popen([*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         wait_for_rows(results, 2, proc)
@@ -141,19 +142,19 @@ def test_an_interrupted_sweep_resumes_without_redoing_runs(local_plans, tmp_path
     assert proc.returncode == 130 and "the same command with --resume goes on" in stderr
     before = results.read_text()
     done = [r for r in lines(results) if "key" in r]
-    assert 2 <= len(done) < 12
+    assert 2 <= len(done) < 30
     with open(results, "a") as f:
         f.write('{"benchmark": "1", "key": "ab')  # and a line cut short, as a crash leaves it
     result = bench(*args, "--resume")
     assert result.returncode == 0, result.stderr
-    assert f"resuming: {len(done)} of 12 runs" in result.stdout and "last line was cut short" in result.stderr
+    assert f"resuming: {len(done)} of 30 runs" in result.stdout and "last line was cut short" in result.stderr
     after = results.read_text()
     assert after.startswith(before)  # nothing finished was rewritten
     rows = [r for r in lines(results) if "key" in r]
-    assert len(rows) == len({r["key"] for r in rows}) == 12
+    assert len(rows) == len({r["key"] for r in rows}) == 30
     assert {k: v for k, v in plans(out).items() if k in local_plans} == local_plans
     again = bench(*args, "--resume")  # nothing left: no cluster, the tables from the file
-    assert again.returncode == 0 and "resuming: 12 of 12 runs" in again.stdout and "dask cluster" not in again.stdout
+    assert again.returncode == 0 and "resuming: 30 of 30 runs" in again.stdout and "dask cluster" not in again.stdout
 
 
 def test_task_files_a_threshold_grid_and_a_run_that_raises(tmp_path):

@@ -96,8 +96,12 @@ def test_the_tab_types_start_joints_and_continues_from_a_plan(cell, draft):
         task.held_by == plan.segments[-1].holding
         and np.abs(np.concatenate([task.start_arms["left"], task.start_arms["right"]]) - plan.segments[-1].q[-1]).max() < 1e-9
     )
+    last = plan.segments[-1]
+    assert task.start_winding_deg == pytest.approx((last.path.a_theta[-1], last.path.a_phi[-1]))  # Γ goes on in the grasp
     draft.set_pose("start", draft.pose("start")["xyz"], draft.pose("start")["rpy_deg"])
     assert draft.task().held_by == task.held_by  # the hand stays with a start that moves
+    again = Draft.from_task(draft.task(), DEFAULT_CELL.resolve())
+    assert again.task().start_winding_deg == task.start_winding_deg and again.task().start_twist_deg == task.start_twist_deg
 
 
 # -- the live readout -----------------------------------------------------------------------
@@ -399,6 +403,11 @@ def test_a_bad_number_is_refused_by_the_server_and_the_field_restored(app, brows
     joints.fill("1, 2")
     joints.press("Enter")
     text_shows(page, "arms_deg.left: 2 values for the arm's 6 joints")
+    x = vector_box(page, "xyz (m)", 1, 0)
+    x.fill("1000")
+    x.press("Enter")
+    text_shows(page, "goal1.xyz: 1000 m is outside the cell (at most 100 m from its origin)")
+    page.wait_for_function(f"() => document.getElementById('{x.get_attribute('id')}').value === '0.25'", timeout=20000)
     page.close()
 
 

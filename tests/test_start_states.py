@@ -226,3 +226,24 @@ def test_the_replay_starts_a_held_tool_in_its_hand(held):
     events = _events(plan)
     assert events[0] == (-np.inf, "grasp", plan.segments[0].holding) and events[1][1] == "release"
     assert _events(read_plan(held))[0][0] >= 0.0  # a tool that starts resting is grasped where the plan grasps it
+
+
+def test_a_held_start_past_its_threshold_or_an_end_in_the_cable_is_refused(cell, held, tmp_path):
+    from tetherplan.io.task_file import plan_end
+
+    start, arms_deg = plan_end(read_plan(held))
+    wound = task(tmp_path, start={**start, "winding_deg": [100, 0]}, arms_deg=arms_deg)
+    with pytest.raises(ConfigError, match="start.winding_deg: Γ 100 deg is past the threshold 90 deg already"):
+        tp.Planner(cell, wound).check_goals()
+    # The right TCP on the cable's straight line from goal 3 to the anchor, a fifth of the way up (IK, found once):
+    # the cable is an obstacle there in proposed mode, and not for the cable-blind planner.
+    on_cable = {"arms_deg": {"right": [150.289, 2.327, 101.271, -167.234, 127.89, -51.096]}}
+    with pytest.raises(PoseCollision, match=r"end\.arms_deg: the robot there collides: .*cable"):
+        tp.Planner(cell, task(tmp_path, end=on_cable)).check_goals()
+    tp.Planner(cell, task(tmp_path, end=on_cable), "unconstrained").check_goals()
+
+
+def test_a_plan_file_takes_an_integer_orjson_cannot_write(cell, tmp_path):
+    plan = tp.plan_task(task(tmp_path, planner={"time_limit_s": 10**23}), "proposed", seed=0, cell=cell)
+    path = write_plan(plan, tmp_path / "big.json")
+    assert read_plan(path).task["planner"]["time_limit_s"] == 1e23

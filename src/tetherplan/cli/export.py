@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--names: only trajectory-json and a one-arm CSV (--arm left|right) name their joints either way")
     plan = read_plan(args.plan)
     needs_cell = args.format in pipeline.NEEDS_CELL or (args.names == "controller" and (args.format == "trajectory-json" or one_arm_csv))
-    cell = CELLS.of_plan(plan, args.cell, args.plan) if needs_cell else None
+    cell = CELLS.of_plan(plan, args.cell, args.plan) if needs_cell or args.cell else None  # a --cell given is read
     files = pipeline.export(cell, plan, args.format, args.arm, Path(args.plan).name, args.names)
     for arm, content in files:
         path = out if arm is None or len(files) == 1 else out.with_name(f"{out.stem}_{arm}{out.suffix}")

@@ -163,8 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--names",
         choices=("controller", "cell"),
         default="controller",
-        help="trajectory-json: each arm's joints as its controller names them (its own URDF's, default) or as the cell does "
-        "(left_/right_ prefixed, for drivers run with a tf prefix)",
+        help="trajectory-json and a one-arm csv: each arm's joints as its controller names them (its own URDF's, default) or "
+        "as the cell does (left_/right_ prefixed, for drivers run with a tf prefix)",
     )
     export.add_argument("--cell", default=None, help="urscript, mcap, urdf, trajectory-json: the cell file (default: the plan's own)")
     export.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)

@@ -336,9 +336,14 @@ def _fill_twist(plan: Plan) -> None:
 
 
 def plan_text(plan: Plan) -> str:
-    """The plan file's text.  orjson writes the same JSON values as the standard library 14× sooner (a plan holds
-    ~10⁵ floats, each in its shortest round-trip form): ~8 ms for a one-goal plan, not ~115 ms."""
-    return orjson.dumps(plan_to_json(plan)).decode()
+    """The plan file's text.  orjson writes the same JSON values as the standard library ~11× sooner (a plan holds
+    ~10⁵ floats, each in its shortest round-trip form: 6 ms for a one-goal plan, not 71 ms); what it cannot write (an
+    integer past 64 bits that a task file gave) the standard library writes."""
+    data = plan_to_json(plan)
+    try:
+        return orjson.dumps(data).decode()
+    except orjson.JSONEncodeError:
+        return json.dumps(data, ensure_ascii=False)
 
 
 def write_plan(plan: Plan, path: Path | str) -> Path:

@@ -7,8 +7,9 @@ Foxglove opens it as it is; ``ros2 bag play plan.mcap`` republishes it (ROS 2 Ja
 - ``/joint_states`` (``sensor_msgs/msg/JointState``): both arms' joints by those names, one message per controller
   period; ``/left/joint_trajectory`` and ``/right/joint_trajectory`` (``trajectory_msgs/msg/JointTrajectory``): each
   arm's whole trajectory in its controller's own joint names, once at the start.
-- ``/tf`` (``tf2_msgs/msg/TFMessage``): every link the arms move (from ``world``, by forward kinematics, as
-  robot_state_publisher would send them), the tool (``tool``, at the cable's connection point) and the cable's pieces
+- ``/tf`` (``tf2_msgs/msg/TFMessage``): every link the arms move, each from ``world`` by forward kinematics (the
+  recording is the whole tf tree: do not run robot_state_publisher beside it, whose parent-to-child frames would give
+  each link a second parent), the tool (``tool``, at the cable's connection point) and the cable's pieces
   (``cable_0`` … along the straight line to the anchor, z along the cable), per period; ``/tf_static``
   (transient-local): the links no arm moves and the balancer's anchor.
 - ``/tetherplan/markers`` (``visualization_msgs/msg/MarkerArray``): the cable as a line coloured by θ against θ_t
@@ -28,6 +29,7 @@ import numpy as np
 import pinocchio as pin
 from mcap_ros2.writer import Writer
 
+from ..errors import ConfigError
 from ..model.plan import Plan
 from ..scene.geometry import pose_from_dict
 from ..scene.parts import ARMS
@@ -165,6 +167,8 @@ class _Recording:
         self.schemas = {name: self.writer.register_msgdef(name, definition(name)) for name in DATATYPES}
         # mcap_ros2 registers a channel with no metadata on its first message: each is registered here first, with
         # the QoS rosbag2 needs (the writer's own McapWriter and channel table; mcap-ros2-support 0.5 – 0.6).
+        if not (hasattr(self.writer, "_writer") and isinstance(getattr(self.writer, "_channel_ids", None), dict)):
+            raise ConfigError("--format mcap: this mcap-ros2-support's writer has changed (tested with 0.5 and 0.6); install one of those")
         for topic, datatype in TOPICS.items():
             metadata = {"offered_qos_profiles": _qos(1 if topic in LATCHED else 2)}
             self.writer._channel_ids[topic] = self.writer._writer.register_channel(topic, "cdr", self.schemas[datatype].id, metadata)

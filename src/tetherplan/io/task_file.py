@@ -196,15 +196,7 @@ def task_after(
         raise ConfigError(f"--after: {source} is not a plan that succeeded ({plan.status}): it has no end to start from")
     cell = Path(cell).resolve() if cell is not None else Path(plan.scene["path"]) if plan.scene.get("path") else None
     last = plan.segments[-1]
-    world_T_tool, q = last.tool_pose[-1], last.q[-1]
-    half = len(q) // 2
-    start = {"xyz": world_T_tool[:3, 3].tolist(), "quat_wxyz": _quat_wxyz(world_T_tool[:3, :3])}
-    if last.holding is not None:
-        start["held_by"] = last.holding
-        start["winding_deg"] = [float(last.path.a_theta[-1]), float(last.path.a_phi[-1])]  # the grasp goes on: so does Γ
-    twist = float(last.twist_deg[-1])
-    if np.isfinite(twist) and twist:
-        start["twist_deg"] = twist
+    start, arms_deg = plan_end(plan)
     if task_path is not None:
         data = dict(read_yaml(task_path))
         base = Path(task_path).resolve().parent
@@ -215,15 +207,27 @@ def task_after(
         base = None
     if last.holding is not None:
         data.pop("pick_arm", None)  # the arm that holds the tool carries it first
-    data.update(
-        name=f"{data.get('name', 'task')} after {Path(source).name}",
-        start=start,
-        arms_deg={"left": np.degrees(q[:half]).tolist(), "right": np.degrees(q[half:]).tolist()},
-    )
+    data.update(name=f"{data.get('name', 'task')} after {Path(source).name}", start=start, arms_deg=arms_deg)
     task = task_from_dict(data, source if task_path is None else task_path, base, cell)
     if task_path is None:
         task.goal_names = [f"goal{g}" for g in goal_ids or [3]]
     return task
+
+
+def plan_end(plan: Plan) -> tuple[dict, dict]:
+    """Where a plan ended, as a task's ``start`` and ``arms_deg``: the tool's pose (in the hand that holds it, with the
+    winding Γ has gathered in that grasp), the twist its cable carries, and the arms' last joints (deg)."""
+    last = plan.segments[-1]
+    world_T_tool, q = last.tool_pose[-1], last.q[-1]
+    half = len(q) // 2
+    start = {"xyz": world_T_tool[:3, 3].tolist(), "quat_wxyz": _quat_wxyz(world_T_tool[:3, :3])}
+    if last.holding is not None:
+        start["held_by"] = last.holding
+        start["winding_deg"] = [float(last.path.a_theta[-1]), float(last.path.a_phi[-1])]  # the grasp goes on: so does Γ
+    twist = float(last.twist_deg[-1])
+    if np.isfinite(twist) and twist:
+        start["twist_deg"] = twist
+    return start, {"left": np.degrees(q[:half]).tolist(), "right": np.degrees(q[half:]).tolist()}
 
 
 def _quat_wxyz(R: np.ndarray) -> list[float]:

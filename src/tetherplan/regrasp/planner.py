@@ -132,6 +132,7 @@ class Planner:
         """Reject a start or goal that no plan can use: the cable over the bending threshold at the
         pose itself, the tool or cable in the cell, or no collision-free grasp of the arm that must take it."""
         self.check_start()
+        self._check_end()
         poses = [(KeyPose(n, "goal", T), self.task.place_arm) for n, T in zip(self.task.goal_names, self.task.goals)]
         for k, (pose, arm) in enumerate(poses):
             held = k == len(poses) - 1 and self.task.end == "hold"
@@ -165,16 +166,21 @@ class Planner:
             self.check_pose(pose, self.task.pick_arm, q=ends.q_start)
         else:
             self.check_clearance(pose, ends.held_by, q=ends.q_start)
-        c, twist = self.constraints, self.task.start_twist_deg
+        c, (a_theta, a_phi, twist) = self.constraints, self._start_accumulators()
         if c.twist and abs(twist) > c.twist_max_deg:
             raise ConfigError(f"{where}start.twist_deg: {twist:g} deg is past the twist limit {c.twist_max_deg:g} deg already")
-        self._check_end(where)
+        if c.accumulation and abs(a_theta) + abs(a_phi) > c.accumulation_max_deg:
+            raise ConfigError(
+                f"{where}start.winding_deg: Γ {abs(a_theta) + abs(a_phi):g} deg is past the threshold {c.accumulation_max_deg:g} deg already"
+            )
 
-    def _check_end(self, where: str) -> None:
-        """``end: {arms_deg}``: the robot there, the tool released at the last goal, touching nothing."""
+    def _check_end(self) -> None:
+        """``end: {arms_deg}``: the robot there, the tool released at the last goal, touching nothing (its cable too,
+        where the cable is an obstacle: the arm's way there keeps the cable's clearance, so must the end)."""
         if self.ends.q_end is None:
             return
-        query = CollisionQuery(world_T_tool=self.task.goals[-1], moving=frozenset(ARMS), cable=False)
+        where = f"{self.task.path}: " if self.task.path else ""
+        query = CollisionQuery(world_T_tool=self.task.goals[-1], moving=frozenset(ARMS), cable=self.constraints.cable_collision)
         hits = self.cell.prepare(query).touching(self.ends.q_end, self.task.goals[-1])
         if hits:
             bodies = tuple(sorted({b for pair in hits for b in pair}))

@@ -20,7 +20,7 @@ import yaml
 from .. import defaults as D
 from ..errors import ConfigError
 from ..files.schema import MAX_FILE_BYTES, parse_yaml
-from ..io.task_file import task_from_dict
+from ..io.task_file import START_STATE_KEYS, plan_end, task_from_dict
 from ..model.plan import Plan
 from ..model.task import Task
 from ..motion.planners import USABLE
@@ -56,7 +56,7 @@ class Draft:
             raise ConfigError(f"{where}planner.name: {task.planner!r} is not one the panel offers ({', '.join(USABLE)})")
         data = copy.deepcopy(task.source)
         data.pop("scene", None)  # the served cell is the tab's cell
-        kept = {k: v for k, v in data["start"].items() if k in ("held_by", "twist_deg")}
+        kept = {k: v for k, v in data["start"].items() if k in START_STATE_KEYS}
         data["start"] = {**rpy_pose(task.start), **kept}
         data["goals"] = [rpy_pose(T) for T in task.goals]
         data["handovers"] = [rpy_pose(T) for T in task.handovers]
@@ -97,8 +97,9 @@ class Draft:
         if turned:
             raise ConfigError(f"{self.name}: {name}.rpy_deg: {turned[0]:g} deg is past a full turn")
         if name == "start":
-            # The hand and twist of a start held stay with it as it moves (the grasp is then the nearest to the new pose).
-            keep = {k: v for k, v in self.data["start"].items() if k in ("held_by", "twist_deg")}
+            # The hand, twist and winding of a start stay with it as it moves: planning snaps a held tool onto the
+            # database grasp its hand's joints imply, and refuses a start moved more than 5 mm or 5 deg off it.
+            keep = {k: v for k, v in self.data["start"].items() if k in START_STATE_KEYS}
             self.data["start"] = {**pose, **keep}
         else:
             self.data["goals"][self._goal_index(name)] = pose
@@ -119,6 +120,13 @@ class Draft:
         goals.append(candidates[0])
         return name
 
+    def append_goal(self, goal: dict) -> str:
+        """Add ``goal`` (a pose as the task file writes it) after the last."""
+        if len(self.data["goals"]) >= MAX_GOALS:
+            raise ConfigError(f"{self.name}: goals: at most {MAX_GOALS}")
+        self.data["goals"].append(copy.deepcopy(goal))
+        return f"goal{len(self.data['goals'])}"
+
     # -- where the robot starts ----------------------------------------------------------
     def start_arms(self) -> dict[str, list[float]]:
         """The task's ``arms_deg`` (an arm not in it starts at home)."""
@@ -134,25 +142,21 @@ class Draft:
                 values = [float(v) for v in text.replace(";", ",").split(",")]
             except ValueError:
                 raise ConfigError(f"{self.name}: arms_deg.{arm}: {text!r} is not comma-separated numbers (degrees)") from None
-            if len(values) != dof or not np.all(np.isfinite(values)):
+            if len(values) != dof:
                 raise ConfigError(f"{self.name}: arms_deg.{arm}: {len(values)} values for the arm's {dof} joints")
+            if not np.all(np.isfinite(values)):
+                raise ConfigError(f"{self.name}: arms_deg.{arm}: {text!r} holds a value that is not a finite number")
             arms[arm] = values
         if not arms:
             self.data.pop("arms_deg")
 
     def continue_from(self, plan: Plan) -> None:
         """Start where ``plan`` ended: its last joints, the tool where it left it (in the hand that holds it), its twist."""
-        last = plan.segments[-1]
-        q, half = last.q[-1], len(last.q[-1]) // 2
-        start = rpy_pose(last.tool_pose[-1])
-        if last.holding is not None:
-            start["held_by"] = last.holding
-        twist = float(last.twist_deg[-1])
-        if np.isfinite(twist) and twist:
-            start["twist_deg"] = round(twist, 6)
-        self.data["start"] = start
-        self.data["arms_deg"] = {"left": np.degrees(q[:half]).tolist(), "right": np.degrees(q[half:]).tolist()}
-        self.data.pop("pick_arm", None)
+        start, arms_deg = plan_end(plan)
+        self.data["start"] = {**rpy_pose(pose_from_dict(start)), **{k: v for k, v in start.items() if k in START_STATE_KEYS}}
+        self.data["arms_deg"] = arms_deg
+        if "held_by" in start:
+            self.data.pop("pick_arm", None)  # the hand that holds the tool carries it first
 
     def remove_goal(self, name: str) -> None:
         if len(self.data["goals"]) == 1:
@@ -184,7 +188,8 @@ class Draft:
         self.data.setdefault("planner", {})[key] = value
 
     @property
-    def end(self) -> str:
+    def end(self) -> str | dict:
+        """``home``, ``hold``, or a task file's ``{arms_deg: …}``."""
         return self.data.get("end", D.END)
 
     # -- out -----------------------------------------------------------------------------

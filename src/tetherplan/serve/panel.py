@@ -15,6 +15,13 @@ from ..scene.robot import ARMS
 from .draft import Draft
 
 SPEEDS = ("0.25", "0.5", "1", "2", "4")
+END_AT_JOINTS = "at the task's end.arms_deg"  # a task file's end: {arms_deg: …}, kept as the file gives it
+
+
+def _end_choice(draft: Draft) -> str:
+    return END_AT_JOINTS if isinstance(draft.end, dict) else draft.end
+
+
 OBJECTIVE_DEFAULT = "default (low_torque proposed, shortest unconstrained)"
 
 
@@ -46,7 +53,7 @@ class PanelPart:
         self.save.on_click(lambda _: self._download("task.yaml", lambda: self.draft.yaml().encode()))
         self.poses_folder = gui.add_folder("Poses")
         self.add_goal = gui.add_button("Add goal", icon="plus")
-        self.add_goal.on_click(lambda _: self._edit_goals(lambda: self.draft.add_goal(self._accepted)))
+        self.add_goal.on_click(self._add_goal)
         with gui.add_folder("Start joints (deg)"):
             home = {arm: np.degrees(self.cell.robot.arm_q(self.cell.robot.q_home, arm)) for arm in ARMS}
             self.start_joints = {}
@@ -70,7 +77,7 @@ class PanelPart:
             self.time_limit = gui.add_number("time limit (s)", float(d.planner_setting("time_limit_s", D.TASK_TIME_LIMIT_S)), step=0.01)
             self.theta_t = gui.add_number("θ_t (deg)", float(d.constraint("bending", "max_deg", D.BENDING_MAX_DEG)), step=0.1)
             self.gamma_t = gui.add_number("Γ_t (deg)", float(d.constraint("accumulation", "max_deg", D.ACCUMULATION_MAX_DEG)), step=0.1)
-            self.end = gui.add_dropdown("end", D.ENDS, initial_value=d.end)
+            self.end = gui.add_dropdown("end", (*D.ENDS, END_AT_JOINTS), initial_value=_end_choice(d))
         for handle in (self.mode, self.objective, self.planner, self.seed, self.time_limit, self.theta_t, self.gamma_t, self.end):
             handle.on_update(self._settings_changed)
 
@@ -133,7 +140,11 @@ class PanelPart:
             d.set_planner_setting("time_limit_s", float(self.time_limit.value))
             d.set_constraint("bending", "max_deg", float(self.theta_t.value))
             d.set_constraint("accumulation", "max_deg", float(self.gamma_t.value))
-            d.data["end"] = self.end.value
+            if self.end.value != END_AT_JOINTS:
+                d.data["end"] = self.end.value
+            elif not isinstance(d.end, dict):
+                self.message.content = "⚠ end: the joints to end at come from a task file's end.arms_deg; load one"
+                self.end.value = _end_choice(d)
         self._refresh_readouts()
 
     def _check_numbers(self) -> None:
@@ -152,6 +163,14 @@ class PanelPart:
                 bounds = f"[{low}, {high}]" if integer else f"({low:g}, {'∞' if high is None else f'{high:g}'}]"
                 raise ConfigError(f"{label}: {number:g} is out of range {bounds}; kept the last value")
 
+    def _add_goal(self, _: object) -> None:
+        """A goal the planner accepts, searched on a copy of the task (the readouts take ~50 ms a pose), then added."""
+        with self.lock:
+            trial = copy.deepcopy(self.draft)
+        if not self._said(lambda: trial.add_goal(self._accepted)):
+            return
+        self._edit_goals(lambda: self.draft.append_goal(trial.data["goals"][-1]))
+
     def _accepted(self, draft: Draft, name: str) -> bool:
         """Whether the planner would take pose ``name`` of ``draft`` (its readout refuses nothing)."""
         return not self.app.reader.read(draft, name).refusal
@@ -165,7 +184,7 @@ class PanelPart:
             if not self._said(lambda: self._set_start_arm(arm, text, dof)):
                 self._sync_start_joints()
                 return
-        self._show(self.t)
+            self._show(self.t)
         self._refresh_readouts()
 
     def _set_start_arm(self, arm: str, text: str, dof: int) -> None:
@@ -221,4 +240,4 @@ class PanelPart:
         self.time_limit.value = float(d.planner_setting("time_limit_s", D.TASK_TIME_LIMIT_S))
         self.theta_t.value = float(d.constraint("bending", "max_deg", D.BENDING_MAX_DEG))
         self.gamma_t.value = float(d.constraint("accumulation", "max_deg", D.ACCUMULATION_MAX_DEG))
-        self.end.value = d.end
+        self.end.value = _end_choice(d)

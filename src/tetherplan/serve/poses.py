@@ -79,6 +79,8 @@ class PosesPart:
         with self.lock:
             h = self.poses[name]
             if not self._said(lambda: self.draft.set_pose(name, h["xyz"].value, h["rpy"].value)):
+                kept = self.draft.pose(name)  # the fields show the pose kept, not what the browser sent
+                h["xyz"].value, h["rpy"].value = tuple(kept["xyz"]), tuple(kept.get("rpy_deg", (0.0, 0.0, 0.0)))
                 return
             T = self.draft.world_T_tool(name)
             h["gizmo"].position, h["gizmo"].wxyz = tuple(T[:3, 3]), wxyz(T)

@@ -46,9 +46,15 @@ class PoseReader:
         self.cell = cell
         self.grasps = load_grasps(cell)
         self._planners: dict[str, tuple[Task, Planner]] = {}  # by the task's settings (all but its poses) and mode
+        self._lock = threading.Lock()
 
     def read(self, draft: Draft, name: str, grasps: bool = True) -> Reading:
-        """The pose's reading; ``grasps=False``: θ and the clearance only (a few ms), no grasp counts."""
+        """The pose's reading; ``grasps=False``: θ and the clearance only (a few ms), no grasp counts.  One reading at a
+        time: they share the cell's kinematics and collision data (the readout thread, and Add goal's search)."""
+        with self._lock:
+            return self._read(draft, name, grasps)
+
+    def _read(self, draft: Draft, name: str, grasps: bool) -> Reading:
         t0 = time.perf_counter()
         T = draft.world_T_tool(name)
         theta = pose_bending_deg(self.cell, T)
@@ -65,7 +71,8 @@ class PoseReader:
         refusal, bodies, balancer = "", (), False
         try:
             if start and (task.held_by or task.start_arms):
-                # The robot is where the task says (and may hold the tool): the start is checked as planning will.
+                # The robot is where the task says (and may hold the tool): the start is checked as planning will
+                # (but for the task's end, which check_goals checks: a start's reading does not depend on the goals).
                 Planner(self.cell, draft.task(), draft.mode).check_start()
             else:
                 planner.check_clearance(pose, holder)
@@ -76,7 +83,7 @@ class PoseReader:
         if grasps:
             bent = c.bending and theta > c.bending_max_deg
             counts = {a: 0 if bent else len(arm_nodes(self.cell, self.grasps, 0, pose, a, c.cable_collision)) for a in ARMS}
-            if not refusal and not counts[arm]:
+            if not refusal and not counts[arm] and not (start and task.held_by):  # a hand holds it: no grasp to find
                 refusal = f"{name}: the {arm} arm has no collision-free grasp there"
         limit = c.bending_max_deg if c.bending else None
         return Reading(name, theta, limit, refusal, counts, arm, time.perf_counter() - t0, bodies, balancer)

@@ -64,7 +64,7 @@ class Session(PanelPart, PosesPart, JobsPart, PlayerPart, DownloadsPart):
         client.camera.up_direction = (0.0, 0.0, 1.0)
         client.scene.configure_default_lights(cast_shadow=False)  # a live panel: software-rendered browsers redraw 2-3x faster
         self.view = CellView(client.scene, self.cell)
-        self.view.pose(self.cell.robot.q_home, self.draft.world_T_tool("start"))
+        self.view.pose(self._start_q(), self.draft.world_T_tool("start"))  # where the task starts
         self.ghost_tool = self.view.add_tool("/pinned/tool", GHOST, 0.6)
         self.ghost_tool.visible = False
         self._build_panel()
