@@ -36,6 +36,12 @@ def lines(path):
     return [json.loads(line) for line in path.read_text().splitlines()]
 
 
+def default_sigint():
+    """In the child: Ctrl-C as a terminal's foreground process has it, even where the tests themselves were started
+    with SIGINT ignored (a shell's background job), which the child would inherit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def wait_for_rows(path, count, proc, timeout=120):
     """Until ``path`` holds ``count`` run rows (the sweep is under way)."""
     deadline = time.monotonic() + timeout
@@ -132,7 +138,9 @@ def test_an_interrupted_sweep_resumes_without_redoing_runs(local_plans, tmp_path
     results = out / "runs.jsonl"
     # 30 runs: a loaded machine must not finish them all between the second row and the Ctrl-C.
     args = [*SWEEP, "--seeds", "15", "--jobs", "2", "--out", str(out)]
-    proc = subprocess.Popen([*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        [*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=default_sigint
+    )
     try:
         wait_for_rows(results, 2, proc)
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole process group, as a terminal sends it

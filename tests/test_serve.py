@@ -433,7 +433,11 @@ def test_ctrl_c_stops_the_server_and_its_workers(tmp_path, browser):
     task = tmp_path / "short.yaml"  # a time limit under any widget's old minimum: the panel still opens
     task.write_text((ROOT / "config/tasks/goal3.yaml").read_text().replace("time_limit_s: 60", "time_limit_s: 0.05"))
     argv = [str(exe), "serve", "--port", "0", "--cell", str(DEFAULT_CELL), "--task", str(task)]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    from test_dask import default_sigint
+
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=default_sigint
+    )
     try:
         line = proc.stdout.readline()
         assert line.startswith("tetherplan serve: http://127.0.0.1:"), line
