@@ -247,3 +247,22 @@ def test_a_plan_file_takes_an_integer_orjson_cannot_write(cell, tmp_path):
     plan = tp.plan_task(task(tmp_path, planner={"time_limit_s": 10**23}), "proposed", seed=0, cell=cell)
     path = write_plan(plan, tmp_path / "big.json")
     assert read_plan(path).task["planner"]["time_limit_s"] == 1e23
+
+
+def test_check_after_holds_a_plan_to_the_end_of_the_one_it_continues(cell, held, tmp_path):
+    """``check --after``: both plans recomputed from their joints; a continued plan whose task lies about the winding
+    it starts with, and stores Γ to match, passes ``check`` alone but not ``check --after``."""
+    after = tp.plan_task(task_after(read_plan(held), held, goal_ids=[1]), "proposed", seed=0, cell=cell)
+    path = write_plan(after, tmp_path / "after.json")
+    run = lambda *a: subprocess.run([sys.executable, "-m", "tetherplan.cli", "check", *map(str, a)], capture_output=True, text=True)
+    ok = run(path, "--after", held)
+    assert ok.returncode == 0 and "after       " in ok.stdout and "starts where it ends" in ok.stdout, ok.stdout
+    other = write_plan(tp.plan_task(task(tmp_path), "proposed", seed=0, cell=cell), tmp_path / "other.json")
+    bad = run(path, "--after", other)
+    assert bad.returncode == 1 and "DOES NOT start where it ends" in bad.stdout
+    assert "after: the previous plan ends with the tool in no hand" in bad.stdout
+    data = json.loads(path.read_text())
+    data["task"]["start"]["winding_deg"] = [5.0, 0.0]  # the previous plan left Γ's sums at 0 in this grasp
+    lied = tmp_path / "lied.json"
+    lied.write_text(json.dumps(data))
+    assert "Γ's sums start at [5.0, 0.0] deg, the previous plan leaves [0.0, 0.0]" in run(lied, "--after", held).stdout

@@ -40,6 +40,7 @@ STEP_TOL = 1e-9
 TIME_TOL_S = 1e-6
 RATE_TOL = 0.01  # the limits hold to 1 % by finite differences of the samples
 START_TOL_RAD = 1e-6  # a plan starts at the joints its task gives (a plan's file rounds nothing)
+TWIST_TOL_DEG = 1e-4  # a twist or Γ's sums carried from one plan to the next: each plan recomputed on its own
 # A tool that starts in a hand sits in the database grasp nearest to where the task's joints and start pose put it:
 # the task file's promise (docs/config.md, "Start and end states"), checked here on its own terms.
 HELD_TOL_M, HELD_TOL_DEG = 0.005, 5.0
@@ -53,6 +54,7 @@ class CableState:
     theta_deg: np.ndarray
     gamma_deg: np.ndarray
     twist_deg: np.ndarray
+    winding_deg: tuple[float, float] = (0.0, 0.0)  # Eq. 3's signed sums after the segment's last state
 
 
 def _theta_deg(R: np.ndarray, beta: np.ndarray) -> float:
@@ -144,7 +146,36 @@ def cable_states(cell: WorkCell, plan: Plan, widths: tuple[float, float], sample
             twists.append(twist)
             poses.append(world_T_tool)
         resting = poses[-1]
-        out.append(CableState(np.array(poses), np.array(thetas), np.array(gammas), np.array(twists)))
+        out.append(CableState(np.array(poses), np.array(thetas), np.array(gammas), np.array(twists), (acc[0], acc[1])))
+    return out
+
+
+def continuation_findings(cell: WorkCell, previous: Plan, plan: Plan, widths: tuple[float, float]) -> list[str]:
+    """``check --after PREVIOUS``: the plan starts where ``previous`` ends, both recomputed here from their joints — the
+    arms' joints, the hand that holds the tool, the tool's pose, the cable's twist and (held) Γ's signed sums."""
+    if not previous.segments or not plan.segments:
+        return ["after: one of the two plans has no segments"]
+    before, now = cable_states(cell, previous, widths)[-1], cable_states(cell, plan, widths)[0]
+    last, first, out = previous.segments[-1], plan.segments[0], []
+    gap = float(np.abs(first.q[0] - last.q[-1]).max())
+    if gap > START_TOL_RAD:
+        out.append(f"after: the plan starts {gap:.3g} rad from the joints the previous plan ends at")
+    if first.holding != last.holding:
+        out.append(
+            f"after: the previous plan ends with the tool in {last.holding or 'no'} hand, this one starts with it in {first.holding or 'no'} hand"
+        )
+    gap_m, gap_deg = _pose_gap(now.tool_pose[0], before.tool_pose[-1])
+    if gap_m > POSE_TOL_M or gap_deg > math.degrees(ROTATION_TOL):
+        out.append(f"after: the tool starts {1000 * gap_m:.3g} mm and {gap_deg:.3g} deg from where the previous plan leaves it")
+    if abs(now.twist_deg[0] - before.twist_deg[-1]) > TWIST_TOL_DEG:
+        out.append(f"after: the cable starts with {now.twist_deg[0]:.4g} deg of twist, the previous plan leaves {before.twist_deg[-1]:.4g}")
+    if last.holding is not None and first.holding == last.holding:
+        start = plan.task.get("start", {}) if isinstance(plan.task, dict) else {}
+        told = [float(v) for v in start.get("winding_deg", (0.0, 0.0))]
+        if max(abs(a - b) for a, b in zip(told, before.winding_deg)) > TWIST_TOL_DEG:
+            out.append(
+                f"after: Γ's sums start at {np.round(told, 4).tolist()} deg, the previous plan leaves {np.round(before.winding_deg, 4).tolist()}"
+            )
     return out
 
 

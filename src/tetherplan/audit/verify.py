@@ -19,7 +19,7 @@ from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..model.plan import Plan, Segment, label
 from ..scene.workcell import WorkCell
 from ..trajectory.reverify import segment_query
-from .findings import balancer_findings, cable_states, findings, timing_findings, twist_findings
+from .findings import balancer_findings, cable_states, continuation_findings, findings, timing_findings, twist_findings
 
 
 @dataclass(eq=False)
@@ -122,10 +122,14 @@ def _collisions(cell: WorkCell, plan: Plan, states: list, configurations: Callab
     return body, cable
 
 
-def check_report(cell: WorkCell, plan: Plan, name: str) -> tuple[bool, list[str]]:
+def check_report(cell: WorkCell, plan: Plan, name: str, previous: tuple[Plan, str] | None = None) -> tuple[bool, list[str]]:
     """``tetherplan check``'s verdict on a plan and its report, a line each: whether it passes (the
-    label agrees, no finding, the tool where the file says, and a proposed plan's cable clear)."""
+    label agrees, no finding, the tool where the file says, and a proposed plan's cable clear); ``previous`` (a plan
+    and its name): this plan must start where that one ends (``check --after``)."""
     v = verify(cell, plan)
+    if previous is not None:
+        after = continuation_findings(cell, previous[0], plan, region_widths(plan))
+        v.findings += after
     agrees = v.status == plan.status
     samples = f" and {v.samples} trajectory samples" if v.samples else " (no trajectory: an untimed plan)"
     lines = [
@@ -135,9 +139,11 @@ def check_report(cell: WorkCell, plan: Plan, name: str) -> tuple[bool, list[str]
         f"   tool pose error {v.pose_error_m * 1e3:.3g} mm",
         f"collisions  {v.collisions} waypoints (arms, grippers, obstacles, table, tool), {v.cable_collisions} with the cable only",
         f"regions     {v.region_mismatches} held segments whose recorded accumulation region is not their grasp's",
+        *([f"after       {previous[1]}: {'DOES NOT start' if after else 'starts'} where it ends"] if previous is not None else []),
         f"audit       {len(v.findings)} findings (stored θ/Γ/twist/poses, density, continuity, moving arm, grasps, limits, thresholds, timing, end)",
         *(f"  ! {line}" for line in v.findings[:20]),
     ]
+
     if len(v.findings) > 20:
         lines.append(f"  ! … and {len(v.findings) - 20} more")
     ok = agrees and v.passed and v.pose_error_m < 1e-6

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from ..errors import ConfigError
+
 if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
     pass
 
@@ -15,6 +17,13 @@ def run(args: argparse.Namespace) -> int:
     from ..service.cells import CELLS
 
     plan = read_plan(args.plan)
-    ok, lines = pipeline.check(CELLS.of_plan(plan, args.cell, args.plan), plan, args.plan)
+    cell = CELLS.of_plan(plan, args.cell, args.plan)
+    previous = None
+    if args.after:
+        before = read_plan(args.after)
+        if before.scene.get("digest") and before.scene.get("digest") != plan.scene.get("digest"):
+            raise ConfigError(f"--after: {args.after} was planned in another cell (or its files changed) than {args.plan}")
+        previous = (before, args.after)
+    ok, lines = pipeline.check(cell, plan, args.plan, previous)
     print("\n".join(lines))
     return 0 if ok else 1

@@ -96,6 +96,12 @@ def build_parser() -> argparse.ArgumentParser:
     show.set_defaults(func=run_show)
     check = sub.add_parser("check", help="re-verify a plan file independently of the planner")
     check.add_argument("plan")
+    check.add_argument(
+        "--after",
+        default=None,
+        metavar="PLAN",
+        help="the plan this one continues (plan --after): it must start where that one ends, both recomputed from their joints",
+    )
     check.add_argument("--cell", default=None, help="cell file (default: the plan's own)")
     check.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)
     check.set_defaults(func=run_check)

@@ -51,9 +51,10 @@ def audit(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None)
     return verify(cell, plan, widths)
 
 
-def check(cell: WorkCell, plan: Plan, name: str) -> tuple[bool, list[str]]:
-    """``tetherplan check``: whether the plan passes the independent audit, and its report, a line each."""
-    return check_report(cell, plan, name)
+def check(cell: WorkCell, plan: Plan, name: str, previous: tuple[Plan, str] | None = None) -> tuple[bool, list[str]]:
+    """``tetherplan check``: whether the plan passes the independent audit, and its report, a line each
+    (``previous``: the plan, and its name, that this one must start where it ends)."""
+    return check_report(cell, plan, name, previous)
 
 
 def replay(cell: WorkCell, plan: Plan, progress: ProgressCallback = ignore) -> tuple[Record, dict]:
