@@ -31,7 +31,7 @@ from mcap_ros2.writer import Writer
 
 from ..errors import ConfigError
 from ..model.plan import Plan
-from ..scene.geometry import pose_from_dict
+from ..scene.geometry import matrix_to_quat_wxyz, pose_from_dict
 from ..scene.parts import ARMS
 from ..scene.workcell import WorkCell
 from .export import timeline
@@ -89,8 +89,8 @@ def _header(t: float, frame: str = WORLD) -> dict:
 
 
 def _quat(R: np.ndarray) -> dict:
-    x, y, z, w = pin.Quaternion(np.asarray(R, dtype=float)).coeffs()
-    return {"x": float(x), "y": float(y), "z": float(z), "w": float(w)}
+    w, x, y, z = matrix_to_quat_wxyz(R)
+    return {"x": x, "y": y, "z": z, "w": w}
 
 
 def _point(p: np.ndarray) -> dict:

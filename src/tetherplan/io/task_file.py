@@ -9,7 +9,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from .. import defaults as D
 from ..cable.constraints import CableConstraints
@@ -18,7 +17,7 @@ from ..files.schema import POSE_SCHEMA, read_yaml, resolve_path, strict_object, 
 from ..model.plan import Plan
 from ..model.task import Task
 from ..scene.config import DEFAULT_CONFIG_DIR, load_scene
-from ..scene.geometry import pose_from_dict
+from ..scene.geometry import matrix_to_quat_wxyz, pose_from_dict
 
 _LIMIT = {"type": "object", "properties": {"enabled": {"type": "boolean"}, "max_deg": {"type": "number"}}, "additionalProperties": False}
 _REGION = {"region_half_width_deg": {"type": "number"}, "region_polar_margin_deg": {"type": "number"}}
@@ -220,7 +219,7 @@ def plan_end(plan: Plan) -> tuple[dict, dict]:
     last = plan.segments[-1]
     world_T_tool, q = last.tool_pose[-1], last.q[-1]
     half = len(q) // 2
-    start = {"xyz": world_T_tool[:3, 3].tolist(), "quat_wxyz": _quat_wxyz(world_T_tool[:3, :3])}
+    start = {"xyz": world_T_tool[:3, 3].tolist(), "quat_wxyz": list(matrix_to_quat_wxyz(world_T_tool[:3, :3]))}
     if last.holding is not None:
         start["held_by"] = last.holding
         start["winding_deg"] = [float(last.path.a_theta[-1]), float(last.path.a_phi[-1])]  # the grasp goes on: so does Γ
@@ -228,8 +227,3 @@ def plan_end(plan: Plan) -> tuple[dict, dict]:
     if np.isfinite(twist) and twist:
         start["twist_deg"] = twist
     return start, {"left": np.degrees(q[:half]).tolist(), "right": np.degrees(q[half:]).tolist()}
-
-
-def _quat_wxyz(R: np.ndarray) -> list[float]:
-    x, y, z, w = pin.Quaternion(R).coeffs()
-    return [float(w), float(x), float(y), float(z)]

@@ -45,6 +45,12 @@ _LOADS = PerOwner(64)
 PLAN_STAGES = ("regrasp graph", "motions", "trajectories")  # per leg, after "databases"
 
 
+def _robot_collides(what: str, hits: list[tuple[str, str]]) -> PoseCollision:
+    """The refusal of a configuration the task gives whose bodies meet: each pair named, the bodies for a viewer."""
+    pairs = ", ".join(f"{a} with {b}" for a, b in hits)
+    return PoseCollision(f"{what} collides: {pairs}", tuple(sorted({b for pair in hits for b in pair})))
+
+
 class Planner:
     """Plans one task in one mode (``proposed``: cable constraints on; ``unconstrained``: off)."""
 
@@ -158,10 +164,7 @@ class Planner:
         hits = [pair for pair in self.cell.prepare(query).touching(ends.q_start) if "tool" not in pair]
         if hits:
             what = "arms_deg" if self.task.start_arms else "home"
-            bodies = tuple(sorted({b for pair in hits for b in pair}))
-            raise PoseCollision(
-                f"{where}start: the robot at its {what} joints collides: {', '.join(f'{a} with {b}' for a, b in hits)}", bodies
-            )
+            raise _robot_collides(f"{where}start: the robot at its {what} joints", hits)
         if held is None:
             self.check_pose(pose, self.task.pick_arm, q=ends.q_start)
         else:
@@ -183,8 +186,7 @@ class Planner:
         query = CollisionQuery(world_T_tool=self.task.goals[-1], moving=frozenset(ARMS), cable=self.constraints.cable_collision)
         hits = self.cell.prepare(query).touching(self.ends.q_end, self.task.goals[-1])
         if hits:
-            bodies = tuple(sorted({b for pair in hits for b in pair}))
-            raise PoseCollision(f"{where}end.arms_deg: the robot there collides: {', '.join(f'{a} with {b}' for a, b in hits)}", bodies)
+            raise _robot_collides(f"{where}end.arms_deg: the robot there", hits)
 
     def check_pose(self, pose: KeyPose, arm: str, holder: str | None = None, q: np.ndarray | None = None) -> None:
         """One start or goal: :meth:`check_clearance`, and a collision-free grasp of ``arm`` there."""
@@ -228,12 +230,10 @@ class Planner:
         if q is not None and not np.array_equal(q, self.cell.robot.q_home):
             at_home = "the arms at their start joints"
         for thing in ("tool", "cable"):
-            others = sorted({b for pair in hits if thing in pair for b in pair if b != thing})
-            if thing == "cable":
-                others = [f"{b} ({-1000 * margins.contact[b]:.0f} mm deep)" if b in margins.contact else b for b in others]
-            if others:
-                bodies = tuple(sorted({b for pair in hits if thing in pair for b in pair if b != thing}))
-                raise PoseCollision(f"{where}{pose.name}: the {thing} there collides with {', '.join(others)}, {at_home}", bodies)
+            bodies = tuple(sorted({b for pair in hits if thing in pair for b in pair if b != thing}))
+            named = [f"{b} ({-1000 * margins.contact[b]:.0f} mm deep)" if thing == "cable" and b in margins.contact else b for b in bodies]
+            if bodies:
+                raise PoseCollision(f"{where}{pose.name}: the {thing} there collides with {', '.join(named)}, {at_home}", bodies)
         # Inside the clearance, only the links of the arm that moves there (``mover``: picks or places) are let be:
         # they move off the cable with the margin relieved; a fixed body or the other arm stays where it is.
         stuck = {b: d for b, d in margins.near.items() if owner.get(b) is None or owner.get(b) not in (mover, holder)}

@@ -11,6 +11,12 @@ def rpy_deg_to_matrix(rpy_deg: "np.typing.ArrayLike") -> np.ndarray:
     return pin.rpy.rpyToMatrix(*np.deg2rad(np.asarray(rpy_deg, dtype=float)))
 
 
+def matrix_to_quat_wxyz(R: "np.typing.ArrayLike") -> tuple[float, float, float, float]:
+    """A rotation matrix as a unit quaternion (w, x, y, z)."""
+    q = pin.Quaternion(np.asarray(R, dtype=float))
+    return (float(q.w), float(q.x), float(q.y), float(q.z))
+
+
 def quat_wxyz_to_matrix(quat_wxyz: "np.typing.ArrayLike") -> np.ndarray:
     w, x, y, z = (float(v) for v in quat_wxyz)
     quat = pin.Quaternion(w, x, y, z)

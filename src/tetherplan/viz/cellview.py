@@ -13,6 +13,7 @@ import pinocchio as pin
 import trimesh
 
 from ..scene.collision import PLACEHOLDER_LINKS
+from ..scene.geometry import matrix_to_quat_wxyz
 from ..scene.meshes import load_mesh
 from ..scene.parts import HOUSING_NAME
 from ..scene.workcell import WorkCell
@@ -36,8 +37,7 @@ def cable_colour(theta: float, gamma: float, thresholds: dict, bent_fraction: fl
 
 
 def wxyz(T: np.ndarray) -> tuple[float, float, float, float]:
-    q = pin.Quaternion(np.asarray(T[:3, :3]))
-    return (q.w, q.x, q.y, q.z)
+    return matrix_to_quat_wxyz(T[:3, :3])
 
 
 def mesh_of(obj: pin.GeometryObject) -> tuple[np.ndarray, np.ndarray]:
