@@ -358,11 +358,19 @@ def test_the_page_draws_the_cell_and_edits_a_goal(tmp_path, app, browser):
 
 @browser_test
 def test_plan_play_download_and_check(tmp_path, app, browser):
+    before = set(app.sessions)
     page = open_page(browser, app)
+    session = session_of(app, before)
     page.get_by_role("tab", name="Plan").click()
     page.get_by_role("button", name="Plan", exact=True).click()
     text_shows(page, "○ success", timeout=120000)
     text_shows(page, "start → ")
+    for _ in range(200):  # the plots follow the result table
+        if session.plots is not None and session.cable_plot.visible:
+            break
+        time.sleep(0.05)
+    assert session.plots is not None and session.cable_plot.visible
+    assert session.cable_plot.image.shape == session.plots[0].pixels.shape  # the drawn plot, not the 8x8 placeholder
     page.wait_for_timeout(500)
     a = pixels(page, tmp_path / "a.png")[:, :560]
     page.wait_for_timeout(1500)

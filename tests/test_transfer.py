@@ -6,8 +6,10 @@ import pytest
 from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL, down_pose
 from tetherplan import CableConstraints, DensePath, HeldToolEvaluator, MotionFailure, accumulation, plan_motion, plan_transfer
 from tetherplan.cable.angles import MAX_STEP_DEG, max_step_deg, twist_deg
+from tetherplan.motion import search
 from tetherplan.motion.planners import PLANNERS
 from tetherplan.motion.search import _corner_masks, corner_path, setup_problem
+from tetherplan.regrasp.sequence import ALIAS_MARGIN_RAD, least_twist_target
 
 ARM, OTHER = TRANSFER_ARM, "left"
 TCP_T_TOOL, OPENING = TRANSFER_TCP_T_TOOL, TRANSFER_OPENING
@@ -200,3 +202,76 @@ def test_corners_that_coincide_are_tried_once(cell, q_other):
     vias = np.array(firsts)
     assert 0 < len(vias) <= 6 and len(np.unique(vias, axis=0)) == len(vias)
     assert not any(np.array_equal(v, a) or np.array_equal(v, b) for v in vias)
+
+
+def test_a_target_a_wrist_turn_the_wrong_way_round_is_swapped_for_its_least_twisting_alias(cell, q_other, evaluator):
+    """The transfer's goal turned by whole turns of wrists 1 and 2: the same tool pose, but the straight move there
+    twists the cable 221° (past the 150° limit); the alias chosen twists it least of all 8, and keeps the pose."""
+    robot = cell.robot
+    aliases = robot.aliases(ARM, Q_GOAL)
+    assert len(aliases) == 8 and np.array_equal(aliases[0], Q_GOAL)
+    lower, upper = robot.limits(ARM)
+    assert np.all((aliases >= lower) & (aliases <= upper))
+    poses = robot.tcp_poses_batch(ARM, aliases)
+    np.testing.assert_allclose(poses, np.broadcast_to(poses[0], poses.shape), atol=1e-9)
+
+    def peak(q):
+        return np.abs(evaluator.densify(Q_START, q)[5]).max()
+
+    wound = Q_GOAL + np.array([0.0, 0.0, 0.0, 2 * np.pi, -2 * np.pi, 0.0])
+    assert peak(wound) > PROPOSED.twist_max_deg
+    chosen = least_twist_target(evaluator, Q_START, wound, (0.0, 0.0, 0.0))
+    inside = robot.aliases(ARM, wound, ALIAS_MARGIN_RAD)
+    assert peak(chosen) == min(peak(q) for q in inside) == min(peak(q) for q in aliases) < 40.0
+    turned = ~np.isclose(chosen, wound)
+    assert np.all((chosen[turned] >= lower[turned] + ALIAS_MARGIN_RAD) & (chosen[turned] <= upper[turned] - ALIAS_MARGIN_RAD))
+    np.testing.assert_allclose(robot.tcp_poses_batch(ARM, chosen[None])[0], poses[0], atol=1e-9)
+    # A target within the limit, or a task without one, is kept as it is.
+    assert least_twist_target(evaluator, Q_START, Q_GOAL, (0.0, 0.0, 0.0)) is Q_GOAL
+    untwisted = HeldToolEvaluator(cell, ARM, TCP_T_TOOL, q_other, PAPER, OPENING)
+    assert least_twist_target(untwisted, Q_START, wound, (0.0, 0.0, 0.0)) is wound
+
+
+def test_aliases_take_the_whole_turns_inside_the_limits_and_never_slide_a_prismatic_joint():
+    from tetherplan.scene.robot import TURN
+
+    class Arm:  # what aliases reads of a RobotModel: one revolute joint with a 5-turn range, one prismatic
+        def limits(self, arm):
+            return np.array([-5 * np.pi, -1.0]), np.array([5 * np.pi, 1.0])
+
+        def revolute(self, arm):
+            return np.array([True, False])
+
+    from tetherplan.scene.robot import RobotModel
+
+    q = np.array([0.5, 0.3])
+    got = RobotModel.aliases(Arm(), "left", q, turns=3)
+    np.testing.assert_allclose(got[0], q)
+    np.testing.assert_allclose(sorted(got[:, 0]), [0.5 + k * TURN for k in (-2, -1, 0, 1, 2)])
+    assert np.all(got[:, 1] == 0.3)
+    # A margin keeps a turned joint that far inside: 0.5 + 2 turns lies 2.64 rad below the upper limit.
+    assert len(RobotModel.aliases(Arm(), "left", q, margin=2.7, turns=3)) == 4
+    # One turn either way by default, however wide the limits.
+    np.testing.assert_allclose(sorted(RobotModel.aliases(Arm(), "left", q)[:, 0]), [0.5 - TURN, 0.5, 0.5 + TURN])
+
+
+def test_no_fallback_tree_after_a_relaxed_search_that_found_no_path(cell, q_other, monkeypatch):
+    """A relaxed search that found no path at all ends the motion: a forward tree under more constraints with less of
+    the budget would not find one either (the fallback runs only after a relaxed path that broke Γ or the twist)."""
+    searches = []
+    original = search._Query.run
+
+    def run(self, spec, evaluator, edges, kind, deadline=None):
+        searches.append(kind)
+        return original(self, spec, evaluator, edges, kind, deadline)
+
+    monkeypatch.setattr(search._Query, "run", run)
+    with pytest.raises(MotionFailure) as failure:
+        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING, edge_budget=4)
+    assert failure.value.reason == "no_path"
+    assert searches == [search.REVALIDATED]
+    # With the whole budget seed 0's relaxed path comes after ~340 checks and breaks a limit: the tree runs.
+    searches.clear()
+    with pytest.raises(MotionFailure):
+        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING)
+    assert searches == [search.REVALIDATED, search.CARRIED]

@@ -4,7 +4,8 @@ through one corner of the joint box between start and goal, else an OMPL search.
 Every path this module returns has been evaluated densely from the start's accumulators and
 is within every enforced limit, whatever the planner: a forward tree carries Γ and the twist on
 its edges, anything else searches with both relaxed and its path is re-validated, falling back to
-a forward RRT that carries them (``tetherplan.motion.planners`` says which planner is which).
+a forward RRT that carries them when that path breaks a limit (``tetherplan.motion.planners`` says which
+planner is which).
 """
 
 from __future__ import annotations
@@ -97,14 +98,16 @@ def plan_motion(
     budget = float("inf") if edge_budget is None else float(edge_budget)
     query = _Query(evaluator, q_start, q_goal, start_accumulators, seed, t0 + time_limit)
     if not evaluator.carries_accumulation or spec.carries_metadata:
-        path, _ = query.run(spec, evaluator, budget, CARRIED if evaluator.carries_accumulation else SEARCH)
+        path, _, _ = query.run(spec, evaluator, budget, CARRIED if evaluator.carries_accumulation else SEARCH)
     else:
         # Without an edge budget the relaxed search gets the same share of the time instead.
         share_deadline = None if edge_budget is not None else t0 + RELAXED_SHARE * time_limit
-        path, used = query.run(spec, evaluator.relaxed(), RELAXED_SHARE * budget, REVALIDATED, share_deadline)
-        if path is None:
-            # A relaxed path that broke Γ_t often comes fast: the forward tree gets all that is left.
-            path, _ = query.run(FALLBACK, evaluator, budget - used, CARRIED)
+        path, used, found = query.run(spec, evaluator.relaxed(), RELAXED_SHARE * budget, REVALIDATED, share_deadline)
+        if path is None and found:
+            # A relaxed path that broke Γ_t or the twist limit often comes fast: the forward tree gets all that is left.
+            # Where the relaxed search found no path at all, a tree under more constraints with less budget seldom
+            # does (after 2 of 36 such searches in the dual UR3's benchmarks, docs/method.md): the motion fails there.
+            path, _, _ = query.run(FALLBACK, evaluator, budget - used, CARRIED)
     if path is None:
         raise MotionFailure("no_path", f"no valid path within {budget:g} motion checks or {time_limit:.1f} s", time.perf_counter() - t0)
     return _done(path, t0, **{**path.stats, "edges": path.stats["edges"] + 1 + tried})
@@ -251,11 +254,12 @@ class _Query:
 
     def run(
         self, spec: PlannerSpec, search_evaluator: MotionEvaluator, edges: float, search: str, deadline: float | None = None
-    ) -> tuple[DensePath | None, int]:
+    ) -> tuple[DensePath | None, int, bool]:
         """One search of at most ``edges`` motion checks, shortcut (vertex reduction, then rope), then
         dense re-validation of the shortest of (rope, reduced, raw) that keeps every limit.
 
-        Returns the path (None when there is none within the limits) and the edges used.
+        Returns the path (None when there is none within the limits), the edges used, and whether the planner reported
+        a solution at all (a path that may break the limits its evaluator did not check).
         """
         deadline = self.deadline if deadline is None else deadline
         with ompl_log_level(OMPL_LOG_LEVEL):
@@ -264,7 +268,7 @@ class _Query:
             stop = ob.PlannerTerminationCondition(lambda: v.edges >= edges or time.perf_counter() > deadline)
             problem.planner.solve(stop)
         if not problem.pdef.hasExactSolution():
-            return None, v.edges
+            return None, v.edges, False
         solution = problem.pdef.getSolutionPath()
         raw = problem.waypoints(solution)
         simplifier = og.PathSimplifier(problem.si)
@@ -291,8 +295,8 @@ class _Query:
             path, free = self.evaluator.path(waypoints, self.start_acc, check_collision=unchecked)
             if free and self.evaluator.within_limits(path):
                 path.stats = stats
-                return path, v.edges
-        return None, v.edges
+                return path, v.edges, True
+        return None, v.edges, True
 
     def _joins_start_and_goal(self, waypoints: np.ndarray) -> bool:
         return (

@@ -33,6 +33,7 @@ CARTESIAN_STEP = 0.005  # m between IK-tracked points of a straight move
 REPLANNABLE = ("transit", "home")  # motions planned again when their timed samples collide
 FINER = 5  # how much finer their edges are checked then
 MAX_IK_JUMP = 0.25  # rad between consecutive IK-tracked points: more means a branch switch
+ALIAS_MARGIN_RAD = 0.2  # how far inside its limits a joint turned to an alias of a transfer's target must stay
 
 
 @dataclass(eq=False)
@@ -77,6 +78,30 @@ def start_state(
     if arm is not None:
         openings[arm] = grasp.width
     return CellState(np.array(q, dtype=float), np.asarray(world_T_tool, dtype=float), openings, arm, grasp, tuple(map(float, acc)))
+
+
+def least_twist_target(evaluator: HeldToolEvaluator, q_start: np.ndarray, q_target: np.ndarray, start: Accumulators) -> np.ndarray:
+    """``q_target``, or where the straight joint move there from ``start``'s twist twists the cable past its limit, the
+    alias of it (whole turns of revolute joints: the same tool pose) whose straight move twists it least, the shortest
+    of equals; turned joints stay ALIAS_MARGIN_RAD inside their limits.
+
+    A target a wrist turn the wrong way round is seldom reached within the limit: the dual UR3's benchmarks 3 and 4
+    (seeds 1-4) gave up 4-9 transfers per plan, each after its whole edge budget, and give up none with their aliases.
+    Least rather than just within the limit: the twist stays in the cable for the motions after this one (an alias
+    just within it cost benchmark 3 four times the failures, docs/method.md).  The margin: an alias that left wrist 1
+    0.15 rad from its limit made the motions after it longer (the way home searched to unwind it).
+    """
+    c = evaluator.constraints
+    if not c.twist:
+        return q_target
+
+    def peak_twist(q: np.ndarray) -> float:
+        return float(np.abs(evaluator.densify(q_start, q, start)[5]).max())
+
+    if peak_twist(q_target) <= c.twist_max_deg:
+        return q_target
+    aliases = evaluator.robot.aliases(evaluator.arm, q_target, ALIAS_MARGIN_RAD)
+    return min(aliases, key=lambda q: (peak_twist(q), float(np.abs(q - q_start).sum())))
 
 
 class SequenceBuilder:
@@ -148,10 +173,13 @@ class SequenceBuilder:
         if remaining <= 0:
             raise PlanningTimeout("task time limit reached")
         self.motions += 1
+        evaluator, q_start = self._evaluator(arm, touching), self.cell.robot.arm_q(self.state.q, arm)
+        if isinstance(evaluator, HeldToolEvaluator):
+            q_target = least_twist_target(evaluator, q_start, q_target, self.state.acc)
         try:
             path = plan_motion(
-                self._evaluator(arm, touching),
-                self.cell.robot.arm_q(self.state.q, arm),
+                evaluator,
+                q_start,
                 q_target,
                 self.state.acc,
                 seed=self.settings.seed * 1000 + self.motions,

@@ -10,6 +10,7 @@ Meshes are ``package://`` URIs resolved in example-robot-data's installed share 
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -33,6 +34,7 @@ def other_arm(arm: str) -> str:
 # Pinocchio's joint models as the kernels' chains read them: (kind, axis); kind 0 revolute, 1 prismatic.
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 _JOINT_KINDS = {f"JointModel{k}{a}": (kind, axis) for k, kind in (("R", 0), ("P", 1)) for a, axis in _AXES.items()}
+TURN = 2 * np.pi  # a revolute joint turned by a whole turn places every link where it did
 _REVOLUTE = {f"JointModelR{a}" for a in _AXES} | {"JointModelRevoluteUnaligned"}
 
 
@@ -263,6 +265,19 @@ class RobotModel:
     def revolute(self, arm: str) -> np.ndarray:
         """Which of the arm's joints turn (the others slide): a turn's 2π equivalents are the same pose."""
         return self.chains[arm].revolute
+
+    def aliases(self, arm: str, q_arm: np.ndarray, margin: float = 0.0, turns: int = 1) -> np.ndarray:
+        """Every configuration (K,dof) of the arm that differs from ``q_arm`` by up to ``turns`` whole turns either way
+        of its revolute joints, each turned joint at least ``margin`` rad inside its limits, ``q_arm`` itself first:
+        each places every link where ``q_arm`` does.  (``turns`` bounds K for joints a cell leaves nearly unlimited.)"""
+        q_arm = np.asarray(q_arm, dtype=float)
+        lower, upper = self.limits(arm)
+        shifts = []
+        for j, turning in enumerate(self.revolute(arm)):
+            low, high = lower[j] + margin - q_arm[j], upper[j] - margin - q_arm[j]
+            whole = [k * TURN for k in range(-turns, turns + 1) if k != 0] if turning else []
+            shifts.append([0.0, *(s for s in whole if low <= s <= high)])
+        return q_arm + np.array(list(itertools.product(*shifts)), dtype=float).reshape(-1, len(q_arm))
 
     def below_flange(self, arm: str) -> list[str]:
         """The links that hang rigidly from the arm's flange (the gripper's), by name."""

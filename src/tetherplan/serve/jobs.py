@@ -21,10 +21,11 @@ class JobsPart:
     """The tab's jobs in its worker process."""
 
     # -- jobs ---------------------------------------------------------------------------
-    def _job(self, kind: str, payload: dict, done: Callable[[dict], Callable[[], None]], what: str) -> None:
-        """Run a worker job; ``done`` turns its result into the panel's update (the slow part, outside
-        the lock) and returns what applies it (under the lock).  A job's callbacks carry its token:
-        once it is cancelled or over, whatever it still says is dropped."""
+    def _job(self, kind: str, payload: dict, done: Callable[[dict], Callable[[], object]], what: str) -> None:
+        """Run a worker job; ``done`` turns its result into the panel's update (outside the lock) and returns what
+        applies it (under the lock), which may return what to do after it (outside the lock again: the slow parts
+        the result need not wait for).  A job's callbacks carry its token: once it is cancelled or over, whatever it
+        still says is dropped."""
         token = object()
         with self.lock:
             if self.job is not None:
@@ -61,21 +62,28 @@ class JobsPart:
                 self.job_bar.value = max(self.job_bar.value, 100.0 * fraction)  # a retried stage does not move it back
                 self.job_text.content = f"{stage} …"
 
-    def _finished(self, token: object, done: Callable[[dict], Callable[[], None]], result: dict) -> None:
+    def _finished(self, token: object, done: Callable[[dict], Callable[[], object]], result: dict) -> None:
         try:
             apply = done(result)
         except Exception as exc:  # shown in the panel: the reader thread must live on
             self._failed(token, f"{type(exc).__name__}: {exc}")
             return
+        after = None
         with self.lock:
             if self.job is not token:
                 return
             self.job = None
             try:
-                apply()
+                after = apply()
             except Exception as exc:
                 self.message.content = f"⚠ {type(exc).__name__}: {exc}"
             self._busy(False)
+        if callable(after):
+            try:
+                after()
+            except Exception as exc:
+                with self.lock:
+                    self.message.content = f"⚠ {type(exc).__name__}: {exc}"
 
     def _failed(self, token: object, message: str) -> None:
         with self.lock:
@@ -102,24 +110,21 @@ class JobsPart:
             payload = {"task": copy.deepcopy(self.draft.data), "name": self.draft.name, "mode": self.draft.mode}
         self._job("plan", payload, self._planned, f"planning ({payload['mode']})")
 
-    def _planned(self, result: dict) -> Callable[[], None]:
+    def _planned(self, result: dict) -> Callable[[], Callable[[], None]]:
+        """The result table, the buttons and the scene at once; the plots (~0.3 s to draw) after them."""
         text = result["plan"]
         plan = plan_from_json(orjson.loads(text))
         track = Track.of(self.cell, plan) if plan.segments else None
-        with self.lock:
-            pinned = self.tracks["B"]
-        drawn = self._plots_of(track, pinned)
 
-        def apply() -> None:
+        def apply() -> Callable[[], None]:
             self.texts["A"], self.tracks["A"], self.wrist_a = text, track, result.get("wrist", {})
-            plotted = drawn if self.tracks["B"] is pinned else self._plots_of(track, self.tracks["B"])  # pinned meanwhile
             self.pin.disabled = track is None
             self.continue_button.disabled = track is None or plan.status != "success"
             for button in self.outputs:
                 button.disabled = track is None
             self._urscript_allowed()
             self._show_result(plan)
-            self._set_plots(plotted)
+            self._set_plots(None)  # until the new ones are drawn: the old ones were of another plan
             self.report.content = ""
             self.t, self.playing = 0.0, track is not None
             self.play.label = "Pause" if self.playing else "Play"
@@ -128,12 +133,23 @@ class JobsPart:
                 self.view.remove("/cable")
                 self.status.content = self.segments.content = ""
                 self._show(0.0)  # the arms and the tool where the task starts
-                return
-            self.slider.max = max(track.duration_s, 0.01)
-            self.segments.content = "**segments**  \n" + "  \n".join(track.segments())
-            self._show(0.0)
+            else:
+                self.slider.max = max(track.duration_s, 0.01)
+                self.segments.content = "**segments**  \n" + "  \n".join(track.segments())
+                self._show(0.0)
+            pinned = self.tracks["B"]
+            return lambda: self._draw_plots(track, pinned)
 
         return apply
+
+    def _draw_plots(self, latest: Track | None, pinned: Track | None) -> None:
+        """Draw the plots of these plans outside the lock, and show them unless another plan or pin came meanwhile."""
+        drawn = self._plots_of(latest, pinned)
+        with self.lock:
+            if self.tracks["A"] is latest and self.tracks["B"] is pinned:
+                self._set_plots(drawn)
+                if drawn is not None:  # their marks now, playing or not, with or without a latest plan to show
+                    self.cable_plot.image, self.torque_plot.image = (p.at(self.t) for p in drawn)
 
     def _urscript_allowed(self) -> None:
         try:
