@@ -98,10 +98,12 @@ def least_twist_target(evaluator: HeldToolEvaluator, q_start: np.ndarray, q_targ
     def peak_twist(q: np.ndarray) -> float:
         return float(np.abs(evaluator.densify(q_start, q, start)[5]).max())
 
-    if peak_twist(q_target) <= c.twist_max_deg:
+    own = peak_twist(q_target)
+    if own <= c.twist_max_deg:
         return q_target
-    aliases = evaluator.robot.aliases(evaluator.arm, q_target, ALIAS_MARGIN_RAD)
-    return min(aliases, key=lambda q: (peak_twist(q), float(np.abs(q - q_start).sum())))
+    aliases = evaluator.robot.aliases(evaluator.arm, q_target, ALIAS_MARGIN_RAD)  # q_target itself first
+    peaks = [own, *(peak_twist(q) for q in aliases[1:])]
+    return aliases[min(range(len(aliases)), key=lambda k: (peaks[k], float(np.abs(aliases[k] - q_start).sum())))]
 
 
 class SequenceBuilder:

@@ -149,7 +149,7 @@ class JobsPart:
             if self.tracks["A"] is latest and self.tracks["B"] is pinned:
                 self._set_plots(drawn)
                 if drawn is not None:  # their marks now, playing or not, with or without a latest plan to show
-                    self.cable_plot.image, self.torque_plot.image = (p.at(self.t) for p in drawn)
+                    self._mark_plots(self.t)
 
     def _urscript_allowed(self) -> None:
         try:

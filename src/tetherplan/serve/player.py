@@ -112,4 +112,8 @@ class PlayerPart:
         now = time.perf_counter()
         if self.plots is not None and (not self.playing or now - self._plot_at >= 1.0 / PLOT_HZ):
             self._plot_at = now
-            self.cable_plot.image, self.torque_plot.image = (p.at(t) for p in self.plots)
+            self._mark_plots(t)
+
+    def _mark_plots(self, t: float) -> None:
+        """The plots with the instant ``t`` marked."""
+        self.cable_plot.image, self.torque_plot.image = (p.at(t) for p in self.plots)
