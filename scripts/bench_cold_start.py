@@ -34,8 +34,8 @@ from pathlib import Path
 import yaml
 
 from tetherplan.bench.report import update_marked
+from tetherplan.cell.config import DEFAULT_CELL
 from tetherplan.defaults import IK_SOLVERS
-from tetherplan.scene.config import DEFAULT_CELL
 
 TARGET_S = 3.0
 

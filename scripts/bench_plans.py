@@ -36,14 +36,18 @@ BENCHMARKS = (
 
 def worker(index: int) -> dict:
     """Benchmark ``index``: this interpreter's median planning time over its seeds, its success count and the failures seen."""
+    try:
+        from tetherplan.cell.config import DEFAULT_CONFIG_DIR
+        from tetherplan.cell.workcell import WorkCell
+    except ImportError:  # releases before 0.10 named the package tetherplan.scene
+        from tetherplan.scene.config import DEFAULT_CONFIG_DIR
+        from tetherplan.scene.workcell import WorkCell
     from tetherplan.io.task_file import task_for_goals
     from tetherplan.regrasp.planner import plan_task
-    from tetherplan.scene.config import DEFAULT_CONFIG_DIR
-    from tetherplan.scene.workcell import WorkCell
 
     cell_name, goals, seeds = BENCHMARKS[index]
     task = task_for_goals(goals, None if cell_name is None else DEFAULT_CONFIG_DIR / "cells" / cell_name)
-    cell = WorkCell.from_file(task.scene)
+    cell = WorkCell.from_file(getattr(task, "cell", None) or getattr(task, "scene", None))
     plan_task(task, "proposed", 0, None, cell)  # the databases, outside the clock
     plans = [plan_task(task, "proposed", seed, None, cell) for seed in seeds]
     return {

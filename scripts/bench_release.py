@@ -34,10 +34,15 @@ def worker(states: int, edges: int, plans: bool, plan_seeds: int) -> dict:
     ``plan_seeds``, the median planning time of each benchmark over that many seeds (proposed mode,
     its databases built first)."""
     from tetherplan.cable.constraints import CableConstraints
+
+    try:
+        from tetherplan.cell.geometry import invert, make_transform
+        from tetherplan.cell.workcell import WorkCell
+    except ImportError:  # releases before 0.10 named the package tetherplan.scene
+        from tetherplan.scene.geometry import invert, make_transform
+        from tetherplan.scene.workcell import WorkCell
     from tetherplan.motion.evaluators import HeldToolEvaluator
     from tetherplan.motion.planners import RRT_RANGE
-    from tetherplan.scene.geometry import invert, make_transform
-    from tetherplan.scene.workcell import WorkCell
 
     tcp_T_tool = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))  # the tool held by its body
 

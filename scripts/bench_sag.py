@@ -16,10 +16,10 @@ import time
 import numpy as np
 
 from tetherplan.cable.constraints import CableConstraints
+from tetherplan.cell.geometry import invert, make_transform
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
-from tetherplan.scene.geometry import invert, make_transform
-from tetherplan.scene.workcell import WorkCell
 
 TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))  # the tool held by its body
 
@@ -44,7 +44,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     sagging = WorkCell.from_file()
-    straight = WorkCell(dataclasses.replace(sagging.scene, cable_mass_per_m=0.0))  # w = 0: no sag
+    straight = WorkCell(dataclasses.replace(sagging.config, cable_mass_per_m=0.0))  # w = 0: no sag
     rng = np.random.default_rng(0)
     lo, hi = sagging.robot.limits("left")
     states = rng.uniform(lo, hi, size=(args.states, 6))

@@ -27,9 +27,9 @@ import time
 from pathlib import Path
 
 from tetherplan.bench.report import update_marked
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.regrasp.keyposes import pose_bending_deg
-from tetherplan.scene.workcell import WorkCell
 
 LATENCY_TARGET_S = 0.100
 ROUND_TRIP_TARGET = 1.2

@@ -26,16 +26,16 @@ import numpy as np
 
 from tetherplan.audit.wrist_torque import constant_speed
 from tetherplan.bench.report import update_marked
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.regrasp.planner import plan_task
-from tetherplan.scene.workcell import WorkCell
 from tetherplan.trajectory.parameterize import time_polyline
 
 BASELINE_SPEED = 0.5  # rad/s
 
 
 def capped_duration(cell: WorkCell, plan, speed: float) -> float:
-    limits = cell.scene.motion
+    limits = cell.config.motion
     capped = dataclasses.replace(limits, velocity=np.minimum(limits.velocity, speed))
     total = 0.0
     for seg in plan.segments:
@@ -52,7 +52,7 @@ def capped_duration(cell: WorkCell, plan, speed: float) -> float:
 def constant_speed_duration(cell: WorkCell, plan, speed: float) -> float:
     _, times, _ = constant_speed(plan, speed)
     gripper = sum(s.kind in ("grasp", "release") for s in plan.segments)
-    limits = cell.scene.motion
+    limits = cell.config.motion
     # The old clock gave each gripper action 0.5 s; use the scene's durations as the plan does.
     moving = float(times[-1][-1]) - 0.5 * gripper
     return moving + sum(limits.close_s if s.kind == "grasp" else limits.open_s for s in plan.segments if s.kind in ("grasp", "release"))
@@ -69,12 +69,12 @@ def main() -> None:
     if args.speed_scale is not None:
         if not 0.0 < args.speed_scale <= 1.0:
             sys.exit(f"bench_trajectory: error: --speed-scale {args.speed_scale:g} is outside (0, 1]")
-        m = cell.scene.motion
+        m = cell.config.motion
         k = args.speed_scale / m.speed_scale
         motion = dataclasses.replace(m, velocity=m.velocity * k, acceleration=m.acceleration * k, speed_scale=args.speed_scale)
-        cell.scene = dataclasses.replace(cell.scene, motion=motion)
+        cell.config = dataclasses.replace(cell.config, motion=motion)
     task = task_for_goals([int(g) for g in args.benchmark.split(",")])
-    print(f"benchmark {args.benchmark}: executed duration [s] (proposed mode, speed scale {cell.scene.motion.speed_scale:g})")
+    print(f"benchmark {args.benchmark}: executed duration [s] (proposed mode, speed scale {cell.config.motion.speed_scale:g})")
     table = [
         "| seed | trajectory | 0.5 rad/s, no acceleration limit | 0.5 rad/s capped, same limits | shorter than no-accel | shorter than capped |",
         "| ---: | ---: | ---: | ---: | ---: | ---: |",

@@ -32,15 +32,15 @@ import pinocchio as pin
 from tetherplan import kernels
 from tetherplan.bench.report import update_marked
 from tetherplan.cable.constraints import CableConstraints
+from tetherplan.cell.coal_model import mesh_bvh
+from tetherplan.cell.geometry import invert, make_transform
+from tetherplan.cell.meshes import load_mesh
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.motion import evaluators
 from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
 from tetherplan.regrasp.planner import plan_task
-from tetherplan.scene.coal_model import mesh_bvh
-from tetherplan.scene.geometry import invert, make_transform
-from tetherplan.scene.meshes import load_mesh
-from tetherplan.scene.workcell import WorkCell
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import reference  # (the NumPy oracle lives with the tests)
@@ -53,7 +53,7 @@ def naive_geometry(cell: WorkCell, prepared) -> pin.GeometryModel:
     geom = prepared.geom.copy()
     urdf = cell.robot.build_geometry()
     meshes = {cell.robot.model.frames[o.parentFrame].name: o.geometry for o in urdf.geometryObjects}
-    tool = mesh_bvh(*load_mesh(cell.scene.tool_mesh))
+    tool = mesh_bvh(*load_mesh(cell.config.tool_mesh))
     for gid, body in cell.collision.body.items():
         if body in meshes:
             geom.geometryObjects[gid].geometry = meshes[body]

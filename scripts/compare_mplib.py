@@ -27,13 +27,13 @@ from pathlib import Path
 import numpy as np
 
 from tetherplan.bench.report import update_marked
+from tetherplan.cell.collision import CollisionQuery
+from tetherplan.cell.config import load_cell
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.errors import MotionFailure
 from tetherplan.motion.evaluators import TransitEvaluator
 from tetherplan.motion.planners import RRT_RANGE
 from tetherplan.motion.search import plan_motion
-from tetherplan.scene.collision import CollisionQuery
-from tetherplan.scene.config import load_scene
-from tetherplan.scene.workcell import WorkCell
 
 ARM, OTHER = "left", "right"
 MPLIB = "mplib==0.2.1"
@@ -54,7 +54,7 @@ def mplib_python(venv: Path) -> Path:
 
 def urdf_limits_cell() -> WorkCell:
     """The cell with the URDF file's joint limits instead of the cell file's."""
-    scene = load_scene()
+    scene = load_cell()
     arms = {arm: dataclasses.replace(config, lower=None, upper=None) for arm, config in scene.arms.items()}
     return WorkCell(dataclasses.replace(scene, arms=arms))
 
@@ -105,7 +105,7 @@ def single_state_us(cell: WorkCell, states: np.ndarray) -> tuple[float, float]:
 
 
 def mplib_job(cell: WorkCell, queries: list, states: np.ndarray, repeats: int, ranges: list[float], workdir: Path) -> dict:
-    scene, robot = cell.scene, cell.robot
+    scene, robot = cell.config, cell.robot
     urdf = mplib_urdf(cell, workdir)
     (x0, x1), (y0, y1), t = scene.table_x, scene.table_y, scene.table_thickness
     other = robot.arms[OTHER].q_slice

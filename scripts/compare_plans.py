@@ -4,7 +4,9 @@ Run it on the code before a change with ``--write DIR`` and on the code after it
 plan is made through the public API (``tetherplan.plan_task``, ``tetherplan.write_plan``) and compared as its
 file, waypoint for waypoint and sample for sample, with the wall-clock fields (``planning_time_s``, ``timing``)
 left out and the files it names taken from the checkout's root on (the same cell file in two checkouts is one
-cell).  Exit code 1 names every plan that differs and the first key where it does.
+cell).  A recording of an older plan format is read with this release's own reader and written again first, so
+a renamed key is not a difference; everything the reader carries over is compared.  Exit code 1 names every plan
+that differs and the first key where it does.
 """
 
 from __future__ import annotations
@@ -38,6 +40,21 @@ def plan_file(cell: str, benchmark: str, seed: int) -> dict:
     plan = tp.plan_task(task, mode="proposed", seed=seed)
     with tempfile.TemporaryDirectory() as tmp:
         data = json.loads(tp.write_plan(plan, Path(tmp) / "plan.json").read_text())
+    return relocated({k: v for k, v in data.items() if k not in WALL_CLOCK})
+
+
+def recorded(path: Path) -> dict:
+    """A recorded plan as this release writes it: read by ``plan_from_json`` (the wall clock put back as zeros) and
+    serialised again, when its format is older than today's."""
+    from tetherplan.io.plan_file import plan_from_json, plan_to_json
+    from tetherplan.model.plan import FORMAT_VERSION
+
+    data = json.loads(path.read_text())
+    if data["format_version"] != FORMAT_VERSION:
+        data = plan_to_json(plan_from_json({**data, "planning_time_s": 0.0, "timing": {}}))
+        # The task is echoed as it was written; release 0.10 writes a benchmark task's cell file as "cell", not "scene".
+        if "scene" in data["task"]:
+            data["task"]["cell"] = data["task"].pop("scene")
     return relocated({k: v for k, v in data.items() if k not in WALL_CLOCK})
 
 
@@ -79,7 +96,7 @@ def main() -> int:
                     args.write.mkdir(parents=True, exist_ok=True)
                     (args.write / name).write_text(json.dumps(data))
                     continue
-                where = first_difference(relocated(json.loads((args.against / name).read_text())), data)
+                where = first_difference(recorded(args.against / name), data)
                 if where:
                     differ.append(f"{name}: differs at {where}")
     if args.write:

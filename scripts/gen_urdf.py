@@ -11,10 +11,10 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from tetherplan.cell.compose import cell_urdf
+from tetherplan.cell.config import load_cell
 from tetherplan.errors import ConfigError
 from tetherplan.files.disk import write_atomic
-from tetherplan.scene.compose import cell_urdf
-from tetherplan.scene.config import load_scene
 
 
 def main() -> None:
@@ -23,7 +23,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     try:
-        robot = ET.fromstring(cell_urdf(load_scene(args.cell)))
+        robot = ET.fromstring(cell_urdf(load_cell(args.cell)))
         ET.indent(robot)
         write_atomic(args.out, '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n")
     except ConfigError as exc:

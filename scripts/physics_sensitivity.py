@@ -25,11 +25,11 @@ import numpy as np
 
 from tetherplan.bench.report import update_marked
 from tetherplan.bench.sweep import BENCHMARKS
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.io.task_file import task_for_goals
 from tetherplan.physics.metrics import summary
 from tetherplan.physics.replay import simulate
 from tetherplan.regrasp.planner import plan_task
-from tetherplan.scene.workcell import WorkCell
 
 NOMINAL = {"cable_mass_per_m": 0.09, "cable_bending_stiffness": 0.005, "tension": 10.0}
 RANGES = {"cable_mass_per_m": (0.05, 0.2), "cable_bending_stiffness": (0.001, 0.01), "tension": (5.0, 20.0)}
@@ -56,7 +56,7 @@ def _replay(job: tuple[str, int, dict]) -> dict:
         _PLANS[(bench, seed)] = plan_task(task_for_goals([int(g) for g in bench.split(",")]), "proposed", seed=seed, cell=nominal)
     plan = _PLANS[(bench, seed)]
     key = tuple(sorted(cable.items()))
-    cell = _CELLS.setdefault(key, WorkCell(dataclasses.replace(nominal.scene, **cable)))
+    cell = _CELLS.setdefault(key, WorkCell(dataclasses.replace(nominal.config, **cable)))
     s = summary(cell, plan, simulate(cell, plan))
     torque = np.mean([w["mean_torque_nm"] for w in s["wrists"].values()])
     return {"bench": bench, "cable": cable, "contact": s["summary"]["contact_s"] > 0, "tool": s["summary"]["tool_contact_s"] > 0,

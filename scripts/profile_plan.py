@@ -47,7 +47,7 @@ def stage_times(stats: pstats.Stats) -> dict[str, float]:
 
 
 def profile(cell: tp.WorkCell, goals: list[int], seed: int, folder: Path) -> tuple[dict[str, float], float, int]:
-    task = tp.task_for_goals(goals, cell.scene.source)
+    task = tp.task_for_goals(goals, cell.config.source)
     tp.plan_task(task, "proposed", seed=seed, cell=cell)  # warm
     profiler = cProfile.Profile()
     profiler.enable()
@@ -64,7 +64,7 @@ def profile(cell: tp.WorkCell, goals: list[int], seed: int, folder: Path) -> tup
 def write_times(cell: tp.WorkCell, repeats: int = 7) -> tuple[float, float]:
     """Median seconds to make a one-goal plan's file text: the standard library's json, and orjson (what
     ``write_plan`` uses)."""
-    plan = tp.plan_task(tp.task_for_goals([1], cell.scene.source), "proposed", seed=1, cell=cell)
+    plan = tp.plan_task(tp.task_for_goals([1], cell.config.source), "proposed", seed=1, cell=cell)
     data = plan_to_json(plan)
 
     def timed(dump) -> float:

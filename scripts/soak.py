@@ -30,11 +30,11 @@ import numpy as np
 from tetherplan.bench.report import update_marked
 from tetherplan.bench.soak import CHECK_FAILS, FAILURES_MISSING, MODES, PLANNERS, REFUSED, UNLISTED, growth, soak
 from tetherplan.bench.sweep import BENCHMARKS
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.defaults import MAX_SEED
 from tetherplan.errors import ConfigError
 from tetherplan.motion.planners import planner_spec
 from tetherplan.options import items
-from tetherplan.scene.workcell import WorkCell
 
 RSS_BOUND_PCT = 5.0
 

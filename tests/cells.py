@@ -5,7 +5,7 @@ from pathlib import Path
 
 import yaml
 
-from tetherplan.scene.config import DEFAULT_CELL
+from tetherplan.cell.config import DEFAULT_CELL
 
 
 def _absolute(holder: dict, key: str, base: Path) -> None:

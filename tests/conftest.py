@@ -5,9 +5,9 @@ import pytest
 from hypothesis import settings
 
 from tetherplan.cable.constraints import CableConstraints
+from tetherplan.cell.geometry import invert, make_transform
+from tetherplan.cell.workcell import default_workcell
 from tetherplan.motion.evaluators import HeldToolEvaluator
-from tetherplan.scene.geometry import invert, make_transform
-from tetherplan.scene.workcell import default_workcell
 
 # The same examples on every run, so CI passes or fails on the code alone; HYPOTHESIS_PROFILE=explore
 # draws new ones (run it when touching a property-tested definition).

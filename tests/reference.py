@@ -10,8 +10,8 @@ import numpy as np
 import pinocchio as pin
 
 from tetherplan.cable.angles import MAX_STEP_DEG, AccumulationRegion, azimuth_deg, bending_angle, gamma, polar_deg, wrap_deg
+from tetherplan.cell.coal_model import without_warm_start
 from tetherplan.defaults import GRAVITY_MS2
-from tetherplan.scene.coal_model import without_warm_start
 
 # Standard UR3 Denavit-Hartenberg parameters (frame ``base`` to ``tool0``): the oracle's own
 # kinematics, independent of the URDF chains the planner reads.
@@ -148,9 +148,9 @@ def hanging_payout(world_T_tool: np.ndarray, scene) -> tuple[np.ndarray, np.ndar
 
 def pack(checker, Q: np.ndarray, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The collision model's joint vectors (columns, states in order) and the balancer's verdicts."""
-    scene = checker.robot.scene
+    scene = checker.robot.config
     p = checker.parent
-    cq, _ = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces, checker.sag)
+    cq, _ = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces, checker.cable_layout.sag)
     tool = np.hstack([world_T_tool[:, :3, 3], quat_xyzw(world_T_tool[:, :3, :3])])
     paid, chi = hanging_payout(world_T_tool, scene)
     hangs = (paid >= scene.min_extension + scene.stop_margin) & (paid <= scene.max_extension - scene.stop_margin)

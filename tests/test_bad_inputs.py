@@ -201,7 +201,9 @@ CASES = {
     "task: seed of 2^64": (plan_task(setv("planner", "seed", 2**64)), "planner.seed"),
     "task: zero time limit": (plan_task(setv("planner", "time_limit_s", 0)), "planner.time_limit_s"),
     "task: zero edge budget": (plan_task(setv("planner", "motion_edge_budget", 0)), "planner.motion_edge_budget"),
-    "task: scene missing": (plan_task(setv("scene", "nowhere.yaml")), "scene: file not found"),
+    "task: cell missing": (plan_task(setv("cell", "nowhere.yaml")), "cell: file not found"),
+    "task: scene missing": (plan_task(setv("scene", "nowhere.yaml")), "scene: file not found"),  # the older name of cell
+    "task: cell under both names": (plan_task(lambda d: d.update(cell="a.yaml", scene="b.yaml")), "scene: the older name of cell"),
     "task: 65 handovers": (plan_task(setv("handovers", [json.loads(json.dumps(TASK["start"])) for _ in range(65)])), "handovers"),
     "task: goal inside the table": (plan_task(setv("goals", 0, "xyz", [0.3, -0.15, 1.05])), "goal1: the tool there collides with table"),
     "task: goal out of reach": (plan_task(setv("goals", 0, "xyz", [1.2, 0.0, 1.3])), "goal1: the right arm has no collision-free grasp"),
@@ -233,7 +235,7 @@ CASES = {
     "task: goal in the frame": (plan_task(setv("goals", 0, "xyz", [0.0, 0.0, 1.5])), "goal1: the tool there collides with frame_torso"),
     "task: start inside the table": (plan_task(setv("start", "xyz", [0.3, 0.15, 1.05])), "start: the tool there collides with table"),
     # scene files
-    "scene: missing": (lambda tmp: ["scene", "--cell", str(tmp / "none.yaml")], "file not found"),
+    "scene: missing": (lambda tmp: ["cell", "check", "--cell", str(tmp / "none.yaml")], "file not found"),
     "scene: unknown key": (plan_scene(setv("table", "colour", "oak")), "table: unknown key"),
     "scene: table x reversed": (plan_scene(setv("table", "x_m", [0.85, 0.05])), "table.x_m: the first value must be below"),
     "scene: min extension over max": (plan_scene(setv("balancer", "min_extension_m", 2.0)), "balancer.min_extension_m: must be below"),
@@ -340,7 +342,7 @@ CASES = {
     "plan: not JSON": (check_plan(text="{not json"), "not a JSON plan file"),
     "plan: not UTF-8": (check_plan(raw=b'{"a": "\xff"}'), "not UTF-8 text"),
     "plan: a JSON list": (check_plan(text="[1, 2]"), "expected an object"),
-    "plan: format 9": (check_plan(setv("format_version", 9)), "format_version: 9 is not one of [1, 2, 3]"),
+    "plan: format 9": (check_plan(setv("format_version", 9)), "format_version: 9 is not one of [1, 2, 3, 4]"),
     "plan: no segments": (check_plan(lambda d: d.pop("segments")), "'segments' is a required property"),
     "plan: five joints": (check_plan(lambda d: waypoint0(d).update(q_left=[0.0] * 5)), "q_left"),
     "plan: held without a grasp": (check_plan(lambda d: d["segments"][0].update(tcp_T_tool=None)), "tcp_T_tool"),

@@ -11,15 +11,15 @@ import pytest
 import reference as ref
 import tetherplan as tp
 from tetherplan import kernels
+from tetherplan.cell.balancer import balancer_refusal, cable_sag, cable_stiffness_length, hanging
+from tetherplan.cell.collision import CollisionQuery
+from tetherplan.cell.config import DEFAULT_CONFIG_DIR, load_cell
 from tetherplan.physics.check import verdict
 from tetherplan.physics.eyelet import eyelet_crossing
 from tetherplan.physics.metrics import balancer, summary
 from tetherplan.physics.model import STOP_DROP_M, build, cable_arc
 from tetherplan.physics.probe import Probe, link_kinds
 from tetherplan.physics.replay import _Jaws, run, simulate
-from tetherplan.scene.balancer import balancer_refusal, cable_sag, cable_stiffness_length, hanging
-from tetherplan.scene.collision import CollisionQuery
-from tetherplan.scene.config import DEFAULT_CONFIG_DIR, load_scene
 
 
 def bent_pose(cell, distance, theta_deg, towards=(0.0, 0.6, -0.8)):
@@ -44,7 +44,7 @@ def held_still(cell, T, seconds=1.0):
 def test_the_hanging_pay_out_is_the_oracles_and_the_replays(cell, rng):
     """kernels.hang against the NumPy reading on random poses, and against the replay's cable at rest, where the
     planner's estimate must be the longer (it keeps the margin) and within 1.5 cm."""
-    s = cell.scene
+    s = cell.config
     T = np.stack([bent_pose(cell, rng.uniform(0.4, 1.2), rng.uniform(0, 150), (rng.normal(), rng.normal(), -2.0)) for _ in range(64)])
     paid, exit_deg = kernels.hang(T, s.anchor, s.cable_exempt, cable_sag(s), cable_stiffness_length(s))
     expected, chi = ref.hanging_payout(T, s)
@@ -61,7 +61,7 @@ def test_the_hanging_pay_out_is_the_oracles_and_the_replays(cell, rng):
 def test_a_cable_past_the_stop_is_refused_and_rests_on_the_replays_stop(cell):
     """1.27 m straight (inside 0.3-1.3 m) but bent 100 deg at the tool: the hanging cable needs ~1.32 m."""
     T = bent_pose(cell, 1.27, 100.0)
-    refusal = balancer_refusal(cell.scene, T)
+    refusal = balancer_refusal(cell.config, T)
     assert refusal.startswith("the hanging cable would pay out 1.32") and "(1.270 m straight)" in refusal
     query = CollisionQuery(world_T_tool=T, moving=frozenset(), tool_moves=True)
     assert not cell.prepare(query).check(cell.robot.q_home[None], T[None])[0]
@@ -73,13 +73,13 @@ def test_a_cable_past_the_stop_is_refused_and_rests_on_the_replays_stop(cell):
     metrics["summary"]["accident"] = None  # the same replay, had it gone on: the stop is what the check names
     assert verdict(metrics) == ("the cable rests on a stop", "the cable rests on the reel's longest stop")
     ok = bent_pose(cell, 1.2, 60.0)  # the same cable well inside: no stop, no refusal
-    assert balancer_refusal(cell.scene, ok) == "" and held_still(cell, ok)[1]["balancer"]["stop_s"] == {"min": 0.0, "max": 0.0}
+    assert balancer_refusal(cell.config, ok) == "" and held_still(cell, ok)[1]["balancer"]["stop_s"] == {"min": 0.0, "max": 0.0}
 
 
 def test_the_replays_stops_sit_at_the_cells_extensions(cell):
-    arc = cable_arc(cell.scene)
-    assert np.isclose(arc, cell.scene.min_extension - STOP_DROP_M, atol=1e-12).any()
-    assert arc[-1] == pytest.approx(cell.scene.max_extension + STOP_DROP_M, abs=1e-12)
+    arc = cable_arc(cell.config)
+    assert np.isclose(arc, cell.config.min_extension - STOP_DROP_M, atol=1e-12).any()
+    assert arc[-1] == pytest.approx(cell.config.max_extension + STOP_DROP_M, abs=1e-12)
     assert np.diff(arc).min() > 0.0
 
 
@@ -89,7 +89,7 @@ def test_a_tool_raised_into_the_housing_is_refused_and_touches_it_in_the_replay(
     T[:3, :3] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]  # z_t along +x: the body points at the housing
     T[:3, 3] = cell.anchor + [0.20, 0.0, 0.05]
     assert (
-        balancer_refusal(cell.scene, T)
+        balancer_refusal(cell.config, T)
         == "the connection point would be 5.0 cm above the balancer's eyelet (the cable leaves it downwards)"
     )
     query = CollisionQuery(world_T_tool=T, moving=frozenset(), tool_moves=True, cable=False)
@@ -102,9 +102,9 @@ def test_a_tool_raised_into_the_housing_is_refused_and_touches_it_in_the_replay(
 
 def test_the_exit_cone_refuses_a_cable_leaving_the_eyelet_sideways(cell):
     wide = bent_pose(cell, 0.8, 0.0, (0.0, 0.9, -0.3))  # 72 deg from straight down
-    assert balancer_refusal(cell.scene, wide).startswith("the cable would leave the balancer's eyelet 7")
+    assert balancer_refusal(cell.config, wide).startswith("the cable would leave the balancer's eyelet 7")
     narrow = bent_pose(cell, 0.8, 0.0, (0.0, 0.5, -0.9))
-    assert balancer_refusal(cell.scene, narrow) == ""
+    assert balancer_refusal(cell.config, narrow) == ""
 
 
 def test_the_eyelet_is_found_along_the_cable_not_by_height():
@@ -126,7 +126,7 @@ def test_a_squeeze_ends_the_replay_in_an_accident(cell):
     assert m["summary"]["accident"] == rec.accident.to_json() and rec.accident.kind == "squeeze", m["summary"]["accident"]
     assert rec.t[-1] == pytest.approx(rec.accident.t_s) and rec.accident.t_s < plan.duration_s - 1.0  # it ended there
     assert rec.accident.link.startswith("left_") and verdict(m)[0] == "an accident: squeeze"
-    assert max(w["mean_torque_nm"] for w in m["wrists"].values()) < cell.scene.protective_stop_torque_nm
+    assert max(w["mean_torque_nm"] for w in m["wrists"].values()) < cell.config.protective_stop_torque_nm
 
 
 @pytest.mark.parametrize("cell_file", [None, "baxter_stock_grippers.yaml"])
@@ -134,11 +134,11 @@ def test_the_replay_closes_the_fingers_at_the_plans_opening(cell, cell_file):
     """Box fingers (the dual UR3) and a URDF's prismatic fingers (Baxter's stock grippers): the jaws' gap in MuJoCo
     changes by exactly the change of opening, and the probe's copy follows."""
     if cell_file:
-        cell = tp.WorkCell(load_scene(DEFAULT_CONFIG_DIR / "cells" / cell_file))
-    cm = build(cell, tp.task_for_goals([1], cell.scene.source if cell_file else None).start, cell.robot.joint_names)
+        cell = tp.WorkCell(load_cell(DEFAULT_CONFIG_DIR / "cells" / cell_file))
+    cm = build(cell, tp.task_for_goals([1], cell.config.source if cell_file else None).start, cell.robot.joint_names)
     copy = Probe(cm, link_kinds(cm.model)[1], len(link_kinds(cm.model)[0])).model
     jaws = _Jaws(cell, cm, [cm.model, copy])
-    stroke = cell.scene.gripper_stroke
+    stroke = cell.config.gripper_stroke
 
     def gap(model):
         data = mujoco.MjData(model)
@@ -148,7 +148,7 @@ def test_the_replay_closes_the_fingers_at_the_plans_opening(cell, cell_file):
 
     jaws.set(np.array([stroke, stroke]))
     open_gap = gap(cm.model)
-    opening = cell.scene.gripper_min_opening + 0.02
+    opening = cell.config.gripper_min_opening + 0.02
     jaws.set(np.array([opening, stroke]))
     assert open_gap - gap(cm.model) == pytest.approx(stroke - opening, abs=1e-9)
     assert gap(copy) == pytest.approx(gap(cm.model), abs=1e-12)  # the probe copies the model: it is moved too
@@ -158,7 +158,7 @@ def test_check_audits_the_balancer_with_its_own_reading(cell, rng):
     """The auditor's pay-out agrees with the kernel's; a plan held against a shorter reel fails it, naming the pay-out."""
     from tetherplan.audit.findings import hanging_payout
 
-    s = cell.scene
+    s = cell.config
     T = np.stack([bent_pose(cell, rng.uniform(0.4, 1.2), rng.uniform(0, 150), (rng.normal(), rng.normal(), -2.0)) for _ in range(32)])
     paid, exit_deg = hanging_payout(cell, T)
     np.testing.assert_allclose(paid, hanging(s, T)[0], atol=1e-12)

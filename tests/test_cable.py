@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tetherplan import AccumulationRegion, accumulation, bending_angle
-from tetherplan.scene.geometry import rpy_deg_to_matrix
+from tetherplan.cell.geometry import rpy_deg_to_matrix
 
 
 def direction(theta_deg, phi_deg):

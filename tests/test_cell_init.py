@@ -32,7 +32,7 @@ def test_the_cell_passes_scene_plans_goal_1_and_passes_check(initialised):
     name, folder, stdout = initialised
     cell = folder / f"{name}.yaml"
     assert "goal 1 plans" in stdout and (folder / f"{name}_poses.yaml").is_file() and (folder / f"{name}.srdf").is_file()
-    scene = cli("scene", "--cell", str(cell))
+    scene = cli("cell", "check", "--cell", str(cell))
     assert scene.returncode == 0 and "valid; home configuration collision-free" in scene.stdout, scene.stdout + scene.stderr
     plan = cli("plan", "--cell", str(cell), "--goal", "1", "--out", str(folder / "plan.json"))
     assert plan.returncode == 0 and "success" in plan.stdout, plan.stdout + plan.stderr
@@ -81,7 +81,7 @@ GRIPPER_ON_UR5 = """
 
 
 def ur5_with_gripper(folder):
-    from tetherplan.scene.parts import package_share_dir
+    from tetherplan.cell.parts import package_share_dir
 
     source = package_share_dir() / "example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
     text = source.read_text().replace("package://example-robot-data/", f"{package_share_dir()}/example-robot-data/")
@@ -96,8 +96,8 @@ def test_a_gripper_with_a_gap_and_a_finger_that_opens_negative_is_measured(tmp_p
     negative: gains +1 and -1, the stroke 30 + 2·40 mm."""
     import pinocchio as pin
 
-    from tetherplan.scene.gripper_survey import survey
-    from tetherplan.scene.parts import package_share_dir
+    from tetherplan.cell.gripper_survey import survey
+    from tetherplan.cell.parts import package_share_dir
 
     path = ur5_with_gripper(tmp_path)
     model = pin.buildModelFromUrdf(str(path))
@@ -116,6 +116,6 @@ def test_cell_init_takes_a_relative_urdf_path_and_refuses_a_second_arm_with_anot
     assert run.returncode == 0, run.stderr
     written = yaml.safe_load((tmp_path / "cells/grip.yaml").read_text())
     assert written["robot"]["arms"]["left"]["urdf"] == str(path)  # absolute: the cell lives elsewhere
-    assert cli("scene", "--cell", str(tmp_path / "cells/grip.yaml")).returncode == 0
+    assert cli("cell", "check", "--cell", str(tmp_path / "cells/grip.yaml")).returncode == 0
     with pytest.raises(ConfigError, match="--second-urdf: its gripper differs"):
         init_cell(str(path), "tool0", tmp_path / "two.yaml", Layout(), (UR5, "tool0"))

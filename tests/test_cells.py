@@ -14,8 +14,8 @@ import yaml
 
 import tetherplan as tp
 from cells import cell_data, write_cell
+from tetherplan.cell.config import load_cell
 from tetherplan.errors import ConfigError, PoseCollision
-from tetherplan.scene.config import load_scene
 
 UR5 = "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
 UR_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
@@ -80,23 +80,23 @@ def one_line_error(result, *needles):
 def test_a_cell_of_two_ur5_arms_plans_and_passes_check(tmp_path):
     cell_path = write_cell(tmp_path, ur5_cell())
     task = tmp_path / "task.yaml"
-    task.write_text(yaml.safe_dump({**UR5_TASK, "scene": str(cell_path)}))
+    task.write_text(yaml.safe_dump({**UR5_TASK, "cell": str(cell_path)}))
     out = tmp_path / "plan.json"
     result = cli("plan", "--task", str(task), "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert "success" in result.stdout
     plan = json.loads(out.read_text())
     assert plan["joint_names"][:2] == ["left_shoulder_pan_joint", "left_shoulder_lift_joint"] and len(plan["joint_names"]) == 12
-    assert plan["scene"]["path"] == str(cell_path.resolve())
+    assert plan["cell"]["path"] == str(cell_path.resolve())
     checked = cli("check", str(out))
     assert checked.returncode == 0, checked.stdout + checked.stderr
     assert "0 waypoints" in checked.stdout and "agrees" in checked.stdout
 
 
 def test_a_ur5_cell_has_the_ur5s_kinematics_and_a_sampled_srdf(tmp_path):
-    cell = tp.WorkCell(load_scene(write_cell(tmp_path, ur5_cell())))
+    cell = tp.WorkCell(load_cell(write_cell(tmp_path, ur5_cell())))
     robot = cell.robot
-    ur5 = pin.buildModelFromUrdf(str(robot.scene.arms["left"].urdf))
+    ur5 = pin.buildModelFromUrdf(str(robot.config.arms["left"].urdf))
     q = np.deg2rad([10, -70, 80, -100, -80, 30])
     data = ur5.createData()
     pin.framesForwardKinematics(ur5, data, q)
@@ -139,11 +139,11 @@ def test_an_obstacle_blocks_the_arms_the_tool_and_the_cable(tmp_path, cell):
     # A ball where the tool rests at the start, a pillar across goal 3's cable, a post in the right arm's way home.
     ball = {"name": "ball", "type": "sphere", "radius_m": 0.03, "pose": {"xyz": [0.30, 0.15, 1.20]}}
     pillar = {"name": "pillar", "type": "cylinder", "radius_m": 0.03, "length_m": 0.2, "pose": {"xyz": [0.35, -0.10, 1.61]}}
-    obstructed = tp.WorkCell(load_scene(write_cell(tmp_path, with_obstacles(ball, pillar))))
+    obstructed = tp.WorkCell(load_cell(write_cell(tmp_path, with_obstacles(ball, pillar))))
     assert {"ball", "pillar"} <= set(obstructed.collision.body.values()) and obstructed.collision.owner.get("pillar") is None
     with pytest.raises(PoseCollision, match=r"start: the tool there collides with ball"):
         tp.plan_task(tp.task_for_goals([1]), "proposed", 0, None, obstructed)
-    moved = tp.WorkCell(load_scene(write_cell(tmp_path, with_obstacles(pillar), "pillar.yaml")))
+    moved = tp.WorkCell(load_cell(write_cell(tmp_path, with_obstacles(pillar), "pillar.yaml")))
     with pytest.raises(PoseCollision, match=r"goal3: the cable there collides with pillar"):
         tp.plan_task(tp.task_for_goals([3]), "proposed", 0, None, moved)
     # An arm at home inside an obstacle: the arm's link and the obstacle are named.
@@ -153,7 +153,7 @@ def test_an_obstacle_blocks_the_arms_the_tool_and_the_cable(tmp_path, cell):
         "size_m": [0.1, 0.1, 0.1],
         "pose": {"xyz": cell.robot.tcp_pose(cell.robot.q_home, "right")[:3, 3].tolist()},
     }
-    blocked = tp.WorkCell(load_scene(write_cell(tmp_path, with_obstacles(post), "post.yaml")))
+    blocked = tp.WorkCell(load_cell(write_cell(tmp_path, with_obstacles(post), "post.yaml")))
     assert not blocked.is_free(blocked.robot.q_home) and cell.is_free(cell.robot.q_home)
 
 
@@ -162,7 +162,7 @@ def test_obstacles_are_in_the_viewer_and_the_mujoco_model(tmp_path):
 
     box = {"name": "crate", "type": "box", "size_m": [0.1, 0.2, 0.1], "pose": {"xyz": [0.6, -0.3, 1.08], "rpy_deg": [0, 0, 30]}}
     mesh = {"name": "fixture", "type": "mesh", "file": "package://tetherplan/data/tool_body.stl", "pose": {"xyz": [0.7, 0.3, 1.1]}}
-    obstructed = tp.WorkCell(load_scene(write_cell(tmp_path, with_obstacles(box, mesh))))
+    obstructed = tp.WorkCell(load_cell(write_cell(tmp_path, with_obstacles(box, mesh))))
     visual = obstructed.robot.build_geometry(pin.GeometryType.VISUAL)
     crate = next(o for o in visual.geometryObjects if o.name.startswith("crate"))
     np.testing.assert_allclose(crate.placement.translation, [0.6, -0.3, 1.08], atol=1e-12)
@@ -240,7 +240,7 @@ def test_bad_cell_input_is_one_line_naming_the_key(tmp_path, case):
     mutate(data)
     path = write_cell(tmp_path, data)
     with pytest.raises(ConfigError) as err:
-        tp.WorkCell(load_scene(path))
+        tp.WorkCell(load_cell(path))
     assert message in str(err.value) and str(path) in str(err.value)
 
 
@@ -254,9 +254,9 @@ def test_a_bad_cell_ends_the_cli_in_one_line(tmp_path):
 
 def one_urdf_cell(tmp_path, mutate_urdf=None) -> dict:
     """The dual UR3 as one URDF file (scripts/gen_urdf.py's output) and the arms named in it."""
-    from tetherplan.scene.compose import cell_urdf
+    from tetherplan.cell.compose import cell_urdf
 
-    text = cell_urdf(load_scene())
+    text = cell_urdf(load_cell())
     if mutate_urdf:
         text = mutate_urdf(text)
     urdf = tmp_path / "dual.urdf"
@@ -275,7 +275,7 @@ def one_urdf_cell(tmp_path, mutate_urdf=None) -> dict:
 
 
 def test_a_one_urdf_cell_is_the_composed_cell(tmp_path, cell):
-    one = tp.WorkCell(load_scene(write_cell(tmp_path, one_urdf_cell(tmp_path))))
+    one = tp.WorkCell(load_cell(write_cell(tmp_path, one_urdf_cell(tmp_path))))
     assert one.robot.joint_names == cell.robot.joint_names
     for a, b in zip(one.robot.model.jointPlacements, cell.robot.model.jointPlacements):
         np.testing.assert_allclose(a.homogeneous, b.homogeneous, atol=1e-15)
@@ -285,7 +285,7 @@ def test_two_arms_with_the_same_joint_names_are_refused(tmp_path):
     data = one_urdf_cell(tmp_path)
     data["robot"]["arms"]["right"]["joints"] = data["robot"]["arms"]["left"]["joints"]
     with pytest.raises(ConfigError, match=r"robot\.arms\.right\.joints: 'left_shoulder_pan_joint' is also a joint of the left arm"):
-        load_scene(write_cell(tmp_path, data))
+        load_cell(write_cell(tmp_path, data))
 
 
 def test_a_head_joint_in_no_arm_is_locked(tmp_path):
@@ -301,11 +301,11 @@ def test_a_head_joint_in_no_arm_is_locked(tmp_path):
 
     data = one_urdf_cell(tmp_path, add_head)
     data["robot"]["fixed_joints"] = {"head_pan": 30}
-    robot = tp.WorkCell(load_scene(write_cell(tmp_path, data))).robot
+    robot = tp.WorkCell(load_cell(write_cell(tmp_path, data))).robot
     assert robot.nq == 12 and "head_pan" not in robot.joint_names
     data["robot"]["fixed_joints"] = {"head_tilt": 30}
     with pytest.raises(ConfigError, match=r"robot\.fixed_joints\.head_tilt: the URDF has no such moving joint"):
-        tp.WorkCell(load_scene(write_cell(tmp_path, data)))
+        tp.WorkCell(load_cell(write_cell(tmp_path, data)))
 
 
 # -- grasps from a file -----------------------------------------------------------------------------
@@ -323,7 +323,7 @@ def test_a_cell_plans_with_the_grasps_of_its_grasp_file(tmp_path, cell):
     sampled = load_grasps(cell)
     data = cell_data()
     data["grasps"] = str(grasp_file(tmp_path, sampled[::2]))
-    own = tp.WorkCell(load_scene(write_cell(tmp_path, data)))
+    own = tp.WorkCell(load_cell(write_cell(tmp_path, data)))
     read = load_grasps(own)
     assert len(read) == len(sampled[::2])
     np.testing.assert_allclose(read[3].tcp_T_tool, sampled[6].tcp_T_tool, atol=1e-15)
@@ -350,7 +350,7 @@ def test_a_grasp_file_with_a_non_rigid_transform_is_refused(tmp_path, cell, bad,
     data["grasps"] = str(grasp_file(tmp_path, [Grasp(T, 0.03)]))
     path = write_cell(tmp_path, data)
     with pytest.raises(ConfigError, match=message):
-        load_grasps(tp.WorkCell(load_scene(path)))
+        load_grasps(tp.WorkCell(load_cell(path)))
     one_line_error(cli("plan", "--goal", "1", "--cell", str(path), "--out", str(tmp_path / "p.json")), "grasps.yaml: grasps.0.tcp_T_tool")
 
 
@@ -362,30 +362,30 @@ def test_a_grasp_wider_than_the_stroke_is_refused(tmp_path, cell):
     with pytest.raises(
         ConfigError, match=r"grasps\.0\.width_m: 0\.08 m needs the jaws to close to it and open to 0\.09 m; the gripper spans 0–0\.085 m"
     ):
-        load_grasps(tp.WorkCell(load_scene(write_cell(tmp_path, data))))
+        load_grasps(tp.WorkCell(load_cell(write_cell(tmp_path, data))))
 
 
 def test_a_one_urdf_cell_without_gripper_boxes_must_have_them_in_its_urdf(tmp_path):
-    from tetherplan.scene.compose import cell_urdf
+    from tetherplan.cell.compose import cell_urdf
 
     data = one_urdf_cell(tmp_path, lambda t: t)
     text = (
-        cell_urdf(load_scene())
+        cell_urdf(load_cell())
         .replace('name="left_finger_b"', 'name="left_claw_b"')
         .replace('child link="left_finger_b"', 'child link="left_claw_b"')
     )
     (tmp_path / "dual.urdf").write_text(text)
     with pytest.raises(ConfigError, match=r"gripper: the robot has no box link 'left_finger_b'"):
-        tp.WorkCell(load_scene(write_cell(tmp_path, data)))
+        tp.WorkCell(load_cell(write_cell(tmp_path, data)))
 
 
 def test_a_plan_is_refused_in_a_cell_of_other_joints(tmp_path):
     plan = tmp_path / "ur5.json"
     cell_path = write_cell(tmp_path, ur5_cell(), "ur5.yaml")
     task = tmp_path / "task.yaml"
-    task.write_text(yaml.safe_dump({**UR5_TASK, "scene": str(cell_path)}))
+    task.write_text(yaml.safe_dump({**UR5_TASK, "cell": str(cell_path)}))
     assert cli("plan", "--task", str(task), "--out", str(plan)).returncode == 0
-    baxter = str(load_scene().source.parent / "baxter.yaml")
+    baxter = str(load_cell().source.parent / "baxter.yaml")
     one_line_error(cli("check", str(plan), "--cell", baxter), "made for 12 joints (left_shoulder_pan_joint …)", "has 14 (left_s0 …)")
 
 
@@ -393,7 +393,7 @@ def test_baxter_plans_checks_and_exports(tmp_path):
     """The shipped Baxter cell: its 7-joint arms on the numeric IK, one URDF with the head held and
     the stock fingers replaced by boxes; benchmark 3 of its own poses plans and passes check; URScript
     is refused for its arms."""
-    baxter = str(load_scene().source.parent / "baxter.yaml")
+    baxter = str(load_cell().source.parent / "baxter.yaml")
     out = tmp_path / "baxter.json"
     result = cli("plan", "--cell", baxter, "--goal", "3", "--out", str(out))
     assert result.returncode == 0 and "success" in result.stdout, result.stdout + result.stderr
@@ -409,17 +409,17 @@ def test_baxter_plans_checks_and_exports(tmp_path):
     assert not list(tmp_path.glob("b*.script"))
 
 
-STOCK = load_scene().source.parent / "baxter_stock_grippers.yaml"
+STOCK = load_cell().source.parent / "baxter_stock_grippers.yaml"
 
 
 def test_baxters_stock_fingers_slide_with_the_opening_and_plan(tmp_path):
     """The URDF's own fingers (gripper.finger_joints): at every opening the paddle tips stand that far apart
     across the flange's y, both fingers and tips may touch the tool they hold, the replay weighs none of the
     gripper, and benchmark 1 plans and passes check."""
+    from tetherplan.cell.collision import CollisionQuery
     from tetherplan.physics.model import build
-    from tetherplan.scene.collision import CollisionQuery
 
-    cell = tp.WorkCell(load_scene(STOCK))
+    cell = tp.WorkCell(load_cell(STOCK))
     body = cell.collision.body
     for arm, p in (("left", "l"), ("right", "r")):
         assert cell.collision.finger_bodies[arm] == {f"{p}_gripper_{s}_finger{tip}" for s in "lr" for tip in ("", "_tip")}
@@ -496,7 +496,7 @@ BAD_FINGERS = {
 def test_a_finger_gain_that_closes_as_it_opens_is_refused(tmp_path):
     """Baxter's fingers with symmetric travel (their limits then let a swapped sign through): the collision
     model's own check names the finger that would close as the gripper opens."""
-    from tetherplan.scene.parts import package_share_dir
+    from tetherplan.cell.parts import package_share_dir
 
     urdf = package_share_dir() / "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
     symmetric = urdf.read_text().replace('lower="0.0" upper="0.020833"', 'lower="-0.020833" upper="0.020833"')
@@ -506,7 +506,7 @@ def test_a_finger_gain_that_closes_as_it_opens_is_refused(tmp_path):
     data["robot"]["urdf"] = str(tmp_path / "baxter.urdf")
     at(data, FINGERS).update(l_gripper_l_finger_joint=-1, l_gripper_r_finger_joint=1)
     with pytest.raises(ConfigError) as err:
-        tp.WorkCell(load_scene(write_cell(tmp_path, data)))
+        tp.WorkCell(load_cell(write_cell(tmp_path, data)))
     assert "gripper.finger_joints.left.l_gripper_l_finger_joint: a gain of -1 moves this finger towards the jaw's centre" in str(err.value)
 
 
@@ -517,7 +517,7 @@ def test_bad_finger_joints_are_one_line_naming_the_key(tmp_path, case):
     mutate(data)
     path = write_cell(tmp_path, data)
     with pytest.raises(ConfigError) as err:
-        tp.WorkCell(load_scene(path))
+        tp.WorkCell(load_cell(path))
     assert message in str(err.value) and str(path) in str(err.value)
 
 
@@ -558,22 +558,22 @@ def test_a_goal_whose_cable_crosses_the_placing_arms_home_is_held_there(tmp_path
 
 
 def test_a_task_planned_in_another_cell_takes_that_cells_handovers(tmp_path):
+    from tetherplan.cell.geometry import pose_from_dict
     from tetherplan.io.task_file import benchmark_poses, load_task
-    from tetherplan.scene.geometry import pose_from_dict
 
-    baxter = load_scene().source.parent / "baxter.yaml"
+    baxter = load_cell().source.parent / "baxter.yaml"
     task_path = tmp_path / "t.yaml"
     task_path.write_text(yaml.safe_dump({"name": "t", "start": {"xyz": [0.70, 0.25, 0.04]}, "goals": [{"xyz": [0.70, -0.25, 0.04]}]}))
-    own = benchmark_poses(load_scene(baxter).poses)["handovers"]
+    own = benchmark_poses(load_cell(baxter).poses)["handovers"]
     task = load_task(task_path, baxter)
-    assert task.scene == baxter and len(task.handovers) == len(own)
+    assert task.cell == baxter and len(task.handovers) == len(own)
     np.testing.assert_allclose(task.handovers[0], pose_from_dict(own[0]))
 
 
 def test_generated_tasks_of_another_cell_lie_in_its_benchmark_span(tmp_path):
     from tetherplan.bench.generate import MARGIN_M, generate_tasks
 
-    cell = tp.WorkCell.from_file(load_scene().source.parent / "baxter.yaml")
+    cell = tp.WorkCell.from_file(load_cell().source.parent / "baxter.yaml")
     tasks = generate_tasks(cell, 6, seed=1)
     zs = [t["start"]["xyz"][2] for t in tasks] + [t["goals"][0]["xyz"][2] for t in tasks]
     assert all(0.04 - MARGIN_M <= z <= 0.09 + MARGIN_M for z in zs)  # Baxter's poses: z 0.04-0.09 m, far below the UR3's 1.15-1.40
@@ -584,7 +584,7 @@ def test_an_arm_urdf_of_your_own_package_finds_its_meshes(tmp_path):
     mesh paths load with every collision mesh: the cell resolves them against the file's folders."""
     import shutil
 
-    from tetherplan.scene.parts import package_share_dir
+    from tetherplan.cell.parts import package_share_dir
 
     source = package_share_dir() / "example-robot-data" / "robots" / "ur_description"
     package = tmp_path / "my_arm"
@@ -593,19 +593,19 @@ def test_an_arm_urdf_of_your_own_package_finds_its_meshes(tmp_path):
     (package / "urdf").mkdir()
     (package / "urdf" / "ur5.urdf").write_text(text.replace("package://example-robot-data/robots/ur_description/", "package://my_arm/"))
     (package / "urdf" / "ur5_relative.urdf").write_text(text.replace("package://example-robot-data/robots/ur_description/", "../"))
-    reference = tp.WorkCell(load_scene(write_cell(tmp_path, ur5_cell(), "stock.yaml")))
+    reference = tp.WorkCell(load_cell(write_cell(tmp_path, ur5_cell(), "stock.yaml")))
     for name in ("ur5.urdf", "ur5_relative.urdf"):
         data = ur5_cell()
         for arm in data["robot"]["arms"].values():
             arm["urdf"] = str(package / "urdf" / name)
-        cell = tp.WorkCell(load_scene(write_cell(tmp_path, data, f"{name}.yaml")))
+        cell = tp.WorkCell(load_cell(write_cell(tmp_path, data, f"{name}.yaml")))
         meshes = [o.meshPath for o in cell.robot.build_geometry().geometryObjects if o.meshPath.endswith((".stl", ".dae"))]
         assert meshes and all(str(package) in m for m in meshes)
         assert len(cell.collision.geom.geometryObjects) == len(reference.collision.geom.geometryObjects)
 
 
 def test_an_arm_urdf_with_a_missing_mesh_is_one_line_naming_it(tmp_path):
-    from tetherplan.scene.parts import package_share_dir
+    from tetherplan.cell.parts import package_share_dir
 
     source = package_share_dir() / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur3_robot.urdf"
     broken = tmp_path / "ur3_broken.urdf"
@@ -613,7 +613,7 @@ def test_an_arm_urdf_with_a_missing_mesh_is_one_line_naming_it(tmp_path):
     data = cell_data()
     at(data, ARM)["urdf"] = str(broken)
     path = write_cell(tmp_path, data)
-    one_line_error(cli("scene", "--cell", str(path)), "a mesh of the robot cannot be read", "no_such_shoulder.stl")
+    one_line_error(cli("cell", "check", "--cell", str(path)), "a mesh of the robot cannot be read", "no_such_shoulder.stl")
 
 
 def test_check_finds_a_plan_that_does_not_end_as_its_task_says(tmp_path):

@@ -50,7 +50,7 @@ def other_arm_moves(data):
 
 
 def raise_thresholds(data):
-    data["thresholds"]["bending_deg"] = 170.0
+    data["thresholds"]["bending_max_deg"] = 170.0
 
 
 def stored_theta(data):
@@ -77,7 +77,7 @@ TAMPERED = {
     "transit teleports": (teleport, "joint step"),
     "a joint shifted by 2π": (wrap_joint, "joint step"),
     "the still arm moves": (other_arm_moves, "arm moves, but only the"),
-    "thresholds raised": (raise_thresholds, "thresholds: bending_deg is 170"),
+    "thresholds raised": (raise_thresholds, "thresholds: bending_max_deg is 170"),
     "stored θ of 500": (stored_theta, "stored theta_deg 500"),
     "stored Γ of 500": (stored_gamma, "stored gamma_deg 500"),
     "grasp swapped while held": (swap_grasp, "stored tool pose"),
@@ -149,7 +149,7 @@ def test_a_plan_file_from_before_the_twist_reads_checks_and_writes_back(tmp_path
     from tetherplan.io.plan_file import plan_to_json
 
     data = plan_to_json(plan)
-    data["thresholds"].pop("twist_deg", None)
+    data["thresholds"].pop("twist_max_deg", None)
     for seg in data["segments"]:
         seg["trajectory"].pop("twist_deg")
         for w in seg["waypoints"]:
@@ -177,7 +177,7 @@ def test_a_plan_past_its_twist_limit_fails_check(tmp_path, cell):
     task.constraints = dataclasses.replace(task.constraints, twist=False)
     plan = next(p for s in range(6) if (p := tp.plan_task(task, "proposed", seed=s, cell=cell)).max_twist() > 150)
     data = plan_to_json(plan)
-    data["thresholds"]["twist_deg"] = 150.0
+    data["thresholds"]["twist_max_deg"] = 150.0
     path = tmp_path / "limited.json"
     path.write_text(json.dumps(data))
     result = check(path)

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from cells import cell_data, write_cell
+from tetherplan.cell.config import load_cell
 from tetherplan.errors import ConfigError
-from tetherplan.scene.config import load_scene
 
 
 def scene_with(tmp_path: Path, mutate) -> Path:
@@ -22,7 +22,7 @@ def cli(*args):
 
 
 def test_default_scene_loads():
-    scene = load_scene()
+    scene = load_cell()
     assert scene.anchor[2] > scene.table_top_z
     assert scene.tool_mesh.is_file()
 
@@ -45,12 +45,12 @@ CASES = {
 def test_the_cable_obstacle_starts_at_the_strain_relief_sags_and_is_widened_by_the_clearance(tmp_path, cell):
     import numpy as np
 
-    from tetherplan.scene.collision import CABLE_PREFIX, CollisionQuery
+    from tetherplan.cell.collision import CABLE_PREFIX, CollisionQuery
 
-    scene = cell.scene
+    scene = cell.config
     assert scene.cable_clearance == pytest.approx(0.02)
     bare = scene_with(tmp_path, lambda d: d["cable"].pop("clearance_m"))
-    assert load_scene(bare).cable_clearance == scene.cable_clearance  # the default when left out
+    assert load_cell(bare).cable_clearance == scene.cable_clearance  # the default when left out
     capsules = [o.geometry for o in cell.collision.geom.geometryObjects if o.name.startswith(CABLE_PREFIX)]
     assert [c.radius for c in capsules] == pytest.approx([scene.cable_radius + scene.cable_clearance] * len(capsules))
     # A tool lying with its connection normal along +x: the first piece leaves from p_c + exempt x.
@@ -76,7 +76,7 @@ def test_bad_scene_is_named(tmp_path, case):
     mutate, message = CASES[case]
     path = scene_with(tmp_path, mutate)
     with pytest.raises(ConfigError) as err:
-        load_scene(path)
+        load_cell(path)
     assert message in str(err.value)
     assert str(path) in str(err.value)
 
@@ -119,13 +119,14 @@ TRAPS = {
 def test_scene_refuses_a_cell_mistake_by_name(tmp_path, case):
     """Mistakes release 0.8's ``scene`` called valid: exit code 2, one line naming the key and what is wrong."""
     mutate, message, rest = TRAPS[case]
-    run = cli("scene", "--cell", str(scene_with(tmp_path, mutate)))
+    run = cli("cell", "check", "--cell", str(scene_with(tmp_path, mutate)))
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and message in run.stderr and rest in run.stderr, run.stderr
 
 
 def test_scene_exits_1_for_a_home_in_collision_without_calling_the_cell_valid(tmp_path):
     run = cli(
-        "scene",
+        "cell",
+        "check",
         "--cell",
         str(scene_with(tmp_path, lambda d: d["robot"]["arms"]["left"].update(home_deg=[-65, -146, -140, -7, -130, -123]))),
     )
@@ -137,7 +138,7 @@ def test_malformed_yaml(tmp_path):
     path = tmp_path / "scene.yaml"
     path.write_text("robot: [unclosed\n")
     with pytest.raises(ConfigError, match="malformed YAML"):
-        load_scene(path)
+        load_cell(path)
 
 
 @pytest.mark.parametrize("content", [None, "robot: [unclosed\n", "table: {colour: red}\n"])
@@ -145,7 +146,7 @@ def test_cli_reports_bad_scene_in_one_line(tmp_path, content):
     path = tmp_path / "scene.yaml"
     if content is not None:
         path.write_text(content)
-    result = cli("scene", "--cell", str(path))
+    result = cli("cell", "check", "--cell", str(path))
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("tetherplan: error: ") and str(path) in lines[0]
@@ -153,9 +154,12 @@ def test_cli_reports_bad_scene_in_one_line(tmp_path, content):
 
 
 def test_the_old_scene_option_still_names_the_cell_and_says_it_is_deprecated():
-    from tetherplan.scene.config import DEFAULT_CELL
+    from tetherplan.cell.config import DEFAULT_CELL
 
     result = cli("scene", "--scene", str(DEFAULT_CELL))
     assert result.returncode == 0, result.stderr
-    assert result.stderr.strip() == "tetherplan: warning: --scene is deprecated: use --cell"
-    assert result.stdout == cli("scene", "--cell", str(DEFAULT_CELL)).stdout
+    assert result.stderr.strip().splitlines() == [
+        "tetherplan: warning: --scene is deprecated: use --cell",
+        "tetherplan: warning: tetherplan scene is deprecated: use tetherplan cell check",
+    ]
+    assert result.stdout == cli("cell", "check", "--cell", str(DEFAULT_CELL)).stdout

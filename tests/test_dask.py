@@ -15,8 +15,8 @@ import pytest
 import yaml
 
 from tetherplan.bench import sweep
+from tetherplan.cell.config import DEFAULT_CONFIG_DIR
 from tetherplan.errors import ConfigError
-from tetherplan.scene.config import DEFAULT_CONFIG_DIR
 
 SWEEP = ["--quick", "--benchmarks", "1", "--modes", "proposed,unconstrained", "--no-progress"]  # 6 runs
 CLI = [sys.executable, "-m", "tetherplan.cli", "bench"]
@@ -167,7 +167,7 @@ def test_an_interrupted_sweep_resumes_without_redoing_runs(local_plans, tmp_path
 
 def test_task_files_a_threshold_grid_and_a_run_that_raises(tmp_path):
     base = yaml.safe_load((DEFAULT_CONFIG_DIR / "tasks" / "goal3.yaml").read_text())
-    base.update(name="near", scene=str(DEFAULT_CONFIG_DIR / "cells" / "dual_ur3.yaml"))
+    base.update(name="near", cell=str(DEFAULT_CONFIG_DIR / "cells" / "dual_ur3.yaml"))
     base["goals"] = [{"xyz": [0.30, -0.15, 1.25], "rpy_deg": [0, 0, 0]}]
     far = {**base, "name": "far", "goals": [{"xyz": [1.2, 0.0, 1.3], "rpy_deg": [0, 0, 0]}]}  # no arm reaches it
     tasks = tmp_path / "tasks"
@@ -214,20 +214,20 @@ def test_a_grid_over_the_cells_cable_plans_and_replays_in_that_cell():
     """--set cable.* / balancer.* / tool.*: each value is another cell (its own digest, cache and key) and
     the task is untouched; the run's planner and its replay use the value."""
     from tetherplan.bench.runner import work_cell
-    from tetherplan.scene.balancer import cable_sag
+    from tetherplan.cell.balancer import cable_sag
 
     tasks = sweep.builtin_tasks(["1"])
     grid = sweep.parse_grid(["cable.mass_per_m_kg=0.05,0.2", "balancer.tension_n=5"])
     runs = sweep.expand(tasks, ["RRTConnect"], ["proposed"], [0], grid)
     assert [r.label for r in runs] == ["1 cable.mass_per_m_kg=0.05 balancer.tension_n=5", "1 cable.mass_per_m_kg=0.2 balancer.tension_n=5"]
-    assert len({r.cell for r in runs}) == 2 and len({r.key for r in runs}) == 2
+    assert len({r.cell_digest for r in runs}) == 2 and len({r.key for r in runs}) == 2
     assert runs[0].task.build(runs[0].overrides).source == tasks[0].build().source  # the task file's keys as they were
-    light, heavy = (work_cell(r.scene, r.cell_overrides) for r in pickle.loads(pickle.dumps(runs)))  # as a worker gets them
-    assert (light.scene.cable_mass_per_m, heavy.scene.cable_mass_per_m, heavy.scene.tension) == (0.05, 0.2, 5)
+    light, heavy = (work_cell(r.cell_file, r.cell_overrides) for r in pickle.loads(pickle.dumps(runs)))  # as a worker gets them
+    assert (light.config.cable_mass_per_m, heavy.config.cable_mass_per_m, heavy.config.tension) == (0.05, 0.2, 5)
     assert len({light.digest, heavy.digest, work_cell(None).digest}) == 3
     same = sweep.expand(tasks, ["RRTConnect"], ["proposed"], [0], sweep.parse_grid(["balancer.tension_n=5.0", "cable.mass_per_m_kg=0.05"]))
-    assert same[0].cell == runs[0].cell  # the values make the cell, not how they were written
-    assert cable_sag(light.scene) < cable_sag(heavy.scene)  # the planner's cable obstacle sags with the cable's weight
+    assert same[0].cell_digest == runs[0].cell_digest  # the values make the cell, not how they were written
+    assert cable_sag(light.config) < cable_sag(heavy.config)  # the planner's cable obstacle sags with the cable's weight
 
 
 def test_the_results_file_drops_a_line_cut_short(tmp_path):

@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import tetherplan as tp
+from tetherplan.cell.geometry import pose_from_dict
 from tetherplan.cli import main
 from tetherplan.regrasp.keyposes import pose_bending_deg
-from tetherplan.scene.geometry import pose_from_dict
 
 REFUSALS = (
     r"the cable bends [\d.]+ deg at the pose itself, over the [\d.]+ deg threshold",

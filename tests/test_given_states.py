@@ -6,9 +6,9 @@ import pinocchio as pin
 import pytest
 
 import tetherplan as tp
+from tetherplan.cell.collision import CollisionQuery
+from tetherplan.cell.geometry import pose_from_dict
 from tetherplan.errors import PoseCollision
-from tetherplan.scene.collision import CollisionQuery
-from tetherplan.scene.geometry import pose_from_dict
 
 NEAR = {"xyz": [0.25, 0.25, 1.25], "rpy_deg": [0, 0, -90]}  # the cable 1.4 cm from the left finger at home
 INTO = {"xyz": [0.22, 0.28, 1.25], "rpy_deg": [0, 0, -90]}  # the cable 13 mm into it
@@ -34,13 +34,13 @@ def finger_gap(cell, T, q):
         for k, p in enumerate(geom.collisionPairs)
         if {body[p.first], body[p.second]} == {"cable", "left_finger_a"}
     ]
-    return min(gaps) + cell.scene.cable_clearance
+    return min(gaps) + cell.config.cable_clearance
 
 
 def test_a_start_inside_the_clearance_plans_and_passes_check(cell, tmp_path):
     T = pose_from_dict(NEAR)
     margins = cell.collision.cable_margins(T)
-    assert not margins.contact and 0.013 < margins.near["left_finger_a"] < 0.015 < cell.scene.cable_clearance
+    assert not margins.contact and 0.013 < margins.near["left_finger_a"] < 0.015 < cell.config.cable_clearance
     unrelieved = cell.prepare(CollisionQuery(world_T_tool=T, moving=frozenset(), tool_moves=True))
     assert ("cable", "left_finger_a") in unrelieved.touching(cell.robot.q_home, T)  # release 0.8 refused it for this
     plan = tp.plan_task(tp.load_task(task_file(tmp_path, NEAR)), "proposed", seed=0, cell=cell)

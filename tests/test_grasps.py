@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import trimesh
 
+from tetherplan.cell.coal_model import mesh_bvh
+from tetherplan.cell.geometry import invert
 from tetherplan.regrasp import grasps as G
-from tetherplan.scene.coal_model import mesh_bvh
-from tetherplan.scene.geometry import invert
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +17,7 @@ def database(cell):
 
 @pytest.fixture(scope="module")
 def mesh(cell):
-    return trimesh.load(cell.scene.tool_mesh, force="mesh")
+    return trimesh.load(cell.config.tool_mesh, force="mesh")
 
 
 def test_at_least_100_distinct_grasps(database):
@@ -31,7 +31,7 @@ def test_contact_pairs_are_those_trimesh_found(cell, mesh):
     order and to the bit: which pair stands for a cell decides the grasps, and the plans."""
     import reference
 
-    stroke = cell.scene.gripper_stroke
+    stroke = cell.config.gripper_stroke
     ours = G._antipodal_pairs(mesh.vertices, mesh.faces, 400, G.gripper_shape(cell), 0)
     theirs = reference.antipodal_pairs(mesh, 400, stroke, 0)
     assert len(ours) == len(theirs) > 40
@@ -44,7 +44,7 @@ def test_grasps_are_antipodal_and_fit_the_stroke(cell, database, mesh):
     for grasp in database[:: max(1, len(database) // 60)]:
         tool_T_tcp = invert(grasp.tcp_T_tool)
         centre, axis = tool_T_tcp[:3, 3], tool_T_tcp[:3, 1]
-        assert G.MIN_WIDTH <= grasp.width <= cell.scene.gripper_stroke
+        assert G.MIN_WIDTH <= grasp.width <= cell.config.gripper_stroke
         contacts = []
         for direction in (axis, -axis):
             hits, _, tris = mesh.ray.intersects_location([centre], [direction])

@@ -10,12 +10,12 @@ import ur_analytic_ik
 
 import tetherplan as tp
 from test_config import scene_with
+from tetherplan.cell.config import load_cell
+from tetherplan.cell.ik import solve_ik_batch
+from tetherplan.cell.parts import package_share_dir
+from tetherplan.cell.robot import serial_chain
 from tetherplan.defaults import UR_MODELS
 from tetherplan.errors import ConfigError
-from tetherplan.scene.config import load_scene
-from tetherplan.scene.ik import solve_ik_batch
-from tetherplan.scene.parts import package_share_dir
-from tetherplan.scene.robot import serial_chain
 
 
 def set_ik(data, left, right):
@@ -102,7 +102,7 @@ def test_a_cell_with_numeric_ik_plans_and_passes_the_check(numeric_cell):
 def test_an_unknown_ik_solver_is_named(tmp_path):
     path = scene_with(tmp_path, lambda d: set_ik(d, "ur4", "numeric"))
     with pytest.raises(ConfigError, match=r"robot\.arms\.left\.ik"):
-        load_scene(path)
+        load_cell(path)
 
 
 def test_a_closed_form_for_another_arm_finds_nothing_rather_than_wrong_joints(cell, tmp_path, rng):

@@ -13,8 +13,8 @@ import reference as ref
 from conftest import HELD_TCP_T_TOOL
 from tetherplan import kernels
 from tetherplan.cable.angles import AccumulationRegion, accumulate
+from tetherplan.cell.robot import serial_chain
 from tetherplan.motion.planners import RRT_RANGE
-from tetherplan.scene.robot import serial_chain
 
 
 @pytest.fixture(scope="module")
@@ -114,15 +114,16 @@ def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator
     finer = evaluator.finer(5)
     assert len(finer.densify(q1[0], q2[0])[0]) > len(evaluator.densify(q1[0], q2[0])[0])
     relaxed = evaluator.relaxed()
-    assert relaxed.kernel.params[3] == np.inf and evaluator.kernel.params[3] == evaluator.constraints.accumulation_max_deg
+    assert relaxed.kernel.limits.accumulation_max_deg == np.inf
+    assert evaluator.kernel.limits.accumulation_max_deg == evaluator.constraints.accumulation_max_deg
     assert not relaxed.constraints.twist and evaluator.constraints.twist  # the twist is path-dependent as Γ is
 
 
 def test_transit_edges_match_the_former_numpy_edge(cell):
     """An arm moving past the tool held by the other arm: same dense states, same verdicts, at
     the default and at a 5x finer joint step."""
+    from tetherplan.cell.collision import CollisionQuery
     from tetherplan.motion.evaluators import TransitEvaluator
-    from tetherplan.scene.collision import CollisionQuery
 
     tool_pose = cell.robot.tcp_poses_batch("right", cell.robot.arm_q(cell.robot.q_home, "right")[None])[0] @ HELD_TCP_T_TOOL
     query = CollisionQuery(
@@ -143,7 +144,7 @@ def test_transit_edges_match_the_former_numpy_edge(cell):
 def test_ik_branch_selection_matches_numpy(cell):
     """On IK branches of random poses, with missing branches, coinciding branches and joints that
     no 2*pi shift brings inside tightened limits: the same branches in the same order."""
-    from tetherplan.scene.ik import raw_ik, select
+    from tetherplan.cell.ik import raw_ik, select
 
     rng = np.random.default_rng(11)
     lower, upper = cell.robot.limits("left")
@@ -220,8 +221,13 @@ def test_a_seven_dof_arm_is_densified_and_packed_in_its_robot(rng):
 
     chain = serial_chain(seven_dof_model(), list(range(1, 8)), np.eye(4))
     q_full = rng.uniform(-1.0, 1.0, 16)  # another arm's 7 joints first, then two fingers... any layout
-    params = np.array([0.05, 2.0, np.inf, np.inf, 0.03, 0.1, 0.0, 10.0, 0.0, 0.0, -1.0, np.inf])  # any pay-out, exit angle and twist
-    held = kernels.HeldTool(q_full, 7, chain, np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 30.0, 30.0]), params, 4)
+    limits = kernels.EdgeLimits(
+        joint_step=0.05, max_turn_deg=2.0, bending_max_deg=np.inf, accumulation_max_deg=np.inf, twist_max_deg=np.inf
+    )
+    layout = kernels.CableLayout(
+        exempt=0.03, piece=0.1, pieces=4, min_len=0.0, max_len=10.0, sag=0.0, stiff=0.0, cos_exit=-1.0
+    )  # any pay-out
+    held = kernels.HeldTool(q_full, 7, chain, np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 30.0, 30.0]), limits, layout)
     q1, q2 = np.zeros(7), np.full(7, 0.4)
     Q, poses, theta, a_theta, a_phi, twist, cable_ok, columns, lengths_ok = held.motion(q1, q2, np.zeros(3), True)
     assert Q.shape[1] == 7 and cable_ok and lengths_ok
@@ -235,8 +241,10 @@ def test_a_seven_dof_arm_is_densified_and_packed_in_its_robot(rng):
     with pytest.raises(ValueError, match="one entry per joint"):
         held.state(np.zeros(6))
     with pytest.raises(ValueError, match="inside q_full"):
-        kernels.HeldTool(q_full[:10], 7, chain, np.zeros(3), np.zeros(4), params, 4)
-    transit = kernels.Transit(q_full, 0, 7, np.eye(4), np.array([0.0, 0.0, 3.0]), params, 4, False)
+        kernels.HeldTool(q_full[:10], 7, chain, np.zeros(3), np.zeros(4), limits, layout)
+    with pytest.raises(ValueError, match="must be positive"):
+        kernels.HeldTool(q_full, 7, chain, np.zeros(3), np.zeros(4), kernels.EdgeLimits(0.0, 2.0, 1.0, 1.0, 1.0), layout)
+    transit = kernels.Transit(q_full, 0, 7, np.eye(4), np.array([0.0, 0.0, 3.0]), 0.05, layout, False)
     Q, columns, _ = transit.motion(q1, q2)
     assert Q.shape[1] == 7 and columns.shape[0] == 16 + 7 + 7 * 4
 

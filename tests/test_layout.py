@@ -218,3 +218,16 @@ def test_public_api_is_complete():
     assert tetherplan.__version__
     with pytest.raises(AttributeError):
         tetherplan.nonexistent  # noqa: B018
+
+
+def test_names_of_earlier_releases_still_work_and_say_what_they_are_now():
+    """Release 0.10 named the cell one way: the old names return the new objects with a DeprecationWarning."""
+    import tetherplan as tp
+
+    with pytest.warns(DeprecationWarning, match="tetherplan.load_scene is now tetherplan.load_cell"):
+        assert tp.load_scene is tp.load_cell
+    with pytest.warns(DeprecationWarning, match="SceneConfig is now tetherplan.CellConfig"):
+        assert tp.SceneConfig is tp.CellConfig
+    task = tp.task_for_goals([3])
+    with pytest.warns(DeprecationWarning, match=r"Task.scene is Task.cell since 0.10"):
+        assert task.scene is task.cell

@@ -7,9 +7,9 @@ import pytest
 
 import reference as ref
 from tetherplan import kernels
-from tetherplan.scene.batches import CHUNK, chunks
-from tetherplan.scene.coal_model import kinematic_tree, local_boxes
-from tetherplan.scene.collision import CollisionQuery
+from tetherplan.cell.batches import CHUNK, chunks
+from tetherplan.cell.coal_model import kinematic_tree, local_boxes
+from tetherplan.cell.collision import CollisionQuery
 
 
 @pytest.fixture(scope="module")

@@ -13,13 +13,13 @@ from hypothesis import strategies as st
 
 import tetherplan as tp
 from conftest import HELD_TCP_T_TOOL
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.defaults import CABLE_PROBE_M as PROBE_M
 from tetherplan.physics.metrics import summary
 from tetherplan.physics.model import EYELET_RADIUS_M, EYELET_TUBE_M, build
 from tetherplan.physics.probe import Probe, link_kinds
 from tetherplan.physics.replay import run, simulate
 from tetherplan.physics.wrapping import linking_turns
-from tetherplan.scene.workcell import WorkCell
 
 
 def rotation(axis, angle):
@@ -63,8 +63,8 @@ def test_the_cable_runs_through_the_eyelet_at_the_balancers_tension(cell):
     assert np.linalg.norm(x[top, :2] - cell.anchor[:2]) < EYELET_RADIUS_M - EYELET_TUBE_M  # through the ring's hole
     straight = np.linalg.norm(cell.anchor - start[:3, 3])
     assert rec.reel_m[-1] == pytest.approx(straight, abs=0.005)
-    below = cell.scene.cable_mass_per_m * straight * 9.81
-    assert rec.tension_n[-1] == pytest.approx(cell.scene.tension - below, abs=0.2)
+    below = cell.config.cable_mass_per_m * straight * 9.81
+    assert rec.tension_n[-1] == pytest.approx(cell.config.tension - below, abs=0.2)
     assert rec.any_contact_s == rec.tool_contact_s == 0.0
 
 
@@ -97,7 +97,7 @@ def test_two_turns_of_the_wrist_coil_the_cable_about_it(cell):
     stopped, cell = (
         cell,
         tp.WorkCell(
-            dataclasses.replace(cell.scene, protective_stop_force_n=np.inf, protective_stop_torque_nm=np.inf, max_tension_ratio=np.inf)
+            dataclasses.replace(cell.config, protective_stop_force_n=np.inf, protective_stop_torque_nm=np.inf, max_tension_ratio=np.inf)
         ),
     )
     j = names.index("left_wrist_3_joint")
@@ -160,11 +160,11 @@ def test_the_probe_reads_the_cables_distance_to_each_link(cell, gap):
     m, d = cm.model, cm.data
     (g,) = [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body("left_finger_a").id]
     R, c, half = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g].copy(), m.geom_size[g]
-    face = c + R[:, 1] * (half[1] + cell.scene.cable_radius + gap)
+    face = c + R[:, 1] * (half[1] + cell.config.cable_radius + gap)
     x = _lay_cable(cm, face + np.outer(np.linspace(-0.3, 0.3, len(cm.free_bodies)), R[:, 2]))
     world_T_box = np.eye(4)
     world_T_box[:3, :3], world_T_box[:3, 3] = R, c
-    expected = _capsules_to_box(x, cell.scene.cable_radius, 2 * half, world_T_box)
+    expected = _capsules_to_box(x, cell.config.cable_radius, 2 * half, world_T_box)
     every_edge = np.ones(len(x) - 1, bool)
     measured, upper = (a[links.index("left_finger_a")] for a in probe.distances(d, every_edge))
     assert expected <= gap + 1e-9  # the laid part is this close (the edge from the tool may pass nearer)
@@ -174,7 +174,7 @@ def test_the_probe_reads_the_cables_distance_to_each_link(cell, gap):
         assert measured == upper == np.inf
     assert probe.distances(d, ~every_edge)[1][links.index("left_finger_a")] == np.inf  # no edge asked for
     beyond = cm.arc[:-1] + np.diff(cm.arc) / 2 >= 0.3  # the edges the replay's beyond-0.3 m figure takes
-    far = _capsules_to_box(x, cell.scene.cable_radius, 2 * half, world_T_box, beyond)
+    far = _capsules_to_box(x, cell.config.cable_radius, 2 * half, world_T_box, beyond)
     measured_far = probe.distances(d, beyond)[1][links.index("left_finger_a")]
     assert measured_far == (pytest.approx(far, abs=1e-4) if far < PROBE_M else np.inf)
 
@@ -223,7 +223,7 @@ def _static_moments(cell, plan, arm, clamp=True):
         tau = W.wrist_load(cell, arm, world_T_tool, seg.tcp_T_tool).moment_nm
         if not clamp:
             z_t = world_T_tool[:, :3, 2]
-            pull = W.cable_pull(cell, world_T_tool[:, :3, 3] + cell.scene.cable_exempt * z_t)
+            pull = W.cable_pull(cell, world_T_tool[:, :3, 3] + cell.config.cable_exempt * z_t)
             tau = tau - W.clamp_moment(cell, z_t, pull)
         world_R_flange = (world_T_tcp @ np.linalg.inv(cell.robot.tool0_T_tcp[arm]))[:, :3, :3]
         times.append(seg.trajectory.t)
@@ -280,7 +280,7 @@ def test_cli_simulate_writes_metrics_and_refuses_bad_plans(replay, tmp_path):
     result = run(str(tmp_path / "none.json"))
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1 and "file not found" in result.stderr
     data = json.loads(path.read_text())
-    data["scene"]["digest"] = "0" * 16
+    data["cell"]["digest"] = "0" * 16
     other = tmp_path / "other.json"
     other.write_text(json.dumps(data))
     result = run(str(other), "--out", str(tmp_path / "x.json"))
@@ -317,7 +317,7 @@ def test_cli_plan_with_the_physics_check_records_the_replay(tmp_path):
 def _closest_clear(planner_cell, T, mid, u, down):
     """The right arm's configuration with its gripper pointing up at the cable's chord from below, as close to
     it as ``planner_cell``'s collision check lets it (the gripper d below the chord's middle)."""
-    from tetherplan.scene.collision import CollisionQuery
+    from tetherplan.cell.collision import CollisionQuery
 
     query = CollisionQuery(world_T_tool=T, openings={"left": 0.085, "right": 0.085})
     q_left, clear = planner_cell.robot.arm_q(planner_cell.robot.q_home, "left"), None
@@ -347,15 +347,15 @@ def test_the_planners_cable_obstacle_follows_the_sag_the_simulation_shows(cell):
     down /= np.linalg.norm(down)
     # The planner's obstacle of release 0.8 (straight: its sag vanishes; 1 cm of clearance) and the same
     # clearance with the sag: the 2 cm of today's clearance would keep the fingers off either way.
-    straight_model = WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=1e-9, cable_clearance=0.01))
-    sagging_model = WorkCell(dataclasses.replace(cell.scene, cable_clearance=0.01))
+    straight_model = WorkCell(dataclasses.replace(cell.config, cable_mass_per_m=1e-9, cable_clearance=0.01))
+    sagging_model = WorkCell(dataclasses.replace(cell.config, cable_clearance=0.01))
     hold = lambda c, Q: run(c, T, cell.robot.joint_names, np.array([0.0, 1.5]), np.stack([Q, Q]), [], 0.008)
     fingers = [f"right_finger_{s}" for s in "ab"]
     near = _closest_clear(straight_model, T, mid, u, down)
     sagging = hold(cell, near)
     index = [sagging.links.index(f) for f in fingers]
     assert sagging.contact_s[index].max() > 1.0 and sagging.min_distance_m[index].min() <= 0.0
-    assert hold(WorkCell(dataclasses.replace(cell.scene, cable_mass_per_m=0.01)), near).any_contact_s == 0.0
+    assert hold(WorkCell(dataclasses.replace(cell.config, cable_mass_per_m=0.01)), near).any_contact_s == 0.0
     clear = hold(cell, _closest_clear(sagging_model, T, mid, u, down))
     assert clear.any_contact_s == 0.0 and 0.0 < clear.min_distance_m[index].min() < 0.03  # close by, as the planner allowed
 

@@ -11,7 +11,7 @@ import yaml
 from tetherplan.audit.verify import verify
 from tetherplan.io.plan_file import PLAN_SCHEMA, plan_to_json, read_plan, write_plan
 from tetherplan.io.task_file import task_for_goals
-from tetherplan.model.plan import label
+from tetherplan.model.plan import Thresholds, label
 from tetherplan.regrasp.planner import plan_task
 
 
@@ -66,6 +66,23 @@ def test_plan_file_round_trip(tmp_path, plan3):
         np.testing.assert_array_equal(a.gamma_deg, b.gamma_deg)
 
 
+def test_a_format_3_plan_file_still_loads_under_its_old_key_names(tmp_path, plan3):
+    """Release 0.9 wrote format 3: the thresholds as ``bending_deg`` ..., the cell as ``scene``.  It reads as the plan
+    it was, and is written again in today's names."""
+    data = plan_to_json(plan3)
+    old_names = {"bending_max_deg": "bending_deg", "accumulation_max_deg": "accumulation_deg", "twist_max_deg": "twist_deg"}
+    data["thresholds"] = {old_names.get(k, k): v for k, v in data["thresholds"].items()}
+    data["scene"] = data.pop("cell")
+    data["format_version"] = 3
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(data))
+    back = read_plan(path)
+    assert back.thresholds == plan3.thresholds and back.cell == plan3.cell and back.format_version == 3
+    again = plan_to_json(back)
+    assert again["thresholds"] == plan_to_json(plan3)["thresholds"] and "scene" not in again
+    assert again["thresholds"]["bending_max_deg"] == 120.0 and again["thresholds"]["twist_max_deg"] == 150.0
+
+
 def test_same_seed_same_plan(cell, plan3):
     again = plan_task(task_for_goals([3]), "proposed", seed=0, cell=cell)
     a, b = plan_to_json(again), plan_to_json(plan3)
@@ -79,7 +96,7 @@ def test_same_seed_same_plan(cell, plan3):
     [(100, 50, "success"), (121, 50, "bending"), (100, 91, "entanglement"), (130, 100, "bending+entanglement"), (120, 90, "success")],
 )
 def test_labels(theta, gamma, expected):
-    assert label(theta, gamma, {"bending_deg": 120, "accumulation_deg": 90}) == expected
+    assert label(theta, gamma, Thresholds(bending_max_deg=120, accumulation_max_deg=90)) == expected
 
 
 def test_cli_plan_and_check(tmp_path):
@@ -167,14 +184,14 @@ def test_check_rejects_bad_plan_files(tmp_path):
 
 
 def test_every_shipped_task_file_loads():
+    from tetherplan.cell.config import DEFAULT_CONFIG_DIR
     from tetherplan.io.task_file import load_task
-    from tetherplan.scene.config import DEFAULT_CONFIG_DIR
 
     files = sorted((DEFAULT_CONFIG_DIR / "tasks").glob("*.yaml"))
     assert files
     for path in files:
         task = load_task(path)
-        assert task.goals and task.scene is not None and task.scene.is_file()
+        assert task.goals and task.cell is not None and task.cell.is_file()
 
 
 def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
@@ -200,9 +217,9 @@ def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
 def test_key_pose_nodes_take_each_grasps_first_free_branch(cell):
     """The node database checks branches in rounds (the next branch only of grasps still without a
     node); its nodes are those of checking every branch and taking each grasp's first free one."""
+    from tetherplan.cell.collision import CollisionQuery
     from tetherplan.regrasp.grasps import load_grasps
     from tetherplan.regrasp.keyposes import KeyPose, _ik_candidates, arm_nodes
-    from tetherplan.scene.collision import CollisionQuery
 
     grasps = load_grasps(cell)
     pose = KeyPose("goal3", "goal", task_for_goals([3]).goals[0])

@@ -6,8 +6,8 @@ import pytest
 import tetherplan as tp
 from conftest import TRANSFER_ARM, TRANSFER_GOAL, TRANSFER_OPENING, TRANSFER_START, TRANSFER_TCP_T_TOOL
 from tetherplan.cable.angles import AccumulationRegion, accumulation
+from tetherplan.cell.geometry import invert
 from tetherplan.motion.planners import PLANNERS, USABLE, available_in_bindings
-from tetherplan.scene.geometry import invert
 
 ARM, OTHER = TRANSFER_ARM, "left"
 TCP_T_TOOL, Q_START, Q_GOAL = TRANSFER_TCP_T_TOOL, TRANSFER_START, TRANSFER_GOAL  # the straight move: Γ ≈ 129 deg

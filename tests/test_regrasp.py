@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from tetherplan.cell.geometry import make_transform
 from tetherplan.errors import NoSequence
 from tetherplan.regrasp.graph import RegraspGraph
 from tetherplan.regrasp.grasps import Grasp
 from tetherplan.regrasp.keyposes import KeyPose, Node
-from tetherplan.scene.geometry import make_transform
 
 # Grasps whose TCPs sit far apart on the tool, so every left/right pair may hand over.
 GRASPS = [Grasp(make_transform(None, [0.2 * k, 0.0, 0.0]), 0.03) for k in range(4)]

@@ -102,7 +102,7 @@ def test_the_recording_carries_markers_trajectories_and_the_robot(cell, timed, r
     urdf = recording["/robot_description"][0].ros_msg.data
     assert pin.buildModelFromXML(urdf).nq == cell.robot.nq and 'filename="file:///' in urdf and 'filename="/' not in urdf
     left = recording["/left/joint_trajectory"][0].ros_msg
-    assert list(left.joint_names) == list(cell.scene.arms["left"].own_joints) == ["shoulder_pan_joint", "shoulder_lift_joint",
+    assert list(left.joint_names) == list(cell.config.arms["left"].own_joints) == ["shoulder_pan_joint", "shoulder_lift_joint",
                                                                                  "elbow_joint", "wrist_1_joint", "wrist_2_joint",
                                                                                  "wrist_3_joint"]  # fmt: skip
     assert np.allclose([p.positions for p in left.points], timeline(plan).q[:, :6], atol=1e-12)

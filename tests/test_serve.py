@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from tetherplan.cell.config import DEFAULT_CELL
 from tetherplan.cli import main
 from tetherplan.errors import ConfigError
 from tetherplan.io.task_file import load_task, task_for_goals
 from tetherplan.regrasp.keyposes import KeyPose
 from tetherplan.regrasp.planner import Planner
-from tetherplan.scene.config import DEFAULT_CELL
 from tetherplan.serve.draft import Draft
 from tetherplan.serve.readout import LatestWins, PoseReader
 from tetherplan.serve.worker import Worker
@@ -38,15 +38,15 @@ def test_a_saved_task_reads_back_as_the_same_task(tmp_path, draft):
     path = tmp_path / "task.yaml"
     path.write_text(draft.yaml())
     task = load_task(path)
-    assert task.scene == DEFAULT_CELL.resolve() and task.seed == 7 and len(task.goals) == 2
+    assert task.cell == DEFAULT_CELL.resolve() and task.seed == 7 and len(task.goals) == 2
     assert np.allclose(task.goals[0], draft.world_T_tool("goal1"), atol=1e-9)
     assert np.allclose(task.goals[1][:3, 3], [0.31, -0.25, 1.3])
 
 
 def test_an_uploaded_task_is_validated_and_never_names_a_file(draft):
-    good = draft.yaml().replace(f"scene: {DEFAULT_CELL.resolve()}", "scene: /etc/passwd").encode()
+    good = draft.yaml().replace(f"cell: {DEFAULT_CELL.resolve()}", "cell: /etc/passwd").encode()
     loaded = Draft.from_upload("mine.yaml", good, DEFAULT_CELL.resolve())  # the tab's cell, whatever the file says
-    assert loaded.cell == DEFAULT_CELL.resolve() and "scene" not in loaded.data
+    assert loaded.cell == DEFAULT_CELL.resolve() and "cell" not in loaded.data
     with pytest.raises(ConfigError, match=r"^mine\.yaml: planner\.seed"):
         Draft.from_upload("mine.yaml", good.replace(b"name: goal3", b"name: goal3\nplanner: {seed: -1}"), DEFAULT_CELL)
     with pytest.raises(ConfigError, match=r"^x\.yaml: not UTF-8"):
@@ -470,7 +470,7 @@ def test_a_task_the_panel_cannot_offer_is_refused_at_startup(tmp_path, capsys):
         (ROOT / "config/tasks/goal3.yaml")
         .read_text()
         .replace("name: RRTConnect", "name: PRM")
-        .replace("scene: ../", f"scene: {ROOT}/config/")
+        .replace("cell: ../", f"cell: {ROOT}/config/")
     )
     assert main(["serve", "--task", str(task), "--port", "0"]) == 2
     assert "planner.name: 'PRM' is not one the panel offers" in capsys.readouterr().err
@@ -480,7 +480,7 @@ def test_a_task_file_serves_in_its_own_cell():
     from tetherplan.serve.app import _cell_and_task
 
     cell, task = _cell_and_task(None, str(ROOT / "config/cells/baxter/tasks/goal3.yaml"))
-    assert cell.scene.source.name == "baxter.yaml" and task.scene == cell.scene.source.resolve()
+    assert cell.config.source.name == "baxter.yaml" and task.cell == cell.config.source.resolve()
 
 
 @browser_test

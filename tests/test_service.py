@@ -3,7 +3,7 @@
 import shutil
 from pathlib import Path
 
-from tetherplan.scene.config import DEFAULT_CONFIG_DIR
+from tetherplan.cell.config import DEFAULT_CONFIG_DIR
 from tetherplan.service.cells import Cells
 
 REPO_FILES = ("config", "urdf")
@@ -23,10 +23,10 @@ def test_one_cell_per_file_and_content(tmp_path):
     first = cells.get(a)
     assert cells.get(a) is first  # parsed and built once
     other = cells.get(b)  # the same bytes, another directory: its own files
-    assert other is not first and other.scene.source.resolve() == b.resolve()
+    assert other is not first and other.config.source.resolve() == b.resolve()
     a.write_text(a.read_text().replace("tension_n: 10.0", "tension_n: 12.0"))
     edited = cells.get(a)
-    assert edited is not first and edited.scene.tension == 12.0 and edited.digest != first.digest
+    assert edited is not first and edited.config.tension == 12.0 and edited.digest != first.digest
 
 
 def test_a_file_the_cell_names_edited_builds_the_cell_again(tmp_path):

@@ -23,16 +23,16 @@ from tetherplan.audit.findings import cable_states, timing_findings
 from tetherplan.audit.verify import verify
 from tetherplan.cable.angles import AccumulationRegion
 from tetherplan.cable.constraints import CableConstraints
+from tetherplan.cell.config import load_cell
 from tetherplan.io.export import export, timeline
 from tetherplan.io.plan_file import plan_to_json
-from tetherplan.model.plan import Segment
+from tetherplan.model.plan import FORMAT_VERSION, Segment
 from tetherplan.motion.search import plan_transfer
-from tetherplan.scene.config import load_scene
 from tetherplan.trajectory.geometry import on_polyline, pieces
 from tetherplan.trajectory.parameterize import DEVIATIONS, Clock, SegmentTimer, time_piece, time_polyline
 from tetherplan.trajectory.reverify import check_samples
 
-LIMITS = load_scene().motion
+LIMITS = load_cell().motion
 
 
 def finite_difference(q, period, order):
@@ -52,7 +52,7 @@ def test_a_scene_without_a_motion_section_gets_the_defaults(tmp_path):
     data["gripper"] = {"stroke_m": 0.085}
     data["tool"]["mesh"] = data["tool"]["mesh"]
     (tmp_path / "scene.yaml").write_text(yaml.safe_dump(data))
-    limits = load_scene(tmp_path / "scene.yaml").motion
+    limits = load_cell(tmp_path / "scene.yaml").motion
     assert np.allclose(limits.velocity, LIMITS.velocity) and np.allclose(limits.acceleration, 0.7)
     assert limits.to_json() == type(limits).from_json(limits.to_json()).to_json()
 
@@ -281,7 +281,7 @@ CORNER_GOAL = np.array([2.1038, -1.6072, 1.4013, -1.6087, 4.6085, 2.1435])
 def thin_cell(cell):
     """The cell with release 0.8's cable clearance (1 cm) and its balancer without an exit cone (in the cone the
     case's transfer takes another path, whose rounded corners are free)."""
-    return tp.WorkCell(dataclasses.replace(cell.scene, cable_clearance=0.01, max_exit_angle=np.pi / 2))
+    return tp.WorkCell(dataclasses.replace(cell.config, cable_clearance=0.01, max_exit_angle=np.pi / 2))
 
 
 @pytest.fixture(scope="module")
@@ -295,7 +295,7 @@ def transfer_segment(thin_cell):
     Q = np.tile(cell.robot.q_home, (len(path), 1))
     Q[:, cell.robot.arms["right"].q_slice] = path.q
     region = AccumulationRegion.for_grasp(CORNER_TCP_T_TOOL, cell.robot.tool0_T_tcp["right"], (45.0, 45.0))
-    openings = {"left": cell.scene.gripper_stroke, "right": CORNER_OPENING}
+    openings = {"left": cell.config.gripper_stroke, "right": CORNER_OPENING}
     return Segment("transfer", "right", "right", CORNER_TCP_T_TOOL, openings, path.with_q(Q), region)
 
 
@@ -338,7 +338,7 @@ def timed_plan(cell):
 
 def test_every_segment_of_a_plan_is_timed_on_one_clock(timed_plan):
     plan = timed_plan
-    assert plan.timed and plan.format_version == 3 and len(plan.joint_names) == 12
+    assert plan.timed and plan.format_version == FORMAT_VERSION and len(plan.joint_names) == 12
     t_end = 0.0
     for seg in plan.segments:
         traj = seg.trajectory

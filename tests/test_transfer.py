@@ -111,7 +111,7 @@ def test_tree_metadata_matches_dense_recomputation(evaluator, name):
 
 
 def test_typed_failures(cell, q_other):
-    blocked = cell.ik(ARM, down_pose([0.35, -0.25, cell.scene.table_top_z - 0.02]))[0]  # gripper in the table
+    blocked = cell.ik(ARM, down_pose([0.35, -0.25, cell.config.table_top_z - 0.02]))[0]  # gripper in the table
     with pytest.raises(MotionFailure) as failure:
         plan_transfer(cell, ARM, TCP_T_TOOL, blocked, Q_GOAL, q_other, PROPOSED, opening=OPENING)
     assert failure.value.reason == "invalid_start" and failure.value.exit_code == 1
@@ -233,7 +233,7 @@ def test_a_target_a_wrist_turn_the_wrong_way_round_is_swapped_for_its_least_twis
 
 
 def test_aliases_take_the_whole_turns_inside_the_limits_and_never_slide_a_prismatic_joint():
-    from tetherplan.scene.robot import TURN
+    from tetherplan.cell.robot import TURN
 
     class Arm:  # what aliases reads of a RobotModel: one revolute joint with a 5-turn range, one prismatic
         def limits(self, arm):
@@ -242,7 +242,7 @@ def test_aliases_take_the_whole_turns_inside_the_limits_and_never_slide_a_prisma
         def revolute(self, arm):
             return np.array([True, False])
 
-    from tetherplan.scene.robot import RobotModel
+    from tetherplan.cell.robot import RobotModel
 
     q = np.array([0.5, 0.3])
     got = RobotModel.aliases(Arm(), "left", q, turns=3)

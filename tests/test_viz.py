@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 
 from tetherplan.io.task_file import task_for_goals
+from tetherplan.model.plan import Thresholds
 from tetherplan.regrasp.planner import plan_task
 from tetherplan.viz.animation import animate, frame_indices, timed_frames
 from tetherplan.viz.cellview import BLUE, RED, YELLOW, cable_colour
@@ -61,7 +62,7 @@ def test_html_is_self_contained(animation, cell, plans):
 
 
 def test_cable_colours_follow_the_thresholds():
-    th = {"bending_deg": 120.0, "accumulation_deg": 90.0}
+    th = Thresholds(bending_max_deg=120.0, accumulation_max_deg=90.0)
     assert cable_colour(30, 0, th) == BLUE
     assert cable_colour(100, 0, th) == YELLOW
     assert cable_colour(125, 0, th) == RED and cable_colour(30, 95, th) == RED

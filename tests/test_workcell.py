@@ -5,12 +5,12 @@ import pinocchio as pin
 import pytest
 
 from conftest import down_pose
+from tetherplan.cell.collision import CollisionQuery
+from tetherplan.cell.geometry import make_transform
+from tetherplan.cell.ik import solve_ik, solve_ik_batch
+from tetherplan.cell.meshes import centre_of_mass, face_normals, is_closed, load_mesh, ray_hits, sample_surface_even
+from tetherplan.cell.srdf import read_disabled_pairs
 from tetherplan.errors import ConfigError
-from tetherplan.scene.collision import CollisionQuery
-from tetherplan.scene.geometry import make_transform
-from tetherplan.scene.ik import solve_ik, solve_ik_batch
-from tetherplan.scene.meshes import centre_of_mass, face_normals, is_closed, load_mesh, ray_hits, sample_surface_even
-from tetherplan.scene.srdf import read_disabled_pairs
 
 # Tool hanging 5 cm below the TCP, z_t (the cable side) pointing up the approach axis.
 TCP_T_TOOL = make_transform(np.diag([1.0, -1.0, -1.0]), [0.0, 0.0, 0.05])
@@ -41,18 +41,18 @@ def test_both_arms_reach_table_centre_region(cell):
     points = [(x, y) for x in (0.3, 0.35) for y in (-0.05, 0.0, 0.05)] + [(0.4, 0.0)]
     for arm in ("left", "right"):
         for x, y in points:
-            T = down_pose([x, y, cell.scene.table_top_z + 0.25])
+            T = down_pose([x, y, cell.config.table_top_z + 0.25])
             free = [s for s in cell.ik(arm, T) if cell.is_free(with_arm(cell, arm, s))]
             assert free, f"{arm} cannot reach {(x, y)} collision-free"
 
 
 def test_wrist_into_table_collides(cell):
-    q = with_arm(cell, "left", first_ik(cell, "left", down_pose([0.35, 0.25, cell.scene.table_top_z - 0.02])))
+    q = with_arm(cell, "left", first_ik(cell, "left", down_pose([0.35, 0.25, cell.config.table_top_z - 0.02])))
     assert not cell.is_free(q)
 
 
 def test_arm_into_arm_collides(cell):
-    T = down_pose([0.3, 0.0, cell.scene.table_top_z + 0.25])
+    T = down_pose([0.3, 0.0, cell.config.table_top_z + 0.25])
     q_left, q_right = first_ik(cell, "left", T), first_ik(cell, "right", T)
     assert cell.is_free(with_arm(cell, "left", q_left)) and cell.is_free(with_arm(cell, "right", q_right))
     assert not cell.is_free(cell.robot.full_q(q_left, q_right))
@@ -82,7 +82,7 @@ def test_held_tool_moves_with_tcp(cell, rng):
     for q, world_T_tool in zip(Q, poses):
         np.testing.assert_allclose(world_T_tool, cell.robot.tcp_pose(q, "left") @ TCP_T_TOOL, atol=1e-9)
     # Just above the table the empty gripper is free, the held tool hits the table.
-    q = with_arm(cell, "left", first_ik(cell, "left", down_pose([0.35, 0.25, cell.scene.table_top_z + 0.12])))
+    q = with_arm(cell, "left", first_ik(cell, "left", down_pose([0.35, 0.25, cell.config.table_top_z + 0.12])))
     assert cell.is_free(q)
     assert not cell.is_free(q, query)
 
@@ -92,9 +92,9 @@ def test_cable_longer_than_balancer_is_invalid(cell):
         world_T_tool = make_transform(np.eye(3), cell.anchor + [0.0, 0.0, -drop])
         return cell.prepare(CollisionQuery(world_T_tool=world_T_tool, cable=False))
 
-    assert resting(cell.scene.max_extension - 0.05).check(cell.robot.q_home[None])[0]
-    assert not resting(cell.scene.max_extension + 0.05).check(cell.robot.q_home[None])[0]
-    assert not resting(cell.scene.min_extension - 0.05).check(cell.robot.q_home[None])[0]
+    assert resting(cell.config.max_extension - 0.05).check(cell.robot.q_home[None])[0]
+    assert not resting(cell.config.max_extension + 0.05).check(cell.robot.q_home[None])[0]
+    assert not resting(cell.config.min_extension - 0.05).check(cell.robot.q_home[None])[0]
 
 
 def test_batch_matches_single_state(cell, rng):
@@ -151,7 +151,7 @@ def test_the_urdf_chain_matches_ur_analytic_ik_and_pinocchio(cell, rng, arm):
 
 
 def test_srdf_never_disables_a_cross_arm_pair(cell):
-    pairs = read_disabled_pairs(cell.scene.srdf)
+    pairs = read_disabled_pairs(cell.config.srdf)
     assert pairs, "the SRDF disables nothing"
     for pair in pairs:
         a, b = sorted(pair)
@@ -183,7 +183,7 @@ def test_a_batch_of_ik_poses_gives_each_poses_own_solutions(cell, rng):
 def test_stl_meshes_read_without_trimesh_match_trimesh(cell, tmp_path):
     import trimesh
 
-    for path in (cell.scene.tool_mesh, *cell.scene.tool_parts):
+    for path in (cell.config.tool_mesh, *cell.config.tool_parts):
         vertices, faces = load_mesh(path)
         mesh = trimesh.load(path, force="mesh")
         assert len(faces) == len(mesh.faces) and len(vertices) == len(mesh.vertices)
@@ -192,7 +192,7 @@ def test_stl_meshes_read_without_trimesh_match_trimesh(cell, tmp_path):
         expected = mesh.center_mass if mesh.is_watertight else mesh.centroid
         np.testing.assert_allclose(centre_of_mass(vertices, faces), expected, atol=1e-9)
     ascii_path = tmp_path / "tool.stl"
-    trimesh.load(cell.scene.tool_mesh, force="mesh").export(ascii_path, file_type="stl_ascii")
+    trimesh.load(cell.config.tool_mesh, force="mesh").export(ascii_path, file_type="stl_ascii")
     np.testing.assert_allclose(centre_of_mass(*load_mesh(ascii_path)), cell.tool_com, atol=1e-6)
     (tmp_path / "bad.stl").write_text("solid nothing here")
     with pytest.raises(ConfigError, match="bad.stl: not a readable STL mesh"):
@@ -211,8 +211,8 @@ def test_surface_sampling_is_trimeshs_without_trimesh(cell):
     own algorithm: the same points and faces for the same seed."""
     import trimesh
 
-    mesh = trimesh.load(cell.scene.tool_mesh, force="mesh")
-    vertices, faces = load_mesh(cell.scene.tool_mesh)
+    mesh = trimesh.load(cell.config.tool_mesh, force="mesh")
+    vertices, faces = load_mesh(cell.config.tool_mesh)
     for count, seed in ((400, 0), (150, 7)):
         points, face = sample_surface_even(vertices, faces, count, seed)
         expected_points, expected_face = trimesh.sample.sample_surface_even(mesh, count, seed=seed)
@@ -227,8 +227,8 @@ def test_ray_hits_are_trimeshs_crossings(cell, rng):
     """Every crossing of rays through the tool, against trimesh's ray caster."""
     import trimesh
 
-    mesh = trimesh.load(cell.scene.tool_mesh, force="mesh")
-    vertices, faces = load_mesh(cell.scene.tool_mesh)
+    mesh = trimesh.load(cell.config.tool_mesh, force="mesh")
+    vertices, faces = load_mesh(cell.config.tool_mesh)
     # From around the tool towards points inside its bounds: most rays cross it two or more times.
     low, high = mesh.bounds
     origins = low - 0.05 + rng.uniform(0, 1, (100, 3)) * (high - low + 0.1)

@@ -13,6 +13,7 @@ import tetherplan as tp
 from tetherplan.cable.angles import azimuth_deg, polar_deg
 from tetherplan.cable.wrist_load import GRAVITY, wrist_load
 from tetherplan.io.plan_file import plan_to_json
+from tetherplan.model.plan import FORMAT_VERSION
 from tetherplan.regrasp.grasps import load_grasps
 
 
@@ -57,23 +58,23 @@ def test_wrist_load_is_cable_pull_clamp_moment_and_weight_about_the_flange(cell,
     world_T_tool = world_T_tcp @ grasp.tcp_T_tool
     p_f = (world_T_tcp @ np.linalg.inv(cell.robot.tool0_T_tcp["left"]))[:3, 3]
     p_c = world_T_tool[:3, 3]
-    p_s = p_c + cell.scene.cable_exempt * world_T_tool[:3, 2]  # the strain relief's end, where the cable pulls
+    p_s = p_c + cell.config.cable_exempt * world_T_tool[:3, 2]  # the strain relief's end, where the cable pulls
     p_m = world_T_tool[:3, :3] @ cell.tool_com + p_c
     chord = cell.anchor - p_s
     beta = chord / np.linalg.norm(chord)
-    w = cell.scene.cable_mass_per_m * 9.81  # the cable's weight: tension lost on the rise, half the cross load at this end
-    pull = (cell.scene.tension - w * chord[2]) * beta - w * np.linalg.norm(chord) / 2 * (np.array([0, 0, 1.0]) - beta[2] * beta)
+    w = cell.config.cable_mass_per_m * 9.81  # the cable's weight: tension lost on the rise, half the cross load at this end
+    pull = (cell.config.tension - w * chord[2]) * beta - w * np.linalg.norm(chord) / 2 * (np.array([0, 0, 1.0]) - beta[2] * beta)
     # The stiff cable's moment at the clamp: 2·sqrt(EI·T)·sin(psi/2) about z_t × pull
     z_t, tension = world_T_tool[:3, 2], np.linalg.norm(pull)
     psi = np.arccos(np.clip(z_t @ pull / tension, -1.0, 1.0))
     axis = np.cross(z_t, pull) / np.linalg.norm(np.cross(z_t, pull))
-    clamp = 2 * np.sqrt(cell.scene.cable_bending_stiffness * tension) * np.sin(psi / 2) * axis
+    clamp = 2 * np.sqrt(cell.config.cable_bending_stiffness * tension) * np.sin(psi / 2) * axis
     tau_cable = np.cross(p_s - p_f, pull) + clamp
-    tau_weight = np.cross(p_m - p_f, cell.scene.tool_mass * GRAVITY)
+    tau_weight = np.cross(p_m - p_f, cell.config.tool_mass * GRAVITY)
     load = wrist_load(cell, "left", world_T_tool, grasp.tcp_T_tool)
     assert load.cable_nm[0] == pytest.approx(np.linalg.norm(tau_cable), abs=1e-12)
     assert load.total_nm[0] == pytest.approx(np.linalg.norm(tau_cable + tau_weight), abs=1e-12)
-    np.testing.assert_allclose(load.force_n[0], pull + cell.scene.tool_mass * GRAVITY, atol=1e-12)
+    np.testing.assert_allclose(load.force_n[0], pull + cell.config.tool_mass * GRAVITY, atol=1e-12)
 
 
 def test_the_clamp_moment_grows_with_the_bend_and_is_largest_folded_back(cell):
@@ -82,7 +83,7 @@ def test_the_clamp_moment_grows_with_the_bend_and_is_largest_folded_back(cell):
     z = np.array([[0.0, 0.0, 1.0]] * 4)
     pulls = 10.0 * np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [-1.0, 0.0, -1.0] / np.sqrt(2), [0.0, 0.0, -1.0]])
     m = clamp_moment(cell, z, pulls)
-    top = 2 * np.sqrt(cell.scene.cable_bending_stiffness * 10.0)
+    top = 2 * np.sqrt(cell.config.cable_bending_stiffness * 10.0)
     np.testing.assert_allclose(np.linalg.norm(m, axis=1), top * np.sin(np.radians([0.0, 45.0, 67.5, 90.0])), atol=1e-12)
     np.testing.assert_allclose(m[1] / np.linalg.norm(m[1]), [0.0, 1.0, 0.0])  # z_t turned towards the pull: about +y
     assert abs(m[3] @ z[3]) < 1e-12  # folded back: across the strain relief
@@ -91,7 +92,7 @@ def test_the_clamp_moment_grows_with_the_bend_and_is_largest_folded_back(cell):
 def test_tool_centre_of_mass_is_inside_the_tool(cell):
     import trimesh
 
-    mesh = trimesh.load(cell.scene.tool_mesh, force="mesh")
+    mesh = trimesh.load(cell.config.tool_mesh, force="mesh")
     assert mesh.contains(cell.tool_com[None])[0]
 
 
@@ -136,7 +137,7 @@ def test_plan_file_records_regions_and_check_catches_a_tampered_one(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "wrist load  mean while holding: left" in result.stdout and "objective low_torque" in result.stdout
     data = json.loads(out.read_text())
-    assert data["format_version"] == 3
+    assert data["format_version"] == FORMAT_VERSION
     held = [s for s in data["segments"] if s["holding"]]
     assert held and all(s["region"]["hand"] == "flange" for s in held)
     assert all("region" not in s for s in data["segments"] if not s["holding"])
@@ -175,7 +176,7 @@ def test_bad_objective_argument(tmp_path, args, message):
 def test_the_cable_pull_loses_its_weight_on_the_rise_and_carries_half_of_it_across(cell):
     from tetherplan.cable.wrist_load import cable_pull
 
-    w, F = cell.scene.cable_mass_per_m * 9.81, cell.scene.tension
+    w, F = cell.config.cable_mass_per_m * 9.81, cell.config.tension
     below = cell.anchor - [0.0, 0.0, 0.8]  # hanging straight down from the eyelet: the full weight off the tension
     np.testing.assert_allclose(cable_pull(cell, below[None])[0], [0.0, 0.0, F - 0.8 * w], atol=1e-12)
     beside = cell.anchor - [0.8, 0.0, 0.0]  # level with it: the full tension, half the weight hanging on this end

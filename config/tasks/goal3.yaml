@@ -1,6 +1,6 @@
 # Benchmark 3 as a task file: pick with the left arm, hand over, place at goal 3 with the right.
 name: goal3
-scene: ../cells/dual_ur3.yaml
+cell: ../cells/dual_ur3.yaml
 start: {xyz: [0.30, 0.15, 1.25], rpy_deg: [0, 0, -90]}
 goals:
   - {xyz: [0.25, -0.20, 1.30], rpy_deg: [90, 0, 0]}

@@ -1,6 +1,6 @@
 # Benchmark 5+2 (the one the paper could not solve): goal 5, then goal 2.
 name: goal5+2
-scene: ../cells/dual_ur3.yaml
+cell: ../cells/dual_ur3.yaml
 start: {xyz: [0.30, 0.15, 1.25], rpy_deg: [0, 0, -90]}
 goals:
   - {xyz: [0.30, -0.15, 1.25], rpy_deg: [0, -90, 0]}

@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.9.0"
+__version__ = "0.10.0"
 
 _EXPORTS = {
     # planning a task
@@ -27,6 +27,7 @@ _EXPORTS = {
     # the plan file and its audit
     "Plan": "model.plan",
     "Segment": "model.plan",
+    "Thresholds": "model.plan",
     "read_plan": "io.plan_file",
     "write_plan": "io.plan_file",
     "verify": "audit.verify",
@@ -40,9 +41,10 @@ _EXPORTS = {
     "summary": "physics.metrics",
     "plan_checked": "physics.check",
     # the cell
-    "WorkCell": "scene.workcell",
-    "load_scene": "scene.config",
-    "CollisionQuery": "scene.collision",
+    "WorkCell": "cell.workcell",
+    "CellConfig": "cell.config",
+    "load_cell": "cell.config",
+    "CollisionQuery": "cell.collision",
     # the cable
     "CableConstraints": "cable.constraints",
     "AccumulationRegion": "cable.angles",
@@ -73,9 +75,16 @@ _EXPORTS = {
     "MotionFailure": "errors",
 }
 __all__ = sorted([*_EXPORTS, "__version__"])
+# Names of release 0.9 and before: they still work, with a DeprecationWarning naming the new one.
+_RENAMED = {"load_scene": "load_cell", "SceneConfig": "CellConfig"}
 
 
 def __getattr__(name: str) -> Any:
+    if name in _RENAMED:
+        import warnings
+
+        warnings.warn(f"tetherplan.{name} is now tetherplan.{_RENAMED[name]}", DeprecationWarning, stacklevel=2)
+        return __getattr__(_RENAMED[name])
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'tetherplan' has no attribute {name!r}")
@@ -94,6 +103,9 @@ if TYPE_CHECKING:
     from .bench.generate import generate_tasks
     from .cable.angles import AccumulationRegion, accumulation, bending_angle
     from .cable.constraints import CableConstraints
+    from .cell.collision import CollisionQuery
+    from .cell.config import CellConfig, load_cell
+    from .cell.workcell import WorkCell
     from .errors import (
         BalancerLimit,
         ConfigError,
@@ -108,7 +120,7 @@ if TYPE_CHECKING:
     from .io.plan_file import read_plan, write_plan
     from .io.task_file import load_task, task_for_goals
     from .model.path import DensePath
-    from .model.plan import Plan, Segment
+    from .model.plan import Plan, Segment, Thresholds
     from .model.task import Task
     from .model.trajectory import Trajectory
     from .motion.evaluators import HeldToolEvaluator, MotionEvaluator, TransitEvaluator
@@ -119,7 +131,4 @@ if TYPE_CHECKING:
     from .physics.metrics import summary
     from .physics.replay import simulate
     from .regrasp.planner import Planner, plan_task
-    from .scene.collision import CollisionQuery
-    from .scene.config import load_scene
-    from .scene.workcell import WorkCell
     from .trajectory.parameterize import SegmentTimer

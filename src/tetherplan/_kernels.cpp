@@ -41,16 +41,39 @@ NB_MODULE(_kernels, m) {
     m.def("quat_xyzw", &quat_xyzw, "R"_a);
     m.def("bisection_order", &bisection_order, "n"_a);
     m.def("ik_select", &ik_select, "raw"_a, "seeds"_a, "lower"_a, "upper"_a, "periodic"_a = nb::none(), "same"_a = 1e-9);
-    m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "sag"_a, "stiff"_a, "cos_exit"_a, "has_tool"_a);
+    nb::class_<CableLayout>(m, "CableLayout")
+        .def("__init__",
+             [](CableLayout *self, double exempt, double piece, size_t pieces, double min_len, double max_len, double sag, double stiff,
+                double cos_exit) { new (self) CableLayout{exempt, piece, pieces, min_len, max_len, sag, stiff, cos_exit}; },
+             "exempt"_a, "piece"_a, "pieces"_a, "min_len"_a, "max_len"_a, "sag"_a, "stiff"_a, "cos_exit"_a)
+        .def_ro("exempt", &CableLayout::exempt)
+        .def_ro("piece", &CableLayout::piece)
+        .def_ro("pieces", &CableLayout::pieces)
+        .def_ro("min_len", &CableLayout::min_len)
+        .def_ro("max_len", &CableLayout::max_len)
+        .def_ro("sag", &CableLayout::sag)
+        .def_ro("stiff", &CableLayout::stiff)
+        .def_ro("cos_exit", &CableLayout::cos_exit);
+    nb::class_<EdgeLimits>(m, "EdgeLimits")
+        .def("__init__",
+             [](EdgeLimits *self, double joint_step, double max_turn_deg, double bending_max_deg, double accumulation_max_deg,
+                double twist_max_deg) { new (self) EdgeLimits{joint_step, max_turn_deg, bending_max_deg, accumulation_max_deg, twist_max_deg}; },
+             "joint_step"_a, "max_turn_deg"_a, "bending_max_deg"_a, "accumulation_max_deg"_a, "twist_max_deg"_a)
+        .def_ro("joint_step", &EdgeLimits::joint_step)
+        .def_ro("max_turn_deg", &EdgeLimits::max_turn_deg)
+        .def_ro("bending_max_deg", &EdgeLimits::bending_max_deg)
+        .def_ro("accumulation_max_deg", &EdgeLimits::accumulation_max_deg)
+        .def_ro("twist_max_deg", &EdgeLimits::twist_max_deg);
+    m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "cable"_a, "has_tool"_a);
     nb::class_<HeldTool>(m, "HeldTool")
-        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, Fixed<12>, size_t, const PairBounds *>(), "q_full"_a, "offset"_a,
-             "chain"_a, "anchor"_a, "region"_a, "params"_a, "pieces"_a, "bounds"_a = nb::none(), nb::keep_alive<1, 9>())
+        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, const EdgeLimits &, const CableLayout &, const PairBounds *>(),
+             "q_full"_a, "offset"_a, "chain"_a, "anchor"_a, "region"_a, "limits"_a, "cable"_a, "bounds"_a = nb::none(), nb::keep_alive<1, 9>())
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
         .def("state", &HeldTool::state, "q"_a)
-        .def_prop_ro("params", &HeldTool::params, nb::rv_policy::move);
+        .def_prop_ro("limits", &HeldTool::limits);
     nb::class_<Transit>(m, "Transit")
-        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, Fixed<12>, size_t, bool>(), "q_full"_a, "offset"_a, "dof"_a,
-             "world_T_tool"_a, "anchor"_a, "params"_a, "pieces"_a, "has_tool"_a)
+        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, double, const CableLayout &, bool>(), "q_full"_a, "offset"_a, "dof"_a,
+             "world_T_tool"_a, "anchor"_a, "joint_step"_a, "cable"_a, "has_tool"_a)
         .def("motion", &Transit::motion, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);
     m.def("time_piece", &time_piece, "corners"_a, "deviations"_a, "v"_a, "a"_a, "period"_a, "grid"_a, "margin"_a);

@@ -99,16 +99,45 @@ def pack(
     poses: Annotated[NDArray[numpy.float64], dict(shape=(None, 4, 4), order="C", device="cpu", writable=False)],
     order: Annotated[NDArray[numpy.int64], dict(shape=(None,), order="C", device="cpu", writable=False)],
     anchor: Annotated[NDArray[numpy.float64], dict(shape=(3), order="C", device="cpu", writable=False)],
-    exempt: float,
-    piece: float,
-    pieces: int,
-    min_len: float,
-    max_len: float,
-    sag: float,
-    stiff: float,
-    cos_exit: float,
+    cable: CableLayout,
     has_tool: bool,
 ) -> tuple[NDArray[numpy.float64], NDArray[numpy.bool_]]: ...
+
+class CableLayout:
+    def __init__(
+        self, exempt: float, piece: float, pieces: int, min_len: float, max_len: float, sag: float, stiff: float, cos_exit: float
+    ) -> None: ...
+    @property
+    def exempt(self) -> float: ...
+    @property
+    def piece(self) -> float: ...
+    @property
+    def pieces(self) -> int: ...
+    @property
+    def min_len(self) -> float: ...
+    @property
+    def max_len(self) -> float: ...
+    @property
+    def sag(self) -> float: ...
+    @property
+    def stiff(self) -> float: ...
+    @property
+    def cos_exit(self) -> float: ...
+
+class EdgeLimits:
+    def __init__(
+        self, joint_step: float, max_turn_deg: float, bending_max_deg: float, accumulation_max_deg: float, twist_max_deg: float
+    ) -> None: ...
+    @property
+    def joint_step(self) -> float: ...
+    @property
+    def max_turn_deg(self) -> float: ...
+    @property
+    def bending_max_deg(self) -> float: ...
+    @property
+    def accumulation_max_deg(self) -> float: ...
+    @property
+    def twist_max_deg(self) -> float: ...
 
 class HeldTool:
     def __init__(
@@ -118,8 +147,8 @@ class HeldTool:
         chain: Chain,
         anchor: Annotated[NDArray[numpy.float64], dict(shape=(3), order="C", device="cpu", writable=False)],
         region: Annotated[NDArray[numpy.float64], dict(shape=(4), order="C", device="cpu", writable=False)],
-        params: Annotated[NDArray[numpy.float64], dict(shape=(12), order="C", device="cpu", writable=False)],
-        pieces: int,
+        limits: EdgeLimits,
+        cable: CableLayout,
         bounds: PairBounds | None = None,
     ) -> None: ...
     def motion(
@@ -143,7 +172,7 @@ class HeldTool:
         self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)]
     ) -> tuple[NDArray[numpy.float64], bool, NDArray[numpy.bool_] | None]: ...
     @property
-    def params(self) -> NDArray[numpy.float64]: ...
+    def limits(self) -> EdgeLimits: ...
 
 class Transit:
     def __init__(
@@ -153,8 +182,8 @@ class Transit:
         dof: int,
         world_T_tool: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order="C", device="cpu", writable=False)],
         anchor: Annotated[NDArray[numpy.float64], dict(shape=(3), order="C", device="cpu", writable=False)],
-        params: Annotated[NDArray[numpy.float64], dict(shape=(12), order="C", device="cpu", writable=False)],
-        pieces: int,
+        joint_step: float,
+        cable: CableLayout,
         has_tool: bool,
     ) -> None: ...
     def motion(

@@ -52,35 +52,42 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``bisection_order(n)``
     0..n-1, the last index first, then midpoints of ever finer halvings: a motion check stops at
     its first collision, and the midpoints (and RRT's new end state) find one sooner than a walk.
-``pack(Q, poses, order, anchor, exempt, piece, pieces, min_len, max_len, sag, stiff, cos_exit, has_tool)``
+``pack(Q, poses, order, anchor, cable, has_tool)``
     The collision model's joint vectors (nq + 7 + 7·pieces, n) of states ``order`` of Q (·,nq)
-    with tool poses (one per state, or one for all): the tool as a free flyer, the cable from the
-    end of the strain relief (``exempt`` along z_t from the connection point) to the anchor,
-    sagging by sag·cosα·s·(span − s) below its chord, covered by ``pieces`` overlapping capsules
-    of length ``piece``; and whether the balancer allows each pose: the hanging pay-out (``hang``)
-    within [min_len, max_len], the exit angle's cosine at least ``cos_exit``, the connection point
-    below the eyelet.
+    with tool poses (one per state, or one for all), for the ``CableLayout`` ``cable``: the tool as
+    a free flyer, the cable from the end of the strain relief (``exempt`` along z_t from the
+    connection point) to the anchor, sagging by sag·cosα·s·(span − s) below its chord, covered by
+    ``pieces`` overlapping capsules of length ``piece``; and whether the balancer allows each pose:
+    the hanging pay-out (``hang``) within [min_len, max_len], the exit angle's cosine at least
+    ``cos_exit``, the connection point below the eyelet.
 ``PairBounds(joints, placements, axes, object_joint, object_placements, boxes, pairs)``
     A collision model's kinematic tree (per joint: revolute 0 or free flyer 1, parent, row of q;
     parent_T_joint; revolute axis), its objects (joint, placement, local AABB) and the pairs to
     check.  ``overlapping(columns)`` gives the (objects, objects) booleans of the pairs whose
     world AABBs (each object's rotated local AABB, as a broad phase tests) overlap in at least
     one of the packed states: only those reach Coal's narrow phase.
-``HeldTool(q_full, offset, chain, anchor, region, params, pieces, bounds=None)``
+``CableLayout(exempt, piece, pieces, min_len, max_len, sag, stiff, cos_exit)``
+    The cable as a packed state lays it out and the balancer's limits on it, by name: the strain relief's
+    straight length, the collision pieces' length and count, the pay-out's range, sag: w / 2F, stiff:
+    sqrt(EI / F), cos of the widest exit angle.  ``pack``, ``HeldTool`` and ``Transit`` take it.
+``EdgeLimits(joint_step, max_turn_deg, bending_max_deg, accumulation_max_deg, twist_max_deg)``
+    How finely a held-tool edge is checked (the largest joint step, the largest turn of the cable's
+    direction between dense states) and the cable's limits along it: θ_t, Γ_t and the twist's, each
+    infinite when its constraint is off.
+``HeldTool(q_full, offset, chain, anchor, region, limits, cable, bounds=None)``
     The tool held by one arm — its joints ``offset``… of the robot's configuration ``q_full``, its
-    ``chain`` ending at the tool —, with what stays fixed while its motions are checked (``params`` =
-    joint step, cable-turn step, θ_t, Γ_t — infinite when off —, exempt, piece, the pay-out's range, sag:
-    w / 2F, stiff: sqrt(EI / F), cos of the widest exit angle, the twist limit — infinite when off).
+    ``chain`` ending at the tool —, with what stays fixed while its motions are checked (``limits``,
+    an ``EdgeLimits``; ``cable``, a ``CableLayout``).
     ``motion(q1, q2, start, with_columns=True)``: a held-tool edge in one call — dense states
-    (joint steps <= params[0], refined until consecutive cable directions turn <= params[1]),
+    (joint steps <= ``limits.joint_step``, refined until consecutive cable directions turn <= ``limits.max_turn_deg``),
     tool poses, θ, A_Θ, A_φ and the twist (``spin``) from ``start`` = (A_Θ, A_φ, twist), the cable verdict, and when it passes the states
     after q1 packed in bisection order, whether the balancer allows them (``pack``) and the pairs
     ``bounds`` lets through for them.  ``state(q)``: one state's packed column, whether its cable
     passes (length, θ) and its pairs.
-``Transit(q_full, offset, dof, world_T_tool, anchor, params, pieces, has_tool)``
+``Transit(q_full, offset, dof, world_T_tool, anchor, joint_step, cable, has_tool)``
     An arm (joints ``offset``… ``offset + dof``) moving without the tool, which stays at ``world_T_tool``: ``motion(q1, q2)`` gives the
-    edge's states at joint steps <= params[0], the states after q1 packed in bisection order
-    (``params`` laid out as ``HeldTool``'s), and whether the cable length is in range.
+    edge's states at joint steps <= ``joint_step``, the states after q1 packed in bisection order,
+    and whether the cable length is in range.
 ``topp(grid, d1, d2, v, a)``
     TOPP-RA under joint velocity and acceleration limits (``tetherplan.trajectory.topp``).
 ``time_piece(corners, deviations, v, a, period, grid, margin)``
@@ -91,7 +98,9 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 """
 
 from ._kernels import (
+    CableLayout,
     Chain,
+    EdgeLimits,
     HeldTool,
     PairBounds,
     Transit,
@@ -109,7 +118,9 @@ from ._kernels import (
 )
 
 __all__ = [
+    "CableLayout",
     "Chain",
+    "EdgeLimits",
     "HeldTool",
     "PairBounds",
     "Transit",

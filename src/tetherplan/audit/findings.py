@@ -17,6 +17,10 @@ import numpy as np
 import pinocchio as pin
 
 from ..cable.angles import MAX_STEP_DEG
+from ..cell.config import MotionLimits
+from ..cell.geometry import pose_from_dict
+from ..cell.robot import RobotModel
+from ..cell.workcell import WorkCell
 from ..defaults import (
     ACCUMULATION_MAX_DEG,
     BENDING_MAX_DEG,
@@ -25,12 +29,8 @@ from ..defaults import (
     REGION_POLAR_MARGIN_DEG,
     TWIST_MAX_DEG,
 )
-from ..model.plan import Plan, Segment
+from ..model.plan import Plan, Segment, Thresholds
 from ..motion.evaluators import JOINT_STEP
-from ..scene.config import MotionLimits
-from ..scene.geometry import pose_from_dict
-from ..scene.robot import RobotModel
-from ..scene.workcell import WorkCell
 
 ANGLE_TOL_DEG = 1e-6
 AXIS_SHARE = 1e-6  # a direction whose horizontal part is at most this share of its length lies along the tool's axis
@@ -182,7 +182,7 @@ def continuation_findings(cell: WorkCell, previous: Plan, plan: Plan, widths: tu
 def hanging_payout(cell: WorkCell, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The auditor's reading of the balancer (docs/method.md, "The balancer"), for poses (N,4,4): the pay-out
     along the hanging cable and its angle from straight down at the eyelet [deg]."""
-    s = cell.scene
+    s = cell.config
     lam = math.sqrt(s.cable_bending_stiffness / s.tension)
     k = s.cable_mass_per_m * GRAVITY_MS2 / (2.0 * s.tension)
     z = world_T_tool[:, :3, 2]
@@ -198,7 +198,7 @@ def hanging_payout(cell: WorkCell, world_T_tool: np.ndarray) -> tuple[np.ndarray
 def balancer_findings(cell: WorkCell, plan: Plan, states: list[CableState], unit: str = "waypoint") -> list[str]:
     """Where the balancer could not hold the tool: the connection point at or above the eyelet, the cable outside
     the exit cone, or its hanging pay-out past the stops' margin — the first of each segment."""
-    s, out = cell.scene, []
+    s, out = cell.config, []
     lo, hi, cone = s.min_extension + s.stop_margin, s.max_extension - s.stop_margin, math.degrees(s.max_exit_angle)
     for k, (seg, st) in enumerate(zip(plan.segments, states)):
         paid, exit_deg = hanging_payout(cell, st.tool_pose)
@@ -214,17 +214,17 @@ def balancer_findings(cell: WorkCell, plan: Plan, states: list[CableState], unit
     return out
 
 
-def expected_thresholds(plan: Plan) -> dict:
+def expected_thresholds(plan: Plan) -> Thresholds:
     """The thresholds the plan's own task asks for (its constraints section, else the defaults)."""
     c = plan.task.get("constraints", {}) if isinstance(plan.task, dict) else {}
     bend, acc, twist = c.get("bending", {}), c.get("accumulation", {}), c.get("twist", {})
-    return {
-        "bending_deg": float(bend.get("max_deg", BENDING_MAX_DEG)),
-        "accumulation_deg": float(acc.get("max_deg", ACCUMULATION_MAX_DEG)),
-        **({"twist_deg": float(twist.get("max_deg", TWIST_MAX_DEG))} if twist.get("enabled", True) else {}),
-        "region_half_width_deg": float(acc.get("region_half_width_deg", REGION_HALF_WIDTH_DEG)),
-        "region_polar_margin_deg": float(acc.get("region_polar_margin_deg", REGION_POLAR_MARGIN_DEG)),
-    }
+    return Thresholds(
+        bending_max_deg=float(bend.get("max_deg", BENDING_MAX_DEG)),
+        accumulation_max_deg=float(acc.get("max_deg", ACCUMULATION_MAX_DEG)),
+        twist_max_deg=float(twist.get("max_deg", TWIST_MAX_DEG)) if twist.get("enabled", True) else None,
+        region_half_width_deg=float(acc.get("region_half_width_deg", REGION_HALF_WIDTH_DEG)),
+        region_polar_margin_deg=float(acc.get("region_polar_margin_deg", REGION_POLAR_MARGIN_DEG)),
+    )
 
 
 def findings(cell: WorkCell, plan: Plan, states: list[CableState]) -> list[str]:
@@ -249,10 +249,10 @@ def twist_findings(plan: Plan, states: list[CableState], unit: str = "waypoint")
     a file from before the twist was planned (no twist recorded) has none."""
     if plan.mode != "proposed":
         return []
-    limit = plan.thresholds.get("twist_deg")
+    limit = plan.thresholds.twist_max_deg
     recorded = any(s.trajectory is not None and not np.isnan(s.trajectory.twist_deg).any() for s in plan.segments)
     if limit is None and recorded:
-        limit = expected_thresholds(plan).get("twist_deg")
+        limit = expected_thresholds(plan).twist_max_deg
     if limit is None:
         return []
     limit = float(limit)
@@ -427,7 +427,9 @@ def _rate_findings(q: np.ndarray, qd: np.ndarray, limits: MotionLimits, robot: R
 def _threshold_findings(plan: Plan) -> list[str]:
     out = []
     for name, value in expected_thresholds(plan).items():
-        stored = plan.thresholds.get(name, value)  # format 1 files may lack the region widths
+        stored = getattr(plan.thresholds, name)
+        if stored is None:  # a format 1 file's region widths, an unconstrained plan's twist: not recorded
+            continue
         if abs(float(stored) - value) > 1e-9:
             out.append(f"thresholds: {name} is {stored:g} in the file, but the plan's task asks for {value:g}")
     return out

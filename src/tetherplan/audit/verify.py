@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cable.angles import AccumulationRegion
+from ..cell.workcell import WorkCell
 from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..model.plan import Plan, Segment, label
-from ..scene.workcell import WorkCell
 from ..trajectory.reverify import segment_query
 from .findings import balancer_findings, cable_states, continuation_findings, findings, timing_findings, twist_findings
 
@@ -69,7 +69,9 @@ def region_mismatches(cell: WorkCell, plan: Plan, widths: tuple[float, float]) -
 
 def region_widths(plan: Plan) -> tuple[float, float]:
     th = plan.thresholds
-    return (th.get("region_half_width_deg", REGION_HALF_WIDTH_DEG), th.get("region_polar_margin_deg", REGION_POLAR_MARGIN_DEG))
+    half = REGION_HALF_WIDTH_DEG if th.region_half_width_deg is None else th.region_half_width_deg
+    polar = REGION_POLAR_MARGIN_DEG if th.region_polar_margin_deg is None else th.region_polar_margin_deg
+    return half, polar
 
 
 def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None) -> Verification:
@@ -90,7 +92,7 @@ def verify(cell: WorkCell, plan: Plan, widths: tuple[float, float] | None = None
         collisions, cable_collisions = collisions + body, cable_collisions + cable
         samples, all_states = sum(len(s.trajectory) for s in plan.segments), all_states + timed_states
     elif plan.format_version >= 3:
-        problems.append("format 3: every segment must carry its trajectory")
+        problems.append(f"format {plan.format_version}: every segment must carry its trajectory")
     max_theta = max(float(st.theta_deg.max()) for st in all_states)
     max_gamma = max(float(st.gamma_deg.max()) for st in all_states)
     return Verification(

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cable.wrist_load import wrist_load
+from ..cell.robot import ARMS
+from ..cell.workcell import WorkCell
 from ..model.plan import Plan, Segment
-from ..scene.robot import ARMS
-from ..scene.workcell import WorkCell
 
 JOINT_SPEED = 0.5  # rad/s, for untimed plans only
 GRIPPER_TIME = 0.5  # s, for untimed plans only

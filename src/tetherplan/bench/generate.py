@@ -13,13 +13,13 @@ from __future__ import annotations
 import numpy as np
 
 from .. import defaults as D
+from ..cell.balancer import balancer_refusal
+from ..cell.config import DEFAULT_CONFIG_DIR
+from ..cell.geometry import pose_from_dict
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError
 from ..io.task_file import benchmark_poses
 from ..regrasp.keyposes import pose_bending_deg
-from ..scene.balancer import balancer_refusal
-from ..scene.config import DEFAULT_CONFIG_DIR
-from ..scene.geometry import pose_from_dict
-from ..scene.workcell import WorkCell
 
 START_BOX = ((0.20, 0.45), (0.05, 0.30), (1.15, 1.40))  # the dual UR3's: x, y, z ranges [m], world frame
 GOAL_BOX = ((0.20, 0.45), (-0.30, -0.05), (1.15, 1.40))
@@ -35,7 +35,7 @@ def _rpy_deg(R: np.ndarray) -> list[float]:
 
 
 def _draw_pose(cell: WorkCell, rng: np.random.Generator, box: tuple, max_theta_deg: float) -> dict:
-    scene = cell.scene
+    scene = cell.config
     for _ in range(MAX_DRAWS):
         xyz = np.array([rng.uniform(lo, hi) for lo, hi in box])
         q = rng.normal(size=4)
@@ -59,9 +59,9 @@ def _draw_pose(cell: WorkCell, rng: np.random.Generator, box: tuple, max_theta_d
 def boxes(cell: WorkCell) -> tuple[tuple, tuple]:
     """Where starts and goals are drawn: the dual UR3's boxes, or the span of a cell's own benchmark
     start and goals (its ``poses`` file) widened by MARGIN_M."""
-    if cell.scene.poses == DEFAULT_CONFIG_DIR / "goals.yaml":
+    if cell.config.poses == DEFAULT_CONFIG_DIR / "goals.yaml":
         return START_BOX, GOAL_BOX
-    poses = benchmark_poses(cell.scene.poses)
+    poses = benchmark_poses(cell.config.poses)
 
     def span(items: list[dict]) -> tuple:
         xyz = np.array([p["xyz"] for p in items], dtype=float)

@@ -33,7 +33,7 @@ from .ompl_log import ompl_logs
 from .sweep import BENCHMARKS, PHYSICS_CHECKED, VARIANTS, Run
 
 if TYPE_CHECKING:
-    from ..scene.workcell import WorkCell
+    from ..cell.workcell import WorkCell
 
 QUICK_SEEDS = 3
 FIELDS = (
@@ -69,7 +69,7 @@ def prepare(runs: list[Run]) -> float:
 
     t0 = time.perf_counter()
     for run in runs:
-        Planner(work_cell(run.scene, run.cell_overrides), run.task.build(run.overrides), VARIANTS[run.mode][0]).build_database()
+        Planner(work_cell(run.cell_file, run.cell_overrides), run.task.build(run.overrides), VARIANTS[run.mode][0]).build_database()
     return time.perf_counter() - t0
 
 
@@ -96,7 +96,7 @@ def run_one(run: Run) -> dict:
     from ..service import pipeline
 
     task = run.task.build(run.overrides)
-    cell = work_cell(run.scene, run.cell_overrides)
+    cell = work_cell(run.cell_file, run.cell_overrides)
     planner_mode, objective = VARIANTS[run.mode]
     planned = pipeline.plan(cell, task, planner_mode, run.seed, run.time_limit, run.planner, objective, run.mode == PHYSICS_CHECKED)
     plan, replayed = planned.plan, planned.replay
@@ -136,7 +136,7 @@ def plan_digest(plan: Plan) -> str:
         data.pop(key)
     if "physics" in data:  # the check's replays are clocked: left out like the planning time
         data["physics"] = {k: v for k, v in data["physics"].items() if k != "check_wall_s"}
-    data["scene"] = data["scene"].get("digest")
+    data["cell"] = data["cell"].get("digest")
     return digest(json.dumps(data, sort_keys=True))
 
 

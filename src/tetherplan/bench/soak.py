@@ -20,13 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..audit.verify import verify
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError
 from ..io.task_file import task_for_goals, task_from_dict
 from ..model.plan import Plan
 from ..model.task import Task
 from ..motion.ompl_plugins import CableMotionValidator, CableValidityChecker
 from ..regrasp.planner import plan_task
-from ..scene.workcell import WorkCell
 from .generate import generate_tasks
 from .sweep import BENCHMARKS
 

@@ -2,8 +2,8 @@
 
 A sweep is every task × planner × mode × threshold combination × seed.  Each run carries its
 whole task (the parsed YAML, not a path), so a worker on another machine needs no copy of the
-task files (a task's own ``scene:`` is a path, which must exist on the workers), and a stable
-key: a digest of the task's content, of the scene's files and of the cell values a ``--set`` grid
+task files (a task's own ``cell:`` is a path, which must exist on the workers), and a stable
+key: a digest of the task's content, of the cell's files and of the cell values a ``--set`` grid
 puts over them, of the tetherplan version and of everything else the plan depends on.  Finished runs are appended to ``runs.jsonl``, one JSON line each, so a sweep that
 is interrupted resumes (``--resume``) with the runs whose keys are not in the file yet.
 """
@@ -23,6 +23,7 @@ from pathlib import Path
 
 import yaml
 
+from ..cell.config import CELL_SETTABLE_SECTIONS, cell_digest, load_cell, settable_cell_keys
 from ..defaults import MAX_SEED, SHORTEST
 from ..errors import ConfigError
 from ..files.cache import code_digest
@@ -30,7 +31,6 @@ from ..files.disk import digest
 from ..io.task_file import TASK_SCHEMA, load_task, task_for_goals, task_from_dict
 from ..model.task import Task
 from ..options import items, unique
-from ..scene.config import CELL_SETTABLE_SECTIONS, load_scene, scene_digest, settable_cell_keys
 
 BENCHMARKS = ("1", "2", "3", "4", "5", "5,2", "1,3", "4,3")
 # What a bench row's ``mode`` names: the planner's mode and objective (None: the mode's default).
@@ -46,7 +46,8 @@ RESULTS = "runs.jsonl"
 # one of them would be silently overruled, so it is refused.
 _NOT_SETTABLE = {
     "name": "the task's name",
-    "scene": "the task's scene",
+    "cell": "the task's cell",
+    "scene": "the task's cell",
     "planner.name": "use --planners",
     "planner.seed": "use --seeds or --seed-list",
     "planner.time_limit_s": "use --time-limit",
@@ -65,8 +66,9 @@ class SweepTask:
     @classmethod
     def of(cls, label: str, task: Task) -> SweepTask:
         data = copy.deepcopy(task.source)
-        if task.scene is not None:  # absolute, so the content alone finds it wherever it is rebuilt
-            data["scene"] = str(task.scene)
+        data.pop("scene", None)  # the older name of "cell"
+        if task.cell is not None:  # absolute, so the content alone finds it wherever it is rebuilt
+            data["cell"] = str(task.cell)
         return cls(label, data, str(task.path), tuple(task.goal_names))
 
     def build(self, overrides: tuple = ()) -> Task:
@@ -91,7 +93,7 @@ class Run:
     overrides: tuple[tuple[str, object], ...] = ()
     time_limit: float = 60.0
     physics: bool = False
-    cell: str = ""  # the digest of the scene's files: an edited scene or mesh is another run
+    cell_digest: str = ""  # the digest of the cell's files: an edited cell file or mesh is another run
 
     @property
     def label(self) -> str:
@@ -110,15 +112,15 @@ class Run:
             "overrides": [list(o) for o in self.overrides],
             "time_limit": self.time_limit,
             "physics": self.physics,
-            "cell": self.cell,
+            "cell": self.cell_digest,
             "version": _release(),  # another release may plan another plan,
             "code": code_digest(),  # and so may another commit of the same release
         }
         return digest(json.dumps(what, sort_keys=True))
 
     @property
-    def scene(self) -> str | None:
-        return self.task.data.get("scene")
+    def cell_file(self) -> str | None:
+        return self.task.data.get("cell")
 
     @property
     def cell_overrides(self) -> tuple[tuple[str, object], ...]:
@@ -251,18 +253,18 @@ def expand(
             raise ConfigError(f"--set {' '.join(f'{k}={v}' for k, v in overrides)} in task {task.label}: {exc}") from None
     replayed = physics or PHYSICS_CHECKED in modes
     cells = {}
-    for path, over in sorted({(t.data.get("scene") or "", cell_part(o)) for t in tasks for o in combos}, key=repr):
+    for path, over in sorted({(t.data.get("cell") or "", cell_part(o)) for t in tasks for o in combos}, key=repr):
         try:
-            scene = load_scene(path or None, over)
+            scene = load_cell(path or None, over)
             if replayed:  # a cable the replay cannot simulate is refused now, not after each run's planning
                 from ..physics.model import cable_arc
 
                 cable_arc(scene)
         except ConfigError as exc:
             raise ConfigError(f"--set {' '.join(f'{k}={v}' for k, v in over)}: {exc}" if over else str(exc)) from None
-        cells[path, over] = scene_digest(scene)
+        cells[path, over] = cell_digest(scene)
     return [
-        Run(task, planner, mode, seed, overrides, time_limit, physics, cells[task.data.get("scene") or "", cell_part(overrides)])
+        Run(task, planner, mode, seed, overrides, time_limit, physics, cells[task.data.get("cell") or "", cell_part(overrides)])
         for task in tasks
         for overrides in combos
         for planner in planners

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cell.workcell import WorkCell
 from ..defaults import GRAVITY_MS2
-from ..scene.workcell import WorkCell
 
 GRAVITY = np.array([0.0, 0.0, -GRAVITY_MS2])  # m/s², world frame (z up)
 
@@ -50,9 +50,9 @@ def cable_pull(cell: WorkCell, p_s: np.ndarray) -> np.ndarray:
     chord = cell.anchor - p_s
     length = np.linalg.norm(chord, axis=1, keepdims=True)
     u = chord / length
-    w = cell.scene.cable_mass_per_m * -GRAVITY[2]
+    w = cell.config.cable_mass_per_m * -GRAVITY[2]
     across = np.array([0.0, 0.0, 1.0]) - u[:, 2:3] * u
-    return (cell.scene.tension - w * chord[:, 2:3]) * u - (w * length / 2) * across
+    return (cell.config.tension - w * chord[:, 2:3]) * u - (w * length / 2) * across
 
 
 def clamp_moment(cell: WorkCell, z_t: np.ndarray, pull: np.ndarray) -> np.ndarray:
@@ -65,7 +65,7 @@ def clamp_moment(cell: WorkCell, z_t: np.ndarray, pull: np.ndarray) -> np.ndarra
     axis = np.cross(z_t, u)
     sin_psi = np.linalg.norm(axis, axis=1, keepdims=True)
     psi = np.arctan2(sin_psi, np.sum(z_t * u, axis=1, keepdims=True))
-    size = 2.0 * np.sqrt(cell.scene.cable_bending_stiffness * tension) * np.sin(psi / 2)
+    size = 2.0 * np.sqrt(cell.config.cable_bending_stiffness * tension) * np.sin(psi / 2)
     # Folded straight back (ψ = π) the moment is largest but its axis is any one across z_t: the
     # cable folds one way or another, so take one (across z_t and world x, or y when z_t is along x).
     across = np.cross(z_t, np.where(np.abs(z_t[:, :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]))
@@ -84,10 +84,10 @@ def wrist_load(cell: WorkCell, arm: str, world_T_tool: np.ndarray, tcp_T_tool: n
     tool_T_flange = np.linalg.inv(tcp_T_tool) @ np.linalg.inv(cell.robot.tool0_T_tcp[arm])
     p_f = (world_T_tool @ tool_T_flange)[:, :3, 3]
     p_c = world_T_tool[:, :3, 3]
-    p_s = p_c + cell.scene.cable_exempt * world_T_tool[:, :3, 2]
+    p_s = p_c + cell.config.cable_exempt * world_T_tool[:, :3, 2]
     p_m = p_c + world_T_tool[:, :3, :3] @ cell.tool_com
     tension = cable_pull(cell, p_s)
-    weight = cell.scene.tool_mass * GRAVITY
+    weight = cell.config.tool_mass * GRAVITY
     tau_cable = np.cross(p_s - p_f, tension) + clamp_moment(cell, world_T_tool[:, :3, 2], tension)
     tau = tau_cable + np.cross(p_m - p_f, weight)
     return WristLoad(np.linalg.norm(tau, axis=1), np.linalg.norm(tau_cable, axis=1), tension + weight, tau)

@@ -21,7 +21,7 @@ def run(args: argparse.Namespace) -> int:
     previous = None
     if args.after:
         before = read_plan(args.after)
-        if before.scene.get("digest") and before.scene.get("digest") != plan.scene.get("digest"):
+        if before.cell.get("digest") and before.cell.get("digest") != plan.cell.get("digest"):
             raise ConfigError(f"--after: {args.after} was planned in another cell (or its files changed) than {args.plan}")
         previous = (before, args.after)
     ok, lines = pipeline.check(cell, plan, args.plan, previous)

@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING
 from ..errors import ConfigError
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
+    from ..cell.workcell import WorkCell
     from ..model.task import Task
-    from ..scene.workcell import WorkCell
 
 
 def goal_ids(text: str) -> list[int]:

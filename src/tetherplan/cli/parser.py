@@ -11,11 +11,12 @@ from typing import TYPE_CHECKING
 from ..errors import TetherplanError
 from .bench import run as run_bench
 from .cache import run as run_cache
-from .cell import run as run_cell
+from .cell_check import run as run_cell_check
+from .cell_check import run_scene
+from .cell_init import run as run_cell_init
 from .check import run as run_check
 from .export import run as run_export
 from .plan import run as run_plan
-from .scene import run as run_scene
 from .serve import run as run_serve
 from .show import run as run_show
 from .simulate import run as run_simulate
@@ -111,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--cell",
         default=None,
-        help="plan in this cell file: its own numbered benchmarks (its poses), and --tasks files instead of their scene",
+        help="plan in this cell file: its own numbered benchmarks (its poses), and --tasks files instead of their cell",
     )
     seeds = bench.add_mutually_exclusive_group()
     seeds.add_argument("--seeds", type=int, default=None, help="seeds 0..N-1 (default 20; --quick 3)")
@@ -183,18 +184,22 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--cell", default=None, help="cell file (default: the plan's own)")
     simulate.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)
     simulate.set_defaults(func=run_simulate)
-    cell = sub.add_parser("cell", help="write a first cell file from an arm's URDF (cell init)")
-    cell.add_argument("action", choices=("init",))
-    cell.add_argument("--urdf", required=True, help="the arm's URDF (a file, or package://example-robot-data/...)")
-    cell.add_argument("--flange", required=True, help="the link the gripper hangs from (a Panda's panda_hand, a UR's tool0)")
-    cell.add_argument("--out", required=True, help="the cell file to write; NAME_poses.yaml and NAME.srdf are written beside it")
-    cell.add_argument("--second-urdf", default=None, help="the right arm's URDF, if it is another arm (with --second-flange)")
-    cell.add_argument("--second-flange", default=None, help="the right arm's flange link")
-    cell.add_argument("--spacing", type=float, default=0.7, help="metres between the two bases along y (default 0.7)")
-    cell.add_argument("--mount-height", type=float, default=0.8, help="the bases' height above the floor in metres (default 0.8)")
-    cell.add_argument("--ik", default="numeric", help="the arms' IK: numeric (default) or a UR model (ur5, ...) for UR arms")
-    cell.set_defaults(func=run_cell)
-    scene = sub.add_parser("scene", help="validate a scene file and check the home configuration")
+    cell = sub.add_parser("cell", help="a cell file: write a first one from an arm's URDF (init), or validate one (check)")
+    cell_actions = cell.add_subparsers(dest="action", required=True, parser_class=_Parser)
+    init = cell_actions.add_parser("init", help="write a first cell file, its poses file and SRDF from an arm's URDF")
+    init.add_argument("--urdf", required=True, help="the arm's URDF (a file, or package://example-robot-data/...)")
+    init.add_argument("--flange", required=True, help="the link the gripper hangs from (a Panda's panda_hand, a UR's tool0)")
+    init.add_argument("--out", required=True, help="the cell file to write; NAME_poses.yaml and NAME.srdf are written beside it")
+    init.add_argument("--second-urdf", default=None, help="the right arm's URDF, if it is another arm (with --second-flange)")
+    init.add_argument("--second-flange", default=None, help="the right arm's flange link")
+    init.add_argument("--spacing", type=float, default=0.7, help="metres between the two bases along y (default 0.7)")
+    init.add_argument("--mount-height", type=float, default=0.8, help="the bases' height above the floor in metres (default 0.8)")
+    init.add_argument("--ik", default="numeric", help="the arms' IK: numeric (default) or a UR model (ur5, ...) for UR arms")
+    init.set_defaults(func=run_cell_init)
+    check_cell = cell_actions.add_parser("check", help="validate a cell file and check its home configuration")
+    check_cell.add_argument("--cell", default=None, help="cell file (default: config/cells/dual_ur3.yaml)")
+    check_cell.set_defaults(func=run_cell_check)
+    scene = sub.add_parser("scene", help="deprecated: use tetherplan cell check")
     scene.add_argument("--cell", default=None, help="cell file (default: config/cells/dual_ur3.yaml)")
     scene.add_argument("--scene", dest="cell", action=DeprecatedAlias, help=argparse.SUPPRESS)
     scene.set_defaults(func=run_scene)

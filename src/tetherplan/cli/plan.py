@@ -12,8 +12,8 @@ from ..model.plan import twist_limit_text
 from .common import check_bent_fraction, load_task, output_dir, output_file, positive, render
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
+    from ..cell.workcell import WorkCell
     from ..model.plan import Plan
-    from ..scene.workcell import WorkCell
 
 
 def _print_summary(plan: Plan, out: Path | None) -> None:
@@ -22,8 +22,8 @@ def _print_summary(plan: Plan, out: Path | None) -> None:
     print(f"task {plan.task.get('name', '?')}  mode {plan.mode}  planner {plan.planner}  seed {plan.seed}")
     print(f"key poses   {chain}")
     print(
-        f"result      {plan.symbol} {plan.status}   max θ {plan.max_theta():.1f}° (θ_t {th['bending_deg']:g}°)"
-        f"   max Γ {plan.max_gamma():.1f}° (Γ_t {th['accumulation_deg']:g}°)"
+        f"result      {plan.symbol} {plan.status}   max θ {plan.max_theta():.1f}° (θ_t {th.bending_max_deg:g}°)"
+        f"   max Γ {plan.max_gamma():.1f}° (Γ_t {th.accumulation_max_deg:g}°)"
         f"   max twist {plan.max_twist():.0f}° ({twist_limit_text(th)})"
         f"   planning {plan.planning_time_s:.2f} s"
     )
@@ -54,9 +54,9 @@ def check_same_cell(source: str, cell: WorkCell) -> None:
     """A plan continues one planned in the same cell, its files as they were: else its joints mean something else."""
     from ..io.plan_file import read_plan
 
-    digest = read_plan(source).scene.get("digest")
+    digest = read_plan(source).cell.get("digest")
     if digest and digest != cell.digest:
-        raise ConfigError(f"--after: {source} was planned in a cell whose files differ from {cell.scene.source} (digest {digest[:12]}…)")
+        raise ConfigError(f"--after: {source} was planned in a cell whose files differ from {cell.config.source} (digest {digest[:12]}…)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     output_file("--html", args.html)
     output_dir("--plots", args.plots)
     task = load_task(args)
-    cell = CELLS.get(args.cell or task.scene)
+    cell = CELLS.get(args.cell or task.cell)
     if args.after:
         check_same_cell(args.after, cell)
     mode = "unconstrained" if args.unconstrained else "proposed"

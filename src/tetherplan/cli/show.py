@@ -28,11 +28,11 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("show: a plan without segments (no_solution) has nothing to show")
     labels = [f"{p.mode} ({Path(name).name})" for p, name in zip(plans, args.plans)]
     cell = CELLS.of_plan(plans[0], args.cell, args.plans[0])
-    first = plans[0].scene.get("digest") or cell.digest
+    first = plans[0].cell.get("digest") or cell.digest
     for plan, name in zip(plans[1:], args.plans[1:]):
-        if (plan.scene.get("digest") or first) != first or not same_joints(plan, cell):
+        if (plan.cell.get("digest") or first) != first or not same_joints(plan, cell):
             raise ConfigError(
-                f"{name}: made in another cell than {args.plans[0]} ({plan.scene.get('path')}); show plans of one cell together"
+                f"{name}: made in another cell than {args.plans[0]} ({plan.cell.get('path')}); show plans of one cell together"
             )
     render(cell, list(zip(labels, plans)), args.html, args.plots, args.bent_fraction, args.speed)
     return 0

@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--out: {out} already holds task files; give an empty or new directory")
     scene = Path(args.cell).resolve() if args.cell else None
     tasks = generate_tasks(CELLS.get(scene), args.n, args.seed)
-    texts = [yaml.safe_dump({**t, **({"scene": str(scene)} if scene else {})}, sort_keys=False, default_flow_style=None) for t in tasks]
+    texts = [yaml.safe_dump({**t, **({"cell": str(scene)} if scene else {})}, sort_keys=False, default_flow_style=None) for t in tasks]
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -23,7 +23,7 @@ from ..errors import ConfigError
 from ..model.plan import Plan
 
 if TYPE_CHECKING:
-    from ..scene.workcell import WorkCell
+    from ..cell.workcell import WorkCell
 
 FORMATS = ("csv", "trajectory-json", "urscript", "mcap", "urdf")  # the last two: tetherplan.service.pipeline.export
 PER_ARM = ("trajectory-json", "urscript")  # one file per arm: each arm has its own controller
@@ -90,7 +90,7 @@ def to_csv(plan: Plan, arm: str | None = None, names: list[str] | None = None) -
 
 def controller_names(cell: WorkCell) -> dict[str, list[str]]:
     """Each arm's joints as its controller names them (its own URDF's names)."""
-    return {arm: list(cell.scene.arms[arm].own_joints) for arm in ARMS}
+    return {arm: list(cell.config.arms[arm].own_joints) for arm in ARMS}
 
 
 def to_joint_trajectory(plan: Plan, arm: str, names: list[str] | None = None) -> str:
@@ -166,9 +166,9 @@ def export(plan: Plan, fmt: str, arm: str | None = None, source: str = "plan.jso
 
 def check_ur_arm(cell: WorkCell, arm: str) -> None:
     """URScript runs on a UR controller: refuse an arm the cell file names no UR model for."""
-    solver = cell.scene.arms[arm].ik
+    solver = cell.config.arms[arm].ik
     if solver not in UR_MODELS:
         raise ConfigError(
-            f"--format urscript: the {arm} arm is not a Universal Robots arm ({cell.scene.source}: robot.arms.{arm}.ik is {solver!r}); "
+            f"--format urscript: the {arm} arm is not a Universal Robots arm ({cell.config.source}: robot.arms.{arm}.ik is {solver!r}); "
             "export csv or trajectory-json for it"
         )

@@ -14,11 +14,14 @@ from ..errors import ConfigError
 from ..files.disk import write_atomic
 from ..files.schema import read_text, validate
 from ..model.path import DensePath
-from ..model.plan import FORMAT_VERSION, KINDS, STATUSES, Plan, Segment
+from ..model.plan import FORMAT_VERSION, KINDS, STATUSES, Plan, Segment, Thresholds
 from ..model.trajectory import Trajectory
 
 MAX_PLAN_BYTES = 500_000_000
-READABLE_VERSIONS = (1, 2, 3)
+READABLE_VERSIONS = (1, 2, 3, 4)
+# Format 4 names the limits as the task does (Thresholds' fields) and the cell ``cell``; formats 1-3 named them so.
+OLD_THRESHOLD_NAMES = {"bending_deg": "bending_max_deg", "accumulation_deg": "accumulation_max_deg", "twist_deg": "twist_max_deg"}
+_LIMIT_NAMES = [*OLD_THRESHOLD_NAMES.values(), "region_half_width_deg", "region_polar_margin_deg"]
 _NUMBER = {"type": "number"}
 _MAT4 = {"type": "array", "items": {"type": "array", "items": _NUMBER, "minItems": 4, "maxItems": 4}, "minItems": 4, "maxItems": 4}
 _ARM_Q = {"type": "array", "items": _NUMBER, "minItems": 1, "maxItems": MAX_JOINTS}
@@ -74,6 +77,7 @@ LIMITS_SCHEMA = {
     "additionalProperties": False,
 }
 _ARM_OR_NULL = {"enum": ["left", "right", None]}
+_CELL = {"type": "object", "properties": {"path": {"type": "string"}, "digest": {"type": "string"}}, "additionalProperties": False}
 PLAN_SCHEMA = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "tetherplan plan",
@@ -87,19 +91,17 @@ PLAN_SCHEMA = {
         "objective": {"enum": ["", "shortest", "low_torque"]},
         "failures": {"type": "object", "additionalProperties": {"type": "integer", "minimum": 0}},
         "first_failure": {"type": "string"},
-        "scene": {
-            "type": "object",
-            "properties": {"path": {"type": "string"}, "digest": {"type": "string"}},
-            "additionalProperties": False,
-        },
+        "cell": _CELL,
+        "scene": _CELL,  # formats 1-3
         "seed": {"type": "integer"},
         "status": {"enum": list(STATUSES)},
         "planning_time_s": {"type": "number", "minimum": 0},
         "anchor": {"type": "array", "items": _NUMBER, "minItems": 3, "maxItems": 3},
         "thresholds": {
             "type": "object",
-            "required": ["bending_deg", "accumulation_deg"],
-            "properties": {"bending_deg": _NUMBER, "accumulation_deg": _NUMBER, "twist_deg": _NUMBER},
+            "anyOf": [{"required": ["bending_max_deg", "accumulation_max_deg"]}, {"required": ["bending_deg", "accumulation_deg"]}],
+            "properties": {name: _NUMBER for name in [*_LIMIT_NAMES, *OLD_THRESHOLD_NAMES]},
+            "additionalProperties": False,
         },
         "key_poses": {"type": "array", "items": {"type": "string"}},
         "joint_names": {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2 * MAX_JOINTS},
@@ -271,14 +273,14 @@ def plan_to_json(plan: Plan) -> dict:
         "mode": plan.mode,
         "planner": plan.planner,
         "objective": plan.objective,
-        "scene": plan.scene,
+        "cell": plan.cell,
         "failures": plan.failures,
         "first_failure": plan.first_failure,
         "seed": plan.seed,
         "status": plan.status,
         "planning_time_s": round(float(plan.planning_time_s), 6),
         "anchor": np.asarray(plan.anchor).tolist(),
-        "thresholds": plan.thresholds,
+        "thresholds": dict(plan.thresholds.items()),
         "key_poses": plan.key_poses,
         "joint_names": plan.joint_names,
         "limits": plan.limits,
@@ -289,14 +291,24 @@ def plan_to_json(plan: Plan) -> dict:
     }
 
 
+def thresholds_from_json(data: dict, version: int) -> Thresholds:
+    """A plan's thresholds; a format 1-3 file's under their old names (``bending_deg`` ...)."""
+    names = {OLD_THRESHOLD_NAMES.get(k, k) if version < 4 else k: float(v) for k, v in data.items()}
+    unknown = sorted(set(names) - set(_LIMIT_NAMES))
+    if unknown or len(names) < len(data) or not {"bending_max_deg", "accumulation_max_deg"} <= set(names):
+        raise ConfigError(f"thresholds: a format {version} plan names its limits {', '.join(sorted(data))}")
+    return Thresholds(**names)
+
+
 def plan_from_json(data: dict) -> Plan:
-    if int(data["format_version"]) >= 3:
+    version = int(data["format_version"])
+    if version >= 3:
         untimed = [k for k, s in enumerate(data["segments"]) if "trajectory" not in s]
         if untimed:
-            raise ConfigError(f"segments.{untimed[0]}: a format 3 plan holds a trajectory in every segment")
+            raise ConfigError(f"segments.{untimed[0]}: a format {version} plan holds a trajectory in every segment")
         for key in ("joint_names", "limits", "duration_s"):
             if key not in data:
-                raise ConfigError(f"{key}: a format 3 plan must have it")
+                raise ConfigError(f"{key}: a format {version} plan must have it")
     plan = Plan(
         task=data["task"],
         mode=data["mode"],
@@ -304,12 +316,12 @@ def plan_from_json(data: dict) -> Plan:
         status=data["status"],
         planning_time_s=data["planning_time_s"],
         anchor=np.array(data["anchor"]),
-        thresholds=data["thresholds"],
+        thresholds=thresholds_from_json(data["thresholds"], int(data["format_version"])),
         segments=[segment_from_json(s) for s in data["segments"]],
         key_poses=list(data.get("key_poses", [])),
         planner=data.get("planner", ""),
         objective=data.get("objective", ""),
-        scene=dict(data.get("scene", {})),
+        cell=dict(data.get("cell", data.get("scene", {}))),
         failures=dict(data.get("failures", {})),
         first_failure=data.get("first_failure", ""),
         joint_names=list(data.get("joint_names", [])),
@@ -361,7 +373,7 @@ def _parse(text: str) -> object:
 
 
 def read_plan(path: Path | str) -> Plan:
-    """Read and validate a plan file (format 1, 2 or 3)."""
+    """Read and validate a plan file (format 1, 2, 3 or 4)."""
     path = Path(path)
     text = read_text(path, "plan file", MAX_PLAN_BYTES)
     try:

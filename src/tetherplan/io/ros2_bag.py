@@ -29,11 +29,11 @@ import numpy as np
 import pinocchio as pin
 from mcap_ros2.writer import Writer
 
+from ..cell.geometry import matrix_to_quat_wxyz, pose_from_dict
+from ..cell.parts import ARMS
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError
 from ..model.plan import Plan
-from ..scene.geometry import matrix_to_quat_wxyz, pose_from_dict
-from ..scene.parts import ARMS
-from ..scene.workcell import WorkCell
 from .export import timeline
 from .ros2_messages import DATATYPES, MARKER_TYPES, definition
 
@@ -182,7 +182,7 @@ def write_recording(cell: WorkCell, plan: Plan, stream: BinaryIO, controller_nam
     """Write ``plan`` as a ROS 2 MCAP recording to ``stream`` (``controller_names``: each arm's joints as its
     controller names them; ``mesh_uri``: the tool mesh for the markers)."""
     line = samples(cell, plan)  # a plan without its trajectory is refused here
-    limit = float(plan.thresholds.get("bending_deg", 180.0))
+    limit = plan.thresholds.bending_max_deg
     anchor = np.asarray(cell.anchor, dtype=float)
     rec = _Recording(stream)
     rec.write("/robot_description", {"data": file_uris(cell.robot.urdf_xml)}, 0.0)

@@ -12,12 +12,12 @@ import numpy as np
 
 from .. import defaults as D
 from ..cable.constraints import CableConstraints
+from ..cell.config import DEFAULT_CONFIG_DIR, load_cell
+from ..cell.geometry import matrix_to_quat_wxyz, pose_from_dict
 from ..errors import ConfigError
 from ..files.schema import POSE_SCHEMA, read_yaml, resolve_path, strict_object, validate
 from ..model.plan import Plan
 from ..model.task import Task
-from ..scene.config import DEFAULT_CONFIG_DIR, load_scene
-from ..scene.geometry import matrix_to_quat_wxyz, pose_from_dict
 
 _LIMIT = {"type": "object", "properties": {"enabled": {"type": "boolean"}, "max_deg": {"type": "number"}}, "additionalProperties": False}
 _REGION = {"region_half_width_deg": {"type": "number"}, "region_polar_margin_deg": {"type": "number"}}
@@ -40,7 +40,8 @@ TASK_SCHEMA = {
     "type": "object",
     "properties": {
         "name": {"type": "string"},
-        "scene": {"type": "string"},
+        "cell": {"type": "string"},
+        "scene": {"type": "string"},  # the name of "cell" before release 0.10
         "start": START_SCHEMA,
         "arms_deg": ARMS_DEG_SCHEMA,
         "goals": {"type": "array", "items": POSE_SCHEMA, "minItems": 1, "maxItems": 32},
@@ -112,14 +113,18 @@ def _constraints(data: dict, path: Path | str) -> CableConstraints:
 
 
 def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, cell: Path | str | None = None) -> Task:
-    """A task from its parsed YAML; ``path`` names it in errors, ``base_dir`` resolves ``scene``;
+    """A task from its parsed YAML; ``path`` names it in errors, ``base_dir`` resolves ``cell``;
     ``cell`` (a command line's ``--cell``) replaces the task's cell file."""
     validate(data, TASK_SCHEMA, path)
+    if "cell" in data and "scene" in data:
+        raise ConfigError(f"{path}: scene: the older name of cell; give one of them")
     planner = data.get("planner", {})
-    scene = Path(cell).resolve() if cell is not None else None
-    if scene is None and "scene" in data:
-        scene = resolve_path(data["scene"], base_dir or Path.cwd(), "scene", path)
-    handovers = data.get("handovers") or benchmark_poses(load_scene(scene).poses if scene else None)["handovers"]
+    key = "scene" if "scene" in data else "cell"
+    if cell is not None:
+        cell = Path(cell).resolve()
+    elif key in data:
+        cell = resolve_path(data[key], base_dir or Path.cwd(), key, path)
+    handovers = data.get("handovers") or benchmark_poses(load_cell(cell).poses if cell else None)["handovers"]
     start, end = data["start"], data.get("end", D.END)
     held_by = start.get("held_by")
     if "winding_deg" in start and held_by is None:
@@ -128,7 +133,7 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, c
         raise ConfigError(f"{path}: pick_arm: the tool starts held by the {held_by} arm (start.held_by), so that arm carries it first")
     return Task(
         name=data["name"],
-        scene=scene,
+        cell=cell,
         start=pose_from_dict({k: v for k, v in start.items() if k not in START_STATE_KEYS}),
         goals=[pose_from_dict(g) for g in data["goals"]],
         handovers=[pose_from_dict(h) for h in handovers],
@@ -163,9 +168,9 @@ def load_task(path: Path | str, cell: Path | str | None = None) -> Task:
     return task_from_dict(read_yaml(path), path, path.resolve().parent, cell)
 
 
-def task_for_goals(goal_ids: list[int], scene: Path | str | None = None) -> Task:
+def task_for_goals(goal_ids: list[int], cell: Path | str | None = None) -> Task:
     """A benchmark task of a cell (default: the dual UR3): its start, its numbered goals in order."""
-    source = load_scene(scene).poses if scene else DEFAULT_CONFIG_DIR / "goals.yaml"
+    source = load_cell(cell).poses if cell else DEFAULT_CONFIG_DIR / "goals.yaml"
     poses = benchmark_poses(source)
     known = {k + 1: v for k, v in enumerate(poses["goals"])}
     missing = [g for g in goal_ids if g not in known]
@@ -178,7 +183,7 @@ def task_for_goals(goal_ids: list[int], scene: Path | str | None = None) -> Task
         "handovers": poses["handovers"],
         "pick_arm": D.PICK_ARM,
         "place_arm": D.PLACE_ARM,
-        **({"scene": str(Path(scene).resolve())} if scene else {}),
+        **({"cell": str(Path(cell).resolve())} if cell else {}),
     }
     task = task_from_dict(data, source)
     task.goal_names = [f"goal{g}" for g in goal_ids]
@@ -193,7 +198,7 @@ def task_after(
     ``goal_ids`` or to the goals of the task file ``task_path`` (its settings too; else the plan's task's)."""
     if plan.status != "success" or not plan.segments:
         raise ConfigError(f"--after: {source} is not a plan that succeeded ({plan.status}): it has no end to start from")
-    cell = Path(cell).resolve() if cell is not None else Path(plan.scene["path"]) if plan.scene.get("path") else None
+    cell = Path(cell).resolve() if cell is not None else Path(plan.cell["path"]) if plan.cell.get("path") else None
     last = plan.segments[-1]
     start, arms_deg = plan_end(plan)
     if task_path is not None:

@@ -77,7 +77,7 @@ bool is_identity(const Rigid &x) {
 // Which of a collision model's pairs can collide in a batch of states, decided before Coal's
 // narrow phase sees them: the pairs whose world AABBs (the AABB of each object's rotated local
 // AABB, the box a broad phase tests) overlap in at least one state.  Built once per geometry
-// (tetherplan/scene/collision.py); ``overlapping`` is called per batch.
+// (tetherplan/cell/collision.py); ``overlapping`` is called per batch.
 class PairBounds {
   public:
     PairBounds(In<int64_t, nb::shape<-1, 3>> joints, Poses placements, Dirs axes, In<int64_t, nb::ndim<1>> object_joint,

@@ -133,11 +133,22 @@ std::vector<int64_t> bisection(size_t n) {
 
 constexpr size_t MAX_Q = 64;  // joints of a collision model's configuration (both arms, fingers): a stack buffer's size
 
+// The cable as the packed states lay it out, and the balancer's limits on it (Python: ``kernels.CableLayout``).
 struct CableLayout {
-    double exempt, piece, min_len, max_len, sag;  // sag: w / 2F [1/m], the cable's weight over twice its tension
-    double stiff, cos_exit;                      // stiff: sqrt(EI / F) [m]; cos_exit: cos of the eyelet's widest exit angle
-    size_t pieces, nq;                           // nq: the robot's configuration entries, ahead of the tool's
+    double exempt, piece;      // the strain relief's straight length [m]; the collision pieces' length [m]
+    size_t pieces;             // how many collision pieces
+    double min_len, max_len;   // the pay-out's range [m]
+    double sag, stiff;         // sag: w / 2F [1/m], the cable's weight over twice its tension; stiff: sqrt(EI / F) [m]
+    double cos_exit;           // cos of the eyelet's widest exit angle
+    size_t nq = 0;             // the robot's configuration entries, ahead of the tool's (set by the kernel that packs)
     size_t rows() const { return nq + 7 + 7 * pieces; }
+    // This layout for a robot of ``n`` configuration entries.
+    CableLayout for_robot(size_t n) const {
+        if (n > MAX_Q) throw nb::value_error("the robot has more joints than the kernels' buffers hold (64)");
+        CableLayout out = *this;
+        out.nq = n;
+        return out;
+    }
 };
 
 // The cable paid out, connection point to eyelet, as it hangs (docs/method.md, "The balancer"): the
@@ -215,10 +226,6 @@ bool pack_column(double *out, size_t n, size_t c, const double *q, const double 
     return cl.min_len <= paid && paid <= cl.max_len && b2 >= cl.cos_exit && T[11] < anchor[2];
 }
 
-CableLayout layout(const double *params, size_t pieces, size_t nq) {
-    if (nq > MAX_Q) throw nb::value_error("the robot has more joints than the kernels' buffers hold (64)");
-    return {params[4], params[5], params[6], params[7], params[8], params[9], params[10], pieces, nq};
-}
 
 
 nb::tuple hang(Poses world_T_tool, Fixed<3> anchor, double exempt, double sag, double stiff) {

@@ -11,7 +11,7 @@ namespace {  // internal linkage: the compiler may inline and drop what one tran
 
 // --- one arm's kinematics -----------------------------------------------------------------
 
-// A serial chain read from a URDF (tetherplan/scene/robot.py builds it from Pinocchio's model):
+// A serial chain read from a URDF (tetherplan/cell/robot.py builds it from Pinocchio's model):
 // per joint its placement in the previous joint's frame (the first's in the root's), its unit
 // axis and kind (revolute 0, prismatic 1); the root's pose in the world and the pose of the frame
 // x (a TCP, a held tool) in the last joint's frame.  world_T_x = world_T_root · Π_j placement_j ·

@@ -16,13 +16,12 @@ Out<int64_t> bisection_order(size_t n) {
     return out;
 }
 
-nb::tuple pack(Mat Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fixed<3> anchor, double exempt, double piece, size_t pieces,
-               double min_len, double max_len, double sag, double stiff, double cos_exit, bool has_tool) {
+nb::tuple pack(Mat Q, Poses poses, In<int64_t, nb::ndim<1>> order, Fixed<3> anchor, const CableLayout &cable, bool has_tool) {
     const size_t n = order.shape(0), m = poses.shape(0);
     if (m != 1 && m != Q.shape(0)) throw nb::value_error("pack: poses must be one, or one per state");
     for (size_t c = 0; c < n; ++c)
         if (order.data()[c] < 0 || static_cast<size_t>(order.data()[c]) >= Q.shape(0)) throw nb::value_error("pack: order out of range");
-    const CableLayout cl{exempt, piece, min_len, max_len, sag, stiff, cos_exit, pieces, Q.shape(1)};
+    const CableLayout cl = cable.for_robot(Q.shape(1));
     auto out = make<double>({cl.rows(), n});
     auto ok = make<bool>({n});
     for (size_t c = 0; c < n; ++c) {
@@ -56,39 +55,46 @@ class Configuration {
     double q_[MAX_Q];
 };
 
+// How finely a held-tool edge is checked and the cable's limits along it (Python: ``kernels.EdgeLimits``);
+// a constraint that is off has an infinite limit.
+struct EdgeLimits {
+    double joint_step;            // the largest joint step between dense states [rad]
+    double max_turn_deg;          // the largest turn of the cable's direction between them [deg]
+    double bending_max_deg;       // θ_t
+    double accumulation_max_deg;  // Γ_t
+    double twist_max_deg;         // the twist limit
+};
+
 // The tool held by one arm: what stays fixed while its edges and states are checked (the other
-// arm's joints, the moving arm's chain ending at the tool, anchor, region, thresholds, cable
+// arm's joints, the moving arm's chain ending at the tool, anchor, region, limits, cable
 // layout, and the bounds of the query's collision pairs), so that a check passes only the states.
 class HeldTool {
   public:
-    HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, Fixed<12> params, size_t pieces,
-             const PairBounds *bounds)
-        : config_(q_full, offset, chain.dof(), "HeldTool"), chain_(chain), layout_(layout(params.data(), pieces, q_full.shape(0))), bounds_(bounds) {
+    HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, const EdgeLimits &limits,
+             const CableLayout &cable, const PairBounds *bounds)
+        : config_(q_full, offset, chain.dof(), "HeldTool"), chain_(chain), layout_(cable.for_robot(q_full.shape(0))), bounds_(bounds),
+          limits_(limits) {
         if (bounds && bounds->rows() > layout_.rows()) throw nb::value_error("HeldTool: the bounds need more rows than a packed state has");
+        if (!(limits.joint_step > 0.0) || !(limits.max_turn_deg > 0.0)) throw nb::value_error("HeldTool: the joint step and the cable turn must be positive");
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
         std::copy(region.data(), region.data() + 4, region_);
-        std::copy(params.data(), params.data() + 12, params_);
     }
 
-    Out<double> params() const {
-        auto out = make<double>({8});
-        std::copy(params_, params_ + 8, out.data());
-        return out;
-    }
+    EdgeLimits limits() const { return limits_; }
 
-    // The edge q1 -> q2: dense states (joint steps <= params[0], refined up to five times until
-    // consecutive cable directions turn <= params[1]), tool poses, θ, the accumulators from
-    // ``start`` = (A_Θ, A_φ, twist), the cable verdict (θ <= params[2], Γ <= params[3], |twist| <= params[11];
-    // infinite when off), and — when
+    // The edge q1 -> q2: dense states (joint steps <= joint_step, refined up to five times until
+    // consecutive cable directions turn <= max_turn_deg), tool poses, θ, the accumulators from
+    // ``start`` = (A_Θ, A_φ, twist), the cable verdict (θ, Γ and |twist| within their limits), and — when
     // the cable passes and ``with_columns`` — the states after q1 packed in bisection order and
     // whether their cable lengths are in range.
     nb::tuple motion(Vec q1, Vec q2, Fixed<3> start, bool with_columns) const {
         config_.check(q1, "HeldTool.motion"), config_.check(q2, "HeldTool.motion");
         const size_t d = config_.dof();
-        const double *p = params_, *a1 = q1.data(), *a2 = q2.data();
+        const EdgeLimits &lim = limits_;
+        const double *a1 = q1.data(), *a2 = q2.data();
         double span = 0.0;
         for (size_t i = 0; i < d; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
-        size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / p[0])));
+        size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / lim.joint_step)));
         std::vector<double> Q, poses, b, theta;
         for (int attempt = 0; attempt < 6; ++attempt) {
             Q.assign(d * (n + 1), 0.0), poses.assign(16 * (n + 1), 0.0), b.assign(3 * (n + 1), 0.0), theta.assign(n + 1, 0.0);
@@ -100,8 +106,8 @@ class HeldTool {
                 theta[k] = cable_one(&poses[16 * k], anchor_, &b[3 * k]);
             }
             const double turn = max_step_deg(b.data(), n + 1);
-            if (turn <= p[1]) break;
-            n = static_cast<size_t>(std::ceil(static_cast<double>(n) * turn / p[1] * 1.1));
+            if (turn <= lim.max_turn_deg) break;
+            n = static_cast<size_t>(std::ceil(static_cast<double>(n) * turn / lim.max_turn_deg * 1.1));
         }
         const size_t m = theta.size();  // the last attempt's states (n may have grown after it)
         auto Q_out = make<double>({m, d});
@@ -117,8 +123,8 @@ class HeldTool {
         spin_into(poses.data(), m, start.data()[2], twist.data());
         bool cable_ok = true;
         for (size_t k = 0; k < m && cable_ok; ++k)
-            cable_ok = !(theta[k] > p[2] || std::fabs(a_theta.data()[k]) + std::fabs(a_phi.data()[k]) > p[3] ||
-                         std::fabs(twist.data()[k]) > p[11]);
+            cable_ok = !(theta[k] > lim.bending_max_deg || std::fabs(a_theta.data()[k]) + std::fabs(a_phi.data()[k]) > lim.accumulation_max_deg ||
+                         std::fabs(twist.data()[k]) > lim.twist_max_deg);
         const size_t cols = cable_ok && with_columns ? m - 1 : 0;
         auto out = make<double>({layout_.rows(), cols});
         bool lengths_ok = true;
@@ -133,7 +139,7 @@ class HeldTool {
         return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, twist, cable_ok, out, lengths_ok);
     }
 
-    // One state: its packed column, whether its cable passes (length in range, θ <= params[2]), and
+    // One state: its packed column, whether its cable passes (length in range, θ within θ_t), and
     // (with bounds) the pairs that may collide in it.
     nb::tuple state(Vec q_arm) const {
         config_.check(q_arm, "HeldTool.state");
@@ -145,7 +151,7 @@ class HeldTool {
         auto out = make<double>({layout_.rows(), 1});
         const bool hangs = pack_column(out.data(), 1, 0, q, pose, anchor_, layout_);
         nb::object active = bounds_ ? nb::cast(bounds_->overlapping_raw(out.data(), 1, 1)) : nb::none();
-        return nb::make_tuple(out, hangs && !(theta > params_[2]), active);
+        return nb::make_tuple(out, hangs && !(theta > limits_.bending_max_deg), active);
     }
 
   private:
@@ -153,22 +159,23 @@ class HeldTool {
     Chain chain_;
     CableLayout layout_;
     const PairBounds *bounds_;
-    double anchor_[3], region_[4], params_[12];
+    EdgeLimits limits_;
+    double anchor_[3], region_[4];
 };
 
 // An arm moving without the tool (which rests, or is held by the other arm, at a pose that does
 // not change during the motion): an edge densified and packed in one call, as ``HeldTool``.
 class Transit {
   public:
-    Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, Fixed<12> params, size_t pieces, bool has_tool)
-        : config_(q_full, offset, dof, "Transit"), layout_(layout(params.data(), pieces, q_full.shape(0))), step_(params.data()[0]),
-          has_tool_(has_tool) {
+    Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, double joint_step, const CableLayout &cable,
+            bool has_tool)
+        : config_(q_full, offset, dof, "Transit"), layout_(cable.for_robot(q_full.shape(0))), step_(joint_step), has_tool_(has_tool) {
         if (!(step_ > 0.0)) throw nb::value_error("Transit: the joint step must be positive");
         std::copy(world_T_tool.data(), world_T_tool.data() + 16, tool_);
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
     }
 
-    // The edge q1 -> q2 at joint steps <= params[0]: its states (n+1, dof), the states after q1
+    // The edge q1 -> q2 at joint steps <= joint_step: its states (n+1, dof), the states after q1
     // packed in bisection order, and whether the cable length is in range (always, without a tool).
     nb::tuple motion(Vec q1, Vec q2) const {
         config_.check(q1, "Transit.motion"), config_.check(q2, "Transit.motion");

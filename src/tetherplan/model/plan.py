@@ -6,30 +6,48 @@ JSON (``docs/plan-format.md``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from ..cable.angles import AccumulationRegion
+from ..deprecation import renamed_attribute
 from .path import DensePath
 from .trajectory import Trajectory
 
-FORMAT_VERSION = 3  # the plan file's newest format: what a plan made here is written as
+FORMAT_VERSION = 4  # the plan file's newest format: what a plan made here is written as
 STATUSES = ("success", "bending", "entanglement", "bending+entanglement", "no_solution")
 SYMBOLS = {"success": "○", "bending": "×", "entanglement": "*", "bending+entanglement": "×/*", "no_solution": "⊗"}
 KINDS = ("transit", "approach", "grasp", "depart", "transfer", "release", "home")
 
 
-def label(max_theta: float, max_gamma: float, thresholds: dict) -> str:
+@dataclass(frozen=True)
+class Thresholds:
+    """The cable limits a plan was made and labelled against [deg]: θ_t, Γ_t, the twist's (None: the twist was not
+    limited) and the accumulation region's widths (None: a format 1 file, which did not record them).  The names are
+    the task's ``constraints`` keys: ``bending.max_deg`` is ``bending_max_deg``."""
+
+    bending_max_deg: float
+    accumulation_max_deg: float
+    twist_max_deg: float | None = None
+    region_half_width_deg: float | None = None
+    region_polar_margin_deg: float | None = None
+
+    def items(self) -> list[tuple[str, float]]:
+        """(name, value) of every limit recorded, in field order."""
+        return [(f.name, getattr(self, f.name)) for f in fields(self) if getattr(self, f.name) is not None]
+
+
+def label(max_theta: float, max_gamma: float, thresholds: Thresholds) -> str:
     """The paper's Table 1 outcome of a plan from its worst θ and Γ."""
-    bent = max_theta > thresholds["bending_deg"] + 1e-9
-    tangled = max_gamma > thresholds["accumulation_deg"] + 1e-9
+    bent = max_theta > thresholds.bending_max_deg + 1e-9
+    tangled = max_gamma > thresholds.accumulation_max_deg + 1e-9
     return {(False, False): "success", (True, False): "bending", (False, True): "entanglement"}.get((bent, tangled), "bending+entanglement")
 
 
-def twist_limit_text(thresholds: dict) -> str:
+def twist_limit_text(thresholds: Thresholds) -> str:
     """How a plan's twist was limited, for a summary line: "limit 150°", or "not limited"."""
-    return f"limit {thresholds['twist_deg']:g}°" if "twist_deg" in thresholds else "not limited"
+    return "not limited" if thresholds.twist_max_deg is None else f"limit {thresholds.twist_max_deg:g}°"
 
 
 @dataclass(eq=False)
@@ -78,12 +96,12 @@ class Plan:
     status: str
     planning_time_s: float
     anchor: np.ndarray
-    thresholds: dict
+    thresholds: Thresholds
     segments: list[Segment] = field(default_factory=list)
     key_poses: list[str] = field(default_factory=list)
     planner: str = ""
     objective: str = ""
-    scene: dict = field(default_factory=dict)  # {"path", "digest"} of the cell the plan was made in
+    cell: dict = field(default_factory=dict)  # {"path", "digest"} of the cell the plan was made in
     failures: dict = field(default_factory=dict)  # why chains were given up on the way, "kind: reason" -> count
     first_failure: str = ""  # the first motion that failed, with arm and segment kind
     joint_names: list[str] = field(default_factory=list)  # the columns of every q, left arm first
@@ -91,6 +109,8 @@ class Plan:
     timing: dict = field(default_factory=dict)  # seconds spent on parameterization and re-verification
     physics: dict = field(default_factory=dict)  # the physics check's candidates (plan --physics-check), else empty
     format_version: int = FORMAT_VERSION  # the version read; files are always written in the newest
+
+    scene = renamed_attribute("scene", "cell", "0.10")
 
     @property
     def symbol(self) -> str:

@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import defaults as D
 from ..cable.constraints import CableConstraints
+from ..deprecation import renamed_attribute
 
 
 @dataclass(eq=False)
@@ -19,7 +20,7 @@ class Task:
     """A validated task; poses are world_T_tool 4x4 matrices."""
 
     name: str
-    scene: Path | None
+    cell: Path | None  # the cell file it is planned in (None: the default cell)
     start: np.ndarray
     goals: list[np.ndarray]
     handovers: list[np.ndarray]
@@ -44,6 +45,8 @@ class Task:
     start_twist_deg: float = 0.0
     start_winding_deg: tuple[float, float] = (0.0, 0.0)  # a held start's signed sums (A_Θ, A_φ) of Eq. 3 so far, in that grasp
     end_arms: dict[str, np.ndarray] = field(default_factory=dict)  # with ``end: arms``: per arm, its last joints (rad)
+
+    scene = renamed_attribute("scene", "cell", "0.10")
 
     def __post_init__(self) -> None:
         if not self.goal_names:

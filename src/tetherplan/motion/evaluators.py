@@ -18,10 +18,10 @@ import numpy as np
 from .. import kernels
 from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, bending_angle, cable_directions
 from ..cable.constraints import CableConstraints
+from ..cell.collision import CollisionQuery
+from ..cell.robot import RobotModel, other_arm
+from ..cell.workcell import WorkCell
 from ..model.path import DensePath
-from ..scene.collision import CollisionQuery
-from ..scene.robot import RobotModel, other_arm
-from ..scene.workcell import WorkCell
 
 JOINT_STEP = 0.05  # rad: the densest joint step between evaluated (and output) states
 Accumulators = tuple[float, float, float]  # (A_Θ, A_φ, twist) in degrees, carried from state to state
@@ -147,14 +147,16 @@ class HeldToolEvaluator(_ArmMotion):
         made_for, kernel = self._kernel or (None, None)
         if made_for is None or made_for[0] != self.joint_step or made_for[1] is not self.constraints:
             c = self.constraints
-            layout, pieces = self.checker.cable_params
-            params = np.array([
-                self.joint_step, MAX_STEP_DEG, c.bending_max_deg if c.bending else np.inf,
-                c.accumulation_max_deg if c.accumulation else np.inf, *layout, c.twist_max_deg if c.twist else np.inf,
-            ])  # fmt: skip
+            limits = kernels.EdgeLimits(
+                joint_step=self.joint_step,
+                max_turn_deg=MAX_STEP_DEG,
+                bending_max_deg=c.bending_max_deg if c.bending else np.inf,
+                accumulation_max_deg=c.accumulation_max_deg if c.accumulation else np.inf,
+                twist_max_deg=c.twist_max_deg if c.twist else np.inf,
+            )
             offset = self.robot.arms[self.arm].q_slice.start
             kernel = kernels.HeldTool(
-                self.q_full, offset, self.chain, self.anchor, self.region.as_array, params, pieces, self.checker.bounds
+                self.q_full, offset, self.chain, self.anchor, self.region.as_array, limits, self.checker.cable_layout, self.checker.bounds
             )
             self._kernel = ((self.joint_step, c), kernel)
         return kernel
@@ -240,13 +242,20 @@ class TransitEvaluator(_ArmMotion):
         """The compiled edge (:class:`tetherplan.kernels.Transit`), built again for another joint step."""
         made_for, kernel = self._kernel or (None, None)
         if made_for != self.joint_step:
-            layout, pieces = self.checker.cable_params
-            params = np.array([self.joint_step, 0.0, 0.0, 0.0, *layout, 0.0])
             offset = self.robot.arms[self.arm].q_slice.start
             # The collision tool pose exactly as the checker computes it (the other arm is still).
             world_T_tool = np.ascontiguousarray(self.checker.tool_poses(self.q_full[None])[0], dtype=float)
             dof = self.robot.chains[self.arm].dof
-            kernel = kernels.Transit(self.q_full, offset, dof, world_T_tool, self.cell.anchor, params, pieces, self.checker.query.has_tool)
+            kernel = kernels.Transit(
+                self.q_full,
+                offset,
+                dof,
+                world_T_tool,
+                self.cell.anchor,
+                self.joint_step,
+                self.checker.cable_layout,
+                self.checker.query.has_tool,
+            )
             self._kernel = (self.joint_step, kernel)
         return kernel
 

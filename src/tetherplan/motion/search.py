@@ -23,10 +23,10 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from ..cable.constraints import CableConstraints
+from ..cell.workcell import WorkCell
 from ..defaults import EDGE_BUDGET, MOTION_TIME_LIMIT_S, PLANNER
 from ..errors import MotionFailure
 from ..model.path import DensePath
-from ..scene.workcell import WorkCell
 from .evaluators import NO_ACCUMULATION, Accumulators, HeldToolEvaluator, MotionEvaluator
 from .ompl_plugins import ArmSpace, CableMotionValidator, CableValidityChecker
 from .planners import FALLBACK, PlannerSpec, planner_spec

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..scene.workcell import WorkCell
+from ..cell.workcell import WorkCell
 from .model import ARMS, CellModel
 
 
@@ -43,7 +43,7 @@ class Watch:
     """Checks the simulated cell for an accident: every step (forces), and at every record (tension, housing)."""
 
     def __init__(self, cell: WorkCell, cm: CellModel, links: list[str], kind: np.ndarray):
-        s = cell.scene
+        s = cell.config
         self.cm, self.links, self.kind = cm, links, kind
         self.force_limit, self.torque_limit = s.protective_stop_force_n, s.protective_stop_torque_nm
         self.tension_limit = s.max_tension_ratio * s.tension

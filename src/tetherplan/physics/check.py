@@ -18,12 +18,12 @@ import time
 
 import numpy as np
 
+from ..cell.workcell import WorkCell
 from ..defaults import MAX_SEED
 from ..model.plan import Plan
 from ..model.progress import ProgressCallback, ignore
 from ..model.task import Task
 from ..regrasp.planner import Planner
-from ..scene.workcell import WorkCell
 from .metrics import summary
 from .replay import Record, simulate
 
@@ -36,7 +36,7 @@ def _first_event(cell: WorkCell, rec: Record, metrics: dict) -> float:
     """When the replay first contradicts the planner: the start of the period in which the cable first
     touched the robot (a record holds the contacts since the one before), of the first wrap or over the
     allowed tension, with the housing touched or twisted past TWIST_TURNS; or the step a stop first rested on the eyelet."""
-    s = cell.scene
+    s = cell.config
     touched = next((k for k, c in enumerate(rec.contacts) if c), None)
     times = [w["from_s"] for w in metrics["summary"]["wraps"]]
     if touched is not None:

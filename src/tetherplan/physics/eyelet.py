@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scene.config import SceneConfig
+from ..cell.config import CellConfig
 from .model import EYELET_RADIUS_M, EYELET_TUBE_M
 
 EYELET_HOLE_M = EYELET_RADIUS_M - EYELET_TUBE_M  # the ring's hole, about its centre line
@@ -39,7 +39,7 @@ def exit_angle_deg(lower: np.ndarray, arc: np.ndarray, reel: float) -> float:
     return float(np.degrees(np.arccos(np.clip(rise[2] / max(float(np.linalg.norm(rise)), 1e-12), -1.0, 1.0))))
 
 
-def in_housing(scene: SceneConfig, x: np.ndarray) -> np.ndarray:
+def in_housing(scene: CellConfig, x: np.ndarray) -> np.ndarray:
     """Which points ``x`` (N,3) lie in the balancer's housing widened by the cable's radius, above its
     underside by more than that radius (the cable enters the eyelet from below)."""
     h, r = scene.housing, scene.cable_radius

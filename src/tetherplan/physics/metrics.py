@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..audit.wrist_torque import wrist_torques
+from ..cell.workcell import WorkCell
 from ..defaults import CABLE_PROBE_M as PROBE_M
 from ..defaults import GRAVITY_MS2
 from ..model.plan import Plan
-from ..scene.workcell import WorkCell
 from .eyelet import eyelet_crossing
 from .model import ARMS
 from .replay import UPPER_FROM_M, Record
@@ -64,7 +64,7 @@ def _gap(x: np.ndarray, anchor: np.ndarray, droop: float) -> tuple[float, float]
 def cable_gap(cell: WorkCell, rec: Record) -> dict:
     """The simulated cable's largest distance [m] from the planner's sagging line, while the tool rests and
     while it is carried, near the tool and beyond: what the obstacle's ``cable.clearance_m`` must cover."""
-    s = cell.scene
+    s = cell.config
     # w / 2F written out here rather than taken from the planner's collision model, which this measures.
     droop = s.cable_mass_per_m * GRAVITY_MS2 / (2.0 * s.tension)
     speed = np.linalg.norm(np.gradient(rec.nodes[:, 0], rec.t, axis=0), axis=1) if len(rec.t) > 1 else np.zeros(len(rec.t))
@@ -142,7 +142,7 @@ def summary(cell: WorkCell, plan: Plan, rec: Record) -> dict:
 def balancer(cell: WorkCell, rec: Record) -> dict:
     """What the replay's balancer went through: time on each stop, the tension against the set one, the exit
     angle, what touched the housing and how close each body came to it."""
-    s = cell.scene
+    s = cell.config
     return {
         "stop_s": {k: round(v, 3) for k, v in rec.stop_s.items()},
         "max_tension_ratio": round(float(rec.tension_n.max()) / s.tension, 3),

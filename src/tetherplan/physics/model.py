@@ -41,11 +41,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ..cell.config import CellConfig
+from ..cell.meshes import load_mesh
+from ..cell.parts import HOUSING_NAME
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError
-from ..scene.config import SceneConfig
-from ..scene.meshes import load_mesh
-from ..scene.parts import HOUSING_NAME
-from ..scene.workcell import WorkCell
 
 MUJOCO_MESHES = (".stl", ".obj", ".msh")  # what MuJoCo reads itself
 TIMESTEP_S = 0.001
@@ -141,7 +141,7 @@ def _solid(geom: mujoco.MjsGeom, bits: int) -> None:
 
 
 def _add_table(spec: mujoco.MjSpec, cell: WorkCell) -> None:
-    s = cell.scene
+    s = cell.config
     (x0, x1), (y0, y1), t = s.table_x, s.table_y, s.table_thickness
     centre = [(x0 + x1) / 2, (y0 + y1) / 2, s.table_top_z - t / 2]
     _solid(
@@ -151,13 +151,13 @@ def _add_table(spec: mujoco.MjSpec, cell: WorkCell) -> None:
 
 def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> np.ndarray:
     """The tool and, inside it, the cable (a flex pins its vertices to the body that holds it)."""
-    arc = cable_arc(cell.scene)
+    arc = cable_arc(cell.config)
     spec.attach(_cable_fragment(cell, arc, world_T_tool), frame=spec.worldbody.add_frame(), prefix="tool/")
     tool = spec.body(TOOL)
-    spec.add_mesh(name="tool_mesh", file=str(cell.scene.tool_mesh))
+    spec.add_mesh(name="tool_mesh", file=str(cell.config.tool_mesh))
     tool.add_freejoint(name="tool_free")
-    tool.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="tool_mesh", mass=cell.scene.tool_mass, contype=0, conaffinity=0, group=1)
-    for i, part in enumerate(cell.scene.tool_parts):
+    tool.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="tool_mesh", mass=cell.config.tool_mass, contype=0, conaffinity=0, group=1)
+    for i, part in enumerate(cell.config.tool_parts):
         spec.add_mesh(name=f"tool_part_{i}", file=str(part))
         _solid(tool.add_geom(name=f"tool_part_{i}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"tool_part_{i}", density=0.0), ROBOT)
     for name, body in (("weld_holder", "world"), *((f"weld_{arm}", f"{arm}_tcp") for arm in ARMS)):
@@ -170,14 +170,14 @@ def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> 
     _add_eyelet(spec, cell)
     # The stops: the cable's top end (full extension) and the vertex where a stop resting under the ring's
     # hole leaves min_extension_m paid out (cable_arc places both).
-    for name, k in (("stop_max", len(arc) - 1), ("stop_min", int(np.argmin(np.abs(arc - (cell.scene.min_extension - STOP_DROP_M)))))):
+    for name, k in (("stop_max", len(arc) - 1), ("stop_min", int(np.argmin(np.abs(arc - (cell.config.min_extension - STOP_DROP_M)))))):
         spec.body(f"tool/cable_{k}").add_geom(
             name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[STOP_RADIUS_M, 0, 0], density=0.0, contype=STOP, conaffinity=STOP, group=3
         )
     return arc
 
 
-def cable_arc(s: SceneConfig) -> np.ndarray:
+def cable_arc(s: CellConfig) -> np.ndarray:
     """Arc lengths of the cable's vertices from the connection point: the strain relief's two ends, then
     nodes spaced for stability at the tension and timestep up to the reel's full length, with a vertex for
     each stop where it leaves exactly the cell's extension paid out when it rests on the ring (a stop's
@@ -203,7 +203,7 @@ def cable_arc(s: SceneConfig) -> np.ndarray:
 
 def _initial_cable(cell: WorkCell, world_T_tool: np.ndarray, arc: np.ndarray) -> np.ndarray:
     """World positions of the vertices at the start: straight from the strain relief to the eyelet, then up."""
-    s = cell.scene
+    s = cell.config
     z_t, p_c = world_T_tool[:3, 2], world_T_tool[:3, 3]
     start = p_c + s.cable_exempt * z_t
     reach = np.linalg.norm(cell.anchor - start)
@@ -219,7 +219,7 @@ def _cable_fragment(cell: WorkCell, arc: np.ndarray, world_T_tool: np.ndarray) -
     """The tool's body and the cable: a flex whose first two vertices (the strain relief) sit in the tool,
     the others on bodies of their own in the world (three slides along the world's axes each: cheaper
     than under the tool).  The bodies lie on the straight line along z_t, the rod's rest shape."""
-    s = cell.scene
+    s = cell.config
     mass = s.cable_mass_per_m * np.gradient(arc)  # each vertex carries the cable around it
     straight = world_T_tool[:3, 3] + np.outer(arc, world_T_tool[:3, 2])
     nodes = "".join(
@@ -280,7 +280,7 @@ def finger_slides(cell: WorkCell, model: mujoco.MjModel) -> dict[str, list[Finge
     """The bodies each arm's jaw opening moves, read from the cell file: its finger boxes (open at the stroke,
     each moving half the change along the flange's y, towards the jaw's centre), or the URDF's finger links,
     each sliding along its prismatic joint's axis by its share of the opening (``gripper.finger_joints``)."""
-    s = cell.scene
+    s = cell.config
     out: dict[str, list[FingerSlide]] = {}
     if s.finger_joints is None:
         for arm in ARMS:
@@ -342,5 +342,5 @@ def build(cell: WorkCell, world_T_tool: np.ndarray, joint_names: list[str]) -> C
         model.equality("tool/edges").id, finger_slides(cell, model),
     )  # fmt: skip
     _place_cable(cm, cell, world_T_tool)
-    data.xfrc_applied[cm.top, 2] = cell.scene.tension
+    data.xfrc_applied[cm.top, 2] = cell.config.tension
     return cm

@@ -8,8 +8,8 @@ import copy
 import mujoco
 import numpy as np
 
+from ..cell.parts import HOUSING_NAME
 from ..defaults import CABLE_PROBE_M as PROBE_M
-from ..scene.parts import HOUSING_NAME
 from .model import FRAGMENT, HOUSING, ROBOT, CellModel
 
 

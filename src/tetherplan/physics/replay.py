@@ -18,11 +18,11 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ..cell.workcell import WorkCell
 from ..defaults import UPPER_CABLE_FROM_M as UPPER_FROM_M
 from ..errors import ConfigError
 from ..io.export import timeline
 from ..model.plan import Plan
-from ..scene.workcell import WorkCell
 from .accidents import Accident, Watch
 from .eyelet import exit_angle_deg, eyelet_crossing, in_housing
 from .model import ARMS, DRAG_PER_S, REEL_GUIDE_PER_S, TOOL, CellModel, build
@@ -195,7 +195,7 @@ class _Jaws:
     """The fingers at the plan's jaw openings, in the simulated model and its probe (a finger's body moved in its parent)."""
 
     def __init__(self, cell: WorkCell, cm: CellModel, models: list[mujoco.MjModel]):
-        s = cell.scene
+        s = cell.config
         self.cm, self.models, self.range = cm, models, (s.gripper_min_opening, s.gripper_stroke)
         self.now: tuple | None = None
 
@@ -342,7 +342,7 @@ class _Recorder:
         reel = cm.arc[edge] + along * (cm.arc[edge + 1] - cm.arc[edge])
         top = edge + 1  # the first vertex past the eyelet
         lower = np.vstack([nodes[:top], self.cell.anchor])  # the cable below the eyelet, closed at the anchor
-        if in_housing(self.cell.scene, nodes[2:top]).any():  # past the strain relief, below the eyelet: inside the body
+        if in_housing(self.cell.config, nodes[2:top]).any():  # past the strain relief, below the eyelet: inside the body
             housing = [*housing, "cable"]
         twist = self.twist.take(d.xmat[self.tool].reshape(3, 3))
         ends = d.xpos[self.segment_bodies]

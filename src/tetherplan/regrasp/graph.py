@@ -22,9 +22,9 @@ from typing import Protocol
 import networkx as nx
 import numpy as np
 
+from ..cell.geometry import invert
+from ..cell.robot import other_arm
 from ..errors import NoSequence
-from ..scene.geometry import invert
-from ..scene.robot import other_arm
 from .grasps import Grasp
 from .keyposes import KeyPose, Node
 

@@ -17,14 +17,14 @@ import numpy as np
 import pinocchio as pin
 from tqdm import tqdm
 
+from ..cell.coal_model import mesh_bvh
+from ..cell.geometry import invert, make_transform
+from ..cell.meshes import face_normals, load_mesh, ray_hits, sample_surface_even
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError
 from ..files.cache import cached_arrays
 from ..files.disk import digest
 from ..files.schema import read_yaml, strict_object, validate
-from ..scene.coal_model import mesh_bvh
-from ..scene.geometry import invert, make_transform
-from ..scene.meshes import face_normals, load_mesh, ray_hits, sample_surface_even
-from ..scene.workcell import WorkCell
 
 FRICTION = 0.5
 ROLL_STEP_DEG = 30.0
@@ -62,7 +62,7 @@ class Grasp:
 def gripper_shape(cell: WorkCell) -> GripperShape:
     """Palm and finger boxes of the left gripper expressed in its TCP frame: the collision model's, or with
     URDF fingers (``gripper.finger_joints``) the cell file's boxes, which then model the grasps alone."""
-    robot, geom, scene = cell.robot, cell.collision.geom, cell.scene
+    robot, geom, scene = cell.robot, cell.collision.geom, cell.config
     tcp_T_wrist = pin.SE3(robot.wrist_T_tcp["left"]).inverse()
     rounded = lambda v: tuple(round(float(x), 6) for x in v)
 
@@ -210,9 +210,9 @@ def read_grasp_file(path: Path, shape: GripperShape) -> list[Grasp]:
 def load_grasps(cell: WorkCell, samples: int = 400, seed: int = 0) -> list[Grasp]:
     """The tool's grasp database: the cell's grasp file, or sampled on the tool mesh for the gripper
     (from the cache when it matches the mesh and the gripper)."""
-    if cell.scene.grasps is not None:
-        return read_grasp_file(cell.scene.grasps, gripper_shape(cell))
-    mesh_path = cell.scene.tool_mesh
+    if cell.config.grasps is not None:
+        return read_grasp_file(cell.config.grasps, gripper_shape(cell))
+    mesh_path = cell.config.tool_mesh
     shape = gripper_shape(cell)
     key = digest(mesh_path.read_bytes(), shape.key(), repr((samples, seed, FRICTION, ROLL_STEP_DEG)))
 

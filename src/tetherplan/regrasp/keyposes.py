@@ -14,12 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cable.angles import bending_angle
+from ..cell.collision import CollisionQuery
+from ..cell.ik import raw_ik_rows, same_rad, select_arrays, solve_ik_batch
+from ..cell.robot import RobotModel
+from ..cell.workcell import WorkCell
 from ..files.cache import cached_arrays
 from ..files.disk import digest
-from ..scene.collision import CollisionQuery
-from ..scene.ik import raw_ik_rows, same_rad, select_arrays, solve_ik_batch
-from ..scene.robot import RobotModel
-from ..scene.workcell import WorkCell
 from .grasps import Grasp
 
 APPROACH = 0.06  # m along the gripper axis: approach and depart lengths (>= 5 cm)

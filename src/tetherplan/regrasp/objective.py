@@ -19,11 +19,11 @@ import numpy as np
 
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
+from ..cell.collision import CollisionQuery
+from ..cell.robot import other_arm
+from ..cell.workcell import WorkCell
 from ..lru import PerOwner
 from ..motion.evaluators import HeldToolEvaluator, TransitEvaluator
-from ..scene.collision import CollisionQuery
-from ..scene.robot import other_arm
-from ..scene.workcell import WorkCell
 from .grasps import Grasp
 from .keyposes import Node
 
@@ -95,7 +95,7 @@ class LowTorqueObjective:
         return _STRAIGHT.get(self.cell, key, lambda: self._check_reach(arm, q1, q2, world_T_tool))
 
     def _check_reach(self, arm: str, q1: np.ndarray, q2: np.ndarray, world_T_tool: np.ndarray) -> int:
-        stroke = self.cell.scene.gripper_stroke
+        stroke = self.cell.config.gripper_stroke
         query = CollisionQuery(
             world_T_tool=world_T_tool,
             openings={"left": stroke, "right": stroke},

@@ -17,18 +17,18 @@ import numpy as np
 
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
+from ..cell.balancer import balancer_refusal
+from ..cell.collision import CollisionQuery
+from ..cell.robot import ARMS, other_arm
+from ..cell.workcell import WorkCell
 from ..defaults import LOW_TORQUE, MAX_SEED, MODES, OBJECTIVES, SHORTEST
 from ..errors import BalancerLimit, ConfigError, MotionFailure, NoGrasp, NoSequence, PlanningTimeout, PoseCollision
 from ..lru import PerOwner
 from ..memory import release_free_heap
-from ..model.plan import Plan, label
+from ..model.plan import Plan, Thresholds, label
 from ..model.progress import Progress, ProgressCallback, ignore
 from ..model.task import Task
 from ..motion.planners import planner_spec
-from ..scene.balancer import balancer_refusal
-from ..scene.collision import CollisionQuery
-from ..scene.robot import ARMS, other_arm
-from ..scene.workcell import WorkCell
 from ..trajectory.parameterize import Clock, SegmentTimer
 from .graph import RegraspGraph
 from .grasps import load_grasps
@@ -155,7 +155,7 @@ class Planner:
         ends, where = self.ends, f"{self.task.path}: " if self.task.path else ""
         pose = KeyPose("start", "start", ends.world_T_tool)
         held = ends.held(self.grasps)
-        stroke = self.cell.scene.gripper_stroke
+        stroke = self.cell.config.gripper_stroke
         query = CollisionQuery(
             holding=ends.held_by, tcp_T_tool=None if held is None else held[1].tcp_T_tool,
             openings={a: (held[1].width if held and a == ends.held_by else stroke) for a in ARMS},
@@ -213,7 +213,7 @@ class Planner:
         """The balancer's cable reaching the pose, and the tool and the cable there clear of the cell
         (the arms at home; but ``holder``, which ends the plan holding the tool there): else a
         refusal naming the extension needed or the bodies that meet."""
-        refusal = balancer_refusal(self.cell.scene, pose.world_T_tool)
+        refusal = balancer_refusal(self.cell.config, pose.world_T_tool)
         if refusal:
             raise BalancerLimit(f"{where}{pose.name}: {refusal}")
         # The world gives this state: only real contact refuses it, not a body inside the cable's clearance.
@@ -240,7 +240,7 @@ class Planner:
         if self.constraints.cable_collision and mover is not None and stuck:
             near = ", ".join(f"{100 * d:.1f} cm of {b}" for b, d in sorted(stuck.items(), key=lambda kv: kv[1]))
             raise PoseCollision(
-                f"{where}{pose.name}: the cable there is within {near} (clearance {100 * self.cell.scene.cable_clearance:g} cm), {at_home}",
+                f"{where}{pose.name}: the cable there is within {near} (clearance {100 * self.cell.config.cable_clearance:g} cm), {at_home}",
                 tuple(sorted(stuck)),
             )
 
@@ -348,7 +348,7 @@ class Planner:
 
     def _clashing_handover(self, graph: RegraspGraph, keys: list[tuple]) -> tuple | None:
         """The first handover of the chain whose two arms collide at the pose or the taker's pre-pose."""
-        robot, stroke = self.cell.robot, self.cell.scene.gripper_stroke
+        robot, stroke = self.cell.robot, self.cell.config.gripper_stroke
         for ka, kb in zip(keys, keys[1:]):
             if ka[0] == kb[0]:
                 continue
@@ -412,16 +412,16 @@ class Planner:
         plan.status = label(plan.max_theta(), plan.max_gamma(), plan.thresholds)
         return plan
 
-    def thresholds(self) -> dict:
+    def thresholds(self) -> Thresholds:
         """The task's thresholds (a plan is labelled against these in either mode)."""
         c = self.task.constraints
-        return {
-            "bending_deg": c.bending_max_deg,
-            "accumulation_deg": c.accumulation_max_deg,
-            **({"twist_deg": c.twist_max_deg} if self.constraints.twist else {}),  # absent: the twist was not limited
-            "region_half_width_deg": c.w_theta_deg,
-            "region_polar_margin_deg": c.w_phi_deg,
-        }
+        return Thresholds(
+            bending_max_deg=c.bending_max_deg,
+            accumulation_max_deg=c.accumulation_max_deg,
+            twist_max_deg=c.twist_max_deg if self.constraints.twist else None,
+            region_half_width_deg=c.w_theta_deg,
+            region_polar_margin_deg=c.w_phi_deg,
+        )
 
     def _plan_file(self, segments: list, status: str, elapsed: float, seed: int, chain: list[str]) -> Plan:
         return Plan(
@@ -429,7 +429,7 @@ class Planner:
             mode=self.mode,
             planner=self.planner,
             objective=self.objective,
-            scene={"path": str(self.cell.scene.source.resolve()), "digest": self.cell.digest},
+            cell={"path": str(self.cell.config.source.resolve()), "digest": self.cell.digest},
             failures=dict(sorted(self.failures.items())),
             first_failure=self.first_failure,
             seed=int(seed),
@@ -463,5 +463,5 @@ def plan_task(
     unconstrained mode.
     """
     if cell is None:
-        cell = WorkCell.from_file(task.scene)
+        cell = WorkCell.from_file(task.cell)
     return Planner(cell, task, mode, planner, objective).plan(seed, time_limit)

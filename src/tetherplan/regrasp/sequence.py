@@ -17,15 +17,15 @@ import numpy as np
 
 from ..cable.angles import AccumulationRegion, bending_angle
 from ..cable.constraints import CableConstraints
+from ..cell.collision import CollisionQuery
+from ..cell.ik import solve_ik
+from ..cell.robot import other_arm
+from ..cell.workcell import WorkCell
 from ..errors import MotionFailure, PlanningTimeout
 from ..model.path import DensePath
 from ..model.plan import Segment
 from ..motion.evaluators import NO_ACCUMULATION, Accumulators, HeldToolEvaluator, MotionEvaluator, TransitEvaluator
 from ..motion.search import STRAIGHT, plan_motion
-from ..scene.collision import CollisionQuery
-from ..scene.ik import solve_ik
-from ..scene.robot import other_arm
-from ..scene.workcell import WorkCell
 from .grasps import Grasp
 from .keyposes import Node
 
@@ -72,7 +72,7 @@ def start_state(
 ) -> CellState:
     """The cell at a task's start: the arms at ``q``, the tool at ``world_T_tool``, resting there or in the hand
     ``held`` names (arm, grasp) with its jaws closed on it; the accumulators (A_Θ, A_φ, twist) it carries already."""
-    stroke = cell.scene.gripper_stroke
+    stroke = cell.config.gripper_stroke
     openings = {"left": stroke, "right": stroke}
     arm, grasp = held if held else (None, None)
     if arm is not None:
@@ -231,7 +231,7 @@ class SequenceBuilder:
         grasp = self.grasps[giver.grasp]
         q = robot.full_q(**{f"q_{giver.arm}": giver.q, f"q_{taker.arm}": taker.q_pre})
         # The taker's jaws are open (it has released whatever it held before); the giver's closed on the tool.
-        openings = {giver.arm: grasp.width, taker.arm: self.cell.scene.gripper_stroke}
+        openings = {giver.arm: grasp.width, taker.arm: self.cell.config.gripper_stroke}
         state = CellState(q, self.state.resting, openings, giver.arm, grasp)
         if not self._evaluator(taker.arm, frozenset(), state).states_valid(taker.q_pre[None])[0]:
             detail = f"transit of the {taker.arm} arm: in collision or over the bending threshold"
@@ -267,7 +267,7 @@ class SequenceBuilder:
             s.grasp = receiver_grasp
         s.holding = receiver
         s.new_grasp()
-        s.openings[arm] = self.cell.scene.gripper_stroke
+        s.openings[arm] = self.cell.config.gripper_stroke
         self._still("release", arm)
 
     def replan_finer(self, seg: Segment) -> Segment | None:

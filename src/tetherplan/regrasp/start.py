@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import defaults as D
+from ..cell.geometry import invert
+from ..cell.workcell import WorkCell
 from ..errors import NoGrasp
 from ..model.task import Task
-from ..scene.geometry import invert
-from ..scene.workcell import WorkCell
 from .grasps import Grasp
 
 GRASP_TOL_M = 0.005  # how far the tool may sit in the hand from a database grasp and still be that grasp

@@ -15,10 +15,10 @@ import sys
 import threading
 import warnings
 
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError
 from ..io.task_file import benchmark_poses, load_task, task_for_goals
 from ..model.task import Task
-from ..scene.workcell import WorkCell
 from ..viz.cellview import camera_pose
 from .draft import Draft
 from .readout import LatestWins, PoseReader
@@ -31,12 +31,12 @@ def _cell_and_task(cell_file: str | None, task_file: str | None) -> tuple[WorkCe
     """The served cell (``--cell``, else the task file's own, else the default) and the first task
     (``--task``, else the cell's benchmark 3)."""
     if task_file and cell_file is None:
-        cell_file = load_task(task_file).scene
+        cell_file = load_task(task_file).cell
     cell = WorkCell.from_file(cell_file)
-    cell_path = cell.scene.source.resolve()
+    cell_path = cell.config.source.resolve()
     if task_file:
         return cell, load_task(task_file, cell_path)
-    goals = len(benchmark_poses(cell.scene.poses)["goals"])
+    goals = len(benchmark_poses(cell.config.poses)["goals"])
     return cell, task_for_goals([DEFAULT_GOAL if goals >= DEFAULT_GOAL else 1], cell_path)
 
 
@@ -72,7 +72,7 @@ class App:
             raise ConfigError(f"--port: {port} is out of range [0, 65535]")
         _check_host(host)
         self.cell, task = _cell_and_task(cell_file, task_file)
-        self.cell_path = self.cell.scene.source.resolve()
+        self.cell_path = self.cell.config.source.resolve()
         self.initial = Draft.from_task(task, self.cell_path)
         self.initial.task()  # the first task validates in the served cell
         self.camera = camera_pose(self.cell)

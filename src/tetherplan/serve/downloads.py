@@ -4,9 +4,9 @@ A part of :class:`~tetherplan.serve.session.Session`, which holds the state thes
 
 from __future__ import annotations
 
+from ..cell.robot import ARMS
 from ..errors import TetherplanError
 from ..io.export import check_ur_arm, controller_names, export
-from ..scene.robot import ARMS
 
 
 class DownloadsPart:

@@ -18,13 +18,13 @@ import pinocchio as pin
 import yaml
 
 from .. import defaults as D
+from ..cell.geometry import pose_from_dict
 from ..errors import ConfigError
 from ..files.schema import MAX_FILE_BYTES, parse_yaml
 from ..io.task_file import START_STATE_KEYS, plan_end, task_from_dict
 from ..model.plan import Plan
 from ..model.task import Task
 from ..motion.planners import USABLE
-from ..scene.geometry import pose_from_dict
 
 MAX_GOALS = 32  # the task schema's
 MAX_COORD_M = 100.0  # the task schema's bound on a coordinate
@@ -55,7 +55,7 @@ class Draft:
             where = f"{task.path}: " if task.path else ""
             raise ConfigError(f"{where}planner.name: {task.planner!r} is not one the panel offers ({', '.join(USABLE)})")
         data = copy.deepcopy(task.source)
-        data.pop("scene", None)  # the served cell is the tab's cell
+        data.pop("scene", None), data.pop("cell", None)  # the served cell is the tab's cell
         kept = {k: v for k, v in data["start"].items() if k in START_STATE_KEYS}
         data["start"] = {**rpy_pose(task.start), **kept}
         data["goals"] = [rpy_pose(T) for T in task.goals]
@@ -73,7 +73,7 @@ class Draft:
         except UnicodeDecodeError as exc:
             raise ConfigError(f"{name}: not UTF-8 text (byte {exc.start})") from None
         data = parse_yaml(text, name)
-        data.pop("scene", None)  # a path from the client never reaches the file system
+        data.pop("scene", None), data.pop("cell", None)  # a path from the client never reaches the file system
         return cls.from_task(task_from_dict(data, name, cell=cell), cell)
 
     # -- poses ---------------------------------------------------------------------------
@@ -200,6 +200,6 @@ class Draft:
     def yaml(self) -> str:
         """The task file, validated first: what ``tetherplan plan --task`` reads back."""
         self.task()
-        data = {"name": self.data["name"], "scene": str(self.cell), **{k: v for k, v in self.data.items() if k != "name"}}
+        data = {"name": self.data["name"], "cell": str(self.cell), **{k: v for k, v in self.data.items() if k != "name"}}
         header = "# saved by tetherplan serve; plan it with: tetherplan plan --task FILE\n"
         return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)

@@ -9,11 +9,11 @@ from collections.abc import Callable
 
 import orjson
 
+from ..cell.robot import ARMS
 from ..errors import ConfigError
 from ..io.export import check_ur_arm
 from ..io.plan_file import plan_from_json
 from ..model.plan import Plan, twist_limit_text
-from ..scene.robot import ARMS
 from .playback import Track
 
 
@@ -168,8 +168,8 @@ class JobsPart:
             ("result", lambda p, w: f"{p.symbol} {p.status}"),
             ("mode · seed", lambda p, w: f"{p.mode} · {p.seed}"),
             ("planner", lambda p, w: f"{p.planner}, {p.objective}"),
-            ("max θ", lambda p, w: f"{p.max_theta():.1f}° (θ_t {p.thresholds['bending_deg']:g}°)" if p.segments else "–"),
-            ("max Γ", lambda p, w: f"{p.max_gamma():.1f}° (Γ_t {p.thresholds['accumulation_deg']:g}°)" if p.segments else "–"),
+            ("max θ", lambda p, w: f"{p.max_theta():.1f}° (θ_t {p.thresholds.bending_max_deg:g}°)" if p.segments else "–"),
+            ("max Γ", lambda p, w: f"{p.max_gamma():.1f}° (Γ_t {p.thresholds.accumulation_max_deg:g}°)" if p.segments else "–"),
             (
                 "max twist",
                 lambda p, w: f"{p.max_twist():.0f}° ({twist_limit_text(p.thresholds)})" if p.segments else "–",

@@ -9,9 +9,9 @@ import copy
 import numpy as np
 
 from .. import defaults as D
+from ..cell.robot import ARMS
 from ..errors import ConfigError, TetherplanError
 from ..motion.planners import USABLE
-from ..scene.robot import ARMS
 from .draft import Draft
 
 SPEEDS = ("0.25", "0.5", "1", "2", "4")
@@ -32,7 +32,7 @@ class PanelPart:
     def _build_panel(self) -> None:
         gui = self.client.gui
         gui.configure_theme(control_width="large", show_share_button=False)
-        gui.add_markdown(f"**tetherplan serve** · cell `{self.cell.scene.source.name}`")
+        gui.add_markdown(f"**tetherplan serve** · cell `{self.cell.config.source.name}`")
         self.job_bar = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.job_text = gui.add_markdown("")
         self.cancel = gui.add_button("Cancel", visible=False, color="red")
@@ -179,7 +179,7 @@ class PanelPart:
         if event.client is None:
             return
         with self.lock:
-            dof = len(self.cell.scene.arms[arm].joints)
+            dof = len(self.cell.config.arms[arm].joints)
             text = self.start_joints[arm].value
             if not self._said(lambda: self._set_start_arm(arm, text, dof)):
                 self._sync_start_joints()

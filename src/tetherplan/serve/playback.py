@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+from ..cell.workcell import WorkCell
 from ..model.plan import Plan
-from ..scene.workcell import WorkCell
 from ..viz.animation import Frame, timed_frames
 from ..viz.plots import cable_figure, torque_figure
 

@@ -11,8 +11,9 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from ..cell.robot import ARMS
 from ..errors import TetherplanError
-from ..scene.robot import ARMS
+from ..model.plan import Thresholds
 from ..viz.cellview import BLUE, MARKED_COLOUR, RED, cable_colour, wxyz
 from .draft import rpy_pose
 from .readout import Reading
@@ -132,7 +133,7 @@ class PosesPart:
         """The pose's straight cable, coloured by θ against θ_t; red where the balancer refuses the pose."""
         T = self.draft.world_T_tool(name)
         limit = np.inf if reading.bending_max_deg is None else reading.bending_max_deg
-        colour = cable_colour(reading.theta_deg, 0.0, {"bending_deg": limit, "accumulation_deg": np.inf})
+        colour = cable_colour(reading.theta_deg, 0.0, Thresholds(limit, np.inf))
         if reading.balancer:
             colour = MARKED_COLOUR
         self.view.cable(f"/poses/{name}_cable", np.array([T[:3, 3], self.cell.anchor]), colour)

@@ -16,13 +16,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..cell.robot import ARMS
+from ..cell.workcell import WorkCell
 from ..errors import BalancerLimit, TetherplanError
 from ..model.task import Task
 from ..regrasp.grasps import load_grasps
 from ..regrasp.keyposes import KeyPose, arm_nodes, pose_bending_deg
 from ..regrasp.planner import Planner
-from ..scene.robot import ARMS
-from ..scene.workcell import WorkCell
 from .draft import Draft
 
 

@@ -15,7 +15,7 @@ from collections import deque
 from pathlib import Path
 from typing import Protocol
 
-from ..scene.workcell import WorkCell
+from ..cell.workcell import WorkCell
 from ..viz.cellview import CellView
 from .downloads import DownloadsPart
 from .draft import Draft

@@ -4,7 +4,7 @@ From the URDF alone it guesses what a cell file needs and says what it guessed:
 
 - the arm's joints: the moving joints between the URDF's root and the flange, in order; its limits and velocity
   limits as the URDF gives them;
-- the gripper: measured from what hangs below the flange (:mod:`tetherplan.scene.gripper_survey`);
+- the gripper: measured from what hangs below the flange (:mod:`tetherplan.cell.gripper_survey`);
 - a layout: two copies of the arm (or a second URDF) upright on a bench, ``spacing`` apart along y and facing +x,
   a table in front of them 2 cm below their bases, the balancer above its middle;
 - a home for each arm found by search: the gripper pointing down over the table, inside the limits, touching nothing;
@@ -29,19 +29,19 @@ import pinocchio as pin
 import yaml
 
 from .. import defaults as D
+from ..cell.collision import CollisionChecker, CollisionQuery
+from ..cell.config import load_cell
+from ..cell.gripper_survey import Survey, survey
+from ..cell.ik import solve_ik
+from ..cell.parts import ARMS, package_share_dir, resolve_file
+from ..cell.robot import RobotModel
+from ..cell.srdf import sample_disabled_pairs, srdf_text
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError, TetherplanError
 from ..files.disk import write_atomic
 from ..io.task_file import task_from_dict
 from ..regrasp.keyposes import KeyPose
 from ..regrasp.planner import Planner
-from ..scene.collision import CollisionChecker, CollisionQuery
-from ..scene.config import load_scene
-from ..scene.gripper_survey import Survey, survey
-from ..scene.ik import solve_ik
-from ..scene.parts import ARMS, package_share_dir, resolve_file
-from ..scene.robot import RobotModel
-from ..scene.srdf import sample_disabled_pairs, srdf_text
-from ..scene.workcell import WorkCell
 
 TABLE_BELOW_BASE_M = 0.02
 ANCHOR_ABOVE_TABLE_M = 1.1
@@ -215,7 +215,7 @@ def _down(xyz: np.ndarray, yaw_deg: float) -> np.ndarray:
 
 def _homes(cell: WorkCell, notes: list[str]) -> dict[str, np.ndarray]:
     """Per arm, a configuration with the gripper down over the table in front of it, both touching nothing."""
-    robot, scene = cell.robot, cell.scene
+    robot, scene = cell.robot, cell.config
     checker = cell.prepare(CollisionQuery(cable=False))
     x = (scene.table_x[0] + scene.anchor[0]) / 2
     for height in HOME_ABOVE_TABLE_M:
@@ -272,7 +272,7 @@ def _ok(check: "Callable[[], object]") -> bool:
 
 
 def _candidate_poses(cell: WorkCell, reach: float, distance: float, height: float) -> dict:
-    scene = cell.scene
+    scene = cell.config
     x = round(float(distance * reach), 3)
     z = round(float(scene.table_top_z + height), 3)
     y = {arm: round(float(scene.arms[arm].world_T_mount[1, 3]) * 0.7, 3) for arm in ARMS}
@@ -320,7 +320,7 @@ def init_cell(urdf: str, flange: str, out: Path, layout: Layout, second: tuple[s
 def _sample_srdf(folder: Path, name: str, data: dict) -> None:
     """The link pairs that need no check, sampled once (they do not depend on the home) and written as the cell's SRDF."""
     (folder / f"{name}.srdf").write_text(srdf_text(name, [], "<!-- none yet -->"))
-    rows = sample_disabled_pairs(CollisionChecker(RobotModel(load_scene(_write_cell(folder, name, data, None)))))
+    rows = sample_disabled_pairs(CollisionChecker(RobotModel(load_cell(_write_cell(folder, name, data, None)))))
     (folder / f"{name}.srdf").write_text(srdf_text(name, rows, "<!-- Written by tetherplan cell init (sampled link pairs). -->"))
 
 

@@ -6,11 +6,11 @@ import hashlib
 import sys
 from pathlib import Path
 
+from ..cell.config import DEFAULT_CELL, cell_digest, load_cell
+from ..cell.workcell import WorkCell
 from ..errors import ConfigError
 from ..lru import Lru
 from ..model.plan import Plan
-from ..scene.config import DEFAULT_CELL, load_scene, scene_digest
-from ..scene.workcell import WorkCell
 
 MAX_CELLS = 4  # ~100 MB each with their planners' state
 
@@ -29,10 +29,10 @@ class Cells:
         try:
             content = hashlib.sha256(source.read_bytes()).hexdigest()
         except OSError:
-            return WorkCell(load_scene(source, overrides))  # which says what is wrong with the file
+            return WorkCell(load_cell(source, overrides))  # which says what is wrong with the file
         key, build = (source.resolve(), content, overrides), lambda: _built(source, overrides)
         cell = self._cells.get(key, build)
-        if cell.digest != scene_digest(cell.scene):  # a file the cell file names (URDF, mesh) changed: build again
+        if cell.digest != cell_digest(cell.config):  # a file the cell file names (URDF, mesh) changed: build again
             self._cells = Lru(self._cells.size)
             cell = self._cells.get(key, build)
         return cell
@@ -42,7 +42,7 @@ class Cells:
         A cell of other joints is refused, and so is one whose files differ from the recorded digest — unless the
         recorded file is gone (a plan of release 0.8, whose config/scene.yaml is now config/cells/dual_ur3.yaml)
         and ``path`` names the one to use: then a warning."""
-        recorded = plan.scene.get("path")
+        recorded = plan.cell.get("path")
         gone = bool(recorded) and not Path(recorded).is_file()
         explicit = path is not None
         if path is None and recorded and not gone:
@@ -52,27 +52,27 @@ class Cells:
             count = len(plan.joint_names) or plan.segments[0].q.shape[1]
             first = f" ({plan.joint_names[0]} …)" if plan.joint_names else ""
             raise ConfigError(
-                f"{plan_path}: made for {count} joints{first}; the cell {cell.scene.source} has "
+                f"{plan_path}: made for {count} joints{first}; the cell {cell.config.source} has "
                 f"{cell.robot.nq} ({cell.robot.joint_names[0]} …): give the plan's cell with --cell"
             )
-        digest = plan.scene.get("digest")
+        digest = plan.cell.get("digest")
         if digest and digest != cell.digest:
             if gone and explicit:
                 print(
-                    f"warning: {plan_path}: made in {recorded}, which no longer exists; using {cell.scene.source} (its joints match)",
+                    f"warning: {plan_path}: made in {recorded}, which no longer exists; using {cell.config.source} (its joints match)",
                     file=sys.stderr,
                 )
                 return cell
             advice = "it no longer exists: give the cell file to use with --cell" if gone else "give the plan's cell with --cell"
             raise ConfigError(
-                f"{plan_path}: made in the cell with digest {digest} ({recorded}), but {cell.scene.source} has digest {cell.digest}; {advice}"
+                f"{plan_path}: made in the cell with digest {digest} ({recorded}), but {cell.config.source} has digest {cell.digest}; {advice}"
             )
         return cell
 
 
 def _built(source: Path, overrides: tuple) -> WorkCell:
     """A new work cell, its digest read now: the files as they are when it is built (the digest is read lazily)."""
-    cell = WorkCell(load_scene(source, overrides))
+    cell = WorkCell(load_cell(source, overrides))
     cell.digest  # noqa: B018
     return cell
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 from ..audit.verify import Verification, check_report, verify
 from ..audit.wrist_torque import TorqueReport, wrist_torques
+from ..cell.workcell import WorkCell
 from ..io.export import ARMS, PER_ARM, check_ur_arm, controller_names
 from ..io.export import export as export_text
 from ..io.ros2_bag import file_uris, write_recording
@@ -19,7 +20,6 @@ from ..physics.check import check as physics_checked
 from ..physics.metrics import summary
 from ..physics.replay import Record, simulate
 from ..regrasp.planner import Planner
-from ..scene.workcell import WorkCell
 
 
 @dataclass(eq=False)
@@ -77,7 +77,7 @@ def export(
         return [(None, file_uris(cell.robot.urdf_xml))]
     if fmt == "mcap":
         stream = io.BytesIO()
-        write_recording(cell, plan, stream, controller_names(cell), cell.scene.tool_mesh.resolve().as_uri())
+        write_recording(cell, plan, stream, controller_names(cell), cell.config.tool_mesh.resolve().as_uri())
         return [(None, stream.getvalue())]
     per_arm = fmt in PER_ARM or (fmt == "csv" and arm not in (None, "both"))  # a CSV is both arms unless one is named
     arms = [None] if not per_arm else (list(ARMS) if arm in (None, "both") else [arm])

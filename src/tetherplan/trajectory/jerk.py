@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from ruckig import InputParameter, OutputParameter, Result, Ruckig, Synchronization, Trajectory
 
-from ..scene.config import MotionLimits
+from ..cell.config import MotionLimits
 
 MAX_LAG_FACTOR = 4  # the tracking may take at most this many times the target's samples
 END_TOL = 1e-4  # rad: Ruckig's finish, snapped onto the exact end

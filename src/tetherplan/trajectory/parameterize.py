@@ -24,12 +24,12 @@ import numpy as np
 
 from .. import kernels
 from ..cable.constraints import CableConstraints
+from ..cell.config import MotionLimits
+from ..cell.workcell import WorkCell
 from ..errors import MotionFailure
 from ..model.plan import Segment
 from ..model.trajectory import Trajectory
 from ..motion.evaluators import NO_ACCUMULATION, Accumulators
-from ..scene.config import MotionLimits
-from ..scene.workcell import WorkCell
 from . import jerk
 from .geometry import BlendedPath, on_polyline, pieces, vertices
 from .reverify import cable_along, check_samples
@@ -147,7 +147,7 @@ class SegmentTimer:
 
     def __init__(self, cell: WorkCell, constraints: CableConstraints, limits: MotionLimits | None = None):
         self.cell, self.constraints = cell, constraints
-        self.limits = limits or cell.scene.motion
+        self.limits = limits or cell.config.motion
         self.stats = {"parameterize_s": 0.0, "reverify_s": 0.0}  # all the work, failed attempts included
         self._done: dict[bytes, Trajectory] = {}  # a leg that failed later is planned again: its segments come back
 

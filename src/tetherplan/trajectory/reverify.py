@@ -13,10 +13,10 @@ import numpy as np
 
 from ..cable.angles import MAX_STEP_DEG, accumulate, cable_directions, gamma, max_step_deg, twist_deg
 from ..cable.constraints import CableConstraints
+from ..cell.collision import CollisionQuery
+from ..cell.workcell import WorkCell
 from ..model.plan import Segment
 from ..motion.evaluators import JOINT_STEP, Accumulators
-from ..scene.collision import CollisionQuery
-from ..scene.workcell import WorkCell
 
 CONTACT_KINDS = ("approach", "grasp", "release", "depart")  # motions whose fingers may touch the tool
 

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cell.geometry import pose_from_dict
+from ..cell.workcell import WorkCell
 from ..model.plan import Plan
-from ..scene.geometry import pose_from_dict
-from ..scene.workcell import WorkCell
 from .cellview import BLUE, RED, CellView, cable_colour, camera_pose
 
 MAX_FRAMES = 600

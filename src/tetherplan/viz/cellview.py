@@ -12,11 +12,12 @@ import numpy as np
 import pinocchio as pin
 import trimesh
 
-from ..scene.collision import PLACEHOLDER_LINKS
-from ..scene.geometry import matrix_to_quat_wxyz
-from ..scene.meshes import load_mesh
-from ..scene.parts import HOUSING_NAME
-from ..scene.workcell import WorkCell
+from ..cell.collision import PLACEHOLDER_LINKS
+from ..cell.geometry import matrix_to_quat_wxyz
+from ..cell.meshes import load_mesh
+from ..cell.parts import HOUSING_NAME
+from ..cell.workcell import WorkCell
+from ..model.plan import Thresholds
 
 BLUE, YELLOW, RED = (40, 110, 230), (240, 190, 20), (220, 40, 40)
 TOOL_COLOUR = (230, 120, 30)
@@ -29,11 +30,11 @@ CAMERA_FROM_TABLE = np.array([1.0, -0.95, 0.82])
 LOOK_FROM_TABLE = np.array([-0.15, 0.0, 0.27])
 
 
-def cable_colour(theta: float, gamma: float, thresholds: dict, bent_fraction: float = 0.75) -> tuple[int, int, int]:
+def cable_colour(theta: float, gamma: float, thresholds: Thresholds, bent_fraction: float = 0.75) -> tuple[int, int, int]:
     """The paper's Figure 1 colours: red past θ_t or Γ_t, yellow past ``bent_fraction`` of θ_t, else blue."""
-    if theta > thresholds["bending_deg"] or gamma > thresholds["accumulation_deg"]:
+    if theta > thresholds.bending_max_deg or gamma > thresholds.accumulation_max_deg:
         return RED
-    return YELLOW if theta > bent_fraction * thresholds["bending_deg"] else BLUE
+    return YELLOW if theta > bent_fraction * thresholds.bending_max_deg else BLUE
 
 
 def wxyz(T: np.ndarray) -> tuple[float, float, float, float]:
@@ -65,7 +66,7 @@ def _link_colour(name: str) -> tuple[int, int, int]:
 
 def camera_pose(cell: WorkCell) -> tuple[tuple, tuple]:
     """The initial camera's position and look-at point for the cell."""
-    s = cell.scene
+    s = cell.config
     table = np.array([np.mean(s.table_x), np.mean(s.table_y), s.table_top_z])
     return tuple(table + CAMERA_FROM_TABLE), tuple(table + LOOK_FROM_TABLE)
 
@@ -88,7 +89,7 @@ class CellView:
             verts, faces = mesh_of(obj)
             self.links.append((k, scene.add_mesh_simple(f"{prefix}/robot/{obj.name}", verts, faces, color=_link_colour(name))))
             self._link_names.append(name)
-        s = cell.scene
+        s = cell.config
         (x0, x1), (y0, y1) = s.table_x, s.table_y
         self.table = scene.add_box(
             f"{prefix}/table",

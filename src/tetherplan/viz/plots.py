@@ -15,9 +15,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..audit.wrist_torque import JOINT_SPEED, wrist_torques
+from ..cell.workcell import WorkCell
 from ..files.disk import write_atomic
 from ..model.plan import Plan
-from ..scene.workcell import WorkCell
 
 if TYPE_CHECKING:
     from ..physics.replay import Record
@@ -76,8 +76,8 @@ def cable_figure(cell: WorkCell, plans: list[tuple[str, Plan]], size: tuple[floa
     first = plans[0][1]
     _mark_segments((ax_t, ax_g), first)
     th = first.thresholds
-    ax_t.axhline(th["bending_deg"], color="red", ls="--", label="θ_t")
-    ax_g.axhline(th["accumulation_deg"], color="red", ls="--", label="Γ_t")
+    ax_t.axhline(th.bending_max_deg, color="red", ls="--", label="θ_t")
+    ax_g.axhline(th.accumulation_max_deg, color="red", ls="--", label="Γ_t")
     ax_t.set_ylabel("bending θ [deg]")
     ax_g.set_ylabel("accumulation Γ [deg]")
     ax_g.set_xlabel(_time_label(first))

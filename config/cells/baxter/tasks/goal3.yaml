@@ -1,6 +1,6 @@
 # Baxter's benchmark 3 as a task file: pick with the left arm, hand over, place at goal 3 with the right.
 name: baxter_goal3
-scene: ../../baxter.yaml
+cell: ../../baxter.yaml
 start: {xyz: [0.70, 0.25, 0.04], rpy_deg: [0, 0, -90]}
 goals:
   - {xyz: [0.65, -0.30, 0.09], rpy_deg: [90, 0, 0]}

@@ -1,4 +1,4 @@
-"""The work cell: robot model, collision model, tool and balancer, built from one scene file."""
+"""The work cell: robot model, collision model, tool and balancer, built from one cell file."""
 
 from __future__ import annotations
 
@@ -7,33 +7,36 @@ from pathlib import Path
 
 import numpy as np
 
+from ..deprecation import renamed_attribute
 from .collision import CollisionChecker, CollisionQuery, PreparedChecker
-from .config import SceneConfig, load_scene, scene_digest
+from .config import CellConfig, cell_digest, load_cell
 from .ik import solve_ik
 from .meshes import centre_of_mass, load_mesh
 from .robot import RobotModel
 
 
 class WorkCell:
-    """Everything geometric about the cell; the planner's single entry point to the scene."""
+    """Everything geometric about the cell; the planner's single entry point to it."""
 
-    def __init__(self, scene: SceneConfig):
-        self.scene = scene
-        self.robot = RobotModel(scene)
+    scene = renamed_attribute("scene", "config", "0.10")
+
+    def __init__(self, config: CellConfig):
+        self.config = config
+        self.robot = RobotModel(config)
         self.collision = CollisionChecker(self.robot)
-        self.anchor = scene.anchor
+        self.anchor = config.anchor
         # The tool's centre of mass in the tool frame (its mesh as a solid of uniform density); read
         # now, so a broken mesh file is a configuration error rather than a crash deep in planning.
-        self.tool_com = centre_of_mass(*load_mesh(scene.tool_mesh))
+        self.tool_com = centre_of_mass(*load_mesh(config.tool_mesh))
 
     @cached_property
     def digest(self) -> str:
         """A hash of everything the cell's geometry comes from (for on-disk caches)."""
-        return scene_digest(self.scene)
+        return cell_digest(self.config)
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> "WorkCell":
-        return cls(load_scene(path))
+        return cls(load_cell(path))
 
     def prepare(self, query: CollisionQuery) -> PreparedChecker:
         return self.collision.prepare(query)

@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigError
-from .config import SceneConfig
+from .config import CellConfig
 from .parts import HOUSING_NAME, ArmConfig, GripperBoxes, Obstacle
 
 WORLD = "world"
@@ -113,12 +113,12 @@ def _mount_origin(T: np.ndarray) -> dict:
     return {"xyz": _exact(T[:3, 3]), "rpy": _exact(pin.rpy.matrixToRpy(T[:3, :3]))}
 
 
-def _check_flange(robot: ET.Element, arm: ArmConfig, scene: SceneConfig) -> None:
+def _check_flange(robot: ET.Element, arm: ArmConfig, scene: CellConfig) -> None:
     if not any(link.get("name") == arm.flange for link in robot.findall("link")):
         raise ConfigError(f"{scene.source}: robot.arms.{arm.name}.flange: the robot has no link {arm.flange!r}")
 
 
-def _add_gripper(robot: ET.Element, arm: str, flange: str, scene: SceneConfig) -> None:
+def _add_gripper(robot: ET.Element, arm: str, flange: str, scene: CellConfig) -> None:
     """The cell file's gripper boxes at the flange, open; with URDF fingers (``gripper.finger_joints``) only its TCP:
     the URDF's own gripper links collide, and the boxes model the grasps alone."""
     boxes, stroke = scene.gripper_boxes, scene.gripper_stroke
@@ -148,14 +148,14 @@ def _geometry(o: Obstacle) -> tuple[str, dict]:
     return "mesh", {"filename": str(o.mesh), "scale": _exact(o.scale)}
 
 
-def _add_obstacles(robot: ET.Element, scene: SceneConfig, root: str) -> None:
+def _add_obstacles(robot: ET.Element, scene: CellConfig, root: str) -> None:
     for o in (*scene.obstacles, scene.housing):
         # The obstacle's link sits at the root; its geometry carries the pose (so the link has no joint to move).
         _body(robot, o.name, _geometry(o), **_mount_origin(o.world_T_obstacle))
         _fixed(robot, f"{o.name}_joint", root, o.name)
 
 
-def _owner_key(scene: SceneConfig, name: str) -> str:
+def _owner_key(scene: CellConfig, name: str) -> str:
     """The cell file key that put a link or joint of this name into the robot."""
     for k, o in enumerate(scene.obstacles):
         if name in (o.name, f"{o.name}_joint"):
@@ -167,7 +167,7 @@ def _owner_key(scene: SceneConfig, name: str) -> str:
     return "robot.urdf" if scene.urdf is not None else "robot.arms"
 
 
-def _check_names(robot: ET.Element, scene: SceneConfig) -> None:
+def _check_names(robot: ET.Element, scene: CellConfig) -> None:
     """One link and one joint per name, and none a name the collision model keeps for its own bodies."""
     for tag in ("link", "joint"):
         seen: set[str] = set()
@@ -210,7 +210,7 @@ def _write_arm(joints: dict, arm: ArmConfig, source: str) -> None:
             limit.set("upper", repr(float(arm.upper[k])))
 
 
-def _remove_links(robot: ET.Element, scene: SceneConfig) -> None:
+def _remove_links(robot: ET.Element, scene: CellConfig) -> None:
     """The links ``robot.remove_links`` names, everything hanging from them, and the joints to them."""
     children: dict[str, list[str]] = {}
     for joint in robot.findall("joint"):
@@ -239,7 +239,7 @@ def _origin(joint: ET.Element) -> np.ndarray:
     return T
 
 
-def _check_chains(robot: ET.Element, scene: SceneConfig) -> None:
+def _check_chains(robot: ET.Element, scene: CellConfig) -> None:
     """Each arm's listed joints are the moving joints between the URDF's root and its flange: a fixed joint listed
     cannot move, and a moving one left out would be frozen at 0 unnoticed (unless ``robot.fixed_joints`` holds it)."""
     joints = {j.get("name"): j for j in robot.findall("joint")}
@@ -263,7 +263,7 @@ def _check_chains(robot: ET.Element, scene: SceneConfig) -> None:
             link = joint.find("parent").get("link")
 
 
-def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
+def _fix_joints(robot: ET.Element, scene: CellConfig) -> None:
     """Every moving joint in neither arm becomes a fixed one at ``robot.fixed_joints`` (0 otherwise):
     the planner's configuration is the two arms' joints."""
     arm_joints = {name for arm in scene.arms.values() for name in arm.joints}
@@ -299,7 +299,7 @@ def _fix_joints(robot: ET.Element, scene: SceneConfig) -> None:
         joint.insert(0, ET.Element("origin", **_mount_origin(parent_T_child)))
 
 
-def _finger_values(robot: ET.Element, joints: dict[str, ET.Element], scene: SceneConfig) -> dict[str, float]:
+def _finger_values(robot: ET.Element, joints: dict[str, ET.Element], scene: CellConfig) -> dict[str, float]:
     """Each finger joint (``gripper.finger_joints``) at the open gripper, checked: a prismatic joint below its
     arm's flange whose limits span the gripper's range."""
     if scene.finger_joints is None:
@@ -326,7 +326,7 @@ def _finger_values(robot: ET.Element, joints: dict[str, ET.Element], scene: Scen
     return out
 
 
-def _check_mimics(joints: dict[str, ET.Element], scene: SceneConfig, listed: dict[str, str]) -> None:
+def _check_mimics(joints: dict[str, ET.Element], scene: CellConfig, listed: dict[str, str]) -> None:
     """A joint the URDF makes follow a finger joint is a finger joint too, its gain the multiplier times the
     leader's: the opening sets every finger, as the URDF couples them."""
     gains = {name: k for arm_gains in scene.finger_joints.gains.values() for name, k in arm_gains}
@@ -381,7 +381,7 @@ def _check_finger_limits(joint: ET.Element, key: str, values: list[float]) -> No
             )
 
 
-def _composed(scene: SceneConfig) -> ET.Element:
+def _composed(scene: CellConfig) -> ET.Element:
     robot = ET.Element("robot", name=scene.source.stem)
     _body(robot, WORLD)
     _add_obstacles(robot, scene, WORLD)
@@ -395,7 +395,7 @@ def _composed(scene: SceneConfig) -> ET.Element:
     return robot
 
 
-def _one_urdf(scene: SceneConfig) -> ET.Element:
+def _one_urdf(scene: CellConfig) -> ET.Element:
     robot = _parse_urdf(scene.urdf)
     _remove_links(robot, scene)
     _add_obstacles(robot, scene, _root_link(robot))
@@ -406,7 +406,7 @@ def _one_urdf(scene: SceneConfig) -> ET.Element:
     return robot
 
 
-def cell_urdf(scene: SceneConfig) -> str:
+def cell_urdf(scene: CellConfig) -> str:
     """The robot description the whole cell is built from, as URDF text."""
     robot = _composed(scene) if scene.urdf is None else _one_urdf(scene)
     _check_names(robot, scene)

@@ -61,7 +61,7 @@ MOTION_SCHEMA = strict_object(
 )
 
 CELL_SETTABLE_SECTIONS = ("tool", "balancer", "cable")
-SCENE_SCHEMA = strict_object(
+CELL_SCHEMA = strict_object(
     {
         "robot": ROBOT_SCHEMA,
         "gripper": strict_object(
@@ -187,7 +187,7 @@ def motion_limits(motion: dict, gripper: dict, dof: int = 6, path: Path | str = 
 
 
 @dataclass(frozen=True, eq=False)
-class SceneConfig:
+class CellConfig:
     """The validated scene: everything the work cell is built from."""
 
     source: Path
@@ -278,7 +278,7 @@ def _check_ranges(data: dict, path: Path) -> None:
 
 
 def _physics_limits(physics: dict) -> dict:
-    """The cell file's ``physics`` section as SceneConfig fields, defaults for what it leaves out."""
+    """The cell file's ``physics`` section as CellConfig fields, defaults for what it leaves out."""
     return {
         "max_tension_ratio": float(physics.get("max_tension_ratio", defaults.MAX_TENSION_RATIO)),
         "protective_stop_force_n": float(physics.get("protective_stop_force_n", defaults.PROTECTIVE_STOP_FORCE_N)),
@@ -286,8 +286,8 @@ def _physics_limits(physics: dict) -> dict:
     }
 
 
-def scene_digest(scene: SceneConfig) -> str:
-    """A hash of every file the cell is built from (:meth:`SceneConfig.files`) and of the values set
+def cell_digest(scene: CellConfig) -> str:
+    """A hash of every file the cell is built from (:meth:`CellConfig.files`) and of the values set
     over them, for caches and plan files."""
     h = hashlib.sha256()
     for path in scene.files():
@@ -300,7 +300,7 @@ def scene_digest(scene: SceneConfig) -> str:
 def settable_cell_keys() -> list[str]:
     """The cell file's physical scalars a bench ``--set`` grid may vary: the tool's mass, the
     balancer's pull and reach, the cable's size, weight, stiffness and damping."""
-    sections = SCENE_SCHEMA["properties"]
+    sections = CELL_SCHEMA["properties"]
     return [
         f"{section}.{name}"
         for section in CELL_SETTABLE_SECTIONS
@@ -318,20 +318,20 @@ def _set_over(data: dict, overrides: tuple, path: Path) -> None:
         data[section][name] = value
 
 
-def load_scene(path: Path | str | None = None, overrides: tuple = ()) -> SceneConfig:
+def load_cell(path: Path | str | None = None, overrides: tuple = ()) -> CellConfig:
     """Load and validate a cell file (default: the repository's dual UR3, ``config/cells/dual_ur3.yaml``),
     with ``overrides`` ((dotted key, value), of :func:`settable_cell_keys`) set over its values."""
     path = Path(path) if path is not None else DEFAULT_CELL
     data = read_yaml(path)
-    validate(data, SCENE_SCHEMA, path)
+    validate(data, CELL_SCHEMA, path)
     if overrides:  # the file is checked as written, then with the values set over it
         _set_over(data, tuple(overrides), path)
-        validate(data, SCENE_SCHEMA, path)
+        validate(data, CELL_SCHEMA, path)
     _check_ranges(data, path)
     base = path.resolve().parent
     robot, tool, bal, table = data["robot"], data["tool"], data["balancer"], data["table"]
     arms = arms_from_dict(robot, base, path)
-    return SceneConfig(
+    return CellConfig(
         source=path,
         urdf=resolve_file(robot["urdf"], base, "robot.urdf", path) if "urdf" in robot else None,
         srdf=resolve_file(robot["srdf"], base, "robot.srdf", path) if "srdf" in robot else None,

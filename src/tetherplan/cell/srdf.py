@@ -19,12 +19,12 @@ import numpy as np
 import pinocchio as pin
 
 from ..files.cache import cached_arrays
-from .config import scene_digest
+from .config import cell_digest
 from .robot import RobotModel
 
 
 class CollisionModel(Protocol):
-    """What the disabled pairs are worked out from: the collision checker's model (``scene.collision``, which asks
+    """What the disabled pairs are worked out from: the collision checker's model (``cell.collision``, which asks
     for them while it is built, so this module cannot import it)."""
 
     robot: RobotModel
@@ -54,7 +54,7 @@ def _mounts(checker: CollisionModel, parents: dict[str, str]) -> dict[str, set[s
     fixed links a pair with that arm's moving links may be disabled against."""
     joints = {j.get("name"): j.find("parent").get("link") for j in ET.fromstring(checker.robot.urdf_xml).findall("joint")}
     out = {}
-    for arm, config in checker.robot.scene.arms.items():
+    for arm, config in checker.robot.config.arms.items():
         link, chain = joints[config.joints[0]], set()
         while link is not None and link not in chain:
             chain.add(link)
@@ -131,7 +131,7 @@ def srdf_text(name: str, rows: list[tuple[str, str, str]], header: str) -> str:
 
 def disabled_pairs(checker: CollisionModel) -> set[frozenset]:
     """The cell's SRDF pairs (those it may skip), or (no SRDF) the sampled ones, cached by the cell's digest."""
-    scene = checker.robot.scene
+    scene = checker.robot.config
     if scene.srdf is not None:
         # An SRDF written for other uses (MoveIt's Baxter file disables 53 pairs across the arms) keeps
         # only the pairs this planner may skip: never across the arms or against an obstacle.
@@ -143,5 +143,5 @@ def disabled_pairs(checker: CollisionModel) -> set[frozenset]:
         return {"pairs": np.array([(a, b) for a, b, _ in rows], dtype=str).reshape(-1, 2)}
 
     # The link pairs depend on the cell's files, not on values a --set grid puts over them.
-    data = cached_arrays("srdf", f"{scene_digest(dataclasses.replace(scene, overrides=()))}:{SAMPLES}:{SEED}", compute)
+    data = cached_arrays("srdf", f"{cell_digest(dataclasses.replace(scene, overrides=()))}:{SAMPLES}:{SEED}", compute)
     return {frozenset(map(str, row)) for row in data["pairs"]}

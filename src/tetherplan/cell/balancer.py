@@ -7,28 +7,28 @@ import numpy as np
 
 from .. import kernels
 from ..defaults import GRAVITY_MS2
-from .config import SceneConfig
+from .config import CellConfig
 
 
-def cable_stiffness_length(scene: SceneConfig) -> float:
+def cable_stiffness_length(scene: CellConfig) -> float:
     """sqrt(EI / F) [m]: the length over which the tensioned stiff cable turns from the strain relief's
     direction (or the eyelet's) onto its line; its bends add 2·sqrt(EI/F)·(1 − cos(angle/2)) to the pay-out."""
     return float(np.sqrt(scene.cable_bending_stiffness / scene.tension))
 
 
-def payout_range(scene: SceneConfig) -> tuple[float, float]:
+def payout_range(scene: CellConfig) -> tuple[float, float]:
     """The hanging cable's pay-out the planner allows: the reel's stops less ``balancer.stop_margin_m``."""
     return scene.min_extension + scene.stop_margin, scene.max_extension - scene.stop_margin
 
 
-def hanging(scene: SceneConfig, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def hanging(scene: CellConfig, world_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The pay-out (N,) [m] and the exit angle from straight down at the eyelet (N,) [deg] of the cable
     hanging from tool poses (N,4,4), as the planner's validity kernels compute them."""
     poses = np.ascontiguousarray(np.reshape(world_T_tool, (-1, 4, 4)), dtype=float)
     return kernels.hang(poses, scene.anchor, scene.cable_exempt, cable_sag(scene), cable_stiffness_length(scene))
 
 
-def balancer_refusal(scene: SceneConfig, world_T_tool: np.ndarray) -> str:
+def balancer_refusal(scene: CellConfig, world_T_tool: np.ndarray) -> str:
     """Why the balancer cannot hold the tool at this pose ("" if it can): the connection point at or above
     the eyelet, the cable leaving the eyelet outside its exit cone, or the hanging pay-out past a stop's margin."""
     rise = float(world_T_tool[2, 3] - scene.anchor[2])
@@ -48,7 +48,7 @@ def balancer_refusal(scene: SceneConfig, world_T_tool: np.ndarray) -> str:
     return ""
 
 
-def cable_sag(scene: SceneConfig) -> float:
+def cable_sag(scene: CellConfig) -> float:
     """w / 2F [1/m]: a taut cable of weight w per metre under tension F hangs sag·cosα·s·(L − s) below
     its chord of length L at s along it (cosα the chord's horizontal share); the obstacle follows it."""
     return scene.cable_mass_per_m * GRAVITY_MS2 / (2.0 * scene.tension)

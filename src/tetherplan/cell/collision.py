@@ -35,7 +35,7 @@ from ..lru import Lru
 from .balancer import cable_sag, cable_stiffness_length, payout_range
 from .batches import CHUNK, CableMargins, Fingers, Pool, Slide, chunks, with_relief
 from .coal_model import hull, hull_of, kinematic_tree, local_boxes, without_warm_start
-from .config import SceneConfig
+from .config import CellConfig
 from .meshes import load_mesh
 from .parts import HOUSING_NAME
 from .robot import ARMS, RobotModel, descends
@@ -105,7 +105,7 @@ class CollisionChecker:
 
     def __init__(self, robot: RobotModel):
         self.robot = robot
-        scene = robot.scene
+        scene = robot.config
         self.model = pin.Model(robot.model)
         # Overlapping pieces of one length cover any cable from the shortest to the longest; the
         # covered span starts at the strain relief's end, within ``exempt`` of the connection point.
@@ -133,7 +133,7 @@ class CollisionChecker:
         self._slides = self._box_slides() if scene.finger_joints is None else self._urdf_slides(scene)
         self.finger_bodies = {arm: frozenset(self.body[s.gid] for s in slides) for arm, slides in self._slides.items()}
 
-    def _check_gripper_boxes(self, scene: SceneConfig) -> None:
+    def _check_gripper_boxes(self, scene: CellConfig) -> None:
         """The palm and finger boxes the grasps and the opening are modelled by (the cell file's, or the URDF's)."""
         for arm in ARMS:
             for name in (f"{arm}_gripper_palm", *(f"{arm}_{f}" for f in FINGERS)):
@@ -159,7 +159,7 @@ class CollisionChecker:
                 out[arm].append(Slide(gid, tool0, np.array([0.0, sign, 0.0]), 0.5, placement))
         return out
 
-    def _urdf_slides(self, scene: SceneConfig) -> dict[str, list["Slide"]]:
+    def _urdf_slides(self, scene: CellConfig) -> dict[str, list["Slide"]]:
         """The URDF's fingers (``gripper.finger_joints``): every geometry below a finger joint slides along the
         joint's axis by its share of the change of opening (the joint is fixed open in the cell's URDF)."""
         joints = {j.get("name"): j for j in ET.fromstring(self.robot.urdf_xml).findall("joint")}
@@ -181,7 +181,7 @@ class CollisionChecker:
                 out[arm] += slides
         return out
 
-    def _check_jaw_axis(self, scene: SceneConfig, arm: str, name: str, gain: float, slides: list["Slide"]) -> None:
+    def _check_jaw_axis(self, scene: CellConfig, arm: str, name: str, gain: float, slides: list["Slide"]) -> None:
         """The grasps are sampled for jaws that close along the flange's y: a finger must slide along it, and
         away from the jaw's centre as the opening grows."""
         key = f"{scene.source}: gripper.finger_joints.{arm}.{name.removeprefix(scene.arms[arm].prefix)}"
@@ -234,12 +234,12 @@ class CollisionChecker:
             if obj.parentJoint in self.robot.joint_arm:
                 self.owner[link] = self.robot.joint_arm[obj.parentJoint]
 
-    def _add_table(self, scene: SceneConfig) -> None:
+    def _add_table(self, scene: CellConfig) -> None:
         (x0, x1), (y0, y1), t = scene.table_x, scene.table_y, scene.table_thickness
         centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2, scene.table_top_z - t / 2])
         self._add("table", "table", 0, 0, coal.Box(x1 - x0, y1 - y0, t), pin.SE3(np.eye(3), centre))
 
-    def _check_fixed_links(self, scene: SceneConfig) -> None:
+    def _check_fixed_links(self, scene: CellConfig) -> None:
         """A link no arm moves (a base, a pedestal) is never checked while planning, since nothing moves it: one sunk
         into the table or an obstacle is a mistake in the cell file, refused here by name."""
         fixed = {"table", *(o.name for o in scene.obstacles)}
@@ -262,17 +262,17 @@ class CollisionChecker:
 
     def _key_of(self, link: str) -> str:
         """The cell file's key that places a link no arm moves: its arm's mount, else the robot's URDF."""
-        arm = next((a for a in ARMS if link.startswith(f"{a}_") and self.robot.scene.arms[a].world_T_mount is not None), None)
+        arm = next((a for a in ARMS if link.startswith(f"{a}_") and self.robot.config.arms[a].world_T_mount is not None), None)
         return f"robot.arms.{arm}.mount" if arm else "robot.urdf"
 
-    def _add_tool(self, scene: SceneConfig) -> None:
+    def _add_tool(self, scene: CellConfig) -> None:
         self.tool_geoms = []
         for path in scene.tool_parts:
             name = TOOL_PREFIX + path.stem.removeprefix("tool_")
             vertices, _ = load_mesh(path)
             self.tool_geoms.append(self._add(name, "tool", self.tool_joint, 0, hull_of(vertices), pin.SE3.Identity()))
 
-    def _add_cable(self, scene: SceneConfig) -> None:
+    def _add_cable(self, scene: CellConfig) -> None:
         self.cable_geoms = []
         for k, joint in enumerate(self.cable_joints):
             capsule = coal.Capsule(scene.cable_radius + scene.cable_clearance, self.piece_length)
@@ -317,10 +317,10 @@ class CollisionChecker:
 
     def finger_placements(self, query: CollisionQuery) -> dict[int, pin.SE3]:
         """Each finger's placement in its joint's frame at the query's gripper openings."""
-        stroke = self.robot.scene.gripper_stroke
+        stroke = self.robot.config.gripper_stroke
         placements = {}
         for arm, slides in self._slides.items():
-            opening = float(np.clip(query.openings.get(arm, stroke), self.robot.scene.gripper_min_opening, stroke))
+            opening = float(np.clip(query.openings.get(arm, stroke), self.robot.config.gripper_min_opening, stroke))
             for s in slides:
                 local = s.frame.inverse() * s.open
                 local.translation = local.translation + s.axis * (s.per_opening * (opening - stroke))
@@ -373,7 +373,7 @@ class CollisionChecker:
         geom = checker.geom
         data, gdata = self.model.createData(), pin.GeometryData(geom)
         pin.updateGeometryPlacements(self.model, data, geom, gdata, Qx[:, 0])
-        clearance = self.robot.scene.cable_clearance
+        clearance = self.robot.config.cable_clearance
         relief, near, contact = [], {}, {}
         for k, pair in enumerate(geom.collisionPairs):
             a, b = pair.first, pair.second
@@ -399,12 +399,20 @@ class PreparedChecker:
         self.robot = parent.robot
         self.query = query
         self._pool, self._fingers = pool, fingers
-        scene = self.robot.scene
-        self.anchor = scene.anchor
-        self.min_len, self.max_len = payout_range(scene)
-        self.exempt = scene.cable_exempt
-        self.sag, self.stiff = cable_sag(scene), cable_stiffness_length(scene)
-        self.cos_exit = float(np.cos(scene.max_exit_angle))
+        config = self.robot.config
+        self.anchor = config.anchor
+        min_len, max_len = payout_range(config)
+        # The cable's layout in the packed states and the balancer's limits on it, as every kernel that packs reads them.
+        self.cable_layout = kernels.CableLayout(
+            exempt=config.cable_exempt,
+            piece=parent.piece_length,
+            pieces=parent.n_pieces,
+            min_len=min_len,
+            max_len=max_len,
+            sag=cable_sag(config),
+            stiff=cable_stiffness_length(config),
+            cos_exit=float(np.cos(config.max_exit_angle)),
+        )
 
     @property
     def geom(self) -> pin.GeometryModel:
@@ -433,11 +441,7 @@ class PreparedChecker:
         poses = np.ascontiguousarray(poses, dtype=float)
         if order is None:
             order = np.arange(len(Q))
-        p = self.parent
-        return kernels.pack(
-            Q, poses, order, self.anchor, self.exempt, p.piece_length, p.n_pieces, self.min_len, self.max_len, self.sag, self.stiff,
-            self.cos_exit, self.query.has_tool,
-        )  # fmt: skip
+        return kernels.pack(Q, poses, order, self.anchor, self.cable_layout, self.query.has_tool)
 
     def check(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> np.ndarray:
         """True where a configuration is free of collision (tool, cable and its length included).
@@ -501,13 +505,6 @@ class PreparedChecker:
     def bounds(self) -> kernels.PairBounds:
         """Which of this query's pairs may collide in a batch of packed states."""
         return self._fingers.bounds
-
-    @property
-    def cable_params(self) -> tuple[list[float], int]:
-        """The cable's layout and the balancer's limits as the kernels' ``params[4:]`` read them — exempt, piece
-        length, the pay-out's range, sag, the stiff length, cos of the widest exit angle — and the pieces."""
-        layout = [self.exempt, self.parent.piece_length, self.min_len, self.max_len, self.sag, self.stiff, self.cos_exit]
-        return layout, self.parent.n_pieces
 
     def all_free(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> bool:
         """Whether every configuration is free; stops at the first collision (motion checks)."""

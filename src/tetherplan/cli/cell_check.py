@@ -1,20 +1,17 @@
-"""``tetherplan scene``: a cell file checked and described."""
+"""``tetherplan cell check`` (``tetherplan scene`` before release 0.10): a cell file checked and described."""
 
 from __future__ import annotations
 
 import argparse
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
-    pass
+import sys
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..scene.collision import CollisionQuery
+    from ..cell.collision import CollisionQuery
     from ..service.cells import CELLS
 
     cell = CELLS.get(args.cell)
-    robot, scene = cell.robot, cell.scene
+    robot, scene = cell.robot, cell.config
     for arm, config in scene.arms.items():
         tcp = robot.tcp_pose(robot.q_home, arm)[:3, 3]
         print(
@@ -33,3 +30,9 @@ def run(args: argparse.Namespace) -> int:
         return 1
     print(f"{scene.source}: valid; home configuration collision-free")
     return 0
+
+
+def run_scene(args: argparse.Namespace) -> int:
+    """``tetherplan scene``, the name of ``cell check`` before release 0.10: it still works, and says so."""
+    print("tetherplan: warning: tetherplan scene is deprecated: use tetherplan cell check", file=sys.stderr)
+    return run(args)

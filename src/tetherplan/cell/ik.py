@@ -42,7 +42,7 @@ RESTART_SEED = 20201218  # the numeric starts' generator: fixed, so the starts a
 
 
 def solver(robot: RobotModel, arm: str) -> str:
-    return robot.scene.arms[arm].ik
+    return robot.config.arms[arm].ik
 
 
 @functools.lru_cache(maxsize=8)

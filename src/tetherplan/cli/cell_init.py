@@ -22,5 +22,5 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {result.cell}, {result.poses} and {result.srdf}")
     for note in result.notes:
         print(f"  - {note}")
-    print(f"next: tetherplan scene --cell {result.cell}; tetherplan plan --cell {result.cell} --goal 1")
+    print(f"next: tetherplan cell check --cell {result.cell}; tetherplan plan --cell {result.cell} --goal 1")
     return 0

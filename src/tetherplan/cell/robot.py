@@ -1,6 +1,6 @@
 """The cell's robot model: Pinocchio kinematics of both arms from the cell's URDF text.
 
-The text comes from :mod:`tetherplan.scene.compose` (arms composed or read, the cell file's
+The text comes from :mod:`tetherplan.cell.compose` (arms composed or read, the cell file's
 mounts, limits, gripper boxes and obstacles written in).  Joints of the URDF in neither arm (a
 head, a gripper's prismatic fingers) are fixed there, so the planner's configuration is the two
 arms' joints, the left arm's first (fingers named in ``gripper.finger_joints`` move in the collision
@@ -22,7 +22,7 @@ from .. import kernels
 from ..defaults import NUMERIC_IK
 from ..errors import ConfigError
 from .compose import cell_urdf
-from .config import SceneConfig
+from .config import CellConfig
 from .geometry import invert
 from .parts import ARMS, check_limits, package_share_dir
 
@@ -59,8 +59,8 @@ class ArmIndex:
 class RobotModel:
     """Pinocchio model of both arms (their joints only, left arm first) and its URDF collision model."""
 
-    def __init__(self, scene: SceneConfig):
-        self.scene = scene
+    def __init__(self, scene: CellConfig):
+        self.config = scene
         self.source = str(scene.urdf or scene.source)
         self.urdf_xml = cell_urdf(scene)
         self.package_dirs = [str(package_share_dir())]
@@ -78,7 +78,7 @@ class RobotModel:
     @property
     def dof(self) -> int:
         """Joints per arm."""
-        return self.scene.dof
+        return self.config.dof
 
     @property
     def joint_names(self) -> list[str]:
@@ -86,17 +86,17 @@ class RobotModel:
         return list(self.model.names)[1:]
 
     def _index(self, arm: str) -> ArmIndex:
-        config = self.scene.arms[arm]
+        config = self.config.arms[arm]
         for name in config.joints:
             j = self.model.getJointId(name) if self.model.existJointName(name) else None
             if j is None or self.model.joints[j].shortname() not in _REVOLUTE:
                 what = "no such joint" if j is None else f"a {self.model.joints[j].shortname()}, not a revolute joint"
-                raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: {name!r}: {what}")
+                raise ConfigError(f"{self.config.source}: robot.arms.{arm}.joints: {name!r}: {what}")
         self._check_ik(arm)
         ids = tuple(self.model.getJointId(name) for name in config.joints)
         start = self.model.idx_qs[ids[0]]
         if [self.model.idx_qs[j] for j in ids] != list(range(start, start + len(ids))):
-            raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: not one serial chain in the URDF's order (base to wrist)")
+            raise ConfigError(f"{self.config.source}: robot.arms.{arm}.joints: not one serial chain in the URDF's order (base to wrist)")
         index = ArmIndex(
             q_slice=slice(start, start + len(ids)),
             tcp_frame=self._frame(arm, f"{arm}_tcp", "gripper.tcp_z_m"),
@@ -110,33 +110,35 @@ class RobotModel:
             parent = self.model.frames[frame].parentJoint
             if parent != ids[-1]:
                 raise ConfigError(
-                    f"{self.scene.source}: {key}: {self.model.frames[frame].name!r} moves with joint {self.model.names[parent]!r}, "
+                    f"{self.config.source}: {key}: {self.model.frames[frame].name!r} moves with joint {self.model.names[parent]!r}, "
                     f"not with the arm's last joint {self.model.names[ids[-1]]!r}"
                 )
         return index
 
     def _check_ik(self, arm: str) -> None:
-        config = self.scene.arms[arm]
+        config = self.config.arms[arm]
         if config.ik == NUMERIC_IK:
             if config.base is not None:
                 self._frame(arm, config.base, f"robot.arms.{arm}.base")
             return
         if len(config.joints) != 6:
             raise ConfigError(
-                f"{self.scene.source}: robot.arms.{arm}.ik: {config.ik} is a six-joint UR arm's closed form; this arm has "
+                f"{self.config.source}: robot.arms.{arm}.ik: {config.ik} is a six-joint UR arm's closed form; this arm has "
                 f"{len(config.joints)} joints (use numeric)"
             )
         if config.base is None:
             raise ConfigError(
-                f"{self.scene.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
+                f"{self.config.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
             )
         base = self._frame(arm, config.base, f"robot.arms.{arm}.base")
         if self.model.frames[base].parentJoint in {self.model.getJointId(j) for j in config.joints}:
-            raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.base: {config.base!r} moves with the arm; give the frame at its base")
+            raise ConfigError(
+                f"{self.config.source}: robot.arms.{arm}.base: {config.base!r} moves with the arm; give the frame at its base"
+            )
 
     def _frame(self, arm: str, name: str, key: str) -> int:
         if not self.model.existFrame(name):
-            raise ConfigError(f"{self.scene.source}: {key}: the robot has no link {name!r} for the {arm} arm")
+            raise ConfigError(f"{self.config.source}: {key}: the robot has no link {name!r} for the {arm} arm")
         return self.model.getFrameId(name)
 
     def _check_order(self) -> None:
@@ -149,13 +151,13 @@ class RobotModel:
 
     def _check_home(self) -> None:
         for arm in ARMS:
-            self.check_arm_q(arm, self.scene.arms[arm].home, f"{self.scene.source}: robot.arms.{arm}.home_deg")
+            self.check_arm_q(arm, self.config.arms[arm].home, f"{self.config.source}: robot.arms.{arm}.home_deg")
 
     def check_arm_q(self, arm: str, q_arm: np.ndarray, where: str) -> np.ndarray:
         """``q_arm`` (rad) as one configuration of ``arm``: its joint count and limits, else a ConfigError
         prefixed ``where`` that names the joint, the value and the limit (degrees)."""
         q_arm = np.asarray(q_arm, dtype=float)
-        names = self.scene.arms[arm].joints
+        names = self.config.arms[arm].joints
         if q_arm.shape != (len(names),):
             raise ConfigError(f"{where}: {q_arm.size} values for the {arm} arm's {len(names)} joints ({', '.join(names)})")
         check_limits(names, q_arm, *self.limits(arm), where)
@@ -196,7 +198,7 @@ class RobotModel:
 
     def limits(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
         """The arm's joint limits (rad): the cell file's, else the URDF's."""
-        config, index = self.scene.arms[arm], self.arms[arm].q_slice
+        config, index = self.config.arms[arm], self.arms[arm].q_slice
         if config.lower is not None:
             return config.lower, config.upper
         return self.model.lowerPositionLimit[index].copy(), self.model.upperPositionLimit[index].copy()
@@ -227,12 +229,12 @@ class RobotModel:
         """Each arm's closed-form IK root (``robot.arms.<arm>.base``, the UR ``base`` frame)."""
         out = {}
         for arm in ARMS:
-            config = self.scene.arms[arm]
+            config = self.config.arms[arm]
             if config.ik == NUMERIC_IK:
                 continue
             if config.base is None:
                 raise ConfigError(
-                    f"{self.scene.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
+                    f"{self.config.source}: robot.arms.{arm}.base: the closed-form {config.ik} solver needs the frame it solves in"
                 )
             out[arm] = self.frame_pose(self.q_home, self._frame(arm, config.base, f"robot.arms.{arm}.base")).copy()
         return out
@@ -247,7 +249,7 @@ class RobotModel:
         try:
             return serial_chain(self.model, list(self.arms[arm].joint_ids), self.wrist_T_tcp[arm])
         except ValueError as exc:
-            raise ConfigError(f"{self.scene.source}: robot.arms.{arm}.joints: {exc}") from None
+            raise ConfigError(f"{self.config.source}: robot.arms.{arm}.joints: {exc}") from None
 
     @cached_property
     def joint_arm(self) -> dict[int, str]:

@@ -1,7 +1,7 @@
 """What a cell is made of, as the cell file gives it: the two arms, the gripper boxes, the obstacles.
 
-Schemas and parsed records only; :mod:`tetherplan.scene.compose` turns them into one URDF and
-:mod:`tetherplan.scene.robot` into the Pinocchio model.  Two ways to give the arms:
+Schemas and parsed records only; :mod:`tetherplan.cell.compose` turns them into one URDF and
+:mod:`tetherplan.cell.robot` into the Pinocchio model.  Two ways to give the arms:
 
 - **composed**: each arm its own URDF (``robot.arms.<arm>.urdf``) and a ``mount`` pose in the
   world; tetherplan prefixes every link and joint with ``left_``/``right_`` and joins them at a
