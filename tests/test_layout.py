@@ -231,3 +231,14 @@ def test_names_of_earlier_releases_still_work_and_say_what_they_are_now():
     task = tp.task_for_goals([3])
     with pytest.warns(DeprecationWarning, match=r"Task.scene is Task.cell since 0.10"):
         assert task.scene is task.cell
+
+
+def test_no_file_is_over_its_size_limit():
+    """One job per file: no Python module over 500 lines, no C++ source over 700 (docs/architecture.md)."""
+    limits = {".py": 500, ".pyi": 500, ".cpp": 700, ".hpp": 700}
+    over = [
+        f"{path.relative_to(ROOT)}: {n} lines"
+        for path in sorted(ROOT.rglob("*"))
+        if path.suffix in limits and (n := len(path.read_text().splitlines())) > limits[path.suffix]
+    ]
+    assert not over, over

@@ -44,7 +44,7 @@ _EXPORTS = {
     "WorkCell": "cell.workcell",
     "CellConfig": "cell.config",
     "load_cell": "cell.config",
-    "CollisionQuery": "cell.collision",
+    "CollisionQuery": "cell.query",
     # the cable
     "CableConstraints": "cable.constraints",
     "AccumulationRegion": "cable.angles",
@@ -103,8 +103,8 @@ if TYPE_CHECKING:
     from .bench.generate import generate_tasks
     from .cable.angles import AccumulationRegion, accumulation, bending_angle
     from .cable.constraints import CableConstraints
-    from .cell.collision import CollisionQuery
     from .cell.config import CellConfig, load_cell
+    from .cell.query import CollisionQuery
     from .cell.workcell import WorkCell
     from .errors import (
         BalancerLimit,

@@ -6,7 +6,7 @@ box; the tool is its convex parts; the cable is a few overlapping capsules, each
 carried by a free-flyer joint appended to the 12-dof model, so a cable whose length and
 direction change with every state still goes through the same batched C++ call as the arms.
 
-A :class:`CollisionQuery` fixes what does not change during one motion (who holds the tool,
+A :class:`~tetherplan.cell.query.CollisionQuery` fixes what does not change during one motion (who holds the tool,
 with which grasp, the gripper openings, which arms move); :meth:`CollisionChecker.prepare`
 turns it into a :class:`PreparedChecker` whose :meth:`~PreparedChecker.check` takes a batch of
 12-dof configurations and returns one boolean per configuration in one call into C++.
@@ -23,7 +23,6 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
 
 import coal
 import numpy as np
@@ -38,6 +37,7 @@ from .coal_model import hull, hull_of, kinematic_tree, local_boxes, without_warm
 from .config import CellConfig
 from .meshes import load_mesh
 from .parts import HOUSING_NAME
+from .query import CollisionQuery
 from .robot import ARMS, RobotModel, descends
 from .srdf import disabled_pairs
 
@@ -54,47 +54,6 @@ HEAD = 2  # columns of a motion check tried before the others
 # A relieved pair (a state the world gives with a body inside the cable's clearance) is free down to this much
 # closer than it was there: the state itself stays valid through rounding.
 RELIEF_TOL_M = 1e-4
-
-
-@dataclass(frozen=True, eq=False)
-class CollisionQuery:
-    """What stays fixed while checking a batch.
-
-    ``holding``: the arm holding the tool, or None when it rests at ``world_T_tool``
-    (None there too: no tool in the cell).  ``tcp_T_tool``: the grasp.  ``openings``: jaw
-    opening per arm in metres.  ``touching``: arms whose fingers may touch the tool (the
-    holder, and an arm closing on it in a handover).  ``moving``: arms whose links can move;
-    pairs of bodies that are both static are not checked.  ``relief``: (geometry, geometry, margin)
-    of cable pairs a state the world gives already has inside the cable's clearance
-    (:meth:`CollisionChecker.cable_margins`): each is in collision only below that margin.
-    """
-
-    holding: str | None = None
-    tcp_T_tool: np.ndarray | None = None
-    world_T_tool: np.ndarray | None = None
-    openings: dict = field(default_factory=dict)
-    touching: frozenset = frozenset()
-    moving: frozenset = frozenset(ARMS)
-    cable: bool = True
-    tool_moves: bool | None = None  # None: it moves when its holder does; True: poses come per state
-    relief: tuple = ()
-
-    @property
-    def has_tool(self) -> bool:
-        return self.holding is not None or self.world_T_tool is not None or bool(self.tool_moves)
-
-    @property
-    def tool_moving(self) -> bool:
-        if self.tool_moves is not None:
-            return self.tool_moves
-        return self.holding is not None and self.holding in self.moving
-
-    def pair_key(self) -> tuple:
-        """What the pair list depends on (not where the tool is, nor the gripper openings)."""
-        return (self.has_tool, self.tool_moving, self.touching, self.moving, self.cable, self.relief)
-
-    def opening_key(self) -> tuple:
-        return tuple(sorted((k, round(float(v), 6)) for k, v in self.openings.items()))
 
 
 SUNK_TOL_M = 0.005  # a fixed link this far into the table or an obstacle is no mount on it but a mistake
