@@ -353,3 +353,25 @@ def time_piece(path, limits):
             return np.arange(n + 1) * period, q, rounded(qd), rounded(qdd)
         stretch *= ratio * (1 + LIMIT_MARGIN)
     return None
+
+
+def assert_bench_rows(rows) -> None:
+    """Every field of every bench row is one ``tetherplan.bench.rows.BenchRow`` declares, of the type it declares
+    (an int passes for a float, as JSON writes 0.0 as 0 in places)."""
+    import types
+    import typing
+
+    from tetherplan.bench.rows import BenchRow
+
+    hints = typing.get_type_hints(BenchRow)
+
+    def allowed(hint) -> tuple:
+        args = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
+        kinds = tuple(typing.get_origin(a) or (type(None) if a is None else a) for a in args)
+        return kinds + ((int,) if float in kinds else ())
+
+    for row in rows:
+        unknown = sorted(set(row) - set(hints))
+        assert not unknown, f"fields a BenchRow does not declare: {unknown}"
+        wrong = {k: type(v).__name__ for k, v in row.items() if not isinstance(v, allowed(hints[k]))}
+        assert not wrong, f"fields of another type than declared: {wrong}"

@@ -4,11 +4,14 @@ import json
 import sqlite3
 import subprocess
 import sys
+import typing
 from pathlib import Path
 
 import pytest
 
+from reference import assert_bench_rows
 from tetherplan.bench import runner as bench
+from tetherplan.bench.rows import BenchRow
 from tetherplan.errors import ConfigError
 
 
@@ -61,6 +64,8 @@ def test_bench_run_writes_results_and_a_planner_arena_database(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "Table 1 analogue" in result.stdout and "Table 2 analogue" in result.stdout
     rows = json.loads((out / "results.json").read_text())["runs"]
+    assert_bench_rows(rows)
+    assert set(bench.FIELDS) <= set(typing.get_type_hints(BenchRow))  # the CSV's columns are the record's fields
     assert {(r["mode"], r["seed"]) for r in rows} == {("proposed", 0), ("proposed-shortest", 0), ("unconstrained", 0)}
     objectives = {r["mode"]: r["objective"] for r in rows}
     assert objectives == {"proposed": "low_torque", "proposed-shortest": "shortest", "unconstrained": "shortest"}

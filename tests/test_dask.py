@@ -14,6 +14,7 @@ import time
 import pytest
 import yaml
 
+from reference import assert_bench_rows
 from tetherplan.bench import sweep
 from tetherplan.cell.config import DEFAULT_CONFIG_DIR
 from tetherplan.errors import ConfigError
@@ -187,6 +188,7 @@ def test_task_files_a_threshold_grid_and_a_run_that_raises(tmp_path):
         "near constraints.bending.max_deg=110",
         "near constraints.bending.max_deg=120",
     ]
+    assert_bench_rows(rows)
     far_rows, near_rows = rows[:2], rows[2:]
     assert all(r["status"] == "error" and "NoGrasp" in r["error"] for r in far_rows)
     assert "2 of 4 runs raised (status error)" in result.stdout

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 import tetherplan as tp
 from conftest import HELD_TCP_T_TOOL
+from reference import assert_bench_rows
 from tetherplan.cell.workcell import WorkCell
 from tetherplan.defaults import CABLE_PROBE_M as PROBE_M
 from tetherplan.physics.metrics import summary
@@ -365,5 +366,6 @@ def test_a_proposed_physics_bench_run_reports_its_candidates_and_the_accepted_re
 
     (run,) = sweep.expand(sweep.builtin_tasks(["1"]), ["RRTConnect"], [runner.PHYSICS_CHECKED], [0], [()], None, False)
     row = runner.run_one(run)
+    assert_bench_rows([row])
     assert row["status"] == "success" and row["phys_candidates"] == 1 and row["phys_check_s"] > 0
     assert row["phys_contact_s"] == 0.0 and not row["phys_wrapped"] and row["phys_torque_left_nm"] > 0

@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from ..errors import ConfigError
 from ..files.disk import digest
+from .rows import BenchRow
 from .runner import error_row, prepare, run_one
 from .sweep import VARIANTS, Run
 
@@ -57,7 +58,7 @@ class LocalWorker(WorkerPlugin):
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def execute(run: Run) -> dict:
+def execute(run: Run) -> BenchRow:
     """What a worker runs: one row, the error's row if the run raised; with the run's wall time on
     the worker, which against the sweep's wall time says what the engine costs."""
     t0 = time.perf_counter()
@@ -117,7 +118,7 @@ def prepared(client: Client, runs: list[Run]) -> Iterator[None]:
             client.unregister_worker_plugin(plugin.name)
 
 
-def run_all(client: Client, runs: list[Run], record: Callable[[dict], None], progress: bool, done: int = 0) -> None:
+def run_all(client: Client, runs: list[Run], record: Callable[[BenchRow], None], progress: bool, done: int = 0) -> None:
     """Submit every run and ``record`` each row as it finishes, with how often a dead worker took it."""
     lost: Counter = Counter()
     client.subscribe_topic("all", lambda event: _count_lost(event, lost))

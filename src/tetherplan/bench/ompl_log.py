@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.plan import STATUSES
+from .rows import BenchRow
 
 _LOG_PROPS = (
     ("time", "REAL", lambda r: r["planning_time_s"]),
@@ -25,7 +26,7 @@ _LOG_PROPS = (
 )
 
 
-def ompl_logs(rows: list[dict], meta: dict) -> dict[str, str]:
+def ompl_logs(rows: list[BenchRow], meta: dict) -> dict[str, str]:
     """One OMPL benchmark log per benchmark, in the format OMPL's Benchmark class writes."""
     out = {}
     for bench in dict.fromkeys(r["benchmark"] for r in rows):

@@ -10,10 +10,11 @@ import numpy as np
 from ..defaults import CABLE_PROBE_M as PROBE_M
 from ..defaults import UPPER_CABLE_FROM_M
 from .report import _groups, primary
+from .rows import BenchRow
 from .sweep import PHYSICS_CHECKED
 
 
-def _physics_stats(rows: list[dict]) -> dict:
+def _physics_stats(rows: list[BenchRow]) -> dict:
     out = {}
     for (bench, mode), rs in _groups(rows).items():
         rs = [r for r in rs if "phys_wrapped" in r]
@@ -52,7 +53,7 @@ def _physics_stats(rows: list[dict]) -> dict:
     return out
 
 
-def _closest(rows: list[dict]) -> dict | None:
+def _closest(rows: list[BenchRow]) -> dict | None:
     """The cable's closest approach to the robot per plan (inf: no link within the replay's probe), all of it and
     beyond its first 0.3 m: median and least over the plans, and the link closest most often; None for rows of
     a replay that did not measure it (nan beyond 0.3 m for rows from before that was measured)."""
@@ -84,7 +85,7 @@ def _cm(x: float) -> str:
     return "0.0" if text == "-0.0" else text  # a touch, not "-0.0"
 
 
-def physics_table(rows: list[dict]) -> str:
+def physics_table(rows: list[BenchRow]) -> str:
     st = _physics_stats(primary(rows))
     lines = [
         f"{'benchmark':<9} {'mode':<18} {'phys R':>7} {'static R':>8} {'phys L':>7} {'static L':>8} {'contact':>8} {'wrap':>6} {'clean':>6} {'×rt':>5}"
@@ -136,7 +137,7 @@ def _shares(st: dict, mode: str, key: str) -> str:
     return f"{min(xs):.0%}–{max(xs):.0%} per benchmark" if xs else "—"
 
 
-def physics_markdown(rows: list[dict], meta: dict, command: str) -> str:
+def physics_markdown(rows: list[BenchRow], meta: dict, command: str) -> str:
     """The physics section of docs/results.md: Table 2 from MuJoCo and the entanglement table."""
     st = _physics_stats(primary(rows))
     name = lambda b: b.replace(",", "+")

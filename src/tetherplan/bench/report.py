@@ -11,28 +11,29 @@ import numpy as np
 from ..files.disk import write_atomic
 from ..model.plan import STATUSES, SYMBOLS
 from .paper import PAPER_TABLE1, PAPER_TABLE2
+from .rows import BenchRow
 from .runner import HELD_KINDS
 from .targets import target_checks
 
 
-def planners_of(rows: list[dict]) -> list[str]:
+def planners_of(rows: list[BenchRow]) -> list[str]:
     return list(dict.fromkeys(r.get("planner", "") for r in rows))
 
 
-def primary(rows: list[dict]) -> list[dict]:
+def primary(rows: list[BenchRow]) -> list[BenchRow]:
     """The rows of the sweep's first planner: what Tables 1 and 2 report."""
     first = planners_of(rows)[:1]
     return [r for r in rows if r.get("planner", "") in first]
 
 
-def _groups(rows: list[dict]) -> dict:
+def _groups(rows: list[BenchRow]) -> dict:
     out = {}
     for r in rows:
         out.setdefault((r["benchmark"], r["mode"]), []).append(r)
     return out
 
 
-def table1(rows: list[dict]) -> str:
+def table1(rows: list[BenchRow]) -> str:
     rows = primary(rows)
     head = f"{'benchmark':<10}{'mode':<19}{'':>4}{'success':>9}{'median s':>10}{'p90 s':>8}   {'×':>5}{'*':>5}{'×/*':>5}{'⊗':>5}"
     lines = [head, "-" * len(head)]
@@ -45,7 +46,7 @@ def table1(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def table2(rows: list[dict]) -> str:
+def table2(rows: list[BenchRow]) -> str:
     rows = primary(rows)
     head = f"{'benchmark':<10}{'mode':<19}{'total right':>12}{'total left':>11}{'cable right':>12}{'cable left':>11}{'max right':>10}{'max left':>9}  [N·m]"
     lines = [head, "-" * len(head)]
@@ -63,7 +64,7 @@ def table2(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def ratio_summary(rows: list[dict]) -> str:
+def ratio_summary(rows: list[BenchRow]) -> str:
     rows = primary(rows)
     lines = []
     groups = _groups(rows)
@@ -75,7 +76,7 @@ def ratio_summary(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _stats(rows: list[dict]) -> dict:
+def _stats(rows: list[BenchRow]) -> dict:
     out = {}
     for (bench, mode), rs in _groups(rows).items():
         counts = Counter(r["status"] for r in rs)
@@ -108,16 +109,16 @@ def _stats(rows: list[dict]) -> dict:
     return out
 
 
-def _median(rows: list[dict], key: str) -> float:
+def _median(rows: list[BenchRow], key: str) -> float:
     values = [r[key] for r in rows if key in r and np.isfinite(r[key])]
     return float(np.median(values)) if values else float("nan")
 
 
-def _mean_of(rows: list[dict], key: str) -> dict[str, float]:
+def _mean_of(rows: list[BenchRow], key: str) -> dict[str, float]:
     return {a: float(np.mean([r[key.format(a)] for r in rows])) if rows else float("nan") for a in ("right", "left")}
 
 
-def markdown_report(rows: list[dict], meta: dict, command: str, with_paper: bool = True) -> str:
+def markdown_report(rows: list[BenchRow], meta: dict, command: str, with_paper: bool = True) -> str:
     """The bench section; ``with_paper``: the paper's values beside (its benchmarks are the dual UR3's)."""
     every = rows
     rows = primary(rows)
@@ -173,7 +174,7 @@ def mode_rows(
     return rows
 
 
-def twist_markdown(rows: list[dict], benches: list[str], modes: list[str]) -> list[str]:
+def twist_markdown(rows: list[BenchRow], benches: list[str], modes: list[str]) -> list[str]:
     """The tool's largest net turn about its own axis over each plan (the twist it leaves in the cable), in turns:
     median and largest over the plans of a benchmark and mode (rows from before the twist was measured: none)."""
     turns: dict = {}
@@ -193,7 +194,7 @@ def twist_markdown(rows: list[dict], benches: list[str], modes: list[str]) -> li
     return lines + mode_rows(st, benches, modes, lambda x: f"{x['median']:.2f} | {x['largest']:.2f}")
 
 
-def modes_of(rows: list[dict]) -> list[str]:
+def modes_of(rows: list[BenchRow]) -> list[str]:
     return list(dict.fromkeys(r["mode"] for r in rows))
 
 
@@ -273,7 +274,7 @@ def trajectory_markdown(st: dict, benches: list[str], modes: list[str]) -> list[
     return lines + mode_rows(st, benches, modes, row, keep=lambda x: x["solved"])
 
 
-def planner_table(rows: list[dict]) -> str:
+def planner_table(rows: list[BenchRow]) -> str:
     """Per benchmark and planner (proposed mode): success, median time, how held motions were found."""
     head = f"{'benchmark':<10}{'planner':<17}{'success':>9}{'median s':>10}{'straight':>10}{'corner':>8}{'carried':>9}{'relaxed+reval':>15}"
     lines = [head, "-" * len(head)]
@@ -285,7 +286,7 @@ def planner_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _planner_rows(rows: list[dict]) -> list[dict]:
+def _planner_rows(rows: list[BenchRow]) -> list[BenchRow]:
     out = []
     benches = list(dict.fromkeys(r["benchmark"] for r in rows))
     for bench in benches:
@@ -308,7 +309,7 @@ def _planner_rows(rows: list[dict]) -> list[dict]:
     return out
 
 
-def planner_markdown(rows: list[dict], meta: dict, command: str) -> str:
+def planner_markdown(rows: list[BenchRow], meta: dict, command: str) -> str:
     """The report of a sweep over several planners: its planner comparison alone."""
     head = (
         f"Generated by `{command}` on {meta['date']} ({meta['cpu']}; OMPL {meta['ompl']}), {meta['seeds']} seeds per benchmark and planner."
@@ -316,7 +317,7 @@ def planner_markdown(rows: list[dict], meta: dict, command: str) -> str:
     return "\n".join([head, *planner_section(rows)]) + "\n"
 
 
-def planner_section(rows: list[dict]) -> list[str]:
+def planner_section(rows: list[BenchRow]) -> list[str]:
     """The markdown planner comparison, when the sweep ran more than one planner."""
     if len(planners_of(rows)) < 2:
         return []

@@ -30,12 +30,14 @@ from ..io.plan_file import plan_to_json
 from ..model.plan import Plan
 from ..options import items, unique
 from .ompl_log import ompl_logs
+from .rows import BenchRow
 from .sweep import BENCHMARKS, PHYSICS_CHECKED, VARIANTS, Run
 
 if TYPE_CHECKING:
     from ..cell.workcell import WorkCell
 
 QUICK_SEEDS = 3
+# results.csv's columns, in their order: the scalar fields of a BenchRow (its dicts are in results.json).
 FIELDS = (
     "benchmark", "planner", "mode", "seed", "status", "planning_time_s", "max_theta_deg", "max_gamma_deg",
     "mean_torque_left_nm", "mean_torque_right_nm", "max_torque_left_nm", "max_torque_right_nm",
@@ -73,7 +75,7 @@ def prepare(runs: list[Run]) -> float:
     return time.perf_counter() - t0
 
 
-def _head(run: Run) -> dict:
+def _head(run: Run) -> BenchRow:
     """The fields that say which run a row is, for a plan and an error alike."""
     return {
         "benchmark": run.label,
@@ -86,12 +88,12 @@ def _head(run: Run) -> dict:
     }
 
 
-def error_row(run: Run, message: str) -> dict:
+def error_row(run: Run, message: str) -> BenchRow:
     """The row of a run that raised instead of returning a plan: its error, no plan fields."""
     return {**_head(run), "status": "error", "error": message}
 
 
-def run_one(run: Run) -> dict:
+def run_one(run: Run) -> BenchRow:
     """Plan one run in this thread's work cell; verify it; measure torques."""
     from ..service import pipeline
 
@@ -237,7 +239,7 @@ def _split_benchmarks(text: str) -> list[str]:
     return [b.replace("+", ",") for b in text.replace(",", " ").split()]
 
 
-def write_results(rows: list[dict], out_dir: Path, meta: dict) -> list[Path]:
+def write_results(rows: list[BenchRow], out_dir: Path, meta: dict) -> list[Path]:
     """results.json (rows and Figure 9 series), results.csv, one OMPL log per benchmark."""
     csv_text = io.StringIO(newline="")
     writer = csv.DictWriter(csv_text, fieldnames=FIELDS, extrasaction="ignore")

@@ -31,6 +31,7 @@ from ..files.disk import digest
 from ..io.task_file import TASK_SCHEMA, load_task, task_for_goals, task_from_dict
 from ..model.task import Task
 from ..options import items, unique
+from .rows import BenchRow
 
 BENCHMARKS = ("1", "2", "3", "4", "5", "5,2", "1,3", "4,3")
 # What a bench row's ``mode`` names: the planner's mode and objective (None: the mode's default).
@@ -273,7 +274,7 @@ def expand(
     ]
 
 
-def sort_rows(rows: list[dict], planners: list[str] | None = None) -> list[dict]:
+def sort_rows(rows: list[BenchRow], planners: list[str] | None = None) -> list[BenchRow]:
     """A deterministic order for rows read back in any order: benchmarks first in their own order,
     then task files by name; planners as listed; modes as in MODES; overrides; seed."""
     planners = planners or sorted({r.get("planner", "") for r in rows})
@@ -319,7 +320,7 @@ class ResultsFile:
         from ..files.schema import read_text
 
         text = read_text(self.path, "results file", 2_000_000_000)
-        rows: dict[str, dict] = {}
+        rows: dict[str, BenchRow] = {}
         meta: dict = {}
         commands: list[str] = []  # every sweep that wrote here, resumed ones included, in order
         complete = text.rfind("\n") + 1

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .rows import BenchRow
 
-def target_checks(st: dict, benches: list[str], rows: list[dict] | None = None) -> list[str]:
+
+def target_checks(st: dict, benches: list[str], rows: list[BenchRow] | None = None) -> list[str]:
     mark = lambda ok: "met" if ok else "**missed**"
     out = []
     succ = [st[(b, "proposed")]["success"] for b in benches if (b, "proposed") in st]

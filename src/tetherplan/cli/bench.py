@@ -13,7 +13,7 @@ from ..errors import ConfigError
 from .common import output_dir, positive
 
 if TYPE_CHECKING:  # the commands import what they use when they run, so --help stays fast
-    pass
+    from ..bench.rows import BenchRow
 
 
 def run(args: argparse.Namespace) -> int:
@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_bench_tables(rows: list[dict], meta: dict) -> None:
+def _print_bench_tables(rows: list[BenchRow], meta: dict) -> None:
     """Tables 1 and 2 (and the planner and physics tables when the sweep has them) of the planned
     runs; the runs that raised and those a dead worker handed on, counted."""
     from ..bench import physics_report, report
@@ -73,7 +73,7 @@ def _print_bench_tables(rows: list[dict], meta: dict) -> None:
         print(f"{len(retried)} runs were run again after their worker died ({sum(r['retries'] for r in retried)} retries)")
 
 
-def _bench_report(args: argparse.Namespace, rows: list[dict], meta: dict) -> None:
+def _bench_report(args: argparse.Namespace, rows: list[BenchRow], meta: dict) -> None:
     from ..bench import physics_report, report
     from ..bench.sweep import is_cell_key
 
