@@ -116,8 +116,10 @@ from ._kernels import (
     time_piece,
     topp,
 )
+from ._kernels import __file__ as EXTENSION_FILE  # the compiled module itself (the code digest hashes it)
 
 __all__ = [
+    "EXTENSION_FILE",
     "CableLayout",
     "Chain",
     "EdgeLimits",

@@ -64,12 +64,12 @@ def code_digest() -> str:
     Keys name the inputs of a database, not how it is computed, and a change to the collision
     model once left release 0.7's node databases valid for its predecessor's nodes.
     """
-    from .. import _kernels
+    from ..kernels import EXTENSION_FILE
 
     root = Path(__file__).resolve().parents[1]
     sources = sorted(p for p in root.rglob("*") if p.suffix in (".py", ".cpp", ".hpp") and "__pycache__" not in p.parts)
     h = hashlib.sha256()
-    for path in [*sources, Path(_kernels.__file__)]:  # the extension may live outside the sources (editable installs)
+    for path in [*sources, Path(EXTENSION_FILE)]:  # the extension may live outside the sources (editable installs)
         h.update(path.name.encode())
         try:
             h.update(path.read_bytes())
