@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from tetherplan.bench.report import update_marked
-from tetherplan.cell.collision import CollisionQuery
 from tetherplan.cell.config import load_cell
+from tetherplan.cell.query import CollisionQuery
 from tetherplan.cell.workcell import WorkCell
 from tetherplan.errors import MotionFailure
 from tetherplan.motion.evaluators import TransitEvaluator

@@ -355,23 +355,46 @@ def time_piece(path, limits):
     return None
 
 
-def assert_bench_rows(rows) -> None:
-    """Every field of every bench row is one ``tetherplan.bench.rows.BenchRow`` declares, of the type it declares
-    (an int passes for a float, as JSON writes 0.0 as 0 in places)."""
+def conforms(value, hint) -> bool:
+    """Whether ``value`` is of the type ``hint`` names: unions, None, bool apart from int, dict[K, V] and list[X] item
+    by item.  An int passes for a float (a sum over nothing is 0, not 0.0); numpy's bool and integers do not pass."""
     import types
+    import typing
+
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        return any(conforms(value, a) for a in args)
+    if hint is type(None) or hint is None:
+        return value is None
+    if hint is object:
+        return True
+    if hint is bool:
+        return type(value) is bool
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if hint is float:
+        return isinstance(value, float) or (isinstance(value, int) and not isinstance(value, bool))
+    if origin is dict or hint is dict:
+        key, item = args or (object, object)
+        return isinstance(value, dict) and all(conforms(k, key) and conforms(v, item) for k, v in value.items())
+    if origin is list or hint is list:
+        (item,) = args or (object,)
+        return isinstance(value, list) and all(conforms(v, item) for v in value)
+    return isinstance(value, hint)
+
+
+def assert_bench_rows(rows) -> None:
+    """Every bench row holds the fields ``tetherplan.bench.rows.BenchRow`` requires, and only fields it declares,
+    each of the type it declares."""
     import typing
 
     from tetherplan.bench.rows import BenchRow
 
     hints = typing.get_type_hints(BenchRow)
-
-    def allowed(hint) -> tuple:
-        args = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
-        kinds = tuple(typing.get_origin(a) or (type(None) if a is None else a) for a in args)
-        return kinds + ((int,) if float in kinds else ())
-
     for row in rows:
+        missing = sorted(BenchRow.__required_keys__ - set(row))
+        assert not missing, f"required fields missing: {missing}"
         unknown = sorted(set(row) - set(hints))
         assert not unknown, f"fields a BenchRow does not declare: {unknown}"
-        wrong = {k: type(v).__name__ for k, v in row.items() if not isinstance(v, allowed(hints[k]))}
+        wrong = {k: f"{type(v).__module__}.{type(v).__name__}" for k, v in row.items() if not conforms(v, hints[k])}
         assert not wrong, f"fields of another type than declared: {wrong}"

@@ -12,8 +12,8 @@ import reference as ref
 import tetherplan as tp
 from tetherplan import kernels
 from tetherplan.cell.balancer import balancer_refusal, cable_sag, cable_stiffness_length, hanging
-from tetherplan.cell.collision import CollisionQuery
 from tetherplan.cell.config import DEFAULT_CONFIG_DIR, load_cell
+from tetherplan.cell.query import CollisionQuery
 from tetherplan.physics.check import verdict
 from tetherplan.physics.eyelet import eyelet_crossing
 from tetherplan.physics.metrics import balancer, summary

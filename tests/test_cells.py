@@ -416,7 +416,7 @@ def test_baxters_stock_fingers_slide_with_the_opening_and_plan(tmp_path):
     """The URDF's own fingers (gripper.finger_joints): at every opening the paddle tips stand that far apart
     across the flange's y, both fingers and tips may touch the tool they hold, the replay weighs none of the
     gripper, and benchmark 1 plans and passes check."""
-    from tetherplan.cell.collision import CollisionQuery
+    from tetherplan.cell.query import CollisionQuery
     from tetherplan.physics.model import build
 
     cell = tp.WorkCell(load_cell(STOCK))

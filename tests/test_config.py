@@ -45,7 +45,8 @@ CASES = {
 def test_the_cable_obstacle_starts_at_the_strain_relief_sags_and_is_widened_by_the_clearance(tmp_path, cell):
     import numpy as np
 
-    from tetherplan.cell.collision import CABLE_PREFIX, CollisionQuery
+    from tetherplan.cell.collision import CABLE_PREFIX
+    from tetherplan.cell.query import CollisionQuery
 
     scene = cell.config
     assert scene.cable_clearance == pytest.approx(0.02)

@@ -6,8 +6,8 @@ import pinocchio as pin
 import pytest
 
 import tetherplan as tp
-from tetherplan.cell.collision import CollisionQuery
 from tetherplan.cell.geometry import pose_from_dict
+from tetherplan.cell.query import CollisionQuery
 from tetherplan.errors import PoseCollision
 
 NEAR = {"xyz": [0.25, 0.25, 1.25], "rpy_deg": [0, 0, -90]}  # the cable 1.4 cm from the left finger at home

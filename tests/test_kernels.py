@@ -122,7 +122,7 @@ def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator
 def test_transit_edges_match_the_former_numpy_edge(cell):
     """An arm moving past the tool held by the other arm: same dense states, same verdicts, at
     the default and at a 5x finer joint step."""
-    from tetherplan.cell.collision import CollisionQuery
+    from tetherplan.cell.query import CollisionQuery
     from tetherplan.motion.evaluators import TransitEvaluator
 
     tool_pose = cell.robot.tcp_poses_batch("right", cell.robot.arm_q(cell.robot.q_home, "right")[None])[0] @ HELD_TCP_T_TOOL

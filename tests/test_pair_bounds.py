@@ -9,7 +9,7 @@ import reference as ref
 from tetherplan import kernels
 from tetherplan.cell.batches import CHUNK, chunks
 from tetherplan.cell.coal_model import kinematic_tree, local_boxes
-from tetherplan.cell.collision import CollisionQuery
+from tetherplan.cell.query import CollisionQuery
 
 
 @pytest.fixture(scope="module")

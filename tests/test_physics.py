@@ -318,7 +318,7 @@ def test_cli_plan_with_the_physics_check_records_the_replay(tmp_path):
 def _closest_clear(planner_cell, T, mid, u, down):
     """The right arm's configuration with its gripper pointing up at the cable's chord from below, as close to
     it as ``planner_cell``'s collision check lets it (the gripper d below the chord's middle)."""
-    from tetherplan.cell.collision import CollisionQuery
+    from tetherplan.cell.query import CollisionQuery
 
     query = CollisionQuery(world_T_tool=T, openings={"left": 0.085, "right": 0.085})
     q_left, clear = planner_cell.robot.arm_q(planner_cell.robot.q_home, "left"), None

@@ -217,7 +217,7 @@ def test_node_database_matches_fresh_computation(cell, tmp_path, monkeypatch):
 def test_key_pose_nodes_take_each_grasps_first_free_branch(cell):
     """The node database checks branches in rounds (the next branch only of grasps still without a
     node); its nodes are those of checking every branch and taking each grasp's first free one."""
-    from tetherplan.cell.collision import CollisionQuery
+    from tetherplan.cell.query import CollisionQuery
     from tetherplan.regrasp.grasps import load_grasps
     from tetherplan.regrasp.keyposes import KeyPose, _ik_candidates, arm_nodes
 

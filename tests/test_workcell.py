@@ -5,10 +5,10 @@ import pinocchio as pin
 import pytest
 
 from conftest import down_pose
-from tetherplan.cell.collision import CollisionQuery
 from tetherplan.cell.geometry import make_transform
 from tetherplan.cell.ik import solve_ik, solve_ik_batch
 from tetherplan.cell.meshes import centre_of_mass, face_normals, is_closed, load_mesh, ray_hits, sample_surface_even
+from tetherplan.cell.query import CollisionQuery
 from tetherplan.cell.srdf import read_disabled_pairs
 from tetherplan.errors import ConfigError
 

@@ -137,7 +137,7 @@ def run_all(client: Client, runs: list[Run], record: Callable[[BenchRow], None],
             client.unsubscribe_topic("all")
 
 
-def _row(future: object, run: Run) -> dict:
+def _row(future: object, run: Run) -> BenchRow:
     if future.status == "finished":
         return future.result()
     if future.status == "cancelled":  # the scheduler went away: nothing more will finish

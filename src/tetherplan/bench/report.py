@@ -286,7 +286,7 @@ def planner_table(rows: list[BenchRow]) -> str:
     return "\n".join(lines)
 
 
-def _planner_rows(rows: list[BenchRow]) -> list[BenchRow]:
+def _planner_rows(rows: list[BenchRow]) -> list[dict]:
     out = []
     benches = list(dict.fromkeys(r["benchmark"] for r in rows))
     for bench in benches:

@@ -4,31 +4,30 @@
 A ``TypedDict``, not a dataclass, because it is a record of files that outlive the code that wrote them: a
 sweep resumes from its ``runs.jsonl``, and ``tetherplan bench --from-results`` rebuilds the tables from an
 earlier release's ``results.json``, whose rows lack the fields added since (``phys_rejected_for``, the twist,
-...).  Every field is optional (``total=False``), as such a file's rows are: what a row holds says what ran
-(a row without ``phys_contact_s`` had no physics replay, an ``error`` row has no plan fields).  Angles are
-degrees, lengths metres, times seconds, torques N·m.
+...).  So every field is optional (``total=False``) but the four ``Required`` ones that name the run and its
+outcome, as such a file's rows are: what a row holds says what ran (a row without ``phys_wrapped`` had no physics
+replay, an ``error`` row has no plan fields).  Angles are degrees, lengths metres, times seconds, torques N·m.
 """
 
-from __future__ import annotations
-
-from typing import TypedDict
+# No ``from __future__ import annotations``: TypedDict reads ``Required`` from evaluated annotations only.
+from typing import Required, TypedDict
 
 
 class BenchRow(TypedDict, total=False):
     # which run
-    benchmark: str  # the task's label, with the --set values of a grid
+    benchmark: Required[str]  # the task's label, with the --set values of a grid
     task: str  # the task's label alone
-    key: str  # the run's content digest (sweep.Run.key)
+    key: Required[str]  # the run's content digest (sweep.Run.key)
     overrides: dict[str, object]  # the --set values of this run
     planner: str
-    mode: str  # proposed, unconstrained, proposed+physics
+    mode: Required[str]  # proposed, proposed-shortest, unconstrained, proposed+physics (sweep.VARIANTS)
     seed: int
     worker: str  # the Dask worker's address
     run_s: float  # the run's wall time on its worker
     retries: int  # how often a dead worker handed it on
     error: str  # status "error": what the run raised
     # the plan
-    status: str  # a plan's label (model.plan.STATUSES), or "error"
+    status: Required[str]  # a plan's label (model.plan.STATUSES), or "error"
     objective: str
     planning_time_s: float
     plan_digest: str  # equal digests, equal plans (runner.plan_digest)

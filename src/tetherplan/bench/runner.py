@@ -37,7 +37,8 @@ if TYPE_CHECKING:
     from ..cell.workcell import WorkCell
 
 QUICK_SEEDS = 3
-# results.csv's columns, in their order: the scalar fields of a BenchRow (its dicts are in results.json).
+# results.csv's columns, in their order: the scalar fields of a BenchRow but the worker's address (its dicts are in
+# results.json).
 FIELDS = (
     "benchmark", "planner", "mode", "seed", "status", "planning_time_s", "max_theta_deg", "max_gamma_deg",
     "mean_torque_left_nm", "mean_torque_right_nm", "max_torque_left_nm", "max_torque_right_nm",
@@ -52,16 +53,16 @@ FIELDS = (
     "phys_max_tension_ratio", "phys_housing_contact_s", "phys_max_twist_turns", "max_twist_deg", "task", "run_s", "retries", "error", "plan_digest", "key",
 )  # fmt: skip
 
-_thread = threading.local()  # the work cells of this thread, by scene: the planner's state is not shared
+_thread = threading.local()  # the work cells of this thread, by cell file: the planner's state is not shared
 
 
-def work_cell(scene: str | None, overrides: tuple = ()) -> WorkCell:
-    """This thread's work cell of ``scene`` (None: the default scene) with the cell values ``overrides``
+def work_cell(cell_file: str | None, overrides: tuple = ()) -> WorkCell:
+    """This thread's work cell of ``cell_file`` (None: the default cell) with the cell values ``overrides``
     set over its file's, built on first use.  A thread of its own because a work cell's planners are not
     shared between threads; a ``--set`` grid over the cell keeps the latest few (``service.cells.MAX_CELLS``)."""
     from ..service.cells import Cells
 
-    return _thread.__dict__.setdefault("cells", Cells()).get(scene, overrides)
+    return _thread.__dict__.setdefault("cells", Cells()).get(cell_file, overrides)
 
 
 def prepare(runs: list[Run]) -> float:

@@ -313,7 +313,7 @@ class ResultsFile:
             f.flush()
             os.fsync(f.fileno())
 
-    def read(self, repair: bool = False) -> tuple[dict[str, dict], dict]:
+    def read(self, repair: bool = False) -> tuple[dict[str, BenchRow], dict]:
         """The rows by key (the last line of a key wins) and the last meta.  A line cut short by
         a crash is dropped with a warning, and with ``repair`` cut off the file, so the next
         append starts on a line of its own."""

@@ -20,7 +20,7 @@ class CollisionQuery:
     holder, and an arm closing on it in a handover).  ``moving``: arms whose links can move;
     pairs of bodies that are both static are not checked.  ``relief``: (geometry, geometry, margin)
     of cable pairs a state the world gives already has inside the cable's clearance
-    (:meth:`CollisionChecker.cable_margins`): each is in collision only below that margin.
+    (:meth:`~tetherplan.cell.collision.CollisionChecker.cable_margins`): each is in collision only below that margin.
     """
 
     holding: str | None = None

@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from ..deprecation import renamed_attribute
-from .collision import CollisionChecker, CollisionQuery, PreparedChecker
+from .collision import CollisionChecker, PreparedChecker
 from .config import CellConfig, cell_digest, load_cell
 from .ik import solve_ik
 from .meshes import centre_of_mass, load_mesh
+from .query import CollisionQuery
 from .robot import RobotModel
 
 

@@ -129,7 +129,7 @@ def _bench_sweep(args: argparse.Namespace) -> tuple[list, dict]:
     return runs, meta
 
 
-def _bench_run(args: argparse.Namespace) -> tuple[list[dict], dict]:
+def _bench_run(args: argparse.Namespace) -> tuple[list[BenchRow], dict]:
     """Run the sweep the arguments ask for (the runs not in the results file yet, with --resume):
     its rows, read back from the results file, and what it ran on."""
     from ..bench import sweep
@@ -179,7 +179,7 @@ def _run_on_cluster(args: argparse.Namespace, todo: list, done: int, results: ob
             print(f"{len(todo)} runs in {meta['sweep_wall_s']:.1f} s on {workers} workers")
 
 
-def _bench_from(path: str) -> tuple[list[dict], dict, Path | None]:
+def _bench_from(path: str) -> tuple[list[BenchRow], dict, Path | None]:
     """The rows and meta of an earlier sweep: its results.json (nothing is rewritten), or its
     runs.jsonl or directory, finished or not (results.json, .csv and the OMPL logs are rebuilt there)."""
     import json

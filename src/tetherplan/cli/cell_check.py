@@ -7,7 +7,7 @@ import sys
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cell.collision import CollisionQuery
+    from ..cell.query import CollisionQuery
     from ..service.cells import CELLS
 
     cell = CELLS.get(args.cell)

@@ -18,7 +18,7 @@ import numpy as np
 from .. import kernels
 from ..cable.angles import MAX_STEP_DEG, AccumulationRegion, bending_angle, cable_directions
 from ..cable.constraints import CableConstraints
-from ..cell.collision import CollisionQuery
+from ..cell.query import CollisionQuery
 from ..cell.robot import RobotModel, other_arm
 from ..cell.workcell import WorkCell
 from ..model.path import DensePath

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cable.angles import bending_angle
-from ..cell.collision import CollisionQuery
 from ..cell.ik import raw_ik_rows, same_rad, select_arrays, solve_ik_batch
+from ..cell.query import CollisionQuery
 from ..cell.robot import RobotModel
 from ..cell.workcell import WorkCell
 from ..files.cache import cached_arrays

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
-from ..cell.collision import CollisionQuery
+from ..cell.query import CollisionQuery
 from ..cell.robot import other_arm
 from ..cell.workcell import WorkCell
 from ..lru import PerOwner

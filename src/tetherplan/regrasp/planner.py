@@ -18,7 +18,7 @@ import numpy as np
 from ..cable.constraints import CableConstraints
 from ..cable.wrist_load import wrist_load
 from ..cell.balancer import balancer_refusal
-from ..cell.collision import CollisionQuery
+from ..cell.query import CollisionQuery
 from ..cell.robot import ARMS, other_arm
 from ..cell.workcell import WorkCell
 from ..defaults import LOW_TORQUE, MAX_SEED, MODES, OBJECTIVES, SHORTEST

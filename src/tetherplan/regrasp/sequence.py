@@ -17,8 +17,8 @@ import numpy as np
 
 from ..cable.angles import AccumulationRegion, bending_angle
 from ..cable.constraints import CableConstraints
-from ..cell.collision import CollisionQuery
 from ..cell.ik import solve_ik
+from ..cell.query import CollisionQuery
 from ..cell.robot import other_arm
 from ..cell.workcell import WorkCell
 from ..errors import MotionFailure, PlanningTimeout

@@ -29,11 +29,12 @@ import pinocchio as pin
 import yaml
 
 from .. import defaults as D
-from ..cell.collision import CollisionChecker, CollisionQuery
+from ..cell.collision import CollisionChecker
 from ..cell.config import load_cell
 from ..cell.gripper_survey import Survey, survey
 from ..cell.ik import solve_ik
 from ..cell.parts import ARMS, package_share_dir, resolve_file
+from ..cell.query import CollisionQuery
 from ..cell.robot import RobotModel
 from ..cell.srdf import sample_disabled_pairs, srdf_text
 from ..cell.workcell import WorkCell

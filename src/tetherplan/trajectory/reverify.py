@@ -13,7 +13,7 @@ import numpy as np
 
 from ..cable.angles import MAX_STEP_DEG, accumulate, cable_directions, gamma, max_step_deg, twist_deg
 from ..cable.constraints import CableConstraints
-from ..cell.collision import CollisionQuery
+from ..cell.query import CollisionQuery
 from ..cell.workcell import WorkCell
 from ..model.plan import Segment
 from ..motion.evaluators import JOINT_STEP, Accumulators
