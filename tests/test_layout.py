@@ -242,3 +242,28 @@ def test_no_file_is_over_its_size_limit():
         if path.suffix in limits and (n := len(path.read_text().splitlines())) > limits[path.suffix]
     ]
     assert not over, over
+
+
+def test_the_package_of_earlier_releases_imports_as_the_cell_package_with_a_warning():
+    """``tetherplan.scene`` (before 0.10) is ``tetherplan.cell``: its modules are the same module objects, not
+    second copies, and its old names give the new ones."""
+    import importlib
+    import sys
+
+    import tetherplan.cell.collision
+    import tetherplan.cell.config
+
+    for name in [k for k in sys.modules if k == "tetherplan.scene" or k.startswith("tetherplan.scene.")]:
+        del sys.modules[name]
+    with pytest.warns(DeprecationWarning) as said:
+        assert importlib.import_module("tetherplan.scene.collision") is tetherplan.cell.collision
+        from tetherplan.scene.config import load_scene
+    assert load_scene is tetherplan.cell.config.load_cell
+    assert [str(w.message) for w in said] == [
+        "tetherplan.scene is tetherplan.cell since 0.10",
+        "tetherplan.scene.collision is tetherplan.cell.collision since 0.10",
+        "tetherplan.scene.config is tetherplan.cell.config since 0.10",
+        "tetherplan.cell.config.load_scene is tetherplan.cell.config.load_cell since 0.10",
+    ]
+    with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
+        tetherplan.cell.config.nothing  # noqa: B018

@@ -12,7 +12,10 @@ The public API.  Names load on first use, so ``import tetherplan`` stays cheap::
 from __future__ import annotations
 
 import importlib
+import sys
 from typing import TYPE_CHECKING, Any
+
+from .deprecation import RenamedPackages
 
 __version__ = "0.10.0"
 
@@ -77,6 +80,8 @@ _EXPORTS = {
 __all__ = sorted([*_EXPORTS, "__version__"])
 # Names of release 0.9 and before: they still work, with a DeprecationWarning naming the new one.
 _RENAMED = {"load_scene": "load_cell", "SceneConfig": "CellConfig"}
+# First on the path: the file finder would load cell/ a second time under the old name.
+sys.meta_path.insert(0, RenamedPackages({"tetherplan.scene": "tetherplan.cell"}, "0.10"))  # import tetherplan.scene.x
 
 
 def __getattr__(name: str) -> Any:

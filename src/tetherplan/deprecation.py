@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import importlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import sys
+import types
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 
@@ -14,3 +21,42 @@ def renamed_attribute(old: str, new: str, since: str) -> property:
         return getattr(self, new)
 
     return property(read, doc=f"Release {since}'s name of :attr:`{new}` (deprecated).")
+
+
+def renamed_names(module: str, renamed: dict[str, str], since: str) -> Callable[[str], Any]:
+    """A module's ``__getattr__`` for names it had before release ``since``: each warns and gives its new name's
+    value (``renamed``: old name -> new name)."""
+    names = sys.modules[module].__dict__
+
+    def read(name: str) -> Any:
+        if name not in renamed:
+            raise AttributeError(f"module {module!r} has no attribute {name!r}")
+        warnings.warn(f"{module}.{name} is {module}.{renamed[name]} since {since}", DeprecationWarning, stacklevel=2)
+        return names[renamed[name]]
+
+    return read
+
+
+class RenamedPackages(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Imports of a package by its name before release ``since`` (``renamed``: old dotted name -> new one), and of
+    its modules: each warns once and is the module under its new name."""
+
+    def __init__(self, renamed: dict[str, str], since: str):
+        self.renamed, self.since = renamed, since
+
+    def _new_name(self, fullname: str) -> str | None:
+        for old, new in self.renamed.items():
+            if fullname == old or fullname.startswith(old + "."):
+                return new + fullname[len(old) :]
+        return None
+
+    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> importlib.machinery.ModuleSpec | None:
+        return importlib.util.spec_from_loader(fullname, self) if self._new_name(fullname) else None
+
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType:
+        new = self._new_name(spec.name)
+        warnings.warn(f"{spec.name} is {new} since {self.since}", DeprecationWarning, stacklevel=2)
+        return importlib.import_module(new)
+
+    def exec_module(self, module: types.ModuleType) -> None:
+        pass  # the module under its new name is imported already

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import defaults
 from ..defaults import MAX_JOINTS
+from ..deprecation import renamed_names
 from ..errors import ConfigError
 from ..files.schema import NUM, POSITIVE, RANGE, STRING, VEC3, read_yaml, resolve_path, strict_object, validate
 from .parts import (
@@ -295,6 +296,11 @@ def cell_digest(scene: CellConfig) -> str:
     if scene.overrides:  # the values, not how they were written: 5 and 5.0, in any order, are one cell
         h.update(repr(sorted((k, float(v)) for k, v in scene.overrides)).encode())
     return h.hexdigest()[:16]
+
+
+__getattr__ = renamed_names(
+    __name__, {"SceneConfig": "CellConfig", "load_scene": "load_cell", "scene_digest": "cell_digest", "SCENE_SCHEMA": "CELL_SCHEMA"}, "0.10"
+)
 
 
 def settable_cell_keys() -> list[str]:
