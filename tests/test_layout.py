@@ -246,24 +246,34 @@ def test_no_file_is_over_its_size_limit():
 
 def test_the_package_of_earlier_releases_imports_as_the_cell_package_with_a_warning():
     """``tetherplan.scene`` (before 0.10) is ``tetherplan.cell``: its modules are the same module objects, not
-    second copies, and its old names give the new ones."""
-    import importlib
-    import sys
-
-    import tetherplan.cell.collision
-    import tetherplan.cell.config
-
-    for name in [k for k in sys.modules if k == "tetherplan.scene" or k.startswith("tetherplan.scene.")]:
-        del sys.modules[name]
-    with pytest.warns(DeprecationWarning) as said:
-        assert importlib.import_module("tetherplan.scene.collision") is tetherplan.cell.collision
-        from tetherplan.scene.config import load_scene
-    assert load_scene is tetherplan.cell.config.load_cell
-    assert [str(w.message) for w in said] == [
+    second copies, which keep their own spec; its old names give the new ones; a module it never had is not found
+    under the name asked for.  In a fresh interpreter, so no other test sees the old names imported."""
+    code = """
+import importlib, importlib.resources, warnings
+warnings.simplefilter("always")
+with warnings.catch_warnings(record=True) as said:
+    import tetherplan.cell.collision, tetherplan.cell.config
+    assert importlib.import_module("tetherplan.scene.collision") is tetherplan.cell.collision
+    from tetherplan.scene.config import load_scene
+assert load_scene is tetherplan.cell.config.load_cell
+assert tetherplan.cell.collision.__spec__.name == "tetherplan.cell.collision"
+assert importlib.resources.files("tetherplan.cell").is_dir()
+assert importlib.reload(tetherplan.cell.config).__name__ == "tetherplan.cell.config"
+try:
+    import tetherplan.scene.nothing
+except ModuleNotFoundError as exc:
+    assert exc.name == "tetherplan.scene.nothing", exc.name
+print("|".join(str(w.message) for w in said))
+"""
+    said = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert said.returncode == 0, said.stderr
+    assert said.stdout.strip().split("|") == [
         "tetherplan.scene is tetherplan.cell since 0.10",
         "tetherplan.scene.collision is tetherplan.cell.collision since 0.10",
         "tetherplan.scene.config is tetherplan.cell.config since 0.10",
-        "tetherplan.cell.config.load_scene is tetherplan.cell.config.load_cell since 0.10",
+        "load_scene (of tetherplan.cell.config) is load_cell since 0.10",
     ]
     with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
+        import tetherplan.cell.config
+
         tetherplan.cell.config.nothing  # noqa: B018

@@ -80,8 +80,10 @@ _EXPORTS = {
 __all__ = sorted([*_EXPORTS, "__version__"])
 # Names of release 0.9 and before: they still work, with a DeprecationWarning naming the new one.
 _RENAMED = {"load_scene": "load_cell", "SceneConfig": "CellConfig"}
-# First on the path: the file finder would load cell/ a second time under the old name.
-sys.meta_path.insert(0, RenamedPackages({"tetherplan.scene": "tetherplan.cell"}, "0.10"))  # import tetherplan.scene.x
+# import tetherplan.scene.x.  First on the path: a leftover scene/__pycache__ of an older checkout would otherwise be
+# found as a namespace package.  Once per process, whatever reloads this module.
+if not any(isinstance(finder, RenamedPackages) for finder in sys.meta_path):
+    sys.meta_path.insert(0, RenamedPackages({"tetherplan.scene": "tetherplan.cell"}, "0.10"))
 
 
 def __getattr__(name: str) -> Any:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.machinery
 import importlib.util
 import sys
@@ -30,16 +29,17 @@ def renamed_names(module: str, renamed: dict[str, str], since: str) -> Callable[
 
     def read(name: str) -> Any:
         if name not in renamed:
-            raise AttributeError(f"module {module!r} has no attribute {name!r}")
-        warnings.warn(f"{module}.{name} is {module}.{renamed[name]} since {since}", DeprecationWarning, stacklevel=2)
+            raise AttributeError(f"module {module!r} has no attribute {name!r}", name=name, obj=sys.modules[module])
+        warnings.warn(f"{name} (of {module}) is {renamed[name]} since {since}", DeprecationWarning, stacklevel=2)
         return names[renamed[name]]
 
     return read
 
 
-class RenamedPackages(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Imports of a package by its name before release ``since`` (``renamed``: old dotted name -> new one), and of
-    its modules: each warns once and is the module under its new name."""
+class RenamedPackages:
+    """An import finder and loader for a package by its name before release ``since`` (``renamed``: old dotted name
+    -> new one), and for its modules: each import warns, and gives the module under its new name.  Duck-typed, not
+    an ``importlib.abc`` subclass: that module costs ``import tetherplan`` ~10 ms."""
 
     def __init__(self, renamed: dict[str, str], since: str):
         self.renamed, self.since = renamed, since
@@ -51,12 +51,19 @@ class RenamedPackages(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         return None
 
     def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> importlib.machinery.ModuleSpec | None:
-        return importlib.util.spec_from_loader(fullname, self) if self._new_name(fullname) else None
+        new = self._new_name(fullname)
+        if new is None or importlib.util.find_spec(new) is None:
+            return None  # not an old name, or one of a module that never was: the import fails under the name it gave
+        return importlib.machinery.ModuleSpec(fullname, self)
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType:
         new = self._new_name(spec.name)
         warnings.warn(f"{spec.name} is {new} since {self.since}", DeprecationWarning, stacklevel=2)
-        return importlib.import_module(new)
+        module = importlib.import_module(new)
+        spec.loader_state = module.__spec__  # the import machinery replaces the module's spec with this one next
+        return module
 
     def exec_module(self, module: types.ModuleType) -> None:
-        pass  # the module under its new name is imported already
+        """Nothing to run (the module is imported already); its own spec back, so that reload, resources and its
+        relative imports see the module as what it is."""
+        module.__spec__ = module.__spec__.loader_state
