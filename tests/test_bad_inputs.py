@@ -342,6 +342,10 @@ CASES = {
     "plan: not JSON": (check_plan(text="{not json"), "not a JSON plan file"),
     "plan: not UTF-8": (check_plan(raw=b'{"a": "\xff"}'), "not UTF-8 text"),
     "plan: a JSON list": (check_plan(text="[1, 2]"), "expected an object"),
+    "plan: a limit under both names": (
+        check_plan(setv("thresholds", "bending_max_deg", 120.0)),
+        "thresholds: a format 2 plan names its limits accumulation_deg, bending_deg, bending_max_deg",
+    ),
     "plan: format 9": (check_plan(setv("format_version", 9)), "format_version: 9 is not one of [1, 2, 3, 4]"),
     "plan: no segments": (check_plan(lambda d: d.pop("segments")), "'segments' is a required property"),
     "plan: five joints": (check_plan(lambda d: waypoint0(d).update(q_left=[0.0] * 5)), "q_left"),
