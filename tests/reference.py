@@ -85,12 +85,29 @@ def _z_onto(t: np.ndarray) -> np.ndarray:
     return quat / np.linalg.norm(quat, axis=-1, keepdims=True)
 
 
-def cable_q(world_T_tool: np.ndarray, anchor, exempt: float, piece: float, pieces: int, sag: float) -> tuple[np.ndarray, np.ndarray]:
-    """The cable pieces' free-flyer coordinates: from the strain relief's end to the anchor, each piece
-    between its ends on the sagging curve sag·cosα·s·(span − s) below the chord."""
-    p_c, z_t = world_T_tool[:, :3, 3], world_T_tool[:, :3, 2]
+def stiff_line_start(world_T_tool: np.ndarray, anchor, exempt: float, stiff: float) -> np.ndarray:
+    """Where the stiff cable's line to the anchor starts: it leaves the strain relief's end along z_t and, an
+    elastica under tension (λ = stiff), runs on parallel to its far direction, offset 2λ·sin(ψ/2) across the
+    chord on z_t's side (ψ = ∠(z_t, chord)); the line from there to the anchor."""
+    z_t = world_T_tool[:, :3, 2]
+    end = world_T_tool[:, :3, 3] + exempt * z_t
+    u = (anchor - end) / np.linalg.norm(anchor - end, axis=1)[:, None]
+    psi = np.radians(bending_angle(z_t, anchor - end))
+    across = z_t - np.sum(z_t * u, axis=1)[:, None] * u
+    norm = np.linalg.norm(across, axis=1)
+    side = np.divide(across, norm[:, None], out=np.zeros_like(across), where=norm[:, None] > 1e-12)
+    return end + (2.0 * stiff * np.sin(psi / 2))[:, None] * side
+
+
+def cable_q(
+    world_T_tool: np.ndarray, anchor, exempt: float, piece: float, pieces: int, sag: float, stiff: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cable pieces' free-flyer coordinates: piece 0 from the strain relief's end towards the stiff cable's line
+    (the knee), the others from that line's start (``stiff_line_start``) to the anchor, each between its ends on the
+    sagging curve sag·cosα·s·(span − s) below that line."""
+    p_c = world_T_tool[:, :3, 3]
     length = np.linalg.norm(anchor - p_c, axis=1)
-    end = p_c + exempt * z_t
+    end = stiff_line_start(world_T_tool, anchor, exempt, stiff)
     beta = anchor - end
     span = np.linalg.norm(beta, axis=1)
     b = beta / np.maximum(span, 1e-12)[:, None]
@@ -98,13 +115,20 @@ def cable_q(world_T_tool: np.ndarray, anchor, exempt: float, piece: float, piece
     cos_a = np.linalg.norm(down, axis=1)
     down /= np.maximum(cos_a, 1e-12)[:, None]
     usable = np.maximum(span, piece)
-    along = np.outer(usable - piece, np.arange(pieces) / max(pieces - 1, 1)) + piece / 2
+    line = pieces - 1  # piece 0 is the knee
+    along = np.outer(usable - piece, np.arange(line) / max(line - 1, 1)) + piece / 2
     curve = lambda s: np.maximum(0.0, sag * cos_a[:, None] * s * (span[:, None] - s))
     g0, g1 = curve(along - piece / 2), curve(along + piece / 2)
     out = np.empty((len(p_c), pieces, 7))
-    out[:, :, :3] = end[:, None, :] + b[:, None, :] * along[:, :, None] + down[:, None, :] * ((g0 + g1) / 2)[:, :, None]
+    out[:, 1:, :3] = end[:, None, :] + b[:, None, :] * along[:, :, None] + down[:, None, :] * ((g0 + g1) / 2)[:, :, None]
     tangent = b[:, None, :] * piece + down[:, None, :] * (g1 - g0)[:, :, None]
-    out[:, :, 3:] = _z_onto(tangent / np.linalg.norm(tangent, axis=2, keepdims=True))
+    out[:, 1:, 3:] = _z_onto(tangent / np.linalg.norm(tangent, axis=2, keepdims=True))
+    # The knee: a piece from the strain relief's end towards the line's point one piece along it, sag included.
+    relief = p_c + exempt * world_T_tool[:, :3, 2]
+    target = end + b * piece + down * curve(np.full((len(p_c), 1), piece))
+    u = (target - relief) / np.linalg.norm(target - relief, axis=1)[:, None]
+    out[:, 0, :3] = relief + u * piece / 2
+    out[:, 0, 3:] = _z_onto(u)
     return out.reshape(len(p_c), 7 * pieces), length
 
 
@@ -150,7 +174,8 @@ def pack(checker, Q: np.ndarray, world_T_tool: np.ndarray) -> tuple[np.ndarray, 
     """The collision model's joint vectors (columns, states in order) and the balancer's verdicts."""
     scene = checker.robot.config
     p = checker.parent
-    cq, _ = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces, checker.cable_layout.sag)
+    lam = np.sqrt(scene.cable_bending_stiffness / scene.tension)
+    cq, _ = cable_q(world_T_tool, scene.anchor, scene.cable_exempt, p.piece_length, p.n_pieces, checker.cable_layout.sag, lam)
     tool = np.hstack([world_T_tool[:, :3, 3], quat_xyzw(world_T_tool[:, :3, :3])])
     paid, chi = hanging_payout(world_T_tool, scene)
     hangs = (paid >= scene.min_extension + scene.stop_margin) & (paid <= scene.max_extension - scene.stop_margin)

@@ -14,6 +14,7 @@ from tetherplan import kernels
 from tetherplan.cell.balancer import balancer_refusal, cable_sag, cable_stiffness_length, hanging
 from tetherplan.cell.config import DEFAULT_CONFIG_DIR, load_cell
 from tetherplan.cell.query import CollisionQuery
+from tetherplan.cell.workcell import WorkCell
 from tetherplan.physics.check import verdict
 from tetherplan.physics.eyelet import eyelet_crossing
 from tetherplan.physics.metrics import balancer, summary
@@ -43,18 +44,20 @@ def held_still(cell, T, seconds=1.0):
 
 def test_the_hanging_pay_out_is_the_oracles_and_the_replays(cell, rng):
     """kernels.hang against the NumPy reading on random poses, and against the replay's cable at rest, where the
-    planner's estimate must be the longer (it keeps the margin) and within 1.5 cm."""
+    planner's estimate must be the longer (it keeps the margin at the longest stop) and within 0.6 cm (a margin's
+    third, at the shortest stop)."""
     s = cell.config
     T = np.stack([bent_pose(cell, rng.uniform(0.4, 1.2), rng.uniform(0, 150), (rng.normal(), rng.normal(), -2.0)) for _ in range(64)])
     paid, exit_deg = kernels.hang(T, s.anchor, s.cable_exempt, cable_sag(s), cable_stiffness_length(s))
     expected, chi = ref.hanging_payout(T, s)
     np.testing.assert_allclose(paid, expected, atol=1e-12)
     np.testing.assert_allclose(exit_deg, chi, atol=1e-9)
-    for distance, theta in ((1.0, 0.0), (1.0, 100.0), (1.2, 60.0)):
+    for distance, theta in ((0.4, 60.0), (1.0, 0.0), (1.0, 100.0), (1.2, 60.0)):
         T = bent_pose(cell, distance, theta)
         rec, _ = held_still(cell, T)
         planner = float(hanging(s, T)[0][0])
-        assert 0.0 <= planner - rec.reel_m[-60:].mean() < 0.015, (distance, theta)
+        # 0.2-0.4 cm measured: the stop margin (2 cm) covers it at the shortest stop too, where the estimate is the unsafe side
+        assert 0.0 <= planner - rec.reel_m[-60:].mean() < 0.006, (distance, theta)
         assert planner >= distance  # never shorter than the straight line from the connection point
 
 
@@ -181,3 +184,49 @@ def test_the_physics_check_rejects_a_cable_twisted_half_a_turn(cell):
     assert verdict(metrics) == ("the cable is twisted", "the tool turns 0.60 turns about its axis (under 0.5)")
     metrics["summary"]["max_twist_turns"] = 0.4
     assert verdict(metrics) == ("", "")
+
+
+def _piece_axes(cell, T):
+    """The planner's cable pieces at tool pose T: each capsule's axis as (start, end)."""
+    from tetherplan.cell.collision import CABLE_PREFIX
+
+    checker = cell.prepare(CollisionQuery(world_T_tool=T))
+    columns, _ = checker._batch(cell.robot.q_home[None], T[None])
+    capsules = [o.geometry for o in cell.collision.geom.geometryObjects if o.name.startswith(CABLE_PREFIX)]
+    first = len(cell.robot.q_home) + 7
+    axes = []
+    for p, capsule in enumerate(capsules):
+        xyz, quat = columns[first + 7 * p : first + 7 * p + 3, 0], columns[first + 7 * p + 3 : first + 7 * p + 7, 0]
+        axis = mujoco_z(quat)
+        axes.append((xyz - capsule.halfLength * axis, xyz + capsule.halfLength * axis))
+    return axes
+
+
+def mujoco_z(quat_xyzw):
+    x, y, z, w = quat_xyzw
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
+def _off_axes(points, axes):
+    """Each point's distance to the nearest of the segments ``axes``."""
+    out = np.full(len(points), np.inf)
+    for a, b in axes:
+        t = np.clip((points - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+        out = np.minimum(out, np.linalg.norm(points - (a + t[:, None] * (b - a)), axis=1))
+    return out
+
+
+def test_the_planners_cable_obstacle_runs_on_the_stiff_cables_line(cell):
+    """A tool resting with its cable bent 110° at the strain relief: once the stiff cable has turned (10 cm on),
+    the simulated cable runs within 1 cm of the planner's pieces, on a line ~3.7 cm (2·sqrt(EI/F)·sin(ψ/2)) off
+    the chord from the strain relief's end, where the obstacle of release 0.10 ran; on that chord it is 2.5 cm off
+    and more.  A cable without stiffness has no offset to find."""
+    T = bent_pose(cell, 0.8, 110.0)
+    rec, _ = held_still(cell, T, 1.5)
+    s = cell.config
+    x = rec.nodes[-1]
+    arc = cable_arc(s)
+    below = x[(arc > s.cable_exempt + 0.1) & (np.arange(len(x)) <= eyelet_crossing(x, cell.anchor)[0])]
+    assert _off_axes(below[:10], _piece_axes(cell, T)).max() < 0.01
+    chord = WorkCell(dataclasses.replace(s, cable_bending_stiffness=1e-12))  # the same pieces along the chord
+    assert _off_axes(below[:10], _piece_axes(chord, T)).min() > 0.02

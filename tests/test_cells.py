@@ -542,7 +542,7 @@ def test_a_goal_whose_cable_crosses_the_placing_arms_home_is_held_there(tmp_path
     one_line_error(
         cli("plan", "--task", str(end_task(tmp_path, "home")), "--out", str(tmp_path / "home.json")),
         # In contact only with the palm; the finger and wrist 3 are inside the cable's clearance, which the world may give.
-        "goal1: the cable there collides with right_gripper_palm (46 mm deep), the arms at home",
+        "goal1: the cable there collides with right_gripper_palm (59 mm deep), the arms at home",
     )
     out = tmp_path / "hold.json"
     result = cli("plan", "--task", str(end_task(tmp_path, "hold")), "--out", str(out))

@@ -42,7 +42,7 @@ CASES = {
 }
 
 
-def test_the_cable_obstacle_starts_at_the_strain_relief_sags_and_is_widened_by_the_clearance(tmp_path, cell):
+def test_the_cable_obstacle_starts_on_the_stiff_line_sags_and_is_widened_by_the_clearance(tmp_path, cell):
     import numpy as np
 
     from tetherplan.cell.collision import CABLE_PREFIX
@@ -54,13 +54,19 @@ def test_the_cable_obstacle_starts_at_the_strain_relief_sags_and_is_widened_by_t
     assert load_cell(bare).cable_clearance == scene.cable_clearance  # the default when left out
     capsules = [o.geometry for o in cell.collision.geom.geometryObjects if o.name.startswith(CABLE_PREFIX)]
     assert [c.radius for c in capsules] == pytest.approx([scene.cable_radius + scene.cable_clearance] * len(capsules))
-    # A tool lying with its connection normal along +x: the first piece leaves from p_c + exempt x.
+    # A tool lying with its connection normal along +x: the first piece leaves from p_c + exempt x ...
     world_T_tool = np.eye(4)
     world_T_tool[:3, :3] = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]
     world_T_tool[:3, 3] = [0.30, -0.15, 1.25]
     checker = cell.prepare(CollisionQuery(world_T_tool=world_T_tool))
     columns, _ = checker._batch(cell.robot.q_home[None], world_T_tool[None])
-    end = world_T_tool[:3, 3] + scene.cable_exempt * world_T_tool[:3, 2]
+    relief = world_T_tool[:3, 3] + scene.cable_exempt * world_T_tool[:3, 2]
+    # ... turned onto the stiff cable's line: 2·sqrt(EI/F)·sin(ψ/2) across the chord, towards z_t (an elastica)
+    u = (scene.anchor - relief) / np.linalg.norm(scene.anchor - relief)
+    psi = np.arccos(world_T_tool[:3, 2] @ u)
+    across = world_T_tool[:3, 2] - np.cos(psi) * u
+    end = relief + 2 * np.sqrt(scene.cable_bending_stiffness / scene.tension) * np.sin(psi / 2) * across / np.linalg.norm(across)
+    assert np.linalg.norm(end - relief) > 0.025  # ψ ≈ 80° here: 2.9 cm
     span = np.linalg.norm(scene.anchor - end)
     b = (scene.anchor - end) / span
     # ... and hangs below the chord as the cable's weight bends it: w s (L - s) cos(a) / 2F, across the chord, downwards
@@ -68,8 +74,12 @@ def test_the_cable_obstacle_starts_at_the_strain_relief_sags_and_is_widened_by_t
     cos_a = np.linalg.norm(down)
     sag = lambda s: scene.cable_mass_per_m * 9.81 / (2 * scene.tension) * cos_a * s * (span - s)
     h = capsules[0].halfLength
-    np.testing.assert_allclose(columns[19:22, 0], end + b * h + down / cos_a * (sag(0.0) + sag(2 * h)) / 2, atol=1e-12)
+    # The first piece of the line (1; the knee is 0) runs between its ends on that curve ...
+    np.testing.assert_allclose(columns[26:29, 0], end + b * h + down / cos_a * (sag(0.0) + sag(2 * h)) / 2, atol=1e-12)
     assert sag(span / 2) > 0.001  # a steep 0.7 m span: 1.5 mm at its middle
+    # ... and the knee from the strain relief's end towards the line's point one piece along it, over the turn.
+    knee = end + b * 2 * h + down / cos_a * sag(2 * h) - relief
+    np.testing.assert_allclose(columns[19:22, 0], relief + knee / np.linalg.norm(knee) * h, atol=1e-12)
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

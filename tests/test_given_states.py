@@ -10,7 +10,8 @@ from tetherplan.cell.geometry import pose_from_dict
 from tetherplan.cell.query import CollisionQuery
 from tetherplan.errors import PoseCollision
 
-NEAR = {"xyz": [0.25, 0.25, 1.25], "rpy_deg": [0, 0, -90]}  # the cable 1.4 cm from the left finger at home
+# The cable 0.5 cm from the left finger at home (1.4 cm from the chord of release 0.10, which it does not run on).
+NEAR = {"xyz": [0.25, 0.25, 1.25], "rpy_deg": [0, 0, -90]}
 INTO = {"xyz": [0.22, 0.28, 1.25], "rpy_deg": [0, 0, -90]}  # the cable 13 mm into it
 GOAL = {"xyz": [0.25, -0.20, 1.30], "rpy_deg": [90, 0, 0]}  # benchmark 3's goal
 
@@ -40,7 +41,7 @@ def finger_gap(cell, T, q):
 def test_a_start_inside_the_clearance_plans_and_passes_check(cell, tmp_path):
     T = pose_from_dict(NEAR)
     margins = cell.collision.cable_margins(T)
-    assert not margins.contact and 0.013 < margins.near["left_finger_a"] < 0.015 < cell.config.cable_clearance
+    assert not margins.contact and 0.004 < margins.near["left_finger_a"] < 0.006 < cell.config.cable_clearance
     unrelieved = cell.prepare(CollisionQuery(world_T_tool=T, moving=frozenset(), tool_moves=True))
     assert ("cable", "left_finger_a") in unrelieved.touching(cell.robot.q_home, T)  # release 0.8 refused it for this
     plan = tp.plan_task(tp.load_task(task_file(tmp_path, NEAR)), "proposed", seed=0, cell=cell)
@@ -50,15 +51,15 @@ def test_a_start_inside_the_clearance_plans_and_passes_check(cell, tmp_path):
 
 
 def test_a_body_inside_the_clearance_may_not_come_closer(cell):
-    """The left wrist turned either way from home: the resting cable's checker takes the states that keep the finger
+    """The left wrist bent either way from home: the resting cable's checker takes the states that keep the finger
     at least as far as home does, and refuses those that bring it closer (the other pairs are clear here)."""
     T = pose_from_dict(NEAR)
     resting = cell.prepare(CollisionQuery(world_T_tool=T, moving=frozenset({"left"}), touching=frozenset({"left"})))
     assert resting.query.relief  # the tool rests where the world put it: its margins come with it
-    home, joint = cell.robot.q_home, cell.robot.joint_names.index("left_wrist_3_joint")
+    home, joint = cell.robot.q_home, cell.robot.joint_names.index("left_wrist_1_joint")
     at_home = finger_gap(cell, T, home)
     seen = set()
-    for step in np.linspace(-0.3, 0.3, 13):
+    for step in np.linspace(-0.05, 0.05, 11):
         q = home.copy()
         q[joint] += step
         gap = finger_gap(cell, T, q)
@@ -76,9 +77,13 @@ def test_a_start_with_its_cable_in_contact_is_refused_with_the_depth(cell, tmp_p
 
 
 def test_a_start_inside_the_clearance_of_a_body_that_stays_is_refused_saying_how_near(cell, tmp_path):
-    """The right arm does not move while the tool rests at the start (the left arm picks it): its palm 0.8 cm from
-    the cable stays there, so the start is refused, naming the distance and the clearance — not as a collision."""
+    """The right arm does not move while the tool rests at the start (the left arm picks it): its finger 0.9 cm and
+    its palm 1.4 cm from the cable stay there, so the start is refused, naming the distances and the clearance — not
+    as a collision."""
     start = {"xyz": [0.15, -0.30, 1.25], "rpy_deg": [0, 0, -90]}
-    message = r"start: the cable there is within 0\.8 cm of right_gripper_palm \(clearance 2 cm\), the arms at home"
+    message = (
+        r"start: the cable there is within 0\.9 cm of right_finger_b, 1\.4 cm of right_gripper_palm \(clearance 2 cm\), "
+        r"the arms at home"
+    )
     with pytest.raises(PoseCollision, match=message):
         tp.plan_task(tp.load_task(task_file(tmp_path, start)), "proposed", seed=0, cell=cell)

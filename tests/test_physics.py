@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import mujoco
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -17,7 +18,17 @@ from reference import assert_bench_rows
 from tetherplan.cell.workcell import WorkCell
 from tetherplan.defaults import CABLE_PROBE_M as PROBE_M
 from tetherplan.physics.metrics import summary
-from tetherplan.physics.model import EYELET_RADIUS_M, EYELET_TUBE_M, build
+from tetherplan.physics.model import (
+    EYELET_RADIUS_M,
+    EYELET_TUBE_M,
+    FINE_LENGTH_M,
+    FINE_SPACING_M,
+    RELIEF_END,
+    TIMESTEP_S,
+    build,
+    cable_arc,
+    cable_fragment,
+)
 from tetherplan.physics.probe import Probe, link_kinds
 from tetherplan.physics.replay import run, simulate
 from tetherplan.physics.wrapping import linking_turns
@@ -56,7 +67,7 @@ def test_a_straight_cable_past_a_link_links_it_less_than_half_a_turn():
 
 def test_the_cable_runs_through_the_eyelet_at_the_balancers_tension(cell):
     """The tool in its holder, the cable hanging from it for 1 s: it leaves through the eyelet at the anchor,
-    the length paid out is the straight distance, and its pull on the tool is F less the weight of the cable below."""
+    the length paid out is the straight distance, and its pull near the tool is F less the weight of the cable below."""
     start, home = tp.task_for_goals([1]).start, cell.robot.q_home
     rec = run(cell, start, cell.robot.joint_names, np.array([0.0, 1.0]), np.stack([home, home]), [], 0.008)
     x = rec.nodes[-1]
@@ -64,7 +75,7 @@ def test_the_cable_runs_through_the_eyelet_at_the_balancers_tension(cell):
     assert np.linalg.norm(x[top, :2] - cell.anchor[:2]) < EYELET_RADIUS_M - EYELET_TUBE_M  # through the ring's hole
     straight = np.linalg.norm(cell.anchor - start[:3, 3])
     assert rec.reel_m[-1] == pytest.approx(straight, abs=0.005)
-    below = cell.config.cable_mass_per_m * straight * 9.81
+    below = cell.config.cable_mass_per_m * (straight - cell.config.cable_exempt - FINE_LENGTH_M) * 9.81  # read 10 cm on
     assert rec.tension_n[-1] == pytest.approx(cell.config.tension - below, abs=0.2)
     assert rec.any_contact_s == rec.tool_contact_s == 0.0
 
@@ -248,6 +259,45 @@ def test_the_stiff_cables_clamp_moment_is_what_the_wrist_sensor_reads(cell, repl
         assert gap < 0.1 and gap < 0.75 * gap_without, (arm, gap, gap_without)
 
 
+def _cantilever_tip_drop(cell, arc, steps=6000):
+    """The replay's own cable for ``arc`` (strain relief pinned in a tool held still, z_t horizontal), no tension,
+    settled under gravity with heavy damping: how far its free end sinks."""
+    world_T_tool = np.eye(4)
+    world_T_tool[:3, :3] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]  # z_t along the world's x
+    world_T_tool[:3, 3] = [0.0, 0.0, 1.0]
+    spec = cable_fragment(cell, arc, world_T_tool)
+    spec.option.timestep, spec.option.integrator = TIMESTEP_S, mujoco.mjtIntegrator.mjINT_DISCRETE  # as the replay's
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    free = m.flex_vertbodyid[RELIEF_END + 1 :]
+    dofs = m.body_dofadr[free][:, None] + np.arange(3)
+    for _ in range(steps):
+        d.qfrc_applied[dofs] = -5.0 * m.body_mass[free][:, None] * d.qvel[dofs]
+        mujoco.mj_step(m, d)
+    assert np.abs(d.qvel[dofs]).max() < 1e-6  # settled
+    return 1.0 - d.flexvert_xpos[-1][2]
+
+
+def test_the_cable_clamped_at_its_strain_relief_bends_as_a_cantilever(cell):
+    """The replay's cable over its first FINE_LENGTH_M beyond the strain relief (its own nodes, at most
+    FINE_SPACING_M apart), held out level from a tool: the tip sinks w·L⁴/(8·EI) within 5 % (beam theory,
+    uniform load w = its weight per metre).  A vertex bends over half its two edges: with the strain relief one
+    pinned 3 cm edge, as before, the clamp acted 1.5 cm inside it and the tip sank ~60 % more (~95 % with the
+    old 1.6 cm nodes and end masses)."""
+    s = cell.config
+    arc = cable_arc(s)
+    end = s.cable_exempt + FINE_LENGTH_M
+    cantilever = arc[: int(np.searchsorted(arc, end - 1e-9)) + 1]
+    assert cantilever[-1] == pytest.approx(end, abs=1e-9)
+    assert np.diff(cantilever[RELIEF_END:]).max() <= FINE_SPACING_M + 1e-12
+    beam = s.cable_mass_per_m * 9.81 * FINE_LENGTH_M**4 / (8.0 * s.cable_bending_stiffness)
+    assert _cantilever_tip_drop(cell, cantilever) == pytest.approx(beam, rel=0.05)  # 1.02 measured
+    # The strain relief's last pinned edge as long as the relief itself, as it was: the clamp acts inside it.
+    unresolved = cantilever.copy()
+    unresolved[1] = 0.001
+    assert _cantilever_tip_drop(cell, unresolved) > 1.4 * beam  # 1.58 measured
+
+
 def test_the_gap_to_the_planners_line_is_zero_on_it_and_the_offset_beside_it():
     """A cable lying on the taut string's curve (the chord, sagging across it and downwards) is 0 off it;
     moved 1 cm sideways beyond the tool's first 0.1 m, 1 cm off, and near the tool still 0."""
@@ -295,8 +345,8 @@ def test_the_physics_check_rejects_a_plan_whose_cable_touches_the_robot_and_plan
 
     plan = plan_checked(cell, tp.task_for_goals([3]), "unconstrained", seed=0, max_candidates=2)
     first, second = plan.physics["candidates"]
-    # Dragged until the left wrist's protective stop trips: an accident, with the cable on the robot before it.
-    assert not first["accepted"] and first["rejected_for"].startswith("an accident: protective stop") and first["contact_s"] > 1.0
+    # Dragged until an accident ends it (a squeeze on the right palm at 26.7 s), with the cable on the robot before it.
+    assert not first["accepted"] and first["rejected_for"].startswith("an accident: ") and first["contact_s"] > 1.0
     assert (first["key_poses"], first["contact_by_link"]) != (second["key_poses"], second["contact_by_link"])
     assert plan.physics["accepted"] == second["accepted"]
     assert sum(n for k, n in plan.failures.items() if k.startswith("physics:")) == 1 + (not second["accepted"])

@@ -242,3 +242,23 @@ def test_key_pose_nodes_take_each_grasps_first_free_branch(cell):
     for gid, (q, q_pre) in expected.items():
         np.testing.assert_array_equal(nodes[gid].q, q)
         np.testing.assert_array_equal(nodes[gid].q_pre, q_pre)
+
+
+def test_low_torque_keeps_the_candidate_whose_trajectories_load_the_wrists_least(cell):
+    """Benchmark 4: planning the three cheapest chains in full and keeping the least loading never loads the
+    wrists more, by the trajectories' own load, than keeping the first — the chain the static estimate ranks
+    first, whose held transfer the planner has to search around — and on seeds 0-1 it loads them less."""
+    from tetherplan.regrasp.candidates import planned_load
+    from tetherplan.regrasp.planner import Planner
+
+    task = task_for_goals([4])
+    lower = 0
+    for seed in (0, 1):
+        loads = {}
+        for candidates in (1, 3):
+            plan = Planner(cell, task, candidates=candidates).plan(seed)
+            assert plan.status == "success"
+            loads[candidates] = planned_load(cell, plan.segments)
+        assert loads[3] <= loads[1]
+        lower += loads[3] < loads[1]
+    assert lower >= 1

@@ -103,6 +103,22 @@ def test_a_chain_whose_straight_transfer_fails_wins_when_it_loads_the_wrists_muc
         assert (path[1][1], path[2][1]) == (1, 3)
 
 
+def test_a_chain_set_aside_gives_way_to_the_next_cheapest():
+    """The low_torque objective's candidates: each search after a chain is set aside (planned in full) offers
+    the next cheapest, until the shortlist is spent."""
+    spec = {("left", 0): [0, 1], ("left", 1): [0, 1], ("right", 1): [2, 3], ("right", 3): [2, 3]}
+    costs = {(0, 2): 1.0, (0, 3): 2.0, (1, 2): 3.0, (1, 3): 4.0}
+    graph = RegraspGraph(POSES, nodes(spec), GRASPS, ["left"], "right", 0, _Costs([1.0, 1.0, 1.0, 1.0], costs))
+    seen = []
+    for _ in range(4):
+        path = graph.search()
+        seen.append(costs[(path[1][1], path[2][1])])
+        graph.set_aside(path)
+    assert seen == [1.0, 2.0, 3.0, 4.0]
+    with pytest.raises(NoSequence):
+        graph.search()
+
+
 def _chains_using_no_removed_edge(graph):
     """Brute force: every one-handover chain whose three edges all survive (the reference for
     the graph's index, which masks chains as edges go)."""

@@ -19,7 +19,7 @@ START = {"xyz": [0.30, 0.15, 1.25], "rpy_deg": [0, 0, -90]}  # the benchmarks' s
 GOAL3 = {"xyz": [0.25, -0.20, 1.30], "rpy_deg": [90, 0, 0]}
 GOAL1 = {"xyz": [0.30, -0.15, 1.25], "rpy_deg": [0, 0, 0]}
 HOME_LEFT = [-155, -146, -140, -7, -130, -123]
-HOME_RIGHT = [155, -34, 140, -173, 130, -57]
+HOME_RIGHT = [155, -34, 140, -173, 130, -87]
 
 
 def task(tmp_path, **keys):
@@ -80,7 +80,7 @@ def test_a_left_arm_ten_degrees_off_home_plans_from_there(cell, tmp_path):
 
 
 def test_a_plan_ends_at_the_joints_its_task_gives(cell, tmp_path):
-    right = [h - 15 * (k == 0) for k, h in enumerate(HOME_RIGHT)]
+    right = [h + 15 * (k == 0) for k, h in enumerate(HOME_RIGHT)]  # (15 deg the other way, its palm meets the goal's cable)
     plan = tp.plan_task(task(tmp_path, end={"arms_deg": {"right": right}}), "proposed", seed=0, cell=cell)
     assert plan.status == "success" and plan.key_poses[-1] == "end"
     assert np.abs(plan.segments[-1].q[-1] - np.radians(HOME_LEFT + right)).max() <= 1e-9
@@ -109,7 +109,7 @@ def test_check_holds_a_plan_to_its_tasks_start(cell, held):
             "arms_deg.left: left_wrist_3_joint at 400 deg is past its upper limit 360 deg",
         ),
         (
-            {"arms_deg": {"right": [155, -34, 140, -173, 130, -57]}, "start": {**START, "held_by": "left"}},
+            {"arms_deg": {"right": [155, -34, 140, -173, 130, -87]}, "start": {**START, "held_by": "left"}},
             NoGrasp,
             "start.held_by: the left gripper",
         ),

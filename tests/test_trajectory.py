@@ -279,9 +279,11 @@ CORNER_GOAL = np.array([2.1038, -1.6072, 1.4013, -1.6087, 4.6085, 2.1435])
 
 @pytest.fixture(scope="module")
 def thin_cell(cell):
-    """The cell with release 0.8's cable clearance (1 cm) and its balancer without an exit cone (in the cone the
-    case's transfer takes another path, whose rounded corners are free)."""
-    return tp.WorkCell(dataclasses.replace(cell.config, cable_clearance=0.01, max_exit_angle=np.pi / 2))
+    """The cell with release 0.8's cable clearance (1 cm), its balancer without an exit cone (in the cone the
+    case's transfer takes another path, whose rounded corners are free) and its obstacle on the chord (a cable
+    without stiffness has no stiff line to move it onto, where this transfer's start is not clear)."""
+    config = dataclasses.replace(cell.config, cable_clearance=0.01, max_exit_angle=np.pi / 2, cable_bending_stiffness=1e-12)
+    return tp.WorkCell(config)
 
 
 @pytest.fixture(scope="module")

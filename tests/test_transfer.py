@@ -64,10 +64,10 @@ def test_constrained_path_keeps_gamma_under_threshold(cell, q_other, evaluator, 
 
 
 def test_the_twist_limit_binds_on_this_transfer(cell, q_other, evaluator):
-    """Γ alone lets seed 0 turn the tool ~350° about its axis; with the twist limit the path keeps within 150°
+    """Γ alone lets seed 3 turn the tool ~200° about its axis; with the twist limit the path keeps within 150°
     (carried on a forward tree, or re-validated from the start), and the dense recomputation agrees."""
-    free = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=0, opening=OPENING)
-    assert np.abs(free.twist_deg).max() > 300.0
+    free = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PAPER, seed=3, opening=OPENING)
+    assert np.abs(free.twist_deg).max() > 180.0
     path = plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=1, opening=OPENING)
     assert path.stats["search"] in ("carried", "relaxed+revalidated")
     assert np.abs(path.twist_deg).max() <= PROPOSED.twist_max_deg
@@ -267,11 +267,11 @@ def test_no_fallback_tree_after_a_relaxed_search_that_found_no_path(cell, q_othe
 
     monkeypatch.setattr(search._Query, "run", run)
     with pytest.raises(MotionFailure) as failure:
-        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING, edge_budget=4)
+        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING, edge_budget=4)
     assert failure.value.reason == "no_path"
     assert searches == [search.REVALIDATED]
-    # With the whole budget seed 0's relaxed path comes after ~340 checks and breaks a limit: the tree runs.
+    # With the whole budget seed 3's relaxed path breaks a limit: the tree runs (and finds none either).
     searches.clear()
     with pytest.raises(MotionFailure):
-        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=0, opening=OPENING)
+        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
     assert searches == [search.REVALIDATED, search.CARRIED]

@@ -20,7 +20,7 @@ robot:
       base: base
       ik: ur3
       joint_limits_deg: {lower: [-25, -270, -170, -360, -360, -360], upper: [335, 90, 170, 360, 360, 360]}
-      home_deg: [155, -34, 140, -173, 130, -57]
+      home_deg: [155, -34, 140, -173, 130, -87]   # wrist 3 at -87 (was -57): the open fingers clear goal 3's stiff cable by > 2 cm
   srdf: ../../urdf/dual_ur3.srdf       # disabled link pairs (scripts/gen_srdf.py); leave out to have them sampled
 gripper:                               # Robotiq-85-like boxes in the flange frame: z along the approach, y along closing
   stroke_m: 0.085                      # jaw opening 0-85 mm

@@ -42,6 +42,12 @@ MODES = ("proposed", "unconstrained")
 # How the regrasp graph chooses among the chains with the fewest key poses: at random
 # (``shortest``, the paper's planner) or by the lowest static wrist load (``low_torque``).
 SHORTEST, LOW_TORQUE = "shortest", "low_torque"
+# ``low_torque`` may plan several of the cheapest chains of a leg in full and keep the one whose trajectories load
+# the wrists least (``planner.objective_candidates``): the static estimate of a transfer the planner must search
+# around is its straight motion's, and the path it finds can load the wrist half as much again.  One by default:
+# three lowered the dual UR3's giver's mean load on benchmarks 3, 4 and 4+3 by 0.06-0.07 N·m for 2-3x the
+# planning time (docs/results.md).
+LOW_TORQUE_CANDIDATES = 1
 OBJECTIVES = (SHORTEST, LOW_TORQUE)
 
 # What a trajectory may ask of each arm's joints (the scene file's ``motion`` section): the

@@ -55,9 +55,10 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
 ``pack(Q, poses, order, anchor, cable, has_tool)``
     The collision model's joint vectors (nq + 7 + 7·pieces, n) of states ``order`` of Q (·,nq)
     with tool poses (one per state, or one for all), for the ``CableLayout`` ``cable``: the tool as
-    a free flyer, the cable from the end of the strain relief (``exempt`` along z_t from the
-    connection point) to the anchor, sagging by sag·cosα·s·(span − s) below its chord, covered by
-    ``pieces`` overlapping capsules of length ``piece``; and whether the balancer allows each pose:
+    a free flyer, the cable on the stiff cable's line to the anchor — from the end of the strain relief
+    (``exempt`` along z_t from the connection point) moved 2·stiff·sin(ψ/2) across the chord towards
+    z_t —, sagging by sag·cosα·s·(span − s) below it, covered by ``pieces`` − 1 overlapping capsules of
+    length ``piece``, and piece 0 from the strain relief's end over the turn onto it; and whether the balancer allows each pose:
     the hanging pay-out (``hang``) within [min_len, max_len], the exit angle's cosine at least
     ``cos_exit``, the connection point below the eyelet.
 ``PairBounds(joints, placements, axes, object_joint, object_placements, boxes, pairs)``

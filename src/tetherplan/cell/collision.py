@@ -66,10 +66,11 @@ class CollisionChecker:
         self.robot = robot
         scene = robot.config
         self.model = pin.Model(robot.model)
-        # Overlapping pieces of one length cover any cable from the shortest to the longest; the
-        # covered span starts at the strain relief's end, within ``exempt`` of the connection point.
+        # Overlapping pieces of one length cover any cable from the shortest to the longest along the stiff
+        # cable's line, and one more (the knee, piece 0) its turn onto that line from the strain relief's end,
+        # within ``exempt`` of the connection point (kernels.pack).
         self.piece_length = scene.min_extension - scene.cable_exempt
-        self.n_pieces = int(np.ceil((scene.max_extension + scene.cable_exempt) / self.piece_length))
+        self.n_pieces = int(np.ceil((scene.max_extension + scene.cable_exempt) / self.piece_length)) + 1
         self.tool_joint = self.model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "tool")
         self.cable_joints = [
             self.model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), f"{CABLE_PREFIX}{k}") for k in range(self.n_pieces)

@@ -265,8 +265,8 @@ def _check_ranges(data: dict, path: Path) -> None:
     exempt = data["cable"]["exempt_m"]
     if exempt >= bal["min_extension_m"]:
         raise ConfigError(f"{path}: cable.exempt_m: must be below balancer.min_extension_m")
-    # The cable is covered by capsules of length min_extension - exempt (scene.collision).
-    pieces = math.ceil((bal["max_extension_m"] + exempt) / (bal["min_extension_m"] - exempt))
+    # The cable is covered by capsules of length min_extension - exempt, and one for its turn (cell.collision).
+    pieces = math.ceil((bal["max_extension_m"] + exempt) / (bal["min_extension_m"] - exempt)) + 1
     if pieces > MAX_CABLE_PIECES:
         raise ConfigError(
             f"{path}: balancer.min_extension_m: {bal['min_extension_m']} m is too close to cable.exempt_m ({exempt} m): "

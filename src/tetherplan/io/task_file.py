@@ -67,6 +67,7 @@ TASK_SCHEMA = {
             "properties": {
                 "name": {"type": "string", "minLength": 1},
                 "objective": {"enum": list(D.OBJECTIVES)},
+                "objective_candidates": {"type": "integer", "minimum": 1, "maximum": 24},
                 "time_limit_s": {"type": "number", "exclusiveMinimum": 0},
                 "motion_time_limit_s": {"type": "number", "exclusiveMinimum": 0},
                 "motion_edge_budget": {"type": "integer", "minimum": 1},
@@ -143,6 +144,7 @@ def task_from_dict(data: dict, path: Path | str, base_dir: Path | None = None, c
         constraints=_constraints(data.get("constraints", {}), path),
         planner=planner.get("name", D.PLANNER),
         objective=planner.get("objective"),
+        objective_candidates=int(planner.get("objective_candidates", D.LOW_TORQUE_CANDIDATES)),
         time_limit_s=float(planner.get("time_limit_s", D.TASK_TIME_LIMIT_S)),
         motion_time_limit_s=float(planner.get("motion_time_limit_s", D.MOTION_TIME_LIMIT_S)),
         motion_edge_budget=int(planner.get("motion_edge_budget", D.EDGE_BUDGET)),

@@ -174,13 +174,16 @@ void hang_one(const double *T, const double *anchor, double exempt, double sag, 
 }
 
 // Column ``c`` (of ``n``) of the collision model's joint vectors: the robot's nq joints, the tool's free
-// flyer, and the cable pieces spread evenly over the cable from the strain relief's end (``exempt``
-// along z_t from the connection point, where the real cable leaves it) to the anchor.  The cable
-// sags below its chord, as a taut string of weight w per metre under tension F does: by
-// sag·cosα·s·(span − s) at s along it, in the vertical plane through the chord (cosα its horizontal
-// share); each piece runs between its ends on that curve.  Returns whether the balancer allows the
-// pose: the hanging pay-out within [min_len, max_len] (the stops less their margin), the chord within
-// the exit cone (cos χ >= cos_exit) and the connection point below the eyelet.
+// flyer, and the cable pieces spread evenly over the cable's line to the anchor.  The stiff cable leaves
+// the strain relief's end (``exempt`` along z_t from the connection point) along z_t and turns onto a line
+// to the anchor offset from that end by 2·stiff·sin(ψ/2) (ψ: z_t to the chord; an elastica under tension,
+// docs/method.md), across the chord towards z_t: the pieces start there.  The cable sags below that line,
+// as a taut string of weight w per metre under tension F does: by sag·cosα·s·(span − s) at s along it, in
+// the vertical plane through it (cosα its horizontal share); each piece runs between its ends on that
+// curve; piece 0 (the knee) covers the turn from the strain relief's end onto that line.  Returns whether
+// the balancer allows the pose: the hanging pay-out within [min_len, max_len]
+// (the stops less their margin), the chord within the exit cone (cos χ >= cos_exit) and the connection
+// point below the eyelet.
 bool pack_column(double *out, size_t n, size_t c, const double *q, const double *T, const double *anchor, const CableLayout &cl) {
     auto at = [&](size_t row) -> double & { return out[row * n + c]; };
     const size_t nq = cl.nq;
@@ -189,7 +192,15 @@ bool pack_column(double *out, size_t n, size_t c, const double *q, const double 
     double quat[4];
     quat_one(T, 4, quat);
     for (size_t i = 0; i < 4; ++i) at(nq + 3 + i) = quat[i];
-    const double e0 = T[3] + cl.exempt * T[2], e1 = T[7] + cl.exempt * T[6], e2 = T[11] + cl.exempt * T[10];
+    const double r0 = T[3] + cl.exempt * T[2], r1 = T[7] + cl.exempt * T[6], r2 = T[11] + cl.exempt * T[10];
+    double c0 = anchor[0] - r0, c1 = anchor[1] - r1, c2 = anchor[2] - r2;  // the chord, from the strain relief's end
+    const double chord = std::max(std::sqrt(c0 * c0 + c1 * c1 + c2 * c2), 1e-12);
+    c0 /= chord, c1 /= chord, c2 /= chord;
+    const double cos_psi = T[2] * c0 + T[6] * c1 + T[10] * c2;
+    double n0 = T[2] - cos_psi * c0, n1 = T[6] - cos_psi * c1, n2 = T[10] - cos_psi * c2;  // z_t across the chord
+    const double nn = std::sqrt(n0 * n0 + n1 * n1 + n2 * n2);  // sin ψ
+    const double offset = nn > 1e-12 ? 2.0 * cl.stiff * std::sqrt(std::max(0.0, (1.0 - cos_psi) / 2.0)) / nn : 0.0;
+    const double e0 = r0 + offset * n0, e1 = r1 + offset * n1, e2 = r2 + offset * n2;  // where the stiff cable's line starts
     double b0 = anchor[0] - e0, b1 = anchor[1] - e1, b2 = anchor[2] - e2;
     const double span = std::sqrt(b0 * b0 + b1 * b1 + b2 * b2);
     const double norm = std::max(span, 1e-12);
@@ -203,9 +214,24 @@ bool pack_column(double *out, size_t n, size_t c, const double *q, const double 
     if (cos_a > 1e-12) d0 /= cos_a, d1 /= cos_a, d2 /= cos_a;
     auto sag = [&](double s) { return std::max(0.0, cl.sag * cos_a * s * (span - s)); };
     const double usable = std::max(span, cl.piece);
-    const double denom = static_cast<double>(std::max<size_t>(cl.pieces - 1, 1));
-    for (size_t p = 0; p < cl.pieces; ++p) {
-        const double along = (usable - cl.piece) * (static_cast<double>(p) / denom) + cl.piece / 2;
+    // Piece 0, the knee: from the strain relief's end towards the line's point a piece further on (sag included),
+    // over the stiff cable's turn onto its line, which the line's pieces pass 2·stiff·sin(ψ/2) away.
+    {
+        const double g = sag(cl.piece);
+        double u0 = e0 + b0 * cl.piece + d0 * g - r0, u1 = e1 + b1 * cl.piece + d1 * g - r1, u2 = e2 + b2 * cl.piece + d2 * g - r2;
+        const double un = std::sqrt(u0 * u0 + u1 * u1 + u2 * u2);
+        u0 /= un, u1 /= un, u2 /= un;
+        const size_t r = nq + 7;
+        at(r) = r0 + u0 * cl.piece / 2, at(r + 1) = r1 + u1 * cl.piece / 2, at(r + 2) = r2 + u2 * cl.piece / 2;
+        double kx = -u1, ky = u0, kz = 0.0, kw = 1.0 + u2;
+        if (kw < 1e-9) kx = 1.0, ky = 0.0, kz = 0.0, kw = 0.0;
+        const double kn = std::sqrt(kx * kx + ky * ky + kz * kz + kw * kw);
+        at(r + 3) = kx / kn, at(r + 4) = ky / kn, at(r + 5) = kz / kn, at(r + 6) = kw / kn;
+    }
+    const size_t line = cl.pieces - 1;  // the line's pieces, 1..pieces-1, spread evenly along it
+    const double denom = static_cast<double>(std::max<size_t>(line - 1, 1));
+    for (size_t p = 1; p < cl.pieces; ++p) {
+        const double along = (usable - cl.piece) * (static_cast<double>(p - 1) / denom) + cl.piece / 2;
         const double g0 = sag(along - cl.piece / 2), g1 = sag(along + cl.piece / 2), g = (g0 + g1) / 2;
         const size_t r = nq + 7 + 7 * p;
         at(r) = e0 + b0 * along + d0 * g, at(r + 1) = e1 + b1 * along + d1 * g, at(r + 2) = e2 + b2 * along + d2 * g;
@@ -221,9 +247,9 @@ bool pack_column(double *out, size_t n, size_t c, const double *q, const double 
         const double pn = std::sqrt(px * px + py * py + pz * pz + pw * pw);
         at(r + 3) = px / pn, at(r + 4) = py / pn, at(r + 5) = pz / pn, at(r + 6) = pw / pn;
     }
-    const double cos_psi = T[2] * b0 + T[6] * b1 + T[10] * b2;
-    const double paid = payout(cl.exempt, span, cos_psi, b2, cos_a, cl.sag, cl.stiff);
-    return cl.min_len <= paid && paid <= cl.max_len && b2 >= cl.cos_exit && T[11] < anchor[2];
+    const double ca = std::sqrt(std::max(0.0, 1.0 - c2 * c2));  // the chord's horizontal share, for the pay-out (hang_one's reading)
+    const double paid = payout(cl.exempt, chord, cos_psi, c2, ca, cl.sag, cl.stiff);
+    return cl.min_len <= paid && paid <= cl.max_len && c2 >= cl.cos_exit && T[11] < anchor[2];
 }
 
 

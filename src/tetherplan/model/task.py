@@ -31,6 +31,7 @@ class Task:
     constraints: CableConstraints = field(default_factory=CableConstraints)
     planner: str = D.PLANNER
     objective: str | None = None  # None: low_torque in proposed mode, shortest in unconstrained
+    objective_candidates: int = D.LOW_TORQUE_CANDIDATES  # low_torque: chains per leg planned in full, the least loading kept
     time_limit_s: float = D.TASK_TIME_LIMIT_S
     motion_time_limit_s: float = D.MOTION_TIME_LIMIT_S  # hard cap per motion; the edge budget normally ends it first
     motion_edge_budget: int = D.EDGE_BUDGET

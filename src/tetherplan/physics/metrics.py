@@ -7,6 +7,8 @@ on the giver), so those instants are left out of the physics and the static mean
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..audit.wrist_torque import wrist_torques
@@ -15,7 +17,7 @@ from ..defaults import CABLE_PROBE_M as PROBE_M
 from ..defaults import GRAVITY_MS2
 from ..model.plan import Plan
 from .eyelet import eyelet_crossing
-from .model import ARMS
+from .model import ARMS, RELIEF_END
 from .replay import UPPER_FROM_M, Record
 from .wrapping import WRAP_TURNS
 
@@ -44,21 +46,36 @@ def _wrists(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     return out
 
 
-def _gap(x: np.ndarray, anchor: np.ndarray, droop: float) -> tuple[float, float]:
+def _gap(x: np.ndarray, anchor: np.ndarray, droop: float, start: np.ndarray | None = None) -> tuple[float, float]:
     """How far the cable vertices ``x`` (from the strain relief's end on, below the eyelet) lie from the
-    line the planner's obstacle follows (a taut string from x[0] to the anchor hanging ``droop``·cosα·s·(L − s)
-    off its chord, across it and downwards): the largest distance within NEAR_TOOL_M of the strain relief
-    along the chord, and beyond."""
-    chord = anchor - x[0]
+    line the planner's obstacle follows (a taut string from ``start``, default x[0], to the anchor hanging
+    ``droop``·cosα·s·(L − s) off its chord, across it and downwards): the largest distance within
+    NEAR_TOOL_M of the strain relief along the chord, and beyond."""
+    start = x[0] if start is None else start
+    chord = anchor - start
     length = float(np.linalg.norm(chord))
     u = chord / length
     down = np.array([0.0, 0.0, -1.0]) + u[2] * u  # straight down, less its share along the chord
     down = down / max(float(np.linalg.norm(down)), 1e-12)
-    s = np.clip((x - x[0]) @ u, 0.0, length)
-    line = x[0] + s[:, None] * u + (droop * np.hypot(u[0], u[1]) * s * (length - s))[:, None] * down
+    s = np.clip((x - start) @ u, 0.0, length)
+    line = start + s[:, None] * u + (droop * np.hypot(u[0], u[1]) * s * (length - s))[:, None] * down
     gap = np.linalg.norm(x - line, axis=1)
     near = s <= NEAR_TOOL_M
     return float(gap[near].max(initial=0.0)), float(gap[~near].max(initial=0.0))
+
+
+def stiff_line_start(x: np.ndarray, anchor: np.ndarray, stiff: float) -> np.ndarray:
+    """Where the planner's line starts for the cable ``x`` (the replay's vertices; 0..RELIEF_END in the tool,
+    along z_t): the strain relief's end moved 2·stiff·sin(ψ/2) across the chord towards z_t, ψ the angle
+    from z_t to the chord — the line the stiff cable runs on once it has turned (an elastica under tension)."""
+    end = x[RELIEF_END]
+    z_t = (end - x[0]) / np.linalg.norm(end - x[0])
+    u = (anchor - end) / np.linalg.norm(anchor - end)
+    across = z_t - (z_t @ u) * u
+    sin_psi = float(np.linalg.norm(across))
+    if sin_psi < 1e-12:
+        return end
+    return end + 2.0 * stiff * np.sqrt(max(0.0, (1.0 - float(z_t @ u)) / 2.0)) * across / sin_psi
 
 
 def cable_gap(cell: WorkCell, rec: Record) -> dict:
@@ -67,13 +84,14 @@ def cable_gap(cell: WorkCell, rec: Record) -> dict:
     s = cell.config
     # w / 2F written out here rather than taken from the planner's collision model, which this measures.
     droop = s.cable_mass_per_m * GRAVITY_MS2 / (2.0 * s.tension)
+    stiff = math.sqrt(s.cable_bending_stiffness / s.tension)
     speed = np.linalg.norm(np.gradient(rec.nodes[:, 0], rec.t, axis=0), axis=1) if len(rec.t) > 1 else np.zeros(len(rec.t))
     worst = np.zeros((2, 2))  # [resting, carried] x [near the tool, beyond]
     for k, x in enumerate(rec.nodes):
-        below = x[1 : eyelet_crossing(x, cell.anchor)[0] + 1]  # from the strain relief's end to the eyelet
+        below = x[RELIEF_END : eyelet_crossing(x, cell.anchor)[0] + 1]  # from the strain relief's end to the eyelet
         if len(below) >= 2:
             moving = int(speed[k] > MOVING_MPS)
-            worst[moving] = np.maximum(worst[moving], _gap(below, cell.anchor, droop))
+            worst[moving] = np.maximum(worst[moving], _gap(below, cell.anchor, droop, stiff_line_start(x, cell.anchor, stiff)))
     gaps = {kind: {"near_tool_m": round(float(v[0]), 4), "beyond_m": round(float(v[1]), 4)} for kind, v in zip(("rest", "moving"), worst)}
     return {**gaps, "clearance_m": s.cable_clearance}
 

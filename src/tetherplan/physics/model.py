@@ -17,9 +17,13 @@ What is in it, and why:
 - **Cable**: the whole cable, one 1-D MuJoCo flex (a discrete elastic rod with
   ``cable.bending_stiffness_nm2``, ``cable.damping_s``, mass ``cable.mass_per_m_kg``, radius
   ``cable.radius_m``, inextensible edges) of the reel's full length, ``balancer.max_extension_m``
-  from the connection point.  Its first edge is the strain relief: ``cable.exempt_m`` along z_t,
-  both its vertices pinned in the tool, so the rod's bending stiffness clamps the free cable to
-  the strain relief's direction where it leaves it.  It collides with every robot link, the
+  from the connection point.  Its first ``RELIEF_END`` edges are the strain relief: ``cable.exempt_m``
+  along z_t, their vertices pinned in the tool, the last of them ``RELIEF_CLAMP_M`` long, so the rod's
+  bending stiffness clamps the free cable to the strain relief's direction where it leaves it, and not
+  half the strain relief further in (a vertex's bending acts over half its two edges).  The first
+  ``FINE_LENGTH_M`` beyond it, where the stiff cable turns, has nodes every ``FINE_SPACING_M``; their
+  masses are scaled up (and their extra weight cancelled by gravity compensation) so the tension's waves stay stable
+  at the timestep there.  It collides with every robot link, the
   tool's parts (beyond the edges that touch the strain relief), the table and the eyelet.
 - **Balancer**: the cable runs up through a frictionless eyelet (a ring at ``balancer.anchor_m``)
   into the reel; a constant force ``balancer.tension_n`` pulls its top end upwards, and the cable
@@ -51,6 +55,12 @@ MUJOCO_MESHES = (".stl", ".obj", ".msh")  # what MuJoCo reads itself
 TIMESTEP_S = 0.001
 ARMATURE = 10.0  # kg m^2 on every arm joint: the kinematic drive's stiffness against reactions
 WAVE_MARGIN = 1.5  # node spacing >= this x (wave speed x timestep): the inextensible cable stays stable
+# The strain relief resolved: a cantilever of the builder's cable matches beam theory within ~2 %
+# (tests/test_physics.py), where one 3 cm pinned edge and 1.6 cm nodes read 60-95 % too soft.
+RELIEF_CLAMP_M = 0.001  # the pinned edge that ends the strain relief: the clamp acts this far (/2) inside it
+RELIEF_END = 2  # vertex index of the strain relief's end: vertices 0..RELIEF_END sit in the tool
+FINE_SPACING_M = 0.005
+FINE_LENGTH_M = 0.10
 MAX_NODES = 160
 HARD = {"solref": [0.004, 1.0], "solimp": [0.9999, 0.9999, 0.001, 0.5, 2.0]}  # welds: no give
 EYELET_RADIUS_M = 0.03  # the ring's centre line; its tube, EYELET_TUBE_M thick, leaves a hole just wider than the cable
@@ -80,9 +90,10 @@ class CellModel:
     qpos: np.ndarray  # qpos addresses of the arms' joints, in the plan's order
     qvel: np.ndarray
     arc: np.ndarray  # (V,) each cable vertex's arc length from the connection point [m]
-    free_bodies: np.ndarray  # body ids of the vertices that move (all but the strain relief's two)
+    free_bodies: np.ndarray  # body ids of the vertices that move (all but the strain relief's, 0..RELIEF_END)
     free_dofs: np.ndarray  # (F,3) their slides' dof addresses, along the world's x, y, z
     free_mass: np.ndarray  # (F,) their masses
+    gravcomp: np.ndarray  # (F,) the share of each one's weight cancelled: what its mass carries beyond the cable's own
     top: int  # body id of the cable's top vertex, pulled by the balancer
     edges: int  # the equality holding the cable's edges, a row per free edge in order (the strain relief has none)
     fingers: dict = field(default_factory=dict)  # arm -> [FingerSlide]: the bodies its jaw opening moves
@@ -152,7 +163,7 @@ def _add_table(spec: mujoco.MjSpec, cell: WorkCell) -> None:
 def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> np.ndarray:
     """The tool and, inside it, the cable (a flex pins its vertices to the body that holds it)."""
     arc = cable_arc(cell.config)
-    spec.attach(_cable_fragment(cell, arc, world_T_tool), frame=spec.worldbody.add_frame(), prefix="tool/")
+    spec.attach(cable_fragment(cell, arc, world_T_tool), frame=spec.worldbody.add_frame(), prefix="tool/")
     tool = spec.body(TOOL)
     spec.add_mesh(name="tool_mesh", file=str(cell.config.tool_mesh))
     tool.add_freejoint(name="tool_free")
@@ -178,27 +189,51 @@ def _add_tool(spec: mujoco.MjSpec, cell: WorkCell, world_T_tool: np.ndarray) -> 
 
 
 def cable_arc(s: CellConfig) -> np.ndarray:
-    """Arc lengths of the cable's vertices from the connection point: the strain relief's two ends, then
+    """Arc lengths of the cable's vertices from the connection point: the strain relief's three (its start,
+    RELIEF_CLAMP_M before its end, its end), nodes every FINE_SPACING_M over the next FINE_LENGTH_M, then
     nodes spaced for stability at the tension and timestep up to the reel's full length, with a vertex for
     each stop where it leaves exactly the cell's extension paid out when it rests on the ring (a stop's
     centre STOP_DROP_M below the eyelet for the shortest, above it for the longest).  A cable too many nodes
     would need is a ConfigError."""
-    wave = math.sqrt(s.tension / s.cable_mass_per_m) * TIMESTEP_S
-    spacing = max(WAVE_MARGIN * wave, 2.5 * s.cable_radius)
+    spacing = stable_spacing(s)
     short, full = s.min_extension - STOP_DROP_M, s.max_extension + STOP_DROP_M
     if short - s.cable_exempt < spacing:
         raise ConfigError(
             f"{s.source}: balancer.min_extension_m: the replay's shortest stop needs {s.cable_exempt + STOP_DROP_M + spacing:.3g} m "
             f"(cable.exempt_m, the stop's {STOP_DROP_M:.3g} m below the eyelet and one node of {spacing:.3g} m)"
         )
-    first, second = (max(1, math.floor((b - a) / spacing)) for a, b in ((s.cable_exempt, short), (short, full)))  # no edge under spacing
-    nodes = first + second + 1
+    fine_end = min(s.cable_exempt + FINE_LENGTH_M, short - spacing)
+    fine = max(1, math.ceil((fine_end - s.cable_exempt) / FINE_SPACING_M - 1e-9))  # no edge over FINE_SPACING_M
+    first, second = (max(1, math.floor((b - a) / spacing)) for a, b in ((fine_end, short), (short, full)))  # no edge under spacing
+    nodes = RELIEF_END + 1 + fine + first + second
     if nodes > MAX_NODES:
         raise ConfigError(
             f"{s.source}: cable.mass_per_m_kg: {s.cable_mass_per_m:g} kg/m at {s.tension:g} N needs {nodes} cable nodes "
             f"over {full - s.cable_exempt:g} m (at most {MAX_NODES}); a lighter cable or a higher tension is needed"
         )
-    return np.r_[0.0, np.linspace(s.cable_exempt, short, first + 1), np.linspace(short, full, second + 1)[1:]]
+    return np.r_[
+        0.0,
+        s.cable_exempt - RELIEF_CLAMP_M,
+        np.linspace(s.cable_exempt, fine_end, fine + 1),
+        np.linspace(fine_end, short, first + 1)[1:],
+        np.linspace(short, full, second + 1)[1:],
+    ]
+
+
+def stable_spacing(s: CellConfig) -> float:
+    """The node spacing at which the tension's waves in the cable's own mass stay stable at the timestep."""
+    wave = math.sqrt(s.tension / s.cable_mass_per_m) * TIMESTEP_S
+    return max(WAVE_MARGIN * wave, 2.5 * s.cable_radius)
+
+
+def vertex_masses(s: CellConfig, arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(simulated, real) mass of each vertex: the cable halfway to its neighbours; a vertex whose edges are
+    shorter than the stable spacing weighs (spacing / edge)² more, which slows the waves there by as much."""
+    edges = np.diff(arc)
+    real = s.cable_mass_per_m * (np.r_[edges, 0.0] + np.r_[0.0, edges]) / 2.0
+    shortest = np.minimum(np.r_[edges, np.inf], np.r_[np.inf, edges])
+    shortest[: RELIEF_END + 1] = np.inf  # in the tool: they do not move
+    return real * np.maximum(1.0, (stable_spacing(s) / shortest) ** 2), real
 
 
 def _initial_cable(cell: WorkCell, world_T_tool: np.ndarray, arc: np.ndarray) -> np.ndarray:
@@ -215,20 +250,22 @@ def _initial_cable(cell: WorkCell, world_T_tool: np.ndarray, arc: np.ndarray) ->
     return pos
 
 
-def _cable_fragment(cell: WorkCell, arc: np.ndarray, world_T_tool: np.ndarray) -> mujoco.MjSpec:
-    """The tool's body and the cable: a flex whose first two vertices (the strain relief) sit in the tool,
+def cable_fragment(cell: WorkCell, arc: np.ndarray, world_T_tool: np.ndarray) -> mujoco.MjSpec:
+    """The tool's body and the cable: a flex whose first vertices (the strain relief's, to RELIEF_END) sit in the tool,
     the others on bodies of their own in the world (three slides along the world's axes each: cheaper
     than under the tool).  The bodies lie on the straight line along z_t, the rod's rest shape."""
     s = cell.config
-    mass = s.cable_mass_per_m * np.gradient(arc)  # each vertex carries the cable around it
+    mass, real = vertex_masses(s, arc)
+    lift = 1.0 - real / mass  # gravity compensation: the weight of what a vertex's mass carries beyond the cable's own
     straight = world_T_tool[:3, 3] + np.outer(arc, world_T_tool[:3, 2])
+    free = range(RELIEF_END + 1, len(arc))
     nodes = "".join(
-        f'<body name="cable_{k}" pos="{_xyz(p)}"><joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>'
-        f'<joint type="slide" axis="0 0 1"/><inertial pos="0 0 0" mass="{w:.9g}" diaginertia="1e-9 1e-9 1e-9"/></body>'
-        for k, (p, w) in enumerate(zip(straight, mass)) if k >= 2
+        f'<body name="cable_{k}" pos="{_xyz(straight[k])}" gravcomp="{lift[k]:.9g}"><joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>'
+        f'<joint type="slide" axis="0 0 1"/><inertial pos="0 0 0" mass="{mass[k]:.9g}" diaginertia="1e-9 1e-9 1e-9"/></body>'
+        for k in free
     )  # fmt: skip
-    bodies = "relief relief " + " ".join(f"cable_{k}" for k in range(2, len(arc)))
-    vertices = f"0 0 0 0 0 {arc[1]:.9g} " + " ".join("0 0 0" for _ in arc[2:])
+    bodies = "relief " * (RELIEF_END + 1) + " ".join(f"cable_{k}" for k in free)
+    vertices = " ".join(f"0 0 {a:.9g}" for a in arc[: RELIEF_END + 1]) + " " + " ".join("0 0 0" for _ in free)
     elements = " ".join(f"{k} {k + 1}" for k in range(len(arc) - 1))
     young = s.cable_bending_stiffness / (math.pi * s.cable_radius**4 / 4)
     elastic = f'<elasticity young="{young:.6g}" damping="{s.cable_damping:.6g}"/>' if young > 0 else ""
@@ -338,8 +375,9 @@ def build(cell: WorkCell, world_T_tool: np.ndarray, joint_names: list[str]) -> C
     free = vert[vert != model.body("tool/relief").id]
     dofs = model.body_dofadr[free][:, None] + np.arange(3)
     cm = CellModel(
-        model, data, model.jnt_qposadr[joints], model.jnt_dofadr[joints], arc, free, dofs, model.body_mass[free].copy(), int(vert[-1]),
-        model.equality("tool/edges").id, finger_slides(cell, model),
+        model, data, model.jnt_qposadr[joints], model.jnt_dofadr[joints], arc, free, dofs, model.body_mass[free].copy(),
+        model.body_gravcomp[free].copy(),
+        int(vert[-1]), model.equality("tool/edges").id, finger_slides(cell, model),
     )  # fmt: skip
     _place_cable(cm, cell, world_T_tool)
     data.xfrc_applied[cm.top, 2] = cell.config.tension

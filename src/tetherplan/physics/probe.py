@@ -10,11 +10,11 @@ import numpy as np
 
 from ..cell.parts import HOUSING_NAME
 from ..defaults import CABLE_PROBE_M as PROBE_M
-from .model import FRAGMENT, HOUSING, ROBOT, CellModel
+from .model import FRAGMENT, HOUSING, RELIEF_END, ROBOT, CellModel
 
 
 def cable_pairs(model: mujoco.MjModel, data: mujoco.MjData, kind: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The contacts of the cable beyond its strain relief (edge 0 is part of the tool) with the geoms that ``kind``
+    """The contacts of the cable beyond its strain relief (edges before RELIEF_END are in the tool) with the geoms that ``kind``
     maps to a body index (>= 0): per contact that index, the cable's edge and the signed distance."""
     if data.ncon == 0:
         return np.zeros(0, int), np.zeros(0, int), np.zeros(0)
@@ -25,7 +25,7 @@ def cable_pairs(model: mujoco.MjModel, data: mujoco.MjData, kind: np.ndarray) ->
     edge = np.where(first, elem[:, 0], elem[:, 1])
     mine = (first | (flex[:, 1] >= 0)) & (other >= 0)
     body, edge, dist = kind[other[mine]], edge[mine], con.dist[mine]
-    keep = (body >= 0) & (edge >= 1)
+    keep = (body >= 0) & (edge >= RELIEF_END)
     return body[keep], edge[keep], dist[keep]
 
 

@@ -25,7 +25,7 @@ from ..io.export import timeline
 from ..model.plan import Plan
 from .accidents import Accident, Watch
 from .eyelet import exit_angle_deg, eyelet_crossing, in_housing
-from .model import ARMS, DRAG_PER_S, REEL_GUIDE_PER_S, TOOL, CellModel, build
+from .model import ARMS, DRAG_PER_S, FINE_LENGTH_M, REEL_GUIDE_PER_S, RELIEF_END, TOOL, CellModel, build
 from .probe import Probe, cable_pairs, link_kinds
 from .twist import TwistMeter
 from .wrapping import linking_turns
@@ -45,10 +45,10 @@ class Record:
     torque: dict = field(default_factory=dict)  # arm -> (N,3) N·m, same
     holding: list = field(default_factory=list)  # (N,) the arms that hold the tool
     contacts: list = field(default_factory=list)  # (N,) robot links the cable touched during the period
-    bend_deg: np.ndarray | None = None  # (N,) angle between z_t (the strain relief) and the cable's first free edge
+    bend_deg: np.ndarray | None = None  # (N,) angle between z_t (the strain relief) and the cable 10 cm past it
     wraps: np.ndarray | None = None  # (N, segments) turns of the cable about each link segment (Gauss linking integral)
     reel_m: np.ndarray | None = None  # (N,) cable paid out: connection point to the eyelet along the cable
-    tension_n: np.ndarray | None = None  # (N,) the cable's tension at the tool: the second free edge's constraint force
+    tension_n: np.ndarray | None = None  # (N,) the cable's tension at the tool: its edge's constraint force 10 cm past the strain relief
     nodes: np.ndarray | None = None  # (N, vertices, 3) the cable's vertices
     contact_s: np.ndarray | None = None  # (links,) seconds each link touched the cable, counted every step
     min_distance_m: np.ndarray | None = None  # (links,) the cable's closest approach to each link (< 0: into it); inf: never within PROBE_M
@@ -223,7 +223,7 @@ class _Reel:
         m, d, cm = self.cm.model, self.cm.data, self.cm
         edge, _ = eyelet_crossing(d.flexvert_xpos, self.anchor)
         reeled = (np.arange(len(self.vertices)) > edge)[self.vertices]  # past the eyelet, by arc length
-        m.body_gravcomp[cm.free_bodies] = reeled
+        m.body_gravcomp[cm.free_bodies] = np.where(reeled, 1.0, cm.gravcomp)
         rate = np.where(reeled, REEL_GUIDE_PER_S, DRAG_PER_S)[:, None] * np.array([1.0, 1.0, 0.0]) + np.array([0.0, 0.0, 1.0]) * DRAG_PER_S
         d.qfrc_applied[cm.free_dofs] = -(rate * cm.free_mass[:, None]) * d.qvel[cm.free_dofs]
 
@@ -321,6 +321,9 @@ def run(
 class _Recorder:
     def __init__(self, cell: WorkCell, cm: CellModel, joint_names: list[str], twist_deg: float = 0.0):
         self.cell, self.cm = cell, cm
+        # The tension is read where the stiff cable has straightened out of the strain relief's clamp, whose
+        # bending loads the edges next to it (a row per free edge, in order from RELIEF_END's).
+        self.tension_row = int(np.searchsorted(cm.arc, cell.config.cable_exempt + FINE_LENGTH_M)) - RELIEF_END
         self.rows: list[dict] = []
         self.tool = cm.model.body(TOOL).id
         arm_joints = {arm: joint_names[index.q_slice] for arm, index in cell.robot.arms.items()}
@@ -330,19 +333,20 @@ class _Recorder:
     def _tension(self) -> float:
         d = self.cm.data
         rows = np.nonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self.cm.edges))[0]
-        return float(abs(d.efc_force[rows[1]])) if len(rows) > 1 else 0.0  # the second free edge: the first also carries the clamp
+        return float(abs(d.efc_force[rows[self.tension_row]])) if len(rows) > self.tension_row else 0.0
 
     def take(self, t: float, holding: list[str], touched: list[str], housing: list[str]) -> None:
         d, cm = self.cm.data, self.cm
         nodes = d.flexvert_xpos.copy()
         z_t = d.xmat[self.tool].reshape(3, 3)[:, 2]
-        first = nodes[2] - nodes[1]
+        turned = RELIEF_END + self.tension_row  # the edge 10 cm on: past the stiff cable's turn
+        first = nodes[turned + 1] - nodes[turned]
         bend = float(np.degrees(np.arccos(np.clip(z_t @ first / np.linalg.norm(first), -1.0, 1.0))))
         edge, along = eyelet_crossing(nodes, self.cell.anchor)
         reel = cm.arc[edge] + along * (cm.arc[edge + 1] - cm.arc[edge])
         top = edge + 1  # the first vertex past the eyelet
         lower = np.vstack([nodes[:top], self.cell.anchor])  # the cable below the eyelet, closed at the anchor
-        if in_housing(self.cell.config, nodes[2:top]).any():  # past the strain relief, below the eyelet: inside the body
+        if in_housing(self.cell.config, nodes[RELIEF_END + 1 : top]).any():  # past the strain relief, below the eyelet: inside the body
             housing = [*housing, "cable"]
         twist = self.twist.take(d.xmat[self.tool].reshape(3, 3))
         ends = d.xpos[self.segment_bodies]

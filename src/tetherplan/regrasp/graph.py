@@ -140,6 +140,7 @@ class RegraspGraph:
         self._alive_sets: dict[tuple[str, int], set[int]] = {}
         self._handovers: _HandoverIndex | None = None
         self._chain_costs: dict[tuple, float] = {}
+        self.planned: set[tuple] = set()  # chains already planned in full (the objective's candidates): not offered again
 
     @staticmethod
     def key(node: Node) -> tuple:
@@ -193,11 +194,19 @@ class RegraspGraph:
             return index.chains[self._pick(index.chains, live, None if self.cost is None else index.shortlist(SHORTLIST))]
         return self._general()
 
+    def set_aside(self, keys: list[tuple]) -> None:
+        """A chain planned in full: the next search offers the next cheapest instead."""
+        self.planned.add(tuple(keys))
+
     def _pick(self, chains: HandoverChains | list[list[tuple]], live: np.ndarray, shortlist: np.ndarray | None) -> int:
         """The index of one of the chains: without a cost, uniformly random among ``live``; with
-        one, the cheapest in full of ``shortlist`` (the live chains of lowest node cost), ties at random."""
+        one, the cheapest in full of ``shortlist`` (the live chains of lowest node cost, less those
+        set aside), ties at random."""
         if self.cost is None:
             return int(live[self.rng.integers(len(live))])
+        shortlist = [i for i in shortlist if tuple(chains[i]) not in self.planned]
+        if not shortlist:
+            raise NoSequence("every chain of the shortlist has been planned")
         costs = [self._chain_cost(chains[i]) for i in shortlist]
         lowest = min(costs)
         best = [i for i, c in zip(shortlist, costs) if c <= lowest + 1e-9]

@@ -30,6 +30,7 @@ from ..model.progress import Progress, ProgressCallback, ignore
 from ..model.task import Task
 from ..motion.planners import planner_spec
 from ..trajectory.parameterize import Clock, SegmentTimer
+from .candidates import Candidate, candidate_count, least_loading, planned_load
 from .graph import RegraspGraph
 from .grasps import load_grasps
 from .keyposes import KeyPose, Node, cached_arm_nodes, pose_bending_deg
@@ -62,7 +63,9 @@ class Planner:
         planner: str | None = None,
         objective: str | None = None,
         progress: ProgressCallback | None = None,
+        candidates: int | None = None,
     ):
+        """``candidates``: chains per leg ``low_torque`` plans in full, keeping the least loading (default: the task's)."""
         if mode not in MODES:
             raise ConfigError(f"unknown mode {mode!r}: use one of {', '.join(MODES)}")
         self.cell, self.task, self.mode = cell, task, mode
@@ -70,6 +73,7 @@ class Planner:
         self.objective = objective or task.objective or (LOW_TORQUE if mode == "proposed" else SHORTEST)
         if self.objective not in OBJECTIVES:
             raise ConfigError(f"unknown objective {self.objective!r}: use one of {', '.join(OBJECTIVES)}")
+        self._candidates = candidate_count(candidates, task.objective_candidates, self.objective == LOW_TORQUE)
         try:
             self.planner = planner_spec(planner or task.planner).name
         except ConfigError as exc:
@@ -296,10 +300,22 @@ class Planner:
         for element in sorted(self.banned[leg]):
             graph.remove(*element)
         handovers: dict[tuple, MotionFailure | None] = {}  # the taker's reach at each handover tried
-        while True:
+        candidates: list[Candidate] = []
+        while len(candidates) < self._candidates:
             if time.perf_counter() > builder.settings.deadline:
+                if candidates:
+                    break
                 raise PlanningTimeout("task time limit reached")
-            keys = graph.search()
+            try:
+                keys = graph.search()
+            except NoSequence:
+                if candidates:
+                    break
+                raise
+            if tuple(keys) in graph.planned:  # a search that cannot set chains aside (two handovers or more)
+                break
+            if candidates and RegraspGraph.key_pose_count(keys) > candidates[0].key_poses:
+                break  # the chains of fewest key poses are spent: the objective ranks only among those
             clash = self._clashing_handover(graph, keys)
             if clash:
                 graph.remove(*clash)
@@ -311,18 +327,35 @@ class Planner:
                 self.failures[f"{blocked.kind}: {blocked.reason}"] += 1
                 self.first_failure = self.first_failure or str(blocked)
                 continue
-            saved = builder.snapshot()
+            saved, clock = builder.snapshot(), self.clock
             try:
                 self._stage("motions", leg)
                 builder.leg([graph.node(k) for k in keys], keys, len(poses) - 1, hold, end)
                 self._stage("trajectories", leg)
                 self._time_leg(builder, saved.segments)
-                return [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
             except MotionFailure as failure:
                 builder.restore(saved)
                 graph.remove(*failure.element)
                 self.failures[f"{failure.kind}: {failure.reason}"] += 1
                 self.first_failure = self.first_failure or str(failure)
+                continue
+            except PlanningTimeout:
+                if not candidates:
+                    raise
+                builder.restore(saved)  # (the clock moves on only once a leg's trajectories are all made)
+                break  # the task's time is up: the candidates planned so far
+            names = [poses[k[2]].name for i, k in enumerate(keys) if i == 0 or k[2] != keys[i - 1][2]]
+            segments = builder.segments[saved.segments :]
+            load = planned_load(self.cell, segments) if self._candidates > 1 else 0.0
+            candidates.append(Candidate(load, len(candidates), len(names), builder.snapshot(), segments,
+                                        builder.elements[saved.segments :], self.clock, names))  # fmt: skip
+            builder.restore(saved)
+            self.clock = clock
+            graph.set_aside(keys)
+        best = least_loading(candidates)
+        builder.adopt(best.state, best.segments, best.elements)
+        self.clock = best.clock
+        return best.names
 
     def _time_leg(self, builder: SequenceBuilder, first: int) -> None:
         """Give the leg's segments their re-verified trajectories; the plan's clock moves on."""

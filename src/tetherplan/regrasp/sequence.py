@@ -130,6 +130,12 @@ class SequenceBuilder:
         del self.segments[saved.segments :]
         del self.elements[saved.segments :]
 
+    def adopt(self, state: CellState, segments: list, elements: list) -> None:
+        """Take on a leg planned from here and set aside (its state after it, its segments and their elements)."""
+        self.state = state.copy()
+        self.segments += segments
+        self.elements += elements
+
     # -- evaluators ------------------------------------------------------------------
     def _tool_pose(self, state: CellState | None = None) -> np.ndarray:
         s = state or self.state
