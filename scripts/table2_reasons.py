@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 from collections import Counter
 from pathlib import Path
 
@@ -30,6 +29,7 @@ import numpy as np
 
 import tetherplan as tp
 from tetherplan.bench.report import update_marked
+from tetherplan.bench.sweep import ResultsFile
 from tetherplan.cell.query import CollisionQuery
 from tetherplan.regrasp.grasps import load_grasps
 from tetherplan.regrasp.planner import Planner
@@ -80,7 +80,7 @@ def refusal(cell, grasp, arm: str, q: np.ndarray, world_T_tool: np.ndarray) -> s
     return {b for pair in hits if "cable" in pair for b in pair if b != "cable"}
 
 
-def reasons(cell_file: str | None, rows: list[dict], benchmark: str, arm: str, proposed_mean: float) -> dict:
+def reasons(cell_file: str | None, rows: list[dict], benchmark: str, arm: str, proposed_mean: float, results: Path) -> dict:
     task = tp.task_for_goals([int(g) for g in benchmark.split(",")], cell_file)
     cell = tp.WorkCell.from_file(cell_file)
     grasps = load_grasps(cell)
@@ -100,7 +100,11 @@ def reasons(cell_file: str | None, rows: list[dict], benchmark: str, arm: str, p
         refused = []
         for gid, q, T in held_nodes(grasps, plan, arm):
             pose = key_pose_at(proposed, T)
-            if pose is not None and gid not in proposed.nodes_at(pose, arm):
+            if pose is None:
+                raise SystemExit(f"{results}: benchmark {benchmark}: a held stretch of seed {r['seed']} starts or ends off its key poses")
+            if not proposed.nodes_at(pose, arm):
+                refused.append({f"(θ over θ_t at {pose.name})"})
+            elif gid not in proposed.nodes_at(pose, arm):
                 refused.append(refusal(cell, grasps[gid], arm, q, T) or {"(its pre-pose or IK branch)"})
         if refused:
             out["refused_grasp"] += 1
@@ -122,7 +126,7 @@ def reasons(cell_file: str | None, rows: list[dict], benchmark: str, arm: str, p
 
 
 def report(results: Path, cell_file: str | None) -> list[str]:
-    rows = [json.loads(line) for line in (results / "runs.jsonl").read_text().splitlines() if '"meta"' not in line[:9]]
+    rows = list(ResultsFile(results / "runs.jsonl").read()[0].values())  # a run's last line (a resumed sweep writes some twice)
     means = mean_loads(rows)
     lines = [
         "| benchmark | arm | proposed N·m | cable-blind N·m | cable-blind plans lighter on it | in a grasp the constraints refuse | "
@@ -136,7 +140,7 @@ def report(results: Path, cell_file: str | None) -> list[str]:
         for arm in ARMS:
             if p[arm] < u[arm]:
                 continue
-            x = reasons(cell_file, rows, benchmark, arm, p[arm])
+            x = reasons(cell_file, rows, benchmark, arm, p[arm], results)
             bodies = ", ".join(f"{b} {n}" for b, n in sorted(x["bodies"].items(), key=lambda kv: (-kv[1], kv[0]))) or "—"
             broke = ", ".join(f"{b} {n}" for b, n in sorted(x["broke"].items(), key=lambda kv: (-kv[1], kv[0]))) or "—"
             if x["replanned_differently"]:

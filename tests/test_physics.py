@@ -298,6 +298,16 @@ def test_the_cable_clamped_at_its_strain_relief_bends_as_a_cantilever(cell):
     assert _cantilever_tip_drop(cell, unresolved) > 1.4 * beam  # 1.58 measured
 
 
+def test_the_cables_nodes_have_no_empty_edge_even_with_the_shortest_stop_near_the_strain_relief(cell):
+    """The fine part gives way when the shortest stop leaves no room for it: every edge has a length."""
+    from tetherplan.physics.model import STOP_DROP_M, stable_spacing
+
+    s = cell.config
+    for room in (0.0, 0.001, 0.004, 0.05):
+        tight = dataclasses.replace(s, min_extension=s.cable_exempt + STOP_DROP_M + stable_spacing(s) + room)
+        assert np.diff(cable_arc(tight)).min() > 1e-4, room
+
+
 def test_the_gap_to_the_planners_line_is_zero_on_it_and_the_offset_beside_it():
     """A cable lying on the taut string's curve (the chord, sagging across it and downwards) is 0 off it;
     moved 1 cm sideways beyond the tool's first 0.1 m, 1 cm off, and near the tool still 0."""

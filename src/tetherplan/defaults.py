@@ -46,7 +46,7 @@ SHORTEST, LOW_TORQUE = "shortest", "low_torque"
 # the wrists least (``planner.objective_candidates``): the static estimate of a transfer the planner must search
 # around is its straight motion's, and the path it finds can load the wrist half as much again.  One by default:
 # three lowered the dual UR3's giver's mean load on benchmarks 3, 4 and 4+3 by 0.06-0.07 N·m for 2-3x the
-# planning time (docs/results.md).
+# planning time (docs/results.md, the Discussion's first bullet).
 LOW_TORQUE_CANDIDATES = 1
 OBJECTIVES = (SHORTEST, LOW_TORQUE)
 

@@ -145,6 +145,7 @@ struct CableLayout {
     // This layout for a robot of ``n`` configuration entries.
     CableLayout for_robot(size_t n) const {
         if (n > MAX_Q) throw nb::value_error("the robot has more joints than the kernels' buffers hold (64)");
+        if (pieces < 1) throw nb::value_error("a cable layout has one piece at least (the knee)");
         CableLayout out = *this;
         out.nq = n;
         return out;

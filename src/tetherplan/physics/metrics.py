@@ -46,11 +46,12 @@ def _wrists(cell: WorkCell, plan: Plan, rec: Record) -> dict:
     return out
 
 
-def _gap(x: np.ndarray, anchor: np.ndarray, droop: float, start: np.ndarray | None = None) -> tuple[float, float]:
+def _gap(x: np.ndarray, anchor: np.ndarray, droop: float, start: np.ndarray | None = None, knee: float = 0.0) -> tuple[float, float]:
     """How far the cable vertices ``x`` (from the strain relief's end on, below the eyelet) lie from the
     line the planner's obstacle follows (a taut string from ``start``, default x[0], to the anchor hanging
-    ``droop``·cosα·s·(L − s) off its chord, across it and downwards): the largest distance within
-    NEAR_TOOL_M of the strain relief along the chord, and beyond."""
+    ``droop``·cosα·s·(L − s) off its chord, across it and downwards) or, with ``knee`` (a length), from the
+    straight piece from x[0] to the line's point that far along it, over the stiff cable's turn: the largest
+    distance within NEAR_TOOL_M of the strain relief along the chord, and beyond."""
     start = x[0] if start is None else start
     chord = anchor - start
     length = float(np.linalg.norm(chord))
@@ -60,6 +61,11 @@ def _gap(x: np.ndarray, anchor: np.ndarray, droop: float, start: np.ndarray | No
     s = np.clip((x - start) @ u, 0.0, length)
     line = start + s[:, None] * u + (droop * np.hypot(u[0], u[1]) * s * (length - s))[:, None] * down
     gap = np.linalg.norm(x - line, axis=1)
+    if knee > 0.0:
+        s_k = min(knee, length)
+        end = start + s_k * u + droop * np.hypot(u[0], u[1]) * s_k * (length - s_k) * down
+        t = np.clip((x - x[0]) @ (end - x[0]) / max(float((end - x[0]) @ (end - x[0])), 1e-12), 0.0, 1.0)
+        gap = np.minimum(gap, np.linalg.norm(x - (x[0] + t[:, None] * (end - x[0])), axis=1))
     near = s <= NEAR_TOOL_M
     return float(gap[near].max(initial=0.0)), float(gap[~near].max(initial=0.0))
 
@@ -91,7 +97,8 @@ def cable_gap(cell: WorkCell, rec: Record) -> dict:
         below = x[RELIEF_END : eyelet_crossing(x, cell.anchor)[0] + 1]  # from the strain relief's end to the eyelet
         if len(below) >= 2:
             moving = int(speed[k] > MOVING_MPS)
-            worst[moving] = np.maximum(worst[moving], _gap(below, cell.anchor, droop, stiff_line_start(x, cell.anchor, stiff)))
+            line_start = stiff_line_start(x, cell.anchor, stiff)
+            worst[moving] = np.maximum(worst[moving], _gap(below, cell.anchor, droop, line_start, s.min_extension - s.cable_exempt))
     gaps = {kind: {"near_tool_m": round(float(v[0]), 4), "beyond_m": round(float(v[1]), 4)} for kind, v in zip(("rest", "moving"), worst)}
     return {**gaps, "clearance_m": s.cable_clearance}
 

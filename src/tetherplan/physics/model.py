@@ -203,7 +203,9 @@ def cable_arc(s: CellConfig) -> np.ndarray:
             f"(cable.exempt_m, the stop's {STOP_DROP_M:.3g} m below the eyelet and one node of {spacing:.3g} m)"
         )
     fine_end = min(s.cable_exempt + FINE_LENGTH_M, short - spacing)
-    fine = max(1, math.ceil((fine_end - s.cable_exempt) / FINE_SPACING_M - 1e-9))  # no edge over FINE_SPACING_M
+    if fine_end - s.cable_exempt < FINE_SPACING_M:  # a shortest stop this close leaves no room for the fine part
+        fine_end = s.cable_exempt
+    fine = math.ceil((fine_end - s.cable_exempt) / FINE_SPACING_M - 1e-9)  # no edge over FINE_SPACING_M
     first, second = (max(1, math.floor((b - a) / spacing)) for a, b in ((fine_end, short), (short, full)))  # no edge under spacing
     nodes = RELIEF_END + 1 + fine + first + second
     if nodes > MAX_NODES:

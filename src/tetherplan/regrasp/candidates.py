@@ -4,6 +4,7 @@ trajectories carry, by which the planner keeps one (``planner.objective_candidat
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import numpy as np
 
@@ -37,6 +38,13 @@ def candidate_count(candidates: int | None, task_default: int, low_torque: bool)
     if not 1 <= n <= MAX_CANDIDATES:
         raise ConfigError(f"candidates: {n} is out of range [1, {MAX_CANDIDATES}]")
     return n
+
+
+def leg_share(deadline: float, legs_left: int) -> float:
+    """Until when a leg may plan candidates after its first: its share of the time left, so that the task's later
+    legs keep theirs (the first candidate may take the whole time, as a single chain does)."""
+    now = time.perf_counter()
+    return now + (deadline - now) / legs_left
 
 
 def least_loading(candidates: list[Candidate]) -> Candidate:

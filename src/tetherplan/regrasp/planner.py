@@ -30,7 +30,7 @@ from ..model.progress import Progress, ProgressCallback, ignore
 from ..model.task import Task
 from ..motion.planners import planner_spec
 from ..trajectory.parameterize import Clock, SegmentTimer
-from .candidates import Candidate, candidate_count, least_loading, planned_load
+from .candidates import Candidate, candidate_count, least_loading, leg_share, planned_load
 from .graph import RegraspGraph
 from .grasps import load_grasps
 from .keyposes import KeyPose, Node, cached_arm_nodes, pose_bending_deg
@@ -296,13 +296,14 @@ class Planner:
         """The key poses of the leg's chain, its motions appended to ``builder`` (``hold``: ending held at the goal;
         ``end``: the arms' last joints, the task's last leg)."""
         self._stage("regrasp graph", leg)
+        extra_until = leg_share(builder.settings.deadline, len(self.task.goals) - leg + 1)  # for candidates after the first
         graph, poses = self._leg_graph(start, goal, pick_arm, seed, builder.settings.deadline)
         for element in sorted(self.banned[leg]):
             graph.remove(*element)
         handovers: dict[tuple, MotionFailure | None] = {}  # the taker's reach at each handover tried
         candidates: list[Candidate] = []
         while len(candidates) < self._candidates:
-            if time.perf_counter() > builder.settings.deadline:
+            if time.perf_counter() > (extra_until if candidates else builder.settings.deadline):
                 if candidates:
                     break
                 raise PlanningTimeout("task time limit reached")
@@ -312,10 +313,9 @@ class Planner:
                 if candidates:
                     break
                 raise
-            if tuple(keys) in graph.planned:  # a search that cannot set chains aside (two handovers or more)
+            # A search that cannot set chains aside (two handovers or more), or the chains of fewest key poses spent:
+            if tuple(keys) in graph.planned or (candidates and RegraspGraph.key_pose_count(keys) > candidates[0].key_poses):
                 break
-            if candidates and RegraspGraph.key_pose_count(keys) > candidates[0].key_poses:
-                break  # the chains of fewest key poses are spent: the objective ranks only among those
             clash = self._clashing_handover(graph, keys)
             if clash:
                 graph.remove(*clash)
