@@ -262,3 +262,12 @@ def test_low_torque_keeps_the_candidate_whose_trajectories_load_the_wrists_least
         assert loads[3] <= loads[1]
         lower += loads[3] < loads[1]
     assert lower >= 1
+
+
+@pytest.mark.parametrize("candidates", [0, -1, 25])
+def test_a_candidate_count_out_of_range_is_refused(cell, candidates):
+    from tetherplan.errors import ConfigError
+    from tetherplan.regrasp.planner import Planner
+
+    with pytest.raises(ConfigError, match=rf"candidates: {candidates} is out of range \[1, 24\]"):
+        Planner(cell, task_for_goals([1]), candidates=candidates)

@@ -34,7 +34,7 @@ class Candidate:
 def candidate_count(candidates: int | None, task_default: int, low_torque: bool) -> int:
     """How many chains a leg plans in full: ``candidates``, else the task's ``planner.objective_candidates``, for
     ``low_torque``; one for ``shortest``, whose chain is drawn at random."""
-    n = (candidates or task_default) if low_torque else 1
+    n = (task_default if candidates is None else candidates) if low_torque else 1
     if not 1 <= n <= MAX_CANDIDATES:
         raise ConfigError(f"candidates: {n} is out of range [1, {MAX_CANDIDATES}]")
     return n
