@@ -79,6 +79,9 @@ CABLE_PROBE_M = 0.1  # the physics replay measures the cable's distance to each 
 # replay's `cable_gap_m` reports how far the cable strays (up to ~3 cm at large θ: docs/method.md).
 CABLE_CLEARANCE_M = 0.02
 MAX_CABLE_CLEARANCE_M = 0.1
+# A link whose convex hull stands further than this off its mesh meets the cable as a convex decomposition
+# (cell/decomposition.py), where the pieces halve that: half the default clearance.
+HULL_STANDOFF_M = 0.01
 
 # The balancer's body (``balancer.housing``): a cylinder standing on the eyelet, the size of a spring
 # balancer for 1.5-3 kg tools (Ø 140 mm, 250 mm tall); the arms and the tool keep out of it.

@@ -1,8 +1,9 @@
 """Coal collision checking of the work cell: both arms, grippers, the cell's obstacles, table, tool and cable.
 
 One geometry model holds everything.  Arm links are the convex hulls of example-robot-data's
-collision meshes (conservative, and GJK on hulls is what makes batches fast); the table is a
-box; the tool is its convex parts; the cable is a few overlapping capsules, each
+collision meshes (conservative, and GJK on hulls is what makes batches fast), and where a hull stands
+off its mesh by more than ``cable.hull_standoff_m`` the cable meets the link's convex pieces instead
+(:mod:`tetherplan.cell.decomposition`); the table is a box; the tool is its convex parts; the cable is a few overlapping capsules, each
 carried by a free-flyer joint appended to the 12-dof model, so a cable whose length and
 direction change with every state still goes through the same batched C++ call as the arms.
 
@@ -35,6 +36,7 @@ from .balancer import cable_sag, cable_stiffness_length, payout_range
 from .batches import CHUNK, CableMargins, Fingers, Pool, Slide, chunks, with_relief
 from .coal_model import hull, hull_of, kinematic_tree, local_boxes, without_warm_start
 from .config import CellConfig
+from .decomposition import link_pieces
 from .meshes import load_mesh
 from .parts import HOUSING_NAME
 from .query import CollisionQuery
@@ -77,6 +79,8 @@ class CollisionChecker:
         ]
         self.geom = pin.GeometryModel()
         self.body = {}  # geometry index -> the link (or scene body) it belongs to
+        # A link's hull and its convex pieces (geometry indices): the pieces meet the cable, the hull everything else.
+        self.decomposed, self.pieces = set(), set()
         self.owner = {}  # link -> the arm it moves with (links fixed in the world: none)
         self._add_robot_links()
         self._add_table(scene)
@@ -190,9 +194,18 @@ class CollisionChecker:
             geometry = obj.geometry
             if isinstance(geometry, coal.BVHModelBase):
                 geometry = hull(geometry)
-            self._add(link, link, obj.parentJoint, obj.parentFrame, geometry, obj.placement)
+            gid = self._add(link, link, obj.parentJoint, obj.parentFrame, geometry, obj.placement)
+            if isinstance(obj.geometry, coal.BVHModelBase):
+                self._add_pieces(gid, obj, link)
             if obj.parentJoint in self.robot.joint_arm:
                 self.owner[link] = self.robot.joint_arm[obj.parentJoint]
+
+    def _add_pieces(self, gid: int, obj: pin.GeometryObject, link: str) -> None:
+        pieces = link_pieces(obj.meshPath, obj.meshScale, self.robot.config.hull_standoff)
+        if pieces:
+            self.decomposed.add(gid)
+        for k, vertices in enumerate(pieces):
+            self.pieces.add(self._add(f"{link}#{k}", link, obj.parentJoint, obj.parentFrame, hull_of(vertices), obj.placement))
 
     def _add_table(self, scene: CellConfig) -> None:
         (x0, x1), (y0, y1), t = scene.table_x, scene.table_y, scene.table_thickness
@@ -208,7 +221,7 @@ class CollisionChecker:
         data, gdata = self.model.createData(), pin.GeometryData(self.geom)
         pin.updateGeometryPlacements(self.model, data, self.geom, gdata, q)
         bodies = {k: self.body[k] for k in range(len(self.geom.geometryObjects))}
-        links = [k for k, b in bodies.items() if b not in fixed and b != HOUSING_NAME and b not in self.owner]
+        links = [k for k, b in bodies.items() if b not in fixed and b != HOUSING_NAME and b not in self.owner and k not in self.pieces]
         for a in links:
             for b in (k for k, name in bodies.items() if name in fixed):
                 ga, gb = self.geom.geometryObjects[a].geometry, self.geom.geometryObjects[b].geometry
@@ -247,11 +260,17 @@ class CollisionChecker:
     def _pair_allowed(self, a: int, b: int, query: CollisionQuery) -> bool:
         ba, bb = self.body[a], self.body[b]
         kinds = {ba, bb}
+        if not self._geometry_meets(a, b, "cable" in kinds):
+            return False
         if frozenset(kinds) in self.disabled or ba == bb or self._rigidly_joined(a, b):
             return False
         if not (self._is_moving(ba, query) or self._is_moving(bb, query)):
             return False
         return self._tool_pair_allowed(kinds, query) if kinds & {"tool", "cable"} else True
+
+    def _geometry_meets(self, a: int, b: int, with_cable: bool) -> bool:
+        """The cable meets a decomposed link's pieces, not its hull; everything else its hull, not its pieces."""
+        return not ({a, b} & (self.decomposed if with_cable else self.pieces))
 
     def _rigidly_joined(self, a: int, b: int) -> bool:
         """Two links on one moving joint: no motion brings them into contact (an SRDF that does not

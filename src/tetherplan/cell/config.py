@@ -106,6 +106,7 @@ CELL_SCHEMA = strict_object(
             {
                 "radius_m": POSITIVE,
                 "clearance_m": {"type": "number", "minimum": 0, "maximum": defaults.MAX_CABLE_CLEARANCE_M},
+                "hull_standoff_m": {"type": "number", "minimum": 0},
                 "exempt_m": POSITIVE,
                 "mass_per_m_kg": {"type": "number", "exclusiveMinimum": 0, "maximum": 10},
                 "bending_stiffness_nm2": {"type": "number", "minimum": 0, "maximum": 10},
@@ -217,6 +218,7 @@ class CellConfig:
     cable_radius: float
     cable_exempt: float
     cable_clearance: float = defaults.CABLE_CLEARANCE_M  # widens the cable obstacle (planning and check), not the physics cable
+    hull_standoff: float = defaults.HULL_STANDOFF_M  # a link hull further than this off its mesh: its convex pieces meet the cable
     cable_mass_per_m: float = defaults.CABLE_MASS_PER_M_KG
     cable_bending_stiffness: float = defaults.CABLE_BENDING_STIFFNESS_NM2  # N·m² (EI)
     cable_damping: float = defaults.CABLE_DAMPING_S  # s: the bending's stiffness-proportional damping
@@ -370,6 +372,7 @@ def load_cell(path: Path | str | None = None, overrides: tuple = ()) -> CellConf
         cable_radius=float(data["cable"]["radius_m"]),
         cable_exempt=float(data["cable"]["exempt_m"]),
         cable_clearance=float(data["cable"].get("clearance_m", defaults.CABLE_CLEARANCE_M)),
+        hull_standoff=float(data["cable"].get("hull_standoff_m", defaults.HULL_STANDOFF_M)),
         cable_mass_per_m=float(data["cable"].get("mass_per_m_kg", defaults.CABLE_MASS_PER_M_KG)),
         cable_bending_stiffness=float(data["cable"].get("bending_stiffness_nm2", defaults.CABLE_BENDING_STIFFNESS_NM2)),
         cable_damping=float(data["cable"].get("damping_s", defaults.CABLE_DAMPING_S)),

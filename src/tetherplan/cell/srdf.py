@@ -32,6 +32,7 @@ class CollisionModel(Protocol):
     geom: pin.GeometryModel
     body: dict[int, str]  # geometry index -> the link (or scene body) it belongs to
     owner: dict[str, str]  # link -> the arm it moves with
+    pieces: set[int]  # the convex pieces of decomposed links: the cable meets them; links meet each other's hulls
 
 
 SAMPLES = 10000  # MoveIt's setup assistant's default
@@ -103,7 +104,8 @@ def sample_disabled_pairs(checker: CollisionModel, samples: int = SAMPLES, seed:
     """(link1, link2, reason) of every pair that need not be checked."""
     parents = _parent_links(checker.robot.urdf_xml)
     mounts = _mounts(checker, parents)
-    links = [g for g, body in checker.body.items() if body in parents or body in checker.owner]
+    # Hulls only: a link pair is checked hull to hull, and a piece pair that never meets says nothing of the hulls.
+    links = [g for g, body in checker.body.items() if (body in parents or body in checker.owner) and g not in checker.pieces]
     pairs = [
         (a, b)
         for a, b in itertools.combinations(links, 2)

@@ -12,7 +12,7 @@ if TYPE_CHECKING:  # the commands import what they use when they run, so --help 
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..files.cache import CAP_VARIABLE, cache_dir, cap_bytes, clear, code_digest, entries
+    from ..files.cache import CAP_VARIABLE, LASTING, cache_dir, cap_bytes, clear, code_digest, entries
 
     if args.stale and args.action != "clear":
         raise ConfigError("--stale: only with clear")
@@ -25,6 +25,6 @@ def run(args: argparse.Namespace) -> int:
           f"(cap {cap_bytes() / 1e6:.0f} MB, {CAP_VARIABLE})")  # fmt: skip
     for code in sorted({e.code for e in found}):
         mine = [e for e in found if e.code == code]
-        state = "current" if code == code_digest() else "stale"
+        state = "current" if code == code_digest() else "kept" if code.startswith(LASTING) else "stale"
         print(f"  {code or '(release 0.8 and before)':<24} {len(mine):>6} entries {sum(e.size for e in mine) / 1e6:8.1f} MB  {state}")
     return 0

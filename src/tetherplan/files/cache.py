@@ -32,8 +32,8 @@ from .disk import digest, write_atomic
 
 DEFAULT_CAP_MB = 512.0  # one cell's databases take ~10 MB; a cap keeps years of rebuilt code from piling up
 CAP_VARIABLE = "TETHERPLAN_CACHE_MB"
-# The libraries whose results a database holds: collision, kinematics, IK, arithmetic.
-DATABASE_LIBRARIES = ("coal", "pin", "ur-analytic-ik", "numpy")
+# The libraries whose results a database holds: collision, kinematics, IK, arithmetic, convex pieces.
+DATABASE_LIBRARIES = ("coal", "pin", "ur-analytic-ik", "numpy", "coacd")
 
 
 def cache_dir() -> Path:
@@ -67,7 +67,8 @@ def code_digest() -> str:
     from ..kernels import EXTENSION_FILE
 
     root = Path(__file__).resolve().parents[1]
-    sources = sorted(p for p in root.rglob("*") if p.suffix in (".py", ".cpp", ".hpp") and "__pycache__" not in p.parts)
+    # The shipped convex pieces of link meshes (data/decompositions/*.npz) are collision geometry the databases depend on.
+    sources = sorted(p for p in root.rglob("*") if p.suffix in (".py", ".cpp", ".hpp", ".npz") and "__pycache__" not in p.parts)
     h = hashlib.sha256()
     for path in [*sources, Path(EXTENSION_FILE)]:  # the extension may live outside the sources (editable installs)
         h.update(path.name.encode())
@@ -90,6 +91,7 @@ _READ = Lru(128)
 # The cap is checked at a process's first write and every EVICT_EVERY-th after it: a cold start
 # writes ~100 entries, and a walk of the cache costs a few milliseconds.
 EVICT_EVERY = 32
+LASTING = "lasting-"  # the folder prefix of entries whatever code reads (cached_arrays' ``lasting``)
 _writes = itertools.count()
 
 
@@ -102,7 +104,11 @@ def _read(path: Path) -> dict[str, np.ndarray]:
 
 
 def cached_arrays(
-    kind: str, key: str, compute: Callable[[], dict[str, np.ndarray]], valid: Callable[[dict[str, np.ndarray]], bool] | None = None
+    kind: str,
+    key: str,
+    compute: Callable[[], dict[str, np.ndarray]],
+    valid: Callable[[dict[str, np.ndarray]], bool] | None = None,
+    lasting: str | None = None,
 ) -> dict[str, np.ndarray]:
     """The arrays stored under ``cache_dir()/<code digest>/kind/``, named by ``key``, computed and
     stored when absent.
@@ -110,8 +116,11 @@ def cached_arrays(
     A corrupt entry — unreadable, or refused by ``valid`` — is rebuilt (with a warning); an
     unwritable cache only costs the recomputation next time (with a warning).  ``key`` must
     cover every input the arrays depend on; the code that computes them names the directory.
+    ``lasting``: a result that outlives the code (a library's, slow to compute, its key naming how
+    it is made) goes under ``cache_dir()/lasting-<lasting>/kind/`` instead, and is never stale.
     """
-    path = cache_dir() / code_digest() / kind / f"{digest(key)}.npz"
+    folder = f"{LASTING}{lasting}" if lasting else code_digest()
+    path = cache_dir() / folder / kind / f"{digest(key)}.npz"
     try:
         stat = path.stat()
     except OSError:
@@ -163,7 +172,7 @@ class Entry:
 
     @property
     def stale(self) -> bool:
-        return self.code != code_digest()
+        return self.code != code_digest() and not self.code.startswith(LASTING)
 
 
 def entries(root: Path | None = None) -> list[Entry]:

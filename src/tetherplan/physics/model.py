@@ -8,7 +8,9 @@ What is in it, and why:
   with a large armature so that contact and weld reactions cannot push them off it — a plan
   is a position trajectory, and a UR's position controller tracks it to well under a mrad.
   Robot links do not collide with one another (the planner has checked that); they collide
-  with the cable.  The gripper (every link below a flange) is massless: like a sensor tared with its gripper, the
+  with the cable, as MuJoCo collides a mesh: its convex hull, or, for a link whose hull stands more
+  than ``cable.hull_standoff_m`` off its mesh, the same convex pieces the planner's cable meets
+  (``cell.decomposition``; the mesh itself is dropped).  The gripper (every link below a flange) is massless: like a sensor tared with its gripper, the
   wrist readings then hold the tool and the cable only, as the static model does.
 - **Table** as a box, colliding with the cable.
 - **Tool**: a free body with the mesh's mass (``tool.mass_kg``) and its inertia as a solid of
@@ -46,6 +48,7 @@ import mujoco
 import numpy as np
 
 from ..cell.config import CellConfig
+from ..cell.decomposition import link_pieces
 from ..cell.meshes import load_mesh
 from ..cell.parts import HOUSING_NAME
 from ..cell.workcell import WorkCell
@@ -111,12 +114,14 @@ def _quat(R: np.ndarray) -> np.ndarray:
 def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
     xml = cell.robot.urdf_xml.replace("package://", cell.robot.package_dirs[0].rstrip("/") + "/")
     spec = mujoco.MjSpec.from_string(xml)
+    _decompose_links(spec, cell.config.hull_standoff)
     _inline_meshes(spec)
     spec.compiler.fusestatic = False  # keep the flanges and {arm}_tcp
     spec.option.timestep = TIMESTEP_S
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the rod's bending elasticity needs it
     for g in spec.geoms:
-        _solid(g, ROBOT)
+        if g.contype or g.conaffinity:  # a decomposed link's own mesh: solid to nothing (and dropped)
+            _solid(g, ROBOT)
     for g in spec.body(HOUSING_NAME).geoms:  # its own bit and no affinity: it meets nothing (and is not discarded as visual)
         g.contype, g.conaffinity = HOUSING, 0
     for j in spec.joints:
@@ -132,6 +137,26 @@ def _robot_spec(cell: WorkCell) -> mujoco.MjSpec:
         elif b.name != "world":
             b.gravcomp = 1.0
     return spec
+
+
+def _decompose_links(spec: mujoco.MjSpec, limit_m: float) -> None:
+    """A link mesh whose hull stands further than ``limit_m`` off it meets the cable as its convex pieces, as
+    in the planner (MuJoCo collides a mesh as its hull).  The mesh's own geom is made solid to nothing, and the
+    compiler then drops it as visual (the URDF reader sets ``discardvisual``)."""
+    meshes, cut = {m.name: m for m in spec.meshes}, {}
+    for g in list(spec.geoms):
+        mesh = meshes.get(g.meshname) if g.type == mujoco.mjtGeom.mjGEOM_MESH else None
+        if mesh is None or not mesh.file:
+            continue
+        if g.meshname not in cut:  # both arms' links share one mesh asset: its pieces too
+            pieces = link_pieces(mesh.file, np.asarray(mesh.scale), limit_m)
+            cut[g.meshname] = len(pieces)
+            for k, vertices in enumerate(pieces):
+                spec.add_mesh(name=f"{g.meshname}#{k}", uservert=np.asarray(vertices, np.float32).ravel().tolist())
+        for k in range(cut[g.meshname]):
+            g.parent.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{g.meshname}#{k}", pos=g.pos, quat=g.quat, density=0.0)
+        if cut[g.meshname]:
+            g.contype = g.conaffinity = 0
 
 
 def _inline_meshes(spec: mujoco.MjSpec) -> None:
