@@ -1,5 +1,7 @@
 """The OMPL plugins: metadata carried along RRT edges, and cable-aware transfer motions."""
 
+import time
+
 import numpy as np
 import pytest
 
@@ -275,3 +277,43 @@ def test_no_fallback_tree_after_a_relaxed_search_that_found_no_path(cell, q_othe
     with pytest.raises(MotionFailure):
         plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING)
     assert searches == [search.REVALIDATED, search.CARRIED]
+
+
+def test_the_fallback_tree_gets_a_share_of_the_budget(cell, q_other, monkeypatch):
+    """After a relaxed path that broke a limit the forward tree gets FALLBACK_SHARE of the budget, not all that is left
+    (such trees succeed soon or not at all: scripts/fallback_budget.py), and the failure says what was spent."""
+    given = []
+    original = search._Query.run
+
+    def run(self, spec, evaluator, edges, kind, deadline=None):
+        path, used, found = original(self, spec, evaluator, edges, kind, deadline)
+        given.append((kind, edges, used))
+        return path, used, found
+
+    monkeypatch.setattr(search._Query, "run", run)
+    with pytest.raises(MotionFailure) as failure:
+        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING, edge_budget=2500)
+    (relaxed, r_edges, r_used), (tree, t_edges, t_used) = given
+    assert (relaxed, tree) == (search.REVALIDATED, search.CARRIED)
+    assert r_edges == search.RELAXED_SHARE * 2500 and t_edges == search.FALLBACK_SHARE * 2500 < 2500 - r_used
+    assert f"no valid path after {r_used + t_used:g} of 2500 motion checks" in str(failure.value)
+
+
+def test_without_a_budget_the_fallback_tree_gets_a_share_of_the_time(cell, q_other, monkeypatch):
+    """With no edge budget the shares are of the motion's time limit: the tree's deadline is FALLBACK_SHARE of it away.
+    (The tree itself is not run: what it would find in its seconds depends on the machine.)"""
+    given = []
+    original = search._Query.run
+
+    def run(self, spec, evaluator, edges, kind, deadline=None):
+        given.append((kind, edges, deadline, time.perf_counter()))
+        return original(self, spec, evaluator, edges, kind, deadline) if kind == search.REVALIDATED else (None, 0, False)
+
+    monkeypatch.setattr(search._Query, "run", run)
+    with pytest.raises(MotionFailure) as failure:
+        plan_transfer(cell, ARM, TCP_T_TOOL, Q_START, Q_GOAL, q_other, PROPOSED, seed=3, opening=OPENING, edge_budget=None, time_limit=20.0)
+    assert [g[0] for g in given] == [search.REVALIDATED, search.CARRIED]
+    (_, edges, deadline, started) = given[1]
+    assert edges == float("inf") and 0.0 < deadline - started <= search.FALLBACK_SHARE * 20.0
+    assert failure.value.reason == "no_path" and "motion checks in" in str(failure.value) and "(limit 20.0 s)" in str(failure.value)
+    assert " of " not in str(failure.value).split("after")[1]

@@ -164,19 +164,20 @@ def check_labels(tasks: list[SweepTask]) -> None:
         seen[t.label] = t.source
 
 
-def parse_seed_list(text: str) -> list[int]:
-    """'0,3,7' or '0-9' or '0-4,10' -> the seeds, in the order written; a seed given twice is refused."""
+def parse_seed_list(text: str, option: str = "--seed-list") -> list[int]:
+    """'0,3,7' or '0-9' or '0-4,10' -> the seeds, in the order written; a seed given twice is refused (the error
+    names ``option``)."""
     seeds: list[int] = []
-    for part in items("--seed-list", text):
+    for part in items(option, text):
         lo, sep, hi = part.partition("-")
         try:
             span = range(int(lo), int(hi) + 1) if sep else [int(part)]
         except ValueError:
-            raise ConfigError(f"--seed-list: {part!r} is not a seed or a range a-b of seeds") from None
+            raise ConfigError(f"{option}: {part!r} is not a seed or a range a-b of seeds") from None
         if not span or not all(0 <= s <= MAX_SEED for s in (span[0], span[-1])):
-            raise ConfigError(f"--seed-list: {part!r} is out of range (seeds are 0 to {MAX_SEED}, ranges ascending)")
+            raise ConfigError(f"{option}: {part!r} is out of range (seeds are 0 to {MAX_SEED}, ranges ascending)")
         seeds += span
-    return unique("--seed-list", seeds)
+    return unique(option, seeds)
 
 
 def parse_grid(settings: list[str]) -> list[tuple[tuple[str, object], ...]]:

@@ -10,8 +10,8 @@ accumulation constraint is enforced (``tetherplan.motion.search``):
   AORRTC), and ``informed`` (BIT*, Informed RRT*, SORRT*), whose samplers need a plain real
   vector space.  They search in the joints alone with Γ relaxed (collision and bending still
   on every edge); the path is then re-evaluated densely from the start's accumulators and
-  rejected if Γ breaks Γ_t, after which a forward RRT carrying Γ gets the rest of the budget (a relaxed
-  search that found no path at all ends the motion).
+  rejected if it breaks Γ_t or the twist limit, after which a forward RRT carrying both gets a share of the
+  budget (``search.FALLBACK_SHARE``; a relaxed search that found no path at all ends the motion).
 - ``refused``: PRM and PRM* grow their roadmap in a second thread that calls the Python
   validity checker; with the nanobind bindings that thread never gets the GIL and the call
   hangs past any termination condition.

@@ -33,7 +33,14 @@ from .planners import FALLBACK, PlannerSpec, planner_spec
 
 ROPE_DELTA = 1.0  # rad between the rope shortcutter's anchors (OMPL's default) ...
 ROPE_ANCHORS = 8  # ... or fewer anchors than this on a long path
-RELAXED_SHARE = 0.7  # at most this share of a held-tool motion's edge budget goes to a relaxed search
+# About this share of a held-tool motion's edge budget goes to a relaxed search (its stop is polled between the
+# planner's iterations, so it may run a connect step over) ...
+RELAXED_SHARE = 0.7
+# ... and about this share (of the checks, or without a budget of the time) to the forward tree after a relaxed
+# path that broke Γ_t or the twist limit.  With all that was left, 13-15 % of such trees succeeded, half of those
+# within this share, and the failed ones spent 44 % (dual UR3) and 63 % (Baxter) of all the benchmarks' search
+# checks; with this share every plan still succeeds on 0.65x and 0.52x of them (scripts/fallback_budget.py).
+FALLBACK_SHARE = 0.2
 
 # How a motion was found (``DensePath.stats["search"]``).
 STRAIGHT = "straight"  # the direct joint move was valid
@@ -98,18 +105,23 @@ def plan_motion(
     budget = float("inf") if edge_budget is None else float(edge_budget)
     query = _Query(evaluator, q_start, q_goal, start_accumulators, seed, t0 + time_limit)
     if not evaluator.carries_accumulation or spec.carries_metadata:
-        path, _, _ = query.run(spec, evaluator, budget, CARRIED if evaluator.carries_accumulation else SEARCH)
+        path, used, _ = query.run(spec, evaluator, budget, CARRIED if evaluator.carries_accumulation else SEARCH)
     else:
         # Without an edge budget the relaxed search gets the same share of the time instead.
         share_deadline = None if edge_budget is not None else t0 + RELAXED_SHARE * time_limit
         path, used, found = query.run(spec, evaluator.relaxed(), RELAXED_SHARE * budget, REVALIDATED, share_deadline)
         if path is None and found:
-            # A relaxed path that broke Γ_t or the twist limit often comes fast: the forward tree gets all that is left.
+            # A relaxed path that broke Γ_t or the twist limit: a forward tree carrying them gets FALLBACK_SHARE more.
             # Where the relaxed search found no path at all, a tree under more constraints with less budget seldom
             # does (after 2 of 36 such searches in the dual UR3's benchmarks, docs/method.md): the motion fails there.
-            path, _, _ = query.run(FALLBACK, evaluator, budget - used, CARRIED)
+            tree_deadline = None if edge_budget is not None else min(query.deadline, time.perf_counter() + FALLBACK_SHARE * time_limit)
+            path, more, _ = query.run(FALLBACK, evaluator, min(budget - used, FALLBACK_SHARE * budget), CARRIED, tree_deadline)
+            used += more
     if path is None:
-        raise MotionFailure("no_path", f"no valid path within {budget:g} motion checks or {time_limit:.1f} s", time.perf_counter() - t0)
+        of, elapsed = ("" if edge_budget is None else f" of {edge_budget}"), time.perf_counter() - t0
+        raise MotionFailure(
+            "no_path", f"no valid path after {used}{of} motion checks in {elapsed:.1f} s (limit {time_limit:.1f} s)", elapsed
+        )
     return _done(path, t0, **{**path.stats, "edges": path.stats["edges"] + 1 + tried})
 
 
