@@ -30,6 +30,7 @@ from tetherplan.regrasp.planner import plan_task
 
 BENCHMARKS = "1,2,3,4,5,5+2,1+3,4+3"
 TARGET = 1.0
+DEFAULT_CELL = DEFAULT_CONFIG_DIR / "cells" / "dual_ur3.yaml"
 
 
 def replay_factors(cell: WorkCell, task, goals: list[int], seeds: list[int]) -> list[tuple[float, float]]:
@@ -57,7 +58,7 @@ def main() -> None:
         parser.error(f"--benchmarks: {args.benchmarks!r} is not like 1,3,5+2")
     try:  # each names the file or argument that is wrong
         seeds = parse_seed_list(args.seeds, "--seeds")
-        cell = WorkCell.from_file(args.cell or DEFAULT_CONFIG_DIR / "cells" / "dual_ur3.yaml")
+        cell = WorkCell.from_file(args.cell or DEFAULT_CELL)
         tasks = [task_for_goals(goals, cell.config.source) for goals in benchmarks]
     except ConfigError as exc:
         parser.error(str(exc))
@@ -92,7 +93,7 @@ def main() -> None:
     ])  # fmt: skip
     print(text)
     if args.report:
-        suffix = f"-{args.cell.stem}" if args.cell else ""
+        suffix = f"-{args.cell.stem}" if args.cell and args.cell.stem != DEFAULT_CELL.stem else ""  # the dual UR3's has none
         update_marked(args.report, text, "replay-speed" + suffix)
         print(f"updated {args.report}")
 
