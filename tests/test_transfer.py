@@ -315,5 +315,5 @@ def test_without_a_budget_the_fallback_tree_gets_a_share_of_the_time(cell, q_oth
     assert [g[0] for g in given] == [search.REVALIDATED, search.CARRIED]
     (_, edges, deadline, started) = given[1]
     assert edges == float("inf") and 0.0 < deadline - started <= search.FALLBACK_SHARE * 20.0
-    assert failure.value.reason == "no_path" and "motion checks (time limit 20.0 s)" in str(failure.value)
-    assert " of " not in str(failure.value).split("after")[1]
+    assert failure.value.reason == "no_path" and "without an edge budget (time limit 20.0 s)" in str(failure.value)
+    assert "motion checks" not in str(failure.value)  # without a budget their count is the clock's

@@ -64,9 +64,9 @@ class MotionFailure(PlanningFailure):
     """One arm's motion could not be planned.
 
     ``reason`` is one of ``invalid_start``, ``invalid_goal``, ``no_path`` (the searches used
-    their shares of the edge budget, or without one of the time limit), ``ik_branch`` (a straight move leaves its IK branch), ``blocked`` (a
-    straight move collides or breaks a cable limit) or ``trajectory`` (no timed trajectory
-    along the path passes re-verification).  ``element`` names the regrasp-graph
+    their shares of the edge budget, or without one of the time limit), ``ik_branch`` (a
+    straight move leaves its IK branch), ``blocked`` (a straight move collides or breaks a
+    cable limit) or ``trajectory`` (no timed trajectory along the path passes re-verification).  ``element`` names the regrasp-graph
     node or edge the motion belongs to, and ``kind`` the segment kind (``transfer``, …), when
     the regrasp planner knows them.
     """

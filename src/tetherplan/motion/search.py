@@ -118,11 +118,10 @@ def plan_motion(
             path, more, _ = query.run(FALLBACK, evaluator, min(budget - used, FALLBACK_SHARE * budget), CARRIED, tree_deadline)
             used += more
     if path is None:
-        # No seconds in the text: it goes into the plan file's first_failure, which the same seed must reproduce.
-        of = "" if edge_budget is None else f" of {edge_budget:g}"
-        raise MotionFailure(
-            "no_path", f"no valid path after {used:g}{of} motion checks (time limit {time_limit:.1f} s)", time.perf_counter() - t0
-        )
+        # Nothing the clock decides in the text (seconds, or the checks made without a budget): it goes into the plan
+        # file's first_failure, which the same seed must reproduce.
+        spent = f"after {used:g} of {edge_budget:g} motion checks" if edge_budget is not None else "without an edge budget"
+        raise MotionFailure("no_path", f"no valid path {spent} (time limit {time_limit:.1f} s)", time.perf_counter() - t0)
     return _done(path, t0, **{**path.stats, "edges": path.stats["edges"] + 1 + tried})
 
 
