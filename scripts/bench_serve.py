@@ -8,10 +8,12 @@ It starts the server of ``tetherplan serve`` in this process (on a free port), o
   the page, and on the server from the pose's arrival to its readout sent (target: median
   <= 100 ms);
 - clicks Plan ``--plans`` times with seeds 0, 1, … (benchmark 3, the page's first task), timing
-  from the click to the result's table, and runs ``tetherplan plan --goal 3 --seed S`` for the same
-  seeds, alternating (target: the page's median <= 1.2x the command's).
+  from the click to the result's table in the page, on its own clock (target: median <= 1 s,
+  issue 38), and on the server the longest stretch of each plan without a progress report before
+  its result (target: <= 0.5 s), and runs ``tetherplan plan --goal 3 --seed S`` for the same seeds, alternating
+  (target: the page's median <= 1.2x the command's).
 
-    python scripts/bench_serve.py --changes 30 --plans 5 --report docs/serve.md --screenshot docs/img/serve.png
+    python scripts/bench_serve.py --changes 30 --plans 10 --report docs/serve.md --screenshot docs/img/serve.png
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ from tetherplan.regrasp.keyposes import pose_bending_deg
 
 LATENCY_TARGET_S = 0.100
 ROUND_TRIP_TARGET = 1.2
+CLICK_TO_RESULT_S = 1.0
+QUIET_S = 0.5
 BROWSER_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-background-networking"]
 EXE = Path(sys.executable).with_name("tetherplan")
 RENDERER_JS = """() => { const gl = document.createElement('canvas').getContext('webgl');
@@ -110,6 +114,22 @@ def still_latency(page: object, changes: int) -> list[float]:
     return times
 
 
+# In the page: click Plan and watch the DOM for the result table of this seed; seconds on the page's own clock.
+# Playwright's own click() first waits for the button to hold still over animation frames, which the playing
+# scene, software-rendered, spreads over a second or more: that wait is the robot's, not the user's.
+PLAN_JS = """async (seed) => {
+  const shown = () => document.body.innerText.includes(`proposed · ${seed}\n`);
+  const button = [...document.querySelectorAll('button')].find(b => b.innerText.trim() === 'Plan');
+  const t0 = performance.now();
+  return await new Promise((resolve, reject) => {
+    setTimeout(() => reject(new Error(`no result for seed ${seed} in 120 s`)), 120000);
+    const seen = new MutationObserver(() => { if (shown()) { seen.disconnect(); resolve((performance.now() - t0) / 1000); } });
+    seen.observe(document.body, { subtree: true, childList: true, characterData: true });
+    button.click();
+  });
+}"""
+
+
 def page_plan(page: object, seed: int) -> float:
     seed_box = page.locator("label", has_text="seed").first.get_attribute("for")
     page.get_by_role("tab", name="Task").click()
@@ -117,10 +137,7 @@ def page_plan(page: object, seed: int) -> float:
     page.locator(f"input[id='{seed_box}']").press("Enter")
     page.wait_for_timeout(300)
     page.get_by_role("tab", name="Plan").click()
-    t0 = time.perf_counter()
-    page.get_by_role("button", name="Plan", exact=True).click()
-    page.wait_for_function("s => document.body.innerText.includes(s)", arg=f"proposed · {seed}\n", polling=10, timeout=120000)
-    return time.perf_counter() - t0
+    return page.evaluate(PLAN_JS, seed)
 
 
 def command_plan(seed: int, out: Path) -> float:
@@ -151,7 +168,7 @@ def _latency(what: str, times: list[float]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--changes", type=int, default=30)
-    parser.add_argument("--plans", type=int, default=5)
+    parser.add_argument("--plans", type=int, default=10)
     parser.add_argument("--report", default=None, help="markdown file whose serve section is rewritten")
     parser.add_argument("--screenshot", default=None, help="a PNG of the page after the last plan (docs/img/serve.png)")
     args = parser.parse_args()
@@ -179,6 +196,7 @@ def main() -> None:
             for seed in range(args.plans):
                 served.append(page_plan(page, seed))
                 command.append(command_plan(seed, Path(tmp) / f"plan{seed}.json"))
+            quiet = list(session.quiet_s)[-args.plans :]
             if args.screenshot:
                 for close in page.locator(".mantine-Notification-closeButton").all():  # viser's software-WebGL notice
                     close.click()
@@ -201,8 +219,11 @@ def main() -> None:
         + _latency("grasp counts", page_grasps)
         + "; a readout that moves nothing in the 3-D view (a θ_t edit): "
         + _latency("text on screen", page_still),
-        f"plan round trip, benchmark 3, seeds 0–{args.plans - 1}: page median {ps:.2f} s, `tetherplan plan` median {pc:.2f} s, "
+        f"plan round trip, benchmark 3, seeds 0–{args.plans - 1}: page median {ps:.2f} s (range {min(served):.2f}–{max(served):.2f}; "
+        f"≤ {CLICK_TO_RESULT_S:g} s {'met' if ps <= CLICK_TO_RESULT_S else 'MISSED'}), `tetherplan plan` median {pc:.2f} s, "
         f"ratio {ps / pc:.2f}, target ≤ {ROUND_TRIP_TARGET:g}: {'met' if ps / pc <= ROUND_TRIP_TARGET else 'MISSED'}",
+        f"the longest stretch of a plan without a progress report, the server from the click to the result: median "
+        f"{statistics.median(quiet):.2f} s, at most {max(quiet):.2f} s (≤ {QUIET_S:g} s {'met' if max(quiet) <= QUIET_S else 'MISSED'})",
     ]
     print("\n".join(lines))
     if args.report:

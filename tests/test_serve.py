@@ -13,6 +13,7 @@ from PIL import Image
 from tetherplan.cell.config import DEFAULT_CELL
 from tetherplan.cli import main
 from tetherplan.errors import ConfigError
+from tetherplan.io.plan_file import plan_text
 from tetherplan.io.task_file import load_task, task_for_goals
 from tetherplan.regrasp.keyposes import KeyPose
 from tetherplan.regrasp.planner import Planner
@@ -182,6 +183,7 @@ def test_the_worker_plans_cancels_and_survives_failures(draft):
         payload = {"task": draft.data, "name": draft.name, "mode": "proposed"}
         box, stages = wait(worker, "plan", payload)
         assert json.loads(box["result"]["plan"])["status"] == "success"
+        assert plan_text(box["result"]["model"]) == box["result"]["plan"]  # the Plan itself beside its text, the same plan
         fractions = [f for _, f in stages]
         assert stages[0][0] == "databases" and fractions == sorted(fractions) and fractions[-1] < 1
         assert {s for s, _ in stages} >= {"leg 1/1: regrasp graph", "leg 1/1: motions", "leg 1/1: trajectories"}
@@ -365,6 +367,7 @@ def test_plan_play_download_and_check(tmp_path, app, browser):
     page.get_by_role("button", name="Plan", exact=True).click()
     text_shows(page, "○ success", timeout=120000)
     text_shows(page, "start → ")
+    assert len(session.quiet_s) == 1 and 0 < session.quiet_s[0] < 120  # the plan's longest stretch without progress
     for _ in range(200):  # the plots follow the result table
         if session.plots is not None and session.cable_plot.visible:
             break

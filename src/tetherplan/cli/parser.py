@@ -145,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--from-results",
         default=None,
-        help="no sweep: rebuild the tables, plots and report from an earlier results.json, runs.jsonl or sweep directory (finished or not)",
+        help="no sweep: rebuild the tables, plots and report from an earlier results.json, runs.jsonl or sweep directory "
+        "(finished or not), or several, comma-separated: a run a later one holds too is the later one's",
     )
     bench.add_argument("--physics", action="store_true", help="also replay every plan in MuJoCo (tetherplan simulate)")
     bench.add_argument("--report", default=None, help="markdown file whose bench section is rewritten (e.g. docs/results.md)")

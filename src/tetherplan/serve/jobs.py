@@ -5,14 +5,12 @@ A part of :class:`~tetherplan.serve.session.Session`, which holds the state thes
 from __future__ import annotations
 
 import copy
+import time
 from collections.abc import Callable
-
-import orjson
 
 from ..cell.robot import ARMS
 from ..errors import ConfigError
 from ..io.export import check_ur_arm
-from ..io.plan_file import plan_from_json
 from ..model.plan import Plan, twist_limit_text
 from .playback import Track
 
@@ -32,6 +30,7 @@ class JobsPart:
                 self.message.content = "⚠ a job is running: wait for it or Cancel it"
                 return
             self.job, self.message.content = token, ""
+            self.job_heard = [time.perf_counter()]  # its start, then each progress report
             self._busy(True, what)
         try:
             self.worker.run(
@@ -59,6 +58,7 @@ class JobsPart:
     def _progress(self, token: object, stage: str, fraction: float) -> None:
         with self.lock:
             if self.job is token:
+                self.job_heard.append(time.perf_counter())
                 self.job_bar.value = max(self.job_bar.value, 100.0 * fraction)  # a retried stage does not move it back
                 self.job_text.content = f"{stage} …"
 
@@ -73,6 +73,7 @@ class JobsPart:
             if self.job is not token:
                 return
             self.job = None
+            self._heard_last()
             try:
                 after = apply()
             except Exception as exc:
@@ -84,6 +85,11 @@ class JobsPart:
             except Exception as exc:
                 with self.lock:
                     self.message.content = f"⚠ {type(exc).__name__}: {exc}"
+
+    def _heard_last(self) -> None:
+        """The job's result is here: its longest stretch without a word, kept for scripts/bench_serve.py."""
+        heard = [*self.job_heard, time.perf_counter()]
+        self.quiet_s.append(max(b - a for a, b in zip(heard, heard[1:])))
 
     def _failed(self, token: object, message: str) -> None:
         with self.lock:
@@ -112,8 +118,7 @@ class JobsPart:
 
     def _planned(self, result: dict) -> Callable[[], Callable[[], None]]:
         """The result table, the buttons and the scene at once; the plots (~0.3 s to draw) after them."""
-        text = result["plan"]
-        plan = plan_from_json(orjson.loads(text))
+        text, plan = result["plan"], result["model"]  # the worker's Plan itself: not parsed again from its text
         track = Track.of(self.cell, plan) if plan.segments else None
 
         def apply() -> Callable[[], None]:
@@ -147,9 +152,7 @@ class JobsPart:
         drawn = self._plots_of(latest, pinned)
         with self.lock:
             if self.tracks["A"] is latest and self.tracks["B"] is pinned:
-                self._set_plots(drawn)
-                if drawn is not None:  # their marks now, playing or not, with or without a latest plan to show
-                    self._mark_plots(self.t)
+                self._set_plots(drawn)  # marked now, playing or not, with or without a latest plan to show
 
     def _urscript_allowed(self) -> None:
         try:

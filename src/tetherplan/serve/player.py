@@ -26,6 +26,8 @@ class PlayerPart:
 
     def _set_plots(self, drawn: tuple | None) -> None:
         self.plots = drawn
+        if drawn is not None:  # the drawn images, marked, before the plots show (not the placeholder's)
+            self._mark_plots(self.t)
         self.cable_plot.visible = self.torque_plot.visible = drawn is not None
         self._plot_at = -1.0
 

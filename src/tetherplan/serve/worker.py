@@ -45,7 +45,7 @@ class _Jobs:
         cell = CELLS.get(payload["cell"])
         task = task_from_dict(payload["task"], payload["name"], cell=payload["cell"])
         plan = pipeline.plan(cell, task, payload["mode"], progress=lambda e: progress(e.message, e.fraction)).plan
-        out = {"plan": plan_text(plan)}
+        out = {"plan": plan_text(plan), "model": plan}  # the Plan too: pickled, the server reads it in ~1 ms, not ~50
         if plan.segments:
             out["wrist"] = {"mean_nm": pipeline.wrist_load(cell, plan).mean_nm}
         return out

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ..audit.verify import Verification, check_report, verify
 from ..audit.wrist_torque import TorqueReport, wrist_torques
@@ -16,10 +17,10 @@ from ..io.ros2_bag import file_uris, write_recording
 from ..model.plan import Plan
 from ..model.progress import Progress, ProgressCallback, ignore
 from ..model.task import Task
-from ..physics.check import check as physics_checked
-from ..physics.metrics import summary
-from ..physics.replay import Record, simulate
 from ..regrasp.planner import Planner
+
+if TYPE_CHECKING:
+    from ..physics.replay import Record
 
 
 @dataclass(eq=False)
@@ -36,7 +37,9 @@ def plan(
     progress: ProgressCallback = ignore,
 ) -> Planned:  # fmt: skip
     """Plan the task in the cell (``physics_check``: each candidate replayed until one passes, ``physics.check``)."""
-    if physics_check:
+    if physics_check:  # MuJoCo is imported only for physics (~0.15 s of every plan's start otherwise)
+        from ..physics.check import check as physics_checked
+
         return Planned(*physics_checked(cell, task, mode, seed, time_limit, planner, objective, progress=progress))
     return Planned(Planner(cell, task, mode, planner, objective, progress=progress).plan(seed, time_limit))
 
@@ -59,6 +62,9 @@ def check(cell: WorkCell, plan: Plan, name: str, previous: tuple[Plan, str] | No
 
 def replay(cell: WorkCell, plan: Plan, progress: ProgressCallback = ignore) -> tuple[Record, dict]:
     """The plan replayed in MuJoCo: its record and the metrics of it (``physics.metrics.summary``)."""
+    from ..physics.metrics import summary
+    from ..physics.replay import simulate
+
     record = simulate(cell, plan, lambda f: progress(Progress("replay", f, "replaying in MuJoCo")))
     return record, summary(cell, plan, record)
 
