@@ -66,7 +66,7 @@ def blocked_queries(cell: WorkCell, count: int, seed: int = 0) -> list[tuple[np.
     evaluator = TransitEvaluator(cell, ARM, cell.robot.q_home, QUERY, np.eye(4))
     queries = []
     while len(queries) < count:
-        start, goal = rng.uniform(lower, upper, (2, 6))
+        start, goal = rng.uniform(lower, upper, (2, len(lower)))
         if evaluator.states_valid(np.array([start, goal])).all() and not evaluator.edge(start, goal).valid:
             queries.append((start, goal))
     return queries

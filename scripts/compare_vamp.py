@@ -31,7 +31,7 @@ import numpy as np
 import yaml
 
 from call_timing import per_call_s
-from compare_mplib import tetherplan_times
+from compare_mplib import blocked_queries, tetherplan_times
 from tetherplan.bench.report import update_marked
 from tetherplan.cell.query import CollisionQuery
 from tetherplan.cell.workcell import WorkCell
@@ -96,16 +96,6 @@ def random_edges(free: np.ndarray, lower: np.ndarray, upper: np.ndarray, count: 
     return np.stack([a, b], axis=1)
 
 
-def blocked_queries(evaluator: TransitEvaluator, lower: np.ndarray, upper: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
-    """(count, 2, dof) start/goal pairs that tetherplan calls blocked: both ends free, the straight motion not."""
-    queries = []
-    while len(queries) < count:
-        start, goal = rng.uniform(lower, upper, (2, len(lower)))
-        if evaluator.states_valid(np.array([start, goal])).all() and not evaluator.edge(start, goal).valid:
-            queries.append((start, goal))
-    return np.array(queries)
-
-
 def batch_s(evaluator: TransitEvaluator, states: np.ndarray) -> float:
     t0 = time.perf_counter()
     evaluator.states_valid(states)
@@ -144,7 +134,7 @@ def main() -> None:
         evaluator = TransitEvaluator(cell, ARM, cell.robot.q_home, QUERY, np.eye(4))
         states = rng.uniform(lower, upper, (args.states, len(lower)))
         edges = random_edges(states[evaluator.states_valid(states)], lower, upper, args.edges, rng)
-        queries = blocked_queries(evaluator, lower, upper, args.queries, rng)
+        queries = np.array(blocked_queries(cell, args.queries))
         job = {
             "robot": "panda",
             "boxes": vamp_boxes(cell, boxes, base_xyz),
