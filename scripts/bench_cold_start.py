@@ -9,6 +9,8 @@ machine load.
     python scripts/bench_cold_start.py --runs 10 --report docs/performance.md
     python scripts/bench_cold_start.py --baseline /tmp/old/.venv/bin/tetherplan
     python scripts/bench_cold_start.py --ik numeric --runs 3
+    python scripts/bench_cold_start.py --cell config/cells/baxter.yaml --target 5 --baseline /tmp/old/.venv/bin/tetherplan \
+        --baseline-cell /tmp/old/config/cells/baxter.yaml
 
 ``--ik numeric`` times the same cell with both arms on the numeric IK solver (the cell file's
 ``robot.arms.<arm>.ik``) instead of the closed form: what a cell of arms without one pays for its
@@ -92,9 +94,19 @@ def main() -> None:
     parser.add_argument("--ik", choices=IK_SOLVERS, default=None, help="both arms on this IK solver (default: the cell file's)")
     parser.add_argument("--cell", type=Path, default=None, help="another cell file (default: the dual UR3)")
     parser.add_argument("--target", type=float, default=TARGET_S, help=f"cold target in seconds (default {TARGET_S:g})")
+    parser.add_argument(
+        "--baseline-cell", type=Path, default=None, help="with --cell and --baseline: the baseline's own file of that cell (its schema)"
+    )
     args = parser.parse_args()
-    if args.cell and (args.ik or args.baseline):
-        sys.exit("bench_cold_start: error: --cell times one install's cell as its file gives it; leave out --ik and --baseline")
+    if args.cell and args.ik:
+        sys.exit("bench_cold_start: error: --cell times a cell as its file gives it; leave out --ik")
+    if args.cell and args.baseline and not args.baseline_cell:
+        sys.exit("bench_cold_start: error: --cell with --baseline: give --baseline-cell, the baseline's own file of the cell")
+    if args.baseline_cell and not (args.cell and args.baseline):
+        sys.exit("bench_cold_start: error: --baseline-cell goes with --cell and --baseline")
+    for flag, path in (("--cell", args.cell), ("--baseline-cell", args.baseline_cell)):
+        if path and not path.is_file():
+            sys.exit(f"bench_cold_start: error: {flag}: {path} is not a file")
     if args.ik and args.baseline:
         sys.exit("bench_cold_start: error: --ik and --baseline: an earlier install's scene schema may not know robot.ik")
     if args.runs < 1:
@@ -108,10 +120,11 @@ def main() -> None:
         for needed in (path, path.parent / "python"):
             if not needed.is_file():
                 sys.exit(f"bench_cold_start: error: {name}: no {needed} (give a virtual environment's bin/tetherplan)")
+    cells = {"this install": args.cell} | ({args.baseline_label: args.baseline_cell or args.cell} if args.baseline else {})
     runs: dict[str, list[dict[str, float]]] = {name: [] for name in installs}
     for _ in range(args.runs):
         for name, path in installs.items():
-            runs[name].append(measure(path, args.goal, args.ik, args.cell))
+            runs[name].append(measure(path, args.goal, args.ik, cells[name]))
     table = [
         f"| install | cold `tetherplan plan --goal {args.goal}` s | warm s | `import tetherplan` s | cold ≤ {target:g} s |",
         "| --- | ---: | ---: | ---: | ---: |",
@@ -130,13 +143,15 @@ def main() -> None:
     verdict = "met" if cold <= target and all(r["cold"] <= target for r in runs["this install"]) else "missed"
     head = (
         f"Median (range) wall time of {args.runs} runs, each cold run with an empty cache, on {os.cpu_count()} cores"
-        f" (`python scripts/bench_cold_start.py --runs {args.runs}{' --baseline EXE' if args.baseline else ''}{f' --ik {args.ik}' if args.ik else ''}"
-        f"{f' --cell {args.cell} --target {target:g}' if args.cell else ''}`):"
+        f" (`python scripts/bench_cold_start.py --runs {args.runs}{' --baseline EXE' if args.baseline else ''}"
+        f"{f' --baseline-label {args.baseline_label!r}' if args.baseline and args.baseline_label != 'baseline' else ''}{f' --ik {args.ik}' if args.ik else ''}"
+        f"{f' --cell {args.cell} --target {target:g}' if args.cell else ''}{' --baseline-cell FILE' if args.baseline_cell else ''}`):"
     )
     foot = f"{'; '.join(ratios)}. Every cold run ≤ {target:g} s: {verdict}."
     print("\n".join([head, "", *table, "", foot]))
     if args.report:
         tag = f"cold-start-{args.ik}" if args.ik else f"cold-start-{args.cell.stem}" if args.cell else "cold-start"
+        tag += "-baseline" if args.baseline and args.cell else ""
         update_marked(Path(args.report), "\n".join([head, "", *table, "", foot, ""]), tag)
 
 

@@ -206,6 +206,7 @@ def main() -> None:
     finally:
         app.close()
     ps, pc = statistics.median(served), statistics.median(command)
+    longest = max(quiet)  # (seconds, the stage the silence followed)
     lines = [
         f"the readout's computation alone, before any browser (θ, clearance and both arms' grasp counts, {len(alone)} poses): "
         + _latency("PoseReader.read", alone),
@@ -222,8 +223,9 @@ def main() -> None:
         f"plan round trip, benchmark 3, seeds 0–{args.plans - 1}: page median {ps:.2f} s (range {min(served):.2f}–{max(served):.2f}; "
         f"≤ {CLICK_TO_RESULT_S:g} s {'met' if ps <= CLICK_TO_RESULT_S else 'MISSED'}), `tetherplan plan` median {pc:.2f} s, "
         f"ratio {ps / pc:.2f}, target ≤ {ROUND_TRIP_TARGET:g}: {'met' if ps / pc <= ROUND_TRIP_TARGET else 'MISSED'}",
-        f"the longest stretch of a plan without a progress report, the server from the click to the result: median "
-        f"{statistics.median(quiet):.2f} s, at most {max(quiet):.2f} s (≤ {QUIET_S:g} s {'met' if max(quiet) <= QUIET_S else 'MISSED'})",
+        f"the longest stretch of a plan without a progress report, the server from the click to the result shown: median "
+        f"{statistics.median(q for q, _ in quiet):.2f} s, at most {longest[0]:.2f} s, after “{longest[1]}” "
+        f"(≤ {QUIET_S:g} s {'met' if longest[0] <= QUIET_S else 'MISSED'})",
     ]
     print("\n".join(lines))
     if args.report:

@@ -11,7 +11,7 @@ home), and check the same bodies: both arms, grippers, frame, table, tool and ca
 Then the compiled kernels against the former NumPy implementation (``tests/reference.py``, kept
 as the test oracle): one ``isValid`` state at a time, and the held-tool edges the planner itself
 checks while planning benchmarks 3 and 5+2 (recorded, then replayed through both); and their
-agreement on many random states and edges (θ and Γ to 1e-9 deg, collision verdicts exact).
+agreement on many random states and edges (the largest θ and Γ differences; collision verdicts exact).
 
     python scripts/bench_validity.py [--states 10000] [--repeats 3] [--agree-states 100000]
         [--agree-edges 10000] [--report docs/performance.md]
@@ -72,19 +72,23 @@ def median_rate(fn, count: int, repeats: int) -> float:
 
 
 def planner_edges(cell: WorkCell) -> list[tuple]:
-    """The held-tool edges the planner checks while planning benchmarks 3 and 5+2 (seed 1)."""
-    recorded, original = [], HeldToolEvaluator.edge
+    """The held-tool edges the planner checks while planning benchmarks 3 and 5+2 (seed 1): OMPL's motion
+    validator asks for their verdicts, the motion search for whole edges."""
+    recorded, edge, verdict = [], HeldToolEvaluator.edge, HeldToolEvaluator.verdict
 
-    def edge(self, q1, q2, start=(0.0, 0.0, 0.0), check_collision=True):
-        recorded.append((self, np.array(q1, float), np.array(q2, float), tuple(start)))
-        return original(self, q1, q2, start, check_collision)
+    def recording(method):
+        def check(self, q1, q2, start=(0.0, 0.0, 0.0), *args, **kwargs):
+            recorded.append((self, np.array(q1, float), np.array(q2, float), tuple(start)))
+            return method(self, q1, q2, start, *args, **kwargs)
 
-    evaluators.HeldToolEvaluator.edge = edge
+        return check
+
+    evaluators.HeldToolEvaluator.edge, evaluators.HeldToolEvaluator.verdict = recording(edge), recording(verdict)
     try:
         for goals in ([3], [5, 2]):
             plan_task(task_for_goals(goals), "proposed", 1, None, cell)
     finally:
-        evaluators.HeldToolEvaluator.edge = original
+        evaluators.HeldToolEvaluator.edge, evaluators.HeldToolEvaluator.verdict = edge, verdict
     return recorded
 
 

@@ -103,10 +103,37 @@ def test_edges_give_the_reference_states_and_verdict(cell, evaluator):
         for ours, theirs in readings:
             np.testing.assert_allclose(ours, theirs, atol=1e-9)
         assert (edge.valid, edge.collision_free) == (valid, free)
+        verdict = evaluator.verdict(q1, q2, start)  # the motion validator's call: the same verdict, end and count
+        assert (verdict.valid, verdict.end_accumulators, verdict.states) == (valid, edge.path.end_accumulators, len(Q) - 1)
         verdicts.append((valid, free))
         twisted += bool(np.abs(twist).max() > evaluator.constraints.twist_max_deg)
     assert {(True, True), (False, False), (False, None)} <= set(verdicts)  # free, colliding, cable-rejected edges
     assert twisted > 0  # edges refused for their twist alone occur too
+
+
+def test_an_edges_check_packs_what_its_motion_packs(cell, evaluator):
+    """``HeldTool.check`` (the validator's call) gives ``motion``'s numbers without its dense arrays."""
+    for q1, q2 in zip(*random_edges(cell, 60, seed=4)):
+        start = np.array([5.0, -3.0, 20.0])
+        Q, _, _, a_theta, a_phi, twist, cable_ok, columns, lengths_ok = evaluator.kernel.motion(q1, q2, start)
+        ok, packed, packed_ok, end, states = evaluator.kernel.check(q1, q2, start)
+        assert (ok, end, states) == (cable_ok, (a_theta[-1], a_phi[-1], twist[-1]), len(Q) - 1)
+        if cable_ok:
+            np.testing.assert_array_equal(packed, columns)
+            assert packed_ok == lengths_ok
+        else:
+            assert packed is None
+
+
+def test_an_evaluator_without_verdict_is_judged_by_its_edges(cell, evaluator):
+    """A MotionEvaluator written before 0.14 (``edge``, no ``verdict``): the motion validator reads its edges."""
+    from tetherplan.motion.evaluators import verdict_of
+
+    class Before:
+        edge = staticmethod(evaluator.edge)
+
+    for q1, q2 in zip(*random_edges(cell, 20, seed=6)):
+        assert verdict_of(Before())(q1, q2, (1.0, 2.0, 3.0)) == evaluator.verdict(q1, q2, (1.0, 2.0, 3.0))
 
 
 def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator):
@@ -137,6 +164,8 @@ def test_transit_edges_match_the_former_numpy_edge(cell):
             Q, free = ref.transit_edge(ev, q1, q2)
             np.testing.assert_array_equal(edge.path.q, Q)
             assert edge.collision_free == free
+            verdict = ev.verdict(q1, q2)
+            assert (verdict.valid, verdict.end_accumulators, verdict.states) == (free, edge.path.end_accumulators, len(Q) - 1)
             verdicts.append(free)
     assert 0 < sum(verdicts) < len(verdicts)  # free and colliding edges both
 

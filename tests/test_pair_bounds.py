@@ -61,6 +61,50 @@ def test_a_column_range_is_bounded_as_its_slice(evaluator, packed):
         bounds.overlapping(columns[:10].copy())
 
 
+def two_bars(turn: float, gap: float) -> tuple[kernels.PairBounds, np.ndarray]:
+    """Two parallel 1 m x 0.1 m x 0.1 m bars on free flyers, both turned ``turn`` rad about z, the second
+    ``gap`` m beside the first (side by side, across their length): the bounds and the packed state."""
+    joints = np.array([[1, -1, 0], [1, -1, 7]], np.int64)
+    eye = np.repeat(np.eye(4)[None], 2, axis=0)
+    boxes = np.repeat(np.array([[[-0.5, -0.05, -0.05], [0.5, 0.05, 0.05]]]), 2, axis=0)
+    bounds = kernels.PairBounds(joints, eye, np.zeros((2, 3)), np.array([0, 1], np.int64), eye.copy(), boxes, np.array([[0, 1]], np.int64))
+    quat = [0.0, 0.0, np.sin(turn / 2), np.cos(turn / 2)]  # (x, y, z, w)
+    beside = (0.1 + gap) * np.array([-np.sin(turn), np.cos(turn), 0.0])
+    return bounds, np.array([0.0, 0.0, 0.0, *quat, *beside, *quat])[:, None].copy()
+
+
+def test_boxes_whose_aabbs_overlap_but_which_are_apart_are_culled():
+    """Two bars side by side at 45°: their world AABBs overlap, the bars do not; the separating-axis test of the
+    oriented boxes drops the pair, and keeps it once they touch or come within ten times Coal's GJK tolerance."""
+    bounds, apart = two_bars(np.pi / 4, 0.02)
+    assert not bounds.overlapping(apart)[0, 1]
+    assert bounds.overlapping(two_bars(np.pi / 4, -0.02)[1])[0, 1]
+    for turn in (0.0, np.pi / 4):
+        assert bounds.overlapping(two_bars(turn, 5e-6)[1])[0, 1]  # within the margin (Coal: in collision below 1e-6 m)
+        assert not bounds.overlapping(two_bars(turn, 1e-4)[1])[0, 1]
+
+
+def test_a_pair_coal_calls_in_collision_is_never_culled():
+    """Bars a hair apart at random angles: wherever Coal's GJK (as the checker runs it) calls them colliding, the
+    bounds keep the pair."""
+    import coal
+
+    rng = np.random.default_rng(8)
+    bar = coal.Box(1.0, 0.1, 0.1)
+    bar.computeLocalAABB()
+    request = coal.CollisionRequest()
+    request.gjk_initial_guess = coal.GJKInitialGuess.BoundingVolumeGuess
+    colliding = 0
+    for turn, gap in zip(rng.uniform(0, np.pi, 400), rng.uniform(-1e-6, 3e-6, 400)):
+        bounds, state = two_bars(turn, gap)
+        pose = [coal.Transform3s(pin.Quaternion(*state[[6, 3, 4, 5], 0]).matrix(), state[:3, 0]),
+                coal.Transform3s(pin.Quaternion(*state[[13, 10, 11, 12], 0]).matrix(), state[7:10, 0])]  # fmt: skip
+        hit = coal.collide(bar, pose[0], bar, pose[1], request, coal.CollisionResult()) > 0
+        colliding += hit
+        assert bounds.overlapping(state)[0, 1] or not hit, (turn, gap)
+    assert colliding > 100
+
+
 def test_the_bounds_refuse_a_malformed_model(cell):
     joints, placements, axes = kinematic_tree(cell.collision.model)
     objects = local_boxes(cell.collision.geom)

@@ -367,7 +367,11 @@ def test_plan_play_download_and_check(tmp_path, app, browser):
     page.get_by_role("button", name="Plan", exact=True).click()
     text_shows(page, "○ success", timeout=120000)
     text_shows(page, "start → ")
-    assert len(session.quiet_s) == 1 and 0 < session.quiet_s[0] < 120  # the plan's longest stretch without progress
+    assert len(session.quiet_s) == 1 and 0 < session.quiet_s[0][0] < 120  # the plan's longest stretch without progress ...
+    assert (
+        session.quiet_s[0][1] in {"start", "databases", "showing the result", "writing the plan", "the wrist loads"}
+        or ": " in session.quiet_s[0][1]
+    )  # ... after a stage
     for _ in range(200):  # the plots follow the result table
         if session.plots is not None and session.cable_plot.visible:
             break

@@ -69,12 +69,14 @@ NB_MODULE(_kernels, m) {
         .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, const EdgeLimits &, const CableLayout &, const PairBounds *>(),
              "q_full"_a, "offset"_a, "chain"_a, "anchor"_a, "region"_a, "limits"_a, "cable"_a, "bounds"_a = nb::none(), nb::keep_alive<1, 9>())
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
+        .def("check", &HeldTool::check, "q1"_a, "q2"_a, "start"_a)
         .def("state", &HeldTool::state, "q"_a)
         .def_prop_ro("limits", &HeldTool::limits);
     nb::class_<Transit>(m, "Transit")
         .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, double, const CableLayout &, bool>(), "q_full"_a, "offset"_a, "dof"_a,
              "world_T_tool"_a, "anchor"_a, "joint_step"_a, "cable"_a, "has_tool"_a)
-        .def("motion", &Transit::motion, "q1"_a, "q2"_a);
+        .def("motion", &Transit::motion, "q1"_a, "q2"_a)
+        .def("check", &Transit::check, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);
     m.def("time_piece", &time_piece, "corners"_a, "deviations"_a, "v"_a, "a"_a, "period"_a, "grid"_a, "margin"_a);
 }

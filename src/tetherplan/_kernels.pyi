@@ -168,6 +168,12 @@ class HeldTool:
         NDArray[numpy.float64],
         bool,
     ]: ...
+    def check(
+        self,
+        q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
+        q2: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
+        start: Annotated[NDArray[numpy.float64], dict(shape=(3), order="C", device="cpu", writable=False)],
+    ) -> tuple[bool, NDArray[numpy.float64] | None, bool, tuple[float, float, float], int]: ...
     def state(
         self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)]
     ) -> tuple[NDArray[numpy.float64], bool, NDArray[numpy.bool_] | None]: ...
@@ -191,6 +197,11 @@ class Transit:
         q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
         q2: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
     ) -> tuple[NDArray[numpy.float64], NDArray[numpy.float64], bool]: ...
+    def check(
+        self,
+        q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
+        q2: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
+    ) -> tuple[NDArray[numpy.float64], bool, int]: ...
 
 def topp(
     grid: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],

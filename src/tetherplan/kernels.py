@@ -65,8 +65,9 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     A collision model's kinematic tree (per joint: revolute 0 or free flyer 1, parent, row of q;
     parent_T_joint; revolute axis), its objects (joint, placement, local AABB) and the pairs to
     check.  ``overlapping(columns)`` gives the (objects, objects) booleans of the pairs whose
-    world AABBs (each object's rotated local AABB, as a broad phase tests) overlap in at least
-    one of the packed states: only those reach Coal's narrow phase.
+    boxes (each object's local AABB placed, grown by 10 µm) overlap in at least one of the packed
+    states — their world AABBs first, then the separating-axis test of the two oriented boxes:
+    only those reach Coal's narrow phase.
 ``CableLayout(exempt, piece, pieces, min_len, max_len, sag, stiff, cos_exit)``
     The cable as a packed state lays it out and the balancer's limits on it, by name: the strain relief's
     straight length, the collision pieces' length and count, the pay-out's range, sag: w / 2F, stiff:
@@ -82,13 +83,17 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     ``motion(q1, q2, start, with_columns=True)``: a held-tool edge in one call — dense states
     (joint steps <= ``limits.joint_step``, refined until consecutive cable directions turn <= ``limits.max_turn_deg``),
     tool poses, θ, A_Θ, A_φ and the twist (``spin``) from ``start`` = (A_Θ, A_φ, twist), the cable verdict, and when it passes the states
-    after q1 packed in bisection order, whether the balancer allows them (``pack``) and the pairs
-    ``bounds`` lets through for them.  ``state(q)``: one state's packed column, whether its cable
-    passes (length, θ) and its pairs.
+    after q1 packed in bisection order and whether the balancer allows them (``pack``).
+    ``check(q1, q2, start)``: the same edge's verdict only, for OMPL's motion validator — (cable
+    verdict, the packed states or None, whether the balancer allows them, the accumulators at q2,
+    the number of states after q1) — the same numbers, without building the dense arrays.
+    ``state(q)``: one state's packed column, whether its cable passes (length, θ) and the pairs
+    ``bounds`` lets through for it.
 ``Transit(q_full, offset, dof, world_T_tool, anchor, joint_step, cable, has_tool)``
     An arm (joints ``offset``… ``offset + dof``) moving without the tool, which stays at ``world_T_tool``: ``motion(q1, q2)`` gives the
     edge's states at joint steps <= ``joint_step``, the states after q1 packed in bisection order,
-    and whether the cable length is in range.
+    and whether the cable length is in range; ``check(q1, q2)`` the same without the states (the
+    packed states, the length verdict, their number).
 ``topp(grid, d1, d2, v, a)``
     TOPP-RA under joint velocity and acceleration limits (``tetherplan.trajectory.topp``).
 ``time_piece(corners, deviations, v, a, period, grid, margin)``

@@ -3,7 +3,7 @@ close states bounded together, and the relief of a resting cable's clearance (pe
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -72,10 +72,12 @@ class Pool:
     pool: pin.GeometryPool
     pairs: np.ndarray  # (P,2) geometry indices, first < second
     placed: tuple | None = None  # the openings its fingers are at
+    # The pool's geometry model and data, fetched once: each fetch through the binding costs ~0.4 µs a check.
+    geom: pin.GeometryModel = field(init=False, repr=False)
+    data: pin.GeometryData = field(init=False, repr=False)
 
-    @property
-    def geom(self) -> pin.GeometryModel:
-        return self.pool.getGeometryModel(0)
+    def __post_init__(self) -> None:
+        self.geom, self.data = self.pool.getGeometryModel(0), self.pool.getGeometryData(0)
 
     def collide(self, fingers: Fingers, columns: np.ndarray, stop: bool, active: np.ndarray | None = None) -> np.ndarray:
         """Per packed state, whether it collides; with ``stop``, the states after the first
@@ -86,5 +88,5 @@ class Pool:
             for gid, placement in fingers.placements.items():
                 geom.geometryObjects[gid].placement = placement
             self.placed = fingers.key
-        self.pool.getGeometryData(0).setActiveCollisionPairs(geom, fingers.bounds.overlapping(columns) if active is None else active)
+        self.data.setActiveCollisionPairs(geom, fingers.bounds.overlapping(columns) if active is None else active)
         return np.asarray(pin.computeCollisionsInParallel(1, self.pool, columns, True, stop), dtype=bool)

@@ -14,9 +14,9 @@ turns it into a :class:`PreparedChecker` whose :meth:`~PreparedChecker.check` ta
 
 Which pairs reach Coal's narrow phase is decided per batch: the compiled pair bounds
 (:class:`tetherplan.kernels.PairBounds`) place every object in every state of the batch and
-activate only the pairs whose world AABBs (the box a broad phase tests) overlap in at least one
-of them.  A motion's states lie close together, so ~13 of ~300 pairs remain, and no broad-phase
-tree has to be refitted for every state (that refit cost more than the narrow phase itself).
+activate only the pairs whose oriented boxes (each object's local AABB, placed) overlap in at least one
+of them (world AABBs first, then the separating-axis test).  A motion's states lie close together, so a
+few of ~400 pairs remain, and no broad-phase tree is refitted per state (that cost more than the narrow phase).
 """
 
 from __future__ import annotations

@@ -55,7 +55,9 @@ Rigid free_flyer(const double *q, size_t stride) {
     return f;
 }
 
-constexpr double AABB_INFLATION = 1e-9;  // m: rounding may only ever add a pair, never drop one
+// m: every box is grown by this much, so that a pair is dropped only when its objects are further apart than Coal's
+// GJK tolerance (1e-6 m: two shapes closer than that are in collision for Coal) and rounding may only add a pair.
+constexpr double BOUNDS_MARGIN = 1e-5;
 
 // x · Rot(axis, q) for a principal axis (0, 1, 2 = x, y, z): two of x's columns turn.
 Rigid turn_about(const Rigid &x, int axis, double q) {
@@ -75,9 +77,12 @@ bool is_identity(const Rigid &x) {
 }
 
 // Which of a collision model's pairs can collide in a batch of states, decided before Coal's
-// narrow phase sees them: the pairs whose world AABBs (the AABB of each object's rotated local
-// AABB, the box a broad phase tests) overlap in at least one state.  Built once per geometry
-// (tetherplan/cell/collision.py); ``overlapping`` is called per batch.
+// narrow phase sees them: the pairs whose boxes overlap in at least one state.  Each object's box is
+// its local AABB placed in the world (an oriented box that holds the object); two of them are tested
+// as a broad phase does first (their world AABBs) and, where those overlap, by the separating-axis
+// test of the two oriented boxes, which is exact for boxes: a pair is dropped only where its boxes,
+// and so its objects, are apart.  Built once per geometry (tetherplan/cell/collision.py);
+// ``overlapping`` is called per batch.
 class PairBounds {
   public:
     PairBounds(In<int64_t, nb::shape<-1, 3>> joints, Poses placements, Dirs axes, In<int64_t, nb::ndim<1>> object_joint,
@@ -132,7 +137,9 @@ class PairBounds {
     // rows), which the caller vouches for.
     Out<bool> overlapping_raw(const double *cols, size_t stride, size_t n) const {
         const std::vector<char> still = still_joints(cols, stride, n);
-        std::vector<double> lo(3 * no_ * n), hi(3 * no_ * n);  // per state, per object
+        // Per state, per object (left uninitialized: a still object's are written and read for the first state only).
+        const std::unique_ptr<double[]> lo(new double[3 * no_ * n]), hi(new double[3 * no_ * n]);
+        const std::unique_ptr<Rigid[]> box(new Rigid[no_ * n]);  // the same objects' boxes: rotation and world centre
         std::vector<double> ulo(3 * no_, INF), uhi(3 * no_, -INF);  // their union over the states
         std::vector<char> fixed(no_);
         std::vector<Rigid> world(nj_);
@@ -144,9 +151,9 @@ class PairBounds {
                 if (c > 0 && fixed[o]) continue;
                 double *l = &lo[3 * (no_ * c + o)], *h = &hi[3 * (no_ * c + o)];
                 if (jo >= 0 && object_identity_[o])
-                    box_of(world[static_cast<size_t>(jo)], o, l, h);
+                    box_of(world[static_cast<size_t>(jo)], o, l, h, box[no_ * c + o]);
                 else
-                    box_of(jo < 0 ? object_placement_[o] : compose(world[static_cast<size_t>(jo)], object_placement_[o]), o, l, h);
+                    box_of(jo < 0 ? object_placement_[o] : compose(world[static_cast<size_t>(jo)], object_placement_[o]), o, l, h, box[no_ * c + o]);
                 for (int r = 0; r < 3; ++r) ulo[3 * o + r] = std::min(ulo[3 * o + r], l[r]), uhi[3 * o + r] = std::max(uhi[3 * o + r], h[r]);
             }
         }
@@ -158,7 +165,8 @@ class PairBounds {
             bool overlap = false;
             for (size_t c = 0; c < n && !overlap; ++c) {
                 const size_t ca = fixed[a] ? 0 : c, cb = fixed[b] ? 0 : c;
-                overlap = !apart(&lo[3 * (no_ * ca + a)], &hi[3 * (no_ * ca + a)], &lo[3 * (no_ * cb + b)], &hi[3 * (no_ * cb + b)]);
+                overlap = !apart(&lo[3 * (no_ * ca + a)], &hi[3 * (no_ * ca + a)], &lo[3 * (no_ * cb + b)], &hi[3 * (no_ * cb + b)]) &&
+                          !boxes_apart(box[no_ * ca + a], &half_[3 * a], box[no_ * cb + b], &half_[3 * b]);
                 if (fixed[a] && fixed[b]) break;
             }
             out.data()[a * no_ + b] = overlap;
@@ -203,15 +211,46 @@ class PairBounds {
         }
     }
 
-    // The AABB of object o's box placed at T: centre ± |R|·h.
-    void box_of(const Rigid &T, size_t o, double *lo, double *hi) const {
+    // Object o's box placed at T (``placed``: its rotation and world centre) and that box's AABB: centre ± |R|·h.
+    void box_of(const Rigid &T, size_t o, double *lo, double *hi, Rigid &placed) const {
         const double *centre = &centre_[3 * o], *half = &half_[3 * o];
+        std::copy(T.R, T.R + 9, placed.R);
         for (int r = 0; r < 3; ++r) {
             const double *R = T.R + 3 * r;
             const double m = R[0] * centre[0] + R[1] * centre[1] + R[2] * centre[2] + T.p[r];
             const double e = std::fabs(R[0]) * half[0] + std::fabs(R[1]) * half[1] + std::fabs(R[2]) * half[2];
-            lo[r] = m - e - AABB_INFLATION, hi[r] = m + e + AABB_INFLATION;
+            placed.p[r] = m;
+            lo[r] = m - e - BOUNDS_MARGIN, hi[r] = m + e + BOUNDS_MARGIN;
         }
+    }
+
+    // Whether two oriented boxes (rotation R, centre p; half extents ha, hb) are apart: the separating-axis test
+    // over their 15 candidate axes (Gottschalk's), each box grown by BOUNDS_MARGIN and every |R_ij| by
+    // SAT_SLACK, so that near-parallel edges (whose cross product vanishes) only ever keep a pair.
+    static bool boxes_apart(const Rigid &A, const double *ha, const Rigid &B, const double *hb) {
+        constexpr double SAT_SLACK = 1e-9;
+        double R[3][3], AR[3][3], t[3], d[3], a[3], b[3];
+        for (int i = 0; i < 3; ++i) d[i] = B.p[i] - A.p[i], a[i] = ha[i] + BOUNDS_MARGIN, b[i] = hb[i] + BOUNDS_MARGIN;
+        for (int i = 0; i < 3; ++i) {
+            t[i] = A.R[i] * d[0] + A.R[3 + i] * d[1] + A.R[6 + i] * d[2];  // d in A's frame
+            for (int j = 0; j < 3; ++j) {
+                R[i][j] = A.R[i] * B.R[j] + A.R[3 + i] * B.R[3 + j] + A.R[6 + i] * B.R[6 + j];  // B's axis j in A's frame
+                AR[i][j] = std::fabs(R[i][j]) + SAT_SLACK;
+            }
+        }
+        for (int i = 0; i < 3; ++i)
+            if (std::fabs(t[i]) > a[i] + b[0] * AR[i][0] + b[1] * AR[i][1] + b[2] * AR[i][2]) return true;
+        for (int j = 0; j < 3; ++j)
+            if (std::fabs(t[0] * R[0][j] + t[1] * R[1][j] + t[2] * R[2][j]) > a[0] * AR[0][j] + a[1] * AR[1][j] + a[2] * AR[2][j] + b[j]) return true;
+        for (int i = 0; i < 3; ++i) {
+            const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+            for (int j = 0; j < 3; ++j) {
+                const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+                const double ra = a[i1] * AR[i2][j] + a[i2] * AR[i1][j], rb = b[j1] * AR[i][j2] + b[j2] * AR[i][j1];
+                if (std::fabs(t[i2] * R[i1][j] - t[i1] * R[i2][j]) > ra + rb) return true;
+            }
+        }
+        return false;
     }
 
     static bool apart(const double *lo_a, const double *hi_a, const double *lo_b, const double *hi_b) {

@@ -55,6 +55,24 @@ class Configuration {
     double q_[MAX_Q];
 };
 
+// The states 1..n of Q (n + 1 rows of the moving arm's joints) packed into ``out`` (the layout's rows, n columns) in
+// bisection order, each with its tool pose (``poses`` + 16 k, or the one pose when ``pose_stride`` is 0): whether the
+// balancer allows every one of them (``pack_column``).
+bool pack_bisected(const Configuration &config, const CableLayout &layout, const double *Q, size_t n, const double *poses, size_t pose_stride,
+                   const double *anchor, double *out) {
+    const size_t d = config.dof();
+    double q[MAX_Q];
+    config.start(q);
+    const auto order = bisection(n);
+    bool hangs = true;
+    for (size_t c = 0; c < n; ++c) {
+        const size_t k = static_cast<size_t>(order[c]) + 1;
+        config.set(q, Q + d * k);
+        hangs = pack_column(out, n, c, q, poses + pose_stride * k, anchor, layout) && hangs;
+    }
+    return hangs;
+}
+
 // How finely a held-tool edge is checked and the cable's limits along it (Python: ``kernels.EdgeLimits``);
 // a constraint that is off has an infinite limit.
 struct EdgeLimits {
@@ -88,55 +106,35 @@ class HeldTool {
     // the cable passes and ``with_columns`` — the states after q1 packed in bisection order and
     // whether their cable lengths are in range.
     nb::tuple motion(Vec q1, Vec q2, Fixed<3> start, bool with_columns) const {
-        config_.check(q1, "HeldTool.motion"), config_.check(q2, "HeldTool.motion");
-        const size_t d = config_.dof();
-        const EdgeLimits &lim = limits_;
-        const double *a1 = q1.data(), *a2 = q2.data();
-        double span = 0.0;
-        for (size_t i = 0; i < d; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
-        size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / lim.joint_step)));
-        std::vector<double> Q, poses, b, theta;
-        for (int attempt = 0; attempt < 6; ++attempt) {
-            Q.assign(d * (n + 1), 0.0), poses.assign(16 * (n + 1), 0.0), b.assign(3 * (n + 1), 0.0), theta.assign(n + 1, 0.0);
-            const double step = 1.0 / static_cast<double>(n);
-            for (size_t k = 0; k <= n; ++k) {
-                const double t = k == n ? 1.0 : static_cast<double>(k) * step;
-                for (size_t i = 0; i < d; ++i) Q[d * k + i] = a1[i] + t * (a2[i] - a1[i]);
-                chain_.pose(&Q[d * k], &poses[16 * k]);
-                theta[k] = cable_one(&poses[16 * k], anchor_, &b[3 * k]);
-            }
-            const double turn = max_step_deg(b.data(), n + 1);
-            if (turn <= lim.max_turn_deg) break;
-            n = static_cast<size_t>(std::ceil(static_cast<double>(n) * turn / lim.max_turn_deg * 1.1));
-        }
-        const size_t m = theta.size();  // the last attempt's states (n may have grown after it)
+        Edge e = evaluate(q1, q2, start, "HeldTool.motion");
+        const size_t m = e.theta.size(), d = config_.dof();
         auto Q_out = make<double>({m, d});
         auto poses_out = make<double>({m, 4, 4});
         auto theta_out = make<double>({m});
         auto a_theta = make<double>({m});
         auto a_phi = make<double>({m});
-        std::copy(Q.begin(), Q.end(), Q_out.data());
-        std::copy(poses.begin(), poses.end(), poses_out.data());
-        std::copy(theta.begin(), theta.end(), theta_out.data());
         auto twist = make<double>({m});
-        accumulate_into(b.data(), m, region_, start.data()[0], start.data()[1], a_theta.data(), a_phi.data());
-        spin_into(poses.data(), m, start.data()[2], twist.data());
-        bool cable_ok = true;
-        for (size_t k = 0; k < m && cable_ok; ++k)
-            cable_ok = !(theta[k] > lim.bending_max_deg || std::fabs(a_theta.data()[k]) + std::fabs(a_phi.data()[k]) > lim.accumulation_max_deg ||
-                         std::fabs(twist.data()[k]) > lim.twist_max_deg);
-        const size_t cols = cable_ok && with_columns ? m - 1 : 0;
-        auto out = make<double>({layout_.rows(), cols});
+        std::copy(e.Q.begin(), e.Q.end(), Q_out.data());
+        std::copy(e.poses.begin(), e.poses.end(), poses_out.data());
+        std::copy(e.theta.begin(), e.theta.end(), theta_out.data());
+        std::copy(e.a_theta.begin(), e.a_theta.end(), a_theta.data());
+        std::copy(e.a_phi.begin(), e.a_phi.end(), a_phi.data());
+        std::copy(e.twist.begin(), e.twist.end(), twist.data());
         bool lengths_ok = true;
-        double q[MAX_Q];
-        config_.start(q);
-        const auto order = bisection(cols);
-        for (size_t c = 0; c < cols; ++c) {
-            const size_t k = static_cast<size_t>(order[c]) + 1;
-            config_.set(q, &Q[d * k]);
-            lengths_ok = pack_column(out.data(), cols, c, q, &poses[16 * k], anchor_, layout_) && lengths_ok;
-        }
-        return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, twist, cable_ok, out, lengths_ok);
+        auto out = columns(e, e.cable_ok && with_columns, lengths_ok);
+        return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, twist, e.cable_ok, out, lengths_ok);
+    }
+
+    // The same edge as ``motion``, for a caller that wants its verdict only (OMPL's motion validator):
+    // (cable_ok, the packed states — None unless the cable passes —, lengths_ok, the accumulators at q2 as
+    // (A_Θ, A_φ, twist), the number of states after q1).  The same numbers as ``motion``, without its arrays.
+    nb::tuple check(Vec q1, Vec q2, Fixed<3> start) const {
+        Edge e = evaluate(q1, q2, start, "HeldTool.check");
+        const size_t m = e.theta.size();
+        bool lengths_ok = true;
+        nb::object out = e.cable_ok ? nb::cast(columns(e, true, lengths_ok)) : nb::none();
+        const nb::tuple end = nb::make_tuple(e.a_theta[m - 1], e.a_phi[m - 1], e.twist[m - 1]);
+        return nb::make_tuple(e.cable_ok, out, lengths_ok, end, m - 1);
     }
 
     // One state: its packed column, whether its cable passes (length in range, θ within θ_t), and
@@ -155,6 +153,51 @@ class HeldTool {
     }
 
   private:
+    struct Edge {
+        std::vector<double> Q, poses, b, theta, a_theta, a_phi, twist;
+        bool cable_ok = true;
+    };
+
+    Edge evaluate(Vec q1, Vec q2, Fixed<3> start, const char *who) const {
+        config_.check(q1, who), config_.check(q2, who);
+        const size_t d = config_.dof();
+        const EdgeLimits &lim = limits_;
+        const double *a1 = q1.data(), *a2 = q2.data();
+        double span = 0.0;
+        for (size_t i = 0; i < d; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
+        size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / lim.joint_step)));
+        Edge e;
+        for (int attempt = 0; attempt < 6; ++attempt) {
+            e.Q.assign(d * (n + 1), 0.0), e.poses.assign(16 * (n + 1), 0.0), e.b.assign(3 * (n + 1), 0.0), e.theta.assign(n + 1, 0.0);
+            const double step = 1.0 / static_cast<double>(n);
+            for (size_t k = 0; k <= n; ++k) {
+                const double t = k == n ? 1.0 : static_cast<double>(k) * step;
+                for (size_t i = 0; i < d; ++i) e.Q[d * k + i] = a1[i] + t * (a2[i] - a1[i]);
+                chain_.pose(&e.Q[d * k], &e.poses[16 * k]);
+                e.theta[k] = cable_one(&e.poses[16 * k], anchor_, &e.b[3 * k]);
+            }
+            const double turn = max_step_deg(e.b.data(), n + 1);
+            if (turn <= lim.max_turn_deg) break;
+            n = static_cast<size_t>(std::ceil(static_cast<double>(n) * turn / lim.max_turn_deg * 1.1));
+        }
+        const size_t m = e.theta.size();  // the last attempt's states (n may have grown after it)
+        e.a_theta.resize(m), e.a_phi.resize(m), e.twist.resize(m);
+        accumulate_into(e.b.data(), m, region_, start.data()[0], start.data()[1], e.a_theta.data(), e.a_phi.data());
+        spin_into(e.poses.data(), m, start.data()[2], e.twist.data());
+        for (size_t k = 0; k < m && e.cable_ok; ++k)
+            e.cable_ok = !(e.theta[k] > lim.bending_max_deg || std::fabs(e.a_theta[k]) + std::fabs(e.a_phi[k]) > lim.accumulation_max_deg ||
+                           std::fabs(e.twist[k]) > lim.twist_max_deg);
+        return e;
+    }
+
+    // The states after q1 packed in bisection order (none unless ``packed``), and whether their cable lengths are in range.
+    Out<double> columns(const Edge &e, bool packed, bool &lengths_ok) const {
+        const size_t cols = packed ? e.theta.size() - 1 : 0;
+        auto out = make<double>({layout_.rows(), cols});
+        lengths_ok = pack_bisected(config_, layout_, e.Q.data(), cols, e.poses.data(), 16, anchor_, out.data());
+        return out;
+    }
+
     Configuration config_;
     Chain chain_;
     CableLayout layout_;
@@ -178,33 +221,49 @@ class Transit {
     // The edge q1 -> q2 at joint steps <= joint_step: its states (n+1, dof), the states after q1
     // packed in bisection order, and whether the cable length is in range (always, without a tool).
     nb::tuple motion(Vec q1, Vec q2) const {
-        config_.check(q1, "Transit.motion"), config_.check(q2, "Transit.motion");
+        const std::vector<double> Q = interpolate(q1, q2, "Transit.motion");
+        const size_t d = config_.dof(), n = Q.size() / d - 1;
+        auto Q_out = make<double>({n + 1, d});
+        std::copy(Q.begin(), Q.end(), Q_out.data());
+        bool lengths_ok = true;
+        auto out = columns(Q, lengths_ok);
+        return nb::make_tuple(Q_out, out, lengths_ok);
+    }
+
+    // The same edge as ``motion``, for a caller that wants its verdict only (OMPL's motion validator):
+    // (the packed states, lengths_ok, the number of states after q1), without the states' array.
+    nb::tuple check(Vec q1, Vec q2) const {
+        const std::vector<double> Q = interpolate(q1, q2, "Transit.check");
+        bool lengths_ok = true;
+        auto out = columns(Q, lengths_ok);
+        return nb::make_tuple(out, lengths_ok, Q.size() / config_.dof() - 1);
+    }
+
+  private:
+    std::vector<double> interpolate(Vec q1, Vec q2, const char *who) const {
+        config_.check(q1, who), config_.check(q2, who);
         const size_t d = config_.dof();
         const double *a1 = q1.data(), *a2 = q2.data();
         double span = 0.0;
         for (size_t i = 0; i < d; ++i) span = std::max(span, std::fabs(a2[i] - a1[i]));
         const size_t n = std::max<size_t>(1, static_cast<size_t>(std::ceil(span / step_)));
-        auto Q = make<double>({n + 1, d});
+        std::vector<double> Q(d * (n + 1));
         const double step = 1.0 / static_cast<double>(n);
         for (size_t k = 0; k <= n; ++k) {
             const double t = k == n ? 1.0 : static_cast<double>(k) * step;
-            for (size_t i = 0; i < d; ++i) Q.data()[d * k + i] = a1[i] + t * (a2[i] - a1[i]);
+            for (size_t i = 0; i < d; ++i) Q[d * k + i] = a1[i] + t * (a2[i] - a1[i]);
         }
-        auto out = make<double>({layout_.rows(), n});
-        double q[MAX_Q];
-        config_.start(q);
-        const auto order = bisection(n);
-        bool lengths_ok = true;
-        for (size_t c = 0; c < n; ++c) {
-            const size_t k = static_cast<size_t>(order[c]) + 1;
-            config_.set(q, Q.data() + d * k);
-            const bool hangs = pack_column(out.data(), n, c, q, tool_, anchor_, layout_);
-            lengths_ok = lengths_ok && (!has_tool_ || hangs);
-        }
-        return nb::make_tuple(Q, out, lengths_ok);
+        return Q;
     }
 
-  private:
+    Out<double> columns(const std::vector<double> &Q, bool &lengths_ok) const {
+        const size_t n = Q.size() / config_.dof() - 1;
+        auto out = make<double>({layout_.rows(), n});
+        const bool hangs = pack_bisected(config_, layout_, Q.data(), n, tool_, 0, anchor_, out.data());
+        lengths_ok = !has_tool_ || hangs;  // without a tool no cable hangs from anything
+        return out;
+    }
+
     Configuration config_;
     CableLayout layout_;
     double step_;

@@ -10,6 +10,7 @@ call per edge, and return every edge as a :class:`~tetherplan.model.path.DensePa
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -37,6 +38,16 @@ class EdgeCheck:
     collision_free: bool | None  # None: not checked (the cable constraints failed first, or not asked)
 
 
+@dataclass(frozen=True)
+class EdgeVerdict:
+    """What OMPL's motion validator needs of an edge: the verdict of :meth:`MotionEvaluator.edge` (the same
+    states checked), the accumulators at its end, and how many states after its start were evaluated."""
+
+    valid: bool
+    end_accumulators: Accumulators
+    states: int
+
+
 class MotionEvaluator(Protocol):
     """What the OMPL plugins and the motion search need from a motion's validity model."""
 
@@ -53,6 +64,19 @@ class MotionEvaluator(Protocol):
     def relaxed(self) -> MotionEvaluator: ...
 
     def within_limits(self, path: DensePath) -> bool: ...
+
+
+def verdict_of(evaluator: MotionEvaluator) -> Callable[..., EdgeVerdict]:
+    """What OMPL's motion validator calls: the evaluator's optional ``verdict(q1, q2, start)`` (both of this module's
+    evaluators have one: the same edge, no dense path built), else the same read off its ``edge``."""
+    if hasattr(evaluator, "verdict"):
+        return evaluator.verdict
+
+    def from_edge(q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION) -> EdgeVerdict:
+        edge = evaluator.edge(q1, q2, start)
+        return EdgeVerdict(edge.valid, edge.path.end_accumulators, len(edge.path) - 1)
+
+    return from_edge
 
 
 class _ArmMotion:
@@ -197,6 +221,13 @@ class HeldToolEvaluator(_ArmMotion):
         free = (lengths_ok and self.checker.columns_free(columns)) if check_collision and cable_ok else None
         return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi, twist), cable_ok and free is not False, free)
 
+    def verdict(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION) -> EdgeVerdict:
+        """:meth:`edge`'s verdict from one compiled call that builds no dense path (OMPL's motion validator)."""
+        cable_ok, columns, lengths_ok, end, states = self.kernel.check(
+            np.asarray(q1, float), np.asarray(q2, float), np.asarray(start, float)
+        )
+        return EdgeVerdict(cable_ok and lengths_ok and self.checker.columns_free(columns), end, states)
+
 
 class TransitEvaluator(_ArmMotion):
     """A motion of an arm that does not hold the tool; the tool and its cable are obstacles.
@@ -265,3 +296,8 @@ class TransitEvaluator(_ArmMotion):
         Q, columns, lengths_ok = self.kernel.motion(np.asarray(q1, float), np.asarray(q2, float))
         free = (lengths_ok and self.checker.columns_free(columns)) if check_collision else None
         return EdgeCheck(DensePath.still(Q, self.tool_pose, self.theta_deg, self.accumulators), free is not False, free)
+
+    def verdict(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION) -> EdgeVerdict:
+        """:meth:`edge`'s verdict from one compiled call that builds no dense path (OMPL's motion validator)."""
+        columns, lengths_ok, states = self.kernel.check(np.asarray(q1, float), np.asarray(q2, float))
+        return EdgeVerdict(lengths_ok and self.checker.columns_free(columns), self.accumulators, states)

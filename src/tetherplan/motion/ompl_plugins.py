@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from ompl import base as ob
 
-from .evaluators import NO_ACCUMULATION, Accumulators, MotionEvaluator
+from .evaluators import NO_ACCUMULATION, Accumulators, MotionEvaluator, verdict_of
 
 META_BOUND = 1e9
 
@@ -92,14 +92,15 @@ class CableMotionValidator(ob.MotionValidator):
     def __init__(self, si: ob.SpaceInformation, arm_space: ArmSpace, evaluator: MotionEvaluator):
         super().__init__(si)
         self.arm_space, self.evaluator = arm_space, evaluator
+        self.verdict = verdict_of(evaluator)
         self.edges = 0
         self.states = 0
 
     def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:
         space = self.arm_space
-        result = self.evaluator.edge(space.joints(s1), space.joints(s2), space.meta(s1))
+        result = self.verdict(space.joints(s1), space.joints(s2), space.meta(s1))
         self.edges += 1
-        self.states += len(result.path) - 1
+        self.states += result.states
         if result.valid:
-            space.set_meta(s2, result.path.end_accumulators)
+            space.set_meta(s2, result.end_accumulators)
         return result.valid

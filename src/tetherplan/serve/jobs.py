@@ -30,7 +30,7 @@ class JobsPart:
                 self.message.content = "⚠ a job is running: wait for it or Cancel it"
                 return
             self.job, self.message.content = token, ""
-            self.job_heard = [time.perf_counter()]  # its start, then each progress report
+            self.job_heard = [(time.perf_counter(), "start")]  # its start, then each progress report
             self._busy(True, what)
         try:
             self.worker.run(
@@ -58,11 +58,12 @@ class JobsPart:
     def _progress(self, token: object, stage: str, fraction: float) -> None:
         with self.lock:
             if self.job is token:
-                self.job_heard.append(time.perf_counter())
+                self.job_heard.append((time.perf_counter(), stage))
                 self.job_bar.value = max(self.job_bar.value, 100.0 * fraction)  # a retried stage does not move it back
                 self.job_text.content = f"{stage} …"
 
     def _finished(self, token: object, done: Callable[[dict], Callable[[], object]], result: dict) -> None:
+        self._progress(token, "showing the result", 1.0)  # the panel says so while the result is laid out
         try:
             apply = done(result)
         except Exception as exc:  # shown in the panel: the reader thread must live on
@@ -73,11 +74,11 @@ class JobsPart:
             if self.job is not token:
                 return
             self.job = None
-            self._heard_last()
             try:
                 after = apply()
             except Exception as exc:
                 self.message.content = f"⚠ {type(exc).__name__}: {exc}"
+            self._heard_last()  # the result is on the panel now (its plots follow, drawn outside the lock)
             self._busy(False)
         if callable(after):
             try:
@@ -87,9 +88,9 @@ class JobsPart:
                     self.message.content = f"⚠ {type(exc).__name__}: {exc}"
 
     def _heard_last(self) -> None:
-        """The job's result is here: its longest stretch without a word, kept for scripts/bench_serve.py."""
-        heard = [*self.job_heard, time.perf_counter()]
-        self.quiet_s.append(max(b - a for a, b in zip(heard, heard[1:])))
+        """The job's result is on the panel: its longest stretch without a word, kept for scripts/bench_serve.py."""
+        heard = [*self.job_heard, (time.perf_counter(), "shown")]
+        self.quiet_s.append(max((b[0] - a[0], a[1]) for a, b in zip(heard, heard[1:])))
 
     def _failed(self, token: object, message: str) -> None:
         with self.lock:

@@ -56,8 +56,9 @@ class Session(PanelPart, PosesPart, JobsPart, PlayerPart, DownloadsPart):
         # From a pose's move to its θ (and clearance) sent, and to its grasp counts sent: scripts/bench_serve.py reads them.
         self.theta_s: deque[float] = deque(maxlen=1000)
         self.readout_s: deque[float] = deque(maxlen=1000)
-        self.quiet_s: deque[float] = deque(maxlen=1000)  # each job's longest stretch without progress, to its result
-        self.job_heard: list[float] = []  # the running job's start and progress reports (perf_counter)
+        # Each job's longest stretch without progress, to its result shown: (seconds, the stage it followed).
+        self.quiet_s: deque[tuple[float, str]] = deque(maxlen=1000)
+        self.job_heard: list[tuple[float, str]] = []  # the running job's start and progress reports (perf_counter, stage)
         self.plots: tuple | None = None
         self.job: object | None = None  # the running worker job's token
         self.wrist_a: dict = {}

@@ -39,14 +39,24 @@ class _Jobs:
     def plan(self, payload: dict, progress: Callable) -> dict:
         from ..io.plan_file import plan_text
         from ..io.task_file import task_from_dict
+        from ..model.progress import Progress
         from ..service import pipeline
         from ..service.cells import CELLS
 
         cell = CELLS.get(payload["cell"])
         task = task_from_dict(payload["task"], payload["name"], cell=payload["cell"])
-        plan = pipeline.plan(cell, task, payload["mode"], progress=lambda e: progress(e.message, e.fraction)).plan
+        fraction = 0.0
+
+        def planning(event: Progress) -> None:
+            nonlocal fraction
+            fraction = event.fraction
+            progress(event.message, event.fraction)
+
+        plan = pipeline.plan(cell, task, payload["mode"], progress=planning).plan
+        progress("writing the plan", fraction)
         out = {"plan": plan_text(plan), "model": plan}  # the Plan too: pickled, the server reads it in ~1 ms, not ~50
         if plan.segments:
+            progress("the wrist loads", fraction)
             out["wrist"] = {"mean_nm": pipeline.wrist_load(cell, plan).mean_nm}
         return out
 
