@@ -31,36 +31,17 @@ from pathlib import Path
 
 import numpy as np
 
-KINDS = ("held", "transit")
+import planner_edges  # beside this script
+
+KINDS = planner_edges.KINDS
 
 
 def worker(cell_path: str, goals: list[list[int]], seed: int) -> None:
     """Record the edges of the plans, print their verdicts, then time one pass over them per line read."""
     from tetherplan.cell.workcell import WorkCell
-    from tetherplan.io.task_file import task_for_goals
-    from tetherplan.motion import evaluators as ev
-    from tetherplan.regrasp.planner import plan_task
 
     cell = WorkCell.from_file(cell_path)
-    recorded = {kind: [] for kind in KINDS}
-    classes = {"held": ev.HeldToolEvaluator, "transit": ev.TransitEvaluator}
-    originals = {(kind, name): vars(cls)[name] for kind, cls in classes.items() for name in ("edge", "verdict") if name in vars(cls)}
-
-    def recording(kind, method):
-        def check(self, q1, q2, start=(0.0, 0.0, 0.0), *args, **kwargs):
-            recorded[kind].append((self, np.array(q1, float), np.array(q2, float), tuple(start)))
-            return method(self, q1, q2, start, *args, **kwargs)
-
-        return check
-
-    for (kind, name), method in originals.items():
-        setattr(classes[kind], name, recording(kind, method))
-    try:
-        for g in goals:
-            plan_task(task_for_goals(g, cell_path), "proposed", seed, None, cell)  # the cell's own benchmark poses
-    finally:
-        for (kind, name), method in originals.items():
-            setattr(classes[kind], name, method)
+    recorded = planner_edges.record(cell, goals, seed, cell_path)  # the cell's own benchmark poses
 
     def validate(evaluator, q1, q2, start):
         if hasattr(evaluator, "verdict"):  # since 0.14: the validator's own call

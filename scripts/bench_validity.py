@@ -36,13 +36,11 @@ from tetherplan.cell.coal_model import mesh_bvh
 from tetherplan.cell.geometry import invert, make_transform
 from tetherplan.cell.meshes import load_mesh
 from tetherplan.cell.workcell import WorkCell
-from tetherplan.io.task_file import task_for_goals
-from tetherplan.motion import evaluators
 from tetherplan.motion.evaluators import HeldToolEvaluator
 from tetherplan.motion.planners import RRT_RANGE
-from tetherplan.regrasp.planner import plan_task
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import planner_edges  # beside this script
 import reference  # (the NumPy oracle lives with the tests)
 
 TCP_T_TOOL = invert(make_transform(np.diag([-1.0, 1.0, -1.0]), [-0.085, 0.0, -0.085]))
@@ -71,27 +69,6 @@ def median_rate(fn, count: int, repeats: int) -> float:
     return count / float(np.median(times))
 
 
-def planner_edges(cell: WorkCell) -> list[tuple]:
-    """The held-tool edges the planner checks while planning benchmarks 3 and 5+2 (seed 1): OMPL's motion
-    validator asks for their verdicts, the motion search for whole edges."""
-    recorded, edge, verdict = [], HeldToolEvaluator.edge, HeldToolEvaluator.verdict
-
-    def recording(method):
-        def check(self, q1, q2, start=(0.0, 0.0, 0.0), *args, **kwargs):
-            recorded.append((self, np.array(q1, float), np.array(q2, float), tuple(start)))
-            return method(self, q1, q2, start, *args, **kwargs)
-
-        return check
-
-    evaluators.HeldToolEvaluator.edge, evaluators.HeldToolEvaluator.verdict = recording(edge), recording(verdict)
-    try:
-        for goals in ([3], [5, 2]):
-            plan_task(task_for_goals(goals), "proposed", 1, None, cell)
-    finally:
-        evaluators.HeldToolEvaluator.edge, evaluators.HeldToolEvaluator.verdict = edge, verdict
-    return recorded
-
-
 def per_call_us(fn, items, repeats: int) -> float:
     return 1e6 / median_rate(lambda: [fn(*item) for item in items], len(items), repeats)
 
@@ -101,7 +78,7 @@ def kernel_rows(cell: WorkCell, ev: HeldToolEvaluator, q_arm: np.ndarray, repeat
     singles = [(q,) for q in q_arm[:2000]]
     rows = [("isValid (one state)", per_call_us(lambda q: reference.state_valid(ev, q), singles, repeats),
              per_call_us(ev.state_valid, singles, repeats))]  # fmt: skip
-    edges = planner_edges(cell)
+    edges = planner_edges.record(cell, [[3], [5, 2]], 1)["held"]  # the held-tool edges of benchmarks 3 and 5+2, seed 1
     rows.append((f"held-tool edge ({len(edges)} planner edges; compiled + bisection order)", per_call_us(reference.edge, edges, repeats),
                  per_call_us(lambda e, a, b, s: e.edge(a, b, s), edges, repeats)))  # fmt: skip
     return rows
