@@ -10,7 +10,8 @@ recorded edges again as its motion validator does (``verdict`` where the install
 it, else ``edge``), once per round.  Both run as long-lived workers, one round each in turn, the first one
 alternating, so that a load change hits both; a figure is the median over the rounds of the mean per edge.
 The two must record the same edges (the same plans) and give each the same verdict and end accumulators.  The
-last columns: how many collision pairs each install's bounds let through to Coal on an edge whose cable passes.
+last columns: how many collision pairs each install's bounds keep over a whole edge whose cable passes (the union
+over its states; since 0.15 Coal sees, state by state, only those whose boxes overlap in that state).
 """
 
 from __future__ import annotations
@@ -81,8 +82,8 @@ def digest(edges: list) -> str:
 
 
 def pairs_to_coal(kind: str, edges: list) -> float:
-    """The mean number of pairs the compiled bounds let through to Coal's narrow phase, over the edges whose cable
-    passes (all the states after the first bounded at once)."""
+    """The mean number of pairs the compiled bounds keep for an edge whose cable passes, all the states after the
+    first bounded at once (before 0.15 all of them reached Coal's narrow phase in every state)."""
     counts = []
     for evaluator, q1, q2, start in edges:
         if kind == "held":
@@ -181,7 +182,7 @@ def report(args: argparse.Namespace, ours: dict, theirs: dict, times: dict) -> s
         " the median over the alternating rounds of the mean µs per edge.",
         "",
         f"| edges | count | valid | this one µs | {args.label} µs | {args.label} / this one | the rounds' ratios | same verdicts "
-        f"| pairs to Coal, this one | {args.label} |",
+        f"| pairs kept per edge, this one | {args.label} |",
         "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for kind in KINDS:

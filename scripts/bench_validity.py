@@ -4,7 +4,7 @@ All rows use the same random left-arm configurations with the tool held (the rig
 home), and check the same bodies: both arms, grippers, frame, table, tool and cable.
 
   naive       pin.computeCollisions on the full collision meshes, one configuration at a time
-  collision   tetherplan's batch: convex hulls, SRDF-pruned pairs, broad phase, one C++ call
+  collision   tetherplan's batch: convex hulls, SRDF-pruned pairs, compiled pair bounds and Coal's narrow phase, one C++ call
   full state  collision + cable length + bending (what the StateValidityChecker answers)
   edges       the MotionValidator on random RRT-sized edges (dense states, accumulation)
 
@@ -182,7 +182,7 @@ def main() -> None:
         "| --- | ---: | ---: | ---: |",
     ]
     labels = {"naive mesh loop": "naive: `pin.computeCollisions` on full meshes, one state at a time",
-              "collision batch": "collision batch (hulls, SRDF-pruned pairs, broad phase, one C++ call)",
+              "collision batch": "collision batch (hulls, SRDF-pruned pairs, compiled pair bounds and narrow phase, one C++ call)",
               "full state": "full held-tool state (collision + cable length + bending)"}  # fmt: skip
     table += [f"| {labels[name]} | {rate:,.0f} | {1e6 / rate:.1f} | {rate / base:.1f}× |" for name, rate in rows]
     table.append(f"| motion validation (dense edges with accumulation) | {edge_rate * states / args.edges:,.0f} | — | — |")

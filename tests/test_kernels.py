@@ -13,6 +13,7 @@ import reference as ref
 from conftest import HELD_TCP_T_TOOL
 from tetherplan import kernels
 from tetherplan.cable.angles import AccumulationRegion, accumulate
+from tetherplan.cell.query import CollisionQuery
 from tetherplan.cell.robot import serial_chain
 from tetherplan.motion.planners import RRT_RANGE
 
@@ -111,18 +112,25 @@ def test_edges_give_the_reference_states_and_verdict(cell, evaluator):
     assert twisted > 0  # edges refused for their twist alone occur too
 
 
-def test_an_edges_check_packs_what_its_motion_packs(cell, evaluator):
-    """``HeldTool.check`` (the validator's call) gives ``motion``'s numbers without its dense arrays."""
+def test_an_edges_check_judges_what_its_motion_packs(cell, evaluator):
+    """``HeldTool.check`` (the validator's call) gives ``motion``'s verdict, end accumulators and count without its
+    dense arrays: its collision verdict is Pinocchio's on the states ``motion`` packs (the reference's broad phase)."""
+    checker = evaluator.checker
+    collided = passing = 0
     for q1, q2 in zip(*random_edges(cell, 60, seed=4)):
         start = np.array([5.0, -3.0, 20.0])
         Q, _, _, a_theta, a_phi, twist, cable_ok, columns, lengths_ok = evaluator.kernel.motion(q1, q2, start)
-        ok, packed, packed_ok, end, states = evaluator.kernel.check(q1, q2, start)
-        assert (ok, end, states) == (cable_ok, (a_theta[-1], a_phi[-1], twist[-1]), len(Q) - 1)
-        if cable_ok:
-            np.testing.assert_array_equal(packed, columns)
-            assert packed_ok == lengths_ok
-        else:
-            assert packed is None
+        valid, end, states = evaluator.kernel.check(q1, q2, start)
+        assert (end, states) == ((a_theta[-1], a_phi[-1], twist[-1]), len(Q) - 1)
+        free = (
+            cable_ok
+            and lengths_ok
+            and not np.asarray(pin.computeCollisionsInParallel(1, ref.broad_phase(checker), columns, True, False)).any()
+        )
+        collided += cable_ok and lengths_ok and not free
+        passing += cable_ok and lengths_ok
+        assert valid == free
+    assert 0 < collided < passing
 
 
 def test_an_evaluator_without_verdict_is_judged_by_its_edges(cell, evaluator):
@@ -149,7 +157,6 @@ def test_finer_and_relaxed_clones_rebuild_their_kernel_arguments(cell, evaluator
 def test_transit_edges_match_the_former_numpy_edge(cell):
     """An arm moving past the tool held by the other arm: same dense states, same verdicts, at
     the default and at a 5x finer joint step."""
-    from tetherplan.cell.query import CollisionQuery
     from tetherplan.motion.evaluators import TransitEvaluator
 
     tool_pose = cell.robot.tcp_poses_batch("right", cell.robot.arm_q(cell.robot.q_home, "right")[None])[0] @ HELD_TCP_T_TOOL
@@ -276,6 +283,23 @@ def test_a_seven_dof_arm_is_densified_and_packed_in_its_robot(rng):
     transit = kernels.Transit(q_full, 0, 7, np.eye(4), np.array([0.0, 0.0, 3.0]), 0.05, layout, False)
     Q, columns, _ = transit.motion(q1, q2)
     assert Q.shape[1] == 7 and columns.shape[0] == 16 + 7 + 7 * 4
+    with pytest.raises(ValueError, match="without the bounds and the narrow phase"):
+        held.check(q1, q2, np.zeros(3))  # a verdict needs the collision model
+    with pytest.raises(ValueError, match="without the bounds and the narrow phase"):
+        transit.check(q1, q2)
+
+
+def test_a_verdict_needs_the_bounds_and_narrow_phase_of_one_pair_list(cell, evaluator):
+    checker, kernel = evaluator.checker, evaluator.kernel
+    other = cell.prepare(CollisionQuery(moving=frozenset({"left"})))  # no tool: another pair list
+    assert len(other._pool.pairs) != len(checker._pool.pairs)
+    args = (evaluator.q_full, 0, evaluator.chain, evaluator.anchor, evaluator.region.as_array, kernel.limits, checker.cable_layout)
+    with pytest.raises(ValueError, match="both the bounds and the narrow phase"):
+        kernels.HeldTool(*args, checker.bounds)
+    with pytest.raises(ValueError, match="another pair list"):
+        kernels.HeldTool(*args, checker.bounds, other.narrow)
+    with pytest.raises(ValueError, match="another pair list"):
+        checker.bounds.all_free(np.zeros((checker.bounds.rows, 1)), other.narrow)
 
 
 def test_the_stub_names_what_the_extension_holds():
@@ -294,3 +318,16 @@ def test_the_stub_names_what_the_extension_holds():
         if isinstance(node, ast.ClassDef):
             members = {m.name for m in node.body if isinstance(m, ast.FunctionDef)} - {"__init__"}
             assert members == {m for m in vars(getattr(_kernels, name)) if not m.startswith("_")}, name
+
+
+def test_the_kernels_refuse_another_coal_than_they_were_built_against(monkeypatch):
+    try:
+        installed = kernels.metadata.version("libcoal")
+    except kernels.metadata.PackageNotFoundError:
+        pytest.skip("Coal is not installed from its wheel here")
+    assert kernels.BUILT_AGAINST_COAL.split(".")[:3] == installed.split(".")[:3]
+    monkeypatch.setattr(kernels.metadata, "version", lambda name: f"{kernels.BUILT_AGAINST_COAL}.1")
+    kernels._check_coal()  # a repackaging of the same release loads
+    monkeypatch.setattr(kernels.metadata, "version", lambda name: "0.0.1")
+    with pytest.raises(ImportError, match=r"built against Coal .* libcoal 0.0.1 is installed: rebuild tetherplan"):
+        kernels._check_coal()

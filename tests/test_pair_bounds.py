@@ -131,8 +131,8 @@ def test_verdicts_do_not_depend_on_what_was_checked_before(evaluator, packed):
 
 
 def test_one_pool_serves_every_gripper_opening(cell):
-    """Fingers are moved in the shared pool to each query's opening: the verdicts match a broad
-    phase built for that opening alone, whichever opening was checked last."""
+    """One pool (its narrow phase) serves every opening, each opening's fingers placed by its own pair bounds: the
+    verdicts match a broad phase built for that opening alone, whichever opening was checked last."""
     lower, upper = cell.robot.limits("left")
     Q = np.tile(cell.robot.q_home, (300, 1))
     Q[:, :6] = np.random.default_rng(2).uniform(lower, upper, (300, 6))
@@ -161,3 +161,76 @@ def test_chunks_are_runs_of_close_states():
     assert chunks(Q)[:2] == [(0, 5), (5, 5 + CHUNK)]
     assert chunks(np.random.default_rng(0).uniform(-3, 3, (4, 12))) == [(0, 1), (1, 2), (2, 3), (3, 4)]
     assert chunks(np.zeros((0, 12))) == []
+
+
+def test_the_auditors_check_agrees_with_the_planners_state_for_state(cell, evaluator, packed):
+    """``tetherplan check`` places the model with Pinocchio and lets Coal's broad phase pick the pairs
+    (``audit.collisions``); the planner places it with the compiled bounds and asks Coal's narrow phase itself. Both
+    give the same verdicts: on held-tool states, and on a resting tool whose cable's margins are relieved."""
+    from tetherplan.audit import collisions
+    from tetherplan.cell.geometry import pose_from_dict
+
+    q_arm, _ = packed
+    Q = evaluator.full(q_arm)
+    query = evaluator.checker.query
+    planner = evaluator.checker.check(Q)
+    assert 0 < planner.sum() < len(Q)
+    np.testing.assert_array_equal(collisions.free(cell, query, Q), planner)
+    T = pose_from_dict({"xyz": [0.25, 0.25, 1.25], "rpy_deg": [0, 0, -90]})  # the cable 5 mm from a finger at home
+    resting = CollisionQuery(world_T_tool=T, moving=frozenset({"left"}), touching=frozenset({"left"}))
+    assert cell.prepare(resting).query.relief
+    lower, upper = cell.robot.limits("left")
+    Q = np.tile(cell.robot.q_home, (200, 1))
+    Q[:, :6] = cell.robot.arm_q(cell.robot.q_home, "left") + np.random.default_rng(8).uniform(-0.3, 0.3, (200, 6))
+    Q[:, :6] = np.clip(Q[:, :6], lower, upper)
+    Q[0] = cell.robot.q_home  # the finger inside the cable's clearance: free only with the relieved margin
+    relieved = cell.prepare(resting).check(Q)
+    assert relieved[0] and 0 < relieved.sum() < len(Q)
+    np.testing.assert_array_equal(collisions.free(cell, resting, Q), relieved)
+
+
+def test_the_compiled_collision_check_is_pinocchios_state_for_state(evaluator, packed):
+    """``PairBounds.collide`` (the bounds' own placement, Coal's narrow phase per state) against Pinocchio's placement
+    and Coal's broad phase, one verdict per column: over the whole batch, over a column range, with the stop at the
+    first collision, and ``all_free`` over batches that end on either side of its growing steps (2, 8, 32 states)."""
+    _, columns = packed
+    checker = evaluator.checker
+    bounds, narrow = checker.bounds, checker.narrow
+    oracle = np.asarray(pin.computeCollisionsInParallel(1, ref.broad_phase(checker), columns, True, False), bool)
+    assert 20 < oracle.sum() < len(oracle) - 20
+    np.testing.assert_array_equal(bounds.collide(columns, narrow, False), oracle)
+    np.testing.assert_array_equal(bounds.collide(columns, narrow, False, 37, 50), oracle[37:87])
+    first = int(np.flatnonzero(oracle)[0])
+    stopped = bounds.collide(columns, narrow, True)
+    assert stopped[first] and not stopped[:first].any() and not stopped[first + 1 :].any()
+    free = np.flatnonzero(~oracle)
+    for n in (1, 2, 3, 10, 11, 42, 43):
+        assert bounds.all_free(columns[:, free[:n]].copy(), narrow)
+        mixed = np.concatenate([free[: n - 1], np.flatnonzero(oracle)[:1]])  # the collision in the last place
+        assert not bounds.all_free(columns[:, mixed].copy(), narrow)
+    assert bounds.all_free(columns[:, :0].copy(), narrow)
+
+
+def test_the_narrow_phase_refuses_what_its_bounds_could_cull(evaluator):
+    """A positive security margin (a pair colliding beyond its boxes' 10 µm) and anything but a Coal geometry."""
+    import coal
+
+    pool = evaluator.checker._pool
+    geometries = [o.geometry for o in pool.geom.geometryObjects]
+    request = coal.CollisionRequest()
+    request.security_margin = 0.002
+    with pytest.raises(ValueError, match="security margin must not be positive"):
+        kernels.NarrowPhase(geometries, [request] * len(pool.pairs), pool.pairs)
+    with pytest.raises(TypeError, match="Coal collision geometries"):
+        kernels.NarrowPhase([None] * len(geometries), [coal.CollisionRequest()] * len(pool.pairs), pool.pairs)
+
+
+def test_a_pool_refuses_a_paired_object_whose_collisions_are_disabled(evaluator):
+    """Pinocchio skips such pairs; the compiled bounds know nothing of the flag, so the model must leave them out."""
+    from tetherplan.cell.batches import Pool
+
+    geom = evaluator.checker.geom  # a copy, its pairs listed
+    first = geom.collisionPairs[0].first
+    geom.geometryObjects[first].disableCollision = True
+    with pytest.raises(ValueError, match=f"{geom.geometryObjects[first].name}.*disableCollision"):
+        Pool.of(geom, pin.GeometryData(geom))

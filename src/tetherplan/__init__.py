@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from .deprecation import RenamedPackages
 
-__version__ = "0.14.0"
+__version__ = "0.15.0"
 
 _EXPORTS = {
     # planning a task

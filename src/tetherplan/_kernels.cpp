@@ -5,11 +5,12 @@
 // tetherplan/kernels.py and docs/method.md.  Angles are degrees at this module's surface,
 // lengths metres.  Built by scikit-build-core with nanobind when the package is installed.
 //
-// The parts, bottom up: common.hpp (array types), cable.hpp, bounds.hpp, chain.hpp, validity.hpp, timing.hpp;
+// The parts, bottom up: common.hpp (array types), cable.hpp, narrow.hpp (Coal), bounds.hpp, chain.hpp, validity.hpp, timing.hpp;
 // this file is their Python surface.
 
 #include "kernels_src/common.hpp"
 #include "kernels_src/cable.hpp"
+#include "kernels_src/narrow.hpp"
 #include "kernels_src/bounds.hpp"
 #include "kernels_src/chain.hpp"
 #include "kernels_src/validity.hpp"
@@ -19,11 +20,16 @@
 
 NB_MODULE(_kernels, m) {
     m.doc() = "Compiled hot paths of tetherplan (see tetherplan.kernels).";
+    m.attr("_COAL_VERSION") = COAL_VERSION;  // the Coal whose classes the narrow phase uses in place
     nb::class_<PairBounds>(m, "PairBounds")
         .def(nb::init<In<int64_t, nb::shape<-1, 3>>, Poses, Dirs, In<int64_t, nb::ndim<1>>, Poses, Fixed<-1, 2, 3>, In<int64_t, nb::shape<-1, 2>>>(),
              "joints"_a, "placements"_a, "axes"_a, "object_joint"_a, "object_placements"_a, "boxes"_a, "pairs"_a)
         .def("overlapping", &PairBounds::overlapping, "columns"_a, "first"_a = 0, "count"_a = nb::none())
+        .def("all_free", &PairBounds::all_free, "columns"_a, "narrow"_a)
+        .def("collide", &PairBounds::collide, "columns"_a, "narrow"_a, "stop"_a, "first"_a = 0, "count"_a = nb::none())
         .def_prop_ro("rows", &PairBounds::rows);
+    nb::class_<NarrowPhase>(m, "NarrowPhase")
+        .def(nb::init<nb::list, nb::list, In<int64_t, nb::shape<-1, 2>>>(), "geometries"_a, "requests"_a, "pairs"_a);
     nb::class_<Chain>(m, "Chain")
         .def(nb::init<Poses, Dirs, In<int64_t, nb::ndim<1>>, Transform4, Transform4>(), "placements"_a, "axes"_a, "kinds"_a,
              "world_T_root"_a, "last_T_x"_a)
@@ -66,15 +72,18 @@ NB_MODULE(_kernels, m) {
         .def_ro("twist_max_deg", &EdgeLimits::twist_max_deg);
     m.def("pack", &pack, "Q"_a, "poses"_a, "order"_a, "anchor"_a, "cable"_a, "has_tool"_a);
     nb::class_<HeldTool>(m, "HeldTool")
-        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, const EdgeLimits &, const CableLayout &, const PairBounds *>(),
-             "q_full"_a, "offset"_a, "chain"_a, "anchor"_a, "region"_a, "limits"_a, "cable"_a, "bounds"_a = nb::none(), nb::keep_alive<1, 9>())
+        .def(nb::init<Vec, size_t, const Chain &, Fixed<3>, Fixed<4>, const EdgeLimits &, const CableLayout &, const PairBounds *,
+                      const NarrowPhase *>(),
+             "q_full"_a, "offset"_a, "chain"_a, "anchor"_a, "region"_a, "limits"_a, "cable"_a, "bounds"_a = nb::none(), "narrow"_a = nb::none(),
+             nb::keep_alive<1, 9>(), nb::keep_alive<1, 10>())
         .def("motion", &HeldTool::motion, "q1"_a, "q2"_a, "start"_a, "with_columns"_a = true)
         .def("check", &HeldTool::check, "q1"_a, "q2"_a, "start"_a)
         .def("state", &HeldTool::state, "q"_a)
         .def_prop_ro("limits", &HeldTool::limits);
     nb::class_<Transit>(m, "Transit")
-        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, double, const CableLayout &, bool>(), "q_full"_a, "offset"_a, "dof"_a,
-             "world_T_tool"_a, "anchor"_a, "joint_step"_a, "cable"_a, "has_tool"_a)
+        .def(nb::init<Vec, size_t, size_t, Transform4, Fixed<3>, double, const CableLayout &, bool, const PairBounds *, const NarrowPhase *>(),
+             "q_full"_a, "offset"_a, "dof"_a, "world_T_tool"_a, "anchor"_a, "joint_step"_a, "cable"_a, "has_tool"_a, "bounds"_a = nb::none(),
+             "narrow"_a = nb::none(), nb::keep_alive<1, 10>(), nb::keep_alive<1, 11>())
         .def("motion", &Transit::motion, "q1"_a, "q2"_a)
         .def("check", &Transit::check, "q1"_a, "q2"_a);
     m.def("topp", &topp, "grid"_a, "d1"_a, "d2"_a, "v"_a, "a"_a);

@@ -9,6 +9,16 @@ from typing import Annotated
 import numpy
 from numpy.typing import NDArray
 
+_COAL_VERSION: str
+
+class NarrowPhase:
+    def __init__(
+        self,
+        geometries: list,
+        requests: list,
+        pairs: Annotated[NDArray[numpy.int64], dict(shape=(None, 2), order="C", device="cpu", writable=False)],
+    ) -> None: ...
+
 class PairBounds:
     def __init__(
         self,
@@ -23,6 +33,19 @@ class PairBounds:
     def overlapping(
         self,
         columns: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order="C", device="cpu", writable=False)],
+        first: int = 0,
+        count: int | None = None,
+    ) -> NDArray[numpy.bool_]: ...
+    def all_free(
+        self,
+        columns: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order="C", device="cpu", writable=False)],
+        narrow: NarrowPhase,
+    ) -> bool: ...
+    def collide(
+        self,
+        columns: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order="C", device="cpu", writable=False)],
+        narrow: NarrowPhase,
+        stop: bool,
         first: int = 0,
         count: int | None = None,
     ) -> NDArray[numpy.bool_]: ...
@@ -150,6 +173,7 @@ class HeldTool:
         limits: EdgeLimits,
         cable: CableLayout,
         bounds: PairBounds | None = None,
+        narrow: NarrowPhase | None = None,
     ) -> None: ...
     def motion(
         self,
@@ -173,10 +197,8 @@ class HeldTool:
         q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
         q2: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
         start: Annotated[NDArray[numpy.float64], dict(shape=(3), order="C", device="cpu", writable=False)],
-    ) -> tuple[bool, NDArray[numpy.float64] | None, bool, tuple[float, float, float], int]: ...
-    def state(
-        self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)]
-    ) -> tuple[NDArray[numpy.float64], bool, NDArray[numpy.bool_] | None]: ...
+    ) -> tuple[bool, tuple[float, float, float], int]: ...
+    def state(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)]) -> bool: ...
     @property
     def limits(self) -> EdgeLimits: ...
 
@@ -191,6 +213,8 @@ class Transit:
         joint_step: float,
         cable: CableLayout,
         has_tool: bool,
+        bounds: PairBounds | None = None,
+        narrow: NarrowPhase | None = None,
     ) -> None: ...
     def motion(
         self,
@@ -201,7 +225,7 @@ class Transit:
         self,
         q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
         q2: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],
-    ) -> tuple[NDArray[numpy.float64], bool, int]: ...
+    ) -> tuple[bool, int]: ...
 
 def topp(
     grid: Annotated[NDArray[numpy.float64], dict(shape=(None,), order="C", device="cpu", writable=False)],

@@ -1,6 +1,7 @@
 """The compiled hot paths of state and motion validation and of time parameterization (C++).
 
-One implementation of each definition, used by the planner, ``tetherplan check`` and the tests
+One implementation of each definition, used by the planner, ``tetherplan check`` (which judges collisions with
+Pinocchio's own placement and Coal's broad phase instead: ``tetherplan.audit.collisions``) and the tests
 (``src/tetherplan/_kernels.cpp`` over its parts in ``kernels_src/``, built with nanobind when the package is installed;
 ``_kernels.pyi`` types it).  NumPy
 readings of the same definitions live in ``tests/reference.py`` as the oracle the kernels are
@@ -66,8 +67,17 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     parent_T_joint; revolute axis), its objects (joint, placement, local AABB) and the pairs to
     check.  ``overlapping(columns)`` gives the (objects, objects) booleans of the pairs whose
     boxes (each object's local AABB placed, grown by 10 µm) overlap in at least one of the packed
-    states — their world AABBs first, then the separating-axis test of the two oriented boxes:
-    only those reach Coal's narrow phase.
+    states — their world AABBs first, then the separating-axis test of the two oriented boxes.
+    ``collide(columns, narrow, stop, first=0, count=None)``: per packed state, whether it collides — Coal's narrow
+    phase (``narrow``) on the pairs whose boxes overlap in that state, the objects placed where the bounds place them;
+    with ``stop`` the first collision ends the batch (later states reported free).  ``all_free(columns, narrow)``:
+    whether none collides, the states taken in batches of 2, 8, 32, ... (in bisection order the first are a
+    motion's end and midpoint, where most colliding motions collide).
+``NarrowPhase(geometries, requests, pairs)``
+    Coal's narrow phase on a pair list: each object's Coal geometry (``GeometryObject.geometry``) and each pair's
+    ``coal.CollisionRequest``, read from Pinocchio's Python objects (the same C++ objects: no shape is rebuilt),
+    asked as Pinocchio's ``computeCollision`` asks them (the request's ``distance_upper_bound`` its security margin
+    + 1e-6 m), one collision functor per pair.
 ``CableLayout(exempt, piece, pieces, min_len, max_len, sag, stiff, cos_exit)``
     The cable as a packed state lays it out and the balancer's limits on it, by name: the strain relief's
     straight length, the collision pieces' length and count, the pay-out's range, sag: w / 2F, stiff:
@@ -76,7 +86,7 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     How finely a held-tool edge is checked (the largest joint step, the largest turn of the cable's
     direction between dense states) and the cable's limits along it: θ_t, Γ_t and the twist's, each
     infinite when its constraint is off.
-``HeldTool(q_full, offset, chain, anchor, region, limits, cable, bounds=None)``
+``HeldTool(q_full, offset, chain, anchor, region, limits, cable, bounds=None, narrow=None)``
     The tool held by one arm — its joints ``offset``… of the robot's configuration ``q_full``, its
     ``chain`` ending at the tool —, with what stays fixed while its motions are checked (``limits``,
     an ``EdgeLimits``; ``cable``, a ``CableLayout``).
@@ -84,16 +94,16 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     (joint steps <= ``limits.joint_step``, refined until consecutive cable directions turn <= ``limits.max_turn_deg``),
     tool poses, θ, A_Θ, A_φ and the twist (``spin``) from ``start`` = (A_Θ, A_φ, twist), the cable verdict, and when it passes the states
     after q1 packed in bisection order and whether the balancer allows them (``pack``).
-    ``check(q1, q2, start)``: the same edge's verdict only, for OMPL's motion validator — (cable
-    verdict, the packed states or None, whether the balancer allows them, the accumulators at q2,
-    the number of states after q1) — the same numbers, without building the dense arrays.
-    ``state(q)``: one state's packed column, whether its cable passes (length, θ) and the pairs
-    ``bounds`` lets through for it.
-``Transit(q_full, offset, dof, world_T_tool, anchor, joint_step, cable, has_tool)``
+    With the query's ``bounds`` and ``narrow`` phase (both or neither, on one pair list), the whole verdicts:
+    ``check(q1, q2, start)``, for OMPL's motion validator — (valid: the cable passes, the balancer allows
+    every state and none collides ``bounds.all_free``; the accumulators at q2; the number of states after q1) —,
+    the same edge as ``motion``, without building its arrays; ``state(q)``: whether one state is valid (its cable's
+    length and θ, then its collisions).
+``Transit(q_full, offset, dof, world_T_tool, anchor, joint_step, cable, has_tool, bounds=None, narrow=None)``
     An arm (joints ``offset``… ``offset + dof``) moving without the tool, which stays at ``world_T_tool``: ``motion(q1, q2)`` gives the
     edge's states at joint steps <= ``joint_step``, the states after q1 packed in bisection order,
-    and whether the cable length is in range; ``check(q1, q2)`` the same without the states (the
-    packed states, the length verdict, their number).
+    and whether the cable length is in range; ``check(q1, q2)`` (with ``bounds`` and ``narrow``) the edge's
+    verdict and its number of states.
 ``topp(grid, d1, d2, v, a)``
     TOPP-RA under joint velocity and acceleration limits (``tetherplan.trajectory.topp``).
 ``time_piece(corners, deviations, v, a, period, grid, margin)``
@@ -103,33 +113,64 @@ Angles are degrees at this module's surface, lengths metres, poses 4x4 row-major
     (``tetherplan.trajectory.parameterize``): (t, q, qd, qdd), or None.
 """
 
-from ._kernels import (
-    CableLayout,
-    Chain,
-    EdgeLimits,
-    HeldTool,
-    PairBounds,
-    Transit,
-    accumulate,
-    bisection_order,
-    cable,
-    hang,
-    ik_select,
-    max_step,
-    pack,
-    quat_xyzw,
-    spin,
-    time_piece,
-    topp,
+from importlib import metadata
+
+import coal  # noqa: F401  (loads libcoal and Boost.Python, which the extension links and reads Coal's objects through)
+
+REBUILD = (
+    "rebuild tetherplan against the Coal installed: pip install --force-reinstall --no-deps --no-build-isolation "
+    "<tetherplan's source> (with scikit-build-core, nanobind and cmeel-eigen installed)"
 )
-from ._kernels import __file__ as EXTENSION_FILE  # the compiled module itself (the code digest hashes it)
+try:
+    from ._kernels import _COAL_VERSION as BUILT_AGAINST_COAL  # the Coal whose classes the extension uses in place
+    from ._kernels import (
+        CableLayout,
+        Chain,
+        EdgeLimits,
+        HeldTool,
+        NarrowPhase,
+        PairBounds,
+        Transit,
+        accumulate,
+        bisection_order,
+        cable,
+        hang,
+        ik_select,
+        max_step,
+        pack,
+        quat_xyzw,
+        spin,
+        time_piece,
+        topp,
+    )
+    from ._kernels import __file__ as EXTENSION_FILE  # the compiled module itself (the code digest hashes it)
+except ImportError as error:  # a Coal or Boost library other than the one it was linked against
+    raise ImportError(f"tetherplan's compiled kernels do not load ({error}): {REBUILD}") from error
+
+
+def _check_coal() -> None:
+    """The extension uses Coal's classes in place: it must run on the Coal release it was compiled against (a
+    repackaging's fourth number aside)."""
+    try:
+        installed = metadata.version("libcoal")
+    except metadata.PackageNotFoundError:  # Coal from elsewhere than its wheel: nothing to compare with
+        return
+    if installed.split(".")[:3] != BUILT_AGAINST_COAL.split(".")[:3]:
+        raise ImportError(
+            f"tetherplan's compiled kernels were built against Coal {BUILT_AGAINST_COAL} and libcoal {installed} is installed: {REBUILD}"
+        )
+
+
+_check_coal()
 
 __all__ = [
+    "BUILT_AGAINST_COAL",
     "EXTENSION_FILE",
     "CableLayout",
     "Chain",
     "EdgeLimits",
     "HeldTool",
+    "NarrowPhase",
     "PairBounds",
     "Transit",
     "accumulate",

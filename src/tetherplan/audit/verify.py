@@ -3,7 +3,8 @@
 Used by ``tetherplan check`` and the bench.  Nothing the planner stored is trusted: tool
 poses come from forward kinematics and the grasps, θ and Γ are recomputed over every
 waypoint by the auditor's own implementation (``tetherplan.audit.findings``), every waypoint
-is collision-checked with and without the cable, and the plan's structure is audited
+is collision-checked with and without the cable by Pinocchio's placement and Coal's broad phase
+(``tetherplan.audit.collisions``, not the planner's compiled bounds and narrow-phase calls), and the plan's structure is audited
 (density, continuity, one arm moving, grasps, limits, thresholds, regions).
 """
 
@@ -19,6 +20,7 @@ from ..cell.workcell import WorkCell
 from ..defaults import REGION_HALF_WIDTH_DEG, REGION_POLAR_MARGIN_DEG
 from ..model.plan import Plan, Segment, label
 from ..trajectory.reverify import segment_query
+from . import collisions as audit_collisions
 from .findings import balancer_findings, cable_states, continuation_findings, findings, timing_findings, twist_findings
 
 
@@ -116,8 +118,8 @@ def _collisions(cell: WorkCell, plan: Plan, states: list, configurations: Callab
     resting = states[0].tool_pose[0]
     for seg, st in zip(plan.segments, states):
         Q = configurations(seg)
-        free_body = cell.prepare(segment_query(seg, resting, cable=False)).check(Q)
-        free_all = cell.prepare(segment_query(seg, resting, cable=True)).check(Q)
+        free_body = audit_collisions.free(cell, segment_query(seg, resting, cable=False), Q)
+        free_all = audit_collisions.free(cell, segment_query(seg, resting, cable=True), Q)
         body += int(np.sum(~free_body))
         cable += int(np.sum(free_body & ~free_all))
         resting = st.tool_pose[-1]

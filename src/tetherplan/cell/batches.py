@@ -1,9 +1,10 @@
-"""The machinery of a batched check: one pair list's Coal pool, the fingers placed for a set of openings, runs of
-close states bounded together, and the relief of a resting cable's clearance (per-pair security margins)."""
+"""The machinery of a batched check: one pair list's geometry and Coal's narrow phase on it, the fingers placed for
+a set of openings (and the pair bounds they imply), runs of close states bounded together, and the relief of a
+resting cable's clearance (per-pair security margins)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -65,28 +66,26 @@ class Fingers:
     bounds: kernels.PairBounds
 
 
-@dataclass(eq=False)
+@dataclass(frozen=True, eq=False)
 class Pool:
-    """One pair list's Coal pool; its geometry model's fingers are moved to each batch's openings."""
+    """One pair list's geometry (its pairs listed) and Coal's narrow phase on it (``kernels.NarrowPhase``: the
+    geometry's own shapes, and each pair's request as ``data`` holds it — GJK's settings, the relieved margins —,
+    asked from the compiled bounds)."""
 
-    pool: pin.GeometryPool
+    geom: pin.GeometryModel
     pairs: np.ndarray  # (P,2) geometry indices, first < second
-    placed: tuple | None = None  # the openings its fingers are at
-    # The pool's geometry model and data, fetched once: each fetch through the binding costs ~0.4 µs a check.
-    geom: pin.GeometryModel = field(init=False, repr=False)
-    data: pin.GeometryData = field(init=False, repr=False)
+    narrow: kernels.NarrowPhase
 
-    def __post_init__(self) -> None:
-        self.geom, self.data = self.pool.getGeometryModel(0), self.pool.getGeometryData(0)
+    @classmethod
+    def of(cls, geom: pin.GeometryModel, data: pin.GeometryData) -> Pool:
+        paired = {k for p in geom.collisionPairs for k in (p.first, p.second)}
+        disabled = [geom.geometryObjects[k].name for k in sorted(paired) if geom.geometryObjects[k].disableCollision]
+        if disabled:  # Pinocchio would skip their pairs; the compiled bounds know nothing of the flag
+            raise ValueError(f"collision model: objects {disabled} have disableCollision set; leave them out of the pairs instead")
+        pairs = np.array([(p.first, p.second) for p in geom.collisionPairs], np.int64).reshape(-1, 2)
+        return cls(geom, pairs, kernels.NarrowPhase([o.geometry for o in geom.geometryObjects], list(data.collisionRequests), pairs))
 
-    def collide(self, fingers: Fingers, columns: np.ndarray, stop: bool, active: np.ndarray | None = None) -> np.ndarray:
-        """Per packed state, whether it collides; with ``stop``, the states after the first
-        collision are not evaluated (reported free).  ``active``: the pairs that may collide in
-        these columns, when the caller has bounded them already."""
-        geom = self.geom
-        if self.placed != fingers.key:
-            for gid, placement in fingers.placements.items():
-                geom.geometryObjects[gid].placement = placement
-            self.placed = fingers.key
-        self.data.setActiveCollisionPairs(geom, fingers.bounds.overlapping(columns) if active is None else active)
-        return np.asarray(pin.computeCollisionsInParallel(1, self.pool, columns, True, stop), dtype=bool)
+    def collide(self, fingers: Fingers, columns: np.ndarray, stop: bool, first: int = 0, count: int | None = None) -> np.ndarray:
+        """Per packed state of columns [first, first + count), whether it collides, the fingers at ``fingers``' openings;
+        with ``stop``, the states after the first collision are not evaluated (reported free)."""
+        return fingers.bounds.collide(columns, self.narrow, stop, first, count)

@@ -12,11 +12,14 @@ with which grasp, the gripper openings, which arms move); :meth:`CollisionChecke
 turns it into a :class:`PreparedChecker` whose :meth:`~PreparedChecker.check` takes a batch of
 12-dof configurations and returns one boolean per configuration in one call into C++.
 
-Which pairs reach Coal's narrow phase is decided per batch: the compiled pair bounds
-(:class:`tetherplan.kernels.PairBounds`) place every object in every state of the batch and
-activate only the pairs whose oriented boxes (each object's local AABB, placed) overlap in at least one
-of them (world AABBs first, then the separating-axis test).  A motion's states lie close together, so a
-few of ~400 pairs remain, and no broad-phase tree is refitted per state (that cost more than the narrow phase).
+The whole check is compiled: the pair bounds (:class:`tetherplan.kernels.PairBounds`) place every object in every
+state of a batch, keep the pairs whose oriented boxes (each object's local AABB, placed) overlap somewhere in the
+batch (world AABBs first, then the separating-axis test), and per state ask Coal's narrow phase
+(:class:`tetherplan.kernels.NarrowPhase`: the geometry model's own shapes and requests) about the pairs whose boxes
+overlap in that state.  A motion's states lie close together, so a few of ~400 pairs remain, no broad-phase tree is
+refitted per state (that cost more than the narrow phase), and Pinocchio does not place the whole model again per
+state.  ``tetherplan check`` judges collisions with Pinocchio's placement and Coal's broad phase instead
+(:mod:`tetherplan.audit.collisions`).
 """
 
 from __future__ import annotations
@@ -48,11 +51,10 @@ FINGERS = ("finger_a", "finger_b")
 PLACEHOLDER_LINKS = frozenset(f"{arm}_ee_link" for arm in ARMS)
 TOOL_PREFIX = "tool_"
 CABLE_PREFIX = "cable_"
-# Geometry pools (one per pair list) and finger placements (one per pair list and gripper
-# openings) kept per checker, least recently used dropped: a process that plans again (a bench
+# Geometry pools (one per pair list: its pairs, requests and narrow phase) and finger placements (one per pair list
+# and gripper openings) kept per checker, least recently used dropped: a process that plans again (a bench
 # worker, a service) keeps those of its last few plans.
 MAX_POOLS = 48
-HEAD = 2  # columns of a motion check tried before the others
 # A relieved pair (a state the world gives with a body inside the cable's clearance) is free down to this much
 # closer than it was there: the state itself stays valid through rounding.
 RELIEF_TOL_M = 1e-4
@@ -307,7 +309,7 @@ class CollisionChecker:
         return placements
 
     def _pool(self, query: CollisionQuery) -> tuple["Pool", "Fingers"]:
-        """The query's geometry pool (one per pair list: building one costs ~4 ms) and its fingers
+        """The query's geometry pool (one per pair list: building one costs ~3 ms) and its fingers
         (one per pair list and gripper openings), built once and reused."""
         pair_key, opening_key = query.pair_key(), query.opening_key()
         pool = self._pools.get(pair_key, lambda: self._new_pool(query))
@@ -319,9 +321,7 @@ class CollisionChecker:
         pairs = self.pairs_for(query)
         for a, b in pairs:
             geom.addCollisionPair(pin.CollisionPair(a, b))
-        coal_pool = pin.GeometryPool(self.model, geom, 1)
-        with_relief(without_warm_start(coal_pool.getGeometryData(0)), geom, query.relief)
-        return Pool(coal_pool, np.array(pairs, np.int64).reshape(-1, 2))
+        return Pool.of(geom, with_relief(without_warm_start(pin.GeometryData(geom)), geom, query.relief))
 
     def _new_fingers(self, query: CollisionQuery, pool: "Pool") -> "Fingers":
         placements = self.finger_placements(query)
@@ -414,13 +414,18 @@ class PreparedChecker:
         return self.robot.tcp_poses_batch(q.holding, self.robot.arm_q(Q, q.holding)) @ q.tcp_T_tool
 
     def _batch(self, Q: np.ndarray, world_T_tool: np.ndarray | None, order: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """The collision model's joint vectors (one column per state, in ``order``) and cable-length verdicts."""
+        """The collision model's joint vectors (one column per state, in ``order``) and whether the balancer allows each
+        state (the cable's pay-out, its exit angle, the connection point below the eyelet)."""
         Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=float)
         poses = self.tool_poses(Q) if world_T_tool is None else world_T_tool
         poses = np.ascontiguousarray(poses, dtype=float)
         if order is None:
             order = np.arange(len(Q))
         return kernels.pack(Q, poses, order, self.anchor, self.cable_layout, self.query.has_tool)
+
+    def packed(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Q's states as the collision model's joint vectors (one column each) and whether the balancer allows each."""
+        return self._batch(Q, world_T_tool)
 
     def check(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> np.ndarray:
         """True where a configuration is free of collision (tool, cable and its length included).
@@ -429,7 +434,7 @@ class PreparedChecker:
         they come per state); otherwise they follow from the query and Q.
         """
         Qx, length_ok = self._batch(Q, world_T_tool)
-        collide = [self._pool.collide(self._fingers, Qx[:, a:b], False) for a, b in chunks(np.atleast_2d(Q))]
+        collide = [self._pool.collide(self._fingers, Qx, False, a, b - a) for a, b in chunks(np.atleast_2d(Q))]
         return ~np.concatenate(collide or [np.zeros(0, bool)]) & length_ok
 
     def touching(self, q: np.ndarray, world_T_tool: np.ndarray | None = None) -> list[tuple[str, str]]:
@@ -459,31 +464,25 @@ class PreparedChecker:
         runs = chunks(np.atleast_2d(Q))
         for r in kernels.bisection_order(len(runs)):
             a, b = runs[r]
-            hit = self._pool.collide(self._fingers, Qx[:, a:b], True)
+            hit = self._pool.collide(self._fingers, Qx, True, a, b - a)
             if hit.any():
                 return a + int(np.flatnonzero(hit)[0])
         return None
 
-    def columns_free(self, columns: np.ndarray, active: np.ndarray | None = None) -> bool:
+    def columns_free(self, columns: np.ndarray) -> bool:
         """Whether every packed state (columns as :func:`tetherplan.kernels.pack` lays them out) is
-        free; stops at the first collision.  ``active``: the pairs :attr:`bounds` lets through
-        for these columns, if the caller has them.
-
-        The first columns go alone: in bisection order they are a motion's end and midpoint,
-        where most colliding motions collide (about half the planner's checked edges stop
-        there), so the other states need not even be bounded."""
-        n = columns.shape[1]
-        if active is not None or n <= 2 * HEAD:
-            return not self._pool.collide(self._fingers, columns, True, active).any()
-        bounds = self._fingers.bounds
-        if self._pool.collide(self._fingers, columns[:, :HEAD], True, bounds.overlapping(columns, 0, HEAD)).any():
-            return False
-        return not self._pool.collide(self._fingers, columns[:, HEAD:], True, bounds.overlapping(columns, HEAD)).any()
+        free; stops at the first collision (``kernels.PairBounds.all_free``)."""
+        return self._fingers.bounds.all_free(columns, self._pool.narrow)
 
     @property
     def bounds(self) -> kernels.PairBounds:
         """Which of this query's pairs may collide in a batch of packed states."""
         return self._fingers.bounds
+
+    @property
+    def narrow(self) -> kernels.NarrowPhase:
+        """Coal's narrow phase on this query's pairs (what :attr:`bounds` lets through reaches it)."""
+        return self._pool.narrow
 
     def all_free(self, Q: np.ndarray, world_T_tool: np.ndarray | None = None) -> bool:
         """Whether every configuration is free; stops at the first collision (motion checks)."""

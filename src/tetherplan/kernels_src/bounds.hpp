@@ -6,6 +6,7 @@
 #pragma once
 
 #include "common.hpp"
+#include "narrow.hpp"
 
 namespace {  // internal linkage: the compiler may inline and drop what one translation unit uses
 
@@ -15,12 +16,17 @@ struct Rigid {
     double R[9], p[3];  // world_T_x, R row-major
 };
 
-Rigid compose(const Rigid &a, const Rigid &b) {
-    Rigid c;
+// c = a · b (c must be neither a nor b).
+void compose_into(const Rigid &a, const Rigid &b, Rigid &c) {
     for (int r = 0; r < 3; ++r) {
         for (int k = 0; k < 3; ++k) c.R[3 * r + k] = a.R[3 * r] * b.R[k] + a.R[3 * r + 1] * b.R[3 + k] + a.R[3 * r + 2] * b.R[6 + k];
         c.p[r] = a.R[3 * r] * b.p[0] + a.R[3 * r + 1] * b.p[1] + a.R[3 * r + 2] * b.p[2] + a.p[r];
     }
+}
+
+Rigid compose(const Rigid &a, const Rigid &b) {
+    Rigid c;
+    compose_into(a, b, c);
     return c;
 }
 
@@ -58,16 +64,22 @@ Rigid free_flyer(const double *q, size_t stride) {
 // m: every box is grown by this much, so that a pair is dropped only when its objects are further apart than Coal's
 // GJK tolerance (1e-6 m: two shapes closer than that are in collision for Coal) and rounding may only add a pair.
 constexpr double BOUNDS_MARGIN = 1e-5;
+constexpr size_t FIRST_BATCH = 2, GROWTH = 4;  // the batches a motion's states are checked in: 2, 8, 32, ... states
 
-// x · Rot(axis, q) for a principal axis (0, 1, 2 = x, y, z): two of x's columns turn.
-Rigid turn_about(const Rigid &x, int axis, double q) {
+// y = x · Rot(axis, q) for a principal axis (0, 1, 2 = x, y, z): two of x's columns turn (y must not be x).
+void turn_about_into(const Rigid &x, int axis, double q, Rigid &y) {
     const double c = std::cos(q), s = std::sin(q);
     const int i = axis == 0 ? 1 : (axis == 1 ? 2 : 0), k = axis == 0 ? 2 : (axis == 1 ? 0 : 1);  // (i, k, axis) is cyclic
-    Rigid y = x;
+    y = x;
     for (int r = 0; r < 3; ++r) {
         const double a = x.R[3 * r + i], b = x.R[3 * r + k];
         y.R[3 * r + i] = c * a + s * b, y.R[3 * r + k] = -s * a + c * b;
     }
+}
+
+Rigid turn_about(const Rigid &x, int axis, double q) {
+    Rigid y;
+    turn_about_into(x, axis, q, y);
     return y;
 }
 
@@ -136,42 +148,58 @@ class PairBounds {
     // The same for n columns starting at ``cols``, consecutive rows ``stride`` apart (rows() or more
     // rows), which the caller vouches for.
     Out<bool> overlapping_raw(const double *cols, size_t stride, size_t n) const {
-        const std::vector<char> still = still_joints(cols, stride, n);
-        // Per state, per object (left uninitialized: a still object's are written and read for the first state only).
-        const std::unique_ptr<double[]> lo(new double[3 * no_ * n]), hi(new double[3 * no_ * n]);
-        const std::unique_ptr<Rigid[]> box(new Rigid[no_ * n]);  // the same objects' boxes: rotation and world centre
-        std::vector<double> ulo(3 * no_, INF), uhi(3 * no_, -INF);  // their union over the states
-        std::vector<char> fixed(no_);
-        std::vector<Rigid> world(nj_);
-        for (size_t c = 0; c < n; ++c) {
-            place_joints(cols + c, stride, still, c > 0, world);
-            for (size_t o = 0; o < no_; ++o) {
-                const int64_t jo = object_joint_[o];
-                fixed[o] = jo < 0 || still[static_cast<size_t>(jo)];
-                if (c > 0 && fixed[o]) continue;
-                double *l = &lo[3 * (no_ * c + o)], *h = &hi[3 * (no_ * c + o)];
-                if (jo >= 0 && object_identity_[o])
-                    box_of(world[static_cast<size_t>(jo)], o, l, h, box[no_ * c + o]);
-                else
-                    box_of(jo < 0 ? object_placement_[o] : compose(world[static_cast<size_t>(jo)], object_placement_[o]), o, l, h, box[no_ * c + o]);
-                for (int r = 0; r < 3; ++r) ulo[3 * o + r] = std::min(ulo[3 * o + r], l[r]), uhi[3 * o + r] = std::max(uhi[3 * o + r], h[r]);
-            }
-        }
+        const Placed s = place(cols, stride, n);
         auto out = make<bool>({no_, no_});
         std::fill(out.data(), out.data() + no_ * no_, false);
         for (size_t k = 0; k + 1 < pairs_.size(); k += 2) {
             const size_t a = pairs_[k], b = pairs_[k + 1];
-            if (n == 0 || apart(&ulo[3 * a], &uhi[3 * a], &ulo[3 * b], &uhi[3 * b])) continue;  // most pairs end here
+            if (n == 0 || s.union_apart(a, b)) continue;  // most pairs end here
             bool overlap = false;
             for (size_t c = 0; c < n && !overlap; ++c) {
-                const size_t ca = fixed[a] ? 0 : c, cb = fixed[b] ? 0 : c;
-                overlap = !apart(&lo[3 * (no_ * ca + a)], &hi[3 * (no_ * ca + a)], &lo[3 * (no_ * cb + b)], &hi[3 * (no_ * cb + b)]) &&
-                          !boxes_apart(box[no_ * ca + a], &half_[3 * a], box[no_ * cb + b], &half_[3 * b]);
-                if (fixed[a] && fixed[b]) break;
+                overlap = !s.apart(c, a, b, half_);
+                if (s.fixed[a] && s.fixed[b]) break;
             }
             out.data()[a * no_ + b] = overlap;
         }
         return out;
+    }
+
+    // Per packed state of columns [first, first + count), whether it collides: Coal's narrow phase (``narrow``, built
+    // on the same pair list) on the pairs whose boxes overlap in that state, placed where the bounds place them.  With
+    // ``stop``, the first collision ends the batch (later states reported free), as Pinocchio's batched call does.
+    Out<bool> collide(Mat columns, const NarrowPhase &narrow, bool stop, size_t first, std::optional<size_t> count) const {
+        if (columns.shape(0) < rows_) throw nb::value_error("PairBounds.collide: columns have fewer rows than the model's q");
+        const size_t total = columns.shape(1);
+        if (first > total || (count && *count > total - first)) throw nb::value_error("PairBounds.collide: columns out of range");
+        check_narrow(narrow, "PairBounds.collide");
+        const size_t n = count ? *count : total - first;
+        auto out = make<bool>({n});
+        collide_raw(columns.data() + first, total, n, narrow, stop, out.data());
+        return out;
+    }
+
+    // Whether every packed state of columns is free (``free`` below), for Python.
+    bool all_free(Mat columns, const NarrowPhase &narrow) const {
+        if (columns.shape(0) < rows_) throw nb::value_error("PairBounds.all_free: columns have fewer rows than the model's q");
+        check_narrow(narrow, "PairBounds.all_free");
+        return free(columns.data(), columns.shape(1), columns.shape(1), narrow);
+    }
+
+    // Whether every one of n packed states (``cols``, rows ``stride`` apart, which the caller vouches for) is free.  The
+    // states go in batches of growing size (GROWTH times the last): in bisection order the first are a motion's end
+    // and midpoint, then its quarter points, where most colliding motions collide (about half the planner's checked
+    // edges stop at the first two), so the later states need not even be placed.
+    bool free(const double *cols, size_t stride, size_t n, const NarrowPhase &narrow) const {
+        const std::unique_ptr<bool[]> hit(new bool[std::max<size_t>(n, 1)]);
+        for (size_t first = 0, size = FIRST_BATCH; first < n; first += size, size *= GROWTH) {
+            const size_t count = std::min(size, n - first);
+            if (collide_raw(cols + first, stride, count, narrow, true, hit.get())) return false;
+        }
+        return true;
+    }
+
+    void check_narrow(const NarrowPhase &narrow, const char *who) const {
+        if (narrow.pairs() != pairs_) throw nb::value_error((std::string(who) + ": the narrow phase checks another pair list than the bounds").c_str());
     }
 
   private:
@@ -183,6 +211,85 @@ class PairBounds {
     std::vector<double> axis_, centre_, half_;
     std::vector<int> principal_;  // 0, 1, 2: the revolute axis is x, y or z; -1 otherwise
     std::vector<char> placed_identity_, object_identity_;
+
+    // A batch's objects placed: per state and object, its pose, its box's world centre (the box turns with the pose)
+    // and AABB; the AABBs' union over the states, and which objects stand still (their first state's entries stand for
+    // every state's).
+    struct Placed {
+        size_t no;
+        std::unique_ptr<double[]> lo, hi, centre;
+        std::unique_ptr<Rigid[]> pose;
+        std::vector<double> ulo, uhi;
+        std::vector<char> fixed;
+
+        bool union_apart(size_t a, size_t b) const { return PairBounds::apart(&ulo[3 * a], &uhi[3 * a], &ulo[3 * b], &uhi[3 * b]); }
+
+        // Whether objects a and b are apart in state c: their AABBs, then their oriented boxes (half extents ``half``).
+        bool apart(size_t c, size_t a, size_t b, const std::vector<double> &half) const {
+            const size_t ia = no * (fixed[a] ? 0 : c) + a, ib = no * (fixed[b] ? 0 : c) + b;
+            return PairBounds::apart(&lo[3 * ia], &hi[3 * ia], &lo[3 * ib], &hi[3 * ib]) ||
+                   PairBounds::boxes_apart(pose[ia].R, &centre[3 * ia], &half[3 * a], pose[ib].R, &centre[3 * ib], &half[3 * b]);
+        }
+    };
+
+    Placed place(const double *cols, size_t stride, size_t n) const {
+        const std::vector<char> still = still_joints(cols, stride, n);
+        // Per state, per object (left uninitialized: a still object's are written and read for the first state only).
+        Placed s{no_,
+                 std::unique_ptr<double[]>(new double[3 * no_ * n]),
+                 std::unique_ptr<double[]>(new double[3 * no_ * n]),
+                 std::unique_ptr<double[]>(new double[3 * no_ * n]),
+                 std::unique_ptr<Rigid[]>(new Rigid[no_ * n]),
+                 std::vector<double>(3 * no_, INF),
+                 std::vector<double>(3 * no_, -INF),
+                 std::vector<char>(no_)};
+        std::vector<Rigid> world(nj_);
+        for (size_t c = 0; c < n; ++c) {
+            place_joints(cols + c, stride, still, c > 0, world);
+            for (size_t o = 0; o < no_; ++o) {
+                const int64_t jo = object_joint_[o];
+                s.fixed[o] = jo < 0 || still[static_cast<size_t>(jo)];
+                if (c > 0 && s.fixed[o]) continue;
+                const size_t i = no_ * c + o;
+                double *l = &s.lo[3 * i], *h = &s.hi[3 * i];
+                if (jo < 0 || object_identity_[o])
+                    s.pose[i] = jo < 0 ? object_placement_[o] : world[static_cast<size_t>(jo)];
+                else
+                    compose_into(world[static_cast<size_t>(jo)], object_placement_[o], s.pose[i]);
+                box_of(s.pose[i], o, l, h, &s.centre[3 * i]);
+                for (int r = 0; r < 3; ++r) s.ulo[3 * o + r] = std::min(s.ulo[3 * o + r], l[r]), s.uhi[3 * o + r] = std::max(s.uhi[3 * o + r], h[r]);
+            }
+        }
+        return s;
+    }
+
+    // ``collide``'s verdicts into out[0..n); whether any state collides.
+    bool collide_raw(const double *cols, size_t stride, size_t n, const NarrowPhase &narrow, bool stop, bool *out) const {
+        std::fill(out, out + n, false);
+        const Placed s = place(cols, stride, n);
+        std::vector<size_t> maybe;  // the pairs whose boxes' unions over the batch overlap
+        for (size_t k = 0; k + 1 < pairs_.size(); k += 2)
+            if (n > 0 && !s.union_apart(pairs_[k], pairs_[k + 1])) maybe.push_back(k);
+        std::vector<signed char> still(maybe.size(), -1);  // the verdict of a pair of two still objects, once known
+        bool any = false;
+        for (size_t c = 0; c < n; ++c) {
+            bool hit = false;
+            for (size_t i = 0; i < maybe.size() && !hit; ++i) {
+                const size_t a = pairs_[maybe[i]], b = pairs_[maybe[i] + 1];
+                const bool both_still = s.fixed[a] && s.fixed[b];
+                if (both_still && still[i] >= 0) {
+                    hit = still[i] == 1;
+                    continue;
+                }
+                const Rigid &A = s.pose[no_ * (s.fixed[a] ? 0 : c) + a], &B = s.pose[no_ * (s.fixed[b] ? 0 : c) + b];
+                hit = !s.apart(c, a, b, half_) && narrow.collides(maybe[i] / 2, A.R, A.p, B.R, B.p);
+                if (both_still) still[i] = hit;
+            }
+            out[c] = hit, any = any || hit;
+            if (hit && stop) break;
+        }
+        return any;
+    }
 
     // Joints whose world pose is the same in every state: every joint from the world to it has the
     // same q in all columns (the arm that does not move, a tool at rest).
@@ -203,23 +310,30 @@ class PairBounds {
         for (size_t j = 0; j < nj_; ++j) {
             if (skip_still && still[j]) continue;
             const double *q = col + row_[j] * stride;
-            const Rigid placed = parent_[j] < 0 ? joint_placement_[j] : compose(world[static_cast<size_t>(parent_[j])], joint_placement_[j]);
-            if (kind_[j] == 1)
-                world[j] = parent_[j] < 0 && placed_identity_[j] ? free_flyer(q, stride) : compose(placed, free_flyer(q, stride));
-            else
-                world[j] = principal_[j] >= 0 ? turn_about(placed, principal_[j], q[0]) : compose(placed, revolute(&axis_[3 * j], q[0]));
+            Rigid composed;  // the joint's frame before its motion, when it has a parent
+            if (parent_[j] >= 0) compose_into(world[static_cast<size_t>(parent_[j])], joint_placement_[j], composed);
+            const Rigid &placed = parent_[j] < 0 ? joint_placement_[j] : composed;
+            if (kind_[j] == 1) {
+                if (parent_[j] < 0 && placed_identity_[j])
+                    world[j] = free_flyer(q, stride);
+                else
+                    compose_into(placed, free_flyer(q, stride), world[j]);
+            } else if (principal_[j] >= 0) {
+                turn_about_into(placed, principal_[j], q[0], world[j]);
+            } else {
+                compose_into(placed, revolute(&axis_[3 * j], q[0]), world[j]);
+            }
         }
     }
 
-    // Object o's box placed at T (``placed``: its rotation and world centre) and that box's AABB: centre ± |R|·h.
-    void box_of(const Rigid &T, size_t o, double *lo, double *hi, Rigid &placed) const {
+    // Object o's box placed at T: its world centre and its AABB, centre ± |R|·h.
+    void box_of(const Rigid &T, size_t o, double *lo, double *hi, double *world_centre) const {
         const double *centre = &centre_[3 * o], *half = &half_[3 * o];
-        std::copy(T.R, T.R + 9, placed.R);
         for (int r = 0; r < 3; ++r) {
             const double *R = T.R + 3 * r;
             const double m = R[0] * centre[0] + R[1] * centre[1] + R[2] * centre[2] + T.p[r];
             const double e = std::fabs(R[0]) * half[0] + std::fabs(R[1]) * half[1] + std::fabs(R[2]) * half[2];
-            placed.p[r] = m;
+            world_centre[r] = m;
             lo[r] = m - e - BOUNDS_MARGIN, hi[r] = m + e + BOUNDS_MARGIN;
         }
     }
@@ -227,14 +341,14 @@ class PairBounds {
     // Whether two oriented boxes (rotation R, centre p; half extents ha, hb) are apart: the separating-axis test
     // over their 15 candidate axes (Gottschalk's), each box grown by BOUNDS_MARGIN and every |R_ij| by
     // SAT_SLACK, so that near-parallel edges (whose cross product vanishes) only ever keep a pair.
-    static bool boxes_apart(const Rigid &A, const double *ha, const Rigid &B, const double *hb) {
+    static bool boxes_apart(const double *RA, const double *pa, const double *ha, const double *RB, const double *pb, const double *hb) {
         constexpr double SAT_SLACK = 1e-9;
         double R[3][3], AR[3][3], t[3], d[3], a[3], b[3];
-        for (int i = 0; i < 3; ++i) d[i] = B.p[i] - A.p[i], a[i] = ha[i] + BOUNDS_MARGIN, b[i] = hb[i] + BOUNDS_MARGIN;
+        for (int i = 0; i < 3; ++i) d[i] = pb[i] - pa[i], a[i] = ha[i] + BOUNDS_MARGIN, b[i] = hb[i] + BOUNDS_MARGIN;
         for (int i = 0; i < 3; ++i) {
-            t[i] = A.R[i] * d[0] + A.R[3 + i] * d[1] + A.R[6 + i] * d[2];  // d in A's frame
+            t[i] = RA[i] * d[0] + RA[3 + i] * d[1] + RA[6 + i] * d[2];  // d in A's frame
             for (int j = 0; j < 3; ++j) {
-                R[i][j] = A.R[i] * B.R[j] + A.R[3 + i] * B.R[3 + j] + A.R[6 + i] * B.R[6 + j];  // B's axis j in A's frame
+                R[i][j] = RA[i] * RB[j] + RA[3 + i] * RB[3 + j] + RA[6 + i] * RB[6 + j];  // B's axis j in A's frame
                 AR[i][j] = std::fabs(R[i][j]) + SAT_SLACK;
             }
         }

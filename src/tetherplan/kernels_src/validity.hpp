@@ -83,16 +83,35 @@ struct EdgeLimits {
     double twist_max_deg;         // the twist limit
 };
 
+// Whether packed states collide: the bounds of a query's collision pairs and Coal's narrow phase on them (both or
+// neither), for the checks that give a whole verdict.
+struct Collider {
+    const PairBounds *bounds;
+    const NarrowPhase *narrow;
+
+    Collider(const PairBounds *b, const NarrowPhase *n, size_t rows, const char *who) : bounds(b), narrow(n) {
+        if (!b != !n) throw nb::value_error((std::string(who) + ": give both the bounds and the narrow phase, or neither").c_str());
+        if (b && b->rows() > rows) throw nb::value_error((std::string(who) + ": the bounds need more rows than a packed state has").c_str());
+        if (b) b->check_narrow(*n, who);
+    }
+
+    void require(const char *who) const {
+        if (!bounds) throw nb::value_error((std::string(who) + ": built without the bounds and the narrow phase a verdict needs").c_str());
+    }
+
+    // Whether n packed states (one column each, rows n apart) are all free.
+    bool free(const double *cols, size_t n) const { return bounds->free(cols, n, n, *narrow); }
+};
+
 // The tool held by one arm: what stays fixed while its edges and states are checked (the other
 // arm's joints, the moving arm's chain ending at the tool, anchor, region, limits, cable
-// layout, and the bounds of the query's collision pairs), so that a check passes only the states.
+// layout, and the query's collision pairs), so that a check passes only the states.
 class HeldTool {
   public:
     HeldTool(Vec q_full, size_t offset, const Chain &chain, Fixed<3> anchor, Fixed<4> region, const EdgeLimits &limits,
-             const CableLayout &cable, const PairBounds *bounds)
-        : config_(q_full, offset, chain.dof(), "HeldTool"), chain_(chain), layout_(cable.for_robot(q_full.shape(0))), bounds_(bounds),
-          limits_(limits) {
-        if (bounds && bounds->rows() > layout_.rows()) throw nb::value_error("HeldTool: the bounds need more rows than a packed state has");
+             const CableLayout &cable, const PairBounds *bounds, const NarrowPhase *narrow)
+        : config_(q_full, offset, chain.dof(), "HeldTool"), chain_(chain), layout_(cable.for_robot(q_full.shape(0))),
+          collider_(bounds, narrow, layout_.rows(), "HeldTool"), limits_(limits) {
         if (!(limits.joint_step > 0.0) || !(limits.max_turn_deg > 0.0)) throw nb::value_error("HeldTool: the joint step and the cable turn must be positive");
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
         std::copy(region.data(), region.data() + 4, region_);
@@ -125,31 +144,34 @@ class HeldTool {
         return nb::make_tuple(Q_out, poses_out, theta_out, a_theta, a_phi, twist, e.cable_ok, out, lengths_ok);
     }
 
-    // The same edge as ``motion``, for a caller that wants its verdict only (OMPL's motion validator):
-    // (cable_ok, the packed states — None unless the cable passes —, lengths_ok, the accumulators at q2 as
-    // (A_Θ, A_φ, twist), the number of states after q1).  The same numbers as ``motion``, without its arrays.
+    // The same edge's verdict, for OMPL's motion validator: (valid — the cable passes, the balancer allows every state
+    // and none collides —, the accumulators at q2 as (A_Θ, A_φ, twist), the number of states after q1), without
+    // ``motion``'s arrays.
     nb::tuple check(Vec q1, Vec q2, Fixed<3> start) const {
+        collider_.require("HeldTool.check");
         Edge e = evaluate(q1, q2, start, "HeldTool.check");
         const size_t m = e.theta.size();
-        bool lengths_ok = true;
-        nb::object out = e.cable_ok ? nb::cast(columns(e, true, lengths_ok)) : nb::none();
-        const nb::tuple end = nb::make_tuple(e.a_theta[m - 1], e.a_phi[m - 1], e.twist[m - 1]);
-        return nb::make_tuple(e.cable_ok, out, lengths_ok, end, m - 1);
+        bool valid = e.cable_ok;
+        if (valid) {
+            std::vector<double> cols(layout_.rows() * (m - 1));
+            valid = pack_bisected(config_, layout_, e.Q.data(), m - 1, e.poses.data(), 16, anchor_, cols.data()) &&
+                    collider_.free(cols.data(), m - 1);
+        }
+        return nb::make_tuple(valid, nb::make_tuple(e.a_theta[m - 1], e.a_phi[m - 1], e.twist[m - 1]), m - 1);
     }
 
-    // One state: its packed column, whether its cable passes (length in range, θ within θ_t), and
-    // (with bounds) the pairs that may collide in it.
-    nb::tuple state(Vec q_arm) const {
+    // One state's verdict: its cable passes (length in range, θ within θ_t) and it collides with nothing.
+    bool state(Vec q_arm) const {
         config_.check(q_arm, "HeldTool.state");
+        collider_.require("HeldTool.state");
         double pose[16], b[3], q[MAX_Q];
         chain_.pose(q_arm.data(), pose);
         const double theta = cable_one(pose, anchor_, b);
         config_.start(q);
         config_.set(q, q_arm.data());
-        auto out = make<double>({layout_.rows(), 1});
-        const bool hangs = pack_column(out.data(), 1, 0, q, pose, anchor_, layout_);
-        nb::object active = bounds_ ? nb::cast(bounds_->overlapping_raw(out.data(), 1, 1)) : nb::none();
-        return nb::make_tuple(out, hangs && !(theta > limits_.bending_max_deg), active);
+        std::vector<double> col(layout_.rows());
+        const bool hangs = pack_column(col.data(), 1, 0, q, pose, anchor_, layout_);
+        return hangs && !(theta > limits_.bending_max_deg) && collider_.free(col.data(), 1);
     }
 
   private:
@@ -201,7 +223,7 @@ class HeldTool {
     Configuration config_;
     Chain chain_;
     CableLayout layout_;
-    const PairBounds *bounds_;
+    Collider collider_;
     EdgeLimits limits_;
     double anchor_[3], region_[4];
 };
@@ -211,8 +233,9 @@ class HeldTool {
 class Transit {
   public:
     Transit(Vec q_full, size_t offset, size_t dof, Transform4 world_T_tool, Fixed<3> anchor, double joint_step, const CableLayout &cable,
-            bool has_tool)
-        : config_(q_full, offset, dof, "Transit"), layout_(cable.for_robot(q_full.shape(0))), step_(joint_step), has_tool_(has_tool) {
+            bool has_tool, const PairBounds *bounds, const NarrowPhase *narrow)
+        : config_(q_full, offset, dof, "Transit"), layout_(cable.for_robot(q_full.shape(0))), collider_(bounds, narrow, layout_.rows(), "Transit"),
+          step_(joint_step), has_tool_(has_tool) {
         if (!(step_ > 0.0)) throw nb::value_error("Transit: the joint step must be positive");
         std::copy(world_T_tool.data(), world_T_tool.data() + 16, tool_);
         std::copy(anchor.data(), anchor.data() + 3, anchor_);
@@ -230,13 +253,15 @@ class Transit {
         return nb::make_tuple(Q_out, out, lengths_ok);
     }
 
-    // The same edge as ``motion``, for a caller that wants its verdict only (OMPL's motion validator):
-    // (the packed states, lengths_ok, the number of states after q1), without the states' array.
+    // The same edge's verdict, for OMPL's motion validator: (valid — the balancer allows every state and none
+    // collides —, the number of states after q1), without the states' array.
     nb::tuple check(Vec q1, Vec q2) const {
+        collider_.require("Transit.check");
         const std::vector<double> Q = interpolate(q1, q2, "Transit.check");
-        bool lengths_ok = true;
-        auto out = columns(Q, lengths_ok);
-        return nb::make_tuple(out, lengths_ok, Q.size() / config_.dof() - 1);
+        const size_t n = Q.size() / config_.dof() - 1;
+        std::vector<double> cols(layout_.rows() * n);
+        const bool hangs = pack_bisected(config_, layout_, Q.data(), n, tool_, 0, anchor_, cols.data());
+        return nb::make_tuple((!has_tool_ || hangs) && collider_.free(cols.data(), n), n);
     }
 
   private:
@@ -266,6 +291,7 @@ class Transit {
 
     Configuration config_;
     CableLayout layout_;
+    Collider collider_;
     double step_;
     bool has_tool_;
     double tool_[16], anchor_[3];

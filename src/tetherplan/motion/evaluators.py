@@ -180,7 +180,15 @@ class HeldToolEvaluator(_ArmMotion):
             )
             offset = self.robot.arms[self.arm].q_slice.start
             kernel = kernels.HeldTool(
-                self.q_full, offset, self.chain, self.anchor, self.region.as_array, limits, self.checker.cable_layout, self.checker.bounds
+                self.q_full,
+                offset,
+                self.chain,
+                self.anchor,
+                self.region.as_array,
+                limits,
+                self.checker.cable_layout,
+                self.checker.bounds,
+                self.checker.narrow,
             )
             self._kernel = ((self.joint_step, c), kernel)
         return kernel
@@ -196,8 +204,7 @@ class HeldToolEvaluator(_ArmMotion):
 
     def state_valid(self, q: np.ndarray) -> bool:
         """One state, as :meth:`states_valid`: one compiled call, then collision only if the cable passes."""
-        column, cable_ok, active = self.kernel.state(q)
-        return cable_ok and self.checker.columns_free(column, active)
+        return self.kernel.state(np.asarray(q, dtype=float))
 
     def densify(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION) -> tuple[np.ndarray, ...]:
         """States from q1 to q2 with joint steps <= ``joint_step`` and cable turns <= MAX_STEP_DEG.
@@ -222,11 +229,9 @@ class HeldToolEvaluator(_ArmMotion):
         return EdgeCheck(DensePath(Q, world_T_tool, theta, a_theta, a_phi, twist), cable_ok and free is not False, free)
 
     def verdict(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION) -> EdgeVerdict:
-        """:meth:`edge`'s verdict from one compiled call that builds no dense path (OMPL's motion validator)."""
-        cable_ok, columns, lengths_ok, end, states = self.kernel.check(
-            np.asarray(q1, float), np.asarray(q2, float), np.asarray(start, float)
-        )
-        return EdgeVerdict(cable_ok and lengths_ok and self.checker.columns_free(columns), end, states)
+        """:meth:`edge`'s verdict from one compiled call that builds no dense path and checks the collisions too (OMPL's
+        motion validator)."""
+        return EdgeVerdict(*self.kernel.check(np.asarray(q1, float), np.asarray(q2, float), np.asarray(start, float)))
 
 
 class TransitEvaluator(_ArmMotion):
@@ -286,6 +291,8 @@ class TransitEvaluator(_ArmMotion):
                 self.joint_step,
                 self.checker.cable_layout,
                 self.checker.query.has_tool,
+                self.checker.bounds,
+                self.checker.narrow,
             )
             self._kernel = (self.joint_step, kernel)
         return kernel
@@ -298,6 +305,7 @@ class TransitEvaluator(_ArmMotion):
         return EdgeCheck(DensePath.still(Q, self.tool_pose, self.theta_deg, self.accumulators), free is not False, free)
 
     def verdict(self, q1: np.ndarray, q2: np.ndarray, start: Accumulators = NO_ACCUMULATION) -> EdgeVerdict:
-        """:meth:`edge`'s verdict from one compiled call that builds no dense path (OMPL's motion validator)."""
-        columns, lengths_ok, states = self.kernel.check(np.asarray(q1, float), np.asarray(q2, float))
-        return EdgeVerdict(lengths_ok and self.checker.columns_free(columns), self.accumulators, states)
+        """:meth:`edge`'s verdict from one compiled call that builds no dense path and checks the collisions too (OMPL's
+        motion validator)."""
+        valid, states = self.kernel.check(np.asarray(q1, float), np.asarray(q2, float))
+        return EdgeVerdict(valid, self.accumulators, states)
