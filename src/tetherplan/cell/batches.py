@@ -69,8 +69,8 @@ class Fingers:
 @dataclass(frozen=True, eq=False)
 class Pool:
     """One pair list's geometry (its pairs listed) and Coal's narrow phase on it (``kernels.NarrowPhase``: the
-    geometry's own shapes, and each pair's request as ``data`` holds it — GJK's settings, the relieved margins —,
-    asked from the compiled bounds)."""
+    geometry's own shapes, and each pair's request as :meth:`of`'s ``data`` holds it — GJK's settings, the relieved
+    margins —, asked from the compiled bounds)."""
 
     geom: pin.GeometryModel
     pairs: np.ndarray  # (P,2) geometry indices, first < second
@@ -84,8 +84,3 @@ class Pool:
             raise ValueError(f"collision model: objects {disabled} have disableCollision set; leave them out of the pairs instead")
         pairs = np.array([(p.first, p.second) for p in geom.collisionPairs], np.int64).reshape(-1, 2)
         return cls(geom, pairs, kernels.NarrowPhase([o.geometry for o in geom.geometryObjects], list(data.collisionRequests), pairs))
-
-    def collide(self, fingers: Fingers, columns: np.ndarray, stop: bool, first: int = 0, count: int | None = None) -> np.ndarray:
-        """Per packed state of columns [first, first + count), whether it collides, the fingers at ``fingers``' openings;
-        with ``stop``, the states after the first collision are not evaluated (reported free)."""
-        return fingers.bounds.collide(columns, self.narrow, stop, first, count)

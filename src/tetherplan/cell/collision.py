@@ -434,7 +434,7 @@ class PreparedChecker:
         they come per state); otherwise they follow from the query and Q.
         """
         Qx, length_ok = self._batch(Q, world_T_tool)
-        collide = [self._pool.collide(self._fingers, Qx, False, a, b - a) for a, b in chunks(np.atleast_2d(Q))]
+        collide = [self.bounds.collide(Qx, self.narrow, False, a, b - a) for a, b in chunks(np.atleast_2d(Q))]
         return ~np.concatenate(collide or [np.zeros(0, bool)]) & length_ok
 
     def touching(self, q: np.ndarray, world_T_tool: np.ndarray | None = None) -> list[tuple[str, str]]:
@@ -464,7 +464,7 @@ class PreparedChecker:
         runs = chunks(np.atleast_2d(Q))
         for r in kernels.bisection_order(len(runs)):
             a, b = runs[r]
-            hit = self._pool.collide(self._fingers, Qx, True, a, b - a)
+            hit = self.bounds.collide(Qx, self.narrow, True, a, b - a)
             if hit.any():
                 return a + int(np.flatnonzero(hit)[0])
         return None
@@ -472,7 +472,7 @@ class PreparedChecker:
     def columns_free(self, columns: np.ndarray) -> bool:
         """Whether every packed state (columns as :func:`tetherplan.kernels.pack` lays them out) is
         free; stops at the first collision (``kernels.PairBounds.all_free``)."""
-        return self._fingers.bounds.all_free(columns, self._pool.narrow)
+        return self.bounds.all_free(columns, self.narrow)
 
     @property
     def bounds(self) -> kernels.PairBounds:

@@ -142,13 +142,8 @@ class PairBounds {
         if (columns.shape(0) < rows_) throw nb::value_error("PairBounds.overlapping: columns have fewer rows than the model's q");
         const size_t total = columns.shape(1);
         if (first > total || (count && *count > total - first)) throw nb::value_error("PairBounds.overlapping: columns out of range");
-        return overlapping_raw(columns.data() + first, total, count ? *count : total - first);
-    }
-
-    // The same for n columns starting at ``cols``, consecutive rows ``stride`` apart (rows() or more
-    // rows), which the caller vouches for.
-    Out<bool> overlapping_raw(const double *cols, size_t stride, size_t n) const {
-        const Placed s = place(cols, stride, n);
+        const size_t n = count ? *count : total - first;
+        const Placed s = place(columns.data() + first, total, n);
         auto out = make<bool>({no_, no_});
         std::fill(out.data(), out.data() + no_ * no_, false);
         for (size_t k = 0; k + 1 < pairs_.size(); k += 2) {
@@ -222,11 +217,14 @@ class PairBounds {
         std::vector<double> ulo, uhi;
         std::vector<char> fixed;
 
+        // Where object o's entries for state c are.
+        size_t at(size_t c, size_t o) const { return no * (fixed[o] ? 0 : c) + o; }
+
         bool union_apart(size_t a, size_t b) const { return PairBounds::apart(&ulo[3 * a], &uhi[3 * a], &ulo[3 * b], &uhi[3 * b]); }
 
         // Whether objects a and b are apart in state c: their AABBs, then their oriented boxes (half extents ``half``).
         bool apart(size_t c, size_t a, size_t b, const std::vector<double> &half) const {
-            const size_t ia = no * (fixed[a] ? 0 : c) + a, ib = no * (fixed[b] ? 0 : c) + b;
+            const size_t ia = at(c, a), ib = at(c, b);
             return PairBounds::apart(&lo[3 * ia], &hi[3 * ia], &lo[3 * ib], &hi[3 * ib]) ||
                    PairBounds::boxes_apart(pose[ia].R, &centre[3 * ia], &half[3 * a], pose[ib].R, &centre[3 * ib], &half[3 * b]);
         }
@@ -281,7 +279,7 @@ class PairBounds {
                     hit = still[i] == 1;
                     continue;
                 }
-                const Rigid &A = s.pose[no_ * (s.fixed[a] ? 0 : c) + a], &B = s.pose[no_ * (s.fixed[b] ? 0 : c) + b];
+                const Rigid &A = s.pose[s.at(c, a)], &B = s.pose[s.at(c, b)];
                 hit = !s.apart(c, a, b, half_) && narrow.collides(maybe[i] / 2, A.R, A.p, B.R, B.p);
                 if (both_still) still[i] = hit;
             }
